@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.22)
+project(fmc_svil VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# fmc libraries are shared so that run-time factor plugins (dlopen) see the
+# same registry, config and Ceres code as the fmc-svil program.
+set(BUILD_SHARED_LIBS ON)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(FMC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FMC_BUILD_TESTS "Build the unit tests" ON)
+option(FMC_BUILD_BENCHMARKS "Build the benchmarks in experiments/" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Werror=deprecated-declarations)
+if(FMC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+# fmc_add_library(NAME SOURCES... DEPS ...): one library per top-level folder.
+function(fmc_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(${name} ${ARG_SOURCES})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC ${ARG_DEPS})
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(factors)
+add_subdirectory(graph)
+add_subdirectory(eval)
+add_subdirectory(sim)
+add_subdirectory(apps)
+add_subdirectory(plugins)
+
+if(FMC_BUILD_BENCHMARKS)
+  add_subdirectory(experiments)
+endif()
+
+if(FMC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

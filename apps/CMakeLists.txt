@@ -1,0 +1,7 @@
+add_library(fmc_apps arg_parser.cpp cmd_fuse.cpp cmd_eval.cpp cmd_factors.cpp cmd_simulate_drift.cpp
+  cmd_check_config.cpp)
+target_include_directories(fmc_apps PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(fmc_apps PUBLIC fmc_graph fmc_eval fmc_sim)
+
+add_executable(fmc-svil main.cpp)
+target_link_libraries(fmc-svil PRIVATE fmc_apps)

@@ -1,0 +1,53 @@
+// A small command-line parser for the fmc-svil subcommands: positionals,
+// --options with values, flags, and generated --help text.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+
+namespace fmc {
+
+class UsageError : public Error {
+ public:
+  using Error::Error;
+};
+
+class ArgParser {
+ public:
+  ArgParser(std::string command, std::string summary);
+
+  void positional(const std::string& name, const std::string& help);
+  void option(const std::string& name, const std::string& value_name, const std::string& help,
+              std::optional<std::string> default_value = std::nullopt, bool required = false);
+  void flag(const std::string& name, const std::string& help);
+  void epilog(const std::string& text) { epilog_ = text; }
+
+  // False when --help was asked for (help printed); throws UsageError.
+  bool parse(int argc, const char* const* argv);
+
+  std::string get(const std::string& name) const;
+  std::optional<std::string> find(const std::string& name) const;
+  bool flag_set(const std::string& name) const;
+  double get_double(const std::string& name) const;
+  int get_int(const std::string& name) const;
+
+  std::string help() const;
+
+ private:
+  struct Spec {
+    std::string name, value_name, help;
+    std::optional<std::string> default_value;
+    bool required = false;
+    bool is_flag = false;
+  };
+  std::string command_, summary_, epilog_;
+  std::vector<Spec> positionals_;
+  std::vector<Spec> options_;
+  std::map<std::string, std::string> values_;
+};
+
+}  // namespace fmc

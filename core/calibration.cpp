@@ -1,0 +1,120 @@
+#include "core/calibration.hpp"
+
+#include <algorithm>
+
+namespace fmc {
+
+const char* to_string(DistortionModel model) {
+  switch (model) {
+    case DistortionModel::kNone:
+      return "none";
+    case DistortionModel::kRadtan:
+      return "radtan";
+    case DistortionModel::kEquidistant:
+      return "equidistant";
+  }
+  return "?";
+}
+
+Pose read_transform(const ConfigNode& node) {
+  const Eigen::Matrix4d T = node.as_matrix(4, 4);
+  const Eigen::Matrix3d R = T.block<3, 3>(0, 0);
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4 ||
+      R.determinant() < 0.0) {
+    node.fail("expected a rigid transform: the 3x3 rotation block is not orthonormal");
+  }
+  if ((T.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) {
+    node.fail("expected a rigid transform: last row must be [0, 0, 0, 1]");
+  }
+  return Pose::from_matrix(T);
+}
+
+CameraChain read_camchain(const ConfigNode& root) {
+  root.expect_map();
+  CameraChain chain;
+  for (int index = 0;; ++index) {
+    const std::string name = "cam" + std::to_string(index);
+    const auto node = root.find(name);
+    if (!node) break;
+    node->expect_keys({"camera_model", "intrinsics", "distortion_model", "distortion_coeffs",
+                       "T_cam_imu", "T_cn_cnm1", "resolution", "timeshift_cam_imu", "rostopic",
+                       "cam_overlaps"});
+    CameraCalibration cam;
+    cam.name = name;
+    cam.camera_model = node->get<std::string>("camera_model");
+    if (cam.camera_model != "pinhole") {
+      (*node)["camera_model"].fail("unsupported camera model '" + cam.camera_model +
+                                   "' (supported: pinhole)");
+    }
+    const auto k = (*node)["intrinsics"].as_numbers(4);
+    cam.intrinsics = Eigen::Vector4d(k[0], k[1], k[2], k[3]);
+    if (cam.intrinsics[0] <= 0.0 || cam.intrinsics[1] <= 0.0) {
+      (*node)["intrinsics"].fail("focal lengths fx, fy must be positive");
+    }
+    const std::string model = node->get<std::string>("distortion_model");
+    if (model == "radtan") {
+      cam.distortion = DistortionModel::kRadtan;
+    } else if (model == "equidistant") {
+      cam.distortion = DistortionModel::kEquidistant;
+    } else if (model == "none") {
+      cam.distortion = DistortionModel::kNone;
+    } else {
+      (*node)["distortion_model"].fail("unknown distortion model '" + model +
+                                       "' (valid: radtan, equidistant, none)");
+    }
+    if (cam.distortion != DistortionModel::kNone) {
+      const auto d = (*node)["distortion_coeffs"].as_numbers(4);
+      cam.distortion_coeffs = Eigen::Vector4d(d[0], d[1], d[2], d[3]);
+    }
+    const auto resolution = (*node)["resolution"].as_numbers(2);
+    cam.width = static_cast<int>(resolution[0]);
+    cam.height = static_cast<int>(resolution[1]);
+    if (cam.width <= 0 || cam.height <= 0) (*node)["resolution"].fail("width and height must be positive");
+    cam.timeshift_cam_imu_s = node->get_or<double>("timeshift_cam_imu", 0.0);
+    cam.rostopic = node->get_or<std::string>("rostopic", "");
+    if (const auto t = node->find("T_cn_cnm1")) {
+      cam.has_T_cn_cnm1 = true;
+      cam.T_cn_cnm1 = read_transform(*t);
+    }
+    if (const auto t = node->find("T_cam_imu")) {
+      cam.T_cam_imu = read_transform(*t);
+    } else if (cam.has_T_cn_cnm1 && index > 0) {
+      cam.T_cam_imu = cam.T_cn_cnm1 * chain.cameras.back().T_cam_imu;
+    } else {
+      node->fail("missing required key 'T_cam_imu' (or 'T_cn_cnm1' for cam1 and later)");
+    }
+    chain.cameras.push_back(cam);
+  }
+  if (chain.cameras.empty()) root.fail("no cameras: expected keys cam0, cam1, ...");
+  return chain;
+}
+
+CameraChain read_camchain_file(const std::string& path) {
+  return read_camchain(ConfigNode::load_file(path));
+}
+
+ImuCalibration read_imu_calibration(const ConfigNode& root) {
+  const ConfigNode node = root.has("imu0") ? root["imu0"] : root;
+  node.expect_keys({"accelerometer_noise_density", "accelerometer_random_walk",
+                    "gyroscope_noise_density", "gyroscope_random_walk", "update_rate", "rostopic",
+                    "time_offset", "T_i_b", "model"});
+  ImuCalibration imu;
+  imu.accelerometer_noise_density = node.get<double>("accelerometer_noise_density");
+  imu.accelerometer_random_walk = node.get<double>("accelerometer_random_walk");
+  imu.gyroscope_noise_density = node.get<double>("gyroscope_noise_density");
+  imu.gyroscope_random_walk = node.get<double>("gyroscope_random_walk");
+  imu.update_rate_hz = node.get<double>("update_rate");
+  imu.rostopic = node.get_or<std::string>("rostopic", "");
+  imu.time_offset_s = node.get_or<double>("time_offset", 0.0);
+  for (const char* key : {"accelerometer_noise_density", "accelerometer_random_walk",
+                          "gyroscope_noise_density", "gyroscope_random_walk", "update_rate"}) {
+    if (node.get<double>(key) <= 0.0) node[key].fail("expected a positive number");
+  }
+  return imu;
+}
+
+ImuCalibration read_imu_calibration_file(const std::string& path) {
+  return read_imu_calibration(ConfigNode::load_file(path));
+}
+
+}  // namespace fmc

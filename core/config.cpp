@@ -1,0 +1,220 @@
+#include "core/config.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+namespace fmc {
+namespace {
+
+bool g_echo = false;
+std::mutex g_echo_mutex;
+std::set<std::string> g_echoed;
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+template <typename T>
+const char* expectation();
+template <>
+const char* expectation<double>() {
+  return "a number";
+}
+template <>
+const char* expectation<int>() {
+  return "an integer";
+}
+template <>
+const char* expectation<bool>() {
+  return "true or false";
+}
+template <>
+const char* expectation<std::string>() {
+  return "a string";
+}
+
+}  // namespace
+
+void set_config_echo(bool verbose) { g_echo = verbose; }
+
+std::string nearest_key(const std::string& key, const std::vector<std::string>& candidates) {
+  std::string best;
+  std::size_t best_distance = std::max<std::size_t>(3, key.size() / 2) + 1;
+  for (const auto& candidate : candidates) {
+    const std::size_t d = edit_distance(key, candidate);
+    if (d < best_distance) {
+      best_distance = d;
+      best = candidate;
+    }
+  }
+  return best;
+}
+
+std::string resolve_path(const std::string& base_directory, const std::string& path) {
+  if (path.empty() || path.front() == '/' || base_directory.empty()) return path;
+  return base_directory + "/" + path;
+}
+
+ConfigNode ConfigNode::load_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open config file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parse(buffer.str(), path);
+}
+
+ConfigNode ConfigNode::parse(const std::string& text, const std::string& name) {
+  try {
+    return ConfigNode(YAML::Load(text), std::make_shared<const std::string>(name), "");
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(name + ":" + std::to_string(e.mark.line + 1) + ":" +
+                      std::to_string(e.mark.column + 1) + ": malformed YAML: " + e.msg);
+  }
+}
+
+ConfigNode::ConfigNode(YAML::Node node, std::shared_ptr<const std::string> file, std::string path)
+    : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {}
+
+std::string ConfigNode::directory() const {
+  const auto slash = file_->rfind('/');
+  return slash == std::string::npos ? std::string(".") : file_->substr(0, slash);
+}
+
+std::string ConfigNode::location() const {
+  std::string where = *file_;
+  if (node_.IsDefined() && node_.Mark().line >= 0) where += ":" + std::to_string(node_.Mark().line + 1);
+  return where + ": " + (path_.empty() ? std::string("(top level)") : path_);
+}
+
+void ConfigNode::fail(const std::string& message) const { throw ConfigError(location() + ": " + message); }
+
+std::string ConfigNode::child_path(const std::string& key) const {
+  return path_.empty() ? key : path_ + "." + key;
+}
+
+void ConfigNode::expect_map() const {
+  if (!node_.IsMap()) fail("expected a map of keys");
+}
+
+bool ConfigNode::has(const std::string& key) const {
+  return node_.IsMap() && node_[key].IsDefined() && !node_[key].IsNull();
+}
+
+std::vector<std::string> ConfigNode::keys() const {
+  std::vector<std::string> out;
+  if (!node_.IsMap()) return out;
+  for (const auto& item : node_) out.push_back(item.first.as<std::string>());
+  return out;
+}
+
+ConfigNode ConfigNode::operator[](const std::string& key) const {
+  expect_map();
+  const YAML::Node child = node_[key];
+  if (!child.IsDefined() || child.IsNull()) fail("missing required key '" + key + "'");
+  return ConfigNode(child, file_, child_path(key));
+}
+
+std::optional<ConfigNode> ConfigNode::find(const std::string& key) const {
+  if (!node_.IsDefined() || node_.IsNull()) return std::nullopt;
+  expect_map();
+  const YAML::Node child = node_[key];
+  if (!child.IsDefined() || child.IsNull()) return std::nullopt;
+  return ConfigNode(child, file_, child_path(key));
+}
+
+std::vector<ConfigNode> ConfigNode::elements() const {
+  if (!node_.IsSequence()) fail("expected a list");
+  std::vector<ConfigNode> out;
+  for (std::size_t i = 0; i < node_.size(); ++i) {
+    out.emplace_back(node_[i], file_, path_ + "[" + std::to_string(i) + "]");
+  }
+  return out;
+}
+
+void ConfigNode::echo(const std::string& value) const {
+  if (!g_echo) return;
+  const std::lock_guard<std::mutex> lock(g_echo_mutex);
+  const std::string line = *file_ + ": " + path_ + " = " + value;
+  if (g_echoed.insert(line).second) std::fprintf(stderr, "[config] %s\n", line.c_str());
+}
+
+template <typename T>
+T ConfigNode::as() const {
+  if (!node_.IsScalar()) fail(std::string("expected ") + expectation<T>() + ", got a " +
+                              (node_.IsMap() ? "map" : node_.IsSequence() ? "list" : "null"));
+  try {
+    const T value = node_.as<T>();
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(value)) fail("expected a finite number, got '" + node_.Scalar() + "'");
+    }
+    echo(node_.Scalar());
+    return value;
+  } catch (const YAML::BadConversion&) {
+    fail(std::string("expected ") + expectation<T>() + ", got '" + node_.Scalar() + "'");
+  }
+}
+
+template double ConfigNode::as<double>() const;
+template int ConfigNode::as<int>() const;
+template bool ConfigNode::as<bool>() const;
+template std::string ConfigNode::as<std::string>() const;
+
+std::vector<double> ConfigNode::as_numbers(int expected_size) const {
+  const auto items = elements();
+  if (expected_size >= 0 && static_cast<int>(items.size()) != expected_size) {
+    fail("expected a list of " + std::to_string(expected_size) + " numbers, got " +
+         std::to_string(items.size()));
+  }
+  std::vector<double> out;
+  out.reserve(items.size());
+  for (const auto& item : items) out.push_back(item.as<double>());
+  return out;
+}
+
+Eigen::MatrixXd ConfigNode::as_matrix(int rows, int cols) const {
+  const auto row_nodes = elements();
+  if (static_cast<int>(row_nodes.size()) != rows) {
+    fail("expected a " + std::to_string(rows) + "x" + std::to_string(cols) + " matrix (list of " +
+         std::to_string(rows) + " rows), got " + std::to_string(row_nodes.size()) + " rows");
+  }
+  Eigen::MatrixXd m(rows, cols);
+  for (int r = 0; r < rows; ++r) {
+    const auto values = row_nodes[r].as_numbers(cols);
+    for (int c = 0; c < cols; ++c) m(r, c) = values[c];
+  }
+  return m;
+}
+
+void ConfigNode::expect_keys(const std::vector<std::string>& allowed) const {
+  expect_map();
+  for (const auto& item : node_) {
+    const std::string key = item.first.as<std::string>();
+    if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
+    const ConfigNode child(item.first, file_, child_path(key));
+    const std::string suggestion = nearest_key(key, allowed);
+    std::string message = "unknown key '" + key + "'";
+    if (!suggestion.empty()) message += "; did you mean '" + suggestion + "'?";
+    std::string valid;
+    for (const auto& a : allowed) valid += (valid.empty() ? "" : ", ") + a;
+    message += " (valid keys: " + valid + ")";
+    child.fail(message);
+  }
+}
+
+}  // namespace fmc

@@ -1,0 +1,92 @@
+// YAML configuration access with errors that name the file, the line, the
+// key path and what was expected, e.g.
+//   configs/pipelines/x.yaml:12: fusion.factors[1].weight.value: expected a number, got 'high'
+// Unknown keys are rejected with the nearest valid key suggested.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Core>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+
+namespace fmc {
+
+class ConfigNode {
+ public:
+  // Parses a file; a syntax error names the file, line and column.
+  static ConfigNode load_file(const std::string& path);
+  // Parses text; `name` stands in for the file name in errors.
+  static ConfigNode parse(const std::string& text, const std::string& name);
+
+  ConfigNode(YAML::Node node, std::shared_ptr<const std::string> file, std::string path);
+
+  const std::string& file() const { return *file_; }
+  const std::string& path() const { return path_; }
+  // Directory of the file, for resolving relative paths in it ("" if none).
+  std::string directory() const;
+  const YAML::Node& yaml() const { return node_; }
+
+  bool is_map() const { return node_.IsMap(); }
+  bool is_sequence() const { return node_.IsSequence(); }
+  bool is_scalar() const { return node_.IsScalar(); }
+  bool is_null() const { return !node_.IsDefined() || node_.IsNull(); }
+  bool has(const std::string& key) const;
+  std::vector<std::string> keys() const;
+
+  // Required child of a map.
+  ConfigNode operator[](const std::string& key) const;
+  std::optional<ConfigNode> find(const std::string& key) const;
+  // Elements of a sequence.
+  std::vector<ConfigNode> elements() const;
+
+  // This node's scalar as T; a mismatch names the key and what was expected.
+  template <typename T>
+  T as() const;
+  template <typename T>
+  T get(const std::string& key) const {
+    return (*this)[key].as<T>();
+  }
+  template <typename T>
+  T get_or(const std::string& key, const T& fallback) const {
+    const auto child = find(key);
+    return child ? child->as<T>() : fallback;
+  }
+  // A sequence of numbers; `expected_size` < 0 accepts any length.
+  std::vector<double> as_numbers(int expected_size = -1) const;
+  // A rows x cols matrix written as a list of rows ([[..], [..]]).
+  Eigen::MatrixXd as_matrix(int rows, int cols) const;
+
+  // Rejects any key not in `allowed`, suggesting the nearest allowed one.
+  void expect_keys(const std::vector<std::string>& allowed) const;
+  // Fails unless the node is a map.
+  void expect_map() const;
+
+  // Throws ConfigError "file:line: path: message".
+  [[noreturn]] void fail(const std::string& message) const;
+  std::string location() const;
+
+ private:
+  std::string child_path(const std::string& key) const;
+  void echo(const std::string& value) const;
+
+  YAML::Node node_;
+  std::shared_ptr<const std::string> file_;
+  std::string path_;
+};
+
+// With verbose on, every scalar value read from any config is printed once to
+// stderr as "[config] file: key.path = value".
+void set_config_echo(bool verbose);
+
+// The candidate closest to `key` by edit distance (empty if none is close).
+std::string nearest_key(const std::string& key, const std::vector<std::string>& candidates);
+
+// Resolves `path` relative to `base_directory` unless it is absolute.
+std::string resolve_path(const std::string& base_directory, const std::string& path);
+
+}  // namespace fmc

@@ -1,0 +1,74 @@
+#include "core/tag_map.hpp"
+
+#include <cmath>
+#include <set>
+
+namespace fmc {
+
+bool TagMap::find(int tag_id, std::size_t* bundle_index, std::size_t* tag_index) const {
+  for (std::size_t b = 0; b < bundles.size(); ++b) {
+    for (std::size_t t = 0; t < bundles[b].tags.size(); ++t) {
+      if (bundles[b].tags[t].id == tag_id) {
+        *bundle_index = b;
+        *tag_index = t;
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+Pose read_xyz_quaternion(const ConfigNode& node, const std::vector<std::string>& extra_keys) {
+  std::vector<std::string> allowed = {"x", "y", "z", "qw", "qx", "qy", "qz"};
+  allowed.insert(allowed.end(), extra_keys.begin(), extra_keys.end());
+  node.expect_keys(allowed);
+  const Eigen::Vector3d p(node.get<double>("x"), node.get<double>("y"), node.get<double>("z"));
+  const Eigen::Quaterniond q(node.get<double>("qw"), node.get<double>("qx"), node.get<double>("qy"),
+                             node.get<double>("qz"));
+  if (std::abs(q.norm() - 1.0) > 1e-3) {
+    node.fail("quaternion (qw, qx, qy, qz) must have unit norm, got norm " + std::to_string(q.norm()));
+  }
+  return Pose(p, q.normalized());
+}
+
+TagMap read_tag_map(const ConfigNode& root) {
+  root.expect_keys({"tag_family", "tag_bundles"});
+  TagMap map;
+  map.family = root.get_or<std::string>("tag_family", "tag36h11");
+  std::set<int> ids;
+  std::set<std::string> names;
+  for (const auto& bundle_node : root["tag_bundles"].elements()) {
+    bundle_node.expect_keys({"name", "world_pose", "installation_sigma", "layout"});
+    TagBundle bundle;
+    bundle.name = bundle_node.get<std::string>("name");
+    if (!names.insert(bundle.name).second) bundle_node["name"].fail("duplicate bundle name '" + bundle.name + "'");
+    bundle.T_world_bundle = read_xyz_quaternion(bundle_node["world_pose"]);
+    if (const auto sigma = bundle_node.find("installation_sigma")) {
+      sigma->expect_keys({"position_m", "rotation_rad"});
+      bundle.installation_sigma_position_m = sigma->get_or<double>("position_m", 0.0);
+      bundle.installation_sigma_rotation_rad = sigma->get_or<double>("rotation_rad", 0.0);
+      if (bundle.installation_sigma_position_m < 0.0 || bundle.installation_sigma_rotation_rad < 0.0) {
+        sigma->fail("sigmas must not be negative");
+      }
+    }
+    for (const auto& tag_node : bundle_node["layout"].elements()) {
+      TagInBundle tag;
+      tag.id = tag_node.get<int>("id");
+      tag.size_m = tag_node.get<double>("size");
+      if (tag.id < 0) tag_node["id"].fail("tag id must not be negative");
+      if (tag.size_m <= 0.0) tag_node["size"].fail("tag size must be positive (metres)");
+      if (!ids.insert(tag.id).second) {
+        tag_node["id"].fail("tag id " + std::to_string(tag.id) + " appears twice in the map");
+      }
+      tag.T_bundle_tag = read_xyz_quaternion(tag_node, {"id", "size"});
+      bundle.tags.push_back(tag);
+    }
+    if (bundle.tags.empty()) bundle_node["layout"].fail("a bundle needs at least one tag");
+    map.bundles.push_back(bundle);
+  }
+  return map;
+}
+
+TagMap read_tag_map_file(const std::string& path) { return read_tag_map(ConfigNode::load_file(path)); }
+
+}  // namespace fmc

@@ -1,0 +1,3 @@
+fmc_add_library(fmc_eval
+  SOURCES trajectory_metrics.cpp
+  DEPS fmc_core)

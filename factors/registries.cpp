@@ -1,0 +1,142 @@
+#include "factors/registries.hpp"
+
+#include <dlfcn.h>
+
+#include "factors/plugin_api.hpp"
+#include "factors/pose_factors.hpp"
+
+namespace fmc {
+
+PluginLibrary::PluginLibrary(const std::string& path) : path_(path) {
+  handle_ = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
+  if (handle_ == nullptr) {
+    const char* reason = dlerror();
+    throw Error(path + ": cannot load plugin: " + (reason ? reason : "unknown dlopen error"));
+  }
+}
+
+PluginLibrary::~PluginLibrary() {
+  if (handle_ != nullptr) dlclose(handle_);
+}
+
+PluginLibrary::PluginLibrary(PluginLibrary&& other) noexcept
+    : path_(std::move(other.path_)), handle_(other.handle_) {
+  other.handle_ = nullptr;
+}
+
+void* PluginLibrary::symbol(const char* name) const { return dlsym(handle_, name); }
+
+Registries::Registries() = default;
+
+void Registries::load_plugin(const std::string& path) {
+  PluginLibrary library(path);
+  const auto abi = reinterpret_cast<FmcPluginAbiVersionFn>(library.symbol("fmc_plugin_abi_version"));
+  const auto entry = reinterpret_cast<FmcRegisterPluginFn>(library.symbol("fmc_register_plugin"));
+  if (abi == nullptr || entry == nullptr) {
+    throw Error(path + ": not an fmc-svil plugin (needs extern \"C\" fmc_plugin_abi_version and "
+                       "fmc_register_plugin)");
+  }
+  if (abi() != kPluginAbiVersion) {
+    throw Error(path + ": plugin ABI version " + std::to_string(abi()) + ", expected " +
+                std::to_string(kPluginAbiVersion));
+  }
+  entry(*this);
+  plugins_.push_back(std::move(library));
+}
+
+void Registries::load_plugins(const ConfigNode& root) {
+  const auto list = root.find("plugins");
+  if (!list) return;
+  for (const auto& item : list->elements()) {
+    const std::string path = resolve_path(root.directory(), item.as<std::string>());
+    try {
+      load_plugin(path);
+    } catch (const Error& e) {
+      item.fail(e.what());
+    }
+  }
+}
+
+std::unique_ptr<ceres::LossFunction> Registries::create_loss(const ConfigNode& node) const {
+  return losses.at_config(node).value(node);
+}
+
+std::unique_ptr<WeightPolicy> Registries::create_weight_policy(const ConfigNode& node) const {
+  node.expect_map();
+  const ConfigNode policy = node["policy"];
+  const auto& entry = weight_policies.at(policy.as<std::string>(), &policy);
+  std::vector<std::string> allowed = {"policy"};
+  for (const auto& k : entry.keys) allowed.push_back(k.key);
+  node.expect_keys(allowed);
+  return entry.value(node);
+}
+
+std::vector<ConfigKeyDoc> common_factor_keys() {
+  return {{"name", "group name (default: the type); loss and weight apply per group"},
+          {"source", "measurement stream feeding it (e.g. svio, atm)"},
+          {"weight", "{policy: fixed, value: W} | {policy: covariance, scale: S} | ..."},
+          {"loss", "{type: huber|cauchy|tukey|trivial, scale: S}"},
+          {"sigma", "residual standard deviation(s): a number or one per residual entry"}};
+}
+
+namespace {
+
+double positive_scale(const ConfigNode& node) {
+  const double scale = node.get_or<double>("scale", 1.0);
+  if (!(scale > 0.0)) node["scale"].fail("loss scale must be positive");
+  return scale;
+}
+
+template <typename Loss>
+LossFactory scaled_loss() {
+  return [](const ConfigNode& node) -> std::unique_ptr<ceres::LossFunction> {
+    return std::make_unique<Loss>(positive_scale(node));
+  };
+}
+
+}  // namespace
+
+void register_builtins(Registries& r) {
+  std::vector<ConfigKeyDoc> pose_keys = common_factor_keys();
+  r.factors.add({"relative_pose",
+                 "Eq. 24: odometry motion T_k^-1 T_k+1 between consecutive world poses (6-dof)",
+                 pose_keys, std::make_shared<RelativePoseFactor>()});
+  r.factors.add({"absolute_pose", "Eq. 25: a world pose measurement (tag fix) of one node (6-dof)",
+                 pose_keys, std::make_shared<AbsolutePoseFactor>()});
+
+  const std::vector<ConfigKeyDoc> no_scale = {};
+  const std::vector<ConfigKeyDoc> with_scale = {{"scale", "residual norm where the loss bends (default 1)"}};
+  r.losses.add({"trivial", "rho(s) = s, plain least squares", no_scale,
+                [](const ConfigNode&) -> std::unique_ptr<ceres::LossFunction> {
+                  return std::make_unique<ceres::TrivialLoss>();
+                }});
+  r.losses.add({"huber", "quadratic inside scale, linear outside", with_scale, scaled_loss<ceres::HuberLoss>()});
+  r.losses.add({"cauchy", "rho(s) = b log(1 + s/b), b = scale^2", with_scale, scaled_loss<ceres::CauchyLoss>()});
+  r.losses.add({"tukey", "biweight, constant beyond scale (redescending)", with_scale,
+                scaled_loss<ceres::TukeyLoss>()});
+  r.losses.add({"soft_l1", "rho(s) = 2 b (sqrt(1 + s/b) - 1)", with_scale, scaled_loss<ceres::SoftLOneLoss>()});
+
+  r.weight_policies.add({"fixed", "constant group weight omega (the paper: 0.1 SVIO, 0.9 ATM)",
+                         {{"value", "the weight, >= 0"}},
+                         [](const ConfigNode& node) -> std::unique_ptr<WeightPolicy> {
+                           const double value = node.get<double>("value");
+                           if (value < 0.0) node["value"].fail("weight must be >= 0");
+                           return std::make_unique<FixedWeightPolicy>(value);
+                         }});
+  r.weight_policies.add({"covariance",
+                         "information from each measurement's covariance; group weight = scale",
+                         {{"scale", "group weight multiplying the covariance-whitened cost (default 1)"}},
+                         [](const ConfigNode& node) -> std::unique_ptr<WeightPolicy> {
+                           const double scale = node.get_or<double>("scale", 1.0);
+                           if (!(scale > 0.0)) node["scale"].fail("scale must be positive");
+                           return std::make_unique<CovarianceWeightPolicy>(scale);
+                         }});
+}
+
+std::unique_ptr<Registries> make_registries() {
+  auto registries = std::make_unique<Registries>();
+  register_builtins(*registries);
+  return registries;
+}
+
+}  // namespace fmc

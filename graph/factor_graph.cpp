@@ -1,0 +1,297 @@
+#include "graph/factor_graph.hpp"
+
+#include <ceres/problem.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/pose_manifold.hpp"
+
+namespace fmc {
+namespace {
+
+const char* kind_name(StateKind kind) { return kind == StateKind::kPose ? "pose" : "?"; }
+
+StateKind parse_kind(const std::string& name, const std::string& where) {
+  if (name == "pose") return StateKind::kPose;
+  throw InputError(where + ": unknown state kind '" + name + "'");
+}
+
+// One group's loss for the problem: the configured loss scaled by omega.
+struct GroupLoss {
+  std::unique_ptr<ceres::LossFunctionWrapper> loss;
+  std::vector<ceres::ResidualBlockId> blocks;
+};
+
+}  // namespace
+
+void FactorGraph::add_state(StateKey key, StateBlock block) {
+  if (static_cast<int>(block.values.size()) != parameter_size(block.kind)) {
+    throw Error("state " + std::to_string(key) + ": expected " + std::to_string(parameter_size(block.kind)) +
+                " values");
+  }
+  if (!states_.emplace(key, std::move(block)).second) {
+    throw Error("state " + std::to_string(key) + " added twice");
+  }
+}
+
+StateBlock& FactorGraph::state(StateKey key) {
+  const auto it = states_.find(key);
+  if (it == states_.end()) throw Error("unknown state " + std::to_string(key));
+  return it->second;
+}
+
+const StateBlock& FactorGraph::state(StateKey key) const {
+  const auto it = states_.find(key);
+  if (it == states_.end()) throw Error("unknown state " + std::to_string(key));
+  return it->second;
+}
+
+void FactorGraph::set_group(FactorGroup group) {
+  std::string name = group.name;
+  groups_[name] = std::move(group);
+}
+
+const FactorGroup& FactorGraph::group(const std::string& name) const {
+  const auto it = groups_.find(name);
+  if (it == groups_.end()) throw Error("unknown factor group '" + name + "'");
+  return it->second;
+}
+
+void FactorGraph::add_record(FactorRecord record) {
+  for (const StateKey key : record.keys) {
+    if (!has_state(key)) throw Error("record '" + record.type + "' refers to unknown state " + std::to_string(key));
+  }
+  if (groups_.count(record.group) == 0) throw Error("record '" + record.type + "' in unknown group '" + record.group + "'");
+  records_.push_back(std::move(record));
+}
+
+SolveReport FactorGraph::solve(const Registries& registries, const SolverSettings& settings) {
+  const auto start = std::chrono::steady_clock::now();
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.enable_fast_removal = false;
+  ceres::Problem problem(problem_options);
+  PoseManifold pose_manifold;
+
+  std::map<std::string, GroupLoss> losses;
+  for (const auto& [name, group] : groups_) {
+    const ConfigNode loss_node = ConfigNode::parse(group.loss_yaml, "group '" + name + "' loss");
+    std::unique_ptr<ceres::LossFunction> base = registries.create_loss(loss_node);
+    // ScaledLoss with a null base is omega * s; Ceres takes ownership of base.
+    auto* scaled = new ceres::ScaledLoss(base.release(), group.weight, ceres::TAKE_OWNERSHIP);
+    losses[name].loss = std::make_unique<ceres::LossFunctionWrapper>(scaled, ceres::TAKE_OWNERSHIP);
+  }
+
+  std::map<StateKey, bool> added;
+  std::vector<double*> blocks;
+  for (const auto& record : records_) {
+    bool any_free = false;
+    for (const StateKey key : record.keys) any_free = any_free || !state(key).constant;
+    if (!any_free) continue;
+    const auto& type = registries.factors.at(record.type).value;
+    std::unique_ptr<ceres::CostFunction> cost = type->create_cost(record);
+    blocks.clear();
+    for (const StateKey key : record.keys) {
+      StateBlock& s = state(key);
+      blocks.push_back(s.values.data());
+      if (added.emplace(key, true).second) {
+        problem.AddParameterBlock(s.values.data(), static_cast<int>(s.values.size()));
+        if (s.kind == StateKind::kPose) problem.SetManifold(s.values.data(), &pose_manifold);
+        if (s.constant) problem.SetParameterBlockConstant(s.values.data());
+      }
+    }
+    GroupLoss& group_loss = losses.at(record.group);
+    group_loss.blocks.push_back(problem.AddResidualBlock(cost.release(), group_loss.loss.get(), blocks));
+  }
+
+  SolveReport report;
+  report.residual_blocks = problem.NumResidualBlocks();
+  report.parameter_blocks = problem.NumParameterBlocks();
+  if (report.residual_blocks == 0) {
+    report.message = "nothing to solve";
+    return report;
+  }
+
+  ceres::Solver::Options options;
+  options.max_num_iterations = settings.max_iterations;
+  options.max_solver_time_in_seconds = settings.max_solver_time_s;
+  options.num_threads = settings.num_threads;
+  options.linear_solver_type = parse_linear_solver(settings.linear_solver);
+  options.function_tolerance = settings.function_tolerance;
+  options.gradient_tolerance = settings.gradient_tolerance;
+  options.parameter_tolerance = settings.parameter_tolerance;
+  options.logging_type = ceres::SILENT;
+  if (settings.sparse_library == "eigen_sparse") {
+    options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+  } else if (settings.sparse_library == "suite_sparse") {
+    options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  } else {
+    throw ConfigError("unknown sparse library '" + settings.sparse_library + "' (valid: suite_sparse, eigen_sparse)");
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+
+  report.usable = summary.IsSolutionUsable();
+  report.iterations = static_cast<int>(summary.iterations.size());
+  report.initial_cost = summary.initial_cost;
+  report.final_cost = summary.final_cost;
+  report.message = summary.BriefReport();
+
+  // Per-group diagnostics: weighted robust cost and unweighted chi-square.
+  for (auto& [name, group_loss] : losses) {
+    if (group_loss.blocks.empty()) continue;
+    GroupDiagnostics d;
+    d.group = name;
+    d.residual_blocks = static_cast<int>(group_loss.blocks.size());
+    ceres::Problem::EvaluateOptions evaluate;
+    evaluate.residual_blocks = group_loss.blocks;
+    evaluate.apply_loss_function = true;
+    std::vector<double> residuals;
+    problem.Evaluate(evaluate, &d.weighted_cost, nullptr, nullptr, nullptr);
+    evaluate.apply_loss_function = false;
+    problem.Evaluate(evaluate, nullptr, &residuals, nullptr, nullptr);
+    d.residual_dimension = static_cast<int>(residuals.size());
+    for (const double r : residuals) d.chi_square += r * r;
+    report.groups.push_back(d);
+  }
+  // Renormalise quaternions so stored estimates stay unit length.
+  for (auto& [key, s] : states_) {
+    if (s.kind == StateKind::kPose) {
+      Eigen::Map<Eigen::Vector4d> q(s.values.data() + 3);
+      q.normalize();
+    }
+  }
+  report.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+void FactorGraph::save(const std::string& path) const {
+  std::ofstream out(path);
+  if (!out) throw InputError(path + ": cannot open for writing");
+  out.precision(17);
+  out << "# fmc-svil factor graph v1\n";
+  for (const auto& [name, g] : groups_) out << "group " << name << " " << g.weight << " " << g.loss_yaml << "\n";
+  for (const auto& [key, s] : states_) {
+    out << "state " << key << " " << kind_name(s.kind) << " " << s.stamp << " " << (s.constant ? 1 : 0);
+    for (const double v : s.values) out << " " << v;
+    out << "\n";
+  }
+  for (const auto& r : records_) {
+    out << "record " << r.type << " " << r.source << " " << r.group << " " << r.stamp << " " << r.weight << " "
+        << r.keys.size();
+    for (const StateKey k : r.keys) out << " " << k;
+    out << " " << r.measurement.size();
+    for (const double v : r.measurement) out << " " << v;
+    out << " " << r.sqrt_information.size();
+    for (const double v : r.sqrt_information) out << " " << v;
+    out << "\n";
+  }
+}
+
+FactorGraph FactorGraph::load(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open file");
+  FactorGraph graph;
+  std::string text;
+  for (int line = 1; std::getline(in, text); ++line) {
+    if (text.empty() || text[0] == '#') continue;
+    const std::string where = path + ":" + std::to_string(line);
+    std::istringstream fields(text);
+    std::string tag;
+    fields >> tag;
+    const auto read_vector = [&](std::vector<double>* out) {
+      std::size_t n = 0;
+      if (!(fields >> n) || n > 10000) throw InputError(where + ": bad vector length");
+      out->resize(n);
+      for (auto& v : *out) {
+        if (!(fields >> v)) throw InputError(where + ": expected " + std::to_string(n) + " numbers");
+      }
+    };
+    try {
+      if (tag == "group") {
+        FactorGroup g;
+        if (!(fields >> g.name >> g.weight)) throw InputError(where + ": expected 'group NAME WEIGHT LOSS'");
+        std::getline(fields, g.loss_yaml);
+        graph.set_group(g);
+      } else if (tag == "state") {
+        StateKey key = 0;
+        std::string kind;
+        StateBlock s;
+        int constant = 0;
+        if (!(fields >> key >> kind >> s.stamp >> constant)) throw InputError(where + ": expected 'state KEY KIND STAMP CONSTANT VALUES'");
+        s.kind = parse_kind(kind, where);
+        s.constant = constant != 0;
+        s.values.resize(static_cast<std::size_t>(parameter_size(s.kind)));
+        for (auto& v : s.values) {
+          if (!(fields >> v)) throw InputError(where + ": too few state values");
+        }
+        graph.add_state(key, s);
+      } else if (tag == "record") {
+        FactorRecord r;
+        std::size_t n_keys = 0;
+        if (!(fields >> r.type >> r.source >> r.group >> r.stamp >> r.weight >> n_keys) || n_keys > 64) {
+          throw InputError(where + ": expected 'record TYPE SOURCE GROUP STAMP WEIGHT NKEYS ...'");
+        }
+        r.keys.resize(n_keys);
+        for (auto& k : r.keys) {
+          if (!(fields >> k)) throw InputError(where + ": too few keys");
+        }
+        read_vector(&r.measurement);
+        read_vector(&r.sqrt_information);
+        graph.add_record(r);
+      } else {
+        throw InputError(where + ": unknown line type '" + tag + "'");
+      }
+    } catch (const InputError&) {
+      throw;
+    } catch (const Error& e) {
+      throw InputError(where + ": " + e.what());
+    }
+  }
+  return graph;
+}
+
+ceres::LinearSolverType parse_linear_solver(const std::string& name) {
+  if (name == "sparse_normal_cholesky") return ceres::SPARSE_NORMAL_CHOLESKY;
+  if (name == "dense_qr") return ceres::DENSE_QR;
+  if (name == "dense_normal_cholesky") return ceres::DENSE_NORMAL_CHOLESKY;
+  if (name == "dense_schur") return ceres::DENSE_SCHUR;
+  if (name == "sparse_schur") return ceres::SPARSE_SCHUR;
+  if (name == "iterative_schur") return ceres::ITERATIVE_SCHUR;
+  if (name == "cgnr") return ceres::CGNR;
+  throw ConfigError("unknown linear solver '" + name +
+                    "' (valid: sparse_normal_cholesky, dense_qr, dense_normal_cholesky, dense_schur, "
+                    "sparse_schur, iterative_schur, cgnr)");
+}
+
+SolverSettings read_solver_settings(const ConfigNode& node) {
+  node.expect_keys({"max_iterations", "max_solver_time_s", "num_threads", "linear_solver",
+                    "function_tolerance", "gradient_tolerance", "parameter_tolerance", "sparse_library"});
+  SolverSettings s;
+  s.max_iterations = node.get_or<int>("max_iterations", s.max_iterations);
+  s.max_solver_time_s = node.get_or<double>("max_solver_time_s", s.max_solver_time_s);
+  s.num_threads = node.get_or<int>("num_threads", s.num_threads);
+  s.linear_solver = node.get_or<std::string>("linear_solver", s.linear_solver);
+  s.sparse_library = node.get_or<std::string>("sparse_library", s.sparse_library);
+  if (s.sparse_library != "suite_sparse" && s.sparse_library != "eigen_sparse") {
+    node["sparse_library"].fail("expected suite_sparse or eigen_sparse");
+  }
+  s.function_tolerance = node.get_or<double>("function_tolerance", s.function_tolerance);
+  s.gradient_tolerance = node.get_or<double>("gradient_tolerance", s.gradient_tolerance);
+  s.parameter_tolerance = node.get_or<double>("parameter_tolerance", s.parameter_tolerance);
+  if (s.max_iterations <= 0) node["max_iterations"].fail("must be positive");
+  if (s.num_threads <= 0) node["num_threads"].fail("must be positive");
+  try {
+    parse_linear_solver(s.linear_solver);
+  } catch (const ConfigError& e) {
+    node["linear_solver"].fail(e.what());
+  }
+  return s;
+}
+
+}  // namespace fmc

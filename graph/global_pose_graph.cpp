@@ -1,0 +1,401 @@
+#include "graph/global_pose_graph.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/pose_manifold.hpp"
+#include "core/so3.hpp"
+#include "core/tag_map.hpp"
+
+namespace fmc {
+namespace {
+
+constexpr TimeNs kSameStampNs = 1000;  // 1 us: a measurement this close shares the node
+
+std::string to_flow_yaml(const ConfigNode& node) {
+  YAML::Emitter out;
+  out << YAML::Flow << node.yaml();
+  return out.c_str();
+}
+
+}  // namespace
+
+struct GlobalPoseGraph::FactorSpec {
+  std::string group;
+  std::string type;
+  std::string source;
+  std::shared_ptr<const FactorType> factor;
+  std::unique_ptr<WeightPolicy> policy;
+  std::vector<double> sigma;
+  int arity = 0;
+};
+
+FusionSettings read_fusion_settings(const ConfigNode& fusion) {
+  FusionSettings s;
+  s.odometry_source = fusion.get_or<std::string>("odometry_source", s.odometry_source);
+  s.horizon_s = fusion.get_or<double>("horizon_s", s.horizon_s);
+  s.solve_every = fusion.get_or<int>("solve_every", s.solve_every);
+  s.transform_time_constant_s = fusion.get_or<double>("transform_time_constant_s", s.transform_time_constant_s);
+  s.max_association_gap_s = fusion.get_or<double>("max_association_gap_s", s.max_association_gap_s);
+  if (const auto t = fusion.find("initial_T_world_IR")) s.initial_T_world_IR = read_xyz_quaternion(*t);
+  if (const auto solver = fusion.find("solver")) s.solver = read_solver_settings(*solver);
+  if (!(s.horizon_s > 0.0)) fusion["horizon_s"].fail("must be positive (seconds)");
+  if (s.solve_every < 1) fusion["solve_every"].fail("must be at least 1");
+  if (!(s.max_association_gap_s > 0.0)) fusion["max_association_gap_s"].fail("must be positive (seconds)");
+  return s;
+}
+
+GlobalPoseGraph::GlobalPoseGraph(const ConfigNode& fusion, const Registries& registries)
+    : registries_(registries) {
+  fusion.expect_keys({"odometry_source", "horizon_s", "solve_every", "transform_time_constant_s",
+                      "max_association_gap_s", "initial_T_world_IR", "solver", "factors"});
+  settings_ = read_fusion_settings(fusion);
+  T_world_IR_ = settings_.initial_T_world_IR;
+
+  for (const auto& entry : fusion["factors"].elements()) {
+    const auto& registered = registries.factors.at_config(entry);
+    auto spec = std::make_unique<FactorSpec>();
+    spec->type = registered.name;
+    spec->factor = registered.value;
+    spec->group = entry.get_or<std::string>("name", spec->type);
+    if (spec->group.find_first_of(" \t\n") != std::string::npos) entry["name"].fail("group names cannot contain spaces");
+    for (const auto& other : specs_) {
+      if (other->group == spec->group) {
+        entry.fail("two factors share the group name '" + spec->group + "'; give one a distinct 'name'");
+      }
+    }
+    const auto kinds = spec->factor->state_kinds();
+    spec->arity = static_cast<int>(kinds.size());
+    if ((spec->arity != 1 && spec->arity != 2) ||
+        std::any_of(kinds.begin(), kinds.end(), [](StateKind k) { return k != StateKind::kPose; })) {
+      entry["type"].fail("factor type '" + spec->type +
+                         "' does not fit the global pose graph, which takes factors on one pose "
+                         "(at a stamp) or on two consecutive poses");
+    }
+    spec->source = entry.get_or<std::string>("source", spec->arity == 2 ? settings_.odometry_source : "atm");
+    if (spec->arity == 2 && spec->source != settings_.odometry_source) {
+      entry["source"].fail("a factor between consecutive poses takes the odometry source '" +
+                           settings_.odometry_source + "', not '" + spec->source + "'");
+    }
+    if (spec->arity == 2 && spec->factor->measurement_size() != 7) {
+      entry["type"].fail("a factor between consecutive poses must take the 7-value relative pose");
+    }
+    if (const auto weight = entry.find("weight")) {
+      spec->policy = registries.create_weight_policy(*weight);
+    } else {
+      spec->policy = std::make_unique<FixedWeightPolicy>(1.0);
+    }
+    const int n = spec->factor->residual_size();
+    spec->sigma.assign(static_cast<std::size_t>(n), 1.0);
+    if (const auto sigma = entry.find("sigma")) {
+      if (sigma->is_scalar()) {
+        spec->sigma.assign(static_cast<std::size_t>(n), sigma->as<double>());
+      } else {
+        spec->sigma = sigma->as_numbers(n);
+      }
+      for (const double s : spec->sigma) {
+        if (!(s > 0.0)) sigma->fail("sigmas must be positive");
+      }
+    }
+    FactorGroup group;
+    group.name = spec->group;
+    group.weight = spec->policy->weight();
+    if (const auto loss = entry.find("loss")) {
+      registries.create_loss(*loss);  // validates now, not at the first solve
+      group.loss_yaml = to_flow_yaml(*loss);
+    }
+    graph_.set_group(group);
+    specs_.push_back(std::move(spec));
+  }
+  if (std::none_of(specs_.begin(), specs_.end(), [](const auto& s) { return s->arity == 2; })) {
+    fusion["factors"].fail("needs at least one factor between consecutive poses (e.g. relative_pose)");
+  }
+}
+
+GlobalPoseGraph::~GlobalPoseGraph() = default;
+
+bool GlobalPoseGraph::consumes(const std::string& source) const {
+  return std::any_of(specs_.begin(), specs_.end(), [&](const auto& s) { return s->source == source; });
+}
+
+std::vector<double> GlobalPoseGraph::sqrt_information(const FactorSpec& spec, const Eigen::MatrixXd* covariance,
+                                                      double covariance_scale, const std::string& what) const {
+  const int n = spec.factor->residual_size();
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(n, n);
+  if (spec.policy->uses_measurement_covariance()) {
+    if (covariance == nullptr) {
+      throw Error("factor group '" + spec.group + "' uses weight policy 'covariance' but " + what +
+                  " has no covariance (give a covariance sidecar)");
+    }
+    if (covariance->rows() != n || covariance->cols() != n) {
+      throw Error(what + ": covariance is " + std::to_string(covariance->rows()) + "x" +
+                  std::to_string(covariance->cols()) + ", factor '" + spec.type + "' needs " +
+                  std::to_string(n) + "x" + std::to_string(n));
+    }
+    // S upper-triangular with S^T S = Sigma^-1: from the Cholesky factor of
+    // Sigma^-1 = L L^T, S = L^T.
+    const Eigen::MatrixXd information = (covariance_scale * *covariance).inverse();
+    const Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (information + information.transpose()));
+    if (llt.info() != Eigen::Success) throw Error(what + ": covariance is not positive definite");
+    S = llt.matrixU();
+  } else {
+    for (int i = 0; i < n; ++i) S(i, i) = 1.0 / spec.sigma[static_cast<std::size_t>(i)];
+  }
+  std::vector<double> out(static_cast<std::size_t>(n * n));
+  for (int r = 0; r < n; ++r) {
+    for (int c = 0; c < n; ++c) out[static_cast<std::size_t>(r * n + c)] = S(r, c);
+  }
+  return out;
+}
+
+StateKey GlobalPoseGraph::add_node(TimeNs t, const Pose& T_IR_body, bool from_odometry) {
+  const StateKey key = next_key_++;
+  StateBlock block;
+  block.kind = StateKind::kPose;
+  block.stamp = t;
+  block.values.resize(kPoseParameterSize);
+  pose_to_parameters(T_world_IR_ * T_IR_body, block.values.data());
+  graph_.add_state(key, std::move(block));
+  nodes_.push_back({t, key, T_IR_body, from_odometry});
+  if (from_odometry) {
+    ++stats_.odometry_nodes;
+  } else {
+    ++stats_.interpolated_nodes;
+  }
+  return key;
+}
+
+void GlobalPoseGraph::add_relative_factors(const Node& from, const Node& to, const Eigen::MatrixXd* covariance,
+                                           double fraction) {
+  const Pose delta = from.T_IR_body.inverse() * to.T_IR_body;
+  std::vector<double> measurement(7);
+  pose_to_parameters(delta, measurement.data());
+  for (const auto& spec : specs_) {
+    if (spec->arity != 2) continue;
+    FactorRecord r;
+    r.type = spec->type;
+    r.source = spec->source;
+    r.group = spec->group;
+    r.stamp = to.t;
+    r.keys = {from.key, to.key};
+    r.measurement = measurement;
+    // A motion split by an interpolated node keeps its share of the covariance.
+    r.sqrt_information = sqrt_information(*spec, covariance, fraction,
+                                          "odometry at " + format_seconds(to.t) + " s");
+    graph_.add_record(std::move(r));
+  }
+}
+
+void GlobalPoseGraph::attach(const PendingMeasurement& m, StateKey key) {
+  bool used = false;
+  for (const auto& spec : specs_) {
+    if (spec->arity != 1 || spec->source != m.source) continue;
+    const std::string what = "measurement '" + m.source + "' at " + format_seconds(m.t) + " s";
+    if (static_cast<int>(m.values.size()) != spec->factor->measurement_size()) {
+      throw Error(what + ": has " + std::to_string(m.values.size()) + " values, factor '" + spec->type +
+                  "' takes " + std::to_string(spec->factor->measurement_size()));
+    }
+    FactorRecord r;
+    r.type = spec->type;
+    r.source = m.source;
+    r.group = spec->group;
+    r.stamp = m.t;
+    r.keys = {key};
+    r.measurement = m.values;
+    r.sqrt_information = sqrt_information(*spec, m.covariance ? &*m.covariance : nullptr, 1.0, what);
+    graph_.add_record(std::move(r));
+    used = true;
+  }
+  if (used) {
+    ++stats_.measurements_attached;
+    ++attached_since_solve_;
+  } else {
+    ++stats_.measurements_unused;
+  }
+}
+
+const GlobalPoseGraph::Node* GlobalPoseGraph::nearest_node(TimeNs t) const {
+  if (nodes_.empty()) return nullptr;
+  const auto after = std::lower_bound(nodes_.begin(), nodes_.end(), t,
+                                      [](const Node& n, TimeNs v) { return n.t < v; });
+  const Node* best = nullptr;
+  if (after != nodes_.end()) best = &*after;
+  if (after != nodes_.begin()) {
+    const Node* before = &*(after - 1);
+    if (best == nullptr || t - before->t <= best->t - t) best = before;
+  }
+  return best;
+}
+
+void GlobalPoseGraph::add_measurement(const std::string& source, TimeNs t, const std::vector<double>& values,
+                                      const Eigen::MatrixXd* covariance) {
+  for (const double v : values) {
+    if (!std::isfinite(v)) throw Error("measurement '" + source + "' at " + format_seconds(t) + " s has a non-finite value");
+  }
+  PendingMeasurement m{source, t, values, std::nullopt};
+  if (covariance != nullptr) m.covariance = *covariance;
+  if (!consumes(source)) {
+    ++stats_.measurements_unused;
+    return;
+  }
+  if (!nodes_.empty() && t <= nodes_.back().t) {
+    // Arrived after odometry passed its stamp: the nearest node takes it.
+    const Node* nearest = nearest_node(t);
+    const TimeNs gap = std::abs(nearest->t - t);
+    if (gap > seconds_to_ns(settings_.max_association_gap_s)) {
+      ++stats_.measurements_unassociated;
+      return;
+    }
+    if (gap > kSameStampNs) ++stats_.measurements_late;
+    attach(m, nearest->key);
+    maybe_solve(false);
+    return;
+  }
+  const auto position = std::upper_bound(pending_.begin(), pending_.end(), t,
+                                         [](TimeNs v, const PendingMeasurement& p) { return v < p.t; });
+  pending_.insert(position, std::move(m));
+}
+
+void GlobalPoseGraph::flush_pending(TimeNs t_new, const Pose& T_IR_new, const Eigen::MatrixXd* covariance,
+                                    std::vector<PendingMeasurement>* attach_to_new) {
+  const TimeNs max_gap = seconds_to_ns(settings_.max_association_gap_s);
+  const TimeNs segment_start = nodes_.empty() ? t_new : nodes_.back().t;
+  while (!pending_.empty() && pending_.front().t <= t_new) {
+    PendingMeasurement m = std::move(pending_.front());
+    pending_.pop_front();
+    if (nodes_.empty()) {
+      if (t_new - m.t <= max_gap) {
+        attach_to_new->push_back(std::move(m));
+      } else {
+        ++stats_.measurements_unassociated;
+      }
+      continue;
+    }
+    const Node previous = nodes_.back();
+    if (t_new - m.t <= kSameStampNs) {
+      attach_to_new->push_back(std::move(m));
+    } else if (m.t - previous.t <= kSameStampNs) {
+      attach(m, previous.key);
+    } else if (std::min(m.t - previous.t, t_new - m.t) > max_gap) {
+      ++stats_.measurements_unassociated;  // inside an odometry gap: nothing to interpolate from
+    } else {
+      // A node of its own at the measurement stamp, interpolated from the odometry.
+      const double alpha = static_cast<double>(m.t - previous.t) / static_cast<double>(t_new - previous.t);
+      const StateKey key = add_node(m.t, interpolate(previous.T_IR_body, T_IR_new, alpha), false);
+      const double share = static_cast<double>(m.t - previous.t) / static_cast<double>(t_new - segment_start);
+      add_relative_factors(previous, nodes_.back(), covariance, share);
+      attach(m, key);
+    }
+  }
+}
+
+void GlobalPoseGraph::add_odometry(TimeNs t, const Pose& T_IR_body, const Eigen::MatrixXd* covariance) {
+  if (!T_IR_body.p.allFinite() || !T_IR_body.q.coeffs().allFinite()) {
+    throw Error("odometry at " + format_seconds(t) + " s has a non-finite pose");
+  }
+  if (!nodes_.empty() && t <= nodes_.back().t) {
+    throw Error("odometry stamp " + format_seconds(t) + " s is not after the previous node (" +
+                format_seconds(nodes_.back().t) + " s)");
+  }
+  std::vector<PendingMeasurement> attach_to_new;
+  const TimeNs previous_t = nodes_.empty() ? t : nodes_.back().t;
+  flush_pending(t, T_IR_body, covariance, &attach_to_new);
+  const bool had_previous = !nodes_.empty();
+  const StateKey key = add_node(t, T_IR_body, true);
+  if (had_previous) {
+    const Node& from = nodes_[nodes_.size() - 2];
+    const double fraction = t > previous_t ? static_cast<double>(t - from.t) / static_cast<double>(t - previous_t) : 1.0;
+    add_relative_factors(from, nodes_.back(), covariance, fraction);
+  }
+  for (const auto& m : attach_to_new) attach(m, key);
+  maybe_solve(false);
+  online_.push_back({t, T_world_IR_ * T_IR_body});
+}
+
+void GlobalPoseGraph::maybe_solve(bool force) {
+  if (attached_since_solve_ == 0 || (!force && attached_since_solve_ < settings_.solve_every)) return;
+  // Horizon: nodes older than horizon_s behind the newest are fixed for good.
+  const TimeNs cutoff = nodes_.back().t - seconds_to_ns(settings_.horizon_s);
+  while (first_free_node_ + 1 < nodes_.size() && nodes_[first_free_node_].t < cutoff) {
+    graph_.state(nodes_[first_free_node_].key).constant = true;
+    ++first_free_node_;
+  }
+  const SolveReport report = graph_.solve(registries_, settings_.solver);
+  attached_since_solve_ = 0;
+  ++stats_.solves;
+  stats_.solve_time_s += report.time_s;
+  stats_.last_solve = report;
+  if (!report.usable) return;
+  solved_once_ = true;
+  for (const auto& d : report.groups) {
+    for (auto& spec : specs_) {
+      if (spec->group == d.group && spec->policy->update(d)) {
+        FactorGroup group = graph_.group(spec->group);
+        group.weight = spec->policy->weight();
+        graph_.set_group(group);
+      }
+    }
+  }
+  estimate_T_world_IR();
+}
+
+void GlobalPoseGraph::estimate_T_world_IR() {
+  // Least squares over every free node: T_world_IR ~ T_world_k (T_IR_k)^-1,
+  // weighted by recency so the transform follows the newest drift without
+  // being read off a single pose.
+  std::vector<Eigen::Quaterniond> rotations;
+  std::vector<double> weights;
+  std::vector<const Node*> used;
+  const double tau = settings_.transform_time_constant_s;
+  const TimeNs newest = nodes_.back().t;
+  for (std::size_t i = first_free_node_; i < nodes_.size(); ++i) {
+    const Node& n = nodes_[i];
+    const Pose T_world_k = pose_from_parameters(graph_.state(n.key).values.data());
+    rotations.push_back(T_world_k.q * n.T_IR_body.q.conjugate());
+    weights.push_back(tau > 0.0 ? std::exp(-ns_to_seconds(newest - n.t) / tau) : 1.0);
+    used.push_back(&n);
+  }
+  if (used.empty()) return;
+  const Eigen::Quaterniond q = average_quaternions(rotations.data(), weights.data(), rotations.size());
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  double total = 0.0;
+  for (std::size_t i = 0; i < used.size(); ++i) {
+    const Pose T_world_k = pose_from_parameters(graph_.state(used[i]->key).values.data());
+    p += weights[i] * (T_world_k.p - q * used[i]->T_IR_body.p);
+    total += weights[i];
+  }
+  T_world_IR_ = Pose(p / total, q);
+}
+
+void GlobalPoseGraph::finish() {
+  const TimeNs max_gap = seconds_to_ns(settings_.max_association_gap_s);
+  while (!pending_.empty()) {
+    const PendingMeasurement m = std::move(pending_.front());
+    pending_.pop_front();
+    if (!nodes_.empty() && m.t - nodes_.back().t <= max_gap) {
+      if (m.t - nodes_.back().t > kSameStampNs) ++stats_.measurements_late;
+      attach(m, nodes_.back().key);
+    } else {
+      ++stats_.measurements_unassociated;
+    }
+  }
+  maybe_solve(true);
+}
+
+Pose GlobalPoseGraph::current_world_pose() const {
+  return nodes_.empty() ? T_world_IR_ : T_world_IR_ * nodes_.back().T_IR_body;
+}
+
+Trajectory GlobalPoseGraph::trajectory() const {
+  Trajectory out;
+  out.reserve(nodes_.size());
+  for (const auto& n : nodes_) {
+    if (!n.from_odometry) continue;
+    out.push_back({n.t, pose_from_parameters(graph_.state(n.key).values.data())});
+  }
+  return out;
+}
+
+}  // namespace fmc

@@ -1,0 +1,122 @@
+// The weighted global pose graph of the paper (Sec. 3.4, Eq. 23-25): nodes are
+// world poses x_k = (p_k^w, q_k^w) at the odometry stamps; odometry gives
+// relative factors between consecutive nodes, tag fixes give absolute factors.
+// Measurements are associated with the odometry by timestamp: a fix between
+// two odometry stamps gets its own node, interpolated from the odometry.
+//
+// It runs as online: measurements arrive in time order, a solve follows each
+// attached fix (or every N), and between fixes the latest T_world_IR carries
+// the odometry into the world frame. Nodes older than the horizon are held
+// fixed and factors among fixed nodes leave the problem, so cost stays bounded.
+#pragma once
+
+#include <deque>
+#include <optional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/config.hpp"
+#include "core/pose.hpp"
+#include "graph/factor_graph.hpp"
+
+namespace fmc {
+
+struct FusionSettings {
+  std::string odometry_source = "svio";
+  double horizon_s = 120.0;       // nodes older than this (behind the newest) are fixed
+  int solve_every = 1;            // solve after this many attached measurements
+  double transform_time_constant_s = 10.0;  // recency weighting of T_world_IR (<= 0: uniform)
+  double max_association_gap_s = 0.1;       // farthest a measurement may be from odometry
+  Pose initial_T_world_IR;        // used until the first solve
+  SolverSettings solver;
+};
+
+struct FusionStats {
+  int odometry_nodes = 0;
+  int interpolated_nodes = 0;
+  int measurements_attached = 0;
+  int measurements_late = 0;        // attached to the nearest existing node
+  int measurements_unassociated = 0;  // no odometry within the gap: dropped
+  int measurements_unused = 0;      // no factor takes their source
+  int solves = 0;
+  double solve_time_s = 0.0;
+  SolveReport last_solve;
+};
+
+class GlobalPoseGraph {
+ public:
+  // `fusion` is the pipeline's `fusion:` map; registries must outlive this.
+  GlobalPoseGraph(const ConfigNode& fusion, const Registries& registries);
+  ~GlobalPoseGraph();
+
+  // Odometry pose T_IR_body at t (strictly increasing). `covariance`, when
+  // given, is that of the motion since the previous odometry pose.
+  void add_odometry(TimeNs t, const Pose& T_IR_body, const Eigen::MatrixXd* covariance = nullptr);
+
+  // A measurement of a unary factor source (e.g. "atm": [p, q_xyzw]).
+  void add_measurement(const std::string& source, TimeNs t, const std::vector<double>& values,
+                       const Eigen::MatrixXd* covariance = nullptr);
+
+  // Associates what is still pending and runs a last solve.
+  void finish();
+
+  const Pose& T_world_IR() const { return T_world_IR_; }
+  // The latest odometry pose carried into the world frame.
+  Pose current_world_pose() const;
+  // Current estimates of the odometry nodes (the smoothed solution).
+  Trajectory trajectory() const;
+  // The pose output at each odometry stamp as it was computed online.
+  const Trajectory& online_trajectory() const { return online_; }
+
+  const FusionStats& stats() const { return stats_; }
+  const FusionSettings& settings() const { return settings_; }
+  const FactorGraph& graph() const { return graph_; }
+  // Sources that some factor of the config consumes.
+  bool consumes(const std::string& source) const;
+
+ private:
+  struct FactorSpec;
+  struct PendingMeasurement {
+    std::string source;
+    TimeNs t;
+    std::vector<double> values;
+    std::optional<Eigen::MatrixXd> covariance;
+  };
+  struct Node {
+    TimeNs t;
+    StateKey key;
+    Pose T_IR_body;
+    bool from_odometry;
+  };
+
+  StateKey add_node(TimeNs t, const Pose& T_IR_body, bool from_odometry);
+  void add_relative_factors(const Node& from, const Node& to, const Eigen::MatrixXd* covariance,
+                            double fraction);
+  void attach(const PendingMeasurement& m, StateKey key);
+  const Node* nearest_node(TimeNs t) const;
+  void flush_pending(TimeNs t_new, const Pose& T_IR_new, const Eigen::MatrixXd* covariance,
+                     std::vector<PendingMeasurement>* attach_to_new);
+  void maybe_solve(bool force);
+  void estimate_T_world_IR();
+  std::vector<double> sqrt_information(const FactorSpec& spec, const Eigen::MatrixXd* covariance,
+                                       double covariance_scale, const std::string& what) const;
+
+  const Registries& registries_;
+  FusionSettings settings_;
+  std::vector<std::unique_ptr<FactorSpec>> specs_;
+  FactorGraph graph_;
+  std::vector<Node> nodes_;  // time order
+  std::deque<PendingMeasurement> pending_;
+  StateKey next_key_ = 0;
+  std::size_t first_free_node_ = 0;  // nodes before this index are fixed (horizon)
+  int attached_since_solve_ = 0;
+  bool solved_once_ = false;
+  Pose T_world_IR_;
+  Trajectory online_;
+  FusionStats stats_;
+};
+
+FusionSettings read_fusion_settings(const ConfigNode& fusion);
+
+}  // namespace fmc

@@ -1,0 +1,3 @@
+fmc_add_library(fmc_sim
+  SOURCES drift_flight.cpp
+  DEPS fmc_core)

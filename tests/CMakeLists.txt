@@ -1,0 +1,28 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(fmc_test_support INTERFACE)
+target_include_directories(fmc_test_support INTERFACE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(fmc_test_support INTERFACE
+  FMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FMC_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  FMC_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  FMC_PLUGIN_DIR="${PROJECT_BINARY_DIR}/plugins")
+
+# fmc_add_test(NAME SOURCES... DEPS ...)
+function(fmc_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE fmc_test_support ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+fmc_add_test(core_tests SOURCES core/geometry_test.cpp core/config_test.cpp core/trajectory_io_test.cpp DEPS fmc_core)
+fmc_add_test(factor_tests SOURCES factors/factor_jacobian_test.cpp factors/registry_test.cpp DEPS fmc_factors)
+add_dependencies(factor_tests fmc_altitude_factor)
+fmc_add_test(graph_tests SOURCES graph/factor_graph_test.cpp graph/global_pose_graph_test.cpp DEPS fmc_graph fmc_sim fmc_eval)
+add_dependencies(graph_tests fmc_altitude_factor)
+fmc_add_test(eval_tests SOURCES eval/trajectory_metrics_test.cpp DEPS fmc_eval)
+fmc_add_test(app_tests SOURCES apps/cli_test.cpp DEPS fmc_core)
+add_dependencies(app_tests fmc-svil fmc_altitude_factor)
+target_compile_definitions(app_tests PRIVATE FMC_CLI="$<TARGET_FILE:fmc-svil>")
