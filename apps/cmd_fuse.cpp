@@ -109,6 +109,9 @@ int run_fuse(int argc, const char* const* argv) {
   if (args.flag_set("save-graph")) graph.graph().save(out + "/graph.txt");
 
   const FusionStats& s = graph.stats();
+  if (s.odometry_duplicates > 0) {
+    std::fprintf(stderr, "fuse: warning: skipped %d odometry poses that repeat the previous stamp\n", s.odometry_duplicates);
+  }
   std::printf("fused %d odometry poses and %d fixes (%d late, %d unassociated, %d unused) in %d solves, "
               "%.3f s solving\n",
               s.odometry_nodes, s.measurements_attached, s.measurements_late, s.measurements_unassociated,

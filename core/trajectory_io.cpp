@@ -53,9 +53,11 @@ std::ifstream open_or_throw(const std::string& path) {
 }
 
 void check_increasing(const std::string& path, int line, const Trajectory& trajectory, TimeNs t) {
-  if (!trajectory.empty() && t <= trajectory.back().t) {
-    fail_line(path, line, "timestamp " + format_seconds(t) + " s is not after the previous one (" +
-                              format_seconds(trajectory.back().t) + " s); stamps must increase");
+  // Repeated stamps occur in real logs (EuRoC V1_02 estimates) and are kept;
+  // a stamp that goes back is an error.
+  if (!trajectory.empty() && t < trajectory.back().t) {
+    fail_line(path, line, "timestamp " + format_seconds(t) + " s is before the previous one (" +
+                              format_seconds(trajectory.back().t) + " s); stamps must not decrease");
   }
 }
 

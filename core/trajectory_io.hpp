@@ -1,6 +1,6 @@
 // Trajectory files: TUM (`t x y z qx qy qz qw`, seconds) and EuRoC/ASL CSV
-// (`t[ns], x, y, z, qw, qx, qy, qz, ...`). Bad lines and non-increasing stamps
-// are errors naming the file and the line.
+// (`t[ns], x, y, z, qw, qx, qy, qz, ...`). Bad lines and decreasing stamps are
+// errors naming the file and the line; repeated stamps are kept.
 #pragma once
 
 #include <cstdio>

@@ -35,6 +35,7 @@ struct FusionSettings {
 struct FusionStats {
   int odometry_nodes = 0;
   int interpolated_nodes = 0;
+  int odometry_duplicates = 0;      // repeated stamps skipped
   int measurements_attached = 0;
   int measurements_late = 0;        // attached to the nearest existing node
   int measurements_unassociated = 0;  // no odometry within the gap: dropped
@@ -57,6 +58,9 @@ class GlobalPoseGraph {
   // A measurement of a unary factor source (e.g. "atm": [p, q_xyzw]).
   void add_measurement(const std::string& source, TimeNs t, const std::vector<double>& values,
                        const Eigen::MatrixXd* covariance = nullptr);
+
+  // Counts an odometry sample skipped for repeating the previous stamp.
+  void note_duplicate_odometry() { ++stats_.odometry_duplicates; }
 
   // Associates what is still pending and runs a last solve.
   void finish();

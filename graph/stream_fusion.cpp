@@ -30,6 +30,10 @@ void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams, const Fu
       if (cov != nullptr) covariance = *cov;
       graph.add_measurement(streams.fixes_source, fix.t, values, cov != nullptr ? &covariance : nullptr);
     }
+    if (k > 0 && odom.t == streams.odometry[k - 1].t) {
+      graph.note_duplicate_odometry();  // a repeated stamp carries no motion
+      continue;
+    }
     const Matrix6d* cov = lookup(streams.odometry_covariance, odom.t, "odometry");
     if (cov != nullptr) covariance = *cov;
     graph.add_odometry(odom.t, odom.pose, cov != nullptr ? &covariance : nullptr);

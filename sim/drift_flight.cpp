@@ -37,10 +37,12 @@ std::vector<Eigen::Vector3d> waypoints(const DriftFlightConfig& c) {
       }
     }
   }
-  const Eigen::Vector3d last = w.back();
-  w.emplace_back(last.x(), last.y(), 10.0);  // "went up to 10 m and returned"
-  w.emplace_back(0.0, 0.0, 10.0);
-  w.emplace_back(0.0, 0.0, 0.5);
+  if (c.return_home) {
+    const Eigen::Vector3d last = w.back();
+    w.emplace_back(last.x(), last.y(), 10.0);  // "went up to 10 m and returned to the take-off point"
+    w.emplace_back(0.0, 0.0, 10.0);
+    w.emplace_back(0.0, 0.0, 0.5);
+  }
   return w;
 }
 
@@ -57,7 +59,7 @@ DriftFlightConfig read_drift_flight_config(const ConfigNode& root) {
   DriftFlightConfig c;
   const ConfigNode f = root["flight"];
   f.expect_keys({"pattern", "longitudinal_m", "lateral_m", "leg_m", "height_m", "height_amplitude_m", "speed_mps",
-                 "rate_hz", "hover_s", "takeoff"});
+                 "rate_hz", "hover_s", "takeoff", "return_home"});
   c.pattern = f.get_or<std::string>("pattern", c.pattern);
   if (c.pattern != "zigzag" && c.pattern != "s_shaped") f["pattern"].fail("expected zigzag or s_shaped");
   c.longitudinal_m = f.get_or("longitudinal_m", c.longitudinal_m);
@@ -68,6 +70,7 @@ DriftFlightConfig read_drift_flight_config(const ConfigNode& root) {
   c.speed_mps = f.get_or("speed_mps", c.speed_mps);
   c.rate_hz = f.get_or("rate_hz", c.rate_hz);
   c.hover_s = f.get_or("hover_s", c.hover_s);
+  c.return_home = f.get_or("return_home", c.return_home);
   if (const auto t = f.find("takeoff")) c.T_world_takeoff = read_xyz_quaternion(*t);
   for (const char* key : {"longitudinal_m", "leg_m", "speed_mps", "rate_hz"}) {
     if (f.has(key) && !(f.get<double>(key) > 0.0)) f[key].fail("must be positive");

@@ -25,6 +25,7 @@ struct DriftFlightConfig {
   double speed_mps = 1.0;
   double rate_hz = 30.0;
   double hover_s = 2.0;
+  bool return_home = true;  // climb to 10 m and fly back to the take-off point (Sec. 4.2.1)
   Pose T_world_takeoff = Pose(Eigen::Vector3d(-3.0, 0.0, 0.0), Eigen::Quaterniond::Identity());
   // Odometry drift.
   double scale_error = 0.02;

@@ -13,7 +13,7 @@ target_compile_definitions(fmc_test_support INTERFACE
 function(fmc_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE fmc_test_support ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE fmc_test_support ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
@@ -26,3 +26,9 @@ fmc_add_test(eval_tests SOURCES eval/trajectory_metrics_test.cpp DEPS fmc_eval)
 fmc_add_test(app_tests SOURCES apps/cli_test.cpp DEPS fmc_core)
 add_dependencies(app_tests fmc-svil fmc_altitude_factor)
 target_compile_definitions(app_tests PRIVATE FMC_CLI="$<TARGET_FILE:fmc-svil>")
+
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME eval_matches_evo_reference
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_matches_evo.py $<TARGET_FILE:fmc-svil>
+          ${PROJECT_SOURCE_DIR}/../shared)
+set_tests_properties(eval_matches_evo_reference PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

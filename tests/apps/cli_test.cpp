@@ -1,0 +1,193 @@
+// The fmc-svil program as a user meets it: help for every command, and bad
+// input answered by one line naming the file and the key or line, a non-zero
+// exit and no crash.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "core/trajectory_io.hpp"
+
+namespace fmc {
+namespace {
+
+struct Result {
+  int exit_code = -1;
+  std::string out;  // stdout and stderr
+};
+
+Result run(const std::string& arguments) {
+  const std::string command = std::string(FMC_CLI) + " " + arguments + " 2>&1";
+  Result r;
+  FILE* pipe = popen(command.c_str(), "r");
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof(buffer), pipe) != nullptr) r.out += buffer;
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return r;
+}
+
+std::string temp_dir(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "cli_" + name;
+  std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
+  return dir;
+}
+
+std::string write_file(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path;
+}
+
+int count_lines(const std::string& text) {
+  int n = 0;
+  for (const char c : text) n += c == '\n';
+  return n;
+}
+
+const std::string kPipeline = std::string(FMC_SOURCE_DIR) + "/configs/pipelines/fmc_fusion.yaml";
+
+class Cli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    flight_ = new std::string(temp_dir("flight"));
+    const Result r = run("simulate-drift " + std::string(FMC_SOURCE_DIR) + "/configs/sim/fusion_demo.yaml --out " + *flight_);
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+  }
+  static void TearDownTestSuite() { delete flight_; }
+  static std::string* flight_;
+};
+std::string* Cli::flight_ = nullptr;
+
+TEST_F(Cli, EveryCommandHasHelp) {
+  for (const char* command : {"fuse", "eval", "factors", "simulate-drift", "check-config"}) {
+    const Result r = run(std::string(command) + " --help");
+    EXPECT_EQ(r.exit_code, 0) << command;
+    EXPECT_NE(r.out.find(std::string("usage: fmc-svil ") + command), std::string::npos) << r.out;
+  }
+  const Result top = run("--help");
+  EXPECT_EQ(top.exit_code, 0);
+  EXPECT_NE(top.out.find("fuse"), std::string::npos);
+}
+
+TEST_F(Cli, UsageErrorsExitTwo) {
+  EXPECT_EQ(run("nonsense").exit_code, 2);
+  const Result r = run("eval --gt a.tum");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("missing required option '--est EST'"), std::string::npos) << r.out;
+  EXPECT_EQ(run("eval --gt a --est b --align sideways").exit_code, 2);
+}
+
+TEST_F(Cli, MalformedYamlIsOneLineNamingTheFile) {
+  const std::string dir = temp_dir("malformed");
+  const std::string config = write_file(dir + "/p.yaml", "fusion:\n  factors: [ {type: relative_pose\n");
+  const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ + "/atm.tum --out " + dir);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(count_lines(r.out), 1) << r.out;
+  EXPECT_NE(r.out.find(config + ":"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("malformed YAML"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, UnknownFactorNameListsTheValidOnes) {
+  const std::string dir = temp_dir("unknown");
+  const std::string config = write_file(dir + "/p.yaml", "fusion:\n  factors:\n    - {type: relative_pose}\n    - {type: absolut_pose}\n");
+  const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ + "/atm.tum --out " + dir);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(count_lines(r.out), 1) << r.out;
+  EXPECT_NE(r.out.find(config + ":4: fusion.factors[1].type: unknown factor type 'absolut_pose'; did you mean "
+                                "'absolute_pose'? (valid: absolute_pose, relative_pose)"),
+            std::string::npos)
+      << r.out;
+}
+
+TEST_F(Cli, MissingKeyNamesIt) {
+  const std::string dir = temp_dir("missing");
+  const std::string config = write_file(dir + "/p.yaml", "fusion:\n  horizon_s: 30\n");
+  const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ + "/atm.tum --out " + dir);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(count_lines(r.out), 1) << r.out;
+  EXPECT_NE(r.out.find(config + ":2: fusion: missing required key 'factors'"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, BadTumLineNamesFileAndLine) {
+  const std::string dir = temp_dir("badtum");
+  const std::string odom = write_file(dir + "/odom.tum", "0.0 0 0 0 0 0 0 1\n0.1 0 0 0 0 0 0 1\n0.2 0 0 x 0 0 0 1\n");
+  const Result r = run("fuse " + kPipeline + " --odom " + odom + " --fixes " + *flight_ + "/atm.tum --out " + dir);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(count_lines(r.out), 1) << r.out;
+  EXPECT_NE(r.out.find(odom + ":3: expected a number for z, got 'x'"), std::string::npos) << r.out;
+  const Result e = run("eval --gt " + odom + " --est " + *flight_ + "/odom.tum");
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_NE(e.out.find(odom + ":3:"), std::string::npos) << e.out;
+}
+
+TEST_F(Cli, FuseWritesTrajectoriesAndMetrics) {
+  const std::string dir = temp_dir("fuse");
+  const Result r = run("fuse " + kPipeline + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ + "/atm.tum --gt " +
+                       *flight_ + "/gt.tum --out " + dir + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("fused (smoothed)"), std::string::npos) << r.out;
+  EXPECT_EQ(read_tum(dir + "/trajectory.tum").size(), read_tum(*flight_ + "/odom.tum").size());
+  EXPECT_EQ(read_tum(dir + "/online.tum").size(), read_tum(*flight_ + "/odom.tum").size());
+  std::stringstream metrics;
+  metrics << std::ifstream(dir + "/metrics.json").rdbuf();
+  for (const char* key : {"\"ape\": {\"rmse\"", "\"median\"", "\"std\"", "\"pairs\"", "\"online\"", "\"odometry\""}) {
+    EXPECT_NE(metrics.str().find(key), std::string::npos) << key << " in " << metrics.str();
+  }
+  // eval on the written trajectory gives the figure fuse printed into metrics.json.
+  const Result e = run("eval --gt " + *flight_ + "/gt.tum --est " + dir + "/trajectory.tum --json");
+  ASSERT_EQ(e.exit_code, 0) << e.out;
+  const std::string ape = e.out.substr(0, e.out.find("\"rpe\""));
+  EXPECT_NE(metrics.str().find(ape.substr(0, 40)), std::string::npos) << ape << " vs " << metrics.str();
+}
+
+TEST_F(Cli, AFaultMidwayKeepsTheTrajectorySoFar) {
+  const std::string dir = temp_dir("fault");
+  // A covariance sidecar that stops halfway: the covariance policy fails there.
+  std::ifstream full(*flight_ + "/odom.tum.cov");
+  std::ofstream half(dir + "/odom.cov");
+  std::string line;
+  int lines = 0;
+  while (std::getline(full, line) && lines < 3000) {
+    half << line << "\n";
+    ++lines;
+  }
+  half.close();
+  const std::string config = std::string(FMC_SOURCE_DIR) + "/configs/pipelines/fmc_fusion_covariance.yaml";
+  const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ + "/atm.tum --odom-cov " +
+                       dir + "/odom.cov --out " + dir + " --quiet");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("odometry covariance sidecar has no line for stamp"), std::string::npos) << r.out;
+  const std::size_t kept = read_tum(dir + "/trajectory.tum").size();
+  EXPECT_GT(kept, 2900u);
+  EXPECT_LT(kept, 3001u);
+  EXPECT_EQ(read_tum(dir + "/online.tum").size(), kept);
+}
+
+TEST_F(Cli, FactorsListsBuiltinsAndPlugins) {
+  const Result r = run(std::string("factors --plugin ") + FMC_PLUGIN_DIR + "/libfmc_altitude_factor.so");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  for (const char* name : {"relative_pose", "absolute_pose", "altitude", "huber", "cauchy", "tukey", "trivial", "fixed",
+                           "covariance", "keys: name, source, weight, loss, sigma"}) {
+    EXPECT_NE(r.out.find(name), std::string::npos) << name;
+  }
+}
+
+TEST_F(Cli, CheckConfigReportsEachKind) {
+  const std::string src = FMC_SOURCE_DIR;
+  EXPECT_EQ(run("check-config " + src + "/configs/sensors/d455_camchain.yaml --kind camchain").exit_code, 0);
+  EXPECT_EQ(run("check-config " + src + "/configs/sensors/d455_imu.yaml --kind imu").exit_code, 0);
+  EXPECT_EQ(run("check-config " + src + "/configs/maps/bridge_sim.yaml --kind tag_map").exit_code, 0);
+  EXPECT_EQ(run("check-config " + kPipeline).exit_code, 0);
+  const Result verbose = run("check-config " + src + "/configs/sensors/d455_imu.yaml --kind imu --verbose");
+  EXPECT_NE(verbose.out.find("[config] " + src + "/configs/sensors/d455_imu.yaml: imu0.gyroscope_noise_density = 1.82007349e-3"),
+            std::string::npos)
+      << verbose.out;
+  const Result wrong = run("check-config " + src + "/configs/sensors/d455_imu.yaml --kind tag_map");
+  EXPECT_EQ(wrong.exit_code, 1);
+  EXPECT_EQ(count_lines(wrong.out), 1) << wrong.out;
+}
+
+}  // namespace
+}  // namespace fmc

@@ -1,0 +1,156 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/calibration.hpp"
+#include "core/config.hpp"
+#include "core/tag_map.hpp"
+
+namespace fmc {
+namespace {
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+std::string write_temp(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(Config, MalformedYamlNamesFileLineAndColumn) {
+  const std::string path = write_temp("bad.yaml", "fusion:\n  horizon_s: [1, 2\n  x: 3\n");
+  const std::string message = error_of([&] { ConfigNode::load_file(path); });
+  EXPECT_NE(message.find(path + ":"), std::string::npos) << message;
+  EXPECT_NE(message.find("malformed YAML"), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << "one line: " << message;
+}
+
+TEST(Config, MissingFileIsAnError) {
+  EXPECT_NE(error_of([] { ConfigNode::load_file("/nonexistent/x.yaml"); }).find("/nonexistent/x.yaml: cannot open"),
+            std::string::npos);
+}
+
+TEST(Config, UnknownKeySuggestsTheNearest) {
+  const ConfigNode root = ConfigNode::parse("fusion:\n  horizn_s: 3\n", "p.yaml");
+  const std::string message = error_of([&] { root["fusion"].expect_keys({"horizon_s", "factors"}); });
+  EXPECT_EQ(message, "p.yaml:2: fusion.horizn_s: unknown key 'horizn_s'; did you mean 'horizon_s'? (valid keys: "
+                     "horizon_s, factors)");
+}
+
+TEST(Config, MissingKeyAndWrongTypeNameThePath) {
+  const ConfigNode root = ConfigNode::parse("a:\n  b: {c: high}\n", "p.yaml");
+  EXPECT_EQ(error_of([&] { root["a"]["b"].get<double>("c"); }), "p.yaml:2: a.b.c: expected a number, got 'high'");
+  EXPECT_EQ(error_of([&] { root["a"]["b"].get<double>("d"); }), "p.yaml:2: a.b: missing required key 'd'");
+  EXPECT_EQ(error_of([&] { root["a"].get<double>("b"); }), "p.yaml:2: a.b: expected a number, got a map");
+  EXPECT_EQ(error_of([&] { ConfigNode::parse("x: .nan", "n.yaml").get<double>("x"); }),
+            "n.yaml:1: x: expected a finite number, got '.nan'");
+}
+
+TEST(Config, ListElementsHaveIndexedPaths) {
+  const ConfigNode root = ConfigNode::parse("factors:\n  - {type: a}\n  - {type: b, w: x}\n", "p.yaml");
+  const auto items = root["factors"].elements();
+  ASSERT_EQ(items.size(), 2u);
+  EXPECT_EQ(error_of([&] { items[1].get<double>("w"); }), "p.yaml:3: factors[1].w: expected a number, got 'x'");
+}
+
+TEST(Config, NearestKeyDoesNotSuggestFarNames) {
+  EXPECT_EQ(nearest_key("weight", {"weigth", "loss"}), "weigth");
+  EXPECT_EQ(nearest_key("zzzzzzzz", {"loss", "type"}), "");
+}
+
+TEST(Calibration, ReadsTheD455CamchainOfTable3) {
+  const CameraChain chain = read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
+  ASSERT_EQ(chain.cameras.size(), 2u);
+  const auto& left = chain.cameras[0];
+  const auto& right = chain.cameras[1];
+  EXPECT_DOUBLE_EQ(left.intrinsics[0], 421.67055773095);
+  EXPECT_DOUBLE_EQ(right.intrinsics[3], 242.72487054559);
+  EXPECT_EQ(left.distortion, DistortionModel::kRadtan);
+  EXPECT_DOUBLE_EQ(right.distortion_coeffs[3], -1.450676474277e-3);
+  EXPECT_EQ(left.width, 848);
+  EXPECT_EQ(left.height, 480);
+  // cam1 has no T_cam_imu: chained from T_cn_cnm1, a 95 mm baseline.
+  const Pose T_right_left = right.T_cam_imu * left.T_cam_imu.inverse();
+  EXPECT_NEAR(T_right_left.p.norm(), 0.095, 1e-12);
+}
+
+TEST(Calibration, RejectsANonRigidTransformAndUnknownModels) {
+  const std::string bad_rotation =
+      "cam0:\n  camera_model: pinhole\n  intrinsics: [1, 1, 0, 0]\n  distortion_model: radtan\n"
+      "  distortion_coeffs: [0, 0, 0, 0]\n  resolution: [10, 10]\n"
+      "  T_cam_imu: [[2, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n";
+  EXPECT_NE(error_of([&] { read_camchain(ConfigNode::parse(bad_rotation, "c.yaml")); })
+                .find("c.yaml:7: cam0.T_cam_imu: expected a rigid transform"),
+            std::string::npos);
+  std::string fisheye = bad_rotation;
+  fisheye.replace(fisheye.find("radtan"), 6, "fov");
+  EXPECT_NE(error_of([&] { read_camchain(ConfigNode::parse(fisheye, "c.yaml")); })
+                .find("unknown distortion model 'fov' (valid: radtan, equidistant, none)"),
+            std::string::npos);
+}
+
+TEST(Calibration, ReadsKalibrImuYamlFlatOrNested) {
+  const ImuCalibration imu = read_imu_calibration_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_imu.yaml");
+  EXPECT_DOUBLE_EQ(imu.gyroscope_noise_density, 1.82007349e-3);
+  EXPECT_DOUBLE_EQ(imu.accelerometer_random_walk, 4.10302365e-4);
+  EXPECT_DOUBLE_EQ(imu.update_rate_hz, 200.0);
+  const ConfigNode flat = ConfigNode::parse(
+      "accelerometer_noise_density: 0.1\naccelerometer_random_walk: 0.01\ngyroscope_noise_density: 0.001\n"
+      "gyroscope_random_walk: 0.0001\nupdate_rate: 100\n",
+      "imu.yaml");
+  EXPECT_DOUBLE_EQ(read_imu_calibration(flat).update_rate_hz, 100.0);
+  const ConfigNode missing = ConfigNode::parse("accelerometer_noise_density: 0.1\n", "imu.yaml");
+  EXPECT_NE(error_of([&] { read_imu_calibration(missing); }).find("missing required key 'accelerometer_random_walk'"),
+            std::string::npos);
+}
+
+TEST(TagMap, ReadsTheBridgeMap) {
+  const TagMap map = read_tag_map_file(std::string(FMC_SOURCE_DIR) + "/configs/maps/bridge_sim.yaml");
+  EXPECT_EQ(map.family, "tag36h11");
+  ASSERT_EQ(map.bundles.size(), 5u);
+  for (const auto& bundle : map.bundles) {
+    ASSERT_EQ(bundle.tags.size(), 4u);
+    for (const auto& tag : bundle.tags) EXPECT_DOUBLE_EQ(tag.size_m, 0.16);
+    // 160 mm tags with 40 mm gaps: centres 200 mm apart.
+    EXPECT_NEAR((bundle.tags[0].T_bundle_tag.p - bundle.tags[1].T_bundle_tag.p).norm(), 0.2, 1e-12);
+  }
+  std::size_t b = 0, t = 0;
+  ASSERT_TRUE(map.find(5, &b, &t));
+  EXPECT_EQ(b, 1u);
+  EXPECT_EQ(t, 1u);
+  EXPECT_FALSE(map.find(999, &b, &t));
+}
+
+TEST(TagMap, RejectsDuplicateIdsAndBadQuaternions) {
+  const std::string dup =
+      "tag_bundles:\n  - name: a\n    world_pose: {x: 0, y: 0, z: 0, qw: 1, qx: 0, qy: 0, qz: 0}\n    layout:\n"
+      "      - {id: 1, size: 0.16, x: 0, y: 0, z: 0, qw: 1, qx: 0, qy: 0, qz: 0}\n"
+      "      - {id: 1, size: 0.16, x: 0.2, y: 0, z: 0, qw: 1, qx: 0, qy: 0, qz: 0}\n";
+  EXPECT_EQ(error_of([&] { read_tag_map(ConfigNode::parse(dup, "m.yaml")); }),
+            "m.yaml:6: tag_bundles[0].layout[1].id: tag id 1 appears twice in the map");
+  std::string bad_q = dup;
+  bad_q.replace(bad_q.find("qw: 1, qx: 0, qy: 0, qz: 0}\n    layout"), 5, "qw: 2");
+  EXPECT_NE(error_of([&] { read_tag_map(ConfigNode::parse(bad_q, "m.yaml")); }).find("must have unit norm"),
+            std::string::npos);
+}
+
+TEST(Config, VerboseEchoesEachValueOnce) {
+  set_config_echo(true);
+  ::testing::internal::CaptureStderr();
+  const ConfigNode root = ConfigNode::parse("a: 1.5\n", "echo.yaml");
+  root.get<double>("a");
+  root.get<double>("a");
+  const std::string echoed = ::testing::internal::GetCapturedStderr();
+  set_config_echo(false);
+  EXPECT_EQ(echoed, "[config] echo.yaml: a = 1.5\n");
+}
+
+}  // namespace
+}  // namespace fmc

@@ -1,0 +1,122 @@
+// Generic tests run on every registered factor type (built-ins and the
+// example plugin): zero residual at the truth, Jacobians against central
+// differences through the manifolds, and a small solve that pulls a
+// perturbed state back to the truth.
+#include <ceres/problem.h>
+#include <ceres/solver.h>
+#include <gtest/gtest.h>
+
+#include "core/pose_manifold.hpp"
+#include "factors/registries.hpp"
+#include "tests/support/factor_samples.hpp"
+#include "tests/support/jacobian_checker.hpp"
+
+namespace fmc {
+namespace {
+
+std::unique_ptr<Registries> registries_with_plugins() {
+  auto registries = make_registries();
+  registries->load_plugin(std::string(FMC_PLUGIN_DIR) + "/libfmc_altitude_factor.so");
+  return registries;
+}
+
+class EveryFactor : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    registries_ = registries_with_plugins();
+    makers_ = test::factor_sample_makers();
+    ASSERT_TRUE(makers_.count(GetParam())) << "no sample maker for factor '" << GetParam() << "'";
+    type_ = registries_->factors.at(GetParam()).value;
+  }
+  std::unique_ptr<Registries> registries_;
+  std::map<std::string, test::SampleMaker> makers_;
+  std::shared_ptr<const FactorType> type_;
+  PoseManifold manifold_;
+};
+
+TEST(FactorRegistry, EveryRegisteredFactorHasGenericTests) {
+  const auto registries = registries_with_plugins();
+  const auto makers = test::factor_sample_makers();
+  for (const auto& name : registries->factors.names()) {
+    EXPECT_TRUE(makers.count(name)) << "factor '" << name << "' has no sample in tests/support/factor_samples.hpp";
+  }
+  EXPECT_TRUE(registries->factors.contains("altitude")) << "the example plugin did not register";
+}
+
+TEST_P(EveryFactor, ZeroResidualAtTruth) {
+  std::mt19937_64 rng(11);
+  for (int trial = 0; trial < 20; ++trial) {
+    test::FactorSample s = makers_.at(GetParam())(rng);
+    auto cost = type_->create_cost(s.record);
+    std::vector<double*> blocks;
+    for (auto& b : s.truth) blocks.push_back(b.data());
+    Eigen::VectorXd r(cost->num_residuals());
+    ASSERT_TRUE(cost->Evaluate(blocks.data(), r.data(), nullptr));
+    EXPECT_LT(r.norm(), 1e-9) << "trial " << trial;
+  }
+}
+
+TEST_P(EveryFactor, JacobiansMatchCentralDifferencesThroughManifolds) {
+  std::mt19937_64 rng(12);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    test::FactorSample s = makers_.at(GetParam())(rng);
+    auto cost = type_->create_cost(s.record);
+    // Away from the truth, so rotation and translation errors are not zero.
+    std::vector<double*> blocks;
+    std::vector<const ceres::Manifold*> manifolds;
+    for (auto& b : s.truth) {
+      Vector6d delta;
+      for (int i = 0; i < 6; ++i) delta[i] = 0.3 * n(rng);
+      b = test::pose_block(boxplus(pose_from_parameters(b.data()), delta));
+      blocks.push_back(b.data());
+      manifolds.push_back(&manifold_);
+    }
+    // Step 1e-6: truncation error O(h^2 |r'''|) ~ 1e-11 and rounding
+    // O(eps |r| / h) ~ 1e-9 for residuals of order 10 with S up to 3.
+    const auto cmp = test::compare_jacobians(*cost, blocks, manifolds, 1e-6);
+    EXPECT_LT(cmp.max_abs_error, 1e-6 * std::max(1.0, cmp.max_entry)) << "trial " << trial;
+  }
+}
+
+TEST_P(EveryFactor, SolvePullsPerturbedStateBackToTruth) {
+  std::mt19937_64 rng(13);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int trial = 0; trial < 10; ++trial) {
+    test::FactorSample s = makers_.at(GetParam())(rng);
+    std::vector<std::vector<double>> estimate = s.truth;
+    ceres::Problem::Options options;
+    options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(options);
+    std::vector<double*> blocks;
+    for (std::size_t i = 0; i < estimate.size(); ++i) {
+      if (!s.hold_constant[i]) {
+        Vector6d delta;
+        for (int k = 0; k < 3; ++k) delta[k] = 0.5 * n(rng);  // ~0.5 m
+        for (int k = 3; k < 6; ++k) delta[k] = 0.3 * n(rng);  // ~17 deg
+        estimate[i] = test::pose_block(boxplus(pose_from_parameters(estimate[i].data()), delta));
+      }
+      blocks.push_back(estimate[i].data());
+      problem.AddParameterBlock(blocks.back(), kPoseParameterSize, &manifold_);
+      if (s.hold_constant[i]) problem.SetParameterBlockConstant(blocks.back());
+    }
+    const double before = s.error(estimate);
+    problem.AddResidualBlock(type_->create_cost(s.record).release(), nullptr, blocks);
+    ceres::Solver::Options solver;
+    solver.max_num_iterations = 50;
+    solver.function_tolerance = 1e-14;
+    solver.gradient_tolerance = 1e-14;
+    solver.parameter_tolerance = 1e-14;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, &problem, &summary);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
+    EXPECT_GT(before, 1e-2);
+    EXPECT_LT(s.error(estimate), 1e-6) << "trial " << trial << ": " << summary.BriefReport();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Registered, EveryFactor, ::testing::Values("relative_pose", "absolute_pose", "altitude"),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace fmc

@@ -1,0 +1,98 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <random>
+
+#include "core/pose_manifold.hpp"
+#include "graph/factor_graph.hpp"
+#include "tests/support/factor_samples.hpp"
+
+namespace fmc {
+namespace {
+
+// A small chain: 20 poses, relative factors, absolute factors at both ends,
+// perturbed initial values.
+FactorGraph make_chain(std::mt19937_64& rng) {
+  FactorGraph graph;
+  graph.set_group({"odometry", "{type: trivial}", 0.1});
+  graph.set_group({"fixes", "{type: huber, scale: 1.0}", 0.9});
+  std::vector<Pose> truth;
+  for (int i = 0; i < 20; ++i) truth.push_back(test::random_pose(rng, 3.0));
+  std::normal_distribution<double> n(0.0, 0.2);
+  for (int i = 0; i < 20; ++i) {
+    Vector6d delta;
+    for (int k = 0; k < 6; ++k) delta[k] = n(rng);
+    graph.add_state(i, {StateKind::kPose, i, test::pose_block(boxplus(truth[i], delta)), false});
+  }
+  for (int i = 0; i + 1 < 20; ++i) {
+    graph.add_record({"relative_pose", "svio", "odometry", i + 1, {StateKey(i), StateKey(i + 1)},
+                      test::pose_block(truth[i].inverse() * truth[i + 1]), identity_sqrt_information(6), 1.0});
+  }
+  for (const int i : {0, 19}) {
+    graph.add_record({"absolute_pose", "atm", "fixes", i, {StateKey(i)}, test::pose_block(truth[i]),
+                      identity_sqrt_information(6), 1.0});
+  }
+  return graph;
+}
+
+TEST(FactorGraph, SolvesAChainToTheTruth) {
+  std::mt19937_64 rng(1);
+  FactorGraph graph = make_chain(rng);
+  const auto registries = make_registries();
+  SolverSettings settings;
+  settings.max_iterations = 50;
+  const SolveReport report = graph.solve(*registries, settings);
+  ASSERT_TRUE(report.usable) << report.message;
+  EXPECT_EQ(report.residual_blocks, 21);
+  EXPECT_LT(report.final_cost, 1e-12);
+  ASSERT_EQ(report.groups.size(), 2u);
+  EXPECT_EQ(report.groups[0].group, "fixes");
+  EXPECT_EQ(report.groups[0].residual_blocks, 2);
+  EXPECT_EQ(report.groups[1].residual_dimension, 19 * 6);
+}
+
+TEST(FactorGraph, SavedGraphReplaysBitForBit) {
+  std::mt19937_64 rng(2);
+  FactorGraph original = make_chain(rng);
+  const std::string path = ::testing::TempDir() + "graph.txt";
+  original.save(path);
+  FactorGraph replay = FactorGraph::load(path);
+  ASSERT_EQ(replay.records().size(), original.records().size());
+  ASSERT_EQ(replay.states().size(), original.states().size());
+  const auto registries = make_registries();
+  SolverSettings settings;
+  original.solve(*registries, settings);
+  replay.solve(*registries, settings);
+  for (const auto& [key, state] : original.states()) {
+    for (std::size_t i = 0; i < state.values.size(); ++i) {
+      EXPECT_EQ(state.values[i], replay.state(key).values[i]) << "state " << key << " value " << i;
+    }
+  }
+}
+
+TEST(FactorGraph, RecordsAmongConstantStatesLeaveTheProblem) {
+  std::mt19937_64 rng(3);
+  FactorGraph graph = make_chain(rng);
+  for (StateKey k = 0; k < 10; ++k) graph.state(k).constant = true;
+  const auto registries = make_registries();
+  const SolveReport report = graph.solve(*registries, SolverSettings{});
+  // 9 relative factors between fixed poses and the fix on pose 0 are skipped.
+  EXPECT_EQ(report.residual_blocks, 21 - 9 - 1);
+}
+
+TEST(FactorGraph, LoadRejectsBadLinesWithTheirNumber) {
+  const std::string path = ::testing::TempDir() + "bad_graph.txt";
+  {
+    std::ofstream out(path);
+    out << "# fmc-svil factor graph v1\ngroup g 1 {type: trivial}\nstate 0 pose 0 0 1 2 3\n";
+  }
+  try {
+    FactorGraph::load(path);
+    FAIL() << "expected an error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ":3: too few state values");
+  }
+}
+
+}  // namespace
+}  // namespace fmc

@@ -1,0 +1,235 @@
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "core/so3.hpp"
+#include "eval/trajectory_metrics.hpp"
+#include "graph/stream_fusion.hpp"
+#include "sim/drift_flight.hpp"
+
+namespace fmc {
+namespace {
+
+const char* const kPaperFusion = R"(
+fusion:
+  horizon_s: 120
+  solver: {max_iterations: 10}
+  factors:
+    - {type: relative_pose, source: svio, weight: {policy: fixed, value: 0.1}}
+    - {type: absolute_pose, source: atm, weight: {policy: fixed, value: 0.9}, loss: {type: huber, scale: 1.0}}
+)";
+
+ConfigNode fusion_config(const std::string& yaml) { return ConfigNode::parse(yaml, "fusion.yaml")["fusion"]; }
+
+// About 120 m of zigzag flight along a bridge, piers every 25 m.
+DriftFlightConfig bridge_flight(unsigned long long seed) {
+  DriftFlightConfig c;
+  c.longitudinal_m = 100.0;
+  c.lateral_m = 4.0;
+  c.leg_m = 8.0;
+  c.return_home = false;
+  c.seed = seed;
+  c.bundle_positions = {{-1.0, 0.0, 0.5}, {22.0, 0.0, 4.0}, {47.0, 0.0, 4.0}, {72.0, 0.0, 4.0}, {97.0, 0.0, 4.0}};
+  c.fix_range_m = 3.0;
+  c.max_fixes_per_pass = 10;
+  return c;
+}
+
+LoggedStreams streams_of(const DriftFlight& flight, bool with_covariance) {
+  LoggedStreams s;
+  s.odometry = flight.odometry;
+  s.fixes = flight.fixes;
+  if (with_covariance) {
+    s.odometry_covariance = CovarianceTable();
+    s.fix_covariance = CovarianceTable();
+    for (std::size_t i = 0; i < flight.odometry.size(); ++i) {
+      (*s.odometry_covariance)[flight.odometry[i].t] = flight.odometry_covariance[i];
+    }
+    for (std::size_t i = 0; i < flight.fixes.size(); ++i) (*s.fix_covariance)[flight.fixes[i].t] = flight.fix_covariance[i];
+  }
+  return s;
+}
+
+double path_length(const Trajectory& t) {
+  double length = 0.0;
+  for (std::size_t i = 1; i < t.size(); ++i) length += (t[i].pose.p - t[i - 1].pose.p).norm();
+  return length;
+}
+
+TEST(GlobalPoseGraph, FusedErrorIsAtMostAThirdOfTheOdometrys) {
+  const auto registries = make_registries();
+  for (const unsigned long long seed : {1ull, 2ull, 3ull}) {
+    const DriftFlight flight = simulate_drift_flight(bridge_flight(seed));
+    GlobalPoseGraph graph(fusion_config(kPaperFusion), *registries);
+    fuse_streams(graph, streams_of(flight, false));
+    EvaluationOptions none;
+    EvaluationOptions origin;
+    origin.alignment = Alignment::kOrigin;
+    const double odom = evaluate(flight.ground_truth, flight.odometry, origin).ape.rmse;
+    const double fused = evaluate(flight.ground_truth, graph.trajectory(), none).ape.rmse;
+    const double online = evaluate(flight.ground_truth, graph.online_trajectory(), none).ape.rmse;
+    std::printf("seed %llu: %.0f m path, %zu fixes; APE RMSE odometry %.3f m, fused smoothed %.3f m (ratio %.3f), "
+                "online %.3f m (ratio %.3f)\n",
+                seed, path_length(flight.ground_truth), flight.fixes.size(), odom, fused, fused / odom, online,
+                online / odom);
+    EXPECT_GT(path_length(flight.ground_truth), 110.0);
+    EXPECT_GT(odom, 0.5) << "the odometry must drift for the test to mean anything";
+    EXPECT_LE(fused, odom / 3.0) << "seed " << seed;
+    EXPECT_LE(online, odom / 3.0) << "seed " << seed;
+  }
+}
+
+TEST(GlobalPoseGraph, RecoversTheLocalToWorldTransformFromExactData) {
+  // Perfect odometry and fixes: the solution must be the truth and T_world_IR
+  // the true take-off pose, whatever the fix pattern.
+  DriftFlightConfig c = bridge_flight(4);
+  c.scale_error = c.yaw_drift_deg_per_m = c.pitch_drift_deg_per_m = 0.0;
+  c.position_noise_m_per_sqrt_m = c.rotation_noise_deg_per_sqrt_m = 0.0;
+  c.fix_sigma_position_m = c.fix_sigma_rotation_deg = 0.0;
+  const Pose T_new_old(Eigen::Vector3d(5.0, -2.0, 0.3), exp_so3(Eigen::Vector3d(0.0, 0.0, 0.7)));
+  c.T_world_takeoff = T_new_old * c.T_world_takeoff;  // move the whole scene
+  for (auto& b : c.bundle_positions) b = T_new_old * b;
+  const DriftFlight flight = simulate_drift_flight(c);
+  ASSERT_GT(flight.fixes.size(), 20u);
+  const auto registries = make_registries();
+  GlobalPoseGraph graph(fusion_config(kPaperFusion), *registries);
+  fuse_streams(graph, streams_of(flight, false));
+  const Vector6d error = boxminus(graph.T_world_IR(), flight.T_world_IR);
+  EXPECT_LT(error.head<3>().norm(), 1e-6);
+  EXPECT_LT(error.tail<3>().norm(), 1e-6);
+  EXPECT_LT(evaluate(flight.ground_truth, graph.trajectory(), EvaluationOptions{}).ape.max, 1e-5);
+}
+
+TEST(GlobalPoseGraph, FixBetweenOdometryStampsGetsAnInterpolatedNode) {
+  const auto registries = make_registries();
+  GlobalPoseGraph graph(fusion_config(kPaperFusion), *registries);
+  // Odometry moves 1 m along x per 0.1 s; a fix at 0.15 s says x = 11.5 in the
+  // world, i.e. T_world_IR is a 10 m shift.
+  for (int k = 0; k <= 4; ++k) {
+    if (k == 2) {
+      const std::vector<double> fix = {11.5, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0};
+      graph.add_measurement("atm", 150'000'000, fix);
+    }
+    graph.add_odometry(100'000'000LL * k, Pose(Eigen::Vector3d(k, 0, 0), Eigen::Quaterniond::Identity()));
+  }
+  graph.finish();
+  EXPECT_EQ(graph.stats().interpolated_nodes, 1);
+  EXPECT_EQ(graph.stats().measurements_attached, 1);
+  EXPECT_LT((graph.T_world_IR().p - Eigen::Vector3d(10.0, 0, 0)).norm(), 1e-6);
+  const Trajectory fused = graph.trajectory();
+  ASSERT_EQ(fused.size(), 5u);  // the interpolated node is not an output pose
+  EXPECT_NEAR(fused[2].pose.p.x(), 12.0, 1e-6);
+  // Before the fix arrived, poses were output with the initial T_world_IR.
+  EXPECT_NEAR(graph.online_trajectory()[0].pose.p.x(), 0.0, 1e-12);
+  EXPECT_NEAR(graph.online_trajectory()[4].pose.p.x(), 14.0, 1e-6);
+}
+
+TEST(GlobalPoseGraph, MeasurementsFarFromOdometryAreNotAssociated) {
+  const auto registries = make_registries();
+  GlobalPoseGraph graph(fusion_config(kPaperFusion), *registries);
+  const std::vector<double> fix = {0, 0, 0, 0, 0, 0, 1};
+  graph.add_odometry(0, Pose());
+  graph.add_measurement("atm", 500'000'000, fix);  // inside a 1 s odometry gap
+  graph.add_odometry(1'000'000'000, Pose());
+  graph.add_measurement("gps", 1'000'000'000, fix);  // no factor takes it
+  graph.finish();
+  EXPECT_EQ(graph.stats().measurements_unassociated, 1);
+  EXPECT_EQ(graph.stats().measurements_unused, 1);
+  EXPECT_EQ(graph.stats().measurements_attached, 0);
+}
+
+TEST(GlobalPoseGraph, HorizonBoundsTheProblem) {
+  const std::string config = R"(
+fusion:
+  horizon_s: 10
+  factors:
+    - {type: relative_pose, weight: {policy: fixed, value: 0.1}}
+    - {type: absolute_pose, source: atm, weight: {policy: fixed, value: 0.9}}
+)";
+  const auto registries = make_registries();
+  GlobalPoseGraph graph(fusion_config(config), *registries);
+  const std::vector<double> fix = {0, 0, 0, 0, 0, 0, 1};
+  for (int k = 0; k < 3000; ++k) {  // 100 s at 30 Hz, a fix every 5 s
+    if (k % 150 == 0) graph.add_measurement("atm", k * 33'333'333LL, fix);
+    graph.add_odometry(k * 33'333'333LL, Pose());
+  }
+  graph.finish();
+  // At most ~10 s of nodes (300) plus a few fixes are ever in the problem.
+  EXPECT_LE(graph.stats().last_solve.residual_blocks, 310);
+  EXPECT_GE(graph.stats().last_solve.residual_blocks, 290);
+  EXPECT_EQ(graph.stats().solves, 20);
+}
+
+TEST(GlobalPoseGraph, CovarianceWeightsNeedCovariances) {
+  const std::string config = R"(
+fusion:
+  factors:
+    - {type: relative_pose, weight: {policy: covariance}}
+    - {type: absolute_pose, source: atm, weight: {policy: covariance}}
+)";
+  const auto registries = make_registries();
+  const DriftFlight flight = simulate_drift_flight(bridge_flight(5));
+  GlobalPoseGraph without(fusion_config(config), *registries);
+  EXPECT_THROW(fuse_streams(without, streams_of(flight, false)), Error);
+  GlobalPoseGraph with(fusion_config(config), *registries);
+  fuse_streams(with, streams_of(flight, true));
+  EvaluationOptions origin;
+  origin.alignment = Alignment::kOrigin;
+  const double odom = evaluate(flight.ground_truth, flight.odometry, origin).ape.rmse;
+  const double fused = evaluate(flight.ground_truth, with.trajectory(), EvaluationOptions{}).ape.rmse;
+  std::printf("covariance policy: odometry %.3f m, fused %.3f m\n", odom, fused);
+  EXPECT_LE(fused, odom / 3.0);
+}
+
+TEST(GlobalPoseGraph, PluginFactorTakesPartInTheSolve) {
+  // Altitude fixes alone pin the height of the odometry, which drifts in z.
+  auto registries = make_registries();
+  registries->load_plugin(std::string(FMC_PLUGIN_DIR) + "/libfmc_altitude_factor.so");
+  const std::string config = R"(
+fusion:
+  factors:
+    - {type: relative_pose, weight: {policy: fixed, value: 1.0}, sigma: [0.1, 0.1, 0.1, 0.01, 0.01, 0.01]}
+    - {type: absolute_pose, source: atm, weight: {policy: fixed, value: 1.0}, sigma: 0.01}
+    - {type: altitude, source: baro, weight: {policy: fixed, value: 1.0}, sigma: 0.01}
+)";
+  GlobalPoseGraph graph(fusion_config(config), *registries);
+  const std::vector<double> origin = {0, 0, 0, 0, 0, 0, 1};
+  graph.add_measurement("atm", 0, origin);
+  for (int k = 0; k <= 100; ++k) {
+    // True motion is level along x; the odometry climbs 1 cm per step.
+    if (k % 10 == 0 && k > 0) graph.add_measurement("baro", k * 100'000'000LL, {0.0});
+    graph.add_odometry(k * 100'000'000LL, Pose(Eigen::Vector3d(0.1 * k, 0, 0.01 * k), Eigen::Quaterniond::Identity()));
+  }
+  graph.finish();
+  const Trajectory fused = graph.trajectory();
+  EXPECT_LT(std::abs(fused.back().pose.p.z()), 0.02) << "the odometry alone says 1.0 m";
+  EXPECT_GT(graph.stats().measurements_attached, 10);
+}
+
+TEST(GlobalPoseGraph, ConfigErrorsNameTheKey) {
+  const auto registries = make_registries();
+  const auto error_of = [&](const std::string& yaml) {
+    try {
+      GlobalPoseGraph graph(fusion_config(yaml), *registries);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_NE(error_of("fusion:\n  factors:\n    - {type: relativ_pose}\n")
+                .find("fusion.yaml:3: fusion.factors[0].type: unknown factor type 'relativ_pose'; did you mean "
+                      "'relative_pose'? (valid: absolute_pose, relative_pose)"),
+            std::string::npos);
+  EXPECT_NE(error_of("fusion:\n  horizon: 3\n  factors: []\n").find("unknown key 'horizon'; did you mean 'horizon_s'?"),
+            std::string::npos);
+  EXPECT_NE(error_of("fusion:\n  horizon_s: 3\n").find("fusion: missing required key 'factors'"), std::string::npos);
+  EXPECT_NE(error_of("fusion:\n  factors:\n    - {type: absolute_pose}\n")
+                .find("needs at least one factor between consecutive poses"),
+            std::string::npos);
+  EXPECT_NE(error_of("fusion:\n  factors:\n    - {type: relative_pose, wieght: 1}\n")
+                .find("unknown key 'wieght'; did you mean 'weight'?"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace fmc
