@@ -12,8 +12,9 @@ void ArgParser::positional(const std::string& name, const std::string& help) {
   positionals_.push_back({name, name, help, std::nullopt, true, false});
 }
 
-void ArgParser::option(const std::string& name, const std::string& value_name, const std::string& help,
-                       std::optional<std::string> default_value, bool required) {
+void ArgParser::option(const std::string& name, const std::string& value_name,
+                       const std::string& help, std::optional<std::string> default_value,
+                       bool required) {
   options_.push_back({name, value_name, help, std::move(default_value), required, false});
 }
 
@@ -47,12 +48,14 @@ bool ArgParser::parse(int argc, const char* const* argv) {
       } else if (inline_value) {
         values_[name] = *inline_value;
       } else {
-        if (i + 1 >= argc) throw UsageError("option '--" + name + "' needs a value (" + spec->value_name + ")");
+        if (i + 1 >= argc)
+          throw UsageError("option '--" + name + "' needs a value (" + spec->value_name + ")");
         values_[name] = argv[++i];
       }
       continue;
     }
-    if (next_positional >= positionals_.size()) throw UsageError("unexpected argument '" + arg + "'");
+    if (next_positional >= positionals_.size())
+      throw UsageError("unexpected argument '" + arg + "'");
     values_[positionals_[next_positional++].name] = arg;
   }
   if (next_positional < positionals_.size()) {
@@ -60,7 +63,8 @@ bool ArgParser::parse(int argc, const char* const* argv) {
   }
   for (const auto& o : options_) {
     if (values_.count(o.name) != 0) continue;
-    if (o.required) throw UsageError("missing required option '--" + o.name + " " + o.value_name + "'");
+    if (o.required)
+      throw UsageError("missing required option '--" + o.name + " " + o.value_name + "'");
     if (o.default_value) values_[o.name] = *o.default_value;
   }
   return true;
@@ -84,7 +88,8 @@ double ArgParser::get_double(const std::string& name) const {
   const std::string text = get(name);
   char* end = nullptr;
   const double value = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0') throw UsageError("--" + name + ": expected a number, got '" + text + "'");
+  if (text.empty() || *end != '\0')
+    throw UsageError("--" + name + ": expected a number, got '" + text + "'");
   return value;
 }
 
@@ -92,7 +97,8 @@ int ArgParser::get_int(const std::string& name) const {
   const std::string text = get(name);
   char* end = nullptr;
   const long value = std::strtol(text.c_str(), &end, 10);
-  if (text.empty() || *end != '\0') throw UsageError("--" + name + ": expected an integer, got '" + text + "'");
+  if (text.empty() || *end != '\0')
+    throw UsageError("--" + name + ": expected an integer, got '" + text + "'");
   return static_cast<int>(value);
 }
 

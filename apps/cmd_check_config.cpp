@@ -10,9 +10,10 @@
 namespace fmc {
 
 int run_check_config(int argc, const char* const* argv) {
-  ArgParser args("check-config FILE", "Loads a config file as the given kind, reports what it holds, and fails with\n"
-                                      "a one-line error (file, line, key) when it is malformed. With --verbose every\n"
-                                      "value read is echoed.");
+  ArgParser args("check-config FILE",
+                 "Loads a config file as the given kind, reports what it holds, and fails with\n"
+                 "a one-line error (file, line, key) when it is malformed. With --verbose every\n"
+                 "value read is echoed.");
   args.positional("FILE", "the YAML file");
   args.option("kind", "KIND", "pipeline | camchain | imu | tag_map | flight", "pipeline");
   args.flag("verbose", "echo every value read");
@@ -23,25 +24,27 @@ int run_check_config(int argc, const char* const* argv) {
   if (kind == "camchain") {
     const CameraChain chain = read_camchain_file(file);
     for (const auto& cam : chain.cameras) {
-      std::printf("%s: %dx%d pinhole fx %.3f fy %.3f cx %.3f cy %.3f, %s, |t_cam_imu| %.4f m\n", cam.name.c_str(),
-                  cam.width, cam.height, cam.intrinsics[0], cam.intrinsics[1], cam.intrinsics[2], cam.intrinsics[3],
-                  to_string(cam.distortion), cam.T_cam_imu.p.norm());
+      std::printf("%s: %dx%d pinhole fx %.3f fy %.3f cx %.3f cy %.3f, %s, |t_cam_imu| %.4f m\n",
+                  cam.name.c_str(), cam.width, cam.height, cam.intrinsics[0], cam.intrinsics[1],
+                  cam.intrinsics[2], cam.intrinsics[3], to_string(cam.distortion),
+                  cam.T_cam_imu.p.norm());
     }
   } else if (kind == "imu") {
     const ImuCalibration imu = read_imu_calibration_file(file);
-    std::printf("imu: %.1f Hz, gyro %.3g rad/s/sqrt(Hz) rw %.3g, accel %.3g m/s^2/sqrt(Hz) rw %.3g\n",
-                imu.update_rate_hz, imu.gyroscope_noise_density, imu.gyroscope_random_walk,
-                imu.accelerometer_noise_density, imu.accelerometer_random_walk);
+    std::printf(
+        "imu: %.1f Hz, gyro %.3g rad/s/sqrt(Hz) rw %.3g, accel %.3g m/s^2/sqrt(Hz) rw %.3g\n",
+        imu.update_rate_hz, imu.gyroscope_noise_density, imu.gyroscope_random_walk,
+        imu.accelerometer_noise_density, imu.accelerometer_random_walk);
   } else if (kind == "tag_map") {
     const TagMap map = read_tag_map_file(file);
     for (const auto& b : map.bundles) {
-      std::printf("%s: %zu tags at (%.3f, %.3f, %.3f)\n", b.name.c_str(), b.tags.size(), b.T_world_bundle.p.x(),
-                  b.T_world_bundle.p.y(), b.T_world_bundle.p.z());
+      std::printf("%s: %zu tags at (%.3f, %.3f, %.3f)\n", b.name.c_str(), b.tags.size(),
+                  b.T_world_bundle.p.x(), b.T_world_bundle.p.y(), b.T_world_bundle.p.z());
     }
   } else if (kind == "flight") {
     const DriftFlightConfig c = read_drift_flight_config(ConfigNode::load_file(file));
-    std::printf("flight: %s, %.1f m longitudinal, %zu bundles, seed %llu\n", c.pattern.c_str(), c.longitudinal_m,
-                c.bundle_positions.size(), c.seed);
+    std::printf("flight: %s, %.1f m longitudinal, %zu bundles, seed %llu\n", c.pattern.c_str(),
+                c.longitudinal_m, c.bundle_positions.size(), c.seed);
   } else if (kind == "pipeline") {
     const ConfigNode config = ConfigNode::load_file(file);
     config.expect_keys({"sensors", "tag_map", "svio", "atm", "fusion", "plugins", "seed"});
@@ -51,7 +54,8 @@ int run_check_config(int argc, const char* const* argv) {
     std::printf("pipeline: fusion horizon %.1f s, %zu factor groups\n", graph.settings().horizon_s,
                 graph.graph().groups().size());
   } else {
-    throw UsageError("--kind: unknown kind '" + kind + "' (valid: pipeline, camchain, imu, tag_map, flight)");
+    throw UsageError("--kind: unknown kind '" + kind +
+                     "' (valid: pipeline, camchain, imu, tag_map, flight)");
   }
   std::printf("%s: ok\n", file.c_str());
   return 0;

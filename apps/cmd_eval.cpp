@@ -8,9 +8,10 @@
 namespace fmc {
 
 int run_eval(int argc, const char* const* argv) {
-  ArgParser args("eval", "Absolute (APE) and relative (RPE) translation error of --est against --gt, with\n"
-                         "evo's association, alignment and statistics. Reads TUM (t x y z qx qy qz qw,\n"
-                         "seconds) and EuRoC CSV (t[ns], x, y, z, qw, qx, qy, qz, ...).");
+  ArgParser args("eval",
+                 "Absolute (APE) and relative (RPE) translation error of --est against --gt, with\n"
+                 "evo's association, alignment and statistics. Reads TUM (t x y z qx qy qz qw,\n"
+                 "seconds) and EuRoC CSV (t[ns], x, y, z, qw, qx, qy, qz, ...).");
   args.option("gt", "REF", "reference trajectory", std::nullopt, true);
   args.option("est", "EST", "estimated trajectory", std::nullopt, true);
   args.option("align", "MODE", "none | se3 | sim3 | origin", "none");
@@ -37,10 +38,11 @@ int run_eval(int argc, const char* const* argv) {
     std::printf("%s\n", to_json(result, options).c_str());
     return 0;
   }
-  std::printf("%zu pairs (of %zu reference, %zu estimated poses), alignment %s", result.pairs, reference.size(),
-              estimate.size(), to_string(options.alignment));
+  std::printf("%zu pairs (of %zu reference, %zu estimated poses), alignment %s", result.pairs,
+              reference.size(), estimate.size(), to_string(options.alignment));
   if (options.alignment == Alignment::kSim3) std::printf(", scale %.6f", result.alignment.scale);
-  std::printf("\n%s\n%s\n%s\n", statistics_header().c_str(), format_statistics_row("APE (translation)", result.ape).c_str(),
+  std::printf("\n%s\n%s\n%s\n", statistics_header().c_str(),
+              format_statistics_row("APE (translation)", result.ape).c_str(),
               format_statistics_row("RPE (translation)", result.rpe).c_str());
   return 0;
 }

@@ -23,15 +23,17 @@ void print_registry(const R& registry, const char* title) {
 }  // namespace
 
 int run_factors(int argc, const char* const* argv) {
-  ArgParser args("factors", "Lists every registered factor type, loss function and weight policy with a\n"
-                            "one-line description and its config keys, after loading the plugins named in\n"
-                            "--config (its `plugins:` list) and --plugin.");
+  ArgParser args("factors",
+                 "Lists every registered factor type, loss function and weight policy with a\n"
+                 "one-line description and its config keys, after loading the plugins named in\n"
+                 "--config (its `plugins:` list) and --plugin.");
   args.option("config", "PIPELINE", "pipeline YAML whose plugins to load");
   args.option("plugin", "LIB", "a plugin shared library to load");
   args.flag("verbose", "echo each key's documentation");
   if (!args.parse(argc, argv)) return 0;
   auto registries = make_registries();
-  if (const auto config = args.find("config")) registries->load_plugins(ConfigNode::load_file(*config));
+  if (const auto config = args.find("config"))
+    registries->load_plugins(ConfigNode::load_file(*config));
   if (const auto plugin = args.find("plugin")) registries->load_plugin(*plugin);
 
   print_registry(registries->factors, "factor types");
@@ -39,7 +41,8 @@ int run_factors(int argc, const char* const* argv) {
   print_registry(registries->weight_policies, "weight policies (weight: {policy: NAME, ...})");
   if (args.flag_set("verbose")) {
     std::printf("factor keys:\n");
-    for (const auto& k : common_factor_keys()) std::printf("  %-10s %s\n", k.key.c_str(), k.description.c_str());
+    for (const auto& k : common_factor_keys())
+      std::printf("  %-10s %s\n", k.key.c_str(), k.description.c_str());
   }
   for (const auto& p : registries->plugins()) std::printf("plugin loaded: %s\n", p.path().c_str());
   return 0;

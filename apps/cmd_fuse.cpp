@@ -13,10 +13,11 @@
 namespace fmc {
 namespace {
 
-const std::vector<std::string> kPipelineKeys = {"sensors", "tag_map", "svio", "atm", "fusion", "plugins", "seed"};
+const std::vector<std::string> kPipelineKeys = {"sensors", "tag_map", "svio", "atm",
+                                                "fusion",  "plugins", "seed"};
 
-std::optional<CovarianceTable> sidecar(const ArgParser& args, const std::string& option, const std::string& stream,
-                                       bool auto_detect) {
+std::optional<CovarianceTable> sidecar(const ArgParser& args, const std::string& option,
+                                       const std::string& stream, bool auto_detect) {
   if (const auto path = args.find(option)) return read_covariance_sidecar(*path);
   if (auto_detect && file_exists(stream + ".cov")) return read_covariance_sidecar(stream + ".cov");
   return std::nullopt;
@@ -29,7 +30,8 @@ void write_transform(const std::string& path, const Pose& T) {
       << T.matrix() << "\n";
 }
 
-void print_progress(std::size_t index, std::size_t count, const GlobalPoseGraph& graph, bool terminal) {
+void print_progress(std::size_t index, std::size_t count, const GlobalPoseGraph& graph,
+                    bool terminal) {
   const std::size_t step = std::max<std::size_t>(1, count / 10);
   if (terminal) {
     if (index % std::max<std::size_t>(1, count / 200) != 0 && index + 1 != count) return;
@@ -48,11 +50,13 @@ void print_progress(std::size_t index, std::size_t count, const GlobalPoseGraph&
 }  // namespace
 
 int run_fuse(int argc, const char* const* argv) {
-  ArgParser args("fuse CONFIG", "Reprocesses logged odometry (local IR frame) and tag fixes (world frame) through\n"
-                                "the weighted global pose graph of the pipeline's `fusion:` section, in timestamp\n"
-                                "order as online. Writes DIR/trajectory.tum (the smoothed solution), DIR/online.tum\n"
-                                "(each pose as output at its time), DIR/T_world_IR.txt and, with --gt,\n"
-                                "DIR/metrics.json. Covariances come from sidecars (FILE.cov when present).");
+  ArgParser args(
+      "fuse CONFIG",
+      "Reprocesses logged odometry (local IR frame) and tag fixes (world frame) through\n"
+      "the weighted global pose graph of the pipeline's `fusion:` section, in timestamp\n"
+      "order as online. Writes DIR/trajectory.tum (the smoothed solution), DIR/online.tum\n"
+      "(each pose as output at its time), DIR/T_world_IR.txt and, with --gt,\n"
+      "DIR/metrics.json. Covariances come from sidecars (FILE.cov when present).");
   args.positional("CONFIG", "pipeline YAML (its fusion: and plugins: sections are used)");
   args.option("odom", "FILE", "odometry trajectory, TUM or EuRoC CSV", std::nullopt, true);
   args.option("fixes", "FILE", "tag fixes (source 'atm'), TUM or EuRoC CSV", std::nullopt, true);
@@ -84,8 +88,9 @@ int run_fuse(int argc, const char* const* argv) {
   if (const auto gt = args.find("gt")) ground_truth = read_trajectory(*gt);
   if (streams.odometry.empty()) throw InputError(args.get("odom") + ": no poses");
   if (!graph.consumes(streams.fixes_source)) {
-    std::fprintf(stderr, "fuse: warning: no factor in fusion.factors takes source '%s'; fixes are ignored\n",
-                 streams.fixes_source.c_str());
+    std::fprintf(
+        stderr, "fuse: warning: no factor in fusion.factors takes source '%s'; fixes are ignored\n",
+        streams.fixes_source.c_str());
   }
 
   const std::string out = args.get("out");
@@ -94,10 +99,11 @@ int run_fuse(int argc, const char* const* argv) {
   const bool quiet = args.flag_set("quiet");
   const bool terminal = isatty(fileno(stderr)) != 0;
   try {
-    fuse_streams(graph, streams, [&](std::size_t index, std::size_t count, const StampedPose& pose) {
-      online.write(pose.t, pose.pose);
-      if (!quiet) print_progress(index, count, graph, terminal);
-    });
+    fuse_streams(graph, streams,
+                 [&](std::size_t index, std::size_t count, const StampedPose& pose) {
+                   online.write(pose.t, pose.pose);
+                   if (!quiet) print_progress(index, count, graph, terminal);
+                 });
   } catch (...) {
     // Keep what was estimated so far: a valid trajectory of every pose up to the fault.
     write_tum(out + "/trajectory.tum", graph.trajectory());
@@ -110,33 +116,39 @@ int run_fuse(int argc, const char* const* argv) {
 
   const FusionStats& s = graph.stats();
   if (s.odometry_duplicates > 0) {
-    std::fprintf(stderr, "fuse: warning: skipped %d odometry poses that repeat the previous stamp\n", s.odometry_duplicates);
+    std::fprintf(stderr,
+                 "fuse: warning: skipped %d odometry poses that repeat the previous stamp\n",
+                 s.odometry_duplicates);
   }
-  std::printf("fused %d odometry poses and %d fixes (%d late, %d unassociated, %d unused) in %d solves, "
-              "%.3f s solving\n",
-              s.odometry_nodes, s.measurements_attached, s.measurements_late, s.measurements_unassociated,
-              s.measurements_unused, s.solves, s.solve_time_s);
+  std::printf(
+      "fused %d odometry poses and %d fixes (%d late, %d unassociated, %d unused) in %d solves, "
+      "%.3f s solving\n",
+      s.odometry_nodes, s.measurements_attached, s.measurements_late, s.measurements_unassociated,
+      s.measurements_unused, s.solves, s.solve_time_s);
   std::printf("last solve: %s\n", s.last_solve.message.c_str());
-  std::printf("wrote %s/trajectory.tum, %s/online.tum, %s/T_world_IR.txt\n", out.c_str(), out.c_str(), out.c_str());
+  std::printf("wrote %s/trajectory.tum, %s/online.tum, %s/T_world_IR.txt\n", out.c_str(),
+              out.c_str(), out.c_str());
 
   if (ground_truth) {
     EvaluationOptions options;
     options.t_max_diff_s = args.get_double("t-max-diff");
     const EvaluationResult fused = evaluate(*ground_truth, trajectory, options);
-    const EvaluationResult online_result = evaluate(*ground_truth, graph.online_trajectory(), options);
+    const EvaluationResult online_result =
+        evaluate(*ground_truth, graph.online_trajectory(), options);
     EvaluationOptions origin = options;
     origin.alignment = Alignment::kOrigin;
     const EvaluationResult odometry = evaluate(*ground_truth, streams.odometry, origin);
     std::ofstream metrics(out + "/metrics.json");
     std::string fused_json = to_json(fused, options);
     fused_json.pop_back();  // extend the eval object with the online and odometry figures
-    metrics << fused_json << ", \"online\": " << to_json(online_result, options) << ", \"odometry\": " << to_json(odometry, origin)
-            << "}\n";
-    std::printf("\nAPE against %s (world frame; odometry aligned at its first pose):\n%s\n%s\n%s\n%s\n",
-                args.get("gt").c_str(), statistics_header().c_str(),
-                format_statistics_row("odometry", odometry.ape).c_str(),
-                format_statistics_row("fused (online)", online_result.ape).c_str(),
-                format_statistics_row("fused (smoothed)", fused.ape).c_str());
+    metrics << fused_json << ", \"online\": " << to_json(online_result, options)
+            << ", \"odometry\": " << to_json(odometry, origin) << "}\n";
+    std::printf(
+        "\nAPE against %s (world frame; odometry aligned at its first pose):\n%s\n%s\n%s\n%s\n",
+        args.get("gt").c_str(), statistics_header().c_str(),
+        format_statistics_row("odometry", odometry.ape).c_str(),
+        format_statistics_row("fused (online)", online_result.ape).c_str(),
+        format_statistics_row("fused (smoothed)", fused.ape).c_str());
     std::printf("wrote %s/metrics.json\n", out.c_str());
   }
   return 0;

@@ -8,10 +8,11 @@
 namespace fmc {
 
 int run_simulate_drift(int argc, const char* const* argv) {
-  ArgParser args("simulate-drift CONFIG",
-                 "Simulates a flight under the bridge without images: ground truth (world frame), an\n"
-                 "odometry that drifts like a VIO (IR frame) and tag fixes near the pier bundles, each\n"
-                 "with a covariance sidecar. Writes DIR/gt.tum, DIR/odom.tum, DIR/atm.tum (+ .cov).");
+  ArgParser args(
+      "simulate-drift CONFIG",
+      "Simulates a flight under the bridge without images: ground truth (world frame), an\n"
+      "odometry that drifts like a VIO (IR frame) and tag fixes near the pier bundles, each\n"
+      "with a covariance sidecar. Writes DIR/gt.tum, DIR/odom.tum, DIR/atm.tum (+ .cov).");
   args.positional("CONFIG", "flight YAML (see configs/sim/)");
   args.option("out", "DIR", "output directory (created)", std::nullopt, true);
   args.option("seed", "N", "override the config's seed");
@@ -28,8 +29,8 @@ int run_simulate_drift(int argc, const char* const* argv) {
     length += (flight.ground_truth[k].pose.p - flight.ground_truth[k - 1].pose.p).norm();
   }
   std::printf("simulated %.1f s, %.1f m path, %zu odometry poses, %zu fixes (seed %llu) into %s\n",
-              ns_to_seconds(flight.ground_truth.back().t), length, flight.odometry.size(), flight.fixes.size(),
-              config.seed, args.get("out").c_str());
+              ns_to_seconds(flight.ground_truth.back().t), length, flight.odometry.size(),
+              flight.fixes.size(), config.seed, args.get("out").c_str());
   return 0;
 }
 

@@ -16,9 +16,12 @@ struct Command {
 };
 
 constexpr Command kCommands[] = {
-    {"fuse", "fuse logged odometry and tag fixes in the weighted global pose graph (Eq. 23-25)", fmc::run_fuse},
-    {"eval", "APE/RPE of an estimated trajectory against a reference, evo-compatible", fmc::run_eval},
-    {"factors", "list registered factor types, loss functions and weight policies", fmc::run_factors},
+    {"fuse", "fuse logged odometry and tag fixes in the weighted global pose graph (Eq. 23-25)",
+     fmc::run_fuse},
+    {"eval", "APE/RPE of an estimated trajectory against a reference, evo-compatible",
+     fmc::run_eval},
+    {"factors", "list registered factor types, loss functions and weight policies",
+     fmc::run_factors},
     {"simulate-drift", "simulate a bridge flight's ground truth, drifting odometry and tag fixes",
      fmc::run_simulate_drift},
     {"check-config", "load a config (pipeline, camchain, imu, tag map, flight) and report it",
@@ -51,7 +54,8 @@ int main(int argc, char** argv) {
     try {
       return c.run(argc - 2, argv + 2);
     } catch (const fmc::UsageError& e) {
-      std::fprintf(stderr, "fmc-svil %s: error: %s (see 'fmc-svil %s --help')\n", c.name, e.what(), c.name);
+      std::fprintf(stderr, "fmc-svil %s: error: %s (see 'fmc-svil %s --help')\n", c.name, e.what(),
+                   c.name);
       return 2;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "fmc-svil %s: error: %s\n", c.name, e.what());

@@ -69,7 +69,8 @@ CameraChain read_camchain(const ConfigNode& root) {
     const auto resolution = (*node)["resolution"].as_numbers(2);
     cam.width = static_cast<int>(resolution[0]);
     cam.height = static_cast<int>(resolution[1]);
-    if (cam.width <= 0 || cam.height <= 0) (*node)["resolution"].fail("width and height must be positive");
+    if (cam.width <= 0 || cam.height <= 0)
+      (*node)["resolution"].fail("width and height must be positive");
     cam.timeshift_cam_imu_s = node->get_or<double>("timeshift_cam_imu", 0.0);
     cam.rostopic = node->get_or<std::string>("rostopic", "");
     if (const auto t = node->find("T_cn_cnm1")) {

@@ -15,14 +15,14 @@ namespace fmc {
 enum class DistortionModel { kNone, kRadtan, kEquidistant };
 
 struct CameraCalibration {
-  std::string name;                // "cam0"
-  std::string camera_model;        // "pinhole" (the only one supported)
-  Eigen::Vector4d intrinsics;      // fx, fy, cx, cy [px]
+  std::string name;            // "cam0"
+  std::string camera_model;    // "pinhole" (the only one supported)
+  Eigen::Vector4d intrinsics;  // fx, fy, cx, cy [px]
   DistortionModel distortion = DistortionModel::kNone;
   Eigen::Vector4d distortion_coeffs = Eigen::Vector4d::Zero();  // radtan k1 k2 p1 p2 | equi k1..k4
-  Pose T_cam_imu;                  // maps IMU-frame points into the camera frame
+  Pose T_cam_imu;  // maps IMU-frame points into the camera frame
   bool has_T_cn_cnm1 = false;
-  Pose T_cn_cnm1;                  // this camera from the previous one (Kalibr)
+  Pose T_cn_cnm1;  // this camera from the previous one (Kalibr)
   int width = 0;
   int height = 0;
   double timeshift_cam_imu_s = 0.0;  // t_imu = t_cam + timeshift

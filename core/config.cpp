@@ -98,11 +98,14 @@ std::string ConfigNode::directory() const {
 
 std::string ConfigNode::location() const {
   std::string where = *file_;
-  if (node_.IsDefined() && node_.Mark().line >= 0) where += ":" + std::to_string(node_.Mark().line + 1);
+  if (node_.IsDefined() && node_.Mark().line >= 0)
+    where += ":" + std::to_string(node_.Mark().line + 1);
   return where + ": " + (path_.empty() ? std::string("(top level)") : path_);
 }
 
-void ConfigNode::fail(const std::string& message) const { throw ConfigError(location() + ": " + message); }
+void ConfigNode::fail(const std::string& message) const {
+  throw ConfigError(location() + ": " + message);
+}
 
 std::string ConfigNode::child_path(const std::string& key) const {
   return path_.empty() ? key : path_ + "." + key;
@@ -156,8 +159,11 @@ void ConfigNode::echo(const std::string& value) const {
 
 template <typename T>
 T ConfigNode::as() const {
-  if (!node_.IsScalar()) fail(std::string("expected ") + expectation<T>() + ", got a " +
-                              (node_.IsMap() ? "map" : node_.IsSequence() ? "list" : "null"));
+  if (!node_.IsScalar())
+    fail(std::string("expected ") + expectation<T>() + ", got a " +
+         (node_.IsMap()        ? "map"
+          : node_.IsSequence() ? "list"
+                               : "null"));
   try {
     const T value = node_.as<T>();
     if constexpr (std::is_floating_point_v<T>) {

@@ -12,7 +12,8 @@ namespace fmc {
 constexpr int kPoseParameterSize = 7;
 constexpr int kPoseTangentSize = 6;
 
-using PoseManifold = ceres::ProductManifold<ceres::EuclideanManifold<3>, ceres::EigenQuaternionManifold>;
+using PoseManifold =
+    ceres::ProductManifold<ceres::EuclideanManifold<3>, ceres::EigenQuaternionManifold>;
 
 inline void pose_to_parameters(const Pose& pose, double* parameters) {
   Eigen::Map<Eigen::Vector3d> position(parameters);

@@ -26,7 +26,8 @@ Pose read_xyz_quaternion(const ConfigNode& node, const std::vector<std::string>&
   const Eigen::Quaterniond q(node.get<double>("qw"), node.get<double>("qx"), node.get<double>("qy"),
                              node.get<double>("qz"));
   if (std::abs(q.norm() - 1.0) > 1e-3) {
-    node.fail("quaternion (qw, qx, qy, qz) must have unit norm, got norm " + std::to_string(q.norm()));
+    node.fail("quaternion (qw, qx, qy, qz) must have unit norm, got norm " +
+              std::to_string(q.norm()));
   }
   return Pose(p, q.normalized());
 }
@@ -41,13 +42,15 @@ TagMap read_tag_map(const ConfigNode& root) {
     bundle_node.expect_keys({"name", "world_pose", "installation_sigma", "layout"});
     TagBundle bundle;
     bundle.name = bundle_node.get<std::string>("name");
-    if (!names.insert(bundle.name).second) bundle_node["name"].fail("duplicate bundle name '" + bundle.name + "'");
+    if (!names.insert(bundle.name).second)
+      bundle_node["name"].fail("duplicate bundle name '" + bundle.name + "'");
     bundle.T_world_bundle = read_xyz_quaternion(bundle_node["world_pose"]);
     if (const auto sigma = bundle_node.find("installation_sigma")) {
       sigma->expect_keys({"position_m", "rotation_rad"});
       bundle.installation_sigma_position_m = sigma->get_or<double>("position_m", 0.0);
       bundle.installation_sigma_rotation_rad = sigma->get_or<double>("rotation_rad", 0.0);
-      if (bundle.installation_sigma_position_m < 0.0 || bundle.installation_sigma_rotation_rad < 0.0) {
+      if (bundle.installation_sigma_position_m < 0.0 ||
+          bundle.installation_sigma_rotation_rad < 0.0) {
         sigma->fail("sigmas must not be negative");
       }
     }
@@ -69,6 +72,8 @@ TagMap read_tag_map(const ConfigNode& root) {
   return map;
 }
 
-TagMap read_tag_map_file(const std::string& path) { return read_tag_map(ConfigNode::load_file(path)); }
+TagMap read_tag_map_file(const std::string& path) {
+  return read_tag_map(ConfigNode::load_file(path));
+}
 
 }  // namespace fmc

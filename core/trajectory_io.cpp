@@ -56,13 +56,14 @@ void check_increasing(const std::string& path, int line, const Trajectory& traje
   // Repeated stamps occur in real logs (EuRoC V1_02 estimates) and are kept;
   // a stamp that goes back is an error.
   if (!trajectory.empty() && t < trajectory.back().t) {
-    fail_line(path, line, "timestamp " + format_seconds(t) + " s is before the previous one (" +
-                              format_seconds(trajectory.back().t) + " s); stamps must not decrease");
+    fail_line(path, line,
+              "timestamp " + format_seconds(t) + " s is before the previous one (" +
+                  format_seconds(trajectory.back().t) + " s); stamps must not decrease");
   }
 }
 
-Pose make_pose(const std::string& path, int line, const double* xyz, double qw, double qx, double qy,
-               double qz) {
+Pose make_pose(const std::string& path, int line, const double* xyz, double qw, double qx,
+               double qy, double qz) {
   const Eigen::Quaterniond q(qw, qx, qy, qz);
   const double norm = q.norm();
   if (norm < 0.5 || norm > 1.5) {
@@ -84,7 +85,8 @@ Trajectory read_tum(const std::string& path) {
     if (is_blank_or_comment(text)) continue;
     const auto tokens = split(text, ' ');
     if (tokens.size() != 8) {
-      fail_line(path, line, "expected 8 values 't x y z qx qy qz qw', got " + std::to_string(tokens.size()));
+      fail_line(path, line,
+                "expected 8 values 't x y z qx qy qz qw', got " + std::to_string(tokens.size()));
     }
     const auto t = parse_seconds(tokens[0]);
     if (!t) fail_line(path, line, "expected a timestamp in seconds, got '" + tokens[0] + "'");
@@ -105,11 +107,14 @@ Trajectory read_euroc_csv(const std::string& path) {
     if (is_blank_or_comment(text)) continue;
     const auto tokens = split(text, ',');
     if (tokens.size() < 8) {
-      fail_line(path, line, "expected at least 8 columns 't[ns], x, y, z, qw, qx, qy, qz', got " +
-                                std::to_string(tokens.size()));
+      fail_line(path, line,
+                "expected at least 8 columns 't[ns], x, y, z, qw, qx, qy, qz', got " +
+                    std::to_string(tokens.size()));
     }
     const auto t = parse_nanoseconds(tokens[0]);
-    if (!t) fail_line(path, line, "expected an integer timestamp in nanoseconds, got '" + tokens[0] + "'");
+    if (!t)
+      fail_line(path, line,
+                "expected an integer timestamp in nanoseconds, got '" + tokens[0] + "'");
     double v[7];
     for (int i = 0; i < 7; ++i) v[i] = parse_number(path, line, tokens[i + 1], kNames[i + 1]);
     check_increasing(path, line, trajectory, *t);
@@ -119,7 +124,8 @@ Trajectory read_euroc_csv(const std::string& path) {
 }
 
 Trajectory read_trajectory(const std::string& path) {
-  if (path.size() >= 4 && path.compare(path.size() - 4, 4, ".csv") == 0) return read_euroc_csv(path);
+  if (path.size() >= 4 && path.compare(path.size() - 4, 4, ".csv") == 0)
+    return read_euroc_csv(path);
   std::ifstream in = open_or_throw(path);
   std::string text;
   while (std::getline(in, text)) {
@@ -143,13 +149,16 @@ void TumWriter::write(TimeNs t, const Pose& pose) {
 void TumWriter::write(const Trajectory& trajectory) {
   for (const auto& s : trajectory) {
     const Eigen::Quaterniond q = s.pose.q.normalized();
-    std::fprintf(file_.get(), "%s %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", format_seconds(s.t).c_str(),
-                 s.pose.p.x(), s.pose.p.y(), s.pose.p.z(), q.x(), q.y(), q.z(), q.w());
+    std::fprintf(file_.get(), "%s %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n",
+                 format_seconds(s.t).c_str(), s.pose.p.x(), s.pose.p.y(), s.pose.p.z(), q.x(),
+                 q.y(), q.z(), q.w());
   }
   std::fflush(file_.get());
 }
 
-void write_tum(const std::string& path, const Trajectory& trajectory) { TumWriter(path).write(trajectory); }
+void write_tum(const std::string& path, const Trajectory& trajectory) {
+  TumWriter(path).write(trajectory);
+}
 
 CovarianceTable read_covariance_sidecar(const std::string& path) {
   std::ifstream in = open_or_throw(path);
@@ -159,8 +168,9 @@ CovarianceTable read_covariance_sidecar(const std::string& path) {
     if (is_blank_or_comment(text)) continue;
     const auto tokens = split(text, ' ');
     if (tokens.size() != 7 && tokens.size() != 37) {
-      fail_line(path, line, "expected 't' and 6 (diagonal) or 36 (full) covariance values, got " +
-                                std::to_string(tokens.size() - 1));
+      fail_line(path, line,
+                "expected 't' and 6 (diagonal) or 36 (full) covariance values, got " +
+                    std::to_string(tokens.size() - 1));
     }
     const auto t = parse_seconds(tokens[0]);
     if (!t) fail_line(path, line, "expected a timestamp in seconds, got '" + tokens[0] + "'");
@@ -168,7 +178,8 @@ CovarianceTable read_covariance_sidecar(const std::string& path) {
     if (tokens.size() == 7) {
       for (int i = 0; i < 6; ++i) cov(i, i) = parse_number(path, line, tokens[i + 1], "a variance");
     } else {
-      for (int i = 0; i < 36; ++i) cov(i / 6, i % 6) = parse_number(path, line, tokens[i + 1], "a covariance");
+      for (int i = 0; i < 36; ++i)
+        cov(i / 6, i % 6) = parse_number(path, line, tokens[i + 1], "a covariance");
     }
     if ((cov - cov.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + cov.cwiseAbs().maxCoeff())) {
       fail_line(path, line, "covariance is not symmetric");

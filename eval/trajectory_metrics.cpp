@@ -32,7 +32,8 @@ const char* to_string(Alignment alignment) {
   return "?";
 }
 
-std::vector<std::pair<std::size_t, std::size_t>> associate(const Trajectory& reference, const Trajectory& estimate,
+std::vector<std::pair<std::size_t, std::size_t>> associate(const Trajectory& reference,
+                                                           const Trajectory& estimate,
                                                            double max_diff_s) {
   // evo: the second trajectory is "longer" only when strictly longer.
   const bool estimate_longer = estimate.size() > reference.size();
@@ -59,8 +60,8 @@ std::vector<std::pair<std::size_t, std::size_t>> associate(const Trajectory& ref
   return pairs;
 }
 
-Similarity umeyama(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
-                   bool with_scale) {
+Similarity umeyama(const std::vector<Eigen::Vector3d>& source,
+                   const std::vector<Eigen::Vector3d>& target, bool with_scale) {
   const std::size_t n = source.size();
   Eigen::Vector3d mean_x = Eigen::Vector3d::Zero(), mean_y = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < n; ++i) {
@@ -77,7 +78,8 @@ Similarity umeyama(const std::vector<Eigen::Vector3d>& source, const std::vector
   }
   covariance /= static_cast<double>(n);
   sigma_x /= static_cast<double>(n);
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance,
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
   if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) S(2, 2) = -1.0;
   Similarity sim;
@@ -110,12 +112,15 @@ ErrorStatistics compute_statistics(std::vector<double> errors) {
   return s;
 }
 
-EvaluationResult evaluate(const Trajectory& reference, const Trajectory& estimate, const EvaluationOptions& options) {
+EvaluationResult evaluate(const Trajectory& reference, const Trajectory& estimate,
+                          const EvaluationOptions& options) {
   const auto pairs = associate(reference, estimate, options.t_max_diff_s);
-  const bool umeyama_alignment = options.alignment == Alignment::kSe3 || options.alignment == Alignment::kSim3;
+  const bool umeyama_alignment =
+      options.alignment == Alignment::kSe3 || options.alignment == Alignment::kSim3;
   if (pairs.size() < (umeyama_alignment ? 3u : 1u)) {
-    throw Error("only " + std::to_string(pairs.size()) + " pose pairs within t_max_diff = " +
-                std::to_string(options.t_max_diff_s) + " s: do the stamps overlap (same clock, seconds)?");
+    throw Error("only " + std::to_string(pairs.size()) +
+                " pose pairs within t_max_diff = " + std::to_string(options.t_max_diff_s) +
+                " s: do the stamps overlap (same clock, seconds)?");
   }
   EvaluationResult result;
   result.pairs = pairs.size();
@@ -140,9 +145,11 @@ EvaluationResult evaluate(const Trajectory& reference, const Trajectory& estimat
   const Eigen::Quaterniond q_align(result.alignment.R);
   for (auto& pose : est) pose = Pose(result.alignment.apply(pose.p), q_align * pose.q);
 
-  for (std::size_t k = 0; k < ref.size(); ++k) result.ape_errors.push_back((ref[k].p - est[k].p).norm());
+  for (std::size_t k = 0; k < ref.size(); ++k)
+    result.ape_errors.push_back((ref[k].p - est[k].p).norm());
   result.ape = compute_statistics(result.ape_errors);
-  for (std::size_t k = 1; k < ref.size(); ++k) result.path_length_m += (ref[k].p - ref[k - 1].p).norm();
+  for (std::size_t k = 1; k < ref.size(); ++k)
+    result.path_length_m += (ref[k].p - ref[k - 1].p).norm();
 
   // RPE (evo_rpe, translation part, delta in frames, consecutive id pairs):
   // E = (Q_i^-1 Q_j)^-1 (P_i^-1 P_j).
@@ -161,10 +168,11 @@ namespace {
 
 std::string stats_json(const ErrorStatistics& s) {
   char buffer[512];
-  std::snprintf(buffer, sizeof(buffer),
-                "{\"rmse\": %.10g, \"mean\": %.10g, \"median\": %.10g, \"std\": %.10g, \"min\": %.10g, "
-                "\"max\": %.10g, \"count\": %zu}",
-                s.rmse, s.mean, s.median, s.std, s.min, s.max, s.count);
+  std::snprintf(
+      buffer, sizeof(buffer),
+      "{\"rmse\": %.10g, \"mean\": %.10g, \"median\": %.10g, \"std\": %.10g, \"min\": %.10g, "
+      "\"max\": %.10g, \"count\": %zu}",
+      s.rmse, s.mean, s.median, s.std, s.min, s.max, s.count);
   return buffer;
 }
 
@@ -175,22 +183,24 @@ std::string to_json(const EvaluationResult& result, const EvaluationOptions& opt
   out.precision(10);
   out << "{\"ape\": " << stats_json(result.ape) << ", \"rpe\": " << stats_json(result.rpe)
       << ", \"pairs\": " << result.pairs << ", \"alignment\": \"" << to_string(options.alignment)
-      << "\", \"t_max_diff_s\": " << options.t_max_diff_s << ", \"rpe_delta_frames\": " << options.rpe_delta
-      << ", \"scale\": " << result.alignment.scale << ", \"path_length_m\": " << result.path_length_m << "}";
+      << "\", \"t_max_diff_s\": " << options.t_max_diff_s
+      << ", \"rpe_delta_frames\": " << options.rpe_delta
+      << ", \"scale\": " << result.alignment.scale
+      << ", \"path_length_m\": " << result.path_length_m << "}";
   return out.str();
 }
 
 std::string statistics_header() {
   char buffer[160];
-  std::snprintf(buffer, sizeof(buffer), "%-22s %9s %9s %9s %9s %9s %9s", "", "RMSE (m)", "Mean (m)", "Median",
-                "Std (m)", "Min (m)", "Max (m)");
+  std::snprintf(buffer, sizeof(buffer), "%-22s %9s %9s %9s %9s %9s %9s", "", "RMSE (m)", "Mean (m)",
+                "Median", "Std (m)", "Min (m)", "Max (m)");
   return buffer;
 }
 
 std::string format_statistics_row(const std::string& label, const ErrorStatistics& s) {
   char buffer[200];
-  std::snprintf(buffer, sizeof(buffer), "%-22s %9.3f %9.3f %9.3f %9.3f %9.3f %9.3f", label.c_str(), s.rmse, s.mean,
-                s.median, s.std, s.min, s.max);
+  std::snprintf(buffer, sizeof(buffer), "%-22s %9.3f %9.3f %9.3f %9.3f %9.3f %9.3f", label.c_str(),
+                s.rmse, s.mean, s.median, s.std, s.min, s.max);
   return buffer;
 }
 

@@ -20,7 +20,8 @@ const char* to_string(Alignment alignment);
 // For each stamp of the shorter trajectory, the nearest stamp of the other
 // (first on ties); the pair is kept when the gap is at most max_diff_s.
 // Returns (reference index, estimate index) pairs.
-std::vector<std::pair<std::size_t, std::size_t>> associate(const Trajectory& reference, const Trajectory& estimate,
+std::vector<std::pair<std::size_t, std::size_t>> associate(const Trajectory& reference,
+                                                           const Trajectory& estimate,
                                                            double max_diff_s);
 
 struct Similarity {
@@ -31,8 +32,8 @@ struct Similarity {
 };
 
 // Umeyama's least-squares similarity taking `source` points onto `target`.
-Similarity umeyama(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
-                   bool with_scale);
+Similarity umeyama(const std::vector<Eigen::Vector3d>& source,
+                   const std::vector<Eigen::Vector3d>& target, bool with_scale);
 
 struct ErrorStatistics {
   double rmse = 0.0, mean = 0.0, median = 0.0, std = 0.0, min = 0.0, max = 0.0;
@@ -54,9 +55,9 @@ struct EvaluationResult {
   Similarity alignment;
   ErrorStatistics ape;
   ErrorStatistics rpe;
-  std::vector<double> ape_errors;   // per associated pair
-  std::vector<TimeNs> stamps;       // estimate stamp of each pair
-  double path_length_m = 0.0;       // of the associated reference
+  std::vector<double> ape_errors;  // per associated pair
+  std::vector<TimeNs> stamps;      // estimate stamp of each pair
+  double path_length_m = 0.0;      // of the associated reference
 };
 
 // Throws fmc::Error when fewer than two (three for SE(3)/Sim(3)) pairs match.

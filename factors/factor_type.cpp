@@ -9,7 +9,8 @@ namespace fmc {
 
 void validate_record(const FactorType& type, const FactorRecord& record) {
   const auto fail = [&](const std::string& what) {
-    throw Error("factor record of type '" + record.type + "' (group '" + record.group + "'): " + what);
+    throw Error("factor record of type '" + record.type + "' (group '" + record.group +
+                "'): " + what);
   };
   if (record.keys.size() != type.state_kinds().size()) {
     fail("expects " + std::to_string(type.state_kinds().size()) + " state keys, has " +
@@ -24,7 +25,8 @@ void validate_record(const FactorType& type, const FactorRecord& record) {
     fail("expects a " + std::to_string(n) + "x" + std::to_string(n) + " sqrt-information, has " +
          std::to_string(record.sqrt_information.size()) + " values");
   }
-  if (!(record.weight >= 0.0) || !std::isfinite(record.weight)) fail("weight must be finite and >= 0");
+  if (!(record.weight >= 0.0) || !std::isfinite(record.weight))
+    fail("weight must be finite and >= 0");
   for (const double v : record.measurement) {
     if (!std::isfinite(v)) fail("measurement has a non-finite value");
   }

@@ -29,8 +29,8 @@ void validate_record(const FactorType& type, const FactorRecord& record);
 // sqrt(weight) * S as a fixed-size matrix, from a validated record.
 template <int N>
 Eigen::Matrix<double, N, N> whitening_matrix(const FactorRecord& record) {
-  Eigen::Matrix<double, N, N> S =
-      Eigen::Map<const Eigen::Matrix<double, N, N, Eigen::RowMajor>>(record.sqrt_information.data());
+  Eigen::Matrix<double, N, N> S = Eigen::Map<const Eigen::Matrix<double, N, N, Eigen::RowMajor>>(
+      record.sqrt_information.data());
   return std::sqrt(record.weight) * S;
 }
 

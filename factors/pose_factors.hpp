@@ -2,10 +2,13 @@
 //   relative_pose (Eq. 24): odometry motion between consecutive nodes,
 //   absolute_pose (Eq. 25): a tag-derived world pose of one node.
 // Both residuals are 6-vectors [position; rotation] with the rotation error
-// 2 vec(q_meas^-1 q_est) (= the rotation vector to first order).
+// 2 vec(q_meas^-1 q_est) (= the rotation vector to first order). The costs
+// have analytic Jacobians (pose_factors.cpp); the templated residuals below
+// are the same maths for autodiff, kept as the reference the tests compare to.
 #pragma once
 
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -66,9 +69,41 @@ struct AbsolutePoseResidual {
   Eigen::Matrix<double, 6, 6> whitening_;
 };
 
+// Eq. 24 with analytic Jacobians.
+class RelativePoseCost final : public ceres::SizedCostFunction<6, 7, 7> {
+ public:
+  RelativePoseCost(const Eigen::Vector3d& dp, const Eigen::Quaterniond& dq,
+                   const Eigen::Matrix<double, 6, 6>& whitening)
+      : dp_(dp), dq_(dq), whitening_(whitening) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d dp_;
+  Eigen::Quaterniond dq_;
+  Eigen::Matrix<double, 6, 6> whitening_;
+};
+
+// Eq. 25 with analytic Jacobians.
+class AbsolutePoseCost final : public ceres::SizedCostFunction<6, 7> {
+ public:
+  AbsolutePoseCost(const Eigen::Vector3d& p, const Eigen::Quaterniond& q,
+                   const Eigen::Matrix<double, 6, 6>& whitening)
+      : p_(p), q_(q), whitening_(whitening) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d p_;
+  Eigen::Quaterniond q_;
+  Eigen::Matrix<double, 6, 6> whitening_;
+};
+
 class RelativePoseFactor final : public FactorType {
  public:
-  std::vector<StateKind> state_kinds() const override { return {StateKind::kPose, StateKind::kPose}; }
+  std::vector<StateKind> state_kinds() const override {
+    return {StateKind::kPose, StateKind::kPose};
+  }
   int measurement_size() const override { return 7; }
   int residual_size() const override { return 6; }
   std::unique_ptr<ceres::CostFunction> create_cost(const FactorRecord& record) const override;

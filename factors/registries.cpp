@@ -30,11 +30,13 @@ Registries::Registries() = default;
 
 void Registries::load_plugin(const std::string& path) {
   PluginLibrary library(path);
-  const auto abi = reinterpret_cast<FmcPluginAbiVersionFn>(library.symbol("fmc_plugin_abi_version"));
+  const auto abi =
+      reinterpret_cast<FmcPluginAbiVersionFn>(library.symbol("fmc_plugin_abi_version"));
   const auto entry = reinterpret_cast<FmcRegisterPluginFn>(library.symbol("fmc_register_plugin"));
   if (abi == nullptr || entry == nullptr) {
-    throw Error(path + ": not an fmc-svil plugin (needs extern \"C\" fmc_plugin_abi_version and "
-                       "fmc_register_plugin)");
+    throw Error(path +
+                ": not an fmc-svil plugin (needs extern \"C\" fmc_plugin_abi_version and "
+                "fmc_register_plugin)");
   }
   if (abi() != kPluginAbiVersion) {
     throw Error(path + ": plugin ABI version " + std::to_string(abi()) + ", expected " +
@@ -105,32 +107,38 @@ void register_builtins(Registries& r) {
                  pose_keys, std::make_shared<AbsolutePoseFactor>()});
 
   const std::vector<ConfigKeyDoc> no_scale = {};
-  const std::vector<ConfigKeyDoc> with_scale = {{"scale", "residual norm where the loss bends (default 1)"}};
+  const std::vector<ConfigKeyDoc> with_scale = {
+      {"scale", "residual norm where the loss bends (default 1)"}};
   r.losses.add({"trivial", "rho(s) = s, plain least squares", no_scale,
                 [](const ConfigNode&) -> std::unique_ptr<ceres::LossFunction> {
                   return std::make_unique<ceres::TrivialLoss>();
                 }});
-  r.losses.add({"huber", "quadratic inside scale, linear outside", with_scale, scaled_loss<ceres::HuberLoss>()});
-  r.losses.add({"cauchy", "rho(s) = b log(1 + s/b), b = scale^2", with_scale, scaled_loss<ceres::CauchyLoss>()});
+  r.losses.add({"huber", "quadratic inside scale, linear outside", with_scale,
+                scaled_loss<ceres::HuberLoss>()});
+  r.losses.add({"cauchy", "rho(s) = b log(1 + s/b), b = scale^2", with_scale,
+                scaled_loss<ceres::CauchyLoss>()});
   r.losses.add({"tukey", "biweight, constant beyond scale (redescending)", with_scale,
                 scaled_loss<ceres::TukeyLoss>()});
-  r.losses.add({"soft_l1", "rho(s) = 2 b (sqrt(1 + s/b) - 1)", with_scale, scaled_loss<ceres::SoftLOneLoss>()});
+  r.losses.add({"soft_l1", "rho(s) = 2 b (sqrt(1 + s/b) - 1)", with_scale,
+                scaled_loss<ceres::SoftLOneLoss>()});
 
-  r.weight_policies.add({"fixed", "constant group weight omega (the paper: 0.1 SVIO, 0.9 ATM)",
+  r.weight_policies.add({"fixed",
+                         "constant group weight omega (the paper: 0.1 SVIO, 0.9 ATM)",
                          {{"value", "the weight, >= 0"}},
                          [](const ConfigNode& node) -> std::unique_ptr<WeightPolicy> {
                            const double value = node.get<double>("value");
                            if (value < 0.0) node["value"].fail("weight must be >= 0");
                            return std::make_unique<FixedWeightPolicy>(value);
                          }});
-  r.weight_policies.add({"covariance",
-                         "information from each measurement's covariance; group weight = scale",
-                         {{"scale", "group weight multiplying the covariance-whitened cost (default 1)"}},
-                         [](const ConfigNode& node) -> std::unique_ptr<WeightPolicy> {
-                           const double scale = node.get_or<double>("scale", 1.0);
-                           if (!(scale > 0.0)) node["scale"].fail("scale must be positive");
-                           return std::make_unique<CovarianceWeightPolicy>(scale);
-                         }});
+  r.weight_policies.add(
+      {"covariance",
+       "information from each measurement's covariance; group weight = scale",
+       {{"scale", "group weight multiplying the covariance-whitened cost (default 1)"}},
+       [](const ConfigNode& node) -> std::unique_ptr<WeightPolicy> {
+         const double scale = node.get_or<double>("scale", 1.0);
+         if (!(scale > 0.0)) node["scale"].fail("scale must be positive");
+         return std::make_unique<CovarianceWeightPolicy>(scale);
+       }});
 }
 
 std::unique_ptr<Registries> make_registries() {

@@ -30,8 +30,8 @@ struct GroupLoss {
 
 void FactorGraph::add_state(StateKey key, StateBlock block) {
   if (static_cast<int>(block.values.size()) != parameter_size(block.kind)) {
-    throw Error("state " + std::to_string(key) + ": expected " + std::to_string(parameter_size(block.kind)) +
-                " values");
+    throw Error("state " + std::to_string(key) + ": expected " +
+                std::to_string(parameter_size(block.kind)) + " values");
   }
   if (!states_.emplace(key, std::move(block)).second) {
     throw Error("state " + std::to_string(key) + " added twice");
@@ -63,9 +63,11 @@ const FactorGroup& FactorGraph::group(const std::string& name) const {
 
 void FactorGraph::add_record(FactorRecord record) {
   for (const StateKey key : record.keys) {
-    if (!has_state(key)) throw Error("record '" + record.type + "' refers to unknown state " + std::to_string(key));
+    if (!has_state(key))
+      throw Error("record '" + record.type + "' refers to unknown state " + std::to_string(key));
   }
-  if (groups_.count(record.group) == 0) throw Error("record '" + record.type + "' in unknown group '" + record.group + "'");
+  if (groups_.count(record.group) == 0)
+    throw Error("record '" + record.type + "' in unknown group '" + record.group + "'");
   records_.push_back(std::move(record));
 }
 
@@ -106,7 +108,8 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
       }
     }
     GroupLoss& group_loss = losses.at(record.group);
-    group_loss.blocks.push_back(problem.AddResidualBlock(cost.release(), group_loss.loss.get(), blocks));
+    group_loss.blocks.push_back(
+        problem.AddResidualBlock(cost.release(), group_loss.loss.get(), blocks));
   }
 
   SolveReport report;
@@ -131,7 +134,8 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
   } else if (settings.sparse_library == "suite_sparse") {
     options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
   } else {
-    throw ConfigError("unknown sparse library '" + settings.sparse_library + "' (valid: suite_sparse, eigen_sparse)");
+    throw ConfigError("unknown sparse library '" + settings.sparse_library +
+                      "' (valid: suite_sparse, eigen_sparse)");
   }
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
@@ -175,15 +179,17 @@ void FactorGraph::save(const std::string& path) const {
   if (!out) throw InputError(path + ": cannot open for writing");
   out.precision(17);
   out << "# fmc-svil factor graph v1\n";
-  for (const auto& [name, g] : groups_) out << "group " << name << " " << g.weight << " " << g.loss_yaml << "\n";
+  for (const auto& [name, g] : groups_)
+    out << "group " << name << " " << g.weight << " " << g.loss_yaml << "\n";
   for (const auto& [key, s] : states_) {
-    out << "state " << key << " " << kind_name(s.kind) << " " << s.stamp << " " << (s.constant ? 1 : 0);
+    out << "state " << key << " " << kind_name(s.kind) << " " << s.stamp << " "
+        << (s.constant ? 1 : 0);
     for (const double v : s.values) out << " " << v;
     out << "\n";
   }
   for (const auto& r : records_) {
-    out << "record " << r.type << " " << r.source << " " << r.group << " " << r.stamp << " " << r.weight << " "
-        << r.keys.size();
+    out << "record " << r.type << " " << r.source << " " << r.group << " " << r.stamp << " "
+        << r.weight << " " << r.keys.size();
     for (const StateKey k : r.keys) out << " " << k;
     out << " " << r.measurement.size();
     for (const double v : r.measurement) out << " " << v;
@@ -209,13 +215,15 @@ FactorGraph FactorGraph::load(const std::string& path) {
       if (!(fields >> n) || n > 10000) throw InputError(where + ": bad vector length");
       out->resize(n);
       for (auto& v : *out) {
-        if (!(fields >> v)) throw InputError(where + ": expected " + std::to_string(n) + " numbers");
+        if (!(fields >> v))
+          throw InputError(where + ": expected " + std::to_string(n) + " numbers");
       }
     };
     try {
       if (tag == "group") {
         FactorGroup g;
-        if (!(fields >> g.name >> g.weight)) throw InputError(where + ": expected 'group NAME WEIGHT LOSS'");
+        if (!(fields >> g.name >> g.weight))
+          throw InputError(where + ": expected 'group NAME WEIGHT LOSS'");
         std::getline(fields, g.loss_yaml);
         graph.set_group(g);
       } else if (tag == "state") {
@@ -223,7 +231,8 @@ FactorGraph FactorGraph::load(const std::string& path) {
         std::string kind;
         StateBlock s;
         int constant = 0;
-        if (!(fields >> key >> kind >> s.stamp >> constant)) throw InputError(where + ": expected 'state KEY KIND STAMP CONSTANT VALUES'");
+        if (!(fields >> key >> kind >> s.stamp >> constant))
+          throw InputError(where + ": expected 'state KEY KIND STAMP CONSTANT VALUES'");
         s.kind = parse_kind(kind, where);
         s.constant = constant != 0;
         s.values.resize(static_cast<std::size_t>(parameter_size(s.kind)));
@@ -234,7 +243,8 @@ FactorGraph FactorGraph::load(const std::string& path) {
       } else if (tag == "record") {
         FactorRecord r;
         std::size_t n_keys = 0;
-        if (!(fields >> r.type >> r.source >> r.group >> r.stamp >> r.weight >> n_keys) || n_keys > 64) {
+        if (!(fields >> r.type >> r.source >> r.group >> r.stamp >> r.weight >> n_keys) ||
+            n_keys > 64) {
           throw InputError(where + ": expected 'record TYPE SOURCE GROUP STAMP WEIGHT NKEYS ...'");
         }
         r.keys.resize(n_keys);
@@ -264,14 +274,16 @@ ceres::LinearSolverType parse_linear_solver(const std::string& name) {
   if (name == "sparse_schur") return ceres::SPARSE_SCHUR;
   if (name == "iterative_schur") return ceres::ITERATIVE_SCHUR;
   if (name == "cgnr") return ceres::CGNR;
-  throw ConfigError("unknown linear solver '" + name +
-                    "' (valid: sparse_normal_cholesky, dense_qr, dense_normal_cholesky, dense_schur, "
-                    "sparse_schur, iterative_schur, cgnr)");
+  throw ConfigError(
+      "unknown linear solver '" + name +
+      "' (valid: sparse_normal_cholesky, dense_qr, dense_normal_cholesky, dense_schur, "
+      "sparse_schur, iterative_schur, cgnr)");
 }
 
 SolverSettings read_solver_settings(const ConfigNode& node) {
   node.expect_keys({"max_iterations", "max_solver_time_s", "num_threads", "linear_solver",
-                    "function_tolerance", "gradient_tolerance", "parameter_tolerance", "sparse_library"});
+                    "function_tolerance", "gradient_tolerance", "parameter_tolerance",
+                    "sparse_library"});
   SolverSettings s;
   s.max_iterations = node.get_or<int>("max_iterations", s.max_iterations);
   s.max_solver_time_s = node.get_or<double>("max_solver_time_s", s.max_solver_time_s);

@@ -37,13 +37,16 @@ FusionSettings read_fusion_settings(const ConfigNode& fusion) {
   s.odometry_source = fusion.get_or<std::string>("odometry_source", s.odometry_source);
   s.horizon_s = fusion.get_or<double>("horizon_s", s.horizon_s);
   s.solve_every = fusion.get_or<int>("solve_every", s.solve_every);
-  s.transform_time_constant_s = fusion.get_or<double>("transform_time_constant_s", s.transform_time_constant_s);
+  s.transform_time_constant_s =
+      fusion.get_or<double>("transform_time_constant_s", s.transform_time_constant_s);
   s.max_association_gap_s = fusion.get_or<double>("max_association_gap_s", s.max_association_gap_s);
-  if (const auto t = fusion.find("initial_T_world_IR")) s.initial_T_world_IR = read_xyz_quaternion(*t);
+  if (const auto t = fusion.find("initial_T_world_IR"))
+    s.initial_T_world_IR = read_xyz_quaternion(*t);
   if (const auto solver = fusion.find("solver")) s.solver = read_solver_settings(*solver);
   if (!(s.horizon_s > 0.0)) fusion["horizon_s"].fail("must be positive (seconds)");
   if (s.solve_every < 1) fusion["solve_every"].fail("must be at least 1");
-  if (!(s.max_association_gap_s > 0.0)) fusion["max_association_gap_s"].fail("must be positive (seconds)");
+  if (!(s.max_association_gap_s > 0.0))
+    fusion["max_association_gap_s"].fail("must be positive (seconds)");
   return s;
 }
 
@@ -60,21 +63,25 @@ GlobalPoseGraph::GlobalPoseGraph(const ConfigNode& fusion, const Registries& reg
     spec->type = registered.name;
     spec->factor = registered.value;
     spec->group = entry.get_or<std::string>("name", spec->type);
-    if (spec->group.find_first_of(" \t\n") != std::string::npos) entry["name"].fail("group names cannot contain spaces");
+    if (spec->group.find_first_of(" \t\n") != std::string::npos)
+      entry["name"].fail("group names cannot contain spaces");
     for (const auto& other : specs_) {
       if (other->group == spec->group) {
-        entry.fail("two factors share the group name '" + spec->group + "'; give one a distinct 'name'");
+        entry.fail("two factors share the group name '" + spec->group +
+                   "'; give one a distinct 'name'");
       }
     }
     const auto kinds = spec->factor->state_kinds();
     spec->arity = static_cast<int>(kinds.size());
     if ((spec->arity != 1 && spec->arity != 2) ||
-        std::any_of(kinds.begin(), kinds.end(), [](StateKind k) { return k != StateKind::kPose; })) {
+        std::any_of(kinds.begin(), kinds.end(),
+                    [](StateKind k) { return k != StateKind::kPose; })) {
       entry["type"].fail("factor type '" + spec->type +
                          "' does not fit the global pose graph, which takes factors on one pose "
                          "(at a stamp) or on two consecutive poses");
     }
-    spec->source = entry.get_or<std::string>("source", spec->arity == 2 ? settings_.odometry_source : "atm");
+    spec->source =
+        entry.get_or<std::string>("source", spec->arity == 2 ? settings_.odometry_source : "atm");
     if (spec->arity == 2 && spec->source != settings_.odometry_source) {
       entry["source"].fail("a factor between consecutive poses takes the odometry source '" +
                            settings_.odometry_source + "', not '" + spec->source + "'");
@@ -110,18 +117,22 @@ GlobalPoseGraph::GlobalPoseGraph(const ConfigNode& fusion, const Registries& reg
     specs_.push_back(std::move(spec));
   }
   if (std::none_of(specs_.begin(), specs_.end(), [](const auto& s) { return s->arity == 2; })) {
-    fusion["factors"].fail("needs at least one factor between consecutive poses (e.g. relative_pose)");
+    fusion["factors"].fail(
+        "needs at least one factor between consecutive poses (e.g. relative_pose)");
   }
 }
 
 GlobalPoseGraph::~GlobalPoseGraph() = default;
 
 bool GlobalPoseGraph::consumes(const std::string& source) const {
-  return std::any_of(specs_.begin(), specs_.end(), [&](const auto& s) { return s->source == source; });
+  return std::any_of(specs_.begin(), specs_.end(),
+                     [&](const auto& s) { return s->source == source; });
 }
 
-std::vector<double> GlobalPoseGraph::sqrt_information(const FactorSpec& spec, const Eigen::MatrixXd* covariance,
-                                                      double covariance_scale, const std::string& what) const {
+std::vector<double> GlobalPoseGraph::sqrt_information(const FactorSpec& spec,
+                                                      const Eigen::MatrixXd* covariance,
+                                                      double covariance_scale,
+                                                      const std::string& what) const {
   const int n = spec.factor->residual_size();
   Eigen::MatrixXd S = Eigen::MatrixXd::Zero(n, n);
   if (spec.policy->uses_measurement_covariance()) {
@@ -167,8 +178,8 @@ StateKey GlobalPoseGraph::add_node(TimeNs t, const Pose& T_IR_body, bool from_od
   return key;
 }
 
-void GlobalPoseGraph::add_relative_factors(const Node& from, const Node& to, const Eigen::MatrixXd* covariance,
-                                           double fraction) {
+void GlobalPoseGraph::add_relative_factors(const Node& from, const Node& to,
+                                           const Eigen::MatrixXd* covariance, double fraction) {
   const Pose delta = from.T_IR_body.inverse() * to.T_IR_body;
   std::vector<double> measurement(7);
   pose_to_parameters(delta, measurement.data());
@@ -182,8 +193,8 @@ void GlobalPoseGraph::add_relative_factors(const Node& from, const Node& to, con
     r.keys = {from.key, to.key};
     r.measurement = measurement;
     // A motion split by an interpolated node keeps its share of the covariance.
-    r.sqrt_information = sqrt_information(*spec, covariance, fraction,
-                                          "odometry at " + format_seconds(to.t) + " s");
+    r.sqrt_information =
+        sqrt_information(*spec, covariance, fraction, "odometry at " + format_seconds(to.t) + " s");
     graph_.add_record(std::move(r));
   }
 }
@@ -194,8 +205,8 @@ void GlobalPoseGraph::attach(const PendingMeasurement& m, StateKey key) {
     if (spec->arity != 1 || spec->source != m.source) continue;
     const std::string what = "measurement '" + m.source + "' at " + format_seconds(m.t) + " s";
     if (static_cast<int>(m.values.size()) != spec->factor->measurement_size()) {
-      throw Error(what + ": has " + std::to_string(m.values.size()) + " values, factor '" + spec->type +
-                  "' takes " + std::to_string(spec->factor->measurement_size()));
+      throw Error(what + ": has " + std::to_string(m.values.size()) + " values, factor '" +
+                  spec->type + "' takes " + std::to_string(spec->factor->measurement_size()));
     }
     FactorRecord r;
     r.type = spec->type;
@@ -204,7 +215,8 @@ void GlobalPoseGraph::attach(const PendingMeasurement& m, StateKey key) {
     r.stamp = m.t;
     r.keys = {key};
     r.measurement = m.values;
-    r.sqrt_information = sqrt_information(*spec, m.covariance ? &*m.covariance : nullptr, 1.0, what);
+    r.sqrt_information =
+        sqrt_information(*spec, m.covariance ? &*m.covariance : nullptr, 1.0, what);
     graph_.add_record(std::move(r));
     used = true;
   }
@@ -229,10 +241,13 @@ const GlobalPoseGraph::Node* GlobalPoseGraph::nearest_node(TimeNs t) const {
   return best;
 }
 
-void GlobalPoseGraph::add_measurement(const std::string& source, TimeNs t, const std::vector<double>& values,
+void GlobalPoseGraph::add_measurement(const std::string& source, TimeNs t,
+                                      const std::vector<double>& values,
                                       const Eigen::MatrixXd* covariance) {
   for (const double v : values) {
-    if (!std::isfinite(v)) throw Error("measurement '" + source + "' at " + format_seconds(t) + " s has a non-finite value");
+    if (!std::isfinite(v))
+      throw Error("measurement '" + source + "' at " + format_seconds(t) +
+                  " s has a non-finite value");
   }
   PendingMeasurement m{source, t, values, std::nullopt};
   if (covariance != nullptr) m.covariance = *covariance;
@@ -253,12 +268,14 @@ void GlobalPoseGraph::add_measurement(const std::string& source, TimeNs t, const
     maybe_solve(false);
     return;
   }
-  const auto position = std::upper_bound(pending_.begin(), pending_.end(), t,
-                                         [](TimeNs v, const PendingMeasurement& p) { return v < p.t; });
+  const auto position =
+      std::upper_bound(pending_.begin(), pending_.end(), t,
+                       [](TimeNs v, const PendingMeasurement& p) { return v < p.t; });
   pending_.insert(position, std::move(m));
 }
 
-void GlobalPoseGraph::flush_pending(TimeNs t_new, const Pose& T_IR_new, const Eigen::MatrixXd* covariance,
+void GlobalPoseGraph::flush_pending(TimeNs t_new, const Pose& T_IR_new,
+                                    const Eigen::MatrixXd* covariance,
                                     std::vector<PendingMeasurement>* attach_to_new) {
   const TimeNs max_gap = seconds_to_ns(settings_.max_association_gap_s);
   const TimeNs segment_start = nodes_.empty() ? t_new : nodes_.back().t;
@@ -282,16 +299,19 @@ void GlobalPoseGraph::flush_pending(TimeNs t_new, const Pose& T_IR_new, const Ei
       ++stats_.measurements_unassociated;  // inside an odometry gap: nothing to interpolate from
     } else {
       // A node of its own at the measurement stamp, interpolated from the odometry.
-      const double alpha = static_cast<double>(m.t - previous.t) / static_cast<double>(t_new - previous.t);
+      const double alpha =
+          static_cast<double>(m.t - previous.t) / static_cast<double>(t_new - previous.t);
       const StateKey key = add_node(m.t, interpolate(previous.T_IR_body, T_IR_new, alpha), false);
-      const double share = static_cast<double>(m.t - previous.t) / static_cast<double>(t_new - segment_start);
+      const double share =
+          static_cast<double>(m.t - previous.t) / static_cast<double>(t_new - segment_start);
       add_relative_factors(previous, nodes_.back(), covariance, share);
       attach(m, key);
     }
   }
 }
 
-void GlobalPoseGraph::add_odometry(TimeNs t, const Pose& T_IR_body, const Eigen::MatrixXd* covariance) {
+void GlobalPoseGraph::add_odometry(TimeNs t, const Pose& T_IR_body,
+                                   const Eigen::MatrixXd* covariance) {
   if (!T_IR_body.p.allFinite() || !T_IR_body.q.coeffs().allFinite()) {
     throw Error("odometry at " + format_seconds(t) + " s has a non-finite pose");
   }
@@ -306,7 +326,9 @@ void GlobalPoseGraph::add_odometry(TimeNs t, const Pose& T_IR_body, const Eigen:
   const StateKey key = add_node(t, T_IR_body, true);
   if (had_previous) {
     const Node& from = nodes_[nodes_.size() - 2];
-    const double fraction = t > previous_t ? static_cast<double>(t - from.t) / static_cast<double>(t - previous_t) : 1.0;
+    const double fraction =
+        t > previous_t ? static_cast<double>(t - from.t) / static_cast<double>(t - previous_t)
+                       : 1.0;
     add_relative_factors(from, nodes_.back(), covariance, fraction);
   }
   for (const auto& m : attach_to_new) attach(m, key);
@@ -315,7 +337,8 @@ void GlobalPoseGraph::add_odometry(TimeNs t, const Pose& T_IR_body, const Eigen:
 }
 
 void GlobalPoseGraph::maybe_solve(bool force) {
-  if (attached_since_solve_ == 0 || (!force && attached_since_solve_ < settings_.solve_every)) return;
+  if (attached_since_solve_ == 0 || (!force && attached_since_solve_ < settings_.solve_every))
+    return;
   // Horizon: nodes older than horizon_s behind the newest are fixed for good.
   const TimeNs cutoff = nodes_.back().t - seconds_to_ns(settings_.horizon_s);
   while (first_free_node_ + 1 < nodes_.size() && nodes_[first_free_node_].t < cutoff) {
@@ -358,7 +381,8 @@ void GlobalPoseGraph::estimate_T_world_IR() {
     used.push_back(&n);
   }
   if (used.empty()) return;
-  const Eigen::Quaterniond q = average_quaternions(rotations.data(), weights.data(), rotations.size());
+  const Eigen::Quaterniond q =
+      average_quaternions(rotations.data(), weights.data(), rotations.size());
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   double total = 0.0;
   for (std::size_t i = 0; i < used.size(); ++i) {

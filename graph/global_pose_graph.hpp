@@ -11,8 +11,8 @@
 #pragma once
 
 #include <deque>
-#include <optional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,22 +24,22 @@ namespace fmc {
 
 struct FusionSettings {
   std::string odometry_source = "svio";
-  double horizon_s = 120.0;       // nodes older than this (behind the newest) are fixed
-  int solve_every = 1;            // solve after this many attached measurements
+  double horizon_s = 120.0;                 // nodes older than this (behind the newest) are fixed
+  int solve_every = 1;                      // solve after this many attached measurements
   double transform_time_constant_s = 10.0;  // recency weighting of T_world_IR (<= 0: uniform)
   double max_association_gap_s = 0.1;       // farthest a measurement may be from odometry
-  Pose initial_T_world_IR;        // used until the first solve
+  Pose initial_T_world_IR;                  // used until the first solve
   SolverSettings solver;
 };
 
 struct FusionStats {
   int odometry_nodes = 0;
   int interpolated_nodes = 0;
-  int odometry_duplicates = 0;      // repeated stamps skipped
+  int odometry_duplicates = 0;  // repeated stamps skipped
   int measurements_attached = 0;
-  int measurements_late = 0;        // attached to the nearest existing node
+  int measurements_late = 0;          // attached to the nearest existing node
   int measurements_unassociated = 0;  // no odometry within the gap: dropped
-  int measurements_unused = 0;      // no factor takes their source
+  int measurements_unused = 0;        // no factor takes their source
   int solves = 0;
   double solve_time_s = 0.0;
   SolveReport last_solve;

@@ -10,14 +10,16 @@ const Matrix6d* lookup(const std::optional<CovarianceTable>& table, TimeNs t, co
   if (!table) return nullptr;
   const auto it = table->find(t);
   if (it == table->end()) {
-    throw InputError(std::string(stream) + " covariance sidecar has no line for stamp " + format_seconds(t) + " s");
+    throw InputError(std::string(stream) + " covariance sidecar has no line for stamp " +
+                     format_seconds(t) + " s");
   }
   return &it->second;
 }
 
 }  // namespace
 
-void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams, const FusionProgress& progress) {
+void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams,
+                  const FusionProgress& progress) {
   std::size_t next_fix = 0;
   std::vector<double> values(7);
   Eigen::MatrixXd covariance;
@@ -28,7 +30,8 @@ void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams, const Fu
       pose_to_parameters(fix.pose, values.data());
       const Matrix6d* cov = lookup(streams.fix_covariance, fix.t, "fixes");
       if (cov != nullptr) covariance = *cov;
-      graph.add_measurement(streams.fixes_source, fix.t, values, cov != nullptr ? &covariance : nullptr);
+      graph.add_measurement(streams.fixes_source, fix.t, values,
+                            cov != nullptr ? &covariance : nullptr);
     }
     if (k > 0 && odom.t == streams.odometry[k - 1].t) {
       graph.note_duplicate_odometry();  // a repeated stamp carries no motion
@@ -44,7 +47,8 @@ void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams, const Fu
     pose_to_parameters(fix.pose, values.data());
     const Matrix6d* cov = lookup(streams.fix_covariance, fix.t, "fixes");
     if (cov != nullptr) covariance = *cov;
-    graph.add_measurement(streams.fixes_source, fix.t, values, cov != nullptr ? &covariance : nullptr);
+    graph.add_measurement(streams.fixes_source, fix.t, values,
+                          cov != nullptr ? &covariance : nullptr);
   }
   graph.finish();
 }

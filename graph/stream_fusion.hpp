@@ -11,9 +11,9 @@
 namespace fmc {
 
 struct LoggedStreams {
-  Trajectory odometry;                        // IR frame
+  Trajectory odometry;                                 // IR frame
   std::optional<CovarianceTable> odometry_covariance;  // motion since the previous pose
-  Trajectory fixes;                           // world frame, source "atm"
+  Trajectory fixes;                                    // world frame, source "atm"
   std::optional<CovarianceTable> fix_covariance;
   std::string fixes_source = "atm";
 };
@@ -24,6 +24,7 @@ using FusionProgress = std::function<void(std::size_t, std::size_t, const Stampe
 // Feeds every stream into `graph` in time order (fixes before odometry at the
 // same stamp) and finishes it. A covariance table must hold every stamp of its
 // stream; a missing one is an error naming the stamp.
-void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams, const FusionProgress& progress = {});
+void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams,
+                  const FusionProgress& progress = {});
 
 }  // namespace fmc

@@ -39,7 +39,8 @@ std::vector<Eigen::Vector3d> waypoints(const DriftFlightConfig& c) {
   }
   if (c.return_home) {
     const Eigen::Vector3d last = w.back();
-    w.emplace_back(last.x(), last.y(), 10.0);  // "went up to 10 m and returned to the take-off point"
+    w.emplace_back(last.x(), last.y(),
+                   10.0);  // "went up to 10 m and returned to the take-off point"
     w.emplace_back(0.0, 0.0, 10.0);
     w.emplace_back(0.0, 0.0, 0.5);
   }
@@ -58,10 +59,12 @@ DriftFlightConfig read_drift_flight_config(const ConfigNode& root) {
   root.expect_keys({"flight", "odometry", "fixes", "seed"});
   DriftFlightConfig c;
   const ConfigNode f = root["flight"];
-  f.expect_keys({"pattern", "longitudinal_m", "lateral_m", "leg_m", "height_m", "height_amplitude_m", "speed_mps",
-                 "rate_hz", "hover_s", "takeoff", "return_home"});
+  f.expect_keys({"pattern", "longitudinal_m", "lateral_m", "leg_m", "height_m",
+                 "height_amplitude_m", "speed_mps", "rate_hz", "hover_s", "takeoff",
+                 "return_home"});
   c.pattern = f.get_or<std::string>("pattern", c.pattern);
-  if (c.pattern != "zigzag" && c.pattern != "s_shaped") f["pattern"].fail("expected zigzag or s_shaped");
+  if (c.pattern != "zigzag" && c.pattern != "s_shaped")
+    f["pattern"].fail("expected zigzag or s_shaped");
   c.longitudinal_m = f.get_or("longitudinal_m", c.longitudinal_m);
   c.lateral_m = f.get_or("lateral_m", c.lateral_m);
   c.leg_m = f.get_or("leg_m", c.leg_m);
@@ -76,17 +79,19 @@ DriftFlightConfig read_drift_flight_config(const ConfigNode& root) {
     if (f.has(key) && !(f.get<double>(key) > 0.0)) f[key].fail("must be positive");
   }
   if (const auto o = root.find("odometry")) {
-    o->expect_keys({"scale_error", "yaw_drift_deg_per_m", "pitch_drift_deg_per_m", "position_noise_m_per_sqrt_m",
-                    "rotation_noise_deg_per_sqrt_m"});
+    o->expect_keys({"scale_error", "yaw_drift_deg_per_m", "pitch_drift_deg_per_m",
+                    "position_noise_m_per_sqrt_m", "rotation_noise_deg_per_sqrt_m"});
     c.scale_error = o->get_or("scale_error", c.scale_error);
     c.yaw_drift_deg_per_m = o->get_or("yaw_drift_deg_per_m", c.yaw_drift_deg_per_m);
     c.pitch_drift_deg_per_m = o->get_or("pitch_drift_deg_per_m", c.pitch_drift_deg_per_m);
-    c.position_noise_m_per_sqrt_m = o->get_or("position_noise_m_per_sqrt_m", c.position_noise_m_per_sqrt_m);
-    c.rotation_noise_deg_per_sqrt_m = o->get_or("rotation_noise_deg_per_sqrt_m", c.rotation_noise_deg_per_sqrt_m);
+    c.position_noise_m_per_sqrt_m =
+        o->get_or("position_noise_m_per_sqrt_m", c.position_noise_m_per_sqrt_m);
+    c.rotation_noise_deg_per_sqrt_m =
+        o->get_or("rotation_noise_deg_per_sqrt_m", c.rotation_noise_deg_per_sqrt_m);
   }
   if (const auto x = root.find("fixes")) {
-    x->expect_keys({"bundles", "range_m", "rate_hz", "max_per_pass", "sigma_position_m", "sigma_rotation_deg",
-                    "outlier_probability", "outlier_m"});
+    x->expect_keys({"bundles", "range_m", "rate_hz", "max_per_pass", "sigma_position_m",
+                    "sigma_rotation_deg", "outlier_probability", "outlier_m"});
     if (const auto bundles = x->find("bundles")) {
       for (const auto& b : bundles->elements()) {
         const auto v = b.as_numbers(3);
@@ -115,7 +120,8 @@ DriftFlight simulate_drift_flight(const DriftFlightConfig& c) {
   // Ground truth: constant speed along the waypoints, a slow yaw sway.
   const auto points = waypoints(c);
   std::vector<double> arc(points.size(), 0.0);
-  for (std::size_t i = 1; i < points.size(); ++i) arc[i] = arc[i - 1] + (points[i] - points[i - 1]).norm();
+  for (std::size_t i = 1; i < points.size(); ++i)
+    arc[i] = arc[i - 1] + (points[i] - points[i - 1]).norm();
   const double dt = 1.0 / c.rate_hz;
   const double flight_s = arc.back() / c.speed_mps;
   const double total_s = c.hover_s + flight_s + c.hover_s;
@@ -126,10 +132,12 @@ DriftFlight simulate_drift_flight(const DriftFlightConfig& c) {
     while (segment + 2 < points.size() && arc[segment + 1] < s) ++segment;
     const double length = arc[segment + 1] - arc[segment];
     const double alpha = length > 0.0 ? (s - arc[segment]) / length : 0.0;
-    const Eigen::Vector3d p_takeoff = points[segment] + alpha * (points[segment + 1] - points[segment]);
+    const Eigen::Vector3d p_takeoff =
+        points[segment] + alpha * (points[segment + 1] - points[segment]);
     const double flying = std::clamp(t - c.hover_s, 0.0, flight_s);
     const double yaw = 0.15 * std::sin(2.0 * M_PI * flying / 40.0);
-    const Pose T_takeoff_body(p_takeoff, Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())));
+    const Pose T_takeoff_body(p_takeoff,
+                              Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())));
     out.ground_truth.push_back({seconds_to_ns(t), c.T_world_takeoff * T_takeoff_body});
   }
   out.T_world_IR = out.ground_truth.front().pose;
@@ -147,13 +155,16 @@ DriftFlight simulate_drift_flight(const DriftFlightConfig& c) {
                                 c.yaw_drift_deg_per_m * kDegToRad * travelled);
     const Eigen::Vector3d p_noisy =
         (1.0 + c.scale_error) * delta.p + sigma_p * std::sqrt(travelled) * gaussian3();
-    const Eigen::Quaterniond q_noisy = boxplus(delta.q, drift + sigma_r * std::sqrt(travelled) * gaussian3());
+    const Eigen::Quaterniond q_noisy =
+        boxplus(delta.q, drift + sigma_r * std::sqrt(travelled) * gaussian3());
     T_IR_body = T_IR_body * Pose(p_noisy, q_noisy);
     out.odometry.push_back({out.ground_truth[k].t, T_IR_body});
     const double scale_part = c.scale_error * travelled;
-    const double drift_part = (c.yaw_drift_deg_per_m + c.pitch_drift_deg_per_m) * kDegToRad * travelled;
-    out.odometry_covariance.push_back(diagonal(sigma_p * sigma_p * travelled + scale_part * scale_part + 1e-8,
-                                               sigma_r * sigma_r * travelled + drift_part * drift_part + 1e-10));
+    const double drift_part =
+        (c.yaw_drift_deg_per_m + c.pitch_drift_deg_per_m) * kDegToRad * travelled;
+    out.odometry_covariance.push_back(
+        diagonal(sigma_p * sigma_p * travelled + scale_part * scale_part + 1e-8,
+                 sigma_r * sigma_r * travelled + drift_part * drift_part + 1e-10));
   }
 
   // Fixes: near a bundle, at fix_rate_hz, at most max_fixes_per_pass per pass.
@@ -176,8 +187,8 @@ DriftFlight simulate_drift_flight(const DriftFlightConfig& c) {
       if (uniform(rng) < c.fix_outlier_probability) p += c.fix_outlier_m * gaussian3().normalized();
       const Eigen::Quaterniond q = boxplus(sample.pose.q, sigma_fix_r * gaussian3());
       out.fixes.push_back({sample.t, Pose(p, q)});
-      out.fix_covariance.push_back(diagonal(c.fix_sigma_position_m * c.fix_sigma_position_m,
-                                            sigma_fix_r * sigma_fix_r));
+      out.fix_covariance.push_back(
+          diagonal(c.fix_sigma_position_m * c.fix_sigma_position_m, sigma_fix_r * sigma_fix_r));
     }
   }
   return out;

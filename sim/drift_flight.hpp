@@ -35,7 +35,7 @@ struct DriftFlightConfig {
   double rotation_noise_deg_per_sqrt_m = 0.05;
   // Tag fixes.
   std::vector<Eigen::Vector3d> bundle_positions;  // world, one per pier (and take-off)
-  double fix_range_m = 5.0;   // horizontal distance within which fixes arrive
+  double fix_range_m = 5.0;                       // horizontal distance within which fixes arrive
   double fix_rate_hz = 5.0;
   int max_fixes_per_pass = 1000;
   double fix_sigma_position_m = 0.03;
@@ -48,11 +48,11 @@ struct DriftFlightConfig {
 DriftFlightConfig read_drift_flight_config(const ConfigNode& root);
 
 struct DriftFlight {
-  Pose T_world_IR;  // the true local-to-world transform (take-off pose)
-  Trajectory ground_truth;  // world frame
-  Trajectory odometry;      // IR frame, drifting
+  Pose T_world_IR;                            // the true local-to-world transform (take-off pose)
+  Trajectory ground_truth;                    // world frame
+  Trajectory odometry;                        // IR frame, drifting
   std::vector<Matrix6d> odometry_covariance;  // of the motion since the previous pose
-  Trajectory fixes;         // world frame
+  Trajectory fixes;                           // world frame
   std::vector<Matrix6d> fix_covariance;
 };
 

@@ -3,9 +3,10 @@
 // it asserts nothing (targets live in the issue notes, not in tests).
 //
 //   build/bin/fusion_benchmark [PIPELINE.yaml]   (default: configs/pipelines/fmc_fusion.yaml)
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cstdio>
-#include <sys/resource.h>
 
 #include "core/config.hpp"
 #include "eval/trajectory_metrics.hpp"
@@ -15,7 +16,8 @@
 int main(int argc, char** argv) {
   using namespace fmc;
   try {
-    const std::string pipeline = argc > 1 ? argv[1] : std::string(FMC_SOURCE_DIR) + "/configs/pipelines/fmc_fusion.yaml";
+    const std::string pipeline =
+        argc > 1 ? argv[1] : std::string(FMC_SOURCE_DIR) + "/configs/pipelines/fmc_fusion.yaml";
     DriftFlightConfig flight;
     flight.pattern = "zigzag";
     flight.longitudinal_m = 400.0;
@@ -42,10 +44,12 @@ int main(int argc, char** argv) {
     GlobalPoseGraph graph(config["fusion"], *registries);
     const auto start = std::chrono::steady_clock::now();
     fuse_streams(graph, streams);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const auto& stats = graph.stats();
     EvaluationOptions options;
-    Trajectory truth(data.ground_truth.begin(), data.ground_truth.begin() + static_cast<long>(streams.odometry.size()));
+    Trajectory truth(data.ground_truth.begin(),
+                     data.ground_truth.begin() + static_cast<long>(streams.odometry.size()));
     const EvaluationResult fused = evaluate(truth, graph.trajectory(), options);
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
@@ -55,8 +59,8 @@ int main(int argc, char** argv) {
     std::printf("  fixes attached      %d (interpolated nodes %d)\n", stats.measurements_attached,
                 stats.interpolated_nodes);
     std::printf("  solves              %d\n", stats.solves);
-    std::printf("  total fusion time   %.3f s (solver %.3f s, %.1f ms per solve)\n", seconds, stats.solve_time_s,
-                1e3 * stats.solve_time_s / std::max(1, stats.solves));
+    std::printf("  total fusion time   %.3f s (solver %.3f s, %.1f ms per solve)\n", seconds,
+                stats.solve_time_s, 1e3 * stats.solve_time_s / std::max(1, stats.solves));
     std::printf("  fused APE RMSE      %.3f m over %.0f m\n", fused.ape.rmse, fused.path_length_m);
     std::printf("  peak resident       %.1f MiB\n", usage.ru_maxrss / 1024.0);
     std::printf("  target              < 2 s on one core: %s\n", seconds < 2.0 ? "met" : "NOT met");

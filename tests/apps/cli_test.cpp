@@ -52,7 +52,8 @@ class Cli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     flight_ = new std::string(temp_dir("flight"));
-    const Result r = run("simulate-drift " + std::string(FMC_SOURCE_DIR) + "/configs/sim/fusion_demo.yaml --out " + *flight_);
+    const Result r = run("simulate-drift " + std::string(FMC_SOURCE_DIR) +
+                         "/configs/sim/fusion_demo.yaml --out " + *flight_);
     ASSERT_EQ(r.exit_code, 0) << r.out;
   }
   static void TearDownTestSuite() { delete flight_; }
@@ -81,8 +82,10 @@ TEST_F(Cli, UsageErrorsExitTwo) {
 
 TEST_F(Cli, MalformedYamlIsOneLineNamingTheFile) {
   const std::string dir = temp_dir("malformed");
-  const std::string config = write_file(dir + "/p.yaml", "fusion:\n  factors: [ {type: relative_pose\n");
-  const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ + "/atm.tum --out " + dir);
+  const std::string config =
+      write_file(dir + "/p.yaml", "fusion:\n  factors: [ {type: relative_pose\n");
+  const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ +
+                       "/atm.tum --out " + dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(count_lines(r.out), 1) << r.out;
   EXPECT_NE(r.out.find(config + ":"), std::string::npos) << r.out;
@@ -91,29 +94,38 @@ TEST_F(Cli, MalformedYamlIsOneLineNamingTheFile) {
 
 TEST_F(Cli, UnknownFactorNameListsTheValidOnes) {
   const std::string dir = temp_dir("unknown");
-  const std::string config = write_file(dir + "/p.yaml", "fusion:\n  factors:\n    - {type: relative_pose}\n    - {type: absolut_pose}\n");
-  const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ + "/atm.tum --out " + dir);
+  const std::string config =
+      write_file(dir + "/p.yaml",
+                 "fusion:\n  factors:\n    - {type: relative_pose}\n    - {type: absolut_pose}\n");
+  const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ +
+                       "/atm.tum --out " + dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(count_lines(r.out), 1) << r.out;
-  EXPECT_NE(r.out.find(config + ":4: fusion.factors[1].type: unknown factor type 'absolut_pose'; did you mean "
-                                "'absolute_pose'? (valid: absolute_pose, relative_pose)"),
-            std::string::npos)
+  EXPECT_NE(
+      r.out.find(config +
+                 ":4: fusion.factors[1].type: unknown factor type 'absolut_pose'; did you mean "
+                 "'absolute_pose'? (valid: absolute_pose, relative_pose)"),
+      std::string::npos)
       << r.out;
 }
 
 TEST_F(Cli, MissingKeyNamesIt) {
   const std::string dir = temp_dir("missing");
   const std::string config = write_file(dir + "/p.yaml", "fusion:\n  horizon_s: 30\n");
-  const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ + "/atm.tum --out " + dir);
+  const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ +
+                       "/atm.tum --out " + dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(count_lines(r.out), 1) << r.out;
-  EXPECT_NE(r.out.find(config + ":2: fusion: missing required key 'factors'"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(config + ":2: fusion: missing required key 'factors'"), std::string::npos)
+      << r.out;
 }
 
 TEST_F(Cli, BadTumLineNamesFileAndLine) {
   const std::string dir = temp_dir("badtum");
-  const std::string odom = write_file(dir + "/odom.tum", "0.0 0 0 0 0 0 0 1\n0.1 0 0 0 0 0 0 1\n0.2 0 0 x 0 0 0 1\n");
-  const Result r = run("fuse " + kPipeline + " --odom " + odom + " --fixes " + *flight_ + "/atm.tum --out " + dir);
+  const std::string odom =
+      write_file(dir + "/odom.tum", "0.0 0 0 0 0 0 0 1\n0.1 0 0 0 0 0 0 1\n0.2 0 0 x 0 0 0 1\n");
+  const Result r = run("fuse " + kPipeline + " --odom " + odom + " --fixes " + *flight_ +
+                       "/atm.tum --out " + dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(count_lines(r.out), 1) << r.out;
   EXPECT_NE(r.out.find(odom + ":3: expected a number for z, got 'x'"), std::string::npos) << r.out;
@@ -124,22 +136,25 @@ TEST_F(Cli, BadTumLineNamesFileAndLine) {
 
 TEST_F(Cli, FuseWritesTrajectoriesAndMetrics) {
   const std::string dir = temp_dir("fuse");
-  const Result r = run("fuse " + kPipeline + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ + "/atm.tum --gt " +
-                       *flight_ + "/gt.tum --out " + dir + " --quiet");
+  const Result r =
+      run("fuse " + kPipeline + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ +
+          "/atm.tum --gt " + *flight_ + "/gt.tum --out " + dir + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("fused (smoothed)"), std::string::npos) << r.out;
   EXPECT_EQ(read_tum(dir + "/trajectory.tum").size(), read_tum(*flight_ + "/odom.tum").size());
   EXPECT_EQ(read_tum(dir + "/online.tum").size(), read_tum(*flight_ + "/odom.tum").size());
   std::stringstream metrics;
   metrics << std::ifstream(dir + "/metrics.json").rdbuf();
-  for (const char* key : {"\"ape\": {\"rmse\"", "\"median\"", "\"std\"", "\"pairs\"", "\"online\"", "\"odometry\""}) {
+  for (const char* key :
+       {"\"ape\": {\"rmse\"", "\"median\"", "\"std\"", "\"pairs\"", "\"online\"", "\"odometry\""}) {
     EXPECT_NE(metrics.str().find(key), std::string::npos) << key << " in " << metrics.str();
   }
   // eval on the written trajectory gives the figure fuse printed into metrics.json.
   const Result e = run("eval --gt " + *flight_ + "/gt.tum --est " + dir + "/trajectory.tum --json");
   ASSERT_EQ(e.exit_code, 0) << e.out;
   const std::string ape = e.out.substr(0, e.out.find("\"rpe\""));
-  EXPECT_NE(metrics.str().find(ape.substr(0, 40)), std::string::npos) << ape << " vs " << metrics.str();
+  EXPECT_NE(metrics.str().find(ape.substr(0, 40)), std::string::npos)
+      << ape << " vs " << metrics.str();
 }
 
 TEST_F(Cli, AFaultMidwayKeepsTheTrajectorySoFar) {
@@ -154,11 +169,13 @@ TEST_F(Cli, AFaultMidwayKeepsTheTrajectorySoFar) {
     ++lines;
   }
   half.close();
-  const std::string config = std::string(FMC_SOURCE_DIR) + "/configs/pipelines/fmc_fusion_covariance.yaml";
-  const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ + "/atm.tum --odom-cov " +
-                       dir + "/odom.cov --out " + dir + " --quiet");
+  const std::string config =
+      std::string(FMC_SOURCE_DIR) + "/configs/pipelines/fmc_fusion_covariance.yaml";
+  const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ +
+                       "/atm.tum --odom-cov " + dir + "/odom.cov --out " + dir + " --quiet");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.out.find("odometry covariance sidecar has no line for stamp"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("odometry covariance sidecar has no line for stamp"), std::string::npos)
+      << r.out;
   const std::size_t kept = read_tum(dir + "/trajectory.tum").size();
   EXPECT_GT(kept, 2900u);
   EXPECT_LT(kept, 3001u);
@@ -166,22 +183,30 @@ TEST_F(Cli, AFaultMidwayKeepsTheTrajectorySoFar) {
 }
 
 TEST_F(Cli, FactorsListsBuiltinsAndPlugins) {
-  const Result r = run(std::string("factors --plugin ") + FMC_PLUGIN_DIR + "/libfmc_altitude_factor.so");
+  const Result r =
+      run(std::string("factors --plugin ") + FMC_PLUGIN_DIR + "/libfmc_altitude_factor.so");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  for (const char* name : {"relative_pose", "absolute_pose", "altitude", "huber", "cauchy", "tukey", "trivial", "fixed",
-                           "covariance", "keys: name, source, weight, loss, sigma"}) {
+  for (const char* name :
+       {"relative_pose", "absolute_pose", "altitude", "huber", "cauchy", "tukey", "trivial",
+        "fixed", "covariance", "keys: name, source, weight, loss, sigma"}) {
     EXPECT_NE(r.out.find(name), std::string::npos) << name;
   }
 }
 
 TEST_F(Cli, CheckConfigReportsEachKind) {
   const std::string src = FMC_SOURCE_DIR;
-  EXPECT_EQ(run("check-config " + src + "/configs/sensors/d455_camchain.yaml --kind camchain").exit_code, 0);
+  EXPECT_EQ(
+      run("check-config " + src + "/configs/sensors/d455_camchain.yaml --kind camchain").exit_code,
+      0);
   EXPECT_EQ(run("check-config " + src + "/configs/sensors/d455_imu.yaml --kind imu").exit_code, 0);
-  EXPECT_EQ(run("check-config " + src + "/configs/maps/bridge_sim.yaml --kind tag_map").exit_code, 0);
+  EXPECT_EQ(run("check-config " + src + "/configs/maps/bridge_sim.yaml --kind tag_map").exit_code,
+            0);
   EXPECT_EQ(run("check-config " + kPipeline).exit_code, 0);
-  const Result verbose = run("check-config " + src + "/configs/sensors/d455_imu.yaml --kind imu --verbose");
-  EXPECT_NE(verbose.out.find("[config] " + src + "/configs/sensors/d455_imu.yaml: imu0.gyroscope_noise_density = 1.82007349e-3"),
+  const Result verbose =
+      run("check-config " + src + "/configs/sensors/d455_imu.yaml --kind imu --verbose");
+  EXPECT_NE(verbose.out.find(
+                "[config] " + src +
+                "/configs/sensors/d455_imu.yaml: imu0.gyroscope_noise_density = 1.82007349e-3"),
             std::string::npos)
       << verbose.out;
   const Result wrong = run("check-config " + src + "/configs/sensors/d455_imu.yaml --kind tag_map");

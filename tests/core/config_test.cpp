@@ -1,9 +1,10 @@
+#include "core/config.hpp"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
 
 #include "core/calibration.hpp"
-#include "core/config.hpp"
 #include "core/tag_map.hpp"
 
 namespace fmc {
@@ -33,31 +34,42 @@ TEST(Config, MalformedYamlNamesFileLineAndColumn) {
 }
 
 TEST(Config, MissingFileIsAnError) {
-  EXPECT_NE(error_of([] { ConfigNode::load_file("/nonexistent/x.yaml"); }).find("/nonexistent/x.yaml: cannot open"),
+  EXPECT_NE(error_of([] {
+              ConfigNode::load_file("/nonexistent/x.yaml");
+            }).find("/nonexistent/x.yaml: cannot open"),
             std::string::npos);
 }
 
 TEST(Config, UnknownKeySuggestsTheNearest) {
   const ConfigNode root = ConfigNode::parse("fusion:\n  horizn_s: 3\n", "p.yaml");
-  const std::string message = error_of([&] { root["fusion"].expect_keys({"horizon_s", "factors"}); });
-  EXPECT_EQ(message, "p.yaml:2: fusion.horizn_s: unknown key 'horizn_s'; did you mean 'horizon_s'? (valid keys: "
-                     "horizon_s, factors)");
+  const std::string message = error_of([&] {
+    root["fusion"].expect_keys({"horizon_s", "factors"});
+  });
+  EXPECT_EQ(
+      message,
+      "p.yaml:2: fusion.horizn_s: unknown key 'horizn_s'; did you mean 'horizon_s'? (valid keys: "
+      "horizon_s, factors)");
 }
 
 TEST(Config, MissingKeyAndWrongTypeNameThePath) {
   const ConfigNode root = ConfigNode::parse("a:\n  b: {c: high}\n", "p.yaml");
-  EXPECT_EQ(error_of([&] { root["a"]["b"].get<double>("c"); }), "p.yaml:2: a.b.c: expected a number, got 'high'");
-  EXPECT_EQ(error_of([&] { root["a"]["b"].get<double>("d"); }), "p.yaml:2: a.b: missing required key 'd'");
-  EXPECT_EQ(error_of([&] { root["a"].get<double>("b"); }), "p.yaml:2: a.b: expected a number, got a map");
+  EXPECT_EQ(error_of([&] { root["a"]["b"].get<double>("c"); }),
+            "p.yaml:2: a.b.c: expected a number, got 'high'");
+  EXPECT_EQ(error_of([&] { root["a"]["b"].get<double>("d"); }),
+            "p.yaml:2: a.b: missing required key 'd'");
+  EXPECT_EQ(error_of([&] { root["a"].get<double>("b"); }),
+            "p.yaml:2: a.b: expected a number, got a map");
   EXPECT_EQ(error_of([&] { ConfigNode::parse("x: .nan", "n.yaml").get<double>("x"); }),
             "n.yaml:1: x: expected a finite number, got '.nan'");
 }
 
 TEST(Config, ListElementsHaveIndexedPaths) {
-  const ConfigNode root = ConfigNode::parse("factors:\n  - {type: a}\n  - {type: b, w: x}\n", "p.yaml");
+  const ConfigNode root =
+      ConfigNode::parse("factors:\n  - {type: a}\n  - {type: b, w: x}\n", "p.yaml");
   const auto items = root["factors"].elements();
   ASSERT_EQ(items.size(), 2u);
-  EXPECT_EQ(error_of([&] { items[1].get<double>("w"); }), "p.yaml:3: factors[1].w: expected a number, got 'x'");
+  EXPECT_EQ(error_of([&] { items[1].get<double>("w"); }),
+            "p.yaml:3: factors[1].w: expected a number, got 'x'");
 }
 
 TEST(Config, NearestKeyDoesNotSuggestFarNames) {
@@ -66,7 +78,8 @@ TEST(Config, NearestKeyDoesNotSuggestFarNames) {
 }
 
 TEST(Calibration, ReadsTheD455CamchainOfTable3) {
-  const CameraChain chain = read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
+  const CameraChain chain =
+      read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
   ASSERT_EQ(chain.cameras.size(), 2u);
   const auto& left = chain.cameras[0];
   const auto& right = chain.cameras[1];
@@ -86,33 +99,40 @@ TEST(Calibration, RejectsANonRigidTransformAndUnknownModels) {
       "cam0:\n  camera_model: pinhole\n  intrinsics: [1, 1, 0, 0]\n  distortion_model: radtan\n"
       "  distortion_coeffs: [0, 0, 0, 0]\n  resolution: [10, 10]\n"
       "  T_cam_imu: [[2, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n";
-  EXPECT_NE(error_of([&] { read_camchain(ConfigNode::parse(bad_rotation, "c.yaml")); })
-                .find("c.yaml:7: cam0.T_cam_imu: expected a rigid transform"),
+  EXPECT_NE(error_of([&] {
+              read_camchain(ConfigNode::parse(bad_rotation, "c.yaml"));
+            }).find("c.yaml:7: cam0.T_cam_imu: expected a rigid transform"),
             std::string::npos);
   std::string fisheye = bad_rotation;
   fisheye.replace(fisheye.find("radtan"), 6, "fov");
-  EXPECT_NE(error_of([&] { read_camchain(ConfigNode::parse(fisheye, "c.yaml")); })
-                .find("unknown distortion model 'fov' (valid: radtan, equidistant, none)"),
+  EXPECT_NE(error_of([&] {
+              read_camchain(ConfigNode::parse(fisheye, "c.yaml"));
+            }).find("unknown distortion model 'fov' (valid: radtan, equidistant, none)"),
             std::string::npos);
 }
 
 TEST(Calibration, ReadsKalibrImuYamlFlatOrNested) {
-  const ImuCalibration imu = read_imu_calibration_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_imu.yaml");
+  const ImuCalibration imu =
+      read_imu_calibration_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_imu.yaml");
   EXPECT_DOUBLE_EQ(imu.gyroscope_noise_density, 1.82007349e-3);
   EXPECT_DOUBLE_EQ(imu.accelerometer_random_walk, 4.10302365e-4);
   EXPECT_DOUBLE_EQ(imu.update_rate_hz, 200.0);
   const ConfigNode flat = ConfigNode::parse(
-      "accelerometer_noise_density: 0.1\naccelerometer_random_walk: 0.01\ngyroscope_noise_density: 0.001\n"
+      "accelerometer_noise_density: 0.1\naccelerometer_random_walk: 0.01\ngyroscope_noise_density: "
+      "0.001\n"
       "gyroscope_random_walk: 0.0001\nupdate_rate: 100\n",
       "imu.yaml");
   EXPECT_DOUBLE_EQ(read_imu_calibration(flat).update_rate_hz, 100.0);
   const ConfigNode missing = ConfigNode::parse("accelerometer_noise_density: 0.1\n", "imu.yaml");
-  EXPECT_NE(error_of([&] { read_imu_calibration(missing); }).find("missing required key 'accelerometer_random_walk'"),
+  EXPECT_NE(error_of([&] {
+              read_imu_calibration(missing);
+            }).find("missing required key 'accelerometer_random_walk'"),
             std::string::npos);
 }
 
 TEST(TagMap, ReadsTheBridgeMap) {
-  const TagMap map = read_tag_map_file(std::string(FMC_SOURCE_DIR) + "/configs/maps/bridge_sim.yaml");
+  const TagMap map =
+      read_tag_map_file(std::string(FMC_SOURCE_DIR) + "/configs/maps/bridge_sim.yaml");
   EXPECT_EQ(map.family, "tag36h11");
   ASSERT_EQ(map.bundles.size(), 5u);
   for (const auto& bundle : map.bundles) {
@@ -130,14 +150,17 @@ TEST(TagMap, ReadsTheBridgeMap) {
 
 TEST(TagMap, RejectsDuplicateIdsAndBadQuaternions) {
   const std::string dup =
-      "tag_bundles:\n  - name: a\n    world_pose: {x: 0, y: 0, z: 0, qw: 1, qx: 0, qy: 0, qz: 0}\n    layout:\n"
+      "tag_bundles:\n  - name: a\n    world_pose: {x: 0, y: 0, z: 0, qw: 1, qx: 0, qy: 0, qz: 0}\n "
+      "   layout:\n"
       "      - {id: 1, size: 0.16, x: 0, y: 0, z: 0, qw: 1, qx: 0, qy: 0, qz: 0}\n"
       "      - {id: 1, size: 0.16, x: 0.2, y: 0, z: 0, qw: 1, qx: 0, qy: 0, qz: 0}\n";
   EXPECT_EQ(error_of([&] { read_tag_map(ConfigNode::parse(dup, "m.yaml")); }),
             "m.yaml:6: tag_bundles[0].layout[1].id: tag id 1 appears twice in the map");
   std::string bad_q = dup;
   bad_q.replace(bad_q.find("qw: 1, qx: 0, qy: 0, qz: 0}\n    layout"), 5, "qw: 2");
-  EXPECT_NE(error_of([&] { read_tag_map(ConfigNode::parse(bad_q, "m.yaml")); }).find("must have unit norm"),
+  EXPECT_NE(error_of([&] {
+              read_tag_map(ConfigNode::parse(bad_q, "m.yaml"));
+            }).find("must have unit norm"),
             std::string::npos);
 }
 

@@ -43,7 +43,8 @@ TEST(So3, LogTakesTheShorterRotation) {
 TEST(So3, SlerpEndpointsAndMidpoint) {
   std::mt19937_64 rng(2);
   for (int i = 0; i < 50; ++i) {
-    const Eigen::Quaterniond a = exp_so3(random_vector(rng, 1.0)), b = exp_so3(random_vector(rng, 1.0));
+    const Eigen::Quaterniond a = exp_so3(random_vector(rng, 1.0)),
+                             b = exp_so3(random_vector(rng, 1.0));
     EXPECT_LT(slerp(a, b, 0.0).angularDistance(a), 1e-9);
     EXPECT_LT(slerp(a, b, 1.0).angularDistance(b), 1e-9);
     const Eigen::Quaterniond mid = slerp(a, b, 0.5);
@@ -57,15 +58,16 @@ TEST(So3, SlerpEndpointsAndMidpoint) {
 TEST(So3, BoxplusInvertsBoxminus) {
   std::mt19937_64 rng(3);
   for (int i = 0; i < 50; ++i) {
-    const Eigen::Quaterniond a = exp_so3(random_vector(rng, 1.0)), b = exp_so3(random_vector(rng, 1.0));
+    const Eigen::Quaterniond a = exp_so3(random_vector(rng, 1.0)),
+                             b = exp_so3(random_vector(rng, 1.0));
     EXPECT_LT(boxplus(b, boxminus(a, b)).angularDistance(a), 1e-12);
   }
 }
 
 TEST(So3, AverageOfQuaternionsIgnoresSignsAndWeights) {
   const Eigen::Quaterniond base = exp_so3(Eigen::Vector3d(0.3, -0.2, 1.0));
-  Eigen::Quaterniond qs[3] = {base * exp_so3(Eigen::Vector3d(0.01, 0, 0)), base * exp_so3(Eigen::Vector3d(-0.01, 0, 0)),
-                              base};
+  Eigen::Quaterniond qs[3] = {base * exp_so3(Eigen::Vector3d(0.01, 0, 0)),
+                              base * exp_so3(Eigen::Vector3d(-0.01, 0, 0)), base};
   qs[1].coeffs() = -qs[1].coeffs();
   const double w[3] = {1.0, 1.0, 2.0};
   EXPECT_LT(average_quaternions(qs, w, 3).angularDistance(base), 1e-6);

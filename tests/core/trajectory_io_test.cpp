@@ -1,10 +1,11 @@
+#include "core/trajectory_io.hpp"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
 
 #include "core/error.hpp"
 #include "core/so3.hpp"
-#include "core/trajectory_io.hpp"
 
 namespace fmc {
 namespace {
@@ -40,7 +41,8 @@ TEST(Time, ParsesDecimalSecondsExactly) {
 TEST(TrajectoryIo, TumRoundTrip) {
   Trajectory traj;
   for (int i = 0; i < 5; ++i) {
-    traj.push_back({1'000'000'000LL * i + 7, Pose(Eigen::Vector3d(i, -i, 0.5 * i), exp_so3(Eigen::Vector3d(0.1 * i, 0, 0.2)))});
+    traj.push_back({1'000'000'000LL * i + 7, Pose(Eigen::Vector3d(i, -i, 0.5 * i),
+                                                  exp_so3(Eigen::Vector3d(0.1 * i, 0, 0.2)))});
   }
   const std::string path = ::testing::TempDir() + "rt.tum";
   write_tum(path, traj);
@@ -55,30 +57,37 @@ TEST(TrajectoryIo, TumRoundTrip) {
 
 TEST(TrajectoryIo, BadTumLinesNameFileAndLine) {
   const std::string few = write_temp("few.tum", "# comment\n0.0 0 0 0 0 0 0 1\n0.1 0 0 0 0 0\n");
-  EXPECT_EQ(error_of([&] { read_tum(few); }), few + ":3: expected 8 values 't x y z qx qy qz qw', got 6");
+  EXPECT_EQ(error_of([&] { read_tum(few); }),
+            few + ":3: expected 8 values 't x y z qx qy qz qw', got 6");
   const std::string word = write_temp("word.tum", "0.0 0 zero 0 0 0 0 1\n");
   EXPECT_EQ(error_of([&] { read_tum(word); }), word + ":1: expected a number for y, got 'zero'");
   const std::string nan = write_temp("nan.tum", "0.0 0 0 nan 0 0 0 1\n");
   EXPECT_EQ(error_of([&] { read_tum(nan); }), nan + ":1: non-finite value for z");
   const std::string back = write_temp("back.tum", "1.0 0 0 0 0 0 0 1\n0.5 0 0 0 0 0 0 1\n");
-  EXPECT_NE(error_of([&] { read_tum(back); }).find(back + ":2: timestamp 0.500000000 s is before the previous one"),
+  EXPECT_NE(error_of([&] {
+              read_tum(back);
+            }).find(back + ":2: timestamp 0.500000000 s is before the previous one"),
             std::string::npos);
   const std::string zero_q = write_temp("q.tum", "1.0 0 0 0 0 0 0 0\n");
-  EXPECT_NE(error_of([&] { read_tum(zero_q); }).find(zero_q + ":1: quaternion norm"), std::string::npos);
-  EXPECT_EQ(error_of([] { read_tum("/nonexistent/x.tum"); }), "/nonexistent/x.tum: cannot open file");
+  EXPECT_NE(error_of([&] { read_tum(zero_q); }).find(zero_q + ":1: quaternion norm"),
+            std::string::npos);
+  EXPECT_EQ(error_of([] { read_tum("/nonexistent/x.tum"); }),
+            "/nonexistent/x.tum: cannot open file");
 }
 
 TEST(TrajectoryIo, ReadsEurocCsvWithWFirstQuaternions) {
-  const std::string path = write_temp("gt.csv",
-                                      "#timestamp, p_x, p_y, p_z, q_w, q_x, q_y, q_z, v_x\n"
-                                      "1403715523912143104, 1.0, 2.0, 3.0, 0.0, 1.0, 0.0, 0.0, 9\n");
+  const std::string path =
+      write_temp("gt.csv",
+                 "#timestamp, p_x, p_y, p_z, q_w, q_x, q_y, q_z, v_x\n"
+                 "1403715523912143104, 1.0, 2.0, 3.0, 0.0, 1.0, 0.0, 0.0, 9\n");
   const Trajectory traj = read_trajectory(path);
   ASSERT_EQ(traj.size(), 1u);
   EXPECT_EQ(traj[0].t, 1403715523912143104LL);
   EXPECT_DOUBLE_EQ(traj[0].pose.p.y(), 2.0);
   EXPECT_DOUBLE_EQ(traj[0].pose.q.x(), 1.0);
   const std::string bad = write_temp("bad.csv", "1403715523912143104, 1.0, 2.0\n");
-  EXPECT_NE(error_of([&] { read_trajectory(bad); }).find(bad + ":1: expected at least 8 columns"), std::string::npos);
+  EXPECT_NE(error_of([&] { read_trajectory(bad); }).find(bad + ":1: expected at least 8 columns"),
+            std::string::npos);
 }
 
 TEST(TrajectoryIo, CovarianceSidecar) {
@@ -87,7 +96,8 @@ TEST(TrajectoryIo, CovarianceSidecar) {
   ASSERT_EQ(table.count(500'000'000LL), 1u);
   EXPECT_DOUBLE_EQ(table.at(500'000'000LL)(3, 3), 0.1);
   const std::string negative = write_temp("n.cov", "0.5 1 1 -1 0.1 0.1 0.1\n");
-  EXPECT_EQ(error_of([&] { read_covariance_sidecar(negative); }), negative + ":1: covariance is not positive definite");
+  EXPECT_EQ(error_of([&] { read_covariance_sidecar(negative); }),
+            negative + ":1: covariance is not positive definite");
   std::vector<Matrix6d> covs = {Matrix6d::Identity() * 0.25};
   covs[0](0, 1) = covs[0](1, 0) = 0.01;
   const std::string out = ::testing::TempDir() + "w.cov";

@@ -1,3 +1,5 @@
+#include "eval/trajectory_metrics.hpp"
+
 #include <gtest/gtest.h>
 
 #include <random>
@@ -5,7 +7,6 @@
 #include "core/error.hpp"
 #include "core/so3.hpp"
 #include "core/trajectory_io.hpp"
-#include "eval/trajectory_metrics.hpp"
 
 namespace fmc {
 namespace {
@@ -22,8 +23,8 @@ Trajectory line(int n, TimeNs start, TimeNs step) {
 TEST(Statistics, NumpySemantics) {
   const ErrorStatistics s = compute_statistics({1.0, 2.0, 3.0, 4.0});
   EXPECT_DOUBLE_EQ(s.mean, 2.5);
-  EXPECT_DOUBLE_EQ(s.median, 2.5);             // mean of the two middle values
-  EXPECT_DOUBLE_EQ(s.std, std::sqrt(1.25));    // population std (ddof = 0)
+  EXPECT_DOUBLE_EQ(s.median, 2.5);           // mean of the two middle values
+  EXPECT_DOUBLE_EQ(s.std, std::sqrt(1.25));  // population std (ddof = 0)
   EXPECT_DOUBLE_EQ(s.rmse, std::sqrt(7.5));
   EXPECT_DOUBLE_EQ(s.min, 1.0);
   EXPECT_DOUBLE_EQ(s.max, 4.0);
@@ -31,8 +32,8 @@ TEST(Statistics, NumpySemantics) {
 }
 
 TEST(Association, NearestWithinMaxDiffFromTheShorterTrajectory) {
-  const Trajectory ref = line(10, 0, 100'000'000);          // 0.0, 0.1, ... 0.9 s
-  const Trajectory est = line(4, 5'000'000, 300'000'000);   // 0.005, 0.305, 0.605, 0.905
+  const Trajectory ref = line(10, 0, 100'000'000);         // 0.0, 0.1, ... 0.9 s
+  const Trajectory est = line(4, 5'000'000, 300'000'000);  // 0.005, 0.305, 0.605, 0.905
   const auto pairs = associate(ref, est, 0.01);
   ASSERT_EQ(pairs.size(), 4u);
   EXPECT_EQ(pairs[1], std::make_pair(std::size_t{3}, std::size_t{1}));
@@ -49,7 +50,8 @@ TEST(Alignment, UmeyamaRecoversAKnownSimilarity) {
   const double scale = 0.8;
   Trajectory est = ref;
   // est = inverse similarity of ref, so aligning est gives ref back.
-  for (auto& s : est) s.pose = Pose(q.conjugate() * (s.pose.p - t) / scale, q.conjugate() * s.pose.q);
+  for (auto& s : est)
+    s.pose = Pose(q.conjugate() * (s.pose.p - t) / scale, q.conjugate() * s.pose.q);
   EvaluationOptions sim3;
   sim3.alignment = Alignment::kSim3;
   const EvaluationResult r = evaluate(ref, est, sim3);

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "core/pose_manifold.hpp"
+#include "factors/pose_factors.hpp"
 #include "factors/registries.hpp"
 #include "tests/support/factor_samples.hpp"
 #include "tests/support/jacobian_checker.hpp"
@@ -38,7 +39,8 @@ TEST(FactorRegistry, EveryRegisteredFactorHasGenericTests) {
   const auto registries = registries_with_plugins();
   const auto makers = test::factor_sample_makers();
   for (const auto& name : registries->factors.names()) {
-    EXPECT_TRUE(makers.count(name)) << "factor '" << name << "' has no sample in tests/support/factor_samples.hpp";
+    EXPECT_TRUE(makers.count(name))
+        << "factor '" << name << "' has no sample in tests/support/factor_samples.hpp";
   }
   EXPECT_TRUE(registries->factors.contains("altitude")) << "the example plugin did not register";
 }
@@ -115,8 +117,55 @@ TEST_P(EveryFactor, SolvePullsPerturbedStateBackToTruth) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Registered, EveryFactor, ::testing::Values("relative_pose", "absolute_pose", "altitude"),
+INSTANTIATE_TEST_SUITE_P(Registered, EveryFactor,
+                         ::testing::Values("relative_pose", "absolute_pose", "altitude"),
                          [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace fmc
+
+namespace fmc {
+namespace {
+
+// The analytic costs agree with the autodiff reference residuals in the
+// tangent space (ambient Jacobians may differ along the quaternion's norm,
+// which the manifold never moves).
+TEST(PoseFactors, AnalyticJacobiansMatchAutodiffReference) {
+  std::mt19937_64 rng(21);
+  const PoseManifold manifold;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Pose a = test::random_pose(rng), b = test::random_pose(rng), m = test::random_pose(rng);
+    Eigen::Matrix<double, 6, 6> S = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(
+        test::random_sqrt_information(rng, 6).data());
+    const RelativePoseCost relative(m.p, m.q, S);
+    const ceres::AutoDiffCostFunction<RelativePoseResidual, 6, 7, 7> relative_ad(
+        new RelativePoseResidual(m.p, m.q, S));
+    const AbsolutePoseCost absolute(m.p, m.q, S);
+    const ceres::AutoDiffCostFunction<AbsolutePoseResidual, 6, 7> absolute_ad(
+        new AbsolutePoseResidual(m.p, m.q, S));
+    std::vector<double> x = test::pose_block(a), y = test::pose_block(b);
+    const double* blocks[] = {x.data(), y.data()};
+    Eigen::Matrix<double, 7, 6, Eigen::RowMajor> plus_x, plus_y;
+    manifold.PlusJacobian(x.data(), plus_x.data());
+    manifold.PlusJacobian(y.data(), plus_y.data());
+    const auto compare = [&](const ceres::CostFunction& analytic,
+                             const ceres::CostFunction& reference, int n_blocks) {
+      Eigen::Matrix<double, 6, 7, Eigen::RowMajor> J[2], K[2];
+      double* jac[] = {J[0].data(), J[1].data()};
+      double* kac[] = {K[0].data(), K[1].data()};
+      Eigen::Matrix<double, 6, 1> r, s;
+      analytic.Evaluate(blocks, r.data(), jac);
+      reference.Evaluate(blocks, s.data(), kac);
+      EXPECT_LT((r - s).norm(), 1e-10);
+      for (int i = 0; i < n_blocks; ++i) {
+        const auto& P = i == 0 ? plus_x : plus_y;
+        EXPECT_LT(((J[i] - K[i]) * P).cwiseAbs().maxCoeff(), 1e-10) << "block " << i;
+      }
+    };
+    compare(relative, relative_ad, 2);
+    compare(absolute, absolute_ad, 1);
+  }
+}
 
 }  // namespace
 }  // namespace fmc

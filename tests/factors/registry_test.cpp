@@ -16,27 +16,35 @@ std::string error_of(const std::function<void()>& f) {
 
 TEST(Registries, BuiltinsAreAllRegisteredFromOneFunction) {
   const auto r = make_registries();
-  for (const char* name : {"relative_pose", "absolute_pose"}) EXPECT_TRUE(r->factors.contains(name)) << name;
-  for (const char* name : {"trivial", "huber", "cauchy", "tukey", "soft_l1"}) EXPECT_TRUE(r->losses.contains(name)) << name;
-  for (const char* name : {"fixed", "covariance"}) EXPECT_TRUE(r->weight_policies.contains(name)) << name;
-  for (const auto& [name, entry] : r->factors.entries()) EXPECT_FALSE(entry.description.empty()) << name;
+  for (const char* name : {"relative_pose", "absolute_pose"})
+    EXPECT_TRUE(r->factors.contains(name)) << name;
+  for (const char* name : {"trivial", "huber", "cauchy", "tukey", "soft_l1"})
+    EXPECT_TRUE(r->losses.contains(name)) << name;
+  for (const char* name : {"fixed", "covariance"})
+    EXPECT_TRUE(r->weight_policies.contains(name)) << name;
+  for (const auto& [name, entry] : r->factors.entries())
+    EXPECT_FALSE(entry.description.empty()) << name;
 }
 
 TEST(Registries, UnknownTypeListsValidNamesAndSuggests) {
   const auto r = make_registries();
   const ConfigNode node = ConfigNode::parse("{type: hubr, scale: 1}", "loss.yaml");
   const std::string message = error_of([&] { r->create_loss(node); });
-  EXPECT_NE(message.find("loss.yaml:1: type: unknown loss function 'hubr'"), std::string::npos) << message;
+  EXPECT_NE(message.find("loss.yaml:1: type: unknown loss function 'hubr'"), std::string::npos)
+      << message;
   EXPECT_NE(message.find("did you mean 'huber'"), std::string::npos) << message;
-  EXPECT_NE(message.find("valid: cauchy, huber, soft_l1, trivial, tukey"), std::string::npos) << message;
-  EXPECT_NE(error_of([&] { r->factors.at("relative_pos"); }).find("did you mean 'relative_pose'"), std::string::npos);
+  EXPECT_NE(message.find("valid: cauchy, huber, soft_l1, trivial, tukey"), std::string::npos)
+      << message;
+  EXPECT_NE(error_of([&] { r->factors.at("relative_pos"); }).find("did you mean 'relative_pose'"),
+            std::string::npos);
 }
 
 TEST(Registries, LossKeysAreChecked) {
   const auto r = make_registries();
   const ConfigNode node = ConfigNode::parse("{type: huber, scael: 2}", "loss.yaml");
   const std::string message = error_of([&] { r->create_loss(node); });
-  EXPECT_NE(message.find("unknown key 'scael'; did you mean 'scale'?"), std::string::npos) << message;
+  EXPECT_NE(message.find("unknown key 'scael'; did you mean 'scale'?"), std::string::npos)
+      << message;
 }
 
 TEST(Registries, LossesBehaveAsNamed) {
@@ -52,24 +60,28 @@ TEST(Registries, LossesBehaveAsNamed) {
 
 TEST(Registries, WeightPolicies) {
   const auto r = make_registries();
-  const auto fixed = r->create_weight_policy(ConfigNode::parse("{policy: fixed, value: 0.9}", "w.yaml"));
+  const auto fixed =
+      r->create_weight_policy(ConfigNode::parse("{policy: fixed, value: 0.9}", "w.yaml"));
   EXPECT_DOUBLE_EQ(fixed->weight(), 0.9);
   EXPECT_FALSE(fixed->uses_measurement_covariance());
   const auto cov = r->create_weight_policy(ConfigNode::parse("{policy: covariance}", "w.yaml"));
   EXPECT_DOUBLE_EQ(cov->weight(), 1.0);
   EXPECT_TRUE(cov->uses_measurement_covariance());
-  EXPECT_NE(error_of([&] { r->create_weight_policy(ConfigNode::parse("{policy: fixed, value: -1}", "w.yaml")); })
-                .find("w.yaml:1: value: weight must be >= 0"),
+  EXPECT_NE(error_of([&] {
+              r->create_weight_policy(ConfigNode::parse("{policy: fixed, value: -1}", "w.yaml"));
+            }).find("w.yaml:1: value: weight must be >= 0"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { r->create_weight_policy(ConfigNode::parse("{policy: adaptiv}", "w.yaml")); })
-                .find("unknown weight policy 'adaptiv'"),
+  EXPECT_NE(error_of([&] {
+              r->create_weight_policy(ConfigNode::parse("{policy: adaptiv}", "w.yaml"));
+            }).find("unknown weight policy 'adaptiv'"),
             std::string::npos);
 }
 
 TEST(Registries, PluginLoadsAndRegistersAtRunTime) {
   auto r = make_registries();
   EXPECT_FALSE(r->factors.contains("altitude"));
-  const ConfigNode config = ConfigNode::parse("plugins: [libfmc_altitude_factor.so]", std::string(FMC_PLUGIN_DIR) + "/p.yaml");
+  const ConfigNode config = ConfigNode::parse("plugins: [libfmc_altitude_factor.so]",
+                                              std::string(FMC_PLUGIN_DIR) + "/p.yaml");
   r->load_plugins(config);
   ASSERT_TRUE(r->factors.contains("altitude"));
   ASSERT_EQ(r->plugins().size(), 1u);
@@ -84,9 +96,12 @@ TEST(Registries, PluginLoadsAndRegistersAtRunTime) {
 
 TEST(Registries, BadPluginIsAClearError) {
   auto r = make_registries();
-  const ConfigNode config = ConfigNode::parse("plugins: [/nonexistent/libnope.so]", "pipeline.yaml");
+  const ConfigNode config =
+      ConfigNode::parse("plugins: [/nonexistent/libnope.so]", "pipeline.yaml");
   const std::string message = error_of([&] { r->load_plugins(config); });
-  EXPECT_NE(message.find("pipeline.yaml:1: plugins[0]: /nonexistent/libnope.so: cannot load plugin"), std::string::npos)
+  EXPECT_NE(
+      message.find("pipeline.yaml:1: plugins[0]: /nonexistent/libnope.so: cannot load plugin"),
+      std::string::npos)
       << message;
   // A shared library that is not a plugin.
   const std::string not_plugin = error_of([&] { r->load_plugin("libm.so.6"); });
@@ -96,7 +111,8 @@ TEST(Registries, BadPluginIsAClearError) {
 TEST(FactorRecords, SizeMismatchIsAnError) {
   const auto r = make_registries();
   FactorRecord record{"absolute_pose", "atm", "absolute_pose", 0, {0}, {1, 2, 3}, {}, 1.0};
-  const std::string message = error_of([&] { r->factors.at("absolute_pose").value->create_cost(record); });
+  const std::string message =
+      error_of([&] { r->factors.at("absolute_pose").value->create_cost(record); });
   EXPECT_NE(message.find("expects a measurement of 7 values, has 3"), std::string::npos) << message;
 }
 

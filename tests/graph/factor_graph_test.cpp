@@ -1,10 +1,11 @@
+#include "graph/factor_graph.hpp"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <random>
 
 #include "core/pose_manifold.hpp"
-#include "graph/factor_graph.hpp"
 #include "tests/support/factor_samples.hpp"
 
 namespace fmc {
@@ -25,12 +26,24 @@ FactorGraph make_chain(std::mt19937_64& rng) {
     graph.add_state(i, {StateKind::kPose, i, test::pose_block(boxplus(truth[i], delta)), false});
   }
   for (int i = 0; i + 1 < 20; ++i) {
-    graph.add_record({"relative_pose", "svio", "odometry", i + 1, {StateKey(i), StateKey(i + 1)},
-                      test::pose_block(truth[i].inverse() * truth[i + 1]), identity_sqrt_information(6), 1.0});
+    graph.add_record({"relative_pose",
+                      "svio",
+                      "odometry",
+                      i + 1,
+                      {StateKey(i), StateKey(i + 1)},
+                      test::pose_block(truth[i].inverse() * truth[i + 1]),
+                      identity_sqrt_information(6),
+                      1.0});
   }
   for (const int i : {0, 19}) {
-    graph.add_record({"absolute_pose", "atm", "fixes", i, {StateKey(i)}, test::pose_block(truth[i]),
-                      identity_sqrt_information(6), 1.0});
+    graph.add_record({"absolute_pose",
+                      "atm",
+                      "fixes",
+                      i,
+                      {StateKey(i)},
+                      test::pose_block(truth[i]),
+                      identity_sqrt_information(6),
+                      1.0});
   }
   return graph;
 }

@@ -19,7 +19,9 @@ fusion:
     - {type: absolute_pose, source: atm, weight: {policy: fixed, value: 0.9}, loss: {type: huber, scale: 1.0}}
 )";
 
-ConfigNode fusion_config(const std::string& yaml) { return ConfigNode::parse(yaml, "fusion.yaml")["fusion"]; }
+ConfigNode fusion_config(const std::string& yaml) {
+  return ConfigNode::parse(yaml, "fusion.yaml")["fusion"];
+}
 
 // About 120 m of zigzag flight along a bridge, piers every 25 m.
 DriftFlightConfig bridge_flight(unsigned long long seed) {
@@ -29,7 +31,8 @@ DriftFlightConfig bridge_flight(unsigned long long seed) {
   c.leg_m = 8.0;
   c.return_home = false;
   c.seed = seed;
-  c.bundle_positions = {{-1.0, 0.0, 0.5}, {22.0, 0.0, 4.0}, {47.0, 0.0, 4.0}, {72.0, 0.0, 4.0}, {97.0, 0.0, 4.0}};
+  c.bundle_positions = {
+      {-1.0, 0.0, 0.5}, {22.0, 0.0, 4.0}, {47.0, 0.0, 4.0}, {72.0, 0.0, 4.0}, {97.0, 0.0, 4.0}};
   c.fix_range_m = 3.0;
   c.max_fixes_per_pass = 10;
   return c;
@@ -45,7 +48,8 @@ LoggedStreams streams_of(const DriftFlight& flight, bool with_covariance) {
     for (std::size_t i = 0; i < flight.odometry.size(); ++i) {
       (*s.odometry_covariance)[flight.odometry[i].t] = flight.odometry_covariance[i];
     }
-    for (std::size_t i = 0; i < flight.fixes.size(); ++i) (*s.fix_covariance)[flight.fixes[i].t] = flight.fix_covariance[i];
+    for (std::size_t i = 0; i < flight.fixes.size(); ++i)
+      (*s.fix_covariance)[flight.fixes[i].t] = flight.fix_covariance[i];
   }
   return s;
 }
@@ -68,10 +72,12 @@ TEST(GlobalPoseGraph, FusedErrorIsAtMostAThirdOfTheOdometrys) {
     const double odom = evaluate(flight.ground_truth, flight.odometry, origin).ape.rmse;
     const double fused = evaluate(flight.ground_truth, graph.trajectory(), none).ape.rmse;
     const double online = evaluate(flight.ground_truth, graph.online_trajectory(), none).ape.rmse;
-    std::printf("seed %llu: %.0f m path, %zu fixes; APE RMSE odometry %.3f m, fused smoothed %.3f m (ratio %.3f), "
-                "online %.3f m (ratio %.3f)\n",
-                seed, path_length(flight.ground_truth), flight.fixes.size(), odom, fused, fused / odom, online,
-                online / odom);
+    std::printf(
+        "seed %llu: %.0f m path, %zu fixes; APE RMSE odometry %.3f m, fused smoothed %.3f m (ratio "
+        "%.3f), "
+        "online %.3f m (ratio %.3f)\n",
+        seed, path_length(flight.ground_truth), flight.fixes.size(), odom, fused, fused / odom,
+        online, online / odom);
     EXPECT_GT(path_length(flight.ground_truth), 110.0);
     EXPECT_GT(odom, 0.5) << "the odometry must drift for the test to mean anything";
     EXPECT_LE(fused, odom / 3.0) << "seed " << seed;
@@ -110,7 +116,8 @@ TEST(GlobalPoseGraph, FixBetweenOdometryStampsGetsAnInterpolatedNode) {
       const std::vector<double> fix = {11.5, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0};
       graph.add_measurement("atm", 150'000'000, fix);
     }
-    graph.add_odometry(100'000'000LL * k, Pose(Eigen::Vector3d(k, 0, 0), Eigen::Quaterniond::Identity()));
+    graph.add_odometry(100'000'000LL * k,
+                       Pose(Eigen::Vector3d(k, 0, 0), Eigen::Quaterniond::Identity()));
   }
   graph.finish();
   EXPECT_EQ(graph.stats().interpolated_nodes, 1);
@@ -176,7 +183,8 @@ fusion:
   EvaluationOptions origin;
   origin.alignment = Alignment::kOrigin;
   const double odom = evaluate(flight.ground_truth, flight.odometry, origin).ape.rmse;
-  const double fused = evaluate(flight.ground_truth, with.trajectory(), EvaluationOptions{}).ape.rmse;
+  const double fused =
+      evaluate(flight.ground_truth, with.trajectory(), EvaluationOptions{}).ape.rmse;
   std::printf("covariance policy: odometry %.3f m, fused %.3f m\n", odom, fused);
   EXPECT_LE(fused, odom / 3.0);
 }
@@ -198,7 +206,8 @@ fusion:
   for (int k = 0; k <= 100; ++k) {
     // True motion is level along x; the odometry climbs 1 cm per step.
     if (k % 10 == 0 && k > 0) graph.add_measurement("baro", k * 100'000'000LL, {0.0});
-    graph.add_odometry(k * 100'000'000LL, Pose(Eigen::Vector3d(0.1 * k, 0, 0.01 * k), Eigen::Quaterniond::Identity()));
+    graph.add_odometry(k * 100'000'000LL,
+                       Pose(Eigen::Vector3d(0.1 * k, 0, 0.01 * k), Eigen::Quaterniond::Identity()));
   }
   graph.finish();
   const Trajectory fused = graph.trajectory();
@@ -217,12 +226,15 @@ TEST(GlobalPoseGraph, ConfigErrorsNameTheKey) {
     return std::string("(no error)");
   };
   EXPECT_NE(error_of("fusion:\n  factors:\n    - {type: relativ_pose}\n")
-                .find("fusion.yaml:3: fusion.factors[0].type: unknown factor type 'relativ_pose'; did you mean "
+                .find("fusion.yaml:3: fusion.factors[0].type: unknown factor type 'relativ_pose'; "
+                      "did you mean "
                       "'relative_pose'? (valid: absolute_pose, relative_pose)"),
             std::string::npos);
-  EXPECT_NE(error_of("fusion:\n  horizon: 3\n  factors: []\n").find("unknown key 'horizon'; did you mean 'horizon_s'?"),
+  EXPECT_NE(error_of("fusion:\n  horizon: 3\n  factors: []\n")
+                .find("unknown key 'horizon'; did you mean 'horizon_s'?"),
             std::string::npos);
-  EXPECT_NE(error_of("fusion:\n  horizon_s: 3\n").find("fusion: missing required key 'factors'"), std::string::npos);
+  EXPECT_NE(error_of("fusion:\n  horizon_s: 3\n").find("fusion: missing required key 'factors'"),
+            std::string::npos);
   EXPECT_NE(error_of("fusion:\n  factors:\n    - {type: absolute_pose}\n")
                 .find("needs at least one factor between consecutive poses"),
             std::string::npos);

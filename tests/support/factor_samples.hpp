@@ -46,7 +46,8 @@ inline std::vector<double> random_sqrt_information(std::mt19937_64& rng, int n) 
   std::uniform_real_distribution<double> diag(0.5, 3.0), off(-0.3, 0.3);
   std::vector<double> s(static_cast<std::size_t>(n * n), 0.0);
   for (int r = 0; r < n; ++r) {
-    for (int c = r; c < n; ++c) s[static_cast<std::size_t>(r * n + c)] = r == c ? diag(rng) : off(rng);
+    for (int c = r; c < n; ++c)
+      s[static_cast<std::size_t>(r * n + c)] = r == c ? diag(rng) : off(rng);
   }
   return s;
 }
@@ -68,7 +69,9 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
     s.record.weight = 0.7;
     s.truth = {pose_block(a), pose_block(b)};
     s.hold_constant = {true, false};  // the gauge: one pose fixed
-    s.error = [truth = s.truth](const std::vector<std::vector<double>>& e) { return pose_distance(e[1], truth[1]); };
+    s.error = [truth = s.truth](const std::vector<std::vector<double>>& e) {
+      return pose_distance(e[1], truth[1]);
+    };
     return s;
   };
   makers["absolute_pose"] = [](std::mt19937_64& rng) {
@@ -80,7 +83,9 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
     s.record.sqrt_information = random_sqrt_information(rng, 6);
     s.truth = {pose_block(a)};
     s.hold_constant = {false};
-    s.error = [truth = s.truth](const std::vector<std::vector<double>>& e) { return pose_distance(e[0], truth[0]); };
+    s.error = [truth = s.truth](const std::vector<std::vector<double>>& e) {
+      return pose_distance(e[0], truth[0]);
+    };
     return s;
   };
   makers["altitude"] = [](std::mt19937_64& rng) {
@@ -93,7 +98,9 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
     s.truth = {pose_block(a)};
     s.hold_constant = {false};
     // Only the height is observable.
-    s.error = [truth = s.truth](const std::vector<std::vector<double>>& e) { return std::abs(e[0][2] - truth[0][2]); };
+    s.error = [truth = s.truth](const std::vector<std::vector<double>>& e) {
+      return std::abs(e[0][2] - truth[0][2]);
+    };
     return s;
   };
   return makers;

@@ -18,12 +18,14 @@ struct JacobianComparison {
 };
 
 // `manifolds[i]` may be null for a Euclidean block.
-inline JacobianComparison compare_jacobians(const ceres::CostFunction& cost, const std::vector<double*>& blocks,
+inline JacobianComparison compare_jacobians(const ceres::CostFunction& cost,
+                                            const std::vector<double*>& blocks,
                                             const std::vector<const ceres::Manifold*>& manifolds,
                                             double step = 1e-6) {
   const int m = cost.num_residuals();
   const auto& sizes = cost.parameter_block_sizes();
-  std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> ambient(blocks.size());
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> ambient(
+      blocks.size());
   std::vector<double*> jacobian_ptrs(blocks.size());
   for (std::size_t i = 0; i < blocks.size(); ++i) {
     ambient[i].resize(m, sizes[i]);
@@ -37,7 +39,8 @@ inline JacobianComparison compare_jacobians(const ceres::CostFunction& cost, con
     const ceres::Manifold* manifold = manifolds[i];
     const int ambient_size = sizes[i];
     const int tangent = manifold ? manifold->TangentSize() : ambient_size;
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> plus_jacobian(ambient_size, tangent);
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> plus_jacobian(
+        ambient_size, tangent);
     if (manifold) {
       manifold->PlusJacobian(blocks[i], plus_jacobian.data());
     } else {
@@ -61,7 +64,8 @@ inline JacobianComparison compare_jacobians(const ceres::CostFunction& cost, con
       }
       std::copy(original.begin(), original.end(), blocks[i]);
       const Eigen::VectorXd numeric = (r_plus - r_minus) / (2.0 * step);
-      out.max_abs_error = std::max(out.max_abs_error, (numeric - analytic.col(d)).cwiseAbs().maxCoeff());
+      out.max_abs_error =
+          std::max(out.max_abs_error, (numeric - analytic.col(d)).cwiseAbs().maxCoeff());
       out.max_entry = std::max(out.max_entry, numeric.cwiseAbs().maxCoeff());
     }
   }
