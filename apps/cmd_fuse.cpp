@@ -66,7 +66,8 @@ int run_fuse(int argc, const char* const* argv) {
   args.option("fixes-cov", "FILE", "fix covariance sidecar");
   args.option("t-max-diff", "S", "evaluation association gap, seconds", "0.01");
   args.flag("no-sidecars", "ignore FILE.cov sidecars found beside the inputs");
-  args.flag("save-graph", "write DIR/graph.txt, the final factor graph, for exact replay");
+  args.flag("save-graph",
+            "write DIR/graph.txt, the factor graph as the last solve saw it (fmc-svil replay)");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
   if (!args.parse(argc, argv)) return 0;
@@ -95,6 +96,7 @@ int run_fuse(int argc, const char* const* argv) {
 
   const std::string out = args.get("out");
   std::filesystem::create_directories(out);
+  if (args.flag_set("save-graph")) graph.set_graph_snapshot_path(out + "/graph.txt");
   TumWriter online(out + "/online.tum");
   const bool quiet = args.flag_set("quiet");
   const bool terminal = isatty(fileno(stderr)) != 0;
@@ -112,7 +114,6 @@ int run_fuse(int argc, const char* const* argv) {
   const Trajectory trajectory = graph.trajectory();
   write_tum(out + "/trajectory.tum", trajectory);
   write_transform(out + "/T_world_IR.txt", graph.T_world_IR());
-  if (args.flag_set("save-graph")) graph.graph().save(out + "/graph.txt");
 
   const FusionStats& s = graph.stats();
   if (s.odometry_duplicates > 0) {

@@ -20,6 +20,7 @@ constexpr Command kCommands[] = {
      fmc::run_fuse},
     {"eval", "APE/RPE of an estimated trajectory against a reference, evo-compatible",
      fmc::run_eval},
+    {"replay", "solve a saved factor graph again (exact replay of a fuse solve)", fmc::run_replay},
     {"factors", "list registered factor types, loss functions and weight policies",
      fmc::run_factors},
     {"simulate-drift", "simulate a bridge flight's ground truth, drifting odometry and tag fixes",

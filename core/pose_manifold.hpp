@@ -3,7 +3,6 @@
 #pragma once
 
 #include <ceres/manifold.h>
-#include <ceres/product_manifold.h>
 
 #include "core/pose.hpp"
 
@@ -12,8 +11,22 @@ namespace fmc {
 constexpr int kPoseParameterSize = 7;
 constexpr int kPoseTangentSize = 6;
 
-using PoseManifold =
-    ceres::ProductManifold<ceres::EuclideanManifold<3>, ceres::EigenQuaternionManifold>;
+// R^3 x SO(3) with Ceres' EigenQuaternionManifold for the rotation: the same
+// maths as ceres::ProductManifold<EuclideanManifold<3>, EigenQuaternionManifold>,
+// without its per-call scratch buffers (its PlusJacobian was ~6 % of a fusion
+// solve). Tangent: [delta_p (3), delta_q (3)]; x [+] d = (p + d_p, exp(d_q) q).
+class PoseManifold final : public ceres::Manifold {
+ public:
+  int AmbientSize() const override { return 7; }
+  int TangentSize() const override { return 6; }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override;
+  bool PlusJacobian(const double* x, double* jacobian) const override;
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override;
+  bool MinusJacobian(const double* x, double* jacobian) const override;
+
+ private:
+  ceres::EigenQuaternionManifold rotation_;
+};
 
 inline void pose_to_parameters(const Pose& pose, double* parameters) {
   Eigen::Map<Eigen::Vector3d> position(parameters);

@@ -23,6 +23,8 @@ class WeightPolicy {
   // True when records carry sqrt-information from their measurement's
   // covariance rather than from the factor's configured sigma.
   virtual bool uses_measurement_covariance() const { return false; }
+  // True when update() needs the group's diagnostics after every solve.
+  virtual bool wants_diagnostics() const { return false; }
   // Called between solves; returns true when the weight changed.
   virtual bool update(const GroupDiagnostics& /*diagnostics*/) { return false; }
 };

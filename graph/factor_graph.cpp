@@ -148,19 +148,28 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
 
   // Per-group diagnostics: weighted robust cost and unweighted chi-square.
   for (auto& [name, group_loss] : losses) {
-    if (group_loss.blocks.empty()) continue;
+    if (group_loss.blocks.empty() || !settings.group_diagnostics) continue;
     GroupDiagnostics d;
     d.group = name;
     d.residual_blocks = static_cast<int>(group_loss.blocks.size());
     ceres::Problem::EvaluateOptions evaluate;
     evaluate.residual_blocks = group_loss.blocks;
-    evaluate.apply_loss_function = true;
-    std::vector<double> residuals;
-    problem.Evaluate(evaluate, &d.weighted_cost, nullptr, nullptr, nullptr);
     evaluate.apply_loss_function = false;
+    std::vector<double> residuals;
     problem.Evaluate(evaluate, nullptr, &residuals, nullptr, nullptr);
     d.residual_dimension = static_cast<int>(residuals.size());
-    for (const double r : residuals) d.chi_square += r * r;
+    // Blocks of one group share a residual size; apply the group's loss to
+    // each block's squared norm (Ceres' cost convention: 1/2 sum rho).
+    const std::size_t block_size = residuals.size() / group_loss.blocks.size();
+    for (std::size_t b = 0; b < group_loss.blocks.size(); ++b) {
+      double squared = 0.0;
+      for (std::size_t i = 0; i < block_size; ++i)
+        squared += residuals[b * block_size + i] * residuals[b * block_size + i];
+      double rho[3];
+      group_loss.loss->Evaluate(squared, rho);
+      d.chi_square += squared;
+      d.weighted_cost += 0.5 * rho[0];
+    }
     report.groups.push_back(d);
   }
   // Renormalise quaternions so stored estimates stay unit length.

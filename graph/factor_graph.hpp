@@ -39,9 +39,11 @@ struct SolverSettings {
   int num_threads = 1;
   std::string linear_solver = "sparse_normal_cholesky";
   std::string sparse_library = "suite_sparse";  // or eigen_sparse
-  double function_tolerance = 1e-8;
+  double function_tolerance = 1e-6;
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-10;
+  // Per-group cost and chi-square after the solve (one extra evaluation).
+  bool group_diagnostics = true;
 };
 
 struct SolveReport {

@@ -13,6 +13,8 @@ namespace fmc {
 namespace {
 
 constexpr TimeNs kSameStampNs = 1000;  // 1 us: a measurement this close shares the node
+constexpr double kDefaultOdometryWeight = 0.1;
+constexpr double kDefaultFixWeight = 0.9;
 
 std::string to_flow_yaml(const ConfigNode& node) {
   YAML::Emitter out;
@@ -92,7 +94,9 @@ GlobalPoseGraph::GlobalPoseGraph(const ConfigNode& fusion, const Registries& reg
     if (const auto weight = entry.find("weight")) {
       spec->policy = registries.create_weight_policy(*weight);
     } else {
-      spec->policy = std::make_unique<FixedWeightPolicy>(1.0);
+      // The paper's weights (Eq. 23): 0.1 for odometry, 0.9 for fixes.
+      spec->policy = std::make_unique<FixedWeightPolicy>(spec->arity == 2 ? kDefaultOdometryWeight
+                                                                          : kDefaultFixWeight);
     }
     const int n = spec->factor->residual_size();
     spec->sigma.assign(static_cast<std::size_t>(n), 1.0);
@@ -337,15 +341,23 @@ void GlobalPoseGraph::add_odometry(TimeNs t, const Pose& T_IR_body,
 }
 
 void GlobalPoseGraph::maybe_solve(bool force) {
-  if (attached_since_solve_ == 0 || (!force && attached_since_solve_ < settings_.solve_every))
-    return;
+  // Without new fixes a final solve cannot move anything; it still runs when a
+  // snapshot is kept, so the saved graph holds the whole trajectory.
+  const bool due = force ? (attached_since_solve_ > 0 || (solved_once_ && !snapshot_path_.empty()))
+                         : attached_since_solve_ >= settings_.solve_every;
+  if (!due) return;
   // Horizon: nodes older than horizon_s behind the newest are fixed for good.
   const TimeNs cutoff = nodes_.back().t - seconds_to_ns(settings_.horizon_s);
   while (first_free_node_ + 1 < nodes_.size() && nodes_[first_free_node_].t < cutoff) {
     graph_.state(nodes_[first_free_node_].key).constant = true;
     ++first_free_node_;
   }
-  const SolveReport report = graph_.solve(registries_, settings_.solver);
+  if (!snapshot_path_.empty()) graph_.save(snapshot_path_);
+  SolverSettings solver = settings_.solver;
+  solver.group_diagnostics =
+      force || std::any_of(specs_.begin(), specs_.end(),
+                           [](const auto& spec) { return spec->policy->wants_diagnostics(); });
+  const SolveReport report = graph_.solve(registries_, solver);
   attached_since_solve_ = 0;
   ++stats_.solves;
   stats_.solve_time_s += report.time_s;

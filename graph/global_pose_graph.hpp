@@ -59,6 +59,10 @@ class GlobalPoseGraph {
   void add_measurement(const std::string& source, TimeNs t, const std::vector<double>& values,
                        const Eigen::MatrixXd* covariance = nullptr);
 
+  // Before every solve, write the graph to `path` (overwritten each time), so
+  // the last solve can be replayed exactly (FactorGraph::load + solve).
+  void set_graph_snapshot_path(std::string path) { snapshot_path_ = std::move(path); }
+
   // Counts an odometry sample skipped for repeating the previous stamp.
   void note_duplicate_odometry() { ++stats_.odometry_duplicates; }
 
@@ -119,6 +123,7 @@ class GlobalPoseGraph {
   Pose T_world_IR_;
   Trajectory online_;
   FusionStats stats_;
+  std::string snapshot_path_;
 };
 
 FusionSettings read_fusion_settings(const ConfigNode& fusion);

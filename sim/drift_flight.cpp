@@ -19,21 +19,28 @@ std::vector<Eigen::Vector3d> waypoints(const DriftFlightConfig& c) {
   w.emplace_back(0.0, 0.0, 0.0);
   w.emplace_back(0.0, 0.0, c.height_m);
   const int legs = static_cast<int>(std::ceil(c.longitudinal_m / c.leg_m - 1e-9));
-  for (int i = 0; i <= legs; ++i) {
-    const double x = std::min(c.longitudinal_m, i * c.leg_m);
-    const double side = (i % 2 == 0 ? 0.5 : -0.5) * c.lateral_m;
-    double z = c.height_m;
-    if (c.pattern == "s_shaped") z = c.height_m + c.height_amplitude_m * std::sin(0.5 * M_PI * i);
-    if (c.pattern == "zigzag") {
-      w.emplace_back(x, side, z);
-    } else {
-      // S-shape: rounded turns, several points per leg on a half-sine.
-      for (int k = 1; k <= 8 && i < legs; ++k) {
-        const double s = k / 8.0;
-        const double xs = x + s * c.leg_m;
-        const double ys = side * std::cos(M_PI * s);
-        const double zs = c.height_m + c.height_amplitude_m * std::sin(0.5 * M_PI * (i + s));
-        w.emplace_back(std::min(xs, c.longitudinal_m), ys, zs);
+  const double half = 0.5 * c.lateral_m;
+  if (c.pattern == "zigzag") {
+    // Table 4's planar zigzag: lateral passes of lateral_m joined by
+    // longitudinal steps of leg_m (64 m + 9 x 8 m = 136 m for the paper's).
+    for (int i = 0; i <= legs; ++i) {
+      const double x = std::min(c.longitudinal_m, i * c.leg_m);
+      const double from = i % 2 == 0 ? -half : half;
+      w.emplace_back(x, from, c.height_m);
+      w.emplace_back(x, -from, c.height_m);
+    }
+  } else {
+    // S-shape: half-sine sweeps across the bridge with the height varying by
+    // +- height_amplitude_m (Table 4: 2-6 m).
+    constexpr int kPerLeg = 12;
+    for (int i = 0; i < legs; ++i) {
+      const double side = i % 2 == 0 ? -half : half;
+      for (int k = 0; k <= kPerLeg; ++k) {
+        const double s = static_cast<double>(k) / kPerLeg;
+        const double x = std::min(c.longitudinal_m, (i + s) * c.leg_m);
+        const double z = c.height_m + c.height_amplitude_m * std::sin(0.5 * M_PI * (i + s));
+        if (i > 0 && k == 0) continue;
+        w.emplace_back(x, side * std::cos(M_PI * s), z);
       }
     }
   }
@@ -174,8 +181,7 @@ DriftFlight simulate_drift_flight(const DriftFlightConfig& c) {
   const double sigma_fix_r = c.fix_sigma_rotation_deg * kDegToRad;
   for (const auto& sample : out.ground_truth) {
     for (std::size_t b = 0; b < c.bundle_positions.size(); ++b) {
-      const Eigen::Vector3d d = sample.pose.p - c.bundle_positions[b];
-      const bool near = std::hypot(d.x(), d.y()) <= c.fix_range_m;
+      const bool near = (sample.pose.p - c.bundle_positions[b]).norm() <= c.fix_range_m;
       if (!near) {
         in_pass[b] = 0;
         continue;

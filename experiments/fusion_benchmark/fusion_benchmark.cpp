@@ -25,10 +25,10 @@ int main(int argc, char** argv) {
     flight.lateral_m = 8.0;
     flight.speed_mps = 1.0;
     flight.hover_s = 2.0;
-    // Ten bundles along 400 m, four fixes each: 40 fixes.
+    // Ten bundles along 400 m; 40 of their fixes, spread evenly over the flight.
     for (int i = 0; i < 10; ++i) flight.bundle_positions.emplace_back(-3.0 + 40.0 * i, 0.0, 4.0);
     flight.fix_rate_hz = 2.0;
-    flight.max_fixes_per_pass = 4;
+    flight.max_fixes_per_pass = 10;
     flight.fix_range_m = 3.0;
     const DriftFlight data = simulate_drift_flight(flight);
     // Trim to exactly 10 minutes of odometry.
@@ -36,9 +36,13 @@ int main(int argc, char** argv) {
     for (const auto& s : data.odometry) {
       if (s.t < seconds_to_ns(600.0)) streams.odometry.push_back(s);
     }
+    Trajectory candidates;
     for (const auto& s : data.fixes) {
-      if (s.t < seconds_to_ns(600.0) && streams.fixes.size() < 40) streams.fixes.push_back(s);
+      if (s.t < seconds_to_ns(600.0)) candidates.push_back(s);
     }
+    const std::size_t wanted = std::min<std::size_t>(40, candidates.size());
+    for (std::size_t i = 0; i < wanted; ++i)
+      streams.fixes.push_back(candidates[i * candidates.size() / wanted]);
     auto registries = make_registries();
     const ConfigNode config = ConfigNode::load_file(pipeline);
     GlobalPoseGraph graph(config["fusion"], *registries);

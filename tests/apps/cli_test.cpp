@@ -62,7 +62,8 @@ class Cli : public ::testing::Test {
 std::string* Cli::flight_ = nullptr;
 
 TEST_F(Cli, EveryCommandHasHelp) {
-  for (const char* command : {"fuse", "eval", "factors", "simulate-drift", "check-config"}) {
+  for (const char* command :
+       {"fuse", "eval", "factors", "simulate-drift", "check-config", "replay"}) {
     const Result r = run(std::string(command) + " --help");
     EXPECT_EQ(r.exit_code, 0) << command;
     EXPECT_NE(r.out.find(std::string("usage: fmc-svil ") + command), std::string::npos) << r.out;
@@ -155,6 +156,27 @@ TEST_F(Cli, FuseWritesTrajectoriesAndMetrics) {
   const std::string ape = e.out.substr(0, e.out.find("\"rpe\""));
   EXPECT_NE(metrics.str().find(ape.substr(0, 40)), std::string::npos)
       << ape << " vs " << metrics.str();
+}
+
+TEST_F(Cli, ReplayOfASavedGraphReproducesTheFusedTrajectory) {
+  const std::string dir = temp_dir("replay");
+  const Result fuse = run("fuse " + kPipeline + " --odom " + *flight_ + "/odom.tum --fixes " +
+                          *flight_ + "/atm.tum --out " + dir + " --quiet --save-graph");
+  ASSERT_EQ(fuse.exit_code, 0) << fuse.out;
+  const Result replay =
+      run("replay " + dir + "/graph.txt --config " + kPipeline + " --out " + dir + "/replay.tum");
+  ASSERT_EQ(replay.exit_code, 0) << replay.out;
+  const Trajectory fused = read_tum(dir + "/trajectory.tum");
+  const Trajectory replayed =
+      read_tum(dir + "/replay.tum");  // also holds the interpolated fix nodes
+  ASSERT_GE(replayed.size(), fused.size());
+  std::size_t j = 0;
+  for (const auto& pose : fused) {
+    while (j < replayed.size() && replayed[j].t < pose.t) ++j;
+    ASSERT_LT(j, replayed.size());
+    ASSERT_EQ(replayed[j].t, pose.t);
+    EXPECT_LT((replayed[j].pose.p - pose.pose.p).norm(), 1e-9);  // both printed with 9 decimals
+  }
 }
 
 TEST_F(Cli, AFaultMidwayKeepsTheTrajectorySoFar) {

@@ -27,7 +27,7 @@ ConfigNode fusion_config(const std::string& yaml) {
 DriftFlightConfig bridge_flight(unsigned long long seed) {
   DriftFlightConfig c;
   c.longitudinal_m = 100.0;
-  c.lateral_m = 4.0;
+  c.lateral_m = 2.0;
   c.leg_m = 8.0;
   c.return_home = false;
   c.seed = seed;
@@ -164,7 +164,7 @@ fusion:
   // At most ~10 s of nodes (300) plus a few fixes are ever in the problem.
   EXPECT_LE(graph.stats().last_solve.residual_blocks, 310);
   EXPECT_GE(graph.stats().last_solve.residual_blocks, 290);
-  EXPECT_EQ(graph.stats().solves, 20);
+  EXPECT_EQ(graph.stats().solves, 20);  // one per fix; nothing new for a final one
 }
 
 TEST(GlobalPoseGraph, CovarianceWeightsNeedCovariances) {
@@ -213,6 +213,18 @@ fusion:
   const Trajectory fused = graph.trajectory();
   EXPECT_LT(std::abs(fused.back().pose.p.z()), 0.02) << "the odometry alone says 1.0 m";
   EXPECT_GT(graph.stats().measurements_attached, 10);
+}
+
+TEST(GlobalPoseGraph, DefaultWeightsAreThePapers) {
+  const auto registries = make_registries();
+  const GlobalPoseGraph graph(
+      fusion_config(
+          "fusion:\n  factors:\n    - {type: relative_pose}\n    - {type: absolute_pose}\n"),
+      *registries);
+  EXPECT_DOUBLE_EQ(graph.graph().group("relative_pose").weight, 0.1);
+  EXPECT_DOUBLE_EQ(graph.graph().group("absolute_pose").weight, 0.9);
+  EXPECT_TRUE(graph.consumes("svio"));
+  EXPECT_TRUE(graph.consumes("atm"));
 }
 
 TEST(GlobalPoseGraph, ConfigErrorsNameTheKey) {
