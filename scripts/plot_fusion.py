@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Plots of a fusion run in the style of the paper's Figs. 12 and 13:
 trajectories against the ground truth (top view and height) with the tag
 fixes, and the APE of the odometry and the fused trajectory over time.

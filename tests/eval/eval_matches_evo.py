@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """`fmc-svil eval --json` against the evo reference transcription on the
 shared real trajectories (TUM fr1/xyz, EuRoC V1_02), for alignments none,
 se3, sim3 and origin: every statistic must agree to 1e-6.

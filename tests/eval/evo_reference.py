@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """An independent numpy transcription of evo's APE/RPE pipeline (evo.core.sync,
 evo.core.geometry.umeyama_alignment, evo.core.metrics), used to check
 `fmc-svil eval` on real trajectories. evo itself is not packaged for Debian;
