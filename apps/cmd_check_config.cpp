@@ -43,8 +43,9 @@ int run_check_config(int argc, const char* const* argv) {
     }
   } else if (kind == "flight") {
     const DriftFlightConfig c = read_drift_flight_config(ConfigNode::load_file(file));
-    std::printf("flight: %s, %.1f m longitudinal, %zu bundles, seed %llu\n", c.pattern.c_str(),
-                c.longitudinal_m, c.bundle_positions.size(), c.seed);
+    std::printf("flight: %s, %.1f m longitudinal, %zu bundles, seed %llu\n",
+                c.pattern.pattern.c_str(), c.pattern.longitudinal_m, c.bundle_positions.size(),
+                c.seed);
   } else if (kind == "pipeline") {
     const ConfigNode config = ConfigNode::load_file(file);
     config.expect_keys({"sensors", "tag_map", "svio", "atm", "fusion", "plugins", "seed"});

@@ -7,52 +7,12 @@
 #include "core/so3.hpp"
 #include "core/tag_map.hpp"
 #include "core/trajectory_io.hpp"
+#include "sim/flight_pattern.hpp"
 
 namespace fmc {
 namespace {
 
 constexpr double kDegToRad = M_PI / 180.0;
-
-// The flight's waypoints in the take-off frame: climb, the pattern, return.
-std::vector<Eigen::Vector3d> waypoints(const DriftFlightConfig& c) {
-  std::vector<Eigen::Vector3d> w;
-  w.emplace_back(0.0, 0.0, 0.0);
-  w.emplace_back(0.0, 0.0, c.height_m);
-  const int legs = static_cast<int>(std::ceil(c.longitudinal_m / c.leg_m - 1e-9));
-  const double half = 0.5 * c.lateral_m;
-  if (c.pattern == "zigzag") {
-    // Table 4's planar zigzag: lateral passes of lateral_m joined by
-    // longitudinal steps of leg_m (64 m + 9 x 8 m = 136 m for the paper's).
-    for (int i = 0; i <= legs; ++i) {
-      const double x = std::min(c.longitudinal_m, i * c.leg_m);
-      const double from = i % 2 == 0 ? -half : half;
-      w.emplace_back(x, from, c.height_m);
-      w.emplace_back(x, -from, c.height_m);
-    }
-  } else {
-    // S-shape: half-sine sweeps across the bridge with the height varying by
-    // +- height_amplitude_m (Table 4: 2-6 m).
-    constexpr int kPerLeg = 12;
-    for (int i = 0; i < legs; ++i) {
-      const double side = i % 2 == 0 ? -half : half;
-      for (int k = 0; k <= kPerLeg; ++k) {
-        const double s = static_cast<double>(k) / kPerLeg;
-        const double x = std::min(c.longitudinal_m, (i + s) * c.leg_m);
-        const double z = c.height_m + c.height_amplitude_m * std::sin(0.5 * M_PI * (i + s));
-        if (i > 0 && k == 0) continue;
-        w.emplace_back(x, side * std::cos(M_PI * s), z);
-      }
-    }
-  }
-  if (c.return_home) {
-    const Eigen::Vector3d last = w.back();
-    w.emplace_back(last.x(), last.y(),
-                   10.0);  // "went up to 10 m and returned to the take-off point"
-    w.emplace_back(0.0, 0.0, 10.0);
-    w.emplace_back(0.0, 0.0, 0.5);
-  }
-  return w;
-}
 
 Matrix6d diagonal(double var_p, double var_r) {
   Matrix6d c = Matrix6d::Zero();
@@ -66,23 +26,15 @@ DriftFlightConfig read_drift_flight_config(const ConfigNode& root) {
   root.expect_keys({"flight", "odometry", "fixes", "seed"});
   DriftFlightConfig c;
   const ConfigNode f = root["flight"];
-  f.expect_keys({"pattern", "longitudinal_m", "lateral_m", "leg_m", "height_m",
-                 "height_amplitude_m", "speed_mps", "rate_hz", "hover_s", "takeoff",
-                 "return_home"});
-  c.pattern = f.get_or<std::string>("pattern", c.pattern);
-  if (c.pattern != "zigzag" && c.pattern != "s_shaped")
-    f["pattern"].fail("expected zigzag or s_shaped");
-  c.longitudinal_m = f.get_or("longitudinal_m", c.longitudinal_m);
-  c.lateral_m = f.get_or("lateral_m", c.lateral_m);
-  c.leg_m = f.get_or("leg_m", c.leg_m);
-  c.height_m = f.get_or("height_m", c.height_m);
-  c.height_amplitude_m = f.get_or("height_amplitude_m", c.height_amplitude_m);
+  std::vector<std::string> keys = flight_pattern_keys();
+  keys.insert(keys.end(), {"speed_mps", "rate_hz", "hover_s", "takeoff"});
+  f.expect_keys(keys);
+  c.pattern = read_flight_pattern(f);
   c.speed_mps = f.get_or("speed_mps", c.speed_mps);
   c.rate_hz = f.get_or("rate_hz", c.rate_hz);
   c.hover_s = f.get_or("hover_s", c.hover_s);
-  c.return_home = f.get_or("return_home", c.return_home);
   if (const auto t = f.find("takeoff")) c.T_world_takeoff = read_xyz_quaternion(*t);
-  for (const char* key : {"longitudinal_m", "leg_m", "speed_mps", "rate_hz"}) {
+  for (const char* key : {"speed_mps", "rate_hz"}) {
     if (f.has(key) && !(f.get<double>(key) > 0.0)) f[key].fail("must be positive");
   }
   if (const auto o = root.find("odometry")) {
@@ -125,7 +77,7 @@ DriftFlight simulate_drift_flight(const DriftFlightConfig& c) {
   const auto gaussian3 = [&]() { return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)); };
 
   // Ground truth: constant speed along the waypoints, a slow yaw sway.
-  const auto points = waypoints(c);
+  const auto points = flight_polyline(flight_segments(c.pattern));
   std::vector<double> arc(points.size(), 0.0);
   for (std::size_t i = 1; i < points.size(); ++i)
     arc[i] = arc[i - 1] + (points[i] - points[i - 1]).norm();

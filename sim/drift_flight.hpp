@@ -11,21 +11,16 @@
 
 #include "core/config.hpp"
 #include "core/pose.hpp"
+#include "sim/flight_pattern.hpp"
 
 namespace fmc {
 
 struct DriftFlightConfig {
-  // Flight (Table 4).
-  std::string pattern = "zigzag";  // zigzag | s_shaped
-  double longitudinal_m = 64.0;
-  double lateral_m = 8.0;
-  double leg_m = 8.0;
-  double height_m = 4.0;
-  double height_amplitude_m = 0.0;  // s_shaped: height varies by +- this
+  // Flight (Table 4), flown at constant speed along its polyline.
+  FlightPattern pattern;
   double speed_mps = 1.0;
   double rate_hz = 30.0;
   double hover_s = 2.0;
-  bool return_home = true;  // climb to 10 m and fly back to the take-off point (Sec. 4.2.1)
   Pose T_world_takeoff = Pose(Eigen::Vector3d(-3.0, 0.0, 0.0), Eigen::Quaterniond::Identity());
   // Odometry drift.
   double scale_error = 0.02;

@@ -19,10 +19,10 @@ int main(int argc, char** argv) {
     const std::string pipeline =
         argc > 1 ? argv[1] : std::string(FMC_SOURCE_DIR) + "/configs/pipelines/fmc_fusion.yaml";
     DriftFlightConfig flight;
-    flight.pattern = "zigzag";
-    flight.longitudinal_m = 400.0;
-    flight.leg_m = 8.0;
-    flight.lateral_m = 8.0;
+    flight.pattern.pattern = "zigzag";
+    flight.pattern.longitudinal_m = 400.0;
+    flight.pattern.leg_m = 8.0;
+    flight.pattern.lateral_m = 8.0;
     flight.speed_mps = 1.0;
     flight.hover_s = 2.0;
     // Ten bundles along 400 m; 40 of their fixes, spread evenly over the flight.

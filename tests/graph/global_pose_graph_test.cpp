@@ -26,10 +26,10 @@ ConfigNode fusion_config(const std::string& yaml) {
 // About 120 m of zigzag flight along a bridge, piers every 25 m.
 DriftFlightConfig bridge_flight(unsigned long long seed) {
   DriftFlightConfig c;
-  c.longitudinal_m = 100.0;
-  c.lateral_m = 2.0;
-  c.leg_m = 8.0;
-  c.return_home = false;
+  c.pattern.longitudinal_m = 100.0;
+  c.pattern.lateral_m = 2.0;
+  c.pattern.leg_m = 8.0;
+  c.pattern.return_home = false;
   c.seed = seed;
   c.bundle_positions = {
       {-1.0, 0.0, 0.5}, {22.0, 0.0, 4.0}, {47.0, 0.0, 4.0}, {72.0, 0.0, 4.0}, {97.0, 0.0, 4.0}};
