@@ -32,3 +32,4 @@ add_test(NAME eval_matches_evo_reference
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_matches_evo.py $<TARGET_FILE:fmc-svil>
           ${PROJECT_SOURCE_DIR}/../shared)
 set_tests_properties(eval_matches_evo_reference PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+fmc_add_test(sim_tests SOURCES sim/flight_imu_test.cpp DEPS fmc_sim)
