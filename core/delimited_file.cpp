@@ -42,7 +42,8 @@ void DelimitedFile::fail(const std::string& message) const {
 
 void DelimitedFile::expect_at_least(std::size_t count, const std::string& layout) const {
   if (fields_.size() < count) {
-    fail("expected " + std::to_string(count) + " values '" + layout + "', got " + std::to_string(fields_.size()));
+    fail("expected " + std::to_string(count) + " values '" + layout + "', got " +
+         std::to_string(fields_.size()));
   }
 }
 

@@ -19,10 +19,12 @@ void check_not_decreasing(const DelimitedFile& file, const Trajectory& trajector
   }
 }
 
-Pose make_pose(const DelimitedFile& file, const double* xyz, double qw, double qx, double qy, double qz) {
+Pose make_pose(const DelimitedFile& file, const double* xyz, double qw, double qx, double qy,
+               double qz) {
   const Eigen::Quaterniond q(qw, qx, qy, qz);
   const double norm = q.norm();
-  if (norm < 0.5 || norm > 1.5) file.fail("quaternion norm " + std::to_string(norm) + " is far from 1");
+  if (norm < 0.5 || norm > 1.5)
+    file.fail("quaternion norm " + std::to_string(norm) + " is far from 1");
   return Pose(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]), q.normalized());
 }
 
@@ -35,7 +37,8 @@ Trajectory read_tum(const std::string& path) {
   Trajectory trajectory;
   static const char* const kNames[] = {"t", "x", "y", "z", "qx", "qy", "qz", "qw"};
   while (file.next()) {
-    if (file.size() != 8) file.fail("expected 8 values 't x y z qx qy qz qw', got " + std::to_string(file.size()));
+    if (file.size() != 8)
+      file.fail("expected 8 values 't x y z qx qy qz qw', got " + std::to_string(file.size()));
     const TimeNs t = file.seconds(0);
     double v[7];
     for (int i = 0; i < 7; ++i) v[i] = file.number(i + 1, kNames[i + 1]);
@@ -51,7 +54,8 @@ Trajectory read_euroc_csv(const std::string& path) {
   static const char* const kNames[] = {"t", "x", "y", "z", "qw", "qx", "qy", "qz"};
   while (file.next()) {
     if (file.size() < 8) {
-      file.fail("expected at least 8 columns 't[ns], x, y, z, qw, qx, qy, qz', got " + std::to_string(file.size()));
+      file.fail("expected at least 8 columns 't[ns], x, y, z, qw, qx, qy, qz', got " +
+                std::to_string(file.size()));
     }
     const TimeNs t = file.nanoseconds(0);
     double v[7];
@@ -63,10 +67,12 @@ Trajectory read_euroc_csv(const std::string& path) {
 }
 
 Trajectory read_trajectory(const std::string& path) {
-  if (path.size() >= 4 && path.compare(path.size() - 4, 4, ".csv") == 0) return read_euroc_csv(path);
+  if (path.size() >= 4 && path.compare(path.size() - 4, 4, ".csv") == 0)
+    return read_euroc_csv(path);
   DelimitedFile probe(path, ' ');
   if (!probe.next()) return {};
-  return probe.fields().front().find(',') != std::string::npos ? read_euroc_csv(path) : read_tum(path);
+  return probe.fields().front().find(',') != std::string::npos ? read_euroc_csv(path)
+                                                               : read_tum(path);
 }
 
 TumWriter::TumWriter(const std::string& path) : path_(path), file_(std::fopen(path.c_str(), "w")) {
@@ -99,7 +105,8 @@ CovarianceTable read_covariance_sidecar(const std::string& path) {
   CovarianceTable table;
   while (file.next()) {
     if (file.size() != 7 && file.size() != 37) {
-      file.fail("expected 't' and 6 (diagonal) or 36 (full) covariance values, got " + std::to_string(file.size() - 1));
+      file.fail("expected 't' and 6 (diagonal) or 36 (full) covariance values, got " +
+                std::to_string(file.size() - 1));
     }
     const TimeNs t = file.seconds(0);
     Matrix6d cov = Matrix6d::Zero();

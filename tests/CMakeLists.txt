@@ -33,3 +33,4 @@ add_test(NAME eval_matches_evo_reference
           ${PROJECT_SOURCE_DIR}/../shared)
 set_tests_properties(eval_matches_evo_reference PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 fmc_add_test(sim_tests SOURCES sim/flight_imu_test.cpp DEPS fmc_sim)
+fmc_add_test(frontend_tests SOURCES frontends/euroc_dataset_test.cpp DEPS fmc_frontends fmc_sim)

@@ -1,0 +1,21 @@
+// Reading EuRoC/ASL dataset folders (mav0/imu0, mav0/camN,
+// mav0/state_groundtruth_estimate0). Bad lines, non-increasing stamps and
+// non-finite values are errors naming the file and the line.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/euroc_layout.hpp"
+#include "core/imu_sample.hpp"
+
+namespace fmc {
+
+// imu0/data.csv: t[ns], w_x, w_y, w_z, a_x, a_y, a_z.
+std::vector<ImuSample> read_euroc_imu(const std::string& csv_path);
+// state_groundtruth_estimate0/data.csv: t, p (3), q (w,x,y,z), v (3), b_w (3), b_a (3).
+std::vector<GroundTruthState> read_euroc_groundtruth(const std::string& csv_path);
+// camN/data.csv: t[ns], filename.
+std::vector<ImageEntry> read_euroc_image_list(const std::string& csv_path);
+
+}  // namespace fmc

@@ -1,0 +1,108 @@
+#include "frontends/euroc_dataset.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.hpp"
+#include "core/so3.hpp"
+#include "sim/euroc_writer.hpp"
+#include "sim/flight_path.hpp"
+#include "sim/imu_simulator.hpp"
+
+namespace fmc {
+namespace {
+
+const std::string kShared = FMC_SHARED_DIR;
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+std::string write_temp(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(EurocDataset, ReadsRealEurocImuAndGroundTruth) {
+  const std::string imu_path = kShared + "/data/real/euroc/V102_imu0.csv";
+  const std::string gt_path = kShared + "/data/real/evo/V102_groundtruth.csv";
+  if (!std::filesystem::exists(imu_path) || !std::filesystem::exists(gt_path)) {
+    GTEST_SKIP() << "real EuRoC files absent (" << imu_path << ")";
+  }
+  const auto imu = read_euroc_imu(imu_path);
+  ASSERT_EQ(imu.size(), 17100u);  // 17101 lines with the header
+  EXPECT_EQ(imu.front().t, 1403715523912143104LL);
+  EXPECT_DOUBLE_EQ(imu.front().gyro.y(), 0.019547687622336492);
+  EXPECT_DOUBLE_EQ(imu.front().accel.x(), 9.2182509999999986);
+  // 200 Hz.
+  EXPECT_NEAR(ns_to_seconds(imu.back().t - imu.front().t) / (imu.size() - 1), 0.005, 1e-5);
+  const auto gt = read_euroc_groundtruth(gt_path);
+  ASSERT_GT(gt.size(), 1000u);
+  EXPECT_EQ(gt.front().t, 1403715524907143168LL);
+  EXPECT_DOUBLE_EQ(gt.front().T_world_body.p.x(), 0.515356);
+  EXPECT_NEAR(gt.front().accel_bias.y(), 0.103464, 1e-12);
+  // The mean specific force of a sensor near rest is ~ gravity.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < 200; ++k) mean += imu[k].accel;
+  EXPECT_NEAR((mean / 200.0).norm(), 9.81, 0.3);
+}
+
+TEST(EurocDataset, BadLinesNameFileAndLine) {
+  const std::string nan = write_temp("imu_nan.csv", "#t,...\n1,0,0,0,0,0,9.8\n2,0,nan,0,0,0,9.8\n");
+  EXPECT_EQ(error_of([&] { read_euroc_imu(nan); }), nan + ":3: non-finite value for w_y");
+  const std::string back = write_temp("imu_back.csv", "2,0,0,0,0,0,9.8\n1,0,0,0,0,0,9.8\n");
+  EXPECT_NE(error_of([&] {
+              read_euroc_imu(back);
+            }).find(back + ":2: timestamp 1 ns is not after the previous one"),
+            std::string::npos);
+  const std::string short_line = write_temp("imu_short.csv", "1,0,0,0\n");
+  EXPECT_NE(
+      error_of([&] { read_euroc_imu(short_line); }).find(short_line + ":1: expected 7 values"),
+      std::string::npos);
+  const std::string gt = write_temp("gt_short.csv", "1,0,0,0,1,0,0,0\n");
+  EXPECT_NE(error_of([&] { read_euroc_groundtruth(gt); }).find(gt + ":1: expected 17 values"),
+            std::string::npos);
+}
+
+TEST(EurocDataset, SimulatedFlightRoundTripsExactly) {
+  FlightPattern pattern;
+  const FlightPath path(flight_segments(pattern), Pose(), FlightDynamics{});
+  ImuSimulationConfig config;
+  config.noise = paper_imu_noise();
+  const SimulatedImu imu = simulate_imu(path, config);
+  std::vector<GroundTruthState> states;
+  for (std::size_t k = 0; k < imu.samples.size(); k += 10) {
+    const KinematicState s = path.state(ns_to_seconds(imu.samples[k].t));
+    states.push_back({imu.samples[k].t, s.T_world_body, s.v_world, imu.biases[k].gyro_bias,
+                      imu.biases[k].accel_bias});
+  }
+  const EurocLayout layout(::testing::TempDir() + "euroc_rt");
+  write_euroc_imu(layout.imu_csv(), imu.samples);
+  write_euroc_groundtruth(layout.groundtruth_csv(), states);
+  const auto imu_back = read_euroc_imu(layout.imu_csv());
+  const auto gt_back = read_euroc_groundtruth(layout.groundtruth_csv());
+  ASSERT_EQ(imu_back.size(), imu.samples.size());
+  ASSERT_EQ(gt_back.size(), states.size());
+  for (std::size_t k = 0; k < imu_back.size(); ++k) {
+    ASSERT_EQ(imu_back[k].t, imu.samples[k].t);
+    ASSERT_EQ(imu_back[k].gyro, imu.samples[k].gyro);  // exact: 17 significant digits
+    ASSERT_EQ(imu_back[k].accel, imu.samples[k].accel);
+  }
+  for (std::size_t k = 0; k < gt_back.size(); ++k) {
+    ASSERT_EQ(gt_back[k].T_world_body.p, states[k].T_world_body.p);
+    ASSERT_LT(gt_back[k].T_world_body.q.angularDistance(states[k].T_world_body.q), 1e-15);
+    ASSERT_EQ(gt_back[k].v_world, states[k].v_world);
+    ASSERT_EQ(gt_back[k].accel_bias, states[k].accel_bias);
+  }
+}
+
+}  // namespace
+}  // namespace fmc
