@@ -3,6 +3,7 @@
 
 #include <random>
 
+#include "core/calibration.hpp"
 #include "core/pose.hpp"
 #include "core/pose_manifold.hpp"
 #include "core/so3.hpp"
@@ -123,6 +124,51 @@ TEST(PoseManifold, ParameterRoundTrip) {
   const Pose back = pose_from_parameters(x);
   EXPECT_LT((back.p - pose.p).norm(), 1e-15);
   EXPECT_LT(back.q.angularDistance(pose.q), 1e-15);
+}
+
+}  // namespace
+}  // namespace fmc
+
+#include "core/camera_model.hpp"
+
+namespace fmc {
+namespace {
+
+TEST(CameraModel, UndistortInvertsDistortForTheD455AndEquidistant) {
+  const CameraChain chain =
+      read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
+  CameraCalibration fisheye = chain.cameras[0];
+  fisheye.distortion = DistortionModel::kEquidistant;
+  fisheye.distortion_coeffs = Eigen::Vector4d(-0.01, 0.02, -0.005, 0.001);
+  for (const auto& calibration : {chain.cameras[0], chain.cameras[1], fisheye}) {
+    const CameraModel camera(calibration);
+    double worst = 0.0;
+    for (int v = 0; v < camera.height(); v += 20) {
+      for (int u = 0; u < camera.width(); u += 20) {
+        const Eigen::Vector2d pixel(u, v);
+        const Eigen::Vector3d ray = camera.ray(pixel);
+        worst = std::max(worst, (*camera.project(3.0 * ray) - pixel).norm());
+      }
+    }
+    EXPECT_LT(worst, 1e-9) << to_string(calibration.distortion);
+  }
+}
+
+TEST(CameraModel, RadtanMatchesTheKalibrFormula) {
+  CameraCalibration c;
+  c.intrinsics = Eigen::Vector4d(400, 410, 320, 240);
+  c.distortion = DistortionModel::kRadtan;
+  c.distortion_coeffs = Eigen::Vector4d(0.1, -0.05, 0.001, -0.002);
+  c.width = 640;
+  c.height = 480;
+  const CameraModel camera(c);
+  const double x = 0.3, y = -0.2, r2 = x * x + y * y, radial = 1 + 0.1 * r2 - 0.05 * r2 * r2;
+  const Eigen::Vector2d expected(x * radial + 2 * 0.001 * x * y + -0.002 * (r2 + 2 * x * x),
+                                 y * radial + 0.001 * (r2 + 2 * y * y) + 2 * -0.002 * x * y);
+  const Eigen::Vector2d pixel = *camera.project(Eigen::Vector3d(x, y, 1.0) * 2.0);
+  EXPECT_LT((pixel - Eigen::Vector2d(400 * expected.x() + 320, 410 * expected.y() + 240)).norm(),
+            1e-12);
+  EXPECT_FALSE(camera.project(Eigen::Vector3d(0, 0, -1)).has_value());
 }
 
 }  // namespace
