@@ -29,6 +29,8 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(apriltag REQUIRED)
 
 # fmc_add_library(NAME SOURCES... DEPS ...): one library per top-level folder.
 function(fmc_add_library name)

@@ -1,0 +1,474 @@
+#include "sim/bridge_renderer.hpp"
+
+#include <apriltag/apriltag.h>
+#include <apriltag/common/image_u8.h>
+#include <apriltag/tag36h11.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <random>
+
+#include "core/error.hpp"
+
+namespace fmc {
+namespace {
+
+constexpr int kTile = 16;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+// ---- band-limited value noise ---------------------------------------------
+
+double hash3(long x, long y, long z, unsigned long long seed) {
+  unsigned long long h = seed * 0x9E3779B97F4A7C15ull;
+  h ^= static_cast<unsigned long long>(x) * 0xC2B2AE3D27D4EB4Full;
+  h = (h ^ (h >> 31)) * 0x165667B19E3779F9ull;
+  h ^= static_cast<unsigned long long>(y) * 0x27D4EB2F165667C5ull;
+  h = (h ^ (h >> 29)) * 0x94D049BB133111EBull;
+  h ^= static_cast<unsigned long long>(z) * 0x9E3779B185EBCA87ull;
+  h = (h ^ (h >> 32)) * 0xD6E8FEB86659FD93ull;
+  h ^= h >> 32;
+  return static_cast<double>(h & 0xFFFFFFull) / static_cast<double>(0xFFFFFF) * 2.0 -
+         1.0;  // [-1, 1]
+}
+
+double fade(double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
+
+double value_noise(const Eigen::Vector3d& p, unsigned long long seed) {
+  const double fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
+  const long x = static_cast<long>(fx), y = static_cast<long>(fy), z = static_cast<long>(fz);
+  const double u = fade(p.x() - fx), v = fade(p.y() - fy), w = fade(p.z() - fz);
+  const auto lerp = [](double a, double b, double t) { return a + (b - a) * t; };
+  const double c00 = lerp(hash3(x, y, z, seed), hash3(x + 1, y, z, seed), u);
+  const double c10 = lerp(hash3(x, y + 1, z, seed), hash3(x + 1, y + 1, z, seed), u);
+  const double c01 = lerp(hash3(x, y, z + 1, seed), hash3(x + 1, y, z + 1, seed), u);
+  const double c11 = lerp(hash3(x, y + 1, z + 1, seed), hash3(x + 1, y + 1, z + 1, seed), u);
+  return lerp(lerp(c00, c10, v), lerp(c01, c11, v), w);
+}
+
+// Fractal noise with octaves of frequency f0 * 2^k; an octave is faded out as
+// its wavelength approaches the ray footprint (no aliasing inside surfaces).
+double fbm(const Eigen::Vector3d& p, double f0, int octaves, double footprint,
+           unsigned long long seed) {
+  double sum = 0.0, amplitude = 0.5, frequency = f0;
+  for (int k = 0; k < octaves; ++k) {
+    const double nyquist = frequency * footprint;  // cycles per footprint
+    if (nyquist > 0.5) break;
+    const double keep = std::clamp((0.5 - nyquist) / 0.25, 0.0, 1.0);
+    sum += keep * amplitude * value_noise(p * frequency, seed + static_cast<unsigned long long>(k));
+    amplitude *= 0.5;
+    frequency *= 2.0;
+  }
+  return sum;
+}
+
+// A thin dark line of `width` at every multiple of `period` along s, with its
+// contrast reduced when the footprint is wider than the line.
+double line_pattern(double s, double period, double width, double footprint) {
+  const double d = std::abs(s / period - std::round(s / period)) * period;
+  const double blur = std::max(width, footprint);
+  const double coverage = std::clamp(1.0 - (d - 0.5 * width) / blur, 0.0, 1.0);
+  return coverage * std::min(1.0, width / blur);
+}
+
+// ---- intersections ----------------------------------------------------------
+
+bool hit_box(const BoxPrimitive& b, const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d,
+             double t_max, double* t_hit, Eigen::Vector3d* normal) {
+  double t0 = 0.0, t1 = t_max;
+  int axis = -1;
+  double sign = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    double a = (b.min[i] - o[i]) * inv_d[i], c = (b.max[i] - o[i]) * inv_d[i];
+    double s = -1.0;
+    if (a > c) {
+      std::swap(a, c);
+      s = 1.0;
+    }
+    if (a > t0) {
+      t0 = a;
+      axis = i;
+      sign = s;
+    }
+    t1 = std::min(t1, c);
+    if (t0 > t1) return false;
+  }
+  if (axis < 0) return false;  // inside the box
+  *t_hit = t0;
+  *normal = Eigen::Vector3d::Zero();
+  (*normal)[axis] = sign;
+  return true;
+}
+
+bool hit_sphere(const SpherePrimitive& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                double t_max, double* t_hit) {
+  const Eigen::Vector3d oc = o - s.centre;
+  const double b = oc.dot(d), c = oc.squaredNorm() - s.radius * s.radius;
+  const double disc = b * b - c;
+  if (disc < 0.0) return false;
+  const double t = -b - std::sqrt(disc);
+  if (t <= 1e-6 || t >= t_max) return false;
+  *t_hit = t;
+  return true;
+}
+
+}  // namespace
+
+struct BridgeRenderer::Hit {
+  double t = kInfinity;
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  Material material = Material::kGround;
+  int primitive = -1;  // -1 sky, -2 ground plane
+  Eigen::Vector2d quad_xy = Eigen::Vector2d::Zero();
+  int bundle = -1;
+};
+
+RenderSettings read_render_settings(const ConfigNode& n) {
+  n.expect_keys({"lighting", "sun_direction", "exposure", "gain_dn_per_electron", "read_noise_dn",
+                 "noise", "edge_samples"});
+  RenderSettings s;
+  s.lighting = n.get_or<std::string>("lighting", s.lighting);
+  if (s.lighting != "sunny" && s.lighting != "cloudy")
+    n["lighting"].fail("expected sunny or cloudy");
+  if (const auto d = n.find("sun_direction")) {
+    const auto v = d->as_numbers(3);
+    s.sun_direction = Eigen::Vector3d(v[0], v[1], v[2]).normalized();
+    if (s.sun_direction.z() <= 0.0) d->fail("the sun must be above the horizon (z > 0)");
+  }
+  s.exposure = n.get_or("exposure", s.exposure);
+  s.gain_dn_per_electron = n.get_or("gain_dn_per_electron", s.gain_dn_per_electron);
+  s.read_noise_dn = n.get_or("read_noise_dn", s.read_noise_dn);
+  s.noise = n.get_or("noise", s.noise);
+  s.edge_samples = n.get_or("edge_samples", s.edge_samples);
+  if (s.edge_samples < 1 || s.edge_samples > 8) n["edge_samples"].fail("expected 1 to 8");
+  return s;
+}
+
+BridgeRenderer::BridgeRenderer(const BridgeWorld& world, RenderSettings settings)
+    : world_(world), settings_(std::move(settings)) {
+  apriltag_family_t* family = tag36h11_create();
+  int max_id = -1;
+  for (const auto& b : world_.true_tags.bundles) {
+    for (const auto& t : b.tags) max_id = std::max(max_id, t.id);
+  }
+  if (max_id >= static_cast<int>(family->ncodes)) {
+    tag36h11_destroy(family);
+    throw Error("tag id " + std::to_string(max_id) + " is beyond the tag36h11 family");
+  }
+  tag_bits_.resize(static_cast<std::size_t>(max_id + 1));
+  for (int id = 0; id <= max_id; ++id) {
+    image_u8_t* image = apriltag_to_image(family, id);
+    tag_cells_ = image->width;
+    auto& bits = tag_bits_[static_cast<std::size_t>(id)];
+    bits.resize(static_cast<std::size_t>(image->width * image->height));
+    for (int r = 0; r < image->height; ++r) {
+      for (int c = 0; c < image->width; ++c)
+        bits[static_cast<std::size_t>(r * image->width + c)] =
+            image->buf[r * image->stride + c] > 127;
+    }
+    // Debian's libapriltag 3.3 does not export image_u8_destroy; it is these two frees.
+    std::free(image->buf);
+    std::free(image);
+  }
+  tag36h11_destroy(family);
+}
+
+BridgeRenderer::~BridgeRenderer() = default;
+
+double BridgeRenderer::tag_albedo(int bundle, double x, double y) const {
+  constexpr double kWhite = 0.85, kBlack = 0.04;
+  for (const auto& tag : world_.true_tags.bundles[static_cast<std::size_t>(bundle)].tags) {
+    // tag36h11: the black square (size) spans 8 of the 10 cells.
+    const double cell = tag.size_m / (tag_cells_ - 2);
+    const double lx = x - tag.T_bundle_tag.p.x(), ly = y - tag.T_bundle_tag.p.y();
+    const double half = 0.5 * tag_cells_ * cell;
+    if (std::abs(lx) >= half || std::abs(ly) >= half) continue;
+    const int col = std::clamp(static_cast<int>(std::floor((lx + half) / cell)), 0, tag_cells_ - 1);
+    const int row = std::clamp(static_cast<int>(std::floor((half - ly) / cell)), 0, tag_cells_ - 1);
+    return tag_bits_[static_cast<std::size_t>(tag.id)]
+                    [static_cast<std::size_t>(row * tag_cells_ + col)]
+               ? kWhite
+               : kBlack;
+  }
+  return kWhite;
+}
+
+bool BridgeRenderer::occluded(const Eigen::Vector3d& point, const Eigen::Vector3d& dir) const {
+  const Eigen::Vector3d inv(1.0 / dir.x(), 1.0 / dir.y(), 1.0 / dir.z());
+  double t;
+  Eigen::Vector3d n;
+  for (const auto& b : world_.boxes) {
+    if (b.material == Material::kWater) continue;
+    if (hit_box(b, point, inv, 200.0, &t, &n)) return true;
+  }
+  for (const auto& s : world_.spheres) {
+    if (hit_sphere(s, point, dir, 200.0, &t)) return true;
+  }
+  return false;
+}
+
+double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                                double footprint_per_m, double t_s,
+                                const std::vector<int>& candidates, int* primitive) const {
+  Hit hit;
+  // Ground plane z = 0.
+  if (d.z() < -1e-9) {
+    hit.t = -o.z() / d.z();
+    hit.normal = Eigen::Vector3d::UnitZ();
+    hit.material = Material::kGround;
+    hit.primitive = -2;
+  }
+  const Eigen::Vector3d inv(1.0 / d.x(), 1.0 / d.y(), 1.0 / d.z());
+  const int n_boxes = static_cast<int>(world_.boxes.size());
+  const int n_spheres = static_cast<int>(world_.spheres.size());
+  for (const int index : candidates) {
+    double t;
+    Eigen::Vector3d normal;
+    if (index < n_boxes) {
+      const auto& b = world_.boxes[static_cast<std::size_t>(index)];
+      if (hit_box(b, o, inv, hit.t, &t, &normal)) {
+        hit.t = t;
+        hit.normal = normal;
+        hit.material = b.material;
+        hit.primitive = index;
+      }
+    } else if (index < n_boxes + n_spheres) {
+      const auto& s = world_.spheres[static_cast<std::size_t>(index - n_boxes)];
+      if (hit_sphere(s, o, d, hit.t, &t)) {
+        hit.t = t;
+        hit.normal = (o + t * d - s.centre).normalized();
+        hit.material = s.material;
+        hit.primitive = index;
+      }
+    } else {
+      const auto& q = world_.quads[static_cast<std::size_t>(index - n_boxes - n_spheres)];
+      const Eigen::Matrix3d R = q.T_world_quad.q.toRotationMatrix();
+      const Eigen::Vector3d n = R.col(2);
+      const double denom = n.dot(d);
+      if (denom >= -1e-12) continue;  // seen from behind or edge-on
+      t = n.dot(q.T_world_quad.p - o) / denom;
+      if (t <= 1e-6 || t >= hit.t) continue;
+      const Eigen::Vector3d local = R.transpose() * (o + t * d - q.T_world_quad.p);
+      if (std::abs(local.x()) > q.half_x || std::abs(local.y()) > q.half_y) continue;
+      hit.t = t;
+      hit.normal = n;
+      hit.material = q.material;
+      hit.primitive = index;
+      hit.quad_xy = local.head<2>();
+      hit.bundle = q.bundle;
+    }
+  }
+  *primitive = hit.primitive;
+  const bool sunny = settings_.lighting == "sunny";
+  if (hit.primitive == -1 || hit.t > 400.0) {
+    *primitive = -1;
+    return sunny ? 1.25 : 0.95;  // sky
+  }
+  const Eigen::Vector3d p = o + hit.t * d;
+  const double footprint = hit.t * footprint_per_m / std::max(0.2, std::abs(hit.normal.dot(d)));
+  const unsigned long long seed = world_.config.seed * 7919ull;
+  double albedo = 0.5;
+  switch (hit.material) {
+    case Material::kConcrete: {
+      albedo = 0.58 + 0.16 * fbm(p, 0.35, 3, footprint, seed) +
+               0.10 * fbm(p, 6.0, 5, footprint, seed + 11);
+      // Formwork lines every 1.2 m in height and 2.4 m along the bridge.
+      albedo *= 1.0 - 0.25 * line_pattern(p.z(), 1.2, 0.012, footprint) -
+                0.2 * line_pattern(p.x(), 2.4, 0.012, footprint);
+      // Cracks: thin ridges of noise.
+      const double ridge = std::abs(value_noise(p * 1.3, seed + 23));
+      if (footprint < 0.02)
+        albedo *= 1.0 - 0.5 * std::clamp(1.0 - ridge / 0.015, 0.0, 1.0) * (1.0 - footprint / 0.02);
+      // Stains below the deck edges and on pier tops.
+      albedo *=
+          1.0 - 0.15 * std::max(0.0, fbm(Eigen::Vector3d(p.x() * 0.5, p.y() * 0.5, p.z() * 2.0),
+                                         0.6, 2, footprint, seed + 5));
+      break;
+    }
+    case Material::kGround: {
+      const double grass =
+          0.5 + fbm(p, 0.08, 2, footprint, seed + 31);  // patches of grass and gravel
+      const double detail = fbm(p, 4.0, 6, footprint, seed + 37);
+      albedo = grass > 0.5 ? 0.30 + 0.18 * detail : 0.45 + 0.25 * detail;
+      break;
+    }
+    case Material::kWater: {
+      const Eigen::Vector3d flowing(p.x() + 0.35 * t_s, p.y() + 0.12 * t_s, 0.3 * t_s);
+      albedo = 0.22 + 0.10 * fbm(flowing, 0.8, 5, footprint, seed + 41);
+      break;
+    }
+    case Material::kFoliage:
+      albedo = 0.22 + 0.22 * fbm(p, 2.5, 6, footprint, seed + 43);
+      break;
+    case Material::kBark:
+      albedo = 0.28 + 0.10 * fbm(p, 5.0, 4, footprint, seed + 47);
+      break;
+    case Material::kTag:
+      albedo = tag_albedo(hit.bundle, hit.quad_xy.x(), hit.quad_xy.y());
+      break;
+  }
+  albedo = std::clamp(albedo, 0.02, 0.95);
+  // Under the deck the sky is hidden: less ambient light.
+  const double half_deck = 0.5 * world_.config.deck_width_m + 0.5;
+  const double length = world_.config.spans * world_.config.span_m;
+  const bool under_deck = p.x() > 0.0 && p.x() < length && std::abs(p.y()) < half_deck &&
+                          p.z() < world_.config.pier_height_m + 1.0;
+  const double ambient_scale = under_deck ? 0.55 : 1.0;
+  double irradiance;
+  if (sunny) {
+    const double cosine = hit.normal.dot(settings_.sun_direction);
+    const bool lit = cosine > 0.0 && !occluded(p + 1e-4 * hit.normal, settings_.sun_direction);
+    irradiance = 0.28 * ambient_scale * (0.7 + 0.3 * hit.normal.z()) + (lit ? 1.15 * cosine : 0.0);
+  } else {
+    irradiance = ambient_scale * (0.62 + 0.2 * hit.normal.z());
+  }
+  return albedo * irradiance;
+}
+
+cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_cam, double t_s,
+                               unsigned long long noise_seed) const {
+  const int W = camera.width(), H = camera.height();
+  // Undistorted normalized coordinates at integer pixels (and one beyond each
+  // side); sub-pixel samples interpolate them bilinearly (the map is smooth).
+  const int TW = W + 2, TH = H + 2;
+  std::vector<Eigen::Vector2d> table(static_cast<std::size_t>(TW * TH));
+  for (int v = -1; v <= H; ++v) {
+    for (int u = -1; u <= W; ++u)
+      table[static_cast<std::size_t>((v + 1) * TW + (u + 1))] =
+          camera.undistort(camera.from_pixel({u, v}));
+  }
+  const auto normalized_at = [&](double u, double v) -> Eigen::Vector2d {
+    const double fu = std::clamp(u, -1.0, W - 1e-9), fv = std::clamp(v, -1.0, H - 1e-9);
+    const int iu = static_cast<int>(std::floor(fu)), iv = static_cast<int>(std::floor(fv));
+    const double a = fu - iu, b = fv - iv;
+    const auto at = [&](int du, int dv) -> Eigen::Vector2d {
+      return table[static_cast<std::size_t>((iv + 1 + dv) * TW + (iu + 1 + du))];
+    };
+    return ((1 - a) * (1 - b)) * at(0, 0) + (a * (1 - b)) * at(1, 0) + ((1 - a) * b) * at(0, 1) +
+           (a * b) * at(1, 1);
+  };
+  const Eigen::Matrix3d R = T_world_cam.q.toRotationMatrix();
+  const Eigen::Vector3d origin = T_world_cam.p;
+  const auto world_ray = [&](double u, double v) -> Eigen::Vector3d {
+    const Eigen::Vector2d n = normalized_at(u, v);
+    return (R * Eigen::Vector3d(n.x(), n.y(), 1.0)).normalized();
+  };
+  // Ray footprint per metre of distance: one pixel's angle.
+  const double footprint_per_m = camera.from_pixel({1, 0}).x() - camera.from_pixel({0, 0}).x();
+
+  // Tile culling: each primitive goes to the tiles its projected bounds cover.
+  const int tiles_x = (W + kTile - 1) / kTile, tiles_y = (H + kTile - 1) / kTile;
+  std::vector<std::vector<int>> tiles(static_cast<std::size_t>(tiles_x * tiles_y));
+  const Pose T_cam_world = T_world_cam.inverse();
+  const auto assign = [&](int index, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    double u0 = kInfinity, v0 = kInfinity, u1 = -kInfinity, v1 = -kInfinity;
+    bool everywhere = false;
+    for (int c = 0; c < 8 && !everywhere; ++c) {
+      const Eigen::Vector3d corner(c & 1 ? hi.x() : lo.x(), c & 2 ? hi.y() : lo.y(),
+                                   c & 4 ? hi.z() : lo.z());
+      const Eigen::Vector3d p = T_cam_world * corner;
+      if (p.z() < 0.05) {
+        everywhere = true;
+        break;
+      }
+      const auto px = camera.project(p);
+      u0 = std::min(u0, px->x());
+      v0 = std::min(v0, px->y());
+      u1 = std::max(u1, px->x());
+      v1 = std::max(v1, px->y());
+    }
+    if (!everywhere) {
+      // Behind-camera test passed for all corners: a box entirely in front.
+      if (u1 < -4 || v1 < -4 || u0 > W + 4 || v0 > H + 4) return;
+    }
+    const int tx0 = everywhere ? 0 : std::max(0, static_cast<int>(std::floor((u0 - 4) / kTile)));
+    const int ty0 = everywhere ? 0 : std::max(0, static_cast<int>(std::floor((v0 - 4) / kTile)));
+    const int tx1 = everywhere
+                        ? tiles_x - 1
+                        : std::min(tiles_x - 1, static_cast<int>(std::floor((u1 + 4) / kTile)));
+    const int ty1 = everywhere
+                        ? tiles_y - 1
+                        : std::min(tiles_y - 1, static_cast<int>(std::floor((v1 + 4) / kTile)));
+    for (int ty = ty0; ty <= ty1; ++ty) {
+      for (int tx = tx0; tx <= tx1; ++tx)
+        tiles[static_cast<std::size_t>(ty * tiles_x + tx)].push_back(index);
+    }
+  };
+  int index = 0;
+  for (const auto& b : world_.boxes) assign(index++, b.min, b.max);
+  for (const auto& s : world_.spheres) {
+    assign(index++, s.centre - Eigen::Vector3d::Constant(s.radius),
+           s.centre + Eigen::Vector3d::Constant(s.radius));
+  }
+  for (const auto& q : world_.quads) {
+    const Eigen::Matrix3d Rq = q.T_world_quad.q.toRotationMatrix();
+    const Eigen::Vector3d extent =
+        (Rq.col(0) * q.half_x).cwiseAbs() + (Rq.col(1) * q.half_y).cwiseAbs();
+    assign(index++, q.T_world_quad.p - extent, q.T_world_quad.p + extent);
+  }
+
+  // Pass 1: one sample per pixel centre; remember what it hit.
+  std::vector<float> value(static_cast<std::size_t>(W * H));
+  std::vector<int> hit_id(static_cast<std::size_t>(W * H));
+  for (int ty = 0; ty < tiles_y; ++ty) {
+    for (int tx = 0; tx < tiles_x; ++tx) {
+      const auto& candidates = tiles[static_cast<std::size_t>(ty * tiles_x + tx)];
+      for (int v = ty * kTile; v < std::min(H, (ty + 1) * kTile); ++v) {
+        for (int u = tx * kTile; u < std::min(W, (tx + 1) * kTile); ++u) {
+          int id = -1;
+          value[static_cast<std::size_t>(v * W + u)] = static_cast<float>(
+              radiance(origin, world_ray(u, v), footprint_per_m, t_s, candidates, &id));
+          hit_id[static_cast<std::size_t>(v * W + u)] = id;
+        }
+      }
+    }
+  }
+  // Pass 2: supersample pixels on an edge between primitives and on tags.
+  const int n_quads_start = static_cast<int>(world_.boxes.size() + world_.spheres.size());
+  const int n = settings_.edge_samples;
+  std::vector<float> refined = value;
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      const int id = hit_id[static_cast<std::size_t>(v * W + u)];
+      bool edge = id >= n_quads_start;
+      for (const auto& [du, dv] :
+           {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+        const int uu = u + du, vv = v + dv;
+        if (uu >= 0 && vv >= 0 && uu < W && vv < H &&
+            hit_id[static_cast<std::size_t>(vv * W + uu)] != id)
+          edge = true;
+      }
+      if (!edge || n == 1) continue;
+      const auto& candidates = tiles[static_cast<std::size_t>((v / kTile) * tiles_x + u / kTile)];
+      double sum = 0.0;
+      int unused = 0;
+      for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < n; ++i) {
+          const double su = u - 0.5 + (i + 0.5) / n, sv = v - 0.5 + (j + 0.5) / n;
+          sum += radiance(origin, world_ray(su, sv), footprint_per_m / n, t_s, candidates, &unused);
+        }
+      }
+      refined[static_cast<std::size_t>(v * W + u)] = static_cast<float>(sum / (n * n));
+    }
+  }
+  // Sensor: exposure to digital numbers, shot noise (Poisson in electrons,
+  // Gaussian approximation), read noise, 8-bit quantisation.
+  cv::Mat image(H, W, CV_8UC1);
+  std::mt19937_64 rng(noise_seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int v = 0; v < H; ++v) {
+    auto* row = image.ptr<unsigned char>(v);
+    for (int u = 0; u < W; ++u) {
+      double dn = 255.0 * settings_.exposure * refined[static_cast<std::size_t>(v * W + u)];
+      if (settings_.noise) {
+        const double shot_sigma = std::sqrt(std::max(0.0, dn) * settings_.gain_dn_per_electron);
+        dn += shot_sigma * normal(rng) + settings_.read_noise_dn * normal(rng);
+      }
+      row[u] = static_cast<unsigned char>(std::clamp(std::lround(dn), 0L, 255L));
+    }
+  }
+  return image;
+}
+
+}  // namespace fmc

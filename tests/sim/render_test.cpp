@@ -1,0 +1,129 @@
+#include <apriltag/apriltag.h>
+#include <apriltag/common/image_u8.h>
+#include <apriltag/tag36h11.h>
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/calibration.hpp"
+#include "core/so3.hpp"
+#include "sim/bridge_renderer.hpp"
+
+namespace fmc {
+namespace {
+
+struct Detection {
+  int id;
+  Eigen::Vector2d corners[4];
+};
+
+std::vector<Detection> detect(const cv::Mat& image) {
+  apriltag_family_t* family = tag36h11_create();
+  apriltag_detector_t* detector = apriltag_detector_create();
+  apriltag_detector_add_family(detector, family);
+  detector->quad_decimate = 1.0;
+  detector->refine_edges = 1;
+  detector->nthreads = 1;
+  image_u8_t im{image.cols, image.rows, static_cast<int32_t>(image.step),
+                const_cast<uint8_t*>(image.data)};
+  zarray_t* detections = apriltag_detector_detect(detector, &im);
+  std::vector<Detection> out;
+  for (int i = 0; i < zarray_size(detections); ++i) {
+    apriltag_detection_t* d = nullptr;
+    zarray_get(detections, i, &d);
+    Detection det{d->id, {}};
+    for (int k = 0; k < 4; ++k) det.corners[k] = Eigen::Vector2d(d->p[k][0], d->p[k][1]);
+    out.push_back(det);
+  }
+  apriltag_detections_destroy(detections);
+  apriltag_detector_destroy(detector);
+  tag36h11_destroy(family);
+  return out;
+}
+
+// The left D455 camera looking at pier 1's bundle from `distance` m at `angle` rad.
+Pose camera_facing_bundle(const TagBundle& bundle, double distance, double angle) {
+  const Eigen::Matrix3d R_wb = bundle.T_world_bundle.q.toRotationMatrix();
+  const Eigen::Vector3d normal = R_wb.col(2);  // out of the tags
+  const Eigen::Vector3d up = R_wb.col(1);
+  const Eigen::Vector3d towards = Eigen::AngleAxisd(angle, up) * normal;
+  const Eigen::Vector3d position = bundle.T_world_bundle.p + distance * towards;
+  // Camera z looks at the bundle, y down, x right.
+  const Eigen::Vector3d z = -towards;
+  const Eigen::Vector3d x = (-up).cross(z).normalized();
+  Eigen::Matrix3d R;
+  R << x, z.cross(x), z;
+  return Pose(position, Eigen::Quaterniond(R));
+}
+
+class Render : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    chain_ =
+        read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
+    world_ = make_bridge_world(BridgeWorldConfig{});
+  }
+  CameraChain chain_;
+  BridgeWorld world_;
+};
+
+TEST_F(Render, TagCornersMatchLibapriltagDetections) {
+  const CameraModel camera(chain_.cameras[0]);
+  const TagBundle& bundle = world_.true_tags.bundles[1];
+  for (const char* lighting : {"cloudy", "sunny"}) {
+    RenderSettings settings;
+    settings.lighting = lighting;
+    const BridgeRenderer renderer(world_, settings);
+    double sum_sq = 0.0;
+    int corners = 0;
+    for (const auto& [distance, angle] :
+         {std::pair{2.0, 0.0}, std::pair{3.0, 0.5}, std::pair{1.5, -0.3}}) {
+      const Pose T_world_cam = camera_facing_bundle(bundle, distance, angle);
+      const cv::Mat image = renderer.render(camera, T_world_cam, 0.0, 42);
+      const auto detections = detect(image);
+      ASSERT_EQ(detections.size(), 4u) << lighting << " at " << distance << " m";
+      const Pose T_cam_world = T_world_cam.inverse();
+      for (const auto& det : detections) {
+        const TagInBundle* tag = nullptr;
+        for (const auto& t : bundle.tags) {
+          if (t.id == det.id) tag = &t;
+        }
+        ASSERT_NE(tag, nullptr) << "unexpected id " << det.id;
+        const double h = 0.5 * tag->size_m;
+        for (const auto& [cx, cy] :
+             {std::pair{-h, -h}, std::pair{h, -h}, std::pair{h, h}, std::pair{-h, h}}) {
+          const Eigen::Vector3d p_world =
+              bundle.T_world_bundle * (tag->T_bundle_tag * Eigen::Vector3d(cx, cy, 0.0));
+          const Eigen::Vector2d truth = *camera.project(T_cam_world * p_world);
+          // libapriltag puts pixel centres at +0.5 (a pixel spans [i, i+1]);
+          // ours sit at integers.
+          double best = 1e9;
+          for (const auto& c : det.corners)
+            best = std::min(best, (c - Eigen::Vector2d(0.5, 0.5) - truth).norm());
+          sum_sq += best * best;
+          ++corners;
+        }
+      }
+    }
+    const double rms = std::sqrt(sum_sq / corners);
+    std::printf("%s: %d corners, RMS %.3f px\n", lighting, corners, rms);
+    EXPECT_LT(rms, 0.3) << lighting;
+  }
+}
+
+TEST_F(Render, SameSeedSameBytesDifferentSeedDifferentNoise) {
+  const CameraModel camera(chain_.cameras[0]);
+  const BridgeRenderer renderer(world_, RenderSettings{});
+  const Pose T_world_cam = camera_facing_bundle(world_.true_tags.bundles[2], 4.0, 0.4);
+  const cv::Mat a = renderer.render(camera, T_world_cam, 1.0, 7),
+                b = renderer.render(camera, T_world_cam, 1.0, 7);
+  const cv::Mat c = renderer.render(camera, T_world_cam, 1.0, 8);
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_L1), 0.0);
+  EXPECT_GT(cv::norm(a, c, cv::NORM_L1), 0.0);
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(a, mean, stddev);
+  EXPECT_GT(stddev[0], 10.0) << "a textured scene, not a flat image";
+}
+
+}  // namespace
+}  // namespace fmc
