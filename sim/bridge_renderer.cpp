@@ -35,16 +35,46 @@ double hash3(long x, long y, long z, unsigned long long seed) {
 
 double fade(double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
 
+// Value noise on a periodic 64^3 lattice of seeded random values (a table
+// lookup instead of hashing: the renderer's hottest function).
+class NoiseLattice {
+ public:
+  static constexpr int kSize = 64;
+  explicit NoiseLattice(unsigned long long seed) : values_(kSize * kSize * kSize) {
+    for (int i = 0; i < kSize * kSize * kSize; ++i)
+      values_[static_cast<std::size_t>(i)] = static_cast<float>(hash3(i, 0, 0, seed));
+  }
+  double at(const Eigen::Vector3d& p) const {
+    const double fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
+    const int x = static_cast<int>(static_cast<long>(fx) & (kSize - 1));
+    const int y = static_cast<int>(static_cast<long>(fy) & (kSize - 1));
+    const int z = static_cast<int>(static_cast<long>(fz) & (kSize - 1));
+    const int x1 = (x + 1) & (kSize - 1), y1 = (y + 1) & (kSize - 1), z1 = (z + 1) & (kSize - 1);
+    const double u = fade(p.x() - fx), v = fade(p.y() - fy), w = fade(p.z() - fz);
+    const auto value = [&](int a, int b, int c) {
+      return values_[static_cast<std::size_t>((c * kSize + b) * kSize + a)];
+    };
+    const auto lerp = [](double a, double b, double t) { return a + (b - a) * t; };
+    const double c00 = lerp(value(x, y, z), value(x1, y, z), u),
+                 c10 = lerp(value(x, y1, z), value(x1, y1, z), u);
+    const double c01 = lerp(value(x, y, z1), value(x1, y, z1), u),
+                 c11 = lerp(value(x, y1, z1), value(x1, y1, z1), u);
+    return lerp(lerp(c00, c10, v), lerp(c01, c11, v), w);
+  }
+
+ private:
+  std::vector<float> values_;
+};
+
+const NoiseLattice& lattice() {
+  static const NoiseLattice table(0x5EEDull);
+  return table;
+}
+
+// Each seed offsets the lattice, so materials and octaves decorrelate.
 double value_noise(const Eigen::Vector3d& p, unsigned long long seed) {
-  const double fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
-  const long x = static_cast<long>(fx), y = static_cast<long>(fy), z = static_cast<long>(fz);
-  const double u = fade(p.x() - fx), v = fade(p.y() - fy), w = fade(p.z() - fz);
-  const auto lerp = [](double a, double b, double t) { return a + (b - a) * t; };
-  const double c00 = lerp(hash3(x, y, z, seed), hash3(x + 1, y, z, seed), u);
-  const double c10 = lerp(hash3(x, y + 1, z, seed), hash3(x + 1, y + 1, z, seed), u);
-  const double c01 = lerp(hash3(x, y, z + 1, seed), hash3(x + 1, y, z + 1, seed), u);
-  const double c11 = lerp(hash3(x, y + 1, z + 1, seed), hash3(x + 1, y + 1, z + 1, seed), u);
-  return lerp(lerp(c00, c10, v), lerp(c01, c11, v), w);
+  const double offset = static_cast<double>(seed % 1024) * 17.31;
+  return lattice().at(p + Eigen::Vector3d(offset, 0.61 * offset, 0.37 * offset));
 }
 
 // Fractal noise with octaves of frequency f0 * 2^k; an octave is faded out as
@@ -172,9 +202,46 @@ BridgeRenderer::BridgeRenderer(const BridgeWorld& world, RenderSettings settings
     std::free(image);
   }
   tag36h11_destroy(family);
+  for (const auto& q : world_.quads) quad_rotations_.push_back(q.T_world_quad.q.toRotationMatrix());
+  build_shadow_grid();
 }
 
 BridgeRenderer::~BridgeRenderer() = default;
+
+struct BridgeRenderer::RayTable {
+  int width = 0, height = 0;
+  std::vector<Eigen::Vector2d> normalized;  // (width + 2) x (height + 2)
+};
+
+std::shared_ptr<const BridgeRenderer::RayTable> BridgeRenderer::ray_table(
+    const CameraModel& camera) const {
+  // Key: the pixel -> normalized map at a few probe pixels identifies the model.
+  std::vector<double> key = {static_cast<double>(camera.width()),
+                             static_cast<double>(camera.height())};
+  for (const auto& probe : {Eigen::Vector2d(0, 0), Eigen::Vector2d(camera.width(), camera.height()),
+                            Eigen::Vector2d(0.5 * camera.width(), 0.25 * camera.height())}) {
+    const Eigen::Vector2d n = camera.undistort(camera.from_pixel(probe));
+    key.push_back(n.x());
+    key.push_back(n.y());
+  }
+  const std::lock_guard<std::mutex> lock(tables_mutex_);
+  for (const auto& [k, table] : tables_) {
+    if (k == key) return table;
+  }
+  auto table = std::make_shared<RayTable>();
+  table->width = camera.width();
+  table->height = camera.height();
+  const int TW = table->width + 2, TH = table->height + 2;
+  table->normalized.resize(static_cast<std::size_t>(TW * TH));
+  for (int v = -1; v <= table->height; ++v) {
+    for (int u = -1; u <= table->width; ++u) {
+      table->normalized[static_cast<std::size_t>((v + 1) * TW + (u + 1))] =
+          camera.undistort(camera.from_pixel({u, v}));
+    }
+  }
+  tables_.emplace_back(key, table);
+  return table;
+}
 
 double BridgeRenderer::tag_albedo(int bundle, double x, double y) const {
   constexpr double kWhite = 0.85, kBlack = 0.04;
@@ -194,16 +261,72 @@ double BridgeRenderer::tag_albedo(int bundle, double x, double y) const {
   return kWhite;
 }
 
-bool BridgeRenderer::occluded(const Eigen::Vector3d& point, const Eigen::Vector3d& dir) const {
-  const Eigen::Vector3d inv(1.0 / dir.x(), 1.0 / dir.y(), 1.0 / dir.z());
+void BridgeRenderer::build_shadow_grid() {
+  const Eigen::Vector3d& sun = settings_.sun_direction;
+  const Eigen::Vector2d shift(sun.x() / sun.z(),
+                              sun.y() / sun.z());  // ground offset per metre of height
+  // Projection along the sun onto z = 0 of an AABB: its footprint swept by -shift * z.
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> regions;
+  const auto region_of = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    Eigen::Vector2d low = Eigen::Vector2d::Constant(kInfinity), high = -low;
+    for (const double z : {lo.z(), hi.z()}) {
+      for (const Eigen::Vector2d& corner :
+           {Eigen::Vector2d(lo.head<2>()), Eigen::Vector2d(hi.head<2>())}) {
+        const Eigen::Vector2d projected = corner - shift * z;
+        low = low.cwiseMin(projected);
+        high = high.cwiseMax(projected);
+      }
+    }
+    return std::make_pair(low, high);
+  };
+  for (const auto& b : world_.boxes) regions.push_back(region_of(b.min, b.max));
+  for (const auto& sp : world_.spheres) {
+    const Eigen::Vector3d r = Eigen::Vector3d::Constant(sp.radius);
+    regions.push_back(region_of(sp.centre - r, sp.centre + r));
+  }
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(kInfinity), hi = -lo;
+  for (const auto& [a, b] : regions) {
+    lo = lo.cwiseMin(a);
+    hi = hi.cwiseMax(b);
+  }
+  grid_origin_ = lo;
+  grid_nx_ = std::max(1, static_cast<int>(std::ceil((hi.x() - lo.x()) / grid_cell_m_)) + 1);
+  grid_ny_ = std::max(1, static_cast<int>(std::ceil((hi.y() - lo.y()) / grid_cell_m_)) + 1);
+  shadow_grid_.assign(static_cast<std::size_t>(grid_nx_ * grid_ny_), {});
+  for (std::size_t k = 0; k < regions.size(); ++k) {
+    if (k < world_.boxes.size() && world_.boxes[k].material == Material::kWater)
+      continue;  // casts no shadow
+    const auto& [a, b] = regions[k];
+    const int x0 = static_cast<int>((a.x() - lo.x()) / grid_cell_m_),
+              x1 = static_cast<int>((b.x() - lo.x()) / grid_cell_m_);
+    const int y0 = static_cast<int>((a.y() - lo.y()) / grid_cell_m_),
+              y1 = static_cast<int>((b.y() - lo.y()) / grid_cell_m_);
+    for (int y = y0; y <= y1; ++y) {
+      for (int x = x0; x <= x1; ++x)
+        shadow_grid_[static_cast<std::size_t>(y * grid_nx_ + x)].push_back(static_cast<int>(k));
+    }
+  }
+}
+
+bool BridgeRenderer::in_shadow(const Eigen::Vector3d& point) const {
+  const Eigen::Vector3d& sun = settings_.sun_direction;
+  const Eigen::Vector2d q =
+      point.head<2>() - point.z() * Eigen::Vector2d(sun.x() / sun.z(), sun.y() / sun.z());
+  const int x = static_cast<int>(std::floor((q.x() - grid_origin_.x()) / grid_cell_m_));
+  const int y = static_cast<int>(std::floor((q.y() - grid_origin_.y()) / grid_cell_m_));
+  if (x < 0 || y < 0 || x >= grid_nx_ || y >= grid_ny_) return false;
+  const Eigen::Vector3d inv(1.0 / sun.x(), 1.0 / sun.y(), 1.0 / sun.z());
   double t;
   Eigen::Vector3d n;
-  for (const auto& b : world_.boxes) {
-    if (b.material == Material::kWater) continue;
-    if (hit_box(b, point, inv, 200.0, &t, &n)) return true;
-  }
-  for (const auto& s : world_.spheres) {
-    if (hit_sphere(s, point, dir, 200.0, &t)) return true;
+  const std::size_t n_boxes = world_.boxes.size();
+  for (const int k : shadow_grid_[static_cast<std::size_t>(y * grid_nx_ + x)]) {
+    if (static_cast<std::size_t>(k) < n_boxes) {
+      if (hit_box(world_.boxes[static_cast<std::size_t>(k)], point, inv, 500.0, &t, &n))
+        return true;
+    } else if (hit_sphere(world_.spheres[static_cast<std::size_t>(k) - n_boxes], point, sun, 500.0,
+                          &t)) {
+      return true;
+    }
   }
   return false;
 }
@@ -242,8 +365,9 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
         hit.primitive = index;
       }
     } else {
-      const auto& q = world_.quads[static_cast<std::size_t>(index - n_boxes - n_spheres)];
-      const Eigen::Matrix3d R = q.T_world_quad.q.toRotationMatrix();
+      const std::size_t qi = static_cast<std::size_t>(index - n_boxes - n_spheres);
+      const auto& q = world_.quads[qi];
+      const Eigen::Matrix3d& R = quad_rotations_[qi];
       const Eigen::Vector3d n = R.col(2);
       const double denom = n.dot(d);
       if (denom >= -1e-12) continue;  // seen from behind or edge-on
@@ -272,7 +396,7 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
   switch (hit.material) {
     case Material::kConcrete: {
       albedo = 0.58 + 0.16 * fbm(p, 0.35, 3, footprint, seed) +
-               0.10 * fbm(p, 6.0, 5, footprint, seed + 11);
+               0.10 * fbm(p, 6.0, 4, footprint, seed + 11);
       // Formwork lines every 1.2 m in height and 2.4 m along the bridge.
       albedo *= 1.0 - 0.25 * line_pattern(p.z(), 1.2, 0.012, footprint) -
                 0.2 * line_pattern(p.x(), 2.4, 0.012, footprint);
@@ -318,7 +442,7 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
   double irradiance;
   if (sunny) {
     const double cosine = hit.normal.dot(settings_.sun_direction);
-    const bool lit = cosine > 0.0 && !occluded(p + 1e-4 * hit.normal, settings_.sun_direction);
+    const bool lit = cosine > 0.0 && !in_shadow(p + 1e-4 * hit.normal);
     irradiance = 0.28 * ambient_scale * (0.7 + 0.3 * hit.normal.z()) + (lit ? 1.15 * cosine : 0.0);
   } else {
     irradiance = ambient_scale * (0.62 + 0.2 * hit.normal.z());
@@ -329,15 +453,9 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
 cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_cam, double t_s,
                                unsigned long long noise_seed) const {
   const int W = camera.width(), H = camera.height();
-  // Undistorted normalized coordinates at integer pixels (and one beyond each
-  // side); sub-pixel samples interpolate them bilinearly (the map is smooth).
-  const int TW = W + 2, TH = H + 2;
-  std::vector<Eigen::Vector2d> table(static_cast<std::size_t>(TW * TH));
-  for (int v = -1; v <= H; ++v) {
-    for (int u = -1; u <= W; ++u)
-      table[static_cast<std::size_t>((v + 1) * TW + (u + 1))] =
-          camera.undistort(camera.from_pixel({u, v}));
-  }
+  const std::shared_ptr<const RayTable> rays = ray_table(camera);
+  const std::vector<Eigen::Vector2d>& table = rays->normalized;
+  const int TW = W + 2;
   const auto normalized_at = [&](double u, double v) -> Eigen::Vector2d {
     const double fu = std::clamp(u, -1.0, W - 1e-9), fv = std::clamp(v, -1.0, H - 1e-9);
     const int iu = static_cast<int>(std::floor(fu)), iv = static_cast<int>(std::floor(fv));
@@ -361,35 +479,57 @@ cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_ca
   const int tiles_x = (W + kTile - 1) / kTile, tiles_y = (H + kTile - 1) / kTile;
   std::vector<std::vector<int>> tiles(static_cast<std::size_t>(tiles_x * tiles_y));
   const Pose T_cam_world = T_world_cam.inverse();
+  // The part of a box in front of the near plane z_cam = kNear is the convex
+  // hull of its corners in front and of its edges' crossings of the plane;
+  // their projections bound it on screen.
+  constexpr double kNear = 0.05;
   const auto assign = [&](int index, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    Eigen::Vector3d corners[8];
+    for (int c = 0; c < 8; ++c) {
+      corners[c] = T_cam_world * Eigen::Vector3d(c & 1 ? hi.x() : lo.x(), c & 2 ? hi.y() : lo.y(),
+                                                 c & 4 ? hi.z() : lo.z());
+    }
     double u0 = kInfinity, v0 = kInfinity, u1 = -kInfinity, v1 = -kInfinity;
-    bool everywhere = false;
-    for (int c = 0; c < 8 && !everywhere; ++c) {
-      const Eigen::Vector3d corner(c & 1 ? hi.x() : lo.x(), c & 2 ? hi.y() : lo.y(),
-                                   c & 4 ? hi.z() : lo.z());
-      const Eigen::Vector3d p = T_cam_world * corner;
-      if (p.z() < 0.05) {
-        everywhere = true;
-        break;
+    int in_front = 0;
+    const auto include = [&](const Eigen::Vector3d& p) {
+      // Corners through the distortion model; near-plane crossings (far off
+      // the image, where distortion polynomials are meaningless) as pinhole.
+      const Eigen::Vector2d n = p.head<2>() / p.z();
+      const Eigen::Vector2d px =
+          n.squaredNorm() < 4.0 ? camera.to_pixel(camera.distort(n)) : camera.to_pixel(n);
+      u0 = std::min(u0, px.x());
+      v0 = std::min(v0, px.y());
+      u1 = std::max(u1, px.x());
+      v1 = std::max(v1, px.y());
+    };
+    for (const auto& p : corners) {
+      if (p.z() >= kNear) {
+        include(p);
+        ++in_front;
       }
-      const auto px = camera.project(p);
-      u0 = std::min(u0, px->x());
-      v0 = std::min(v0, px->y());
-      u1 = std::max(u1, px->x());
-      v1 = std::max(v1, px->y());
     }
-    if (!everywhere) {
-      // Behind-camera test passed for all corners: a box entirely in front.
-      if (u1 < -4 || v1 < -4 || u0 > W + 4 || v0 > H + 4) return;
+    if (in_front == 0) return;  // entirely behind the camera
+    if (in_front < 8) {
+      for (int a = 0; a < 8; ++a) {
+        for (int bit = 1; bit < 8; bit <<= 1) {
+          const int b = a | bit;
+          if (b == a) continue;
+          const Eigen::Vector3d &p = corners[a], &q = corners[b];
+          if ((p.z() < kNear) == (q.z() < kNear)) continue;
+          include(p + (kNear - p.z()) / (q.z() - p.z()) * (q - p));
+        }
+      }
     }
-    const int tx0 = everywhere ? 0 : std::max(0, static_cast<int>(std::floor((u0 - 4) / kTile)));
-    const int ty0 = everywhere ? 0 : std::max(0, static_cast<int>(std::floor((v0 - 4) / kTile)));
-    const int tx1 = everywhere
-                        ? tiles_x - 1
-                        : std::min(tiles_x - 1, static_cast<int>(std::floor((u1 + 4) / kTile)));
-    const int ty1 = everywhere
-                        ? tiles_y - 1
-                        : std::min(tiles_y - 1, static_cast<int>(std::floor((v1 + 4) / kTile)));
+    const double margin = 8.0;
+    if (u1 < -margin || v1 < -margin || u0 > W + margin || v0 > H + margin) return;
+    const int tx0 =
+        std::max(0, static_cast<int>(std::floor((std::max(u0, -1e6) - margin) / kTile)));
+    const int ty0 =
+        std::max(0, static_cast<int>(std::floor((std::max(v0, -1e6) - margin) / kTile)));
+    const int tx1 =
+        std::min(tiles_x - 1, static_cast<int>(std::floor((std::min(u1, 1e6) + margin) / kTile)));
+    const int ty1 =
+        std::min(tiles_y - 1, static_cast<int>(std::floor((std::min(v1, 1e6) + margin) / kTile)));
     for (int ty = ty0; ty <= ty1; ++ty) {
       for (int tx = tx0; tx <= tx1; ++tx)
         tiles[static_cast<std::size_t>(ty * tiles_x + tx)].push_back(index);

@@ -7,6 +7,8 @@
 // and read noise, seeded per frame.
 #pragma once
 
+#include <memory>
+#include <mutex>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -42,10 +44,15 @@ class BridgeRenderer {
 
  private:
   struct Hit;
-  struct Scene;
+  struct RayTable;
+  // Undistorted normalized coordinates at every integer pixel (and one beyond
+  // each side) of a camera, computed once per camera model.
+  std::shared_ptr<const RayTable> ray_table(const CameraModel& camera) const;
   double radiance(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double footprint,
                   double t_s, const std::vector<int>& candidates, int* primitive) const;
-  bool occluded(const Eigen::Vector3d& point, const Eigen::Vector3d& dir) const;
+  // Whether the ray from `point` towards the sun hits an occluder.
+  bool in_shadow(const Eigen::Vector3d& point) const;
+  void build_shadow_grid();
   double tag_albedo(int bundle, double x, double y) const;
 
   const BridgeWorld& world_;
@@ -53,6 +60,16 @@ class BridgeRenderer {
   // Tag bit patterns (10 x 10 cells for tag36h11, 0 black / 1 white), per tag id.
   std::vector<std::vector<unsigned char>> tag_bits_;
   int tag_cells_ = 10;
+  // Quads' rotations, cached.
+  std::vector<Eigen::Matrix3d> quad_rotations_;
+  // Shadow grid: occluders by the cell of their projection along the sun
+  // onto the ground (a ray towards the sun projects to a single point).
+  double grid_cell_m_ = 2.0;
+  Eigen::Vector2d grid_origin_ = Eigen::Vector2d::Zero();
+  int grid_nx_ = 0, grid_ny_ = 0;
+  std::vector<std::vector<int>> shadow_grid_;  // index < boxes: box, else sphere
+  mutable std::mutex tables_mutex_;
+  mutable std::vector<std::pair<std::vector<double>, std::shared_ptr<const RayTable>>> tables_;
 };
 
 }  // namespace fmc
