@@ -1,6 +1,6 @@
 add_library(fmc_apps arg_parser.cpp cmd_fuse.cpp cmd_eval.cpp cmd_factors.cpp cmd_simulate_drift.cpp
   cmd_check_config.cpp
-  cmd_replay.cpp)
+  cmd_replay.cpp cmd_simulate.cpp)
 target_include_directories(fmc_apps PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fmc_apps PUBLIC fmc_graph fmc_eval fmc_sim)
 

@@ -23,6 +23,8 @@ constexpr Command kCommands[] = {
     {"replay", "solve a saved factor graph again (exact replay of a fuse solve)", fmc::run_replay},
     {"factors", "list registered factor types, loss functions and weight policies",
      fmc::run_factors},
+    {"simulate", "simulate a bridge flight: rendered stereo images, IMU, ground truth (EuRoC/ASL)",
+     fmc::run_simulate},
     {"simulate-drift", "simulate a bridge flight's ground truth, drifting odometry and tag fixes",
      fmc::run_simulate_drift},
     {"check-config", "load a config (pipeline, camchain, imu, tag map, flight) and report it",

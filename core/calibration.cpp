@@ -119,3 +119,63 @@ ImuCalibration read_imu_calibration_file(const std::string& path) {
 }
 
 }  // namespace fmc
+
+#include <cstdio>
+#include <memory>
+
+namespace fmc {
+namespace {
+
+struct FileCloser {
+  void operator()(std::FILE* f) const { std::fclose(f); }
+};
+
+std::unique_ptr<std::FILE, FileCloser> open_yaml(const std::string& path) {
+  std::unique_ptr<std::FILE, FileCloser> f(std::fopen(path.c_str(), "w"));
+  if (!f) throw ConfigError(path + ": cannot open for writing");
+  return f;
+}
+
+void write_matrix(std::FILE* f, const char* key, const Pose& T) {
+  const Eigen::Matrix4d m = T.matrix();
+  std::fprintf(f, "  %s:\n", key);
+  for (int r = 0; r < 4; ++r) {
+    std::fprintf(f, "    - [%.17g, %.17g, %.17g, %.17g]\n", m(r, 0), m(r, 1), m(r, 2), m(r, 3));
+  }
+}
+
+}  // namespace
+
+void write_camchain_file(const std::string& path, const CameraChain& chain) {
+  auto f = open_yaml(path);
+  for (std::size_t i = 0; i < chain.cameras.size(); ++i) {
+    const CameraCalibration& c = chain.cameras[i];
+    std::fprintf(f.get(), "cam%zu:\n  camera_model: %s\n", i, c.camera_model.c_str());
+    std::fprintf(f.get(), "  intrinsics: [%.17g, %.17g, %.17g, %.17g]\n", c.intrinsics[0],
+                 c.intrinsics[1], c.intrinsics[2], c.intrinsics[3]);
+    std::fprintf(f.get(), "  distortion_model: %s\n", to_string(c.distortion));
+    std::fprintf(f.get(), "  distortion_coeffs: [%.17g, %.17g, %.17g, %.17g]\n",
+                 c.distortion_coeffs[0], c.distortion_coeffs[1], c.distortion_coeffs[2],
+                 c.distortion_coeffs[3]);
+    std::fprintf(f.get(), "  resolution: [%d, %d]\n  timeshift_cam_imu: %.17g\n", c.width, c.height,
+                 c.timeshift_cam_imu_s);
+    if (!c.rostopic.empty()) std::fprintf(f.get(), "  rostopic: %s\n", c.rostopic.c_str());
+    write_matrix(f.get(), "T_cam_imu", c.T_cam_imu);
+    if (i > 0)
+      write_matrix(f.get(), "T_cn_cnm1", c.T_cam_imu * chain.cameras[i - 1].T_cam_imu.inverse());
+  }
+}
+
+void write_imu_calibration_file(const std::string& path, const ImuCalibration& imu) {
+  auto f = open_yaml(path);
+  std::fprintf(
+      f.get(),
+      "imu0:\n  accelerometer_noise_density: %.17g\n  accelerometer_random_walk: %.17g\n"
+      "  gyroscope_noise_density: %.17g\n  gyroscope_random_walk: %.17g\n  update_rate: %.17g\n"
+      "  time_offset: %.17g\n",
+      imu.accelerometer_noise_density, imu.accelerometer_random_walk, imu.gyroscope_noise_density,
+      imu.gyroscope_random_walk, imu.update_rate_hz, imu.time_offset_s);
+  if (!imu.rostopic.empty()) std::fprintf(f.get(), "  rostopic: %s\n", imu.rostopic.c_str());
+}
+
+}  // namespace fmc

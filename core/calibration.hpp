@@ -59,3 +59,12 @@ ImuCalibration read_imu_calibration_file(const std::string& path);
 Pose read_transform(const ConfigNode& node);
 
 }  // namespace fmc
+
+namespace fmc {
+
+// Writers in Kalibr's formats (17 significant digits), read back exactly by
+// read_camchain_file / read_imu_calibration_file.
+void write_camchain_file(const std::string& path, const CameraChain& chain);
+void write_imu_calibration_file(const std::string& path, const ImuCalibration& imu);
+
+}  // namespace fmc

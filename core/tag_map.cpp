@@ -77,3 +77,37 @@ TagMap read_tag_map_file(const std::string& path) {
 }
 
 }  // namespace fmc
+
+#include <cstdio>
+#include <memory>
+
+namespace fmc {
+
+void write_tag_map_file(const std::string& path, const TagMap& map) {
+  struct FileCloser {
+    void operator()(std::FILE* f) const { std::fclose(f); }
+  };
+  std::unique_ptr<std::FILE, FileCloser> f(std::fopen(path.c_str(), "w"));
+  if (!f) throw ConfigError(path + ": cannot open for writing");
+  const auto pose = [](const Pose& T) {
+    char buffer[512];
+    std::snprintf(buffer, sizeof(buffer),
+                  "x: %.17g, y: %.17g, z: %.17g, qw: %.17g, qx: %.17g, qy: %.17g, qz: %.17g",
+                  T.p.x(), T.p.y(), T.p.z(), T.q.w(), T.q.x(), T.q.y(), T.q.z());
+    return std::string(buffer);
+  };
+  std::fprintf(f.get(), "tag_family: %s\ntag_bundles:\n", map.family.c_str());
+  for (const auto& b : map.bundles) {
+    std::fprintf(f.get(), "  - name: %s\n    world_pose: {%s}\n", b.name.c_str(),
+                 pose(b.T_world_bundle).c_str());
+    std::fprintf(f.get(),
+                 "    installation_sigma: {position_m: %.17g, rotation_rad: %.17g}\n    layout:\n",
+                 b.installation_sigma_position_m, b.installation_sigma_rotation_rad);
+    for (const auto& t : b.tags) {
+      std::fprintf(f.get(), "      - {id: %d, size: %.17g, %s}\n", t.id, t.size_m,
+                   pose(t.T_bundle_tag).c_str());
+    }
+  }
+}
+
+}  // namespace fmc

@@ -42,3 +42,10 @@ TagMap read_tag_map(const ConfigNode& root);
 TagMap read_tag_map_file(const std::string& path);
 
 }  // namespace fmc
+
+namespace fmc {
+
+// Writes the map in the format read_tag_map_file reads (17 significant digits).
+void write_tag_map_file(const std::string& path, const TagMap& map);
+
+}  // namespace fmc

@@ -94,13 +94,14 @@ std::vector<PathSegment> flight_segments(const FlightPattern& c) {
   }
   if (c.return_home) {
     // Out from under the deck sideways, up to the return height, back beside
-    // the bridge and down at the take-off point (which lies before the
-    // abutment, clear of the deck).
+    // the bridge, down again and in under the deck to land at the take-off
+    // point (which is under the first span).
     const double exit_y = at.y() >= 0.0 ? c.exit_lateral_m : -c.exit_lateral_m;
     line_to({at.x(), exit_y, at.z()});
     line_to({at.x(), exit_y, c.return_height_m});
     line_to({0.0, exit_y, c.return_height_m});
-    line_to({0.0, 0.0, c.return_height_m});
+    line_to({0.0, exit_y, c.height_m});
+    line_to({0.0, 0.0, c.height_m});
     line_to({0.0, 0.0, 0.0});
   }
   return segments;

@@ -35,7 +35,8 @@ SimulatedImu simulate_imu(const FlightPath& path, const ImuSimulationConfig& con
     const TimeNs t =
         static_cast<TimeNs>(std::llround(static_cast<double>(k) * 1e9 / config.rate_hz));
     const KinematicState s = path.state(ns_to_seconds(t));
-    ImuSample sample{t, s.omega_body, s.specific_force_body};
+    const Eigen::Matrix3d R_imu_body = config.R_body_imu.transpose();
+    ImuSample sample{t, R_imu_body * s.omega_body, R_imu_body * s.specific_force_body};
     if (config.add_noise) {
       sample.gyro += gyro_bias + n.gyroscope_noise_density * sqrt_rate * gaussian3();
       sample.accel += accel_bias + n.accelerometer_noise_density * sqrt_rate * gaussian3();

@@ -19,6 +19,9 @@ struct ImuSimulationConfig {
   Eigen::Vector3d initial_accel_bias = Eigen::Vector3d::Zero();  // m/s^2
   bool add_noise = true;
   unsigned long long seed = 1;
+  // The IMU's axes in the flight's body frame (the IMU sits at the body
+  // origin): readings are rotated into the IMU frame.
+  Eigen::Matrix3d R_body_imu = Eigen::Matrix3d::Identity();
 };
 
 struct ImuBiasState {

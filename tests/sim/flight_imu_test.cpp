@@ -19,7 +19,7 @@ FlightPath paper_flight(const std::string& pattern) {
 double path_length(const std::vector<PathSegment>& segments, bool pattern_only) {
   double length = 0.0;
   // Table 4 counts the pattern: after the climb, before the return.
-  for (std::size_t i = pattern_only ? 1 : 0; i < segments.size() - (pattern_only ? 5 : 0); ++i) {
+  for (std::size_t i = pattern_only ? 1 : 0; i < segments.size() - (pattern_only ? 6 : 0); ++i) {
     length += segments[i].length();
   }
   return length;

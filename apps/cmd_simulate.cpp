@@ -1,0 +1,54 @@
+#include <unistd.h>
+
+#include <cstdio>
+
+#include "apps/arg_parser.hpp"
+#include "apps/commands.hpp"
+#include "sim/flight_simulation.hpp"
+
+namespace fmc {
+
+int run_simulate(int argc, const char* const* argv) {
+  ArgParser args(
+      "simulate CONFIG",
+      "Simulates a flight under the bridge: rendered stereo images (D455, Table 3), 200 Hz IMU\n"
+      "and ground truth, written as an EuRoC/ASL folder (DIR/mav0/cam0, cam1, imu0,\n"
+      "state_groundtruth_estimate0) with DIR/camchain.yaml, DIR/imu.yaml and DIR/tag_map.yaml.");
+  args.positional("CONFIG", "simulator YAML (see configs/sim/zigzag_sunny.yaml)");
+  args.option("out", "DIR", "output directory (created)", std::nullopt, true);
+  args.option("seed", "N", "override the config's seed");
+  args.option("duration", "S", "simulate only the first S seconds");
+  args.flag("no-images", "IMU, ground truth and calibration only");
+  args.flag("verbose", "echo every config value read");
+  args.flag("quiet", "no progress output");
+  if (!args.parse(argc, argv)) return 0;
+  set_config_echo(args.flag_set("verbose"));
+  SimulationConfig config = read_simulation_config(ConfigNode::load_file(args.get("CONFIG")));
+  if (args.find("seed")) {
+    config.seed = static_cast<unsigned long long>(args.get_int("seed"));
+    config.world.seed = config.imu.seed = config.seed;
+  }
+  const double duration = args.find("duration") ? args.get_double("duration") : 0.0;
+  const bool terminal = isatty(fileno(stderr)) != 0, quiet = args.flag_set("quiet");
+  const SimulationSummary s = write_simulated_flight(
+      config, args.get("out"), duration, !args.flag_set("no-images"),
+      [&](std::size_t f, std::size_t n) {
+        if (quiet) return;
+        if (terminal) {
+          if (f % 5 == 0 || f + 1 == n)
+            std::fprintf(stderr, "\rsimulate: frame %zu/%zu (%3zu%%)", f + 1, n, 100 * (f + 1) / n);
+          if (f + 1 == n) std::fprintf(stderr, "\n");
+        } else if ((f + 1) % std::max<std::size_t>(1, n / 10) == 0 || f + 1 == n) {
+          std::fprintf(stderr, "simulate: frame %zu/%zu\n", f + 1, n);
+        }
+      });
+  std::printf("simulated %.1f s (%.1f m path): %zu IMU samples, %zu stereo frames", s.duration_s,
+              s.path_length_m, s.imu_samples, s.stereo_frames);
+  if (s.stereo_frames > 0)
+    std::printf(", %.1f stereo frames/s rendered", s.stereo_frames / s.render_seconds);
+  std::printf("\nwrote %s (EuRoC/ASL), camchain.yaml, imu.yaml, tag_map.yaml\n",
+              args.get("out").c_str());
+  return 0;
+}
+
+}  // namespace fmc

@@ -1,0 +1,151 @@
+#include "sim/flight_simulation.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <future>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.hpp"
+#include "sim/euroc_writer.hpp"
+
+namespace fmc {
+
+Eigen::Matrix3d d455_R_body_imu() {
+  Eigen::Matrix3d R;
+  R.col(0) = -Eigen::Vector3d::UnitY();  // imu x: right
+  R.col(1) = -Eigen::Vector3d::UnitZ();  // imu y: down
+  R.col(2) = Eigen::Vector3d::UnitX();   // imu z: forward
+  return R;
+}
+
+SimulationConfig read_simulation_config(const ConfigNode& root) {
+  root.expect_keys({"world", "flight", "camera", "imu", "render", "seed"});
+  SimulationConfig c;
+  c.seed = static_cast<unsigned long long>(root.get_or("seed", 1));
+  if (const auto w = root.find("world")) c.world = read_bridge_world_config(*w);
+  c.world.seed = c.seed;
+  const ConfigNode flight = root["flight"];
+  std::vector<std::string> keys = flight_pattern_keys();
+  keys.insert(keys.end(), {"cruise_speed_mps", "min_segment_s", "still_start_s", "still_end_s",
+                           "takeoff_yaw_deg"});
+  flight.expect_keys(keys);
+  c.pattern = read_flight_pattern(flight);
+  c.dynamics.cruise_speed_mps = flight.get_or("cruise_speed_mps", c.dynamics.cruise_speed_mps);
+  c.dynamics.min_segment_s = flight.get_or("min_segment_s", c.dynamics.min_segment_s);
+  c.dynamics.still_start_s = flight.get_or("still_start_s", c.dynamics.still_start_s);
+  c.dynamics.still_end_s = flight.get_or("still_end_s", c.dynamics.still_end_s);
+  c.takeoff_yaw_rad = flight.get_or("takeoff_yaw_deg", 0.0) * M_PI / 180.0;
+  if (c.dynamics.still_start_s < 2.0)
+    flight["still_start_s"].fail("needs at least 2 s at rest for initialisation");
+  if (!(c.dynamics.cruise_speed_mps > 0.0)) flight["cruise_speed_mps"].fail("must be positive");
+
+  const ConfigNode camera = root["camera"];
+  camera.expect_keys({"camchain", "rate_hz"});
+  c.cameras =
+      read_camchain_file(resolve_path(root.directory(), camera.get<std::string>("camchain")));
+  if (c.cameras.cameras.size() < 2) camera["camchain"].fail("the stereo rig needs cam0 and cam1");
+  c.camera_rate_hz = camera.get_or("rate_hz", c.camera_rate_hz);
+  if (!(c.camera_rate_hz > 0.0)) camera["rate_hz"].fail("must be positive");
+
+  const ConfigNode imu = root["imu"];
+  imu.expect_keys({"calibration", "initial_gyro_bias", "initial_accel_bias", "noise"});
+  c.imu_calibration = read_imu_calibration_file(
+      resolve_path(root.directory(), imu.get<std::string>("calibration")));
+  c.imu.rate_hz = c.imu_calibration.update_rate_hz;
+  c.imu.noise = c.imu_calibration;
+  if (const auto b = imu.find("initial_gyro_bias")) {
+    const auto v = b->as_numbers(3);
+    c.imu.initial_gyro_bias = Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+  if (const auto b = imu.find("initial_accel_bias")) {
+    const auto v = b->as_numbers(3);
+    c.imu.initial_accel_bias = Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+  c.imu.add_noise = imu.get_or("noise", true);
+  c.imu.seed = c.seed;
+  c.imu.R_body_imu = d455_R_body_imu();
+  if (const auto r = root.find("render")) c.render = read_render_settings(*r);
+  return c;
+}
+
+SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::string& directory,
+                                         double duration_s, bool images,
+                                         const SimulationProgress& progress) {
+  const BridgeWorld world = make_bridge_world(c.world);
+  const Pose T_world_takeoff(c.world.takeoff, Eigen::Quaterniond(Eigen::AngleAxisd(
+                                                  c.takeoff_yaw_rad, Eigen::Vector3d::UnitZ())));
+  const std::vector<PathSegment> segments = flight_segments(c.pattern);
+  const FlightPath path(segments, T_world_takeoff, c.dynamics);
+  const double end_s =
+      duration_s > 0.0 ? std::min(duration_s, path.duration_s()) : path.duration_s();
+  SimulationSummary summary;
+  summary.duration_s = end_s;
+  for (const auto& s : segments) summary.path_length_m += s.length();
+
+  const EurocLayout layout(directory);
+  std::filesystem::create_directories(directory);
+  // IMU and ground truth (the IMU frame's state) at the IMU rate.
+  const SimulatedImu imu = simulate_imu(path, c.imu);
+  std::vector<ImuSample> samples;
+  std::vector<GroundTruthState> states;
+  const Pose T_body_imu(Eigen::Vector3d::Zero(), Eigen::Quaterniond(c.imu.R_body_imu));
+  for (std::size_t k = 0; k < imu.samples.size() && ns_to_seconds(imu.samples[k].t) <= end_s + 1e-9;
+       ++k) {
+    samples.push_back(imu.samples[k]);
+    const KinematicState s = path.state(ns_to_seconds(imu.samples[k].t));
+    states.push_back({imu.samples[k].t, s.T_world_body * T_body_imu, s.v_world,
+                      imu.biases[k].gyro_bias, imu.biases[k].accel_bias});
+  }
+  write_euroc_imu(layout.imu_csv(), samples);
+  write_euroc_groundtruth(layout.groundtruth_csv(), states);
+  summary.imu_samples = samples.size();
+  write_camchain_file(directory + "/camchain.yaml", c.cameras);
+  write_imu_calibration_file(directory + "/imu.yaml", c.imu_calibration);
+  write_tag_map_file(directory + "/tag_map.yaml", world.mapped_tags);
+  write_tag_map_file(directory + "/tag_map_true.yaml", world.true_tags);
+
+  // Stereo images at the camera rate; image stamp t_cam shows the scene at
+  // IMU time t_cam + timeshift_cam_imu (Kalibr's convention).
+  const std::size_t frames = static_cast<std::size_t>(std::floor(end_s * c.camera_rate_hz)) + 1;
+  const BridgeRenderer renderer(world, c.render);
+  std::vector<CameraModel> models;
+  for (int i = 0; i < 2; ++i) models.emplace_back(c.cameras.cameras[static_cast<std::size_t>(i)]);
+  std::vector<ImageEntry> entries[2];
+  const auto start = std::chrono::steady_clock::now();
+  for (std::size_t f = 0; f < frames; ++f) {
+    const TimeNs t =
+        static_cast<TimeNs>(std::llround(static_cast<double>(f) * 1e9 / c.camera_rate_hz));
+    const std::string name = std::to_string(t) + ".png";
+    for (int i = 0; i < 2; ++i) entries[i].push_back({t, name});
+    if (images) {
+      const auto render_camera = [&](int i) {
+        const CameraCalibration& cal = c.cameras.cameras[static_cast<std::size_t>(i)];
+        const KinematicState s = path.state(ns_to_seconds(t) + cal.timeshift_cam_imu_s);
+        const Pose T_world_cam = s.T_world_body * T_body_imu * cal.T_cam_imu.inverse();
+        const cv::Mat image =
+            renderer.render(models[static_cast<std::size_t>(i)], T_world_cam, ns_to_seconds(t),
+                            c.seed * 1000003ull + f * 2 + static_cast<unsigned long long>(i));
+        const std::string file = layout.camera_dir(i) + "/data/" + name;
+        if (!cv::imwrite(file, image)) throw InputError(file + ": cannot write image");
+      };
+      if (f == 0) {
+        for (int i = 0; i < 2; ++i)
+          std::filesystem::create_directories(layout.camera_dir(i) + "/data");
+      }
+      auto right = std::async(std::launch::async, render_camera, 1);  // the two cameras in parallel
+      render_camera(0);
+      right.get();
+    }
+    if (progress) progress(f, frames);
+  }
+  summary.render_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (images) {
+    for (int i = 0; i < 2; ++i) write_euroc_image_list(layout.camera_csv(i), entries[i]);
+    summary.stereo_frames = frames;
+  }
+  return summary;
+}
+
+}  // namespace fmc

@@ -1,0 +1,54 @@
+// A whole simulated flight from one YAML config: the bridge world, the flight
+// (Table 4 patterns), the D455 stereo rig (Kalibr camchain) and IMU, written
+// as an EuRoC/ASL folder with the rig's calibration and the tag map.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "core/calibration.hpp"
+#include "sim/bridge_renderer.hpp"
+#include "sim/bridge_world.hpp"
+#include "sim/flight_path.hpp"
+#include "sim/imu_simulator.hpp"
+
+namespace fmc {
+
+struct SimulationConfig {
+  BridgeWorldConfig world;
+  FlightPattern pattern;
+  FlightDynamics dynamics;
+  double takeoff_yaw_rad = 0.0;
+  CameraChain cameras;
+  double camera_rate_hz = 30.0;
+  ImuCalibration imu_calibration;
+  ImuSimulationConfig imu;
+  RenderSettings render;
+  unsigned long long seed = 1;
+};
+
+// The flight body frame is x forward, y left, z up; the D455's IMU (and its
+// cameras) look along body x with x right and y down.
+Eigen::Matrix3d d455_R_body_imu();
+
+// Reads a simulator config; camchain and imu files resolve relative to it.
+SimulationConfig read_simulation_config(const ConfigNode& root);
+
+struct SimulationSummary {
+  double duration_s = 0.0;
+  double path_length_m = 0.0;
+  std::size_t imu_samples = 0;
+  std::size_t stereo_frames = 0;
+  double render_seconds = 0.0;
+};
+
+using SimulationProgress = std::function<void(std::size_t frame, std::size_t frames)>;
+
+// Writes DIR/mav0/{cam0,cam1,imu0,state_groundtruth_estimate0}, DIR/camchain.yaml,
+// DIR/imu.yaml and DIR/tag_map.yaml. `duration_s` <= 0 simulates the whole
+// flight; `images` false skips rendering (IMU and ground truth only).
+SimulationSummary write_simulated_flight(const SimulationConfig& config,
+                                         const std::string& directory, double duration_s,
+                                         bool images, const SimulationProgress& progress = {});
+
+}  // namespace fmc
