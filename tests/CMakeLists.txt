@@ -35,3 +35,4 @@ set_tests_properties(eval_matches_evo_reference PROPERTIES SKIP_RETURN_CODE 77 T
 fmc_add_test(sim_tests SOURCES sim/flight_imu_test.cpp DEPS fmc_sim)
 fmc_add_test(frontend_tests SOURCES frontends/euroc_dataset_test.cpp DEPS fmc_frontends fmc_sim)
 fmc_add_test(render_tests SOURCES sim/render_test.cpp DEPS fmc_sim)
+fmc_add_test(simulation_tests SOURCES sim/flight_simulation_test.cpp DEPS fmc_sim fmc_frontends)
