@@ -1,1 +1,2 @@
 add_subdirectory(fusion_benchmark)
+add_subdirectory(render_benchmark)
