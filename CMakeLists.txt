@@ -32,6 +32,18 @@ find_package(yaml-cpp REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(apriltag REQUIRED)
 
+# ROS1 bag I/O through Debian's rosbag storage libraries (no ROS master). Its
+# headers pull in Debian's pluginlib/class_loader (ROS 2 layout): their include
+# folders are added explicitly.
+add_library(fmc_rosbag INTERFACE)
+foreach(dir pluginlib class_loader rcpputils rcutils ament_index_cpp)
+  target_include_directories(fmc_rosbag SYSTEM INTERFACE /usr/include/${dir})
+endforeach()
+foreach(lib rosbag_storage roscpp_serialization rostime cpp_common console_bridge boost_filesystem)
+  find_library(FMC_LIB_${lib} ${lib} REQUIRED)
+  target_link_libraries(fmc_rosbag INTERFACE ${FMC_LIB_${lib}})
+endforeach()
+
 # fmc_add_library(NAME SOURCES... DEPS ...): one library per top-level folder.
 function(fmc_add_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})

@@ -19,6 +19,9 @@ int run_simulate(int argc, const char* const* argv) {
   args.option("seed", "N", "override the config's seed");
   args.option("duration", "S", "simulate only the first S seconds");
   args.flag("no-images", "IMU, ground truth and calibration only");
+  args.flag(
+      "bag",
+      "also write DIR/flight.bag (ROS1: /cam0/image_raw, /cam1/image_raw, /imu0, /groundtruth)");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
   if (!args.parse(argc, argv)) return 0;
@@ -41,7 +44,8 @@ int run_simulate(int argc, const char* const* argv) {
         } else if ((f + 1) % std::max<std::size_t>(1, n / 10) == 0 || f + 1 == n) {
           std::fprintf(stderr, "simulate: frame %zu/%zu\n", f + 1, n);
         }
-      });
+      },
+      args.flag_set("bag") ? args.get("out") + "/flight.bag" : "");
   std::printf("simulated %.1f s (%.1f m path): %zu IMU samples, %zu stereo frames", s.duration_s,
               s.path_length_m, s.imu_samples, s.stereo_frames);
   if (s.stereo_frames > 0)

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <filesystem>
 #include <future>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.hpp"
+#include "frontends/ros_bag.hpp"
 #include "sim/euroc_writer.hpp"
 
 namespace fmc {
@@ -71,7 +73,8 @@ SimulationConfig read_simulation_config(const ConfigNode& root) {
 
 SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::string& directory,
                                          double duration_s, bool images,
-                                         const SimulationProgress& progress) {
+                                         const SimulationProgress& progress,
+                                         const std::string& bag_path) {
   const BridgeWorld world = make_bridge_world(c.world);
   const Pose T_world_takeoff(c.world.takeoff, Eigen::Quaterniond(Eigen::AngleAxisd(
                                                   c.takeoff_yaw_rad, Eigen::Vector3d::UnitZ())));
@@ -92,10 +95,19 @@ SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::s
   const Pose T_body_imu(Eigen::Vector3d::Zero(), Eigen::Quaterniond(c.imu.R_body_imu));
   for (std::size_t k = 0; k < imu.samples.size() && ns_to_seconds(imu.samples[k].t) <= end_s + 1e-9;
        ++k) {
-    samples.push_back(imu.samples[k]);
     const KinematicState s = path.state(ns_to_seconds(imu.samples[k].t));
-    states.push_back({imu.samples[k].t, s.T_world_body * T_body_imu, s.v_world,
-                      imu.biases[k].gyro_bias, imu.biases[k].accel_bias});
+    ImuSample sample = imu.samples[k];
+    sample.t += c.epoch_ns;
+    samples.push_back(sample);
+    states.push_back({sample.t, s.T_world_body * T_body_imu, s.v_world, imu.biases[k].gyro_bias,
+                      imu.biases[k].accel_bias});
+  }
+  std::unique_ptr<RosBagWriter> bag;
+  if (!bag_path.empty()) {
+    bag = std::make_unique<RosBagWriter>(bag_path);
+    for (const auto& sample : samples) bag->write_imu("/imu0", sample, "imu0");
+    for (std::size_t k = 0; k < states.size(); k += 2)
+      bag->write_pose("/groundtruth", states[k].t, states[k].T_world_body, "world");
   }
   write_euroc_imu(layout.imu_csv(), samples);
   write_euroc_groundtruth(layout.groundtruth_csv(), states);
@@ -116,8 +128,9 @@ SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::s
   for (std::size_t f = 0; f < frames; ++f) {
     const TimeNs t =
         static_cast<TimeNs>(std::llround(static_cast<double>(f) * 1e9 / c.camera_rate_hz));
-    const std::string name = std::to_string(t) + ".png";
-    for (int i = 0; i < 2; ++i) entries[i].push_back({t, name});
+    const TimeNs stamp = t + c.epoch_ns;
+    const std::string name = std::to_string(stamp) + ".png";
+    for (int i = 0; i < 2; ++i) entries[i].push_back({stamp, name});
     if (images) {
       const auto render_camera = [&](int i) {
         const CameraCalibration& cal = c.cameras.cameras[static_cast<std::size_t>(i)];
@@ -128,14 +141,19 @@ SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::s
                             c.seed * 1000003ull + f * 2 + static_cast<unsigned long long>(i));
         const std::string file = layout.camera_dir(i) + "/data/" + name;
         if (!cv::imwrite(file, image)) throw InputError(file + ": cannot write image");
+        return image;
       };
       if (f == 0) {
         for (int i = 0; i < 2; ++i)
           std::filesystem::create_directories(layout.camera_dir(i) + "/data");
       }
       auto right = std::async(std::launch::async, render_camera, 1);  // the two cameras in parallel
-      render_camera(0);
-      right.get();
+      const cv::Mat left_image = render_camera(0);
+      const cv::Mat right_image = right.get();
+      if (bag) {
+        bag->write_image("/cam0/image_raw", stamp, left_image, "cam0");
+        bag->write_image("/cam1/image_raw", stamp, right_image, "cam1");
+      }
     }
     if (progress) progress(f, frames);
   }

@@ -25,6 +25,8 @@ struct SimulationConfig {
   ImuSimulationConfig imu;
   RenderSettings render;
   unsigned long long seed = 1;
+  // Written stamps are epoch + flight time (ROS bags cannot hold t = 0).
+  TimeNs epoch_ns = 1'700'000'000'000'000'000LL;
 };
 
 // The flight body frame is x forward, y left, z up; the D455's IMU (and its
@@ -47,8 +49,12 @@ using SimulationProgress = std::function<void(std::size_t frame, std::size_t fra
 // Writes DIR/mav0/{cam0,cam1,imu0,state_groundtruth_estimate0}, DIR/camchain.yaml,
 // DIR/imu.yaml and DIR/tag_map.yaml. `duration_s` <= 0 simulates the whole
 // flight; `images` false skips rendering (IMU and ground truth only).
+// With `bag_path` set, the same flight also goes into a ROS1 bag: /cam0/image_raw,
+// /cam1/image_raw (sensor_msgs/Image mono8), /imu0 (sensor_msgs/Imu) and
+// /groundtruth (geometry_msgs/PoseStamped, the IMU frame's pose, at 100 Hz).
 SimulationSummary write_simulated_flight(const SimulationConfig& config,
                                          const std::string& directory, double duration_s,
-                                         bool images, const SimulationProgress& progress = {});
+                                         bool images, const SimulationProgress& progress = {},
+                                         const std::string& bag_path = "");
 
 }  // namespace fmc

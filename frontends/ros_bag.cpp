@@ -1,0 +1,182 @@
+#include "frontends/ros_bag.hpp"
+
+#include <geometry_msgs/PoseStamped.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/Imu.h>
+
+#include <map>
+
+#include "core/error.hpp"
+
+namespace fmc {
+namespace {
+
+ros::Time to_ros(TimeNs t) {
+  return ros::Time(static_cast<uint32_t>(t / kNanosecondsPerSecond),
+                   static_cast<uint32_t>(t % kNanosecondsPerSecond));
+}
+TimeNs from_ros(const ros::Time& t) {
+  return static_cast<TimeNs>(t.sec) * kNanosecondsPerSecond + t.nsec;
+}
+
+template <typename Message, typename Visit>
+void for_each_message(const std::string& path, const std::string& topic, Visit visit) {
+  try {
+    rosbag::Bag bag(path, rosbag::bagmode::Read);
+    rosbag::View view(bag, rosbag::TopicQuery(topic));
+    if (view.size() == 0) throw InputError(path + ": no messages on topic '" + topic + "'");
+    for (const rosbag::MessageInstance& m : view) {
+      const auto message = m.instantiate<Message>();
+      if (!message) {
+        throw InputError(path + ": topic '" + topic + "' carries " + m.getDataType() +
+                         ", expected " + ros::message_traits::DataType<Message>::value());
+      }
+      visit(*message);
+    }
+  } catch (const rosbag::BagException& e) {
+    throw InputError(path + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+struct RosBagWriter::Impl {
+  rosbag::Bag bag;
+  std::string path;
+};
+
+RosBagWriter::RosBagWriter(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  impl_->path = path;
+  try {
+    impl_->bag.open(path, rosbag::bagmode::Write);
+  } catch (const rosbag::BagException& e) {
+    throw InputError(path + ": cannot write bag: " + e.what());
+  }
+}
+
+RosBagWriter::~RosBagWriter() {
+  try {
+    close();
+  } catch (...) {
+  }
+}
+
+void RosBagWriter::close() {
+  if (impl_->bag.isOpen()) impl_->bag.close();
+}
+
+void RosBagWriter::write_image(const std::string& topic, TimeNs t, const cv::Mat& mono8,
+                               const std::string& frame_id) {
+  if (mono8.type() != CV_8UC1) throw Error("bag image must be mono8");
+  sensor_msgs::Image msg;
+  msg.header.stamp = to_ros(t);
+  msg.header.frame_id = frame_id;
+  msg.height = static_cast<uint32_t>(mono8.rows);
+  msg.width = static_cast<uint32_t>(mono8.cols);
+  msg.encoding = "mono8";
+  msg.step = static_cast<uint32_t>(mono8.cols);
+  msg.data.resize(static_cast<std::size_t>(mono8.rows * mono8.cols));
+  for (int r = 0; r < mono8.rows; ++r)
+    std::copy(mono8.ptr<uint8_t>(r), mono8.ptr<uint8_t>(r) + mono8.cols,
+              msg.data.begin() + r * mono8.cols);
+  impl_->bag.write(topic, msg.header.stamp, msg);
+}
+
+void RosBagWriter::write_imu(const std::string& topic, const ImuSample& s,
+                             const std::string& frame_id) {
+  sensor_msgs::Imu msg;
+  msg.header.stamp = to_ros(s.t);
+  msg.header.frame_id = frame_id;
+  msg.orientation_covariance[0] = -1.0;  // no orientation estimate
+  msg.angular_velocity.x = s.gyro.x();
+  msg.angular_velocity.y = s.gyro.y();
+  msg.angular_velocity.z = s.gyro.z();
+  msg.linear_acceleration.x = s.accel.x();
+  msg.linear_acceleration.y = s.accel.y();
+  msg.linear_acceleration.z = s.accel.z();
+  impl_->bag.write(topic, msg.header.stamp, msg);
+}
+
+void RosBagWriter::write_pose(const std::string& topic, TimeNs t, const Pose& pose,
+                              const std::string& frame_id) {
+  geometry_msgs::PoseStamped msg;
+  msg.header.stamp = to_ros(t);
+  msg.header.frame_id = frame_id;
+  msg.pose.position.x = pose.p.x();
+  msg.pose.position.y = pose.p.y();
+  msg.pose.position.z = pose.p.z();
+  msg.pose.orientation.w = pose.q.w();
+  msg.pose.orientation.x = pose.q.x();
+  msg.pose.orientation.y = pose.q.y();
+  msg.pose.orientation.z = pose.q.z();
+  impl_->bag.write(topic, msg.header.stamp, msg);
+}
+
+std::vector<ImuSample> read_bag_imu(const std::string& path, const std::string& topic) {
+  std::vector<ImuSample> out;
+  for_each_message<sensor_msgs::Imu>(path, topic, [&](const sensor_msgs::Imu& m) {
+    ImuSample s;
+    s.t = from_ros(m.header.stamp);
+    s.gyro = Eigen::Vector3d(m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z);
+    s.accel =
+        Eigen::Vector3d(m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z);
+    if (!s.gyro.allFinite() || !s.accel.allFinite()) {
+      throw InputError(path + ": topic '" + topic + "': non-finite IMU values at " +
+                       format_seconds(s.t) + " s");
+    }
+    out.push_back(s);
+  });
+  return out;
+}
+
+Trajectory read_bag_poses(const std::string& path, const std::string& topic) {
+  Trajectory out;
+  for_each_message<geometry_msgs::PoseStamped>(
+      path, topic, [&](const geometry_msgs::PoseStamped& m) {
+        const auto& p = m.pose.position;
+        const auto& q = m.pose.orientation;
+        out.push_back({from_ros(m.header.stamp), Pose(Eigen::Vector3d(p.x, p.y, p.z),
+                                                      Eigen::Quaterniond(q.w, q.x, q.y, q.z))});
+      });
+  return out;
+}
+
+std::vector<BagImage> read_bag_images(const std::string& path, const std::string& topic) {
+  std::vector<BagImage> out;
+  for_each_message<sensor_msgs::Image>(path, topic, [&](const sensor_msgs::Image& m) {
+    if (m.encoding != "mono8")
+      throw InputError(path + ": topic '" + topic + "': encoding " + m.encoding +
+                       " (expected mono8)");
+    if (m.data.size() < static_cast<std::size_t>(m.step) * m.height || m.step < m.width) {
+      throw InputError(path + ": topic '" + topic + "': truncated image at " +
+                       format_seconds(from_ros(m.header.stamp)) + " s");
+    }
+    cv::Mat image(static_cast<int>(m.height), static_cast<int>(m.width), CV_8UC1);
+    for (uint32_t r = 0; r < m.height; ++r)
+      std::copy_n(m.data.begin() + r * m.step, m.width, image.ptr<uint8_t>(static_cast<int>(r)));
+    out.push_back({from_ros(m.header.stamp), image});
+  });
+  return out;
+}
+
+std::vector<std::string> list_bag_topics(const std::string& path) {
+  std::map<std::string, std::pair<std::string, std::size_t>> topics;
+  try {
+    rosbag::Bag bag(path, rosbag::bagmode::Read);
+    rosbag::View view(bag);
+    for (const rosbag::ConnectionInfo* c : view.getConnections()) {
+      rosbag::View one(bag, rosbag::TopicQuery(c->topic));
+      topics[c->topic] = {c->datatype, one.size()};
+    }
+  } catch (const rosbag::BagException& e) {
+    throw InputError(path + ": " + e.what());
+  }
+  std::vector<std::string> out;
+  for (const auto& [topic, info] : topics)
+    out.push_back(topic + " " + info.first + " " + std::to_string(info.second));
+  return out;
+}
+
+}  // namespace fmc

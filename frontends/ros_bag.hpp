@@ -1,0 +1,48 @@
+// ROS1 bags through Debian's rosbag_storage (no ROS master): writing a
+// simulated flight (sensor_msgs/Image mono8, sensor_msgs/Imu,
+// geometry_msgs/PoseStamped) and reading those messages back by topic.
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "core/euroc_layout.hpp"
+#include "core/imu_sample.hpp"
+
+namespace fmc {
+
+class RosBagWriter {
+ public:
+  explicit RosBagWriter(const std::string& path);  // creates/overwrites
+  ~RosBagWriter();
+  RosBagWriter(const RosBagWriter&) = delete;
+  RosBagWriter& operator=(const RosBagWriter&) = delete;
+
+  void write_image(const std::string& topic, TimeNs t, const cv::Mat& mono8,
+                   const std::string& frame_id);
+  void write_imu(const std::string& topic, const ImuSample& sample, const std::string& frame_id);
+  void write_pose(const std::string& topic, TimeNs t, const Pose& pose,
+                  const std::string& frame_id);
+  void close();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+struct BagImage {
+  TimeNs t = 0;
+  cv::Mat image;  // mono8
+};
+
+// Messages of one topic; a missing topic or a message of another type is an
+// error naming the bag and the topic.
+std::vector<ImuSample> read_bag_imu(const std::string& path, const std::string& topic);
+Trajectory read_bag_poses(const std::string& path, const std::string& topic);
+std::vector<BagImage> read_bag_images(const std::string& path, const std::string& topic);
+// Every topic with its message type and count, as "topic type count" lines.
+std::vector<std::string> list_bag_topics(const std::string& path);
+
+}  // namespace fmc

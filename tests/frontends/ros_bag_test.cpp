@@ -1,0 +1,92 @@
+#include "frontends/ros_bag.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.hpp"
+#include "frontends/euroc_dataset.hpp"
+#include "sim/flight_simulation.hpp"
+
+namespace fmc {
+namespace {
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(RosBag, SimulatedBagHoldsWhatTheEurocFolderHolds) {
+  const SimulationConfig config = read_simulation_config(
+      ConfigNode::load_file(std::string(FMC_SOURCE_DIR) + "/configs/sim/s_shape_sunny.yaml"));
+  const std::string dir = ::testing::TempDir() + "bag_flight";
+  std::filesystem::remove_all(dir);
+  write_simulated_flight(config, dir, 0.2, true, {}, dir + "/flight.bag");
+  const EurocLayout layout(dir);
+  const auto imu_csv = read_euroc_imu(layout.imu_csv());
+  const auto imu_bag = read_bag_imu(dir + "/flight.bag", "/imu0");
+  ASSERT_EQ(imu_bag.size(), imu_csv.size());
+  for (std::size_t k = 0; k < imu_bag.size(); ++k) {
+    ASSERT_EQ(imu_bag[k].t, imu_csv[k].t);
+    ASSERT_EQ(imu_bag[k].gyro, imu_csv[k].gyro);
+    ASSERT_EQ(imu_bag[k].accel, imu_csv[k].accel);
+  }
+  for (int cam = 0; cam < 2; ++cam) {
+    const auto images =
+        read_bag_images(dir + "/flight.bag", "/cam" + std::to_string(cam) + "/image_raw");
+    const auto list = read_euroc_image_list(layout.camera_csv(cam));
+    ASSERT_EQ(images.size(), list.size());
+    const cv::Mat png =
+        cv::imread(layout.camera_dir(cam) + "/data/" + list[3].filename, cv::IMREAD_UNCHANGED);
+    EXPECT_EQ(images[3].t, list[3].t);
+    EXPECT_EQ(cv::norm(images[3].image, png, cv::NORM_L1), 0.0);
+  }
+  const auto gt = read_euroc_groundtruth(layout.groundtruth_csv());
+  const Trajectory poses = read_bag_poses(dir + "/flight.bag", "/groundtruth");
+  ASSERT_EQ(poses.size(), (gt.size() + 1) / 2);
+  EXPECT_EQ(poses[1].t, gt[2].t);
+  EXPECT_EQ(poses[1].pose.p, gt[2].T_world_body.p);
+}
+
+TEST(RosBag, ReadsTheRealExampleBag) {
+  const std::string bag = std::string(FMC_SHARED_DIR) + "/data/real/evo/ROS_example.bag";
+  if (!std::filesystem::exists(bag)) GTEST_SKIP() << bag << " absent";
+  const auto topics = list_bag_topics(bag);
+  ASSERT_GE(topics.size(), 3u);
+  const Trajectory gt = read_bag_poses(bag, "groundtruth");
+  const Trajectory orb = read_bag_poses(bag, "ORB-SLAM");
+  EXPECT_GT(gt.size(), 100u);
+  EXPECT_GT(orb.size(), 100u);
+  EXPECT_NEAR(gt.front().pose.q.norm(), 1.0, 1e-6);
+  EXPECT_NE(
+      error_of([&] {
+        read_bag_imu(bag, "groundtruth");
+      }).find("topic 'groundtruth' carries geometry_msgs/PoseStamped, expected sensor_msgs/Imu"),
+      std::string::npos);
+  EXPECT_NE(error_of([&] { read_bag_poses(bag, "/nope"); }).find("no messages on topic '/nope'"),
+            std::string::npos);
+}
+
+TEST(RosBag, TruncatedBagIsAClearError) {
+  const SimulationConfig config = read_simulation_config(
+      ConfigNode::load_file(std::string(FMC_SOURCE_DIR) + "/configs/sim/zigzag_sunny.yaml"));
+  const std::string dir = ::testing::TempDir() + "bag_truncated";
+  std::filesystem::remove_all(dir);
+  write_simulated_flight(config, dir, 0.1, false, {}, dir + "/flight.bag");
+  const std::string truncated = dir + "/truncated.bag";
+  std::filesystem::copy_file(dir + "/flight.bag", truncated);
+  std::filesystem::resize_file(truncated, std::filesystem::file_size(truncated) / 2);
+  const std::string message = error_of([&] { read_bag_imu(truncated, "/imu0"); });
+  EXPECT_EQ(message.rfind(truncated + ": ", 0), 0u) << message;
+  EXPECT_NE(error_of([&] { read_bag_imu("/nonexistent.bag", "/imu0"); }).find("/nonexistent.bag: "),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace fmc
