@@ -6,18 +6,12 @@
 
 #include "core/calibration.hpp"
 #include "core/tag_map.hpp"
+#include "tests/support/error_message.hpp"
 
 namespace fmc {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using test::error_of;
 
 std::string write_temp(const std::string& name, const std::string& text) {
   const std::string path = ::testing::TempDir() + name;

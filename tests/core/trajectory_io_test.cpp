@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "core/so3.hpp"
+#include "tests/support/error_message.hpp"
 
 namespace fmc {
 namespace {
@@ -16,14 +17,7 @@ std::string write_temp(const std::string& name, const std::string& text) {
   return path;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using test::error_of;
 
 TEST(Time, ParsesDecimalSecondsExactly) {
   EXPECT_EQ(parse_seconds("1305031102.175304"), 1305031102175304000LL);

@@ -1,18 +1,12 @@
 #include <gtest/gtest.h>
 
 #include "factors/registries.hpp"
+#include "tests/support/error_message.hpp"
 
 namespace fmc {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::error_of;
 
 TEST(Registries, BuiltinsAreAllRegisteredFromOneFunction) {
   const auto r = make_registries();

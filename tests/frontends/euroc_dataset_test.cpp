@@ -10,20 +10,14 @@
 #include "sim/euroc_writer.hpp"
 #include "sim/flight_path.hpp"
 #include "sim/imu_simulator.hpp"
+#include "tests/support/error_message.hpp"
 
 namespace fmc {
 namespace {
 
 const std::string kShared = FMC_SHARED_DIR;
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using test::error_of;
 
 std::string write_temp(const std::string& name, const std::string& text) {
   const std::string path = ::testing::TempDir() + name;

@@ -9,18 +9,12 @@
 #include "core/error.hpp"
 #include "frontends/euroc_dataset.hpp"
 #include "sim/flight_simulation.hpp"
+#include "tests/support/error_message.hpp"
 
 namespace fmc {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using test::error_of;
 
 TEST(RosBag, SimulatedBagHoldsWhatTheEurocFolderHolds) {
   const SimulationConfig config = read_simulation_config(

@@ -78,7 +78,8 @@ TEST(FlightSimulation, SameSeedSameBytesDifferentSeedDifferentData) {
   config.seed = config.world.seed = config.imu.seed = 2;
   write_simulated_flight(config, c, 0.1, true);
   const std::string imu = "/mav0/imu0/data.csv";
-  const std::string image = "/mav0/cam1/data/" + read_euroc_image_list(a + "/mav0/cam1/data.csv")[2].filename;
+  const std::string image =
+      "/mav0/cam1/data/" + read_euroc_image_list(a + "/mav0/cam1/data.csv")[2].filename;
   EXPECT_EQ(slurp(a + imu), slurp(b + imu));
   EXPECT_EQ(slurp(a + image), slurp(b + image));
   EXPECT_NE(slurp(a + imu), slurp(c + imu));
