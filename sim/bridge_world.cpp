@@ -1,5 +1,6 @@
 #include "sim/bridge_world.hpp"
 
+#include <algorithm>
 #include <random>
 
 #include "core/so3.hpp"
@@ -39,10 +40,26 @@ Eigen::Quaterniond facing_minus_x() {
 }  // namespace
 
 BridgeWorldConfig read_bridge_world_config(const ConfigNode& n) {
-  n.expect_keys({"spans", "span_m", "pier_height_m", "pier_column_m", "pier_cap_depth_m",
-                 "deck_width_m", "girders", "girder_depth_m", "deck_thickness_m", "river_start_m",
-                 "river_width_m", "trees", "tag_height_m", "tag_size_m", "tag_gap_m", "takeoff",
-                 "installation_sigma_m", "installation_sigma_rad", "seed"});
+  n.expect_keys({"spans",
+                 "span_m",
+                 "pier_height_m",
+                 "pier_column_m",
+                 "pier_cap_depth_m",
+                 "deck_width_m",
+                 "girders",
+                 "girder_depth_m",
+                 "deck_thickness_m",
+                 "river_start_m",
+                 "river_width_m",
+                 "trees",
+                 "tag_height_m",
+                 "tag_size_m",
+                 "tag_gap_m",
+                 "takeoff",
+                 "tagged_piers",
+                 "installation_sigma_m",
+                 "installation_sigma_rad",
+                 "seed"});
   BridgeWorldConfig c;
   c.spans = n.get_or("spans", c.spans);
   c.span_m = n.get_or("span_m", c.span_m);
@@ -62,6 +79,15 @@ BridgeWorldConfig read_bridge_world_config(const ConfigNode& n) {
   if (const auto t = n.find("takeoff")) {
     const auto v = t->as_numbers(3);
     c.takeoff = Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+  if (const auto piers = n.find("tagged_piers")) {
+    for (const auto& item : piers->elements()) {
+      const int pier = item.as<int>();
+      if (pier < 1 || pier >= c.spans)
+        item.fail("no pier " + std::to_string(pier) + " (piers are 1.." +
+                  std::to_string(c.spans - 1) + ")");
+      c.tagged_piers.push_back(pier);
+    }
   }
   c.installation_sigma_m = n.get_or("installation_sigma_m", c.installation_sigma_m);
   c.installation_sigma_rad = n.get_or("installation_sigma_rad", c.installation_sigma_rad);
@@ -140,6 +166,9 @@ BridgeWorld make_bridge_world(const BridgeWorldConfig& c) {
                   c.tag_size_m, c.tag_gap_m));
   next_id += 4;
   for (int i = 1; i < c.spans; ++i) {
+    if (!c.tagged_piers.empty() &&
+        std::find(c.tagged_piers.begin(), c.tagged_piers.end(), i) == c.tagged_piers.end())
+      continue;
     const Eigen::Vector3d on_face(i * c.span_m - hc - 0.005, -column_y, c.tag_height_m);
     w.true_tags.bundles.push_back(make_bundle("pier_" + std::to_string(i), Pose(on_face, q_face),
                                               next_id, c.tag_size_m, c.tag_gap_m));

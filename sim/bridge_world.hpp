@@ -57,6 +57,7 @@ struct BridgeWorldConfig {
   double tag_gap_m = 0.04;
   Eigen::Vector3d takeoff =
       Eigen::Vector3d(-3.0, 0.0, 0.0);  // world position of the take-off point
+  std::vector<int> tagged_piers;        // piers (1 = first) that carry a bundle; empty: all
   double installation_sigma_m = 0.0;  // mapped bundle poses perturbed by this (installation error)
   double installation_sigma_rad = 0.0;
   unsigned long long seed = 1;

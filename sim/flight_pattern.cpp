@@ -41,8 +41,9 @@ std::vector<std::string> flight_pattern_keys() {
 FlightPattern read_flight_pattern(const ConfigNode& f) {
   FlightPattern p;
   p.pattern = f.get_or<std::string>("pattern", p.pattern);
-  if (p.pattern != "zigzag" && p.pattern != "s_shaped")
-    f["pattern"].fail("expected zigzag or s_shaped");
+  if (p.pattern != "zigzag" && p.pattern != "s_shaped" && p.pattern != "traverse") {
+    f["pattern"].fail("expected zigzag, s_shaped or traverse");
+  }
   p.longitudinal_m = f.get_or("longitudinal_m", p.longitudinal_m);
   p.lateral_m = f.get_or("lateral_m", p.lateral_m);
   p.leg_m = f.get_or("leg_m", p.leg_m);
@@ -79,6 +80,13 @@ std::vector<PathSegment> flight_segments(const FlightPattern& c) {
       line_to({x, from, c.height_m});
       line_to({x, -from, c.height_m});
     }
+  } else if (c.pattern == "traverse") {
+    // The field flights (Sec. 5.1): along the bridge under the deck, back, and
+    // land where it took off (return_home does not apply).
+    line_to({c.longitudinal_m, 0.0, c.height_m});
+    line_to({0.0, 0.0, c.height_m});
+    line_to({0.0, 0.0, 0.0});
+    return segments;
   } else {
     // Sweeps across the bridge while advancing leg_m, the height alternating
     // between height_m -+ height_amplitude_m (Table 4: 2-6 m).

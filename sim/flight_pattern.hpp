@@ -12,7 +12,7 @@
 namespace fmc {
 
 struct FlightPattern {
-  std::string pattern = "zigzag";  // zigzag | s_shaped
+  std::string pattern = "zigzag";  // zigzag | s_shaped | traverse (along the bridge, back, land)
   double longitudinal_m = 64.0;    // along the bridge
   double lateral_m = 8.0;          // across the bridge
   double leg_m = 8.0;              // longitudinal advance per leg

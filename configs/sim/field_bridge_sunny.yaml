@@ -10,10 +10,11 @@ world:
   trees: 24
   tag_height_m: 4.0        # bundles on the piers' sides
   takeoff: [3.0, 0.0, 0.2]    # under the first span; body 0.2 m above ground when landed
+  tagged_piers: [1, 2, 3]  # tags on three piers, as on the field bridge
   installation_sigma_m: 0.0
 flight:
-  pattern: zigzag
-  longitudinal_m: 75      # take-off, three spans and back
+  pattern: traverse       # take off, along three spans under the deck and back
+  longitudinal_m: 75
   lateral_m: 8
   leg_m: 8
   height_m: 4

@@ -103,3 +103,22 @@ TEST(FlightSimulation, ConfigErrorsNameTheKey) {
 
 }  // namespace
 }  // namespace fmc
+
+namespace fmc {
+namespace {
+
+TEST(FlightSimulation, FieldBridgePresetTagsThreePiersAndTraverses) {
+  const SimulationConfig config = read_simulation_config(
+      ConfigNode::load_file(std::string(FMC_SOURCE_DIR) + "/configs/sim/field_bridge_cloudy.yaml"));
+  const BridgeWorld world = make_bridge_world(config.world);
+  ASSERT_EQ(world.true_tags.bundles.size(), 4u);  // take-off + piers 1-3 of 7
+  EXPECT_EQ(world.true_tags.bundles.back().name, "pier_3");
+  const auto segments = flight_segments(config.pattern);
+  double farthest = 0.0;
+  for (const auto& s : segments) farthest = std::max(farthest, s.end.x());
+  EXPECT_DOUBLE_EQ(farthest, 75.0);              // three spans
+  EXPECT_LT(segments.back().end.norm(), 1e-12);  // back at the take-off point
+}
+
+}  // namespace
+}  // namespace fmc
