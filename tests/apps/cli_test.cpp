@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/trajectory_io.hpp"
+#include "tests/support/temp_path.hpp"
 
 namespace fmc {
 namespace {
@@ -30,7 +31,7 @@ Result run(const std::string& arguments) {
 }
 
 std::string temp_dir(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "cli_" + name;
+  const std::string dir = test::temp_path("cli_") + name;
   std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
   return dir;
 }
@@ -56,7 +57,10 @@ class Cli : public ::testing::Test {
                          "/configs/sim/fusion_demo.yaml --out " + *flight_);
     ASSERT_EQ(r.exit_code, 0) << r.out;
   }
-  static void TearDownTestSuite() { delete flight_; }
+  static void TearDownTestSuite() {
+    std::system(("rm -rf " + *flight_).c_str());
+    delete flight_;
+  }
   static std::string* flight_;
 };
 std::string* Cli::flight_ = nullptr;

@@ -7,6 +7,7 @@
 #include "core/calibration.hpp"
 #include "core/tag_map.hpp"
 #include "tests/support/error_message.hpp"
+#include "tests/support/temp_path.hpp"
 
 namespace fmc {
 namespace {
@@ -14,7 +15,7 @@ namespace {
 using test::error_of;
 
 std::string write_temp(const std::string& name, const std::string& text) {
-  const std::string path = ::testing::TempDir() + name;
+  const std::string path = test::temp_path(name);
   std::ofstream(path) << text;
   return path;
 }

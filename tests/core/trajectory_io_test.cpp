@@ -7,12 +7,13 @@
 #include "core/error.hpp"
 #include "core/so3.hpp"
 #include "tests/support/error_message.hpp"
+#include "tests/support/temp_path.hpp"
 
 namespace fmc {
 namespace {
 
 std::string write_temp(const std::string& name, const std::string& text) {
-  const std::string path = ::testing::TempDir() + name;
+  const std::string path = test::temp_path(name);
   std::ofstream(path) << text;
   return path;
 }
@@ -38,7 +39,7 @@ TEST(TrajectoryIo, TumRoundTrip) {
     traj.push_back({1'000'000'000LL * i + 7, Pose(Eigen::Vector3d(i, -i, 0.5 * i),
                                                   exp_so3(Eigen::Vector3d(0.1 * i, 0, 0.2)))});
   }
-  const std::string path = ::testing::TempDir() + "rt.tum";
+  const std::string path = test::temp_path("rt.tum");
   write_tum(path, traj);
   const Trajectory back = read_tum(path);
   ASSERT_EQ(back.size(), traj.size());
@@ -94,13 +95,13 @@ TEST(TrajectoryIo, CovarianceSidecar) {
             negative + ":1: covariance is not positive definite");
   std::vector<Matrix6d> covs = {Matrix6d::Identity() * 0.25};
   covs[0](0, 1) = covs[0](1, 0) = 0.01;
-  const std::string out = ::testing::TempDir() + "w.cov";
+  const std::string out = test::temp_path("w.cov");
   write_covariance_sidecar(out, {42}, covs);
   EXPECT_LT((read_covariance_sidecar(out).at(42) - covs[0]).norm(), 1e-12);
 }
 
 TEST(TrajectoryIo, WriterFlushesEachLine) {
-  const std::string path = ::testing::TempDir() + "stream.tum";
+  const std::string path = test::temp_path("stream.tum");
   TumWriter writer(path);
   writer.write(1'000'000'000, Pose());
   // Readable before the writer is closed: a run stopped here keeps its poses.

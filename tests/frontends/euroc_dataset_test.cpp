@@ -11,6 +11,7 @@
 #include "sim/flight_path.hpp"
 #include "sim/imu_simulator.hpp"
 #include "tests/support/error_message.hpp"
+#include "tests/support/temp_path.hpp"
 
 namespace fmc {
 namespace {
@@ -20,7 +21,7 @@ const std::string kShared = FMC_SHARED_DIR;
 using test::error_of;
 
 std::string write_temp(const std::string& name, const std::string& text) {
-  const std::string path = ::testing::TempDir() + name;
+  const std::string path = test::temp_path(name);
   std::ofstream(path) << text;
   return path;
 }
@@ -78,7 +79,7 @@ TEST(EurocDataset, SimulatedFlightRoundTripsExactly) {
     states.push_back({imu.samples[k].t, s.T_world_body, s.v_world, imu.biases[k].gyro_bias,
                       imu.biases[k].accel_bias});
   }
-  const EurocLayout layout(::testing::TempDir() + "euroc_rt");
+  const EurocLayout layout(test::temp_path("euroc_rt"));
   write_euroc_imu(layout.imu_csv(), imu.samples);
   write_euroc_groundtruth(layout.groundtruth_csv(), states);
   const auto imu_back = read_euroc_imu(layout.imu_csv());

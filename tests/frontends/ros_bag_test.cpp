@@ -10,6 +10,7 @@
 #include "frontends/euroc_dataset.hpp"
 #include "sim/flight_simulation.hpp"
 #include "tests/support/error_message.hpp"
+#include "tests/support/temp_path.hpp"
 
 namespace fmc {
 namespace {
@@ -19,7 +20,7 @@ using test::error_of;
 TEST(RosBag, SimulatedBagHoldsWhatTheEurocFolderHolds) {
   const SimulationConfig config = read_simulation_config(
       ConfigNode::load_file(std::string(FMC_SOURCE_DIR) + "/configs/sim/s_shape_sunny.yaml"));
-  const std::string dir = ::testing::TempDir() + "bag_flight";
+  const std::string dir = test::temp_path("bag_flight");
   std::filesystem::remove_all(dir);
   write_simulated_flight(config, dir, 0.2, true, {}, dir + "/flight.bag");
   const EurocLayout layout(dir);
@@ -70,7 +71,7 @@ TEST(RosBag, ReadsTheRealExampleBag) {
 TEST(RosBag, TruncatedBagIsAClearError) {
   const SimulationConfig config = read_simulation_config(
       ConfigNode::load_file(std::string(FMC_SOURCE_DIR) + "/configs/sim/zigzag_sunny.yaml"));
-  const std::string dir = ::testing::TempDir() + "bag_truncated";
+  const std::string dir = test::temp_path("bag_truncated");
   std::filesystem::remove_all(dir);
   write_simulated_flight(config, dir, 0.1, false, {}, dir + "/flight.bag");
   const std::string truncated = dir + "/truncated.bag";

@@ -7,6 +7,7 @@
 
 #include "core/pose_manifold.hpp"
 #include "tests/support/factor_samples.hpp"
+#include "tests/support/temp_path.hpp"
 
 namespace fmc {
 namespace {
@@ -67,7 +68,7 @@ TEST(FactorGraph, SolvesAChainToTheTruth) {
 TEST(FactorGraph, SavedGraphReplaysBitForBit) {
   std::mt19937_64 rng(2);
   FactorGraph original = make_chain(rng);
-  const std::string path = ::testing::TempDir() + "graph.txt";
+  const std::string path = test::temp_path("graph.txt");
   original.save(path);
   FactorGraph replay = FactorGraph::load(path);
   ASSERT_EQ(replay.records().size(), original.records().size());
@@ -94,7 +95,7 @@ TEST(FactorGraph, RecordsAmongConstantStatesLeaveTheProblem) {
 }
 
 TEST(FactorGraph, LoadRejectsBadLinesWithTheirNumber) {
-  const std::string path = ::testing::TempDir() + "bad_graph.txt";
+  const std::string path = test::temp_path("bad_graph.txt");
   {
     std::ofstream out(path);
     out << "# fmc-svil factor graph v1\ngroup g 1 {type: trivial}\nstate 0 pose 0 0 1 2 3\n";

@@ -10,6 +10,7 @@
 #include "core/calibration.hpp"
 #include "core/tag_map.hpp"
 #include "frontends/euroc_dataset.hpp"
+#include "tests/support/temp_path.hpp"
 
 namespace fmc {
 namespace {
@@ -27,7 +28,7 @@ std::string slurp(const std::string& path) {
 
 TEST(FlightSimulation, WritesAnEurocFolderThatReadsBack) {
   const SimulationConfig config = preset();
-  const std::string dir = ::testing::TempDir() + "sim_flight";
+  const std::string dir = test::temp_path("sim_flight");
   std::filesystem::remove_all(dir);
   const SimulationSummary summary = write_simulated_flight(config, dir, 0.4, true);
   EXPECT_EQ(summary.stereo_frames, 13u);  // 0 .. 0.4 s at 30 Hz
@@ -70,8 +71,8 @@ TEST(FlightSimulation, WritesAnEurocFolderThatReadsBack) {
 
 TEST(FlightSimulation, SameSeedSameBytesDifferentSeedDifferentData) {
   SimulationConfig config = preset();
-  const std::string a = ::testing::TempDir() + "sim_a", b = ::testing::TempDir() + "sim_b",
-                    c = ::testing::TempDir() + "sim_c";
+  const std::string a = test::temp_path("sim_a"), b = test::temp_path("sim_b"),
+                    c = test::temp_path("sim_c");
   for (const auto& d : {a, b, c}) std::filesystem::remove_all(d);
   write_simulated_flight(config, a, 0.1, true);
   write_simulated_flight(config, b, 0.1, true);
