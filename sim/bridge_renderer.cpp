@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
-#include <random>
 
 #include "core/error.hpp"
 
@@ -33,37 +32,51 @@ double hash3(long x, long y, long z, unsigned long long seed) {
          1.0;  // [-1, 1]
 }
 
-double fade(double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
+float fade(float t) { return t * t * t * (t * (t * 6.0f - 15.0f) + 10.0f); }
 
-// Value noise on a periodic 64^3 lattice of seeded random values (a table
-// lookup instead of hashing: the renderer's hottest function).
+// Value noise on periodic lattices of seeded random values (table lookups
+// instead of hashing: texture noise is the renderer's hottest code). Planar
+// surfaces (the ground, box faces, water) use the 2D lattice in their own
+// plane, half the lookups of the 3D one that foliage needs.
 class NoiseLattice {
  public:
-  static constexpr int kSize = 64;
-  explicit NoiseLattice(unsigned long long seed) : values_(kSize * kSize * kSize) {
-    for (int i = 0; i < kSize * kSize * kSize; ++i)
-      values_[static_cast<std::size_t>(i)] = static_cast<float>(hash3(i, 0, 0, seed));
+  static constexpr int kSize3 = 64, kSize2 = 256;
+  explicit NoiseLattice(unsigned long long seed)
+      : values3_(kSize3 * kSize3 * kSize3), values2_(kSize2 * kSize2) {
+    for (std::size_t i = 0; i < values3_.size(); ++i)
+      values3_[i] = static_cast<float>(hash3(static_cast<long>(i), 0, 0, seed));
+    for (std::size_t i = 0; i < values2_.size(); ++i)
+      values2_[i] = static_cast<float>(hash3(static_cast<long>(i), 1, 0, seed));
   }
-  double at(const Eigen::Vector3d& p) const {
-    const double fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
-    const int x = static_cast<int>(static_cast<long>(fx) & (kSize - 1));
-    const int y = static_cast<int>(static_cast<long>(fy) & (kSize - 1));
-    const int z = static_cast<int>(static_cast<long>(fz) & (kSize - 1));
-    const int x1 = (x + 1) & (kSize - 1), y1 = (y + 1) & (kSize - 1), z1 = (z + 1) & (kSize - 1);
-    const double u = fade(p.x() - fx), v = fade(p.y() - fy), w = fade(p.z() - fz);
+  float at(float px, float py, float pz) const {
+    const float fx = std::floor(px), fy = std::floor(py), fz = std::floor(pz);
+    const int x = static_cast<int>(fx) & (kSize3 - 1), y = static_cast<int>(fy) & (kSize3 - 1),
+              z = static_cast<int>(fz) & (kSize3 - 1);
+    const int x1 = (x + 1) & (kSize3 - 1), y1 = (y + 1) & (kSize3 - 1), z1 = (z + 1) & (kSize3 - 1);
+    const float u = fade(px - fx), v = fade(py - fy), w = fade(pz - fz);
     const auto value = [&](int a, int b, int c) {
-      return values_[static_cast<std::size_t>((c * kSize + b) * kSize + a)];
+      return values3_[static_cast<std::size_t>((c * kSize3 + b) * kSize3 + a)];
     };
-    const auto lerp = [](double a, double b, double t) { return a + (b - a) * t; };
-    const double c00 = lerp(value(x, y, z), value(x1, y, z), u),
-                 c10 = lerp(value(x, y1, z), value(x1, y1, z), u);
-    const double c01 = lerp(value(x, y, z1), value(x1, y, z1), u),
-                 c11 = lerp(value(x, y1, z1), value(x1, y1, z1), u);
+    const float c00 = lerp(value(x, y, z), value(x1, y, z), u),
+                c10 = lerp(value(x, y1, z), value(x1, y1, z), u);
+    const float c01 = lerp(value(x, y, z1), value(x1, y, z1), u),
+                c11 = lerp(value(x, y1, z1), value(x1, y1, z1), u);
     return lerp(lerp(c00, c10, v), lerp(c01, c11, v), w);
+  }
+  float at(float px, float py) const {
+    const float fx = std::floor(px), fy = std::floor(py);
+    const int x = static_cast<int>(fx) & (kSize2 - 1), y = static_cast<int>(fy) & (kSize2 - 1);
+    const int x1 = (x + 1) & (kSize2 - 1), y1 = (y + 1) & (kSize2 - 1);
+    const float u = fade(px - fx), v = fade(py - fy);
+    const auto value = [&](int a, int b) {
+      return values2_[static_cast<std::size_t>(b * kSize2 + a)];
+    };
+    return lerp(lerp(value(x, y), value(x1, y), u), lerp(value(x, y1), value(x1, y1), u), v);
   }
 
  private:
-  std::vector<float> values_;
+  static float lerp(float a, float b, float t) { return a + (b - a) * t; }
+  std::vector<float> values3_, values2_;
 };
 
 const NoiseLattice& lattice() {
@@ -72,25 +85,73 @@ const NoiseLattice& lattice() {
 }
 
 // Each seed offsets the lattice, so materials and octaves decorrelate.
-double value_noise(const Eigen::Vector3d& p, unsigned long long seed) {
-  const double offset = static_cast<double>(seed % 1024) * 17.31;
-  return lattice().at(p + Eigen::Vector3d(offset, 0.61 * offset, 0.37 * offset));
+float seed_offset(unsigned long long seed) { return static_cast<float>(seed % 1024) * 17.31f; }
+
+float value_noise(const Eigen::Vector3f& p, unsigned long long seed) {
+  const float o = seed_offset(seed);
+  return lattice().at(p.x() + o, p.y() + 0.61f * o, p.z() + 0.37f * o);
+}
+float value_noise(const Eigen::Vector2f& p, unsigned long long seed) {
+  const float o = seed_offset(seed);
+  return lattice().at(p.x() + o, p.y() + 0.61f * o);
 }
 
 // Fractal noise with octaves of frequency f0 * 2^k; an octave is faded out as
 // its wavelength approaches the ray footprint (no aliasing inside surfaces).
-double fbm(const Eigen::Vector3d& p, double f0, int octaves, double footprint,
-           unsigned long long seed) {
-  double sum = 0.0, amplitude = 0.5, frequency = f0;
+template <typename Point>
+double fbm(const Point& p, double f0, int octaves, double footprint, unsigned long long seed) {
+  float sum = 0.0f, amplitude = 0.5f, frequency = static_cast<float>(f0);
+  const float fp = static_cast<float>(footprint);
   for (int k = 0; k < octaves; ++k) {
-    const double nyquist = frequency * footprint;  // cycles per footprint
-    if (nyquist > 0.5) break;
-    const double keep = std::clamp((0.5 - nyquist) / 0.25, 0.0, 1.0);
-    sum += keep * amplitude * value_noise(p * frequency, seed + static_cast<unsigned long long>(k));
-    amplitude *= 0.5;
-    frequency *= 2.0;
+    const float nyquist = frequency * fp;  // cycles per footprint
+    if (nyquist > 0.5f) break;
+    const float keep = std::min(1.0f, (0.5f - nyquist) * 4.0f);
+    sum += keep * amplitude *
+           value_noise(Point(p * frequency), seed + static_cast<unsigned long long>(k));
+    amplitude *= 0.5f;
+    frequency *= 2.0f;
   }
   return sum;
+}
+
+// The two coordinates in the plane of an axis-aligned face with this normal.
+Eigen::Vector2f in_plane(const Eigen::Vector3d& p, const Eigen::Vector3d& normal) {
+  const Eigen::Vector3f q = p.cast<float>();
+  if (std::abs(normal.x()) > 0.5) return {q.y(), q.z()};
+  if (std::abs(normal.y()) > 0.5) return {q.x(), q.z()};
+  return {q.x(), q.y()};
+}
+
+// Standard normal quantiles at 2^16 evenly spaced probabilities: sensor noise
+// draws one by a hash of (seed, pixel), so pixels are independent of the order
+// (and the thread) they are rendered in.
+const std::vector<float>& gaussian_table() {
+  static const std::vector<float> table = [] {
+    constexpr int kN = 1 << 16;
+    std::vector<float> t(kN);
+    for (int i = 0; i < kN; ++i) {
+      // Inverse of the normal CDF by Newton on erfc (converges in a few steps).
+      const double p = (i + 0.5) / kN;
+      double x = 0.0;
+      for (int it = 0; it < 60; ++it) {
+        const double cdf = 0.5 * std::erfc(-x / std::sqrt(2.0));
+        const double pdf = std::exp(-0.5 * x * x) / std::sqrt(2.0 * M_PI);
+        const double step = (cdf - p) / std::max(pdf, 1e-300);
+        x -= std::clamp(step, -1.0, 1.0);
+        if (std::abs(step) < 1e-12) break;
+      }
+      t[static_cast<std::size_t>(i)] = static_cast<float>(x);
+    }
+    return t;
+  }();
+  return table;
+}
+
+unsigned long long splitmix64(unsigned long long x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
 }
 
 // A thin dark line of `width` at every multiple of `period` along s, with its
@@ -145,6 +206,12 @@ bool hit_sphere(const SpherePrimitive& s, const Eigen::Vector3d& o, const Eigen:
 
 }  // namespace
 
+struct BridgeRenderer::Scratch {
+  std::vector<std::vector<int>> tiles;  // candidate primitives per tile
+  std::vector<float> value, refined;    // radiance per pixel: centre sample, final
+  std::vector<int> hit_id;              // primitive seen at each pixel centre
+};
+
 struct BridgeRenderer::Hit {
   double t = kInfinity;
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
@@ -176,7 +243,7 @@ RenderSettings read_render_settings(const ConfigNode& n) {
 }
 
 BridgeRenderer::BridgeRenderer(const BridgeWorld& world, RenderSettings settings)
-    : world_(world), settings_(std::move(settings)) {
+    : world_(world), settings_(std::move(settings)), sunny_(settings_.lighting == "sunny") {
   apriltag_family_t* family = tag36h11_create();
   int max_id = -1;
   for (const auto& b : world_.true_tags.bundles) {
@@ -203,6 +270,7 @@ BridgeRenderer::BridgeRenderer(const BridgeWorld& world, RenderSettings settings
   }
   tag36h11_destroy(family);
   for (const auto& q : world_.quads) quad_rotations_.push_back(q.T_world_quad.q.toRotationMatrix());
+  inverse_sun_ = settings_.sun_direction.cwiseInverse();
   build_shadow_grid();
 }
 
@@ -315,7 +383,7 @@ bool BridgeRenderer::in_shadow(const Eigen::Vector3d& point) const {
   const int x = static_cast<int>(std::floor((q.x() - grid_origin_.x()) / grid_cell_m_));
   const int y = static_cast<int>(std::floor((q.y() - grid_origin_.y()) / grid_cell_m_));
   if (x < 0 || y < 0 || x >= grid_nx_ || y >= grid_ny_) return false;
-  const Eigen::Vector3d inv(1.0 / sun.x(), 1.0 / sun.y(), 1.0 / sun.z());
+  const Eigen::Vector3d& inv = inverse_sun_;
   double t;
   Eigen::Vector3d n;
   const std::size_t n_boxes = world_.boxes.size();
@@ -384,7 +452,7 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
     }
   }
   *primitive = hit.primitive;
-  const bool sunny = settings_.lighting == "sunny";
+  const bool sunny = sunny_;
   if (hit.primitive == -1 || hit.t > 400.0) {
     *primitive = -1;
     return sunny ? 1.25 : 0.95;  // sky
@@ -395,38 +463,43 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
   double albedo = 0.5;
   switch (hit.material) {
     case Material::kConcrete: {
-      albedo = 0.58 + 0.16 * fbm(p, 0.35, 3, footprint, seed) +
-               0.10 * fbm(p, 6.0, 4, footprint, seed + 11);
+      const Eigen::Vector2f q = in_plane(p, hit.normal);
+      albedo = 0.58 + 0.16 * fbm(q, 0.35, 3, footprint, seed) +
+               0.10 * fbm(q, 6.0, 4, footprint, seed + 11);
       // Formwork lines every 1.2 m in height and 2.4 m along the bridge.
       albedo *= 1.0 - 0.25 * line_pattern(p.z(), 1.2, 0.012, footprint) -
                 0.2 * line_pattern(p.x(), 2.4, 0.012, footprint);
       // Cracks: thin ridges of noise.
-      const double ridge = std::abs(value_noise(p * 1.3, seed + 23));
-      if (footprint < 0.02)
+      if (footprint < 0.02) {
+        const double ridge = std::abs(value_noise(Eigen::Vector2f(q * 1.3f), seed + 23));
         albedo *= 1.0 - 0.5 * std::clamp(1.0 - ridge / 0.015, 0.0, 1.0) * (1.0 - footprint / 0.02);
-      // Stains below the deck edges and on pier tops.
-      albedo *=
-          1.0 - 0.15 * std::max(0.0, fbm(Eigen::Vector3d(p.x() * 0.5, p.y() * 0.5, p.z() * 2.0),
-                                         0.6, 2, footprint, seed + 5));
+      }
+      // Stains: streaks running down vertical faces, blotches under the deck.
+      const float stretch = std::abs(hit.normal.z()) > 0.5 ? 0.5f : 2.0f;
+      albedo *= 1.0 - 0.15 * std::max(0.0, fbm(Eigen::Vector2f(q.x() * 0.5f, q.y() * stretch), 0.6,
+                                               2, footprint, seed + 5));
       break;
     }
     case Material::kGround: {
+      const Eigen::Vector2f q = p.head<2>().cast<float>();
       const double grass =
-          0.5 + fbm(p, 0.08, 2, footprint, seed + 31);  // patches of grass and gravel
-      const double detail = fbm(p, 4.0, 6, footprint, seed + 37);
+          0.5 + fbm(q, 0.08, 2, footprint, seed + 31);  // patches of grass and gravel
+      const double detail = fbm(q, 4.0, 6, footprint, seed + 37);
       albedo = grass > 0.5 ? 0.30 + 0.18 * detail : 0.45 + 0.25 * detail;
       break;
     }
     case Material::kWater: {
-      const Eigen::Vector3d flowing(p.x() + 0.35 * t_s, p.y() + 0.12 * t_s, 0.3 * t_s);
+      const Eigen::Vector3f flowing(static_cast<float>(p.x() + 0.35 * t_s),
+                                    static_cast<float>(p.y() + 0.12 * t_s),
+                                    static_cast<float>(0.3 * t_s));
       albedo = 0.22 + 0.10 * fbm(flowing, 0.8, 5, footprint, seed + 41);
       break;
     }
     case Material::kFoliage:
-      albedo = 0.22 + 0.22 * fbm(p, 2.5, 6, footprint, seed + 43);
+      albedo = 0.22 + 0.22 * fbm(Eigen::Vector3f(p.cast<float>()), 2.5, 6, footprint, seed + 43);
       break;
     case Material::kBark:
-      albedo = 0.28 + 0.10 * fbm(p, 5.0, 4, footprint, seed + 47);
+      albedo = 0.28 + 0.10 * fbm(in_plane(p, hit.normal), 5.0, 4, footprint, seed + 47);
       break;
     case Material::kTag:
       albedo = tag_albedo(hit.bundle, hit.quad_xy.x(), hit.quad_xy.y());
@@ -472,12 +545,30 @@ cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_ca
     const Eigen::Vector2d n = normalized_at(u, v);
     return (R * Eigen::Vector3d(n.x(), n.y(), 1.0)).normalized();
   };
+  const auto pixel_ray = [&](int u, int v) -> Eigen::Vector3d {  // at a pixel centre
+    const Eigen::Vector2d& n = table[static_cast<std::size_t>((v + 1) * TW + (u + 1))];
+    return (R * Eigen::Vector3d(n.x(), n.y(), 1.0)).normalized();
+  };
   // Ray footprint per metre of distance: one pixel's angle.
   const double footprint_per_m = camera.from_pixel({1, 0}).x() - camera.from_pixel({0, 0}).x();
 
   // Tile culling: each primitive goes to the tiles its projected bounds cover.
   const int tiles_x = (W + kTile - 1) / kTile, tiles_y = (H + kTile - 1) / kTile;
-  std::vector<std::vector<int>> tiles(static_cast<std::size_t>(tiles_x * tiles_y));
+  // Scratch buffers reused across frames (fresh megabyte buffers per frame
+  // cost page faults): leased from a pool, one per concurrent render.
+  std::unique_ptr<Scratch> lease;
+  {
+    const std::lock_guard<std::mutex> lock(scratch_mutex_);
+    if (!scratch_pool_.empty()) {
+      lease = std::move(scratch_pool_.back());
+      scratch_pool_.pop_back();
+    }
+  }
+  if (!lease) lease = std::make_unique<Scratch>();
+  Scratch& scratch = *lease;
+  std::vector<std::vector<int>>& tiles = scratch.tiles;
+  tiles.resize(static_cast<std::size_t>(tiles_x * tiles_y));
+  for (auto& tile : tiles) tile.clear();
   const Pose T_cam_world = T_world_cam.inverse();
   // The part of a box in front of the near plane z_cam = kNear is the convex
   // hull of its corners in front and of its edges' crossings of the plane;
@@ -549,8 +640,10 @@ cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_ca
   }
 
   // Pass 1: one sample per pixel centre; remember what it hit.
-  std::vector<float> value(static_cast<std::size_t>(W * H));
-  std::vector<int> hit_id(static_cast<std::size_t>(W * H));
+  std::vector<float>& value = scratch.value;
+  std::vector<int>& hit_id = scratch.hit_id;
+  value.resize(static_cast<std::size_t>(W * H));
+  hit_id.resize(static_cast<std::size_t>(W * H));
   for (int ty = 0; ty < tiles_y; ++ty) {
     for (int tx = 0; tx < tiles_x; ++tx) {
       const auto& candidates = tiles[static_cast<std::size_t>(ty * tiles_x + tx)];
@@ -558,7 +651,7 @@ cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_ca
         for (int u = tx * kTile; u < std::min(W, (tx + 1) * kTile); ++u) {
           int id = -1;
           value[static_cast<std::size_t>(v * W + u)] = static_cast<float>(
-              radiance(origin, world_ray(u, v), footprint_per_m, t_s, candidates, &id));
+              radiance(origin, pixel_ray(u, v), footprint_per_m, t_s, candidates, &id));
           hit_id[static_cast<std::size_t>(v * W + u)] = id;
         }
       }
@@ -567,7 +660,8 @@ cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_ca
   // Pass 2: supersample pixels on an edge between primitives and on tags.
   const int n_quads_start = static_cast<int>(world_.boxes.size() + world_.spheres.size());
   const int n = settings_.edge_samples;
-  std::vector<float> refined = value;
+  std::vector<float>& refined = scratch.refined;
+  refined = value;
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
       const int id = hit_id[static_cast<std::size_t>(v * W + u)];
@@ -581,33 +675,56 @@ cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_ca
       }
       if (!edge || n == 1) continue;
       const auto& candidates = tiles[static_cast<std::size_t>((v / kTile) * tiles_x + u / kTile)];
+      // Samples are band-limited at the pixel's footprint, like pass 1: the
+      // supersampling resolves geometric edges and tag cells, not texture.
+      const auto sample = [&](int i, int j, int grid, int* hit) {
+        const double su = u - 0.5 + (i + 0.5) / grid, sv = v - 0.5 + (j + 0.5) / grid;
+        return radiance(origin, world_ray(su, sv), footprint_per_m, t_s, candidates, hit);
+      };
+      // A 2x2 look first: if the edge does not cross this pixel (all four hit
+      // the centre's primitive, not a tag), their mean is the pixel.
       double sum = 0.0;
+      bool uniform = id < n_quads_start;
+      for (int j = 0; j < 2; ++j) {
+        for (int i = 0; i < 2; ++i) {
+          int hit = -1;
+          sum += sample(i, j, 2, &hit);
+          uniform = uniform && hit == id;
+        }
+      }
+      if (uniform) {
+        refined[static_cast<std::size_t>(v * W + u)] = static_cast<float>(sum / 4.0);
+        continue;
+      }
+      sum = 0.0;
       int unused = 0;
       for (int j = 0; j < n; ++j) {
-        for (int i = 0; i < n; ++i) {
-          const double su = u - 0.5 + (i + 0.5) / n, sv = v - 0.5 + (j + 0.5) / n;
-          sum += radiance(origin, world_ray(su, sv), footprint_per_m / n, t_s, candidates, &unused);
-        }
+        for (int i = 0; i < n; ++i) sum += sample(i, j, n, &unused);
       }
       refined[static_cast<std::size_t>(v * W + u)] = static_cast<float>(sum / (n * n));
     }
   }
   // Sensor: exposure to digital numbers, shot noise (Poisson in electrons,
-  // Gaussian approximation), read noise, 8-bit quantisation.
+  // Gaussian approximation) plus read noise (one Gaussian of the summed
+  // variance), 8-bit quantisation.
   cv::Mat image(H, W, CV_8UC1);
-  std::mt19937_64 rng(noise_seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
+  const std::vector<float>& gaussian = gaussian_table();
+  const unsigned long long frame_key = splitmix64(noise_seed);
+  const double read_variance = settings_.read_noise_dn * settings_.read_noise_dn;
   for (int v = 0; v < H; ++v) {
     auto* row = image.ptr<unsigned char>(v);
     for (int u = 0; u < W; ++u) {
-      double dn = 255.0 * settings_.exposure * refined[static_cast<std::size_t>(v * W + u)];
+      const std::size_t i = static_cast<std::size_t>(v * W + u);
+      double dn = 255.0 * settings_.exposure * refined[i];
       if (settings_.noise) {
-        const double shot_sigma = std::sqrt(std::max(0.0, dn) * settings_.gain_dn_per_electron);
-        dn += shot_sigma * normal(rng) + settings_.read_noise_dn * normal(rng);
+        const double variance = std::max(0.0, dn) * settings_.gain_dn_per_electron + read_variance;
+        dn += std::sqrt(variance) * gaussian[splitmix64(frame_key ^ i) >> 48];
       }
-      row[u] = static_cast<unsigned char>(std::clamp(std::lround(dn), 0L, 255L));
+      row[u] = static_cast<unsigned char>(std::clamp(static_cast<int>(dn + 0.5), 0, 255));
     }
   }
+  const std::lock_guard<std::mutex> lock(scratch_mutex_);
+  scratch_pool_.push_back(std::move(lease));
   return image;
 }
 

@@ -44,6 +44,7 @@ class BridgeRenderer {
 
  private:
   struct Hit;
+  struct Scratch;
   struct RayTable;
   // Undistorted normalized coordinates at every integer pixel (and one beyond
   // each side) of a camera, computed once per camera model.
@@ -57,6 +58,8 @@ class BridgeRenderer {
 
   const BridgeWorld& world_;
   RenderSettings settings_;
+  bool sunny_ = false;
+  Eigen::Vector3d inverse_sun_;  // for the shadow rays' slab tests
   // Tag bit patterns (10 x 10 cells for tag36h11, 0 black / 1 white), per tag id.
   std::vector<std::vector<unsigned char>> tag_bits_;
   int tag_cells_ = 10;
@@ -68,6 +71,8 @@ class BridgeRenderer {
   Eigen::Vector2d grid_origin_ = Eigen::Vector2d::Zero();
   int grid_nx_ = 0, grid_ny_ = 0;
   std::vector<std::vector<int>> shadow_grid_;  // index < boxes: box, else sphere
+  mutable std::mutex scratch_mutex_;
+  mutable std::vector<std::unique_ptr<Scratch>> scratch_pool_;
   mutable std::mutex tables_mutex_;
   mutable std::vector<std::pair<std::vector<double>, std::shared_ptr<const RayTable>>> tables_;
 };

@@ -35,8 +35,11 @@ int main(int argc, char** argv) {
         return path.state(t).T_world_body * T_body_imu *
                config.cameras.cameras[static_cast<std::size_t>(i)].T_cam_imu.inverse();
       };
-      renderer.render(left, camera_pose(0, 0.0), 0.0, 1);  // warm the ray tables
-      renderer.render(right, camera_pose(1, 0.0), 0.0, 1);
+      // Warm up: ray tables, noise tables, scratch buffers, caches and clocks.
+      for (int w = 0; w < 4; ++w) {
+        renderer.render(left, camera_pose(0, 10.0 * w), 0.0, 1);
+        renderer.render(right, camera_pose(1, 10.0 * w), 0.0, 1);
+      }
       // Frames spread over the flight, so the views vary.
       std::vector<double> stamps;
       for (int f = 0; f < frames; ++f) stamps.push_back(path.duration_s() * (f + 0.5) / frames);
