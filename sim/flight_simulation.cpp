@@ -71,37 +71,72 @@ SimulationConfig read_simulation_config(const ConfigNode& root) {
   return c;
 }
 
+namespace {
+
+Pose takeoff_pose(const SimulationConfig& c) {
+  return Pose(c.world.takeoff,
+              Eigen::Quaterniond(Eigen::AngleAxisd(c.takeoff_yaw_rad, Eigen::Vector3d::UnitZ())));
+}
+
+}  // namespace
+
+SimulatedFlight::SimulatedFlight(SimulationConfig config, double duration_s)
+    : config_(std::move(config)),
+      world_(make_bridge_world(config_.world)),
+      path_(flight_segments(config_.pattern), takeoff_pose(config_), config_.dynamics) {
+  const SimulationConfig& c = config_;
+  end_s_ = duration_s > 0.0 ? std::min(duration_s, path_.duration_s()) : path_.duration_s();
+  for (const auto& s : flight_segments(c.pattern)) path_length_m_ += s.length();
+  const SimulatedImu imu = simulate_imu(path_, c.imu);
+  const Pose T_body_imu(Eigen::Vector3d::Zero(), Eigen::Quaterniond(c.imu.R_body_imu));
+  for (std::size_t k = 0;
+       k < imu.samples.size() && ns_to_seconds(imu.samples[k].t) <= end_s_ + 1e-9; ++k) {
+    const KinematicState s = path_.state(ns_to_seconds(imu.samples[k].t));
+    ImuSample sample = imu.samples[k];
+    sample.t += c.epoch_ns;
+    imu_.push_back(sample);
+    states_.push_back({sample.t, s.T_world_body * T_body_imu, s.v_world, imu.biases[k].gyro_bias,
+                       imu.biases[k].accel_bias});
+  }
+  frames_ = static_cast<std::size_t>(std::floor(end_s_ * c.camera_rate_hz)) + 1;
+  renderer_ = std::make_unique<BridgeRenderer>(world_, c.render);
+  for (int i = 0; i < 2; ++i) models_.emplace_back(c.cameras.cameras[static_cast<std::size_t>(i)]);
+}
+
+TimeNs SimulatedFlight::frame_stamp(std::size_t f) const {
+  return config_.epoch_ns +
+         static_cast<TimeNs>(std::llround(static_cast<double>(f) * 1e9 / config_.camera_rate_hz));
+}
+
+cv::Mat SimulatedFlight::render(std::size_t f, int camera) const {
+  const SimulationConfig& c = config_;
+  const CameraCalibration& cal = c.cameras.cameras[static_cast<std::size_t>(camera)];
+  const double t_s = ns_to_seconds(frame_stamp(f) - c.epoch_ns);
+  const KinematicState s = path_.state(t_s + cal.timeshift_cam_imu_s);
+  const Pose T_body_imu(Eigen::Vector3d::Zero(), Eigen::Quaterniond(c.imu.R_body_imu));
+  const Pose T_world_cam = s.T_world_body * T_body_imu * cal.T_cam_imu.inverse();
+  return renderer_->render(models_[static_cast<std::size_t>(camera)], T_world_cam, t_s,
+                           c.seed * 1000003ull + f * 2 + static_cast<unsigned long long>(camera));
+}
+
+std::pair<cv::Mat, cv::Mat> SimulatedFlight::render_stereo(std::size_t f) const {
+  auto right = std::async(std::launch::async, [&] { return render(f, 1); });
+  cv::Mat left = render(f, 0);
+  return {std::move(left), right.get()};
+}
+
 SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::string& directory,
                                          double duration_s, bool images,
                                          const SimulationProgress& progress,
                                          const std::string& bag_path) {
-  const BridgeWorld world = make_bridge_world(c.world);
-  const Pose T_world_takeoff(c.world.takeoff, Eigen::Quaterniond(Eigen::AngleAxisd(
-                                                  c.takeoff_yaw_rad, Eigen::Vector3d::UnitZ())));
-  const std::vector<PathSegment> segments = flight_segments(c.pattern);
-  const FlightPath path(segments, T_world_takeoff, c.dynamics);
-  const double end_s =
-      duration_s > 0.0 ? std::min(duration_s, path.duration_s()) : path.duration_s();
+  const SimulatedFlight flight(c, duration_s);
   SimulationSummary summary;
-  summary.duration_s = end_s;
-  for (const auto& s : segments) summary.path_length_m += s.length();
-
+  summary.duration_s = flight.duration_s();
+  summary.path_length_m = flight.path_length_m();
   const EurocLayout layout(directory);
   std::filesystem::create_directories(directory);
-  // IMU and ground truth (the IMU frame's state) at the IMU rate.
-  const SimulatedImu imu = simulate_imu(path, c.imu);
-  std::vector<ImuSample> samples;
-  std::vector<GroundTruthState> states;
-  const Pose T_body_imu(Eigen::Vector3d::Zero(), Eigen::Quaterniond(c.imu.R_body_imu));
-  for (std::size_t k = 0; k < imu.samples.size() && ns_to_seconds(imu.samples[k].t) <= end_s + 1e-9;
-       ++k) {
-    const KinematicState s = path.state(ns_to_seconds(imu.samples[k].t));
-    ImuSample sample = imu.samples[k];
-    sample.t += c.epoch_ns;
-    samples.push_back(sample);
-    states.push_back({sample.t, s.T_world_body * T_body_imu, s.v_world, imu.biases[k].gyro_bias,
-                      imu.biases[k].accel_bias});
-  }
+  const auto& samples = flight.imu();
+  const auto& states = flight.ground_truth();
   std::unique_ptr<RosBagWriter> bag;
   if (!bag_path.empty()) {
     bag = std::make_unique<RosBagWriter>(bag_path);
@@ -114,45 +149,29 @@ SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::s
   summary.imu_samples = samples.size();
   write_camchain_file(directory + "/camchain.yaml", c.cameras);
   write_imu_calibration_file(directory + "/imu.yaml", c.imu_calibration);
-  write_tag_map_file(directory + "/tag_map.yaml", world.mapped_tags);
-  write_tag_map_file(directory + "/tag_map_true.yaml", world.true_tags);
+  write_tag_map_file(directory + "/tag_map.yaml", flight.world().mapped_tags);
+  write_tag_map_file(directory + "/tag_map_true.yaml", flight.world().true_tags);
 
-  // Stereo images at the camera rate; image stamp t_cam shows the scene at
-  // IMU time t_cam + timeshift_cam_imu (Kalibr's convention).
-  const std::size_t frames = static_cast<std::size_t>(std::floor(end_s * c.camera_rate_hz)) + 1;
-  const BridgeRenderer renderer(world, c.render);
-  std::vector<CameraModel> models;
-  for (int i = 0; i < 2; ++i) models.emplace_back(c.cameras.cameras[static_cast<std::size_t>(i)]);
+  const std::size_t frames = flight.frames();
   std::vector<ImageEntry> entries[2];
   const auto start = std::chrono::steady_clock::now();
+  if (images) {
+    for (int i = 0; i < 2; ++i) std::filesystem::create_directories(layout.camera_dir(i) + "/data");
+  }
   for (std::size_t f = 0; f < frames; ++f) {
-    const TimeNs t =
-        static_cast<TimeNs>(std::llround(static_cast<double>(f) * 1e9 / c.camera_rate_hz));
-    const TimeNs stamp = t + c.epoch_ns;
+    const TimeNs stamp = flight.frame_stamp(f);
     const std::string name = std::to_string(stamp) + ".png";
     for (int i = 0; i < 2; ++i) entries[i].push_back({stamp, name});
     if (images) {
-      const auto render_camera = [&](int i) {
-        const CameraCalibration& cal = c.cameras.cameras[static_cast<std::size_t>(i)];
-        const KinematicState s = path.state(ns_to_seconds(t) + cal.timeshift_cam_imu_s);
-        const Pose T_world_cam = s.T_world_body * T_body_imu * cal.T_cam_imu.inverse();
-        const cv::Mat image =
-            renderer.render(models[static_cast<std::size_t>(i)], T_world_cam, ns_to_seconds(t),
-                            c.seed * 1000003ull + f * 2 + static_cast<unsigned long long>(i));
-        const std::string file = layout.camera_dir(i) + "/data/" + name;
-        if (!cv::imwrite(file, image)) throw InputError(file + ": cannot write image");
-        return image;
-      };
-      if (f == 0) {
-        for (int i = 0; i < 2; ++i)
-          std::filesystem::create_directories(layout.camera_dir(i) + "/data");
+      const auto [left, right] = flight.render_stereo(f);
+      int i = 0;
+      for (const cv::Mat* image : {&left, &right}) {
+        const std::string file = layout.camera_dir(i++) + "/data/" + name;
+        if (!cv::imwrite(file, *image)) throw InputError(file + ": cannot write image");
       }
-      auto right = std::async(std::launch::async, render_camera, 1);  // the two cameras in parallel
-      const cv::Mat left_image = render_camera(0);
-      const cv::Mat right_image = right.get();
       if (bag) {
-        bag->write_image("/cam0/image_raw", stamp, left_image, "cam0");
-        bag->write_image("/cam1/image_raw", stamp, right_image, "cam1");
+        bag->write_image("/cam0/image_raw", stamp, left, "cam0");
+        bag->write_image("/cam1/image_raw", stamp, right, "cam1");
       }
     }
     if (progress) progress(f, frames);

@@ -4,9 +4,11 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "core/calibration.hpp"
+#include "core/euroc_layout.hpp"
 #include "sim/bridge_renderer.hpp"
 #include "sim/bridge_world.hpp"
 #include "sim/flight_path.hpp"
@@ -45,6 +47,43 @@ struct SimulationSummary {
 };
 
 using SimulationProgress = std::function<void(std::size_t frame, std::size_t frames)>;
+
+// One simulated flight, everything but the images computed up front: the
+// world, the path, the IMU samples and the ground truth (the IMU frame's state)
+// with stamps epoch + flight time. Frames are rendered on demand, the two
+// cameras in parallel; frame f is the same image however it is asked for.
+class SimulatedFlight {
+ public:
+  // `duration_s` <= 0 simulates the whole flight.
+  SimulatedFlight(SimulationConfig config, double duration_s);
+  SimulatedFlight(const SimulatedFlight&) = delete;  // the renderer refers to world_
+  SimulatedFlight& operator=(const SimulatedFlight&) = delete;
+
+  const SimulationConfig& config() const { return config_; }
+  const BridgeWorld& world() const { return world_; }
+  const FlightPath& path() const { return path_; }
+  double duration_s() const { return end_s_; }
+  double path_length_m() const { return path_length_m_; }
+  const std::vector<ImuSample>& imu() const { return imu_; }
+  const std::vector<GroundTruthState>& ground_truth() const { return states_; }
+  std::size_t frames() const { return frames_; }
+  TimeNs frame_stamp(std::size_t f) const;  // epoch + f / rate
+  // Image stamp t_cam shows the scene at IMU time t_cam + timeshift_cam_imu
+  // (Kalibr's convention).
+  cv::Mat render(std::size_t f, int camera) const;
+  std::pair<cv::Mat, cv::Mat> render_stereo(std::size_t f) const;
+
+ private:
+  SimulationConfig config_;
+  BridgeWorld world_;
+  FlightPath path_;
+  double end_s_ = 0.0, path_length_m_ = 0.0;
+  std::vector<ImuSample> imu_;
+  std::vector<GroundTruthState> states_;
+  std::size_t frames_ = 0;
+  std::unique_ptr<BridgeRenderer> renderer_;
+  std::vector<CameraModel> models_;
+};
 
 // Writes DIR/mav0/{cam0,cam1,imu0,state_groundtruth_estimate0}, DIR/camchain.yaml,
 // DIR/imu.yaml and DIR/tag_map.yaml. `duration_s` <= 0 simulates the whole

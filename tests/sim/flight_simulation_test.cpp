@@ -10,6 +10,9 @@
 #include "core/calibration.hpp"
 #include "core/tag_map.hpp"
 #include "frontends/euroc_dataset.hpp"
+#include "frontends/sensor_stream.hpp"
+#include "sim/simulated_stream.hpp"
+#include "tests/support/error_message.hpp"
 #include "tests/support/temp_path.hpp"
 
 namespace fmc {
@@ -24,6 +27,51 @@ std::string slurp(const std::string& path) {
   std::stringstream s;
   s << std::ifstream(path, std::ios::binary).rdbuf();
   return s.str();
+}
+
+std::vector<SensorEvent> drain(SensorStream& stream) {
+  std::vector<SensorEvent> events;
+  while (auto e = stream.next()) events.push_back(std::move(*e));
+  return events;
+}
+
+// The streamed simulator and the EuRoC folder written from the same config
+// are the same flight: the same events in the same order, the same pixels.
+TEST(FlightSimulation, StreamedFlightEqualsTheWrittenFolder) {
+  const SimulationConfig config = preset();
+  const std::string dir = test::temp_path("sim_stream");
+  std::filesystem::remove_all(dir);
+  write_simulated_flight(config, dir, 0.2, true);
+  SimulatedFlightStream simulated(std::make_shared<const SimulatedFlight>(config, 0.2), "sim");
+  const auto euroc_stream = open_euroc_stream(dir, 848, 480);
+  EXPECT_EQ(simulated.stereo_frames(), 7u);
+  EXPECT_EQ(euroc_stream->stereo_frames(), 7u);
+  const auto a = drain(simulated), b = drain(*euroc_stream);
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_EQ(a.size(), 41u + 7u);  // 0 .. 0.2 s: 41 IMU samples, 7 stereo frames
+  TimeNs previous = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ASSERT_EQ(a[k].kind, b[k].kind) << k;
+    ASSERT_EQ(a[k].t(), b[k].t()) << k;
+    EXPECT_GE(a[k].t(), previous);
+    previous = a[k].t();
+    if (a[k].kind == SensorEvent::Kind::kImu) {
+      EXPECT_LT((a[k].imu.gyro - b[k].imu.gyro).norm(), 1e-12);  // CSV keeps 17 digits
+      EXPECT_LT((a[k].imu.accel - b[k].imu.accel).norm(), 1e-12);
+    } else {
+      EXPECT_EQ(cv::norm(a[k].stereo.left, b[k].stereo.left, cv::NORM_INF), 0.0) << k;
+      EXPECT_EQ(cv::norm(a[k].stereo.right, b[k].stereo.right, cv::NORM_INF), 0.0) << k;
+    }
+  }
+  // A frame of the wrong size and a missing image name the file.
+  const auto small = open_euroc_stream(dir, 640, 480);
+  EXPECT_NE(test::error_of([&] { drain(*small); }).find("is 848x480, the calibration says 640x480"),
+            std::string::npos);
+  const auto images = read_euroc_image_list(EurocLayout(dir).camera_csv(1));
+  const std::string missing = EurocLayout(dir).camera_dir(1) + "/data/" + images[3].filename;
+  std::filesystem::remove(missing);
+  const auto gap = open_euroc_stream(dir);
+  EXPECT_EQ(test::error_of([&] { drain(*gap); }), missing + ": missing image");
 }
 
 TEST(FlightSimulation, WritesAnEurocFolderThatReadsBack) {

@@ -1,0 +1,45 @@
+// What a run consumes: IMU samples and stereo frames in timestamp order, from
+// a recorded flight (EuRoC/ASL folder, ROS1 bag) or straight from the
+// simulator. Images are loaded (or rendered) only when their event is reached.
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+
+#include "core/imu_sample.hpp"
+
+namespace fmc {
+
+struct StereoFrame {
+  TimeNs t = 0;
+  cv::Mat left, right;  // mono8, raw (distorted)
+};
+
+struct SensorEvent {
+  enum class Kind { kImu, kStereo };
+  Kind kind = Kind::kImu;
+  ImuSample imu;       // when kind == kImu
+  StereoFrame stereo;  // when kind == kStereo
+  TimeNs t() const { return kind == Kind::kImu ? imu.t : stereo.t; }
+};
+
+class SensorStream {
+ public:
+  virtual ~SensorStream() = default;
+  // The next event; IMU before a frame of the same stamp. nullopt at the end.
+  virtual std::optional<SensorEvent> next() = 0;
+  // Total stereo frames, for progress reports.
+  virtual std::size_t stereo_frames() const = 0;
+  // A short name for messages ("euroc:/data/V1_01", "sim:zigzag_sunny.yaml").
+  virtual std::string name() const = 0;
+};
+
+// An EuRoC/ASL folder (mav0/imu0, mav0/cam0, mav0/cam1). Stereo frames are
+// pairs of cam0/cam1 entries with equal stamps; an image that is missing,
+// unreadable or not width x height (when given) is an error naming the file.
+std::unique_ptr<SensorStream> open_euroc_stream(const std::string& directory, int width = 0,
+                                                int height = 0);
+
+}  // namespace fmc

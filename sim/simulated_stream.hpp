@@ -1,0 +1,33 @@
+// The simulator as a SensorStream: a run consumes a simulated flight without
+// writing images to disk. The next stereo frame renders in the background
+// while the consumer works on the current one.
+#pragma once
+
+#include <future>
+#include <memory>
+
+#include "frontends/sensor_stream.hpp"
+#include "sim/flight_simulation.hpp"
+
+namespace fmc {
+
+class SimulatedFlightStream final : public SensorStream {
+ public:
+  SimulatedFlightStream(std::shared_ptr<const SimulatedFlight> flight, std::string name);
+  ~SimulatedFlightStream() override;
+
+  std::optional<SensorEvent> next() override;
+  std::size_t stereo_frames() const override { return flight_->frames(); }
+  std::string name() const override { return name_; }
+  const SimulatedFlight& flight() const { return *flight_; }
+
+ private:
+  void prefetch(std::size_t frame);
+
+  std::shared_ptr<const SimulatedFlight> flight_;
+  std::string name_;
+  std::size_t next_imu_ = 0, next_frame_ = 0;
+  std::future<std::pair<cv::Mat, cv::Mat>> pending_;  // frame next_frame_, rendering
+};
+
+}  // namespace fmc
