@@ -223,7 +223,7 @@ struct BridgeRenderer::Hit {
 
 RenderSettings read_render_settings(const ConfigNode& n) {
   n.expect_keys({"lighting", "sun_direction", "exposure", "gain_dn_per_electron", "read_noise_dn",
-                 "noise", "edge_samples"});
+                 "noise", "edge_samples", "glare"});
   RenderSettings s;
   s.lighting = n.get_or<std::string>("lighting", s.lighting);
   if (s.lighting != "sunny" && s.lighting != "cloudy")
@@ -238,6 +238,8 @@ RenderSettings read_render_settings(const ConfigNode& n) {
   s.read_noise_dn = n.get_or("read_noise_dn", s.read_noise_dn);
   s.noise = n.get_or("noise", s.noise);
   s.edge_samples = n.get_or("edge_samples", s.edge_samples);
+  s.glare = n.get_or("glare", s.glare);
+  if (s.glare < 0.0) n["glare"].fail("must be zero or positive");
   if (s.edge_samples < 1 || s.edge_samples > 8) n["edge_samples"].fail("expected 1 to 8");
   return s;
 }
@@ -711,11 +713,21 @@ cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_ca
   const std::vector<float>& gaussian = gaussian_table();
   const unsigned long long frame_key = splitmix64(noise_seed);
   const double read_variance = settings_.read_noise_dn * settings_.read_noise_dn;
+  // Glare (sunny, the sun not hidden by the deck from the camera): light
+  // scattered in the lens, a halo around the sun's direction and a veil that
+  // lowers contrast on the side of the image facing the sun.
+  const bool glare = sunny_ && settings_.glare > 0.0 && !in_shadow(origin);
   for (int v = 0; v < H; ++v) {
     auto* row = image.ptr<unsigned char>(v);
     for (int u = 0; u < W; ++u) {
       const std::size_t i = static_cast<std::size_t>(v * W + u);
-      double dn = 255.0 * settings_.exposure * refined[i];
+      double radiance_here = refined[i];
+      if (glare) {
+        const double c = std::max(0.0, pixel_ray(u, v).dot(settings_.sun_direction));
+        const double c2 = c * c, c4 = c2 * c2;
+        radiance_here += settings_.glare * (0.6 * std::exp((c - 1.0) / 0.002) + 0.12 * c4 * c4);
+      }
+      double dn = 255.0 * settings_.exposure * radiance_here;
       if (settings_.noise) {
         const double variance = std::max(0.0, dn) * settings_.gain_dn_per_electron + read_variance;
         dn += std::sqrt(variance) * gaussian[splitmix64(frame_key ^ i) >> 48];

@@ -3,8 +3,8 @@
 // Textures are procedural and band-limited by each ray's footprint; pixels on
 // object edges and on tags are supersampled (4x4), so corners and tag edges
 // are sub-pixel exact. Lighting: `sunny` (sun with hard shadows of the deck,
-// high contrast) or `cloudy` (uniform diffuse). Sensor: exposure, gain, shot
-// and read noise, seeded per frame.
+// high contrast, lens glare towards the sun) or `cloudy` (uniform diffuse). Sensor: exposure, gain,
+// shot and read noise, seeded per frame.
 #pragma once
 
 #include <memory>
@@ -26,6 +26,7 @@ struct RenderSettings {
   double read_noise_dn = 1.5;
   bool noise = true;
   int edge_samples = 4;  // per axis on edges and tags
+  double glare = 1.0;    // sunny only: strength of the lens glare (0 turns it off)
 };
 
 RenderSettings read_render_settings(const ConfigNode& node);

@@ -10,13 +10,18 @@ Eigen::Vector3d PathSegment::derivative(double u, int d) const {
     if (d == 0) return start + u * delta;
     return d == 1 ? delta : Eigen::Vector3d::Zero();
   }
-  // Sweep: x linear, y = y0 cos(pi u), z = z0 + dz (1 - cos(pi u)) / 2.
-  const double w = M_PI;
+  // Sweep: x linear, y = y0 ((1 + b) cos(pi u) - b cos(3 pi u)) with b = 1/8
+  // (flattened at the sides, still monotonic: the S-shape of Table 4 is then
+  // 109.1 m against its 109.8 m), z = z0 + dz (1 - cos(pi u)) / 2.
+  constexpr double kFlatten = 0.125;
   // d^k/du^k of cos(w u): w^k cos(w u + k pi / 2).
-  const double c = std::pow(w, d) * std::cos(w * u + d * M_PI / 2.0);
+  const auto cos_derivative = [&](double w) {
+    return std::pow(w, d) * std::cos(w * u + d * M_PI / 2.0);
+  };
+  const double c = cos_derivative(M_PI);
   Eigen::Vector3d out;
   out.x() = d == 0 ? start.x() + u * delta.x() : (d == 1 ? delta.x() : 0.0);
-  out.y() = start.y() * c;
+  out.y() = start.y() * ((1.0 + kFlatten) * c - kFlatten * cos_derivative(3.0 * M_PI));
   out.z() = (d == 0 ? start.z() + 0.5 * delta.z() : 0.0) - 0.5 * delta.z() * c;
   return out;
 }
@@ -81,9 +86,19 @@ std::vector<PathSegment> flight_segments(const FlightPattern& c) {
       line_to({x, -from, c.height_m});
     }
   } else if (c.pattern == "traverse") {
-    // The field flights (Sec. 5.1): along the bridge under the deck, back, and
-    // land where it took off (return_home does not apply).
-    line_to({c.longitudinal_m, 0.0, c.height_m});
+    // The field flights (Sec. 5.1): weaving across the deck's underside along
+    // the spans and back (Table 7: 199-307 m), then land where it took off
+    // (return_home does not apply).
+    line_to({0.0, -half, c.height_m});
+    double x = 0.0;
+    for (const double direction : {1.0, -1.0}) {
+      for (int i = 0; i < legs; ++i) {
+        x = direction > 0 ? std::min(c.longitudinal_m, x + c.leg_m) : std::max(0.0, x - c.leg_m);
+        const Eigen::Vector3d to(x, -at.y(), c.height_m);
+        segments.push_back({PathSegment::Kind::kSweep, at, to});
+        at = to;
+      }
+    }
     line_to({0.0, 0.0, c.height_m});
     line_to({0.0, 0.0, 0.0});
     return segments;

@@ -13,13 +13,13 @@ world:
   tagged_piers: [1, 2, 3]  # tags on three piers, as on the field bridge
   installation_sigma_m: 0.0
 flight:
-  pattern: traverse       # take off, along three spans under the deck and back
+  pattern: traverse       # take off, weave along three spans under the deck and back
   longitudinal_m: 75
   lateral_m: 8
   leg_m: 8
   height_m: 4
   height_amplitude_m: 0.0
-  cruise_speed_mps: 0.8
+  cruise_speed_mps: 0.55   # Table 7: 0.46-0.65 m/s on average
   still_start_s: 3.0       # at rest for the stationary initialisation
 camera:
   camchain: ../sensors/d455_camchain.yaml

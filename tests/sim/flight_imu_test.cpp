@@ -34,7 +34,7 @@ TEST(FlightPattern, LengthsOfTable4) {
   s_shape.height_amplitude_m = 2.0;
   const double s_length = path_length(flight_segments(s_shape), true);
   std::printf("S-shaped pattern length %.1f m (Table 4: 109.8 m)\n", s_length);
-  EXPECT_NEAR(s_length, 109.8, 12.0);
+  EXPECT_NEAR(s_length, 109.8, 1.0);  // 109.1 m: sweeps flattened at the sides
 }
 
 TEST(FlightPath, StartsAndEndsAtRestWithContinuousMotion) {

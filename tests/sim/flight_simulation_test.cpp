@@ -167,6 +167,17 @@ TEST(FlightSimulation, FieldBridgePresetTagsThreePiersAndTraverses) {
   for (const auto& s : segments) farthest = std::max(farthest, s.end.x());
   EXPECT_DOUBLE_EQ(farthest, 75.0);              // three spans
   EXPECT_LT(segments.back().end.norm(), 1e-12);  // back at the take-off point
+  // Table 7: flight distances 198.6-307.4 m, average speeds 0.46-0.65 m/s.
+  double length = 0.0;
+  for (const auto& s : segments) length += s.length();
+  EXPECT_GT(length, 198.6);
+  EXPECT_LT(length, 307.4);
+  const FlightPath path(segments, Pose(), config.dynamics);
+  const double average_speed = length / path.duration_s();
+  std::printf("field flight: %.1f m in %.0f s, %.2f m/s on average\n", length, path.duration_s(),
+              average_speed);
+  EXPECT_GT(average_speed, 0.4);
+  EXPECT_LT(average_speed, 0.8);
 }
 
 }  // namespace

@@ -125,5 +125,41 @@ TEST_F(Render, SameSeedSameBytesDifferentSeedDifferentNoise) {
   EXPECT_GT(stddev[0], 10.0) << "a textured scene, not a flat image";
 }
 
+// Sunny glare: a halo where the sun is in sight, nothing when the deck hides it.
+TEST_F(Render, GlareOnlyWhenTheSunIsInSight) {
+  const CameraModel camera(chain_.cameras[0]);
+  RenderSettings with, without;
+  with.lighting = without.lighting = "sunny";
+  with.noise = without.noise = false;
+  without.glare = 0.0;
+  with.exposure = without.exposure = 0.5;  // the sunny sky saturates at 1.0
+  const BridgeRenderer glaring(world_, with), plain(world_, without);
+  // Beside the bridge, the sun 10 degrees left of the image centre.
+  const Eigen::Vector3d sun = with.sun_direction;
+  const Eigen::Vector3d z =
+      Eigen::AngleAxisd(-0.17, Eigen::Vector3d::UnitZ()) * Eigen::Vector3d(sun.x(), sun.y(), 0.3);
+  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+  Eigen::Matrix3d R;
+  R << x, z.normalized().cross(x), z.normalized();
+  const Pose outside(Eigen::Vector3d(30.0, -30.0, 2.0), Eigen::Quaterniond(R));
+  const cv::Mat a = glaring.render(camera, outside, 0.0, 1),
+                b = plain.render(camera, outside, 0.0, 1);
+  const auto sun_pixel = camera.project(outside.inverse().q * sun * 100.0);
+  ASSERT_TRUE(sun_pixel.has_value());
+  const cv::Rect halo(static_cast<int>(sun_pixel->x()) - 20, static_cast<int>(sun_pixel->y()) - 20,
+                      40, 40);
+  const cv::Rect far_corner(a.cols - 60, a.rows - 60, 50, 50);
+  ASSERT_TRUE((halo & cv::Rect(0, 0, a.cols, a.rows)) == halo) << *sun_pixel;
+  EXPECT_GT(cv::mean(a(halo))[0], cv::mean(b(halo))[0] + 5.0);
+  EXPECT_GE(cv::mean(a(far_corner))[0], cv::mean(b(far_corner))[0]);
+  EXPECT_LT(cv::mean(a(far_corner))[0], cv::mean(b(far_corner))[0] + 40.0);
+  // Under the deck, where the sun is hidden: the very same image.
+  const Pose under = camera_facing_bundle(world_.true_tags.bundles[1], 2.0, 0.0);
+  EXPECT_EQ(cv::norm(glaring.render(camera, under, 0.0, 1), plain.render(camera, under, 0.0, 1),
+                     cv::NORM_INF),
+            0.0);
+  cv::imwrite(::testing::TempDir() + "glare.png", a);
+}
+
 }  // namespace
 }  // namespace fmc
