@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "core/distortion.hpp"
+
 namespace fmc {
 
 CameraModel::CameraModel(const CameraCalibration& c)
@@ -15,22 +17,7 @@ CameraModel::CameraModel(const CameraCalibration& c)
       height_(c.height) {}
 
 Eigen::Vector2d CameraModel::distort(const Eigen::Vector2d& u) const {
-  const double x = u.x(), y = u.y();
-  if (model_ == DistortionModel::kRadtan) {
-    const double r2 = x * x + y * y;
-    const double radial = 1.0 + k_[0] * r2 + k_[1] * r2 * r2;
-    return {x * radial + 2.0 * k_[2] * x * y + k_[3] * (r2 + 2.0 * x * x),
-            y * radial + k_[2] * (r2 + 2.0 * y * y) + 2.0 * k_[3] * x * y};
-  }
-  if (model_ == DistortionModel::kEquidistant) {
-    const double r = std::sqrt(x * x + y * y);
-    if (r < 1e-12) return u;
-    const double theta = std::atan(r);
-    const double t2 = theta * theta;
-    const double theta_d = theta * (1.0 + t2 * (k_[0] + t2 * (k_[1] + t2 * (k_[2] + t2 * k_[3]))));
-    return u * (theta_d / r);
-  }
-  return u;
+  return apply_distortion(model_, k_, u);
 }
 
 Eigen::Matrix2d CameraModel::distortion_jacobian(const Eigen::Vector2d& u) const {

@@ -2,6 +2,7 @@
 
 #include <dlfcn.h>
 
+#include "factors/bundle_tag_factor.hpp"
 #include "factors/plugin_api.hpp"
 #include "factors/pose_factors.hpp"
 
@@ -105,6 +106,10 @@ void register_builtins(Registries& r) {
                  pose_keys, std::make_shared<RelativePoseFactor>()});
   r.factors.add({"absolute_pose", "Eq. 25: a world pose measurement (tag fix) of one node (6-dof)",
                  pose_keys, std::make_shared<AbsolutePoseFactor>()});
+  r.factors.add({"bundle_tag",
+                 "one tag corner in one camera against the body's world pose (pixels, through "
+                 "the distortion model; tightly coupled tags)",
+                 pose_keys, std::make_shared<BundleTagFactor>()});
 
   const std::vector<ConfigKeyDoc> no_scale = {};
   const std::vector<ConfigKeyDoc> with_scale = {

@@ -109,7 +109,7 @@ TEST_F(Cli, UnknownFactorNameListsTheValidOnes) {
   EXPECT_NE(
       r.out.find(config +
                  ":4: fusion.factors[1].type: unknown factor type 'absolut_pose'; did you mean "
-                 "'absolute_pose'? (valid: absolute_pose, relative_pose)"),
+                 "'absolute_pose'? (valid: absolute_pose, bundle_tag, relative_pose)"),
       std::string::npos)
       << r.out;
 }

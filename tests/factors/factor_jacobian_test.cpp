@@ -118,7 +118,8 @@ TEST_P(EveryFactor, SolvePullsPerturbedStateBackToTruth) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Registered, EveryFactor,
-                         ::testing::Values("relative_pose", "absolute_pose", "altitude"),
+                         ::testing::Values("relative_pose", "absolute_pose", "bundle_tag",
+                                           "altitude"),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

@@ -12,8 +12,10 @@
 #include <string>
 #include <vector>
 
+#include "core/camera_model.hpp"
 #include "core/pose_manifold.hpp"
 #include "core/so3.hpp"
+#include "factors/bundle_tag_factor.hpp"
 #include "factors/factor_record.hpp"
 
 namespace fmc::test {
@@ -85,6 +87,35 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
     s.hold_constant = {false};
     s.error = [truth = s.truth](const std::vector<std::vector<double>>& e) {
       return pose_distance(e[0], truth[0]);
+    };
+    return s;
+  };
+  makers["bundle_tag"] = [](std::mt19937_64& rng) {
+    // A D455-like camera 4 m from a corner; the body pose is random.
+    CameraCalibration camera;
+    camera.intrinsics = Eigen::Vector4d(430.0, 431.0, 424.0, 240.0);
+    camera.distortion = DistortionModel::kRadtan;
+    camera.distortion_coeffs = Eigen::Vector4d(-0.05, 0.04, 0.001, -0.0008);
+    const Pose T_world_body = random_pose(rng);
+    const Pose T_cam_body(Eigen::Vector3d(0.03, -0.01, 0.02),
+                          exp_so3(Eigen::Vector3d(0.01, -0.02, 0.015)));
+    std::uniform_real_distribution<double> lateral(-1.0, 1.0);
+    const Eigen::Vector3d p_cam(lateral(rng), 0.5 * lateral(rng), 4.0);
+    const Eigen::Vector3d p_world = T_world_body * (T_cam_body.inverse() * p_cam);
+    const CameraModel model(camera);
+    const Eigen::Vector2d pixel = *model.project(p_cam);
+    FactorSample s;
+    s.record.type = "bundle_tag";
+    s.record.keys = {0};
+    s.record.measurement = bundle_tag_measurement(pixel, p_world, T_cam_body, camera);
+    s.record.sqrt_information = random_sqrt_information(rng, 2);
+    s.truth = {pose_block(T_world_body)};
+    s.hold_constant = {false};
+    // Only the corner's pixel is observable (2 of 6 dof).
+    s.error = [=](const std::vector<std::vector<double>>& e) {
+      const Pose T = pose_from_parameters(e[0].data());
+      const auto seen = model.project(T_cam_body * (T.inverse() * p_world));
+      return seen ? (*seen - pixel).norm() : 1e9;
     };
     return s;
   };

@@ -1,0 +1,79 @@
+// bundle_tag: one tag corner seen by one camera of the rig, against the world
+// pose of the camera body (the Case 4 joint estimator's residual, and a
+// factor for tightly coupled variants of the global graph).
+//   residual = S (pixel(T_cam_body T_world_body^-1 p_world) - observed)
+// through the camera's distortion model, S = I / sigma_px by default.
+// Measurement (21): observed u, v; p_world (3); T_cam_body p (3), q (x,y,z,w);
+// fx, fy, cx, cy; distortion model (0 none, 1 radtan, 2 equidistant); k (4).
+#pragma once
+
+#include <ceres/autodiff_cost_function.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "core/calibration.hpp"
+#include "core/distortion.hpp"
+#include "core/pose.hpp"
+#include "factors/factor_type.hpp"
+
+namespace fmc {
+
+struct BundleTagCornerResidual {
+  BundleTagCornerResidual(const Eigen::Vector2d& observed, const Eigen::Vector3d& p_world,
+                          const Pose& T_cam_body, const CameraCalibration& camera,
+                          const Eigen::Matrix2d& whitening)
+      : observed_(observed),
+        p_world_(p_world),
+        T_cam_body_(T_cam_body),
+        intrinsics_(camera.intrinsics),
+        model_(camera.distortion),
+        k_(camera.distortion_coeffs),
+        whitening_(whitening) {}
+
+  template <typename T>
+  bool operator()(const T* const pose, T* residual) const {
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> p_world_body(pose);
+    const Eigen::Map<const Eigen::Quaternion<T>> q_world_body(pose + 3);
+    const Eigen::Matrix<T, 3, 1> p_body =
+        q_world_body.conjugate() * (p_world_.cast<T>() - p_world_body);
+    const Eigen::Matrix<T, 3, 1> p_cam = T_cam_body_.q.cast<T>() * p_body + T_cam_body_.p.cast<T>();
+    if (p_cam.z() < T(1e-6)) return false;  // behind the camera: Ceres backs off
+    const Eigen::Matrix<T, 2, 1> n(p_cam.x() / p_cam.z(), p_cam.y() / p_cam.z());
+    const Eigen::Matrix<T, 2, 1> d = apply_distortion(model_, k_, n);
+    const Eigen::Matrix<T, 2, 1> error(intrinsics_[0] * d.x() + intrinsics_[2] - observed_.x(),
+                                       intrinsics_[1] * d.y() + intrinsics_[3] - observed_.y());
+    Eigen::Map<Eigen::Matrix<T, 2, 1>> r(residual);
+    r = whitening_.cast<T>() * error;
+    return true;
+  }
+
+  static ceres::CostFunction* create(const BundleTagCornerResidual& residual) {
+    return new ceres::AutoDiffCostFunction<BundleTagCornerResidual, 2, 7>(
+        new BundleTagCornerResidual(residual));
+  }
+
+ private:
+  Eigen::Vector2d observed_;
+  Eigen::Vector3d p_world_;
+  Pose T_cam_body_;
+  Eigen::Vector4d intrinsics_;
+  DistortionModel model_;
+  Eigen::Vector4d k_;
+  Eigen::Matrix2d whitening_;
+};
+
+// The record measurement of one corner (see above), and its factor type.
+std::vector<double> bundle_tag_measurement(const Eigen::Vector2d& observed,
+                                           const Eigen::Vector3d& p_world, const Pose& T_cam_body,
+                                           const CameraCalibration& camera);
+
+class BundleTagFactor final : public FactorType {
+ public:
+  std::vector<StateKind> state_kinds() const override { return {StateKind::kPose}; }
+  int measurement_size() const override { return 21; }
+  int residual_size() const override { return 2; }
+  std::unique_ptr<ceres::CostFunction> create_cost(const FactorRecord& record) const override;
+};
+
+}  // namespace fmc

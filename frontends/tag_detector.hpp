@@ -1,0 +1,52 @@
+// AprilTag detection with libapriltag (tag36h11), one detector per instance
+// (libapriltag detectors are not shareable across threads: make one per
+// camera). Corners come in our pixel convention (pixel centres at integers;
+// libapriltag's sit at +0.5) and in the order of the tag-frame corners
+// (-s/2,-s/2), (s/2,-s/2), (s/2,s/2), (-s/2,s/2), tag x right, y up, z out of
+// the tag towards the viewer.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "core/config.hpp"
+
+namespace fmc {
+
+struct TagDetectorSettings {
+  std::string family = "tag36h11";
+  double decimate = 1.0;  // quad_decimate: 1 keeps full resolution (best corners)
+  double blur = 0.0;      // quad_sigma
+  bool refine_edges = true;
+  int threads = 1;      // libapriltag's own worker threads per detector
+  int max_hamming = 1;  // detections with more corrected bits are dropped
+};
+
+TagDetectorSettings read_tag_detector_settings(const ConfigNode& node);
+
+struct TagDetection {
+  int id = -1;
+  int hamming = 0;
+  double decision_margin = 0.0;
+  std::array<Eigen::Vector2d, 4> corners;  // pixels, tag-frame corner order above
+};
+
+class TagDetector {
+ public:
+  explicit TagDetector(const TagDetectorSettings& settings);
+  ~TagDetector();
+  TagDetector(const TagDetector&) = delete;
+  TagDetector& operator=(const TagDetector&) = delete;
+
+  // Detections in a mono8 image.
+  std::vector<TagDetection> detect(const cv::Mat& mono8) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace fmc

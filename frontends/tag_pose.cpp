@@ -1,0 +1,90 @@
+#include "frontends/tag_pose.hpp"
+
+#include <opencv2/calib3d.hpp>
+
+#include "core/so3.hpp"
+
+namespace fmc {
+
+double PlanarTagPose::ambiguity_ratio() const { return alternative_error / std::max(error, 1e-15); }
+
+std::vector<TagObservation> observe_tags(const std::vector<TagDetection>& detections, int camera,
+                                         const CameraModel& model, const TagMap& map,
+                                         int* unknown_ids) {
+  std::vector<TagObservation> out;
+  for (const auto& d : detections) {
+    TagObservation o;
+    if (!map.find(d.id, &o.bundle, &o.tag)) {
+      if (unknown_ids != nullptr) ++*unknown_ids;
+      continue;
+    }
+    o.camera = camera;
+    o.detection = d;
+    for (std::size_t k = 0; k < 4; ++k)
+      o.normalized[k] = model.undistort(model.from_pixel(d.corners[k]));
+    out.push_back(o);
+  }
+  return out;
+}
+
+namespace {
+
+Pose pose_from_rvec_tvec(const cv::Mat& rvec, const cv::Mat& tvec) {
+  const Eigen::Vector3d r(rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2));
+  const Eigen::Vector3d t(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+  const double angle = r.norm();
+  const Eigen::Quaterniond q = angle < 1e-15
+                                   ? Eigen::Quaterniond::Identity()
+                                   : Eigen::Quaterniond(Eigen::AngleAxisd(angle, r / angle));
+  return Pose(t, q);
+}
+
+}  // namespace
+
+PlanarTagPose estimate_tag_pose(const TagObservation& o, double tag_size_m) {
+  // SOLVEPNP_IPPE_SQUARE wants the corners (-s/2, s/2), (s/2, s/2),
+  // (s/2, -s/2), (-s/2, -s/2): ours are ordered (-,-), (+,-), (+,+), (-,+).
+  const double h = 0.5 * tag_size_m;
+  const std::vector<cv::Point3d> object = {{-h, h, 0.0}, {h, h, 0.0}, {h, -h, 0.0}, {-h, -h, 0.0}};
+  std::vector<cv::Point2d> image;
+  for (const std::size_t k : {3u, 2u, 1u, 0u})
+    image.emplace_back(o.normalized[k].x(), o.normalized[k].y());
+  std::vector<cv::Mat> rvecs, tvecs;
+  cv::Mat errors;
+  cv::solvePnPGeneric(object, image, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvecs, tvecs, false,
+                      cv::SOLVEPNP_IPPE_SQUARE, cv::noArray(), cv::noArray(), errors);
+  PlanarTagPose out;
+  out.T_cam_tag = pose_from_rvec_tvec(rvecs[0], tvecs[0]);
+  out.error = errors.at<double>(0);
+  if (rvecs.size() > 1) {
+    out.T_cam_tag_alternative = pose_from_rvec_tvec(rvecs[1], tvecs[1]);
+    out.alternative_error = errors.at<double>(1);
+  } else {
+    out.T_cam_tag_alternative = out.T_cam_tag;
+    out.alternative_error = out.error;
+  }
+  return out;
+}
+
+Pose union_bundle_pose(const std::vector<Pose>& measurements) {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Quaterniond> q;
+  for (const auto& m : measurements) {
+    p += m.p;
+    q.push_back(m.q);
+  }
+  p /= static_cast<double>(measurements.size());
+  const std::vector<double> weights(measurements.size(), 1.0);
+  return Pose(p, average_quaternions(q.data(), weights.data(), q.size()));
+}
+
+Pose body_pose_from_camera(const Pose& T_world_bundle, const Pose& T_cam_bundle,
+                           const Pose& T_cam_body) {
+  return T_world_bundle * T_cam_bundle.inverse() * T_cam_body;
+}
+
+Pose average_stereo_poses(const Pose& from_left, const Pose& from_right) {
+  return Pose(0.5 * (from_left.p + from_right.p), slerp(from_left.q, from_right.q, 0.5));
+}
+
+}  // namespace fmc

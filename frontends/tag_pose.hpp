@@ -1,0 +1,61 @@
+// Camera poses from AprilTag detections, the paper's way (Sec. 3.3):
+//  - per tag: both planar (IPPE) solutions from the undistorted corners;
+//  - per bundle and camera: the union pose of Eq. 18-19 over the member tags;
+//  - per stereo pair: the camera-body world pose from each camera (Eq. 20-21),
+//    the stereo gate, and the average (Eq. 22).
+// No Ceres here: the joint estimator (Case 4) is graph/joint_tag_estimator.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <vector>
+
+#include "core/camera_model.hpp"
+#include "core/pose.hpp"
+#include "core/tag_map.hpp"
+#include "frontends/tag_detector.hpp"
+
+namespace fmc {
+
+// A detection of a mapped tag in one camera.
+struct TagObservation {
+  int camera = 0;                   // 0 left, 1 right
+  std::size_t bundle = 0, tag = 0;  // indices into the TagMap
+  TagDetection detection;
+  std::array<Eigen::Vector2d, 4> normalized;  // undistorted normalized corners
+};
+
+// Both solutions of the planar pose problem for one square tag (IPPE), the
+// better first; errors are RMS corner reprojection errors in normalized units.
+struct PlanarTagPose {
+  Pose T_cam_tag;
+  double error = 0.0;
+  Pose T_cam_tag_alternative;
+  double alternative_error = 0.0;
+  // alternative_error / error: near 1 the two are indistinguishable (the
+  // near-perpendicular ambiguity of Sec. 3.3).
+  double ambiguity_ratio() const;
+};
+
+// The detections of mapped tags, undistorted; `unknown_ids` counts the rest.
+std::vector<TagObservation> observe_tags(const std::vector<TagDetection>& detections, int camera,
+                                         const CameraModel& model, const TagMap& map,
+                                         int* unknown_ids);
+
+PlanarTagPose estimate_tag_pose(const TagObservation& observation, double tag_size_m);
+
+// Eq. 18-19: the T_cam_bundle minimising sum_i |p - p_i|^2 + |vec(q^-1 q_i)|^2
+// over the member tags' bundle-pose measurements T_cam_tag_i T_bundle_tag_i^-1:
+// the mean position and the quaternion maximising sum_i (q . q_i)^2 (the
+// principal eigenvector of sum_i q_i q_i^T), which is that minimum exactly
+// since |vec(q^-1 q_i)|^2 = 1 - (q . q_i)^2.
+Pose union_bundle_pose(const std::vector<Pose>& T_cam_bundle_measurements);
+
+// Eq. 20-21: T_world_body = T_world_bundle (T_cam_bundle)^-1 T_cam_body.
+Pose body_pose_from_camera(const Pose& T_world_bundle, const Pose& T_cam_bundle,
+                           const Pose& T_cam_body);
+
+// Eq. 22: mean position, SLERP(q1, q2, 0.5).
+Pose average_stereo_poses(const Pose& from_left, const Pose& from_right);
+
+}  // namespace fmc
