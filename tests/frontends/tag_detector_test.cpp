@@ -1,0 +1,130 @@
+// libapriltag through TagDetector: the upstream test photos with their
+// expected corners (real images), and the corner order and pixel convention
+// on rendered tags.
+#include "frontends/tag_detector.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/calibration.hpp"
+#include "frontends/tag_pose.hpp"
+#include "sim/bridge_renderer.hpp"
+
+namespace fmc {
+namespace {
+
+const std::string kPhotos = std::string(FMC_SHARED_DIR) + "/data/real/apriltag";
+
+struct Expected {
+  int id;
+  Eigen::Vector2d corners[4];
+};
+
+std::vector<Expected> read_expected(const std::string& path) {
+  std::vector<Expected> out;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    Expected e{};
+    double v[8];
+    if (std::sscanf(line.c_str(), "%d, (%lf %lf), (%lf %lf), (%lf %lf), (%lf %lf)", &e.id, &v[0],
+                    &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7]) != 9)
+      continue;
+    for (int k = 0; k < 4; ++k) e.corners[k] = Eigen::Vector2d(v[2 * k], v[2 * k + 1]);
+    out.push_back(e);
+  }
+  return out;
+}
+
+// The expected corners are those of full resolution without edge refinement
+// (2 corrected bits): with these settings Debian's 3.3 reproduces them to
+// 0.14 px at worst (with refinement they move by up to 0.7 px).
+TEST(TagDetector, UpstreamTestPhotosGiveTheExpectedCorners) {
+  if (!std::filesystem::exists(kPhotos)) GTEST_SKIP() << kPhotos << " is absent";
+  TagDetectorSettings settings;
+  settings.decimate = 1.0;
+  settings.refine_edges = false;
+  settings.max_hamming = 2;
+  const TagDetector detector(settings);
+  int photos = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(kPhotos)) {
+    if (entry.path().extension() != ".jpg") continue;
+    ++photos;
+    const cv::Mat image = cv::imread(entry.path().string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(image.empty()) << entry.path();
+    const auto expected =
+        read_expected(entry.path().string().substr(0, entry.path().string().size() - 4) + ".txt");
+    ASSERT_FALSE(expected.empty()) << entry.path();
+    const auto detections = detector.detect(image);
+    double worst = 0.0;
+    for (const auto& e : expected) {
+      double best = 1e9;  // the detection of this id nearest to the expected corners
+      for (const auto& d : detections) {
+        if (d.id != e.id) continue;
+        double distance = 0.0;
+        for (int k = 0; k < 4; ++k)  // theirs: libapriltag pixel centres at +0.5
+          distance = std::max(distance, (d.corners[static_cast<std::size_t>(k)] +
+                                         Eigen::Vector2d(0.5, 0.5) - e.corners[k])
+                                            .norm());
+        best = std::min(best, distance);
+      }
+      EXPECT_LT(best, 0.2) << entry.path().filename() << " id " << e.id << " at "
+                           << e.corners[0].transpose();
+      worst = std::max(worst, best);
+    }
+    std::printf("%s: %zu expected, %zu detected, worst corner %.3f px\n",
+                entry.path().filename().c_str(), expected.size(), detections.size(), worst);
+  }
+  EXPECT_EQ(photos, 3);
+}
+
+// Corner k of each detection is tag-frame corner k of the map's tag.
+TEST(TagDetector, CornerOrderFollowsTheTagFrame) {
+  const CameraChain chain =
+      read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
+  const BridgeWorld world = make_bridge_world(BridgeWorldConfig{});
+  const CameraModel camera(chain.cameras[0]);
+  const TagBundle& bundle = world.true_tags.bundles[1];
+  RenderSettings render;
+  render.noise = false;
+  const BridgeRenderer renderer(world, render);
+  const TagDetector detector{TagDetectorSettings{}};
+  for (const double yaw : {0.0, 0.6}) {
+    // 2 m in front of the bundle, turned by `yaw` about the bundle's y axis.
+    const Eigen::Matrix3d R_wb = bundle.T_world_bundle.q.toRotationMatrix();
+    const Eigen::Vector3d towards = Eigen::AngleAxisd(yaw, R_wb.col(1)) * R_wb.col(2);
+    const Eigen::Vector3d z = -towards, x = (-R_wb.col(1)).cross(z).normalized();
+    Eigen::Matrix3d R;
+    R << x, z.cross(x), z;
+    const Pose T_world_cam(bundle.T_world_bundle.p + 2.0 * towards, Eigen::Quaterniond(R));
+    const auto detections = detector.detect(renderer.render(camera, T_world_cam, 0.0, 1));
+    ASSERT_EQ(detections.size(), 4u);
+    int unknown = 0;
+    const auto observations = observe_tags(detections, 0, camera, world.true_tags, &unknown);
+    ASSERT_EQ(observations.size(), 4u);
+    EXPECT_EQ(unknown, 0);
+    for (const auto& o : observations) {
+      const TagInBundle& tag = bundle.tags[o.tag];
+      const double h = 0.5 * tag.size_m;
+      const Eigen::Vector3d corners[4] = {{-h, -h, 0}, {h, -h, 0}, {h, h, 0}, {-h, h, 0}};
+      for (std::size_t k = 0; k < 4; ++k) {
+        const Eigen::Vector2d truth = *camera.project(
+            T_world_cam.inverse() * (bundle.T_world_bundle * (tag.T_bundle_tag * corners[k])));
+        EXPECT_LT((o.detection.corners[k] - truth).norm(), 0.5)
+            << "tag " << tag.id << " corner " << k;
+      }
+      // The IPPE pose of each tag is its true pose to a few millimetres at 2 m.
+      const PlanarTagPose pose = estimate_tag_pose(o, tag.size_m);
+      const Pose T_cam_tag_true = T_world_cam.inverse() * bundle.T_world_bundle * tag.T_bundle_tag;
+      EXPECT_LT((pose.T_cam_tag.p - T_cam_tag_true.p).norm(), 0.01) << tag.id;
+      EXPECT_GE(pose.ambiguity_ratio(), 1.0);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace fmc
