@@ -1,3 +1,3 @@
 fmc_add_library(fmc_graph
-  SOURCES factor_graph.cpp global_pose_graph.cpp stream_fusion.cpp
-  DEPS fmc_factors)
+  SOURCES factor_graph.cpp global_pose_graph.cpp stream_fusion.cpp joint_tag_estimator.cpp atm_estimator.cpp
+  DEPS fmc_factors fmc_frontends)

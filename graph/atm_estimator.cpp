@@ -1,0 +1,279 @@
+#include "graph/atm_estimator.hpp"
+
+#include <future>
+#include <limits>
+#include <map>
+
+#include "core/error.hpp"
+
+namespace fmc {
+
+const char* to_string(AtmCase c) {
+  switch (c) {
+    case AtmCase::kSingleTag:
+      return "single_tag";
+    case AtmCase::kBundleMono:
+      return "bundle_mono";
+    case AtmCase::kBundleStereo:
+      return "bundle_stereo";
+    case AtmCase::kJoint:
+      return "joint";
+  }
+  return "?";
+}
+
+const char* to_string(AtmVerdict v) {
+  switch (v) {
+    case AtmVerdict::kAccepted:
+      return "accepted";
+    case AtmVerdict::kNoTags:
+      return "no_tags";
+    case AtmVerdict::kSingleCamera:
+      return "single_camera";
+    case AtmVerdict::kGateRejected:
+      return "gate_rejected";
+    case AtmVerdict::kAmbiguous:
+      return "ambiguous";
+    case AtmVerdict::kUncertain:
+      return "uncertain";
+    case AtmVerdict::kNotConverged:
+      return "not_converged";
+  }
+  return "?";
+}
+
+AtmSettings read_atm_settings(const ConfigNode& n) {
+  n.expect_keys({"detector", "estimator", "stereo_gate_m", "corner_sigma_px", "huber_px",
+                 "max_iterations", "min_ambiguity_ratio", "max_position_sigma_m", "parallel"});
+  AtmSettings s;
+  if (const auto d = n.find("detector")) s.detector = read_tag_detector_settings(*d);
+  if (const auto e = n.find("estimator")) {
+    const std::string name = e->as<std::string>();
+    bool found = false;
+    for (const AtmCase c :
+         {AtmCase::kSingleTag, AtmCase::kBundleMono, AtmCase::kBundleStereo, AtmCase::kJoint}) {
+      if (name == to_string(c)) {
+        s.estimator = c;
+        found = true;
+      }
+    }
+    if (!found)
+      e->fail("unknown estimator '" + name +
+              "' (valid: single_tag, bundle_mono, bundle_stereo, joint)");
+  }
+  s.stereo_gate_m = n.get_or("stereo_gate_m", s.stereo_gate_m);
+  if (!(s.stereo_gate_m > 0.0)) n["stereo_gate_m"].fail("must be positive");
+  s.joint.corner_sigma_px = n.get_or("corner_sigma_px", s.joint.corner_sigma_px);
+  if (!(s.joint.corner_sigma_px > 0.0)) n["corner_sigma_px"].fail("must be positive");
+  s.joint.huber_px = n.get_or("huber_px", s.joint.huber_px);
+  if (!(s.joint.huber_px > 0.0)) n["huber_px"].fail("must be positive");
+  s.joint.max_iterations = n.get_or("max_iterations", s.joint.max_iterations);
+  if (s.joint.max_iterations < 1) n["max_iterations"].fail("must be at least 1");
+  s.min_ambiguity_ratio = n.get_or("min_ambiguity_ratio", s.min_ambiguity_ratio);
+  s.max_position_sigma_m = n.get_or("max_position_sigma_m", s.max_position_sigma_m);
+  if (!(s.max_position_sigma_m > 0.0)) n["max_position_sigma_m"].fail("must be positive");
+  s.parallel = n.get_or("parallel", s.parallel);
+  return s;
+}
+
+namespace {
+
+double quad_area_px(const TagDetection& d) {
+  double a = 0.0;
+  for (std::size_t k = 0; k < 4; ++k) {
+    const Eigen::Vector2d& p = d.corners[k];
+    const Eigen::Vector2d& q = d.corners[(k + 1) % 4];
+    a += p.x() * q.y() - q.x() * p.y();
+  }
+  return 0.5 * std::abs(a);
+}
+
+// Case 2 for one camera and one bundle (Eq. 18-19), with the largest tag's
+// alternative planar solution carried to the bundle (for Case 4's check).
+struct CameraBundlePose {
+  Pose T_cam_bundle, T_cam_bundle_alternative;
+  int tags = 0;
+  double worst_ambiguity = std::numeric_limits<double>::infinity();
+};
+
+std::optional<CameraBundlePose> bundle_pose_in_camera(const std::vector<TagObservation>& obs,
+                                                      int camera, std::size_t bundle,
+                                                      const TagMap& map, bool largest_only) {
+  std::vector<const TagObservation*> members;
+  for (const auto& o : obs) {
+    if (o.camera == camera && o.bundle == bundle) members.push_back(&o);
+  }
+  if (members.empty()) return std::nullopt;
+  const auto largest = std::max_element(members.begin(), members.end(), [](auto* a, auto* b) {
+    return quad_area_px(a->detection) < quad_area_px(b->detection);
+  });
+  if (largest_only) members = {*largest};
+  CameraBundlePose out;
+  std::vector<Pose> measurements;
+  for (const TagObservation* o : members) {
+    const TagInBundle& tag = map.bundles[bundle].tags[o->tag];
+    const PlanarTagPose pose = estimate_tag_pose(*o, tag.size_m);
+    measurements.push_back(pose.T_cam_tag * tag.T_bundle_tag.inverse());
+    out.worst_ambiguity = std::min(out.worst_ambiguity, pose.ambiguity_ratio());
+    if (o == *largest)
+      out.T_cam_bundle_alternative = pose.T_cam_tag_alternative * tag.T_bundle_tag.inverse();
+  }
+  out.T_cam_bundle = union_bundle_pose(measurements);
+  out.tags = static_cast<int>(members.size());
+  return out;
+}
+
+// The bundle seen by the most tags (in `camera`, or in both when -1).
+std::optional<std::size_t> busiest_bundle(const std::vector<TagObservation>& obs, int camera) {
+  std::map<std::size_t, int> count;
+  for (const auto& o : obs) {
+    if (camera < 0 || o.camera == camera) ++count[o.bundle];
+  }
+  std::optional<std::size_t> best;
+  int most = 0;
+  for (const auto& [bundle, n] : count) {
+    if (n > most) {
+      most = n;
+      best = bundle;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+AtmEstimator::AtmEstimator(AtmSettings settings, CameraChain cameras, TagMap map)
+    : settings_(std::move(settings)), cameras_(std::move(cameras)), map_(std::move(map)) {
+  if (cameras_.cameras.size() < 2) throw Error("the ATM needs a stereo camchain (cam0, cam1)");
+  for (int i = 0; i < 2; ++i) {
+    models_.emplace_back(cameras_.cameras[static_cast<std::size_t>(i)]);
+    detectors_[i] = std::make_unique<TagDetector>(settings_.detector);
+  }
+}
+
+AtmEstimator::~AtmEstimator() = default;
+
+AtmMeasurement AtmEstimator::process(const StereoFrame& frame) const {
+  for (int i = 0; i < 2; ++i) {
+    const cv::Mat& image = i == 0 ? frame.left : frame.right;
+    const CameraModel& m = models_[static_cast<std::size_t>(i)];
+    if (image.cols != m.width() || image.rows != m.height())
+      throw InputError("stereo frame " + std::to_string(frame.t) + ": cam" + std::to_string(i) +
+                       " image is " + std::to_string(image.cols) + "x" +
+                       std::to_string(image.rows) + ", the calibration says " +
+                       std::to_string(m.width()) + "x" + std::to_string(m.height()));
+  }
+  if (settings_.parallel) {
+    auto right = std::async(std::launch::async, [&] { return detectors_[1]->detect(frame.right); });
+    const auto left = detectors_[0]->detect(frame.left);
+    return estimate(frame.t, left, right.get());
+  }
+  return estimate(frame.t, detectors_[0]->detect(frame.left), detectors_[1]->detect(frame.right));
+}
+
+AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>& left,
+                                      const std::vector<TagDetection>& right) const {
+  AtmMeasurement m;
+  m.t = t;
+  m.estimator = settings_.estimator;
+  std::vector<TagObservation> obs = observe_tags(left, 0, models_[0], map_, &m.unknown_ids);
+  const bool uses_right =
+      settings_.estimator == AtmCase::kBundleStereo || settings_.estimator == AtmCase::kJoint;
+  if (uses_right) {
+    const auto r = observe_tags(right, 1, models_[1], map_, &m.unknown_ids);
+    obs.insert(obs.end(), r.begin(), r.end());
+  }
+  const auto body_from = [&](int camera, std::size_t bundle, const Pose& T_cam_bundle) {
+    return body_pose_from_camera(map_.bundles[bundle].T_world_bundle, T_cam_bundle,
+                                 cameras_.cameras[static_cast<std::size_t>(camera)].T_cam_imu);
+  };
+  const auto finish_mono = [&](std::size_t bundle, const CameraBundlePose& pose) {
+    m.T_world_body = body_from(0, bundle, pose.T_cam_bundle);
+    m.tags_used = pose.tags;
+    m.corners_used = 4 * pose.tags;
+    m.cameras_used = 1;
+    m.bundle = map_.bundles[bundle].name;
+    m.ambiguity_ratio = pose.worst_ambiguity;
+    m.verdict = AtmVerdict::kAccepted;
+  };
+
+  switch (settings_.estimator) {
+    case AtmCase::kSingleTag:
+    case AtmCase::kBundleMono: {
+      const auto bundle = busiest_bundle(obs, 0);
+      if (!bundle) return m;
+      const auto pose =
+          bundle_pose_in_camera(obs, 0, *bundle, map_, settings_.estimator == AtmCase::kSingleTag);
+      finish_mono(*bundle, *pose);
+      return m;
+    }
+    case AtmCase::kBundleStereo: {
+      const auto bundle = busiest_bundle(obs, -1);
+      if (!bundle) return m;
+      m.bundle = map_.bundles[*bundle].name;
+      const auto l = bundle_pose_in_camera(obs, 0, *bundle, map_, false);
+      const auto r = bundle_pose_in_camera(obs, 1, *bundle, map_, false);
+      if (!l || !r) {
+        m.verdict = AtmVerdict::kSingleCamera;
+        m.tags_used = (l ? l->tags : 0) + (r ? r->tags : 0);
+        m.cameras_used = 1;
+        return m;
+      }
+      const Pose from_left = body_from(0, *bundle, l->T_cam_bundle);   // Eq. 20
+      const Pose from_right = body_from(1, *bundle, r->T_cam_bundle);  // Eq. 21
+      m.stereo_difference_m = (from_left.p - from_right.p).norm();
+      m.T_world_body = average_stereo_poses(from_left, from_right);  // Eq. 22
+      m.tags_used = l->tags + r->tags;
+      m.corners_used = 4 * m.tags_used;
+      m.cameras_used = 2;
+      m.ambiguity_ratio = std::min(l->worst_ambiguity, r->worst_ambiguity);
+      m.verdict = m.stereo_difference_m < settings_.stereo_gate_m ? AtmVerdict::kAccepted
+                                                                  : AtmVerdict::kGateRejected;
+      return m;
+    }
+    case AtmCase::kJoint: {
+      // Start from Case 2 in the camera that sees the busiest bundle best.
+      const auto bundle = busiest_bundle(obs, -1);
+      if (!bundle) return m;
+      int camera = 0;
+      int in_left = 0, in_right = 0;
+      for (const auto& o : obs) {
+        if (o.bundle == *bundle) ++(o.camera == 0 ? in_left : in_right);
+      }
+      if (in_right > in_left) camera = 1;
+      const auto start = bundle_pose_in_camera(obs, camera, *bundle, map_, false);
+      const JointTagEstimate joint = estimate_joint_tag_pose(
+          obs, map_, cameras_, body_from(camera, *bundle, start->T_cam_bundle),
+          body_from(camera, *bundle, start->T_cam_bundle_alternative), settings_.joint);
+      m.bundle = "all";
+      m.tags_used = static_cast<int>(obs.size());
+      m.corners_used = joint.corners;
+      bool seen[2] = {false, false};
+      for (const auto& o : obs) seen[o.camera] = true;
+      m.cameras_used = static_cast<int>(seen[0]) + static_cast<int>(seen[1]);
+      if (!joint.converged) {
+        m.verdict = AtmVerdict::kNotConverged;
+        return m;
+      }
+      m.T_world_body = joint.T_world_body;
+      m.covariance = joint.covariance;
+      m.has_covariance = joint.has_covariance;
+      m.rms_px = joint.rms_px;
+      m.ambiguity_ratio = joint.ambiguity_ratio;
+      m.position_sigma_m = joint.has_covariance
+                               ? std::sqrt(joint.covariance.topLeftCorner<3, 3>().trace())
+                               : std::numeric_limits<double>::infinity();
+      if (joint.ambiguity_ratio < settings_.min_ambiguity_ratio) {
+        m.verdict = AtmVerdict::kAmbiguous;
+      } else if (m.position_sigma_m > settings_.max_position_sigma_m) {
+        m.verdict = AtmVerdict::kUncertain;
+      } else {
+        m.verdict = AtmVerdict::kAccepted;
+      }
+      return m;
+    }
+  }
+  return m;
+}
+
+}  // namespace fmc

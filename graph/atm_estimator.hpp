@@ -1,0 +1,90 @@
+// The ATM module (paper Sec. 3.3): per stereo frame, AprilTag detection in the
+// left and right images in parallel (one detector per camera), then one of
+//   single_tag     Case 1: the largest tag, left camera only;
+//   bundle_mono    Case 2: the bundle's union pose (Eq. 18-19), left camera;
+//   bundle_stereo  Case 3: Eq. 18-19 per camera, Eq. 20-21, the stereo gate,
+//                  Eq. 22 (the paper's ATM);
+//   joint          Case 4: every corner of every bundle in both cameras in
+//                  one robust reprojection solve, with a covariance.
+// Each frame gives an AtmMeasurement whose verdict says whether it is a fix.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "core/calibration.hpp"
+#include "core/config.hpp"
+#include "core/tag_map.hpp"
+#include "frontends/sensor_stream.hpp"
+#include "frontends/tag_detector.hpp"
+#include "graph/joint_tag_estimator.hpp"
+
+namespace fmc {
+
+enum class AtmCase { kSingleTag, kBundleMono, kBundleStereo, kJoint };
+const char* to_string(AtmCase c);
+
+enum class AtmVerdict {
+  kAccepted,
+  kNoTags,        // no mapped tag in view
+  kSingleCamera,  // Case 3 needs the bundle in both images
+  kGateRejected,  // Case 3: left and right disagree by more than the gate
+  kAmbiguous,     // Case 4: the other planar solution fits nearly as well
+  kUncertain,     // Case 4: the covariance's position sigma is over the limit
+  kNotConverged,  // Case 4: the solve failed
+};
+const char* to_string(AtmVerdict v);
+
+struct AtmSettings {
+  TagDetectorSettings detector;
+  AtmCase estimator = AtmCase::kBundleStereo;
+  double stereo_gate_m = 0.1;  // delta of Sec. 3.3
+  JointTagSettings joint;
+  double min_ambiguity_ratio = 1.5;   // Case 4: below this the fix is ambiguous
+  double max_position_sigma_m = 0.2;  // Case 4: above this the fix is too uncertain
+  bool parallel = true;               // left and right detection in two threads
+};
+
+AtmSettings read_atm_settings(const ConfigNode& node);
+
+struct AtmMeasurement {
+  TimeNs t = 0;
+  AtmCase estimator = AtmCase::kBundleStereo;
+  AtmVerdict verdict = AtmVerdict::kNoTags;
+  Pose T_world_body;
+  Matrix6d covariance = Matrix6d::Zero();  // joint only: [p world; theta world]
+  bool has_covariance = false;
+  int tags_used = 0, corners_used = 0, cameras_used = 0;
+  int unknown_ids = 0;             // detections whose id is not in the map
+  std::string bundle;              // the bundle used (Cases 1-3), or "all"
+  double stereo_difference_m = 0;  // Case 3: |p_left - p_right|
+  double ambiguity_ratio = 0;      // per-tag IPPE (Cases 1-3, worst tag) or joint (Case 4)
+  double rms_px = 0;               // Case 4: corner reprojection RMS
+  // Case 4's quality figure: sqrt(trace) of the position covariance, metres.
+  double position_sigma_m = 0;
+  bool accepted() const { return verdict == AtmVerdict::kAccepted; }
+};
+
+class AtmEstimator {
+ public:
+  AtmEstimator(AtmSettings settings, CameraChain cameras, TagMap map);
+  ~AtmEstimator();
+  AtmEstimator(const AtmEstimator&) = delete;
+  AtmEstimator& operator=(const AtmEstimator&) = delete;
+
+  // Detects in both images (in parallel) and estimates.
+  AtmMeasurement process(const StereoFrame& frame) const;
+  // The estimate from detections already made (left, right).
+  AtmMeasurement estimate(TimeNs t, const std::vector<TagDetection>& left,
+                          const std::vector<TagDetection>& right) const;
+  const AtmSettings& settings() const { return settings_; }
+
+ private:
+  AtmSettings settings_;
+  CameraChain cameras_;
+  TagMap map_;
+  std::vector<CameraModel> models_;
+  std::unique_ptr<TagDetector> detectors_[2];
+};
+
+}  // namespace fmc

@@ -1,0 +1,126 @@
+#include "graph/joint_tag_estimator.hpp"
+
+#include <ceres/ceres.h>
+
+#include <cmath>
+#include <limits>
+
+#include "core/pose_manifold.hpp"
+#include "factors/bundle_tag_factor.hpp"
+
+namespace fmc {
+namespace {
+
+struct Solution {
+  Pose pose;
+  double cost = 0.0;
+  bool usable = false;
+};
+
+// The tag-frame corners in our detection order (see frontends/tag_detector.hpp).
+Eigen::Vector3d tag_corner(double size_m, std::size_t k) {
+  const double h = 0.5 * size_m;
+  const double x[4] = {-h, h, h, -h}, y[4] = {-h, -h, h, h};
+  return {x[k], y[k], 0.0};
+}
+
+class JointProblem {
+ public:
+  JointProblem(const std::vector<TagObservation>& observations, const TagMap& map,
+               const CameraChain& cameras, const JointTagSettings& settings)
+      : settings_(settings) {
+    options_.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    options_.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    loss_ = std::make_unique<ceres::HuberLoss>(settings.huber_px / settings.corner_sigma_px);
+    const Eigen::Matrix2d whitening = Eigen::Matrix2d::Identity() / settings.corner_sigma_px;
+    for (const auto& o : observations) {
+      const TagBundle& bundle = map.bundles[o.bundle];
+      const TagInBundle& tag = bundle.tags[o.tag];
+      const CameraCalibration& camera = cameras.cameras[static_cast<std::size_t>(o.camera)];
+      for (std::size_t k = 0; k < 4; ++k) {
+        const Eigen::Vector3d p_world =
+            bundle.T_world_bundle * (tag.T_bundle_tag * tag_corner(tag.size_m, k));
+        residuals_.emplace_back(o.detection.corners[k], p_world, camera.T_cam_imu, camera,
+                                whitening);
+      }
+    }
+  }
+
+  int corners() const { return static_cast<int>(residuals_.size()); }
+
+  Solution solve(const Pose& start, ceres::Problem** kept = nullptr, double* block = nullptr) {
+    double local[kPoseParameterSize];
+    double* x = block != nullptr ? block : local;
+    pose_to_parameters(start, x);
+    auto problem = std::make_unique<ceres::Problem>(options_);
+    problem->AddParameterBlock(x, kPoseParameterSize, &manifold_);
+    for (const auto& r : residuals_)
+      problem->AddResidualBlock(BundleTagCornerResidual::create(r), loss_.get(), x);
+    ceres::Solver::Options solver;
+    solver.max_num_iterations = settings_.max_iterations;
+    solver.linear_solver_type = ceres::DENSE_QR;
+    solver.num_threads = 1;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, problem.get(), &summary);
+    Solution s;
+    s.pose = pose_from_parameters(x);
+    s.cost = summary.final_cost;
+    s.usable = summary.IsSolutionUsable() && std::isfinite(summary.final_cost);
+    if (kept != nullptr) *kept = problem.release();
+    return s;
+  }
+
+ private:
+  JointTagSettings settings_;
+  ceres::Problem::Options options_;
+  std::unique_ptr<ceres::LossFunction> loss_;
+  PoseManifold manifold_;
+  std::vector<BundleTagCornerResidual> residuals_;
+};
+
+}  // namespace
+
+JointTagEstimate estimate_joint_tag_pose(const std::vector<TagObservation>& observations,
+                                         const TagMap& map, const CameraChain& cameras,
+                                         const Pose& initial,
+                                         const std::optional<Pose>& alternative,
+                                         const JointTagSettings& settings) {
+  JointTagEstimate out;
+  JointProblem joint(observations, map, cameras, settings);
+  out.corners = joint.corners();
+  if (out.corners < 4) return out;
+  ceres::Problem* raw = nullptr;
+  double block[kPoseParameterSize];
+  const Solution best = joint.solve(initial, &raw, block);
+  const std::unique_ptr<ceres::Problem> problem(raw);
+  if (!best.usable) return out;
+  out.T_world_body = best.pose;
+  out.cost = best.cost;
+  out.converged = true;
+  // cost = 1/2 sum |r / sigma|^2 (inside the Huber region): RMS in pixels.
+  out.rms_px = settings.corner_sigma_px * std::sqrt(2.0 * best.cost / out.corners);
+  out.ambiguity_ratio = std::numeric_limits<double>::infinity();
+  if (alternative) {
+    const Solution other = joint.solve(*alternative);
+    const Vector6d d = boxminus(other.pose, best.pose);
+    const bool same = d.head<3>().norm() < 1e-3 && d.tail<3>().norm() < 1e-3;
+    if (other.usable && !same) out.ambiguity_ratio = other.cost / std::max(best.cost, 1e-12);
+  }
+  // Covariance of the tangent at the solution: (J^T J)^-1 of the whitened
+  // residuals, already in m^2 and rad^2 since residuals are in sigmas.
+  ceres::Covariance::Options options;
+  options.algorithm_type = ceres::DENSE_SVD;
+  options.null_space_rank = -1;
+  ceres::Covariance covariance(options);
+  const std::vector<std::pair<const double*, const double*>> blocks = {{block, block}};
+  if (covariance.Compute(blocks, problem.get())) {
+    double c[36];
+    if (covariance.GetCovarianceMatrixInTangentSpace({block}, c)) {
+      out.covariance = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(c);
+      out.has_covariance = out.covariance.allFinite();
+    }
+  }
+  return out;
+}
+
+}  // namespace fmc

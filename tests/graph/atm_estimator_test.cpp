@@ -1,0 +1,194 @@
+// The ATM on rendered stereo frames: every case gives the pose of the camera
+// body, and each awkward input gives a defined, flagged result.
+#include "graph/atm_estimator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/calibration.hpp"
+#include "sim/bridge_renderer.hpp"
+#include "tests/support/error_message.hpp"
+
+namespace fmc {
+namespace {
+
+class Atm : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    chain_ =
+        read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
+    world_ = make_bridge_world(BridgeWorldConfig{});
+    renderer_ = std::make_unique<BridgeRenderer>(world_, RenderSettings{});
+  }
+
+  // The body (IMU frame, cameras looking along its z) `distance` m in front of
+  // pier 1's bundle, turned by `angle` rad about the bundle's vertical.
+  Pose body_facing_bundle(double distance, double angle) const {
+    const TagBundle& bundle = world_.true_tags.bundles[1];
+    const Eigen::Matrix3d R_wb = bundle.T_world_bundle.q.toRotationMatrix();
+    const Eigen::Vector3d up = R_wb.col(1);
+    const Eigen::Vector3d towards = Eigen::AngleAxisd(angle, up) * R_wb.col(2);
+    const Eigen::Vector3d z = -towards, x = (-up).cross(z).normalized();
+    Eigen::Matrix3d R;
+    R << x, z.cross(x), z;
+    // Centre the rig (halfway between the cameras) on the bundle's axis.
+    const Pose T_world_rig(bundle.T_world_bundle.p + distance * towards, Eigen::Quaterniond(R));
+    const Eigen::Vector3d rig_in_body =
+        -0.5 * (chain_.cameras[0].T_cam_imu.inverse().p + chain_.cameras[1].T_cam_imu.inverse().p);
+    return T_world_rig * Pose(rig_in_body, Eigen::Quaterniond::Identity());
+  }
+
+  StereoFrame render(const Pose& T_world_body, unsigned long long seed) const {
+    StereoFrame f;
+    f.t = 1000;
+    f.left = renderer_->render(CameraModel(chain_.cameras[0]),
+                               T_world_body * chain_.cameras[0].T_cam_imu.inverse(), 0.0, seed);
+    f.right =
+        renderer_->render(CameraModel(chain_.cameras[1]),
+                          T_world_body * chain_.cameras[1].T_cam_imu.inverse(), 0.0, seed + 1);
+    return f;
+  }
+
+  AtmEstimator estimator(AtmCase c, const TagMap* map = nullptr) const {
+    AtmSettings s;
+    s.estimator = c;
+    return AtmEstimator(s, chain_, map ? *map : world_.true_tags);
+  }
+
+  CameraChain chain_;
+  BridgeWorld world_;
+  std::unique_ptr<BridgeRenderer> renderer_;
+};
+
+TEST_F(Atm, EveryCaseLocatesTheBodyAtTwoMetres) {
+  const Pose truth = body_facing_bundle(2.0, 0.4);
+  const StereoFrame frame = render(truth, 5);
+  for (const AtmCase c :
+       {AtmCase::kSingleTag, AtmCase::kBundleMono, AtmCase::kBundleStereo, AtmCase::kJoint}) {
+    const AtmMeasurement m = estimator(c).process(frame);
+    ASSERT_EQ(m.verdict, AtmVerdict::kAccepted) << to_string(c) << ": " << to_string(m.verdict);
+    const double error = (m.T_world_body.p - truth.p).norm();
+    std::printf("%-13s tags %d corners %d error %.4f m\n", to_string(c), m.tags_used,
+                m.corners_used, error);
+    // Corner noise ~0.2 px at ~200 px per tag edge: millimetres to centimetres.
+    // One 160 mm tag spans ~35 px here: ~0.2 px corner noise is ~1 cm of depth
+    // per tag; the bundle, the stereo pair and the joint solve each do better.
+    const double limit = c == AtmCase::kSingleTag      ? 0.08
+                         : c == AtmCase::kBundleMono   ? 0.05
+                         : c == AtmCase::kBundleStereo ? 0.04
+                                                       : 0.02;
+    EXPECT_LT(error, limit) << to_string(c);
+    EXPECT_LT(boxminus(m.T_world_body, truth).tail<3>().norm(), 0.02) << to_string(c);
+  }
+  const AtmMeasurement joint = estimator(AtmCase::kJoint).process(frame);
+  EXPECT_EQ(joint.tags_used, 8);
+  EXPECT_EQ(joint.corners_used, 32);
+  EXPECT_EQ(joint.cameras_used, 2);
+  ASSERT_TRUE(joint.has_covariance);
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(joint.covariance);
+  EXPECT_GT(eigen.eigenvalues().minCoeff(), 0.0);
+  // The covariance is the size of the error: position sigma millimetres.
+  const double sigma = std::sqrt(joint.covariance.topLeftCorner<3, 3>().trace());
+  EXPECT_GT(sigma, 1e-4);
+  EXPECT_LT(sigma, 0.03);
+  EXPECT_LT(joint.rms_px, 0.6);
+  EXPECT_GT(joint.ambiguity_ratio, 1.5);
+}
+
+TEST_F(Atm, TagsMissingFromTheMapAreCountedAndIgnored) {
+  TagMap map = world_.true_tags;
+  auto& tags = map.bundles[1].tags;
+  tags.erase(tags.begin());  // one of the four ids is no longer mapped
+  const Pose truth = body_facing_bundle(2.0, 0.4);
+  const AtmMeasurement m = estimator(AtmCase::kBundleStereo, &map).process(render(truth, 9));
+  EXPECT_EQ(m.unknown_ids, 2);  // once per camera
+  EXPECT_EQ(m.tags_used, 6);
+  ASSERT_TRUE(m.accepted()) << to_string(m.verdict);
+  EXPECT_LT((m.T_world_body.p - truth.p).norm(), 0.03);
+}
+
+TEST_F(Atm, PartOfTheBundleOrOneCameraOnly) {
+  const Pose truth = body_facing_bundle(2.5, 0.3);
+  const StereoFrame frame = render(truth, 11);
+  TagDetector detector{TagDetectorSettings{}};
+  const auto left = detector.detect(frame.left), right = detector.detect(frame.right);
+  ASSERT_EQ(left.size(), 4u);
+  ASSERT_EQ(right.size(), 4u);
+  for (std::size_t keep = 1; keep <= 3; ++keep) {
+    const std::vector<TagDetection> l(left.begin(), left.begin() + static_cast<long>(keep));
+    const std::vector<TagDetection> r(right.begin(), right.begin() + static_cast<long>(keep));
+    for (const AtmCase c : {AtmCase::kBundleStereo, AtmCase::kJoint}) {
+      const AtmMeasurement m = estimator(c).estimate(1, l, r);
+      // A defined verdict; an accepted fix is a right one.
+      ASSERT_TRUE(m.verdict == AtmVerdict::kAccepted || m.verdict == AtmVerdict::kAmbiguous ||
+                  m.verdict == AtmVerdict::kGateRejected)
+          << to_string(c) << " " << keep << " tags: " << to_string(m.verdict);
+      if (m.accepted()) {
+        EXPECT_LT((m.T_world_body.p - truth.p).norm(), 0.1) << keep;
+      }
+      EXPECT_EQ(m.tags_used, static_cast<int>(2 * keep));
+    }
+  }
+  // The bundle in the left image only.
+  const AtmMeasurement stereo = estimator(AtmCase::kBundleStereo).estimate(1, left, {});
+  EXPECT_EQ(stereo.verdict, AtmVerdict::kSingleCamera);
+  const AtmMeasurement joint = estimator(AtmCase::kJoint).estimate(1, left, {});
+  EXPECT_EQ(joint.cameras_used, 1);
+  ASSERT_TRUE(joint.accepted()) << to_string(joint.verdict);
+  EXPECT_LT((joint.T_world_body.p - truth.p).norm(), 0.05);
+  // Nothing mapped in view.
+  EXPECT_EQ(estimator(AtmCase::kJoint).estimate(1, {}, {}).verdict, AtmVerdict::kNoTags);
+}
+
+TEST_F(Atm, StereoGateRejectsDisagreeingCameras) {
+  CameraChain wrong = chain_;  // the right camera's extrinsic off by 0.2 m
+  wrong.cameras[1].T_cam_imu.p.x() += 0.2;
+  AtmSettings s;
+  const AtmEstimator atm(s, wrong, world_.true_tags);
+  const AtmMeasurement m = atm.process(render(body_facing_bundle(2.0, 0.4), 3));
+  EXPECT_EQ(m.verdict, AtmVerdict::kGateRejected);
+  EXPECT_NEAR(m.stereo_difference_m, 0.2, 0.05);
+}
+
+// Face-on at 5 m one tag's two planar solutions fit almost equally (Sec. 3.3)
+// and its 14 px leave metres of uncertainty: whatever comes out is flagged
+// (ambiguous or uncertain) or right.
+TEST_F(Atm, FaceOnSingleTagIsFlaggedOrRight) {
+  const Pose truth = body_facing_bundle(5.0, 0.0);
+  TagDetector detector{TagDetectorSettings{}};
+  int flagged = 0;
+  for (unsigned long long seed = 1; seed <= 6; ++seed) {
+    const StereoFrame frame = render(truth, 100 * seed);
+    auto left = detector.detect(frame.left);
+    ASSERT_FALSE(left.empty());
+    left.resize(1);
+    const AtmMeasurement m = estimator(AtmCase::kJoint).estimate(1, left, {});
+    ASSERT_TRUE(m.verdict == AtmVerdict::kAccepted || m.verdict == AtmVerdict::kAmbiguous ||
+                m.verdict == AtmVerdict::kUncertain)
+        << to_string(m.verdict);
+    EXPECT_GT(m.ambiguity_ratio, 0.0);
+    if (m.accepted()) {
+      EXPECT_LT((m.T_world_body.p - truth.p).norm(), 0.15) << "seed " << seed;
+    } else {
+      ++flagged;
+    }
+  }
+  std::printf("face-on single tag at 5 m: %d of 6 flagged\n", flagged);
+}
+
+TEST_F(Atm, BadInputIsAClearError) {
+  const std::string message =
+      test::error_of([] { read_atm_settings(ConfigNode::parse("estimator: union\n", "p.yaml")); });
+  EXPECT_NE(message.find("p.yaml:1: estimator: unknown estimator 'union'"), std::string::npos)
+      << message;
+  StereoFrame small;
+  small.left = cv::Mat(240, 424, CV_8UC1, cv::Scalar(0));
+  small.right = small.left;
+  const std::string size = test::error_of([&] { estimator(AtmCase::kJoint).process(small); });
+  EXPECT_NE(size.find("cam0 image is 424x240, the calibration says 848x480"), std::string::npos)
+      << size;
+}
+
+}  // namespace
+}  // namespace fmc
