@@ -11,5 +11,6 @@ int run_simulate_drift(int argc, const char* const* argv);
 int run_check_config(int argc, const char* const* argv);
 int run_replay(int argc, const char* const* argv);
 int run_simulate(int argc, const char* const* argv);
+int run_lab(int argc, const char* const* argv);
 
 }  // namespace fmc

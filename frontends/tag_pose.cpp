@@ -1,5 +1,6 @@
 #include "frontends/tag_pose.hpp"
 
+#include <limits>
 #include <opencv2/calib3d.hpp>
 
 #include "core/so3.hpp"
@@ -76,6 +77,60 @@ Pose union_bundle_pose(const std::vector<Pose>& measurements) {
   p /= static_cast<double>(measurements.size());
   const std::vector<double> weights(measurements.size(), 1.0);
   return Pose(p, average_quaternions(q.data(), weights.data(), q.size()));
+}
+
+double union_cost(const Pose& T_est, const std::vector<Pose>& measurements) {
+  double cost = 0.0;
+  for (const auto& m : measurements)  // Eq. 19, squared
+    cost += (T_est.p - m.p).squaredNorm() + (T_est.q.conjugate() * m.q).vec().squaredNorm();
+  return cost;
+}
+
+BundleUnion union_bundle_pose(const std::vector<TagPoseCandidates>& candidates) {
+  const std::size_t n = std::min<std::size_t>(candidates.size(), 10);  // 2^10 choices at most
+  std::vector<Pose> chosen(candidates.size());
+  // (Eq. 18 cost, summed reprojection error) of a choice, and its union.
+  const auto union_of = [&](unsigned mask, std::pair<double, double>* key) {
+    double reprojection = 0.0;
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+      const unsigned pick = i < n ? (mask >> i) & 1u : 0u;
+      chosen[i] = candidates[i].T_cam_bundle[pick];
+      reprojection += candidates[i].error[pick];
+    }
+    const Pose T = union_bundle_pose(chosen);
+    *key = {union_cost(T, chosen), reprojection};
+    return T;
+  };
+  const auto better = [](const std::pair<double, double>& a, const std::pair<double, double>& b) {
+    if (std::abs(a.first - b.first) > 1e-12 * (1.0 + b.first)) return a.first < b.first;
+    return a.second < b.second;
+  };
+  BundleUnion out;
+  const double inf = std::numeric_limits<double>::infinity();
+  std::pair<double, double> best{inf, inf}, alternative{inf, inf};
+  unsigned best_mask = 0;
+  for (unsigned mask = 0; mask < (1u << n); ++mask) {
+    std::pair<double, double> key;
+    const Pose T = union_of(mask, &key);
+    if (better(key, best)) {
+      best = key;
+      out.T_cam_bundle = T;
+      best_mask = mask;
+    }
+  }
+  out.alternative = out.T_cam_bundle;
+  for (unsigned mask = 0; mask < (1u << n); ++mask) {
+    if (((mask ^ best_mask) & 1u) == 0u) continue;  // the first tag's other solution
+    std::pair<double, double> key;
+    const Pose T = union_of(mask, &key);
+    if (better(key, alternative)) {
+      alternative = key;
+      out.alternative = T;
+    }
+  }
+  out.cost = best.first;
+  out.alternative_cost = alternative.first;
+  return out;
 }
 
 Pose body_pose_from_camera(const Pose& T_world_bundle, const Pose& T_cam_bundle,

@@ -51,6 +51,25 @@ PlanarTagPose estimate_tag_pose(const TagObservation& observation, double tag_si
 // since |vec(q^-1 q_i)|^2 = 1 - (q . q_i)^2.
 Pose union_bundle_pose(const std::vector<Pose>& T_cam_bundle_measurements);
 
+// Eq. 18 over the planar ambiguity too: each tag offers its two IPPE
+// solutions as bundle-pose measurements; the union is taken over the choice
+// (one per tag) whose Eq. 18 cost is least, so the bundle's known layout
+// resolves tags that flipped; ties (a single tag: both choices cost 0) go to
+// the choice of smaller summed reprojection error. `alternative` is the best
+// union with the first tag's choice reversed (put the most reliable tag first).
+struct BundleUnion {
+  Pose T_cam_bundle, alternative;
+  double cost = 0.0, alternative_cost = 0.0;
+};
+struct TagPoseCandidates {
+  std::array<Pose, 2> T_cam_bundle;  // from the tag's better and other IPPE solution
+  std::array<double, 2> error;       // their reprojection errors
+};
+BundleUnion union_bundle_pose(const std::vector<TagPoseCandidates>& candidates);
+
+// The Eq. 18 cost of a union against its measurements.
+double union_cost(const Pose& T_est, const std::vector<Pose>& measurements);
+
 // Eq. 20-21: T_world_body = T_world_bundle (T_cam_bundle)^-1 T_cam_body.
 Pose body_pose_from_camera(const Pose& T_world_bundle, const Pose& T_cam_bundle,
                            const Pose& T_cam_body);

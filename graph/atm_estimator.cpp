@@ -42,25 +42,22 @@ const char* to_string(AtmVerdict v) {
   return "?";
 }
 
+AtmCase read_atm_case(const ConfigNode& node) {
+  const std::string name = node.as<std::string>();
+  for (const AtmCase c :
+       {AtmCase::kSingleTag, AtmCase::kBundleMono, AtmCase::kBundleStereo, AtmCase::kJoint}) {
+    if (name == to_string(c)) return c;
+  }
+  node.fail("unknown estimator '" + name +
+            "' (valid: single_tag, bundle_mono, bundle_stereo, joint)");
+}
+
 AtmSettings read_atm_settings(const ConfigNode& n) {
   n.expect_keys({"detector", "estimator", "stereo_gate_m", "corner_sigma_px", "huber_px",
                  "max_iterations", "min_ambiguity_ratio", "max_position_sigma_m", "parallel"});
   AtmSettings s;
   if (const auto d = n.find("detector")) s.detector = read_tag_detector_settings(*d);
-  if (const auto e = n.find("estimator")) {
-    const std::string name = e->as<std::string>();
-    bool found = false;
-    for (const AtmCase c :
-         {AtmCase::kSingleTag, AtmCase::kBundleMono, AtmCase::kBundleStereo, AtmCase::kJoint}) {
-      if (name == to_string(c)) {
-        s.estimator = c;
-        found = true;
-      }
-    }
-    if (!found)
-      e->fail("unknown estimator '" + name +
-              "' (valid: single_tag, bundle_mono, bundle_stereo, joint)");
-  }
+  if (const auto e = n.find("estimator")) s.estimator = read_atm_case(*e);
   s.stereo_gate_m = n.get_or("stereo_gate_m", s.stereo_gate_m);
   if (!(s.stereo_gate_m > 0.0)) n["stereo_gate_m"].fail("must be positive");
   s.joint.corner_sigma_px = n.get_or("corner_sigma_px", s.joint.corner_sigma_px);
@@ -107,18 +104,26 @@ std::optional<CameraBundlePose> bundle_pose_in_camera(const std::vector<TagObser
   const auto largest = std::max_element(members.begin(), members.end(), [](auto* a, auto* b) {
     return quad_area_px(a->detection) < quad_area_px(b->detection);
   });
-  if (largest_only) members = {*largest};
+  std::iter_swap(members.begin(), largest);  // the largest tag first
+  if (largest_only) members.resize(1);
   CameraBundlePose out;
-  std::vector<Pose> measurements;
+  std::vector<TagPoseCandidates> candidates;
   for (const TagObservation* o : members) {
     const TagInBundle& tag = map.bundles[bundle].tags[o->tag];
     const PlanarTagPose pose = estimate_tag_pose(*o, tag.size_m);
-    measurements.push_back(pose.T_cam_tag * tag.T_bundle_tag.inverse());
+    candidates.push_back({{pose.T_cam_tag * tag.T_bundle_tag.inverse(),
+                           pose.T_cam_tag_alternative * tag.T_bundle_tag.inverse()},
+                          {pose.error, pose.alternative_error}});
     out.worst_ambiguity = std::min(out.worst_ambiguity, pose.ambiguity_ratio());
-    if (o == *largest)
-      out.T_cam_bundle_alternative = pose.T_cam_tag_alternative * tag.T_bundle_tag.inverse();
   }
-  out.T_cam_bundle = union_bundle_pose(measurements);
+  if (largest_only) {  // Case 1: the better planar solution, as AprilTag 2 does
+    out.T_cam_bundle = candidates[0].T_cam_bundle[0];
+    out.T_cam_bundle_alternative = candidates[0].T_cam_bundle[1];
+  } else {  // Eq. 18-19, the bundle's layout choosing each tag's planar solution
+    const BundleUnion u = union_bundle_pose(candidates);
+    out.T_cam_bundle = u.T_cam_bundle;
+    out.T_cam_bundle_alternative = u.alternative;
+  }
   out.tags = static_cast<int>(members.size());
   return out;
 }

@@ -23,6 +23,8 @@ namespace fmc {
 
 enum class AtmCase { kSingleTag, kBundleMono, kBundleStereo, kJoint };
 const char* to_string(AtmCase c);
+// A case by its name (single_tag, bundle_mono, bundle_stereo, joint).
+AtmCase read_atm_case(const ConfigNode& node);
 
 enum class AtmVerdict {
   kAccepted,

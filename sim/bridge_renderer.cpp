@@ -525,8 +525,8 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
   return albedo * irradiance;
 }
 
-cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_cam, double t_s,
-                               unsigned long long noise_seed) const {
+cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T_world_cam,
+                                        double t_s) const {
   const int W = camera.width(), H = camera.height();
   const std::shared_ptr<const RayTable> rays = ray_table(camera);
   const std::vector<Eigen::Vector2d>& table = rays->normalized;
@@ -706,28 +706,43 @@ cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_ca
       refined[static_cast<std::size_t>(v * W + u)] = static_cast<float>(sum / (n * n));
     }
   }
-  // Sensor: exposure to digital numbers, shot noise (Poisson in electrons,
-  // Gaussian approximation) plus read noise (one Gaussian of the summed
-  // variance), 8-bit quantisation.
-  cv::Mat image(H, W, CV_8UC1);
-  const std::vector<float>& gaussian = gaussian_table();
-  const unsigned long long frame_key = splitmix64(noise_seed);
-  const double read_variance = settings_.read_noise_dn * settings_.read_noise_dn;
   // Glare (sunny, the sun not hidden by the deck from the camera): light
   // scattered in the lens, a halo around the sun's direction and a veil that
   // lowers contrast on the side of the image facing the sun.
+  cv::Mat radiance_image(H, W, CV_32FC1);
   const bool glare = sunny_ && settings_.glare > 0.0 && !in_shadow(origin);
   for (int v = 0; v < H; ++v) {
-    auto* row = image.ptr<unsigned char>(v);
+    auto* row = radiance_image.ptr<float>(v);
     for (int u = 0; u < W; ++u) {
-      const std::size_t i = static_cast<std::size_t>(v * W + u);
-      double radiance_here = refined[i];
+      double radiance_here = refined[static_cast<std::size_t>(v * W + u)];
       if (glare) {
         const double c = std::max(0.0, pixel_ray(u, v).dot(settings_.sun_direction));
         const double c2 = c * c, c4 = c2 * c2;
         radiance_here += settings_.glare * (0.6 * std::exp((c - 1.0) / 0.002) + 0.12 * c4 * c4);
       }
-      double dn = 255.0 * settings_.exposure * radiance_here;
+      row[u] = static_cast<float>(radiance_here);
+    }
+  }
+  const std::lock_guard<std::mutex> lock(scratch_mutex_);
+  scratch_pool_.push_back(std::move(lease));
+  return radiance_image;
+}
+
+cv::Mat BridgeRenderer::expose(const cv::Mat& radiance, unsigned long long noise_seed) const {
+  // Sensor: exposure to digital numbers, shot noise (Poisson in electrons,
+  // Gaussian approximation) plus read noise (one Gaussian of the summed
+  // variance), 8-bit quantisation.
+  const int W = radiance.cols, H = radiance.rows;
+  cv::Mat image(H, W, CV_8UC1);
+  const std::vector<float>& gaussian = gaussian_table();
+  const unsigned long long frame_key = splitmix64(noise_seed);
+  const double read_variance = settings_.read_noise_dn * settings_.read_noise_dn;
+  for (int v = 0; v < H; ++v) {
+    auto* row = image.ptr<unsigned char>(v);
+    const auto* in = radiance.ptr<float>(v);
+    for (int u = 0; u < W; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v * W + u);
+      double dn = 255.0 * settings_.exposure * in[u];
       if (settings_.noise) {
         const double variance = std::max(0.0, dn) * settings_.gain_dn_per_electron + read_variance;
         dn += std::sqrt(variance) * gaussian[splitmix64(frame_key ^ i) >> 48];
@@ -735,9 +750,12 @@ cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_ca
       row[u] = static_cast<unsigned char>(std::clamp(static_cast<int>(dn + 0.5), 0, 255));
     }
   }
-  const std::lock_guard<std::mutex> lock(scratch_mutex_);
-  scratch_pool_.push_back(std::move(lease));
   return image;
+}
+
+cv::Mat BridgeRenderer::render(const CameraModel& camera, const Pose& T_world_cam, double t_s,
+                               unsigned long long noise_seed) const {
+  return expose(render_radiance(camera, T_world_cam, t_s), noise_seed);
 }
 
 }  // namespace fmc

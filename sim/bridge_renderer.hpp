@@ -42,6 +42,11 @@ class BridgeRenderer {
   // moves); `noise_seed` seeds its sensor noise.
   cv::Mat render(const CameraModel& camera, const Pose& T_world_cam, double t_s,
                  unsigned long long noise_seed) const;
+  // The two halves of render(): the scene radiance reaching each pixel
+  // (CV_32F, glare included), and the sensor (exposure, noise, 8 bits). A
+  // static scene is rendered once and exposed for every frame.
+  cv::Mat render_radiance(const CameraModel& camera, const Pose& T_world_cam, double t_s) const;
+  cv::Mat expose(const cv::Mat& radiance, unsigned long long noise_seed) const;
 
  private:
   struct Hit;

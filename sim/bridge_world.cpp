@@ -6,12 +6,11 @@
 #include "core/so3.hpp"
 
 namespace fmc {
-namespace {
 
 // A bundle of 2 x 2 tags: centres +-(size + gap) / 2, ids row-major from the
 // top left as seen from the front (x right, y up, z out of the face).
-TagBundle make_bundle(const std::string& name, const Pose& T_world_bundle, int first_id,
-                      double size, double gap) {
+TagBundle make_tag_bundle(const std::string& name, const Pose& T_world_bundle, int first_id,
+                          double size, double gap) {
   TagBundle bundle;
   bundle.name = name;
   bundle.T_world_bundle = T_world_bundle;
@@ -36,8 +35,6 @@ Eigen::Quaterniond facing_minus_x() {
   R.col(2) = -Eigen::Vector3d::UnitX();
   return Eigen::Quaterniond(R);
 }
-
-}  // namespace
 
 BridgeWorldConfig read_bridge_world_config(const ConfigNode& n) {
   n.expect_keys({"spans",
@@ -162,16 +159,16 @@ BridgeWorld make_bridge_world(const BridgeWorldConfig& c) {
   int next_id = 0;
   const Eigen::Quaterniond q_face = facing_minus_x();
   w.true_tags.bundles.push_back(
-      make_bundle("takeoff", Pose(c.takeoff + Eigen::Vector3d(2.5, 0.0, 0.6), q_face), next_id,
-                  c.tag_size_m, c.tag_gap_m));
+      make_tag_bundle("takeoff", Pose(c.takeoff + Eigen::Vector3d(2.5, 0.0, 0.6), q_face), next_id,
+                      c.tag_size_m, c.tag_gap_m));
   next_id += 4;
   for (int i = 1; i < c.spans; ++i) {
     if (!c.tagged_piers.empty() &&
         std::find(c.tagged_piers.begin(), c.tagged_piers.end(), i) == c.tagged_piers.end())
       continue;
     const Eigen::Vector3d on_face(i * c.span_m - hc - 0.005, -column_y, c.tag_height_m);
-    w.true_tags.bundles.push_back(make_bundle("pier_" + std::to_string(i), Pose(on_face, q_face),
-                                              next_id, c.tag_size_m, c.tag_gap_m));
+    w.true_tags.bundles.push_back(make_tag_bundle(
+        "pier_" + std::to_string(i), Pose(on_face, q_face), next_id, c.tag_size_m, c.tag_gap_m));
     next_id += 4;
   }
   // A stand for the take-off bundle.

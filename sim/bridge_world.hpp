@@ -73,6 +73,14 @@ struct BridgeWorld {
 };
 
 BridgeWorldConfig read_bridge_world_config(const ConfigNode& node);
+
+// A 2x2 bundle of `size` m tags with `gap` m between them, ids first_id ..
+// first_id + 3 (top left, top right, bottom left, bottom right; bundle x right,
+// y up, z out of the tags).
+TagBundle make_tag_bundle(const std::string& name, const Pose& T_world_bundle, int first_id,
+                          double size, double gap);
+// The orientation of a tag bundle on a face looking along -x (x right = -y, y up).
+Eigen::Quaterniond facing_minus_x();
 BridgeWorld make_bridge_world(const BridgeWorldConfig& config);
 
 }  // namespace fmc

@@ -67,7 +67,7 @@ std::string* Cli::flight_ = nullptr;
 
 TEST_F(Cli, EveryCommandHasHelp) {
   for (const char* command :
-       {"fuse", "eval", "factors", "simulate-drift", "check-config", "replay"}) {
+       {"fuse", "eval", "factors", "simulate-drift", "check-config", "replay", "lab"}) {
     const Result r = run(std::string(command) + " --help");
     EXPECT_EQ(r.exit_code, 0) << command;
     EXPECT_NE(r.out.find(std::string("usage: fmc-svil ") + command), std::string::npos) << r.out;
@@ -181,6 +181,38 @@ TEST_F(Cli, ReplayOfASavedGraphReproducesTheFusedTrajectory) {
     ASSERT_EQ(replayed[j].t, pose.t);
     EXPECT_LT((replayed[j].pose.p - pose.pose.p).norm(), 1e-9);  // both printed with 9 decimals
   }
+}
+
+// A tiny lab run: every case at two stations, results and summary written.
+TEST_F(Cli, LabWritesResultsAndSummary) {
+  const std::string dir = temp_dir("lab");
+  const std::string config =
+      write_file(dir + "/lab.yaml", "camera: {camchain: " + std::string(FMC_SOURCE_DIR) +
+                                        "/configs/sensors/d455_camchain.yaml}\n"
+                                        "distances_m: [2]\nangles_deg: [20, 40]\nhold_s: 0.1\n");
+  const Result r = run("lab " + config + " --out " + dir + " --no-plots --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("case3_below_case2"), std::string::npos) << r.out;
+  std::ifstream csv(dir + "/lab_results.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("case,distance_m,angle_deg,err_x_m,err_y_m,std_x_m,std_y_m", 0), 0u)
+      << header;
+  int rows = 0;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 8);  // 4 cases x 2 stations
+  std::stringstream summary;
+  summary << std::ifstream(dir + "/summary.json").rdbuf();
+  EXPECT_NE(summary.str().find("\"joint\": {\"mean_ae_m\""), std::string::npos) << summary.str();
+  // A wrong case name is one line naming the file and key.
+  const std::string bad =
+      write_file(dir + "/bad.yaml", "camera: {camchain: " + std::string(FMC_SOURCE_DIR) +
+                                        "/configs/sensors/d455_camchain.yaml}\ncases: [stereo]\n");
+  const Result e = run("lab " + bad + " --out " + dir);
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_NE(e.out.find(bad + ":2: cases[0]: unknown estimator 'stereo'"), std::string::npos)
+      << e.out;
+  EXPECT_EQ(count_lines(e.out), 1) << e.out;
 }
 
 TEST_F(Cli, AFaultMidwayKeepsTheTrajectorySoFar) {
