@@ -1,5 +1,3 @@
-#include <unistd.h>
-
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -8,6 +6,7 @@
 #include "apps/arg_parser.hpp"
 #include "apps/commands.hpp"
 #include "apps/lab_experiment.hpp"
+#include "apps/progress.hpp"
 
 namespace fmc {
 
@@ -30,16 +29,9 @@ int run_lab(int argc, const char* const* argv) {
   if (args.find("hold")) config.hold_s = args.get_double("hold");
   const std::string out = args.get("out");
   std::filesystem::create_directories(out);
-  const bool terminal = isatty(fileno(stderr)) != 0, quiet = args.flag_set("quiet");
-  const auto results = run_lab_experiment(config, [&](std::size_t done, std::size_t total) {
-    if (quiet) return;
-    if (terminal) {
-      std::fprintf(stderr, "\rlab: station %zu/%zu", done, total);
-      if (done == total) std::fprintf(stderr, "\n");
-    } else {
-      std::fprintf(stderr, "lab: station %zu/%zu\n", done, total);
-    }
-  });
+  const ProgressLine progress("lab", "station", args.flag_set("quiet"));
+  const auto results = run_lab_experiment(
+      config, [&](std::size_t done, std::size_t total) { progress.update(done, total); });
   write_lab_results_csv(out + "/lab_results.csv", results);
   std::string table;
   std::ofstream(out + "/summary.json") << lab_summary_json(config, results, &table);

@@ -1,9 +1,8 @@
-#include <unistd.h>
-
 #include <cstdio>
 
 #include "apps/arg_parser.hpp"
 #include "apps/commands.hpp"
+#include "apps/progress.hpp"
 #include "sim/flight_simulation.hpp"
 
 namespace fmc {
@@ -32,18 +31,11 @@ int run_simulate(int argc, const char* const* argv) {
     config.world.seed = config.imu.seed = config.seed;
   }
   const double duration = args.find("duration") ? args.get_double("duration") : 0.0;
-  const bool terminal = isatty(fileno(stderr)) != 0, quiet = args.flag_set("quiet");
+  const ProgressLine progress("simulate", "frame", args.flag_set("quiet"));
   const SimulationSummary s = write_simulated_flight(
       config, args.get("out"), duration, !args.flag_set("no-images"),
       [&](std::size_t f, std::size_t n) {
-        if (quiet) return;
-        if (terminal) {
-          if (f % 5 == 0 || f + 1 == n)
-            std::fprintf(stderr, "\rsimulate: frame %zu/%zu (%3zu%%)", f + 1, n, 100 * (f + 1) / n);
-          if (f + 1 == n) std::fprintf(stderr, "\n");
-        } else if ((f + 1) % std::max<std::size_t>(1, n / 10) == 0 || f + 1 == n) {
-          std::fprintf(stderr, "simulate: frame %zu/%zu\n", f + 1, n);
-        }
+        if (f % 5 == 0 || f + 1 == n) progress.update(f + 1, n);
       },
       args.flag_set("bag") ? args.get("out") + "/flight.bag" : "");
   std::printf("simulated %.1f s (%.1f m path): %zu IMU samples, %zu stereo frames", s.duration_s,
