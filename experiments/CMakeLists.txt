@@ -1,2 +1,3 @@
 add_subdirectory(fusion_benchmark)
 add_subdirectory(render_benchmark)
+add_subdirectory(atm_benchmark)

@@ -18,7 +18,8 @@ namespace fmc {
 
 struct TagDetectorSettings {
   std::string family = "tag36h11";
-  double decimate = 1.0;  // quad_decimate: 1 keeps full resolution (best corners)
+  double decimate = 2.0;  // quad_decimate (libapriltag default): quads found at half
+                          // resolution, corners refined at full (1: finds smaller tags)
   double blur = 0.0;      // quad_sigma
   bool refine_edges = true;
   int threads = 1;      // libapriltag's own worker threads per detector
