@@ -147,6 +147,18 @@ std::optional<std::size_t> busiest_bundle(const std::vector<TagObservation>& obs
 
 }  // namespace
 
+std::vector<double> atm_fix_values(const AtmMeasurement& m) {
+  const Pose& T = m.T_world_body;
+  return {T.p.x(), T.p.y(), T.p.z(), T.q.x(), T.q.y(), T.q.z(), T.q.w()};
+}
+
+Matrix6d atm_fix_covariance(const AtmMeasurement& m) {
+  // q (+) theta_world = exp(theta_world) q = q exp(R^T theta_world).
+  Matrix6d J = Matrix6d::Identity();
+  J.bottomRightCorner<3, 3>() = m.T_world_body.q.toRotationMatrix().transpose();
+  return J * m.covariance * J.transpose();
+}
+
 AtmEstimator::AtmEstimator(AtmSettings settings, CameraChain cameras, TagMap map)
     : settings_(std::move(settings)), cameras_(std::move(cameras)), map_(std::move(map)) {
   if (cameras_.cameras.size() < 2) throw Error("the ATM needs a stereo camchain (cam0, cam1)");

@@ -67,6 +67,13 @@ struct AtmMeasurement {
   bool accepted() const { return verdict == AtmVerdict::kAccepted; }
 };
 
+// An accepted measurement as the fusion graph's `atm` source: the values of
+// GlobalPoseGraph::add_measurement ([p, q_xyzw] of T_world_body) and the
+// covariance in the absolute_pose residual's tangent ([p world; rotation in
+// the body frame], Eq. 25), from the joint estimate's [p; rotation in world].
+std::vector<double> atm_fix_values(const AtmMeasurement& m);
+Matrix6d atm_fix_covariance(const AtmMeasurement& m);
+
 class AtmEstimator {
  public:
   AtmEstimator(AtmSettings settings, CameraChain cameras, TagMap map);

@@ -96,6 +96,34 @@ TEST_F(Atm, EveryCaseLocatesTheBodyAtTwoMetres) {
   EXPECT_GT(joint.ambiguity_ratio, 1.5);
 }
 
+// The fix's covariance in the absolute_pose tangent: the rotation block turned
+// from world into body axes, the position block as is.
+TEST_F(Atm, FixCovarianceIsInTheAbsolutePoseTangent) {
+  AtmMeasurement m;
+  m.T_world_body =
+      Pose(Eigen::Vector3d(1, 2, 3),
+           Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 0.5).normalized())));
+  Matrix6d A = Matrix6d::Random();
+  m.covariance = A * A.transpose();
+  const Matrix6d C = atm_fix_covariance(m);
+  const Eigen::Matrix3d R = m.T_world_body.q.toRotationMatrix();
+  EXPECT_LT((C.topLeftCorner<3, 3>() - m.covariance.topLeftCorner<3, 3>()).norm(), 1e-12);
+  EXPECT_LT(
+      (C.bottomRightCorner<3, 3>() - R.transpose() * m.covariance.bottomRightCorner<3, 3>() * R)
+          .norm(),
+      1e-12);
+  // A small world-frame rotation of the pose is that body-frame rotation.
+  const Eigen::Vector3d theta_world(0.01, -0.02, 0.015);
+  const Eigen::Quaterniond q_moved =
+      Eigen::Quaterniond(Eigen::AngleAxisd(theta_world.norm(), theta_world.normalized())) *
+      m.T_world_body.q;
+  const Eigen::Vector3d theta_body = 2.0 * (m.T_world_body.q.conjugate() * q_moved).vec();
+  EXPECT_LT((theta_body - R.transpose() * theta_world).norm(), 1e-6);
+  const auto v = atm_fix_values(m);
+  ASSERT_EQ(v.size(), 7u);
+  EXPECT_EQ(v[6], m.T_world_body.q.w());
+}
+
 TEST_F(Atm, TagsMissingFromTheMapAreCountedAndIgnored) {
   TagMap map = world_.true_tags;
   auto& tags = map.bundles[1].tags;
