@@ -16,10 +16,11 @@ using StateKey = std::uint64_t;
 
 // The kinds of state a factor may tie. Each has a parameter-block size and a
 // manifold (see graph/).
-enum class StateKind { kPose };
+// kPose: [p, q_xyzw] on R^3 x SO(3); kSpeedBias: [v, b_a, b_g], Euclidean.
+enum class StateKind { kPose, kSpeedBias };
 
-constexpr int parameter_size(StateKind kind) { return kind == StateKind::kPose ? 7 : 0; }
-constexpr int tangent_size(StateKind kind) { return kind == StateKind::kPose ? 6 : 0; }
+constexpr int parameter_size(StateKind kind) { return kind == StateKind::kPose ? 7 : 9; }
+constexpr int tangent_size(StateKind kind) { return kind == StateKind::kPose ? 6 : 9; }
 
 struct FactorRecord {
   std::string type;    // registered factor type, e.g. "relative_pose"

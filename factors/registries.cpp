@@ -3,6 +3,7 @@
 #include <dlfcn.h>
 
 #include "factors/bundle_tag_factor.hpp"
+#include "factors/imu_preintegration.hpp"
 #include "factors/plugin_api.hpp"
 #include "factors/pose_factors.hpp"
 
@@ -110,6 +111,10 @@ void register_builtins(Registries& r) {
                  "one tag corner in one camera against the body's world pose (pixels, through "
                  "the distortion model; tightly coupled tags)",
                  pose_keys, std::make_shared<BundleTagFactor>()});
+  r.factors.add({"imu_preintegration",
+                 "Eq. 15: preintegrated IMU motion and bias random walk between keyframes "
+                 "(pose, speed-bias) i and j (15-dof)",
+                 pose_keys, std::make_shared<ImuPreintegrationFactor>()});
 
   const std::vector<ConfigKeyDoc> no_scale = {};
   const std::vector<ConfigKeyDoc> with_scale = {

@@ -13,10 +13,13 @@
 namespace fmc {
 namespace {
 
-const char* kind_name(StateKind kind) { return kind == StateKind::kPose ? "pose" : "?"; }
+const char* kind_name(StateKind kind) {
+  return kind == StateKind::kPose ? "pose" : "speed_bias";
+}
 
 StateKind parse_kind(const std::string& name, const std::string& where) {
   if (name == "pose") return StateKind::kPose;
+  if (name == "speed_bias") return StateKind::kSpeedBias;
   throw InputError(where + ": unknown state kind '" + name + "'");
 }
 

@@ -67,12 +67,19 @@ TEST_P(EveryFactor, JacobiansMatchCentralDifferencesThroughManifolds) {
     // Away from the truth, so rotation and translation errors are not zero.
     std::vector<double*> blocks;
     std::vector<const ceres::Manifold*> manifolds;
-    for (auto& b : s.truth) {
-      Vector6d delta;
-      for (int i = 0; i < 6; ++i) delta[i] = 0.3 * n(rng);
-      b = test::pose_block(boxplus(pose_from_parameters(b.data()), delta));
+    const auto kinds = type_->state_kinds();
+    for (std::size_t k = 0; k < s.truth.size(); ++k) {
+      auto& b = s.truth[k];
+      if (kinds[k] == StateKind::kPose) {
+        Vector6d delta;
+        for (int i = 0; i < 6; ++i) delta[i] = 0.3 * n(rng);
+        b = test::pose_block(boxplus(pose_from_parameters(b.data()), delta));
+        manifolds.push_back(&manifold_);
+      } else {
+        test::perturb_speed_bias(&b, rng);
+        manifolds.push_back(nullptr);
+      }
       blocks.push_back(b.data());
-      manifolds.push_back(&manifold_);
     }
     // Step 1e-6: truncation error O(h^2 |r'''|) ~ 1e-11 and rounding
     // O(eps |r| / h) ~ 1e-9 for residuals of order 10 with S up to 3.
@@ -91,15 +98,25 @@ TEST_P(EveryFactor, SolvePullsPerturbedStateBackToTruth) {
     options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(options);
     std::vector<double*> blocks;
+    const auto kinds = type_->state_kinds();
     for (std::size_t i = 0; i < estimate.size(); ++i) {
+      const bool pose = kinds[i] == StateKind::kPose;
       if (!s.hold_constant[i]) {
-        Vector6d delta;
-        for (int k = 0; k < 3; ++k) delta[k] = 0.5 * n(rng);  // ~0.5 m
-        for (int k = 3; k < 6; ++k) delta[k] = 0.3 * n(rng);  // ~17 deg
-        estimate[i] = test::pose_block(boxplus(pose_from_parameters(estimate[i].data()), delta));
+        if (pose) {
+          Vector6d delta;
+          for (int k = 0; k < 3; ++k) delta[k] = 0.5 * n(rng);  // ~0.5 m
+          for (int k = 3; k < 6; ++k) delta[k] = 0.3 * n(rng);  // ~17 deg
+          estimate[i] = test::pose_block(boxplus(pose_from_parameters(estimate[i].data()), delta));
+        } else {
+          test::perturb_speed_bias(&estimate[i], rng);
+        }
       }
       blocks.push_back(estimate[i].data());
-      problem.AddParameterBlock(blocks.back(), kPoseParameterSize, &manifold_);
+      if (pose) {
+        problem.AddParameterBlock(blocks.back(), kPoseParameterSize, &manifold_);
+      } else {
+        problem.AddParameterBlock(blocks.back(), parameter_size(StateKind::kSpeedBias));
+      }
       if (s.hold_constant[i]) problem.SetParameterBlockConstant(blocks.back());
     }
     const double before = s.error(estimate);

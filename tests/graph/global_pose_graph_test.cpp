@@ -240,7 +240,8 @@ TEST(GlobalPoseGraph, ConfigErrorsNameTheKey) {
   EXPECT_NE(error_of("fusion:\n  factors:\n    - {type: relativ_pose}\n")
                 .find("fusion.yaml:3: fusion.factors[0].type: unknown factor type 'relativ_pose'; "
                       "did you mean "
-                      "'relative_pose'? (valid: absolute_pose, bundle_tag, relative_pose)"),
+                      "'relative_pose'? (valid: absolute_pose, bundle_tag, imu_preintegration, "
+                      "relative_pose)"),
             std::string::npos);
   EXPECT_NE(error_of("fusion:\n  horizon: 3\n  factors: []\n")
                 .find("unknown key 'horizon'; did you mean 'horizon_s'?"),

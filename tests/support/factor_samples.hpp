@@ -17,6 +17,7 @@
 #include "core/so3.hpp"
 #include "factors/bundle_tag_factor.hpp"
 #include "factors/factor_record.hpp"
+#include "factors/imu_preintegration.hpp"
 
 namespace fmc::test {
 
@@ -52,6 +53,13 @@ inline std::vector<double> random_sqrt_information(std::mt19937_64& rng, int n) 
       s[static_cast<std::size_t>(r * n + c)] = r == c ? diag(rng) : off(rng);
   }
   return s;
+}
+
+// Moves a speed-bias block [v, b_a, b_g] by ~0.3 m/s, ~0.05 m/s^2, ~0.01 rad/s.
+inline void perturb_speed_bias(std::vector<double>* block, std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int k = 0; k < 9; ++k)
+    (*block)[static_cast<std::size_t>(k)] += (k < 3 ? 0.3 : k < 6 ? 0.05 : 0.01) * n(rng);
 }
 
 inline double pose_distance(const std::vector<double>& a, const std::vector<double>& b) {
@@ -116,6 +124,52 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
       const Pose T = pose_from_parameters(e[0].data());
       const auto seen = model.project(T_cam_body * (T.inverse() * p_world));
       return seen ? (*seen - pixel).norm() : 1e9;
+    };
+    return s;
+  };
+  makers["imu_preintegration"] = [](std::mt19937_64& rng) {
+    // 0.3 s of random smooth IMU readings at 200 Hz, preintegrated at the
+    // true biases; state j follows from state i and the preintegration.
+    std::normal_distribution<double> n(0.0, 1.0);
+    ImuNoiseParameters noise;
+    noise.accel_noise_density = 0.0028;
+    noise.gyro_noise_density = 0.00016;
+    noise.accel_random_walk = 0.00086;
+    noise.gyro_random_walk = 0.000022;
+    const Eigen::Vector3d ba(0.05 * n(rng), 0.05 * n(rng), 0.05 * n(rng));
+    const Eigen::Vector3d bg(0.01 * n(rng), 0.01 * n(rng), 0.01 * n(rng));
+    ImuPreintegrator pre(noise, ba, bg);
+    const Eigen::Vector3d w0(n(rng), n(rng), n(rng)), a0(n(rng), n(rng), 9.81 + n(rng));
+    for (int k = 0; k <= 60; ++k) {
+      const double t = 0.005 * k;
+      ImuSample s;
+      s.t = static_cast<TimeNs>(k) * 5'000'000;
+      s.gyro = w0 * std::cos(3.0 * t) + Eigen::Vector3d(0.2, -0.1, 0.3) * t;
+      s.accel = a0 + Eigen::Vector3d(std::sin(5.0 * t), std::cos(4.0 * t), 0.5 * t);
+      pre.add(s);
+    }
+    const Pose T_i = random_pose(rng);
+    const Eigen::Vector3d v_i(n(rng), n(rng), n(rng));
+    const Eigen::Vector3d g(0.0, 0.0, noise.gravity);
+    const double dt = pre.dt();
+    const Pose T_j(T_i.p + v_i * dt - 0.5 * g * dt * dt + T_i.q * pre.delta_p(),
+                   T_i.q * pre.delta_q());
+    const Eigen::Vector3d v_j = v_i - g * dt + T_i.q * pre.delta_v();
+    const auto speed_bias = [&](const Eigen::Vector3d& v) {
+      return std::vector<double>{v.x(),  v.y(),  v.z(),  ba.x(), ba.y(),
+                                 ba.z(), bg.x(), bg.y(), bg.z()};
+    };
+    FactorSample s;
+    s.record.type = "imu_preintegration";
+    s.record.keys = {0, 1, 2, 3};
+    s.record.measurement = imu_preintegration_measurement(pre);
+    s.record.sqrt_information = imu_preintegration_sqrt_information(pre);
+    s.truth = {pose_block(T_i), speed_bias(v_i), pose_block(T_j), speed_bias(v_j)};
+    s.hold_constant = {true, true, false, false};  // state i fixes the gauge
+    s.error = [truth = s.truth](const std::vector<std::vector<double>>& e) {
+      double d = pose_distance(e[2], truth[2]);
+      for (int k = 0; k < 9; ++k) d += std::abs(e[3][k] - truth[3][k]);
+      return d;
     };
     return s;
   };

@@ -1,0 +1,195 @@
+#include "factors/imu_preintegration.hpp"
+
+#include <cmath>
+
+#include "core/error.hpp"
+#include "core/so3.hpp"
+
+namespace fmc {
+
+ImuNoiseParameters imu_noise_from_kalibr(const ImuCalibration& c, double gravity) {
+  ImuNoiseParameters n;
+  n.accel_noise_density = c.accelerometer_noise_density;
+  n.gyro_noise_density = c.gyroscope_noise_density;
+  n.accel_random_walk = c.accelerometer_random_walk;
+  n.gyro_random_walk = c.gyroscope_random_walk;
+  n.gravity = gravity;
+  return n;
+}
+
+ImuPreintegrator::ImuPreintegrator(const ImuNoiseParameters& noise,
+                                   const Eigen::Vector3d& accel_bias,
+                                   const Eigen::Vector3d& gyro_bias)
+    : noise_(noise), accel_bias_(accel_bias), gyro_bias_(gyro_bias) {
+  reset();
+}
+
+void ImuPreintegrator::reset() {
+  dt_ = 0.0;
+  delta_p_.setZero();
+  delta_v_.setZero();
+  delta_q_.setIdentity();
+  jacobian_.setIdentity();
+  covariance_.setZero();
+}
+
+void ImuPreintegrator::add(const ImuSample& sample) {
+  if (!sample.gyro.allFinite() || !sample.accel.allFinite())
+    throw InputError("IMU sample at " + std::to_string(sample.t) + " ns is not finite");
+  if (!samples_.empty()) {
+    if (sample.t <= samples_.back().t)
+      throw InputError("IMU sample at " + std::to_string(sample.t) +
+                       " ns is not after the previous one (" + std::to_string(samples_.back().t) +
+                       " ns)");
+    integrate(samples_.back(), sample);
+  }
+  samples_.push_back(sample);
+}
+
+void ImuPreintegrator::repropagate(const Eigen::Vector3d& accel_bias,
+                                   const Eigen::Vector3d& gyro_bias) {
+  accel_bias_ = accel_bias;
+  gyro_bias_ = gyro_bias;
+  reset();
+  for (std::size_t k = 1; k < samples_.size(); ++k) integrate(samples_[k - 1], samples_[k]);
+}
+
+// One midpoint step (Eq. 6-8) and the error-state propagation
+//   x_k+1 = F x_k + V n,  n = [n_a0, n_g0, n_a1, n_g1, n_ba, n_bg].
+// A sample's white noise (discrete variance density^2 / dt) enters two
+// midpoint steps with weight 1/2 each, fully correlated, which V's
+// independent n_0, n_1 cannot express: they carry 2 density^2 / dt each so the
+// accumulated variance is right (checked against Monte Carlo in the tests).
+// The bias walks enter through V with dt: walk^2 / dt gives walk^2 dt per step.
+void ImuPreintegrator::integrate(const ImuSample& from, const ImuSample& to) {
+  const double dt = ns_to_seconds(to.t - from.t);
+  const Eigen::Vector3d w = 0.5 * (from.gyro + to.gyro) - gyro_bias_;
+  const Eigen::Vector3d a0 = from.accel - accel_bias_, a1 = to.accel - accel_bias_;
+  const Eigen::Matrix3d R0 = delta_q_.toRotationMatrix();
+  const Eigen::Quaterniond q1 = (delta_q_ * exp_so3(w * dt)).normalized();
+  const Eigen::Matrix3d R1 = q1.toRotationMatrix();
+  const Eigen::Vector3d a = 0.5 * (R0 * a0 + R1 * a1);
+  delta_p_ += delta_v_ * dt + 0.5 * a * dt * dt;
+  delta_v_ += a * dt;
+  delta_q_ = q1;
+  dt_ += dt;
+
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d W = hat(w), A0 = hat(a0), A1 = hat(a1);
+  const Eigen::Matrix3d rot_step = I - W * dt;
+  Matrix15d F = Matrix15d::Zero();
+  F.block<3, 3>(0, 0) = I;
+  F.block<3, 3>(0, 3) = -0.25 * R0 * A0 * dt * dt - 0.25 * R1 * A1 * rot_step * dt * dt;
+  F.block<3, 3>(0, 6) = I * dt;
+  F.block<3, 3>(0, 9) = -0.25 * (R0 + R1) * dt * dt;
+  F.block<3, 3>(0, 12) = 0.25 * R1 * A1 * dt * dt * dt;
+  F.block<3, 3>(3, 3) = rot_step;
+  F.block<3, 3>(3, 12) = -I * dt;
+  F.block<3, 3>(6, 3) = -0.5 * R0 * A0 * dt - 0.5 * R1 * A1 * rot_step * dt;
+  F.block<3, 3>(6, 6) = I;
+  F.block<3, 3>(6, 9) = -0.5 * (R0 + R1) * dt;
+  F.block<3, 3>(6, 12) = 0.5 * R1 * A1 * dt * dt;
+  F.block<3, 3>(9, 9) = I;
+  F.block<3, 3>(12, 12) = I;
+  Eigen::Matrix<double, 15, 18> V = Eigen::Matrix<double, 15, 18>::Zero();
+  V.block<3, 3>(0, 0) = 0.25 * R0 * dt * dt;
+  V.block<3, 3>(0, 3) = -0.125 * R1 * A1 * dt * dt * dt;
+  V.block<3, 3>(0, 6) = 0.25 * R1 * dt * dt;
+  V.block<3, 3>(0, 9) = V.block<3, 3>(0, 3);
+  V.block<3, 3>(3, 3) = 0.5 * I * dt;
+  V.block<3, 3>(3, 9) = 0.5 * I * dt;
+  V.block<3, 3>(6, 0) = 0.5 * R0 * dt;
+  V.block<3, 3>(6, 3) = -0.25 * R1 * A1 * dt * dt;
+  V.block<3, 3>(6, 6) = 0.5 * R1 * dt;
+  V.block<3, 3>(6, 9) = V.block<3, 3>(6, 3);
+  V.block<3, 3>(9, 12) = I * dt;
+  V.block<3, 3>(12, 15) = I * dt;
+  Eigen::Matrix<double, 18, 1> q;
+  const double na = 2.0 * noise_.accel_noise_density * noise_.accel_noise_density / dt;
+  const double ng = 2.0 * noise_.gyro_noise_density * noise_.gyro_noise_density / dt;
+  const double wa = noise_.accel_random_walk * noise_.accel_random_walk / dt;
+  const double wg = noise_.gyro_random_walk * noise_.gyro_random_walk / dt;
+  q << Eigen::Vector3d::Constant(na), Eigen::Vector3d::Constant(ng), Eigen::Vector3d::Constant(na),
+      Eigen::Vector3d::Constant(ng), Eigen::Vector3d::Constant(wa), Eigen::Vector3d::Constant(wg);
+  jacobian_ = F * jacobian_;
+  covariance_ = F * covariance_ * F.transpose() + V * q.asDiagonal() * V.transpose();
+}
+
+namespace {
+
+void append_matrix(std::vector<double>* out, const Eigen::Matrix3d& m) {
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) out->push_back(m(r, c));
+  }
+}
+
+Eigen::Matrix3d read_matrix(const std::vector<double>& m, std::size_t at) {
+  Eigen::Matrix3d out;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) out(r, c) = m[at + static_cast<std::size_t>(3 * r + c)];
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<double> imu_preintegration_measurement(const ImuPreintegrator& p) {
+  std::vector<double> m = {p.dt()};
+  for (int i = 0; i < 3; ++i) m.push_back(p.delta_p()[i]);
+  m.insert(m.end(), {p.delta_q().x(), p.delta_q().y(), p.delta_q().z(), p.delta_q().w()});
+  for (int i = 0; i < 3; ++i) m.push_back(p.delta_v()[i]);
+  const Matrix15d& J = p.jacobian();
+  append_matrix(&m, J.block<3, 3>(0, 9));   // dp/dba
+  append_matrix(&m, J.block<3, 3>(0, 12));  // dp/dbg
+  append_matrix(&m, J.block<3, 3>(3, 12));  // dq/dbg
+  append_matrix(&m, J.block<3, 3>(6, 9));   // dv/dba
+  append_matrix(&m, J.block<3, 3>(6, 12));  // dv/dbg
+  for (int i = 0; i < 3; ++i) m.push_back(p.accel_bias()[i]);
+  for (int i = 0; i < 3; ++i) m.push_back(p.gyro_bias()[i]);
+  m.push_back(p.noise().gravity);
+  return m;
+}
+
+std::vector<double> imu_preintegration_sqrt_information(const ImuPreintegrator& p) {
+  // Information = covariance^-1 = L L^T; S = L^T is upper triangular.
+  const Matrix15d information =
+      p.covariance().ldlt().solve(Matrix15d::Identity()).selfadjointView<Eigen::Upper>();
+  const Eigen::LLT<Matrix15d> llt(0.5 * (information + information.transpose()));
+  if (llt.info() != Eigen::Success)
+    throw Error("IMU preintegration covariance is not positive definite (dt " +
+                std::to_string(p.dt()) + " s): are the noise densities zero?");
+  const Matrix15d S = llt.matrixL().transpose();
+  std::vector<double> out(225);
+  Eigen::Map<Eigen::Matrix<double, 15, 15, Eigen::RowMajor>>(out.data()) = S;
+  return out;
+}
+
+ImuPreintegrationResidual::ImuPreintegrationResidual(const std::vector<double>& m,
+                                                     const Matrix15d& whitening)
+    : dt_(m[0]),
+      gravity_(m[62]),
+      delta_p_(m[1], m[2], m[3]),
+      delta_v_(m[8], m[9], m[10]),
+      accel_bias_(m[56], m[57], m[58]),
+      gyro_bias_(m[59], m[60], m[61]),
+      delta_q_(m[7], m[4], m[5], m[6]),
+      dp_dba_(read_matrix(m, 11)),
+      dp_dbg_(read_matrix(m, 20)),
+      dq_dbg_(read_matrix(m, 29)),
+      dv_dba_(read_matrix(m, 38)),
+      dv_dbg_(read_matrix(m, 47)),
+      whitening_(whitening) {
+  delta_q_.normalize();
+}
+
+std::unique_ptr<ceres::CostFunction> ImuPreintegrationFactor::create_cost(
+    const FactorRecord& record) const {
+  validate_record(*this, record);
+  if (!(record.measurement[0] > 0.0))
+    throw Error("imu_preintegration: dt " + std::to_string(record.measurement[0]) +
+                " s is not positive");
+  return std::make_unique<ceres::AutoDiffCostFunction<ImuPreintegrationResidual, 15, 7, 9, 7, 9>>(
+      new ImuPreintegrationResidual(record.measurement, whitening_matrix<15>(record)));
+}
+
+}  // namespace fmc
