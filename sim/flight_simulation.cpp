@@ -108,14 +108,19 @@ TimeNs SimulatedFlight::frame_stamp(std::size_t f) const {
          static_cast<TimeNs>(std::llround(static_cast<double>(f) * 1e9 / config_.camera_rate_hz));
 }
 
-cv::Mat SimulatedFlight::render(std::size_t f, int camera) const {
+Pose SimulatedFlight::camera_pose(std::size_t f, int camera) const {
   const SimulationConfig& c = config_;
   const CameraCalibration& cal = c.cameras.cameras[static_cast<std::size_t>(camera)];
   const double t_s = ns_to_seconds(frame_stamp(f) - c.epoch_ns);
   const KinematicState s = path_.state(t_s + cal.timeshift_cam_imu_s);
   const Pose T_body_imu(Eigen::Vector3d::Zero(), Eigen::Quaterniond(c.imu.R_body_imu));
-  const Pose T_world_cam = s.T_world_body * T_body_imu * cal.T_cam_imu.inverse();
-  return renderer_->render(models_[static_cast<std::size_t>(camera)], T_world_cam, t_s,
+  return s.T_world_body * T_body_imu * cal.T_cam_imu.inverse();
+}
+
+cv::Mat SimulatedFlight::render(std::size_t f, int camera) const {
+  const SimulationConfig& c = config_;
+  const double t_s = ns_to_seconds(frame_stamp(f) - c.epoch_ns);
+  return renderer_->render(models_[static_cast<std::size_t>(camera)], camera_pose(f, camera), t_s,
                            c.seed * 1000003ull + f * 2 + static_cast<unsigned long long>(camera));
 }
 

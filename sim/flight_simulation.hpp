@@ -71,6 +71,8 @@ class SimulatedFlight {
   // Image stamp t_cam shows the scene at IMU time t_cam + timeshift_cam_imu
   // (Kalibr's convention).
   cv::Mat render(std::size_t f, int camera) const;
+  // T_world_cam of a camera at frame f (the pose render() draws from).
+  Pose camera_pose(std::size_t f, int camera) const;
   std::pair<cv::Mat, cv::Mat> render_stereo(std::size_t f) const;
 
  private:

@@ -1,0 +1,267 @@
+#include "frontends/stereo_klt_tracker.hpp"
+
+#include <map>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "core/error.hpp"
+
+namespace fmc {
+
+KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
+  n.expect_keys({"max_features", "min_features", "grid", "min_distance_px", "quality_level",
+                 "window_px", "pyramid_levels", "forward_backward_px", "ransac_px",
+                 "stereo_matching", "keyframe"});
+  KltTrackerSettings s;
+  s.max_features = n.get_or("max_features", s.max_features);
+  s.min_features = n.get_or("min_features", s.min_features);
+  if (s.max_features < 8) n["max_features"].fail("must be at least 8");
+  if (s.min_features < 0 || s.min_features > s.max_features)
+    n["min_features"].fail("must be between 0 and max_features");
+  if (const auto g = n.find("grid")) {
+    const auto v = g->as_numbers(2);
+    s.grid_rows = static_cast<int>(v[0]);
+    s.grid_cols = static_cast<int>(v[1]);
+    if (s.grid_rows < 1 || s.grid_cols < 1 || v[0] != s.grid_rows || v[1] != s.grid_cols)
+      g->fail("expected [rows, cols], positive integers");
+  }
+  s.min_distance_px = n.get_or("min_distance_px", s.min_distance_px);
+  s.quality_level = n.get_or("quality_level", s.quality_level);
+  s.window_px = n.get_or("window_px", s.window_px);
+  if (s.window_px < 5 || s.window_px % 2 == 0) n["window_px"].fail("must be odd, 5 or more");
+  s.pyramid_levels = n.get_or("pyramid_levels", s.pyramid_levels);
+  s.forward_backward_px = n.get_or("forward_backward_px", s.forward_backward_px);
+  s.ransac_px = n.get_or("ransac_px", s.ransac_px);
+  if (const auto m = n.find("stereo_matching")) {
+    const std::string v = m->as<std::string>();
+    if (v == "bootstrap") {
+      s.stereo_matching = KltTrackerSettings::StereoMatching::kBootstrap;
+    } else if (v == "every_frame") {
+      s.stereo_matching = KltTrackerSettings::StereoMatching::kEveryFrame;
+    } else {
+      m->fail("expected bootstrap or every_frame, got '" + v + "'");
+    }
+  }
+  if (const auto k = n.find("keyframe")) {
+    k->expect_keys({"parallax_px", "min_track_ratio"});
+    s.keyframe_parallax_px = k->get_or("parallax_px", s.keyframe_parallax_px);
+    s.keyframe_min_track_ratio = k->get_or("min_track_ratio", s.keyframe_min_track_ratio);
+  }
+  return s;
+}
+
+StereoKltTracker::StereoKltTracker(KltTrackerSettings settings, const CameraModel& left,
+                                   const CameraModel& right)
+    : settings_(std::move(settings)), left_model_(left), right_model_(right) {}
+
+namespace {
+
+cv::Size window(const KltTrackerSettings& s) { return {s.window_px, s.window_px}; }
+
+bool inside(const cv::Point2f& p, const cv::Mat& image) {
+  return p.x >= 0.0f && p.y >= 0.0f && p.x <= image.cols - 1.0f && p.y <= image.rows - 1.0f;
+}
+
+// Undistorted points in "ideal pixels" (normalized times the focal length),
+// where a pixel threshold means what it says for the fundamental-matrix test.
+std::vector<cv::Point2f> ideal_pixels(const std::vector<cv::Point2f>& points,
+                                      const CameraModel& model) {
+  std::vector<cv::Point2f> out;
+  const Eigen::Vector2d f = model.to_pixel({1.0, 1.0}) - model.to_pixel({0.0, 0.0});
+  for (const auto& p : points) {
+    const Eigen::Vector2d n = model.undistort(model.from_pixel({p.x, p.y}));
+    out.emplace_back(static_cast<float>(f.x() * n.x()), static_cast<float>(f.y() * n.y()));
+  }
+  return out;
+}
+
+}  // namespace
+
+void StereoKltTracker::track_stream(Stream* s, const cv::Mat& image, const CameraModel& model) {
+  std::vector<cv::Mat> pyramid;
+  cv::buildOpticalFlowPyramid(image, pyramid, window(settings_), settings_.pyramid_levels);
+  if (!s->points.empty() && !s->pyramid.empty()) {
+    std::vector<cv::Point2f> next;
+    std::vector<unsigned char> status;
+    std::vector<float> error;
+    cv::calcOpticalFlowPyrLK(s->pyramid, pyramid, s->points, next, status, error, window(settings_),
+                             settings_.pyramid_levels);
+    std::vector<cv::Point2f> kept_prev, kept_next;
+    std::vector<long> ids;
+    std::vector<int> lengths;
+    for (std::size_t i = 0; i < next.size(); ++i) {
+      if (!status[i] || !inside(next[i], image)) continue;
+      kept_prev.push_back(s->points[i]);
+      kept_next.push_back(next[i]);
+      ids.push_back(s->ids[i]);
+      lengths.push_back(s->lengths[i] + 1);
+    }
+    // RANSAC fundamental-matrix test between the frames (8+ points).
+    if (kept_next.size() >= 8) {
+      std::vector<unsigned char> inliers;
+      cv::findFundamentalMat(ideal_pixels(kept_prev, model), ideal_pixels(kept_next, model),
+                             cv::FM_RANSAC, settings_.ransac_px, 0.99, inliers);
+      if (inliers.size() == kept_next.size()) {
+        std::size_t w = 0;
+        for (std::size_t i = 0; i < kept_next.size(); ++i) {
+          if (!inliers[i]) continue;
+          kept_next[w] = kept_next[i];
+          ids[w] = ids[i];
+          lengths[w] = lengths[i];
+          ++w;
+        }
+        kept_next.resize(w);
+        ids.resize(w);
+        lengths.resize(w);
+      }
+    }
+    s->points = std::move(kept_next);
+    s->ids = std::move(ids);
+    s->lengths = std::move(lengths);
+  }
+  s->image = image;
+  s->pyramid = std::move(pyramid);
+}
+
+void StereoKltTracker::replenish_left(const cv::Mat& image) {
+  const int have = static_cast<int>(left_.points.size());
+  if (have >= settings_.min_features && !first_) return;
+  // Cells below their share get new corners, away from the tracked ones.
+  const int cells = settings_.grid_rows * settings_.grid_cols;
+  const int quota = (settings_.max_features + cells - 1) / cells;
+  cv::Mat mask(image.size(), CV_8UC1, cv::Scalar(255));
+  std::vector<int> count(static_cast<std::size_t>(cells), 0);
+  const double cell_w = static_cast<double>(image.cols) / settings_.grid_cols;
+  const double cell_h = static_cast<double>(image.rows) / settings_.grid_rows;
+  const auto cell_of = [&](const cv::Point2f& p) {
+    const int c = std::min(settings_.grid_cols - 1, static_cast<int>(p.x / cell_w));
+    const int r = std::min(settings_.grid_rows - 1, static_cast<int>(p.y / cell_h));
+    return r * settings_.grid_cols + c;
+  };
+  for (const auto& p : left_.points) {
+    cv::circle(mask, p, static_cast<int>(settings_.min_distance_px), cv::Scalar(0), -1);
+    ++count[static_cast<std::size_t>(cell_of(p))];
+  }
+  std::vector<std::size_t> added;
+  int room = settings_.max_features - have;
+  for (int cell = 0; cell < cells && room > 0; ++cell) {
+    const int want = std::min(room, quota - count[static_cast<std::size_t>(cell)]);
+    if (want <= 0) continue;
+    const int r = cell / settings_.grid_cols, c = cell % settings_.grid_cols;
+    const cv::Rect rect(static_cast<int>(c * cell_w), static_cast<int>(r * cell_h),
+                        static_cast<int>(cell_w), static_cast<int>(cell_h));
+    std::vector<cv::Point2f> corners;
+    cv::goodFeaturesToTrack(image(rect), corners, want, settings_.quality_level,
+                            settings_.min_distance_px, mask(rect));
+    for (auto p : corners) {
+      p.x += static_cast<float>(rect.x);
+      p.y += static_cast<float>(rect.y);
+      added.push_back(left_.points.size());
+      left_.points.push_back(p);
+      left_.ids.push_back(next_id_++);
+      left_.lengths.push_back(1);
+      --room;
+    }
+  }
+  if (settings_.stereo_matching == KltTrackerSettings::StereoMatching::kBootstrap)
+    match_into_right(added);
+}
+
+void StereoKltTracker::match_into_right(const std::vector<std::size_t>& indices) {
+  if (indices.empty() || right_.pyramid.empty()) return;
+  std::vector<cv::Point2f> from, to, back;
+  for (const std::size_t i : indices) from.push_back(left_.points[i]);
+  std::vector<unsigned char> status, status_back;
+  std::vector<float> error;
+  cv::calcOpticalFlowPyrLK(left_.pyramid, right_.pyramid, from, to, status, error,
+                           window(settings_), settings_.pyramid_levels);
+  cv::calcOpticalFlowPyrLK(right_.pyramid, left_.pyramid, to, back, status_back, error,
+                           window(settings_), settings_.pyramid_levels);
+  std::map<long, std::size_t> in_right;
+  for (std::size_t k = 0; k < right_.ids.size(); ++k) in_right[right_.ids[k]] = k;
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    if (!status[k] || !status_back[k] || !inside(to[k], right_.image)) continue;
+    const cv::Point2f d = back[k] - from[k];
+    if (std::hypot(d.x, d.y) > settings_.forward_backward_px) continue;
+    const long id = left_.ids[indices[k]];
+    const auto it = in_right.find(id);
+    if (it != in_right.end()) {
+      right_.points[it->second] = to[k];
+    } else {
+      right_.points.push_back(to[k]);
+      right_.ids.push_back(id);
+      right_.lengths.push_back(1);
+    }
+  }
+}
+
+FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::Mat& right) {
+  for (const auto& [image, model, name] :
+       {std::tuple{&left, &left_model_, "left"}, std::tuple{&right, &right_model_, "right"}}) {
+    if (image->type() != CV_8UC1 || image->cols != model->width() || image->rows != model->height())
+      throw InputError(std::string("frame ") + std::to_string(t) + ": the " + name +
+                       " image is not a " + std::to_string(model->width()) + "x" +
+                       std::to_string(model->height()) + " mono8 image");
+  }
+  track_stream(&left_, left, left_model_);
+  if (settings_.stereo_matching == KltTrackerSettings::StereoMatching::kEveryFrame) {
+    track_stream(&right_, right, right_model_);  // keeps the pyramid; matches are redone
+    right_.points.clear();
+    right_.ids.clear();
+    right_.lengths.clear();
+  } else {
+    track_stream(&right_, right, right_model_);
+  }
+  replenish_left(left);
+  if (settings_.stereo_matching == KltTrackerSettings::StereoMatching::kEveryFrame) {
+    std::vector<std::size_t> all(left_.points.size());
+    for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+    match_into_right(all);
+  }
+
+  FrameFeatures out;
+  out.t = t;
+  std::map<long, TrackedFeature> by_id;
+  for (std::size_t i = 0; i < left_.points.size(); ++i) {
+    TrackedFeature& f = by_id[left_.ids[i]];
+    f.id = left_.ids[i];
+    f.track_length = left_.lengths[i];
+    f.left = Eigen::Vector2d(left_.points[i].x, left_.points[i].y);
+    f.left_normalized = left_model_.undistort(left_model_.from_pixel(*f.left));
+  }
+  for (std::size_t i = 0; i < right_.points.size(); ++i) {
+    TrackedFeature& f = by_id[right_.ids[i]];
+    f.id = right_.ids[i];
+    f.track_length = std::max(f.track_length, right_.lengths[i]);
+    f.right = Eigen::Vector2d(right_.points[i].x, right_.points[i].y);
+    f.right_normalized = right_model_.undistort(right_model_.from_pixel(*f.right));
+    if (f.left) ++out.stereo_matches;
+  }
+  for (auto& [id, f] : by_id) out.features.push_back(f);
+
+  // Keyframe: parallax and track ratio against the last keyframe (left).
+  std::map<long, cv::Point2f> now;
+  for (std::size_t i = 0; i < left_.points.size(); ++i) now[left_.ids[i]] = left_.points[i];
+  double parallax = 0.0;
+  int survived = 0;
+  for (const auto& [id, p] : keyframe_points_) {
+    const auto it = now.find(id);
+    if (it == now.end()) continue;
+    parallax += std::hypot(it->second.x - p.x, it->second.y - p.y);
+    ++survived;
+  }
+  out.mean_parallax_px = survived > 0 ? parallax / survived : 0.0;
+  out.track_ratio =
+      keyframe_points_.empty() ? 0.0 : static_cast<double>(survived) / keyframe_points_.size();
+  out.keyframe = first_ || out.mean_parallax_px > settings_.keyframe_parallax_px ||
+                 out.track_ratio < settings_.keyframe_min_track_ratio;
+  if (out.keyframe) {
+    keyframe_points_.clear();
+    for (const auto& [id, p] : now) keyframe_points_.push_back({id, p});
+  }
+  first_ = false;
+  return out;
+}
+
+}  // namespace fmc

@@ -1,0 +1,87 @@
+// The SVIO frontend (paper Sec. 3.2.1): Shi-Tomasi corners on a uniform grid,
+// pyramidal KLT in time on the left and on the right stream separately, and
+// left-right KLT with a forward-backward check to give the first frame's and
+// newly detected features their stereo match (`stereo_matching: bootstrap`,
+// the paper's choice) or to re-match on every frame (`every_frame`, the
+// VINS-Fusion style). Outliers are rejected with a RANSAC fundamental-matrix
+// test per stream. A frame is a keyframe when the mean parallax since the
+// last keyframe exceeds parallax_px or fewer than min_track_ratio of the last
+// keyframe's features survive. Works on raw distorted images; features carry
+// their undistorted normalized coordinates through the calibrated model.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <vector>
+
+#include "core/camera_model.hpp"
+#include "core/config.hpp"
+#include "core/time.hpp"
+
+namespace fmc {
+
+struct KltTrackerSettings {
+  int max_features = 200;  // per image
+  int min_features = 150;  // replenish when fewer are tracked
+  int grid_rows = 4, grid_cols = 6;
+  double min_distance_px = 20.0;
+  double quality_level = 0.01;  // Shi-Tomasi, relative to the best corner
+  int window_px = 21;
+  int pyramid_levels = 3;
+  double forward_backward_px = 0.5;  // left-right check
+  double ransac_px = 1.0;            // fundamental-matrix inlier threshold
+  enum class StereoMatching {
+    kBootstrap,
+    kEveryFrame
+  } stereo_matching = StereoMatching::kBootstrap;
+  double keyframe_parallax_px = 10.0;
+  double keyframe_min_track_ratio = 0.5;
+};
+
+KltTrackerSettings read_klt_tracker_settings(const ConfigNode& node);
+
+struct TrackedFeature {
+  long id = 0;
+  int track_length = 1;  // frames this feature has been tracked (in its stream)
+  std::optional<Eigen::Vector2d> left, right;                        // pixels
+  std::optional<Eigen::Vector2d> left_normalized, right_normalized;  // undistorted
+};
+
+struct FrameFeatures {
+  TimeNs t = 0;
+  std::vector<TrackedFeature> features;
+  bool keyframe = false;
+  double mean_parallax_px = 0.0;  // since the last keyframe (left stream)
+  double track_ratio = 1.0;       // of the last keyframe's features still tracked
+  int stereo_matches = 0;         // features seen in both images
+};
+
+class StereoKltTracker {
+ public:
+  StereoKltTracker(KltTrackerSettings settings, const CameraModel& left, const CameraModel& right);
+  FrameFeatures track(TimeNs t, const cv::Mat& left, const cv::Mat& right);
+
+ private:
+  struct Stream {
+    cv::Mat image;
+    std::vector<cv::Mat> pyramid;
+    std::vector<cv::Point2f> points;
+    std::vector<long> ids;
+    std::vector<int> lengths;
+  };
+  void track_stream(Stream* stream, const cv::Mat& image, const CameraModel& model);
+  void replenish_left(const cv::Mat& image);
+  void match_into_right(const std::vector<std::size_t>& left_indices);
+
+  KltTrackerSettings settings_;
+  const CameraModel& left_model_;
+  const CameraModel& right_model_;
+  Stream left_, right_;
+  long next_id_ = 0;
+  bool first_ = true;
+  // Keyframe bookkeeping: the left positions of the last keyframe's features.
+  std::vector<std::pair<long, cv::Point2f>> keyframe_points_;
+};
+
+}  // namespace fmc

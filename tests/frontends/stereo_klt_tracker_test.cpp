@@ -1,0 +1,130 @@
+// The KLT frontend on a rendered flight: feature counts within the grid's
+// bounds, tracks that follow the true motion to sub-pixel accuracy, keyframes
+// by parallax, and the two stereo matching modes.
+#include "frontends/stereo_klt_tracker.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "core/so3.hpp"
+#include "sim/flight_simulation.hpp"
+#include "tests/support/error_message.hpp"
+
+namespace fmc {
+namespace {
+
+class KltTracker : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    flight_ = new SimulatedFlight(
+        read_simulation_config(
+            ConfigNode::load_file(std::string(FMC_SOURCE_DIR) + "/configs/sim/zigzag_cloudy.yaml")),
+        12.0);
+  }
+  static void TearDownTestSuite() { delete flight_; }
+  static SimulatedFlight* flight_;
+};
+SimulatedFlight* KltTracker::flight_ = nullptr;
+
+// Distance in pixels (focal 430) of normalized point b from the epipolar line
+// of normalized point a, for cameras at T_world_a and T_world_b.
+double epipolar_px(const Eigen::Vector2d& a, const Pose& T_world_a, const Eigen::Vector2d& b,
+                   const Pose& T_world_b) {
+  const Pose T_b_a = T_world_b.inverse() * T_world_a;
+  const Eigen::Matrix3d E = hat(T_b_a.p) * T_b_a.q.toRotationMatrix();
+  const Eigen::Vector3d line = E * a.homogeneous();
+  return 430.0 * std::abs(b.homogeneous().dot(line)) / line.head<2>().norm();
+}
+
+// Tracks in time and stereo matches agree with the true geometry: each
+// feature lies on the epipolar line of its previous position (true motion)
+// and of its match in the other camera (true extrinsics). This checks the
+// tracking without triangulating anything.
+TEST_F(KltTracker, TracksFollowTheTrueMotion) {
+  const CameraModel left(flight_->config().cameras.cameras[0]);
+  const CameraModel right(flight_->config().cameras.cameras[1]);
+  StereoKltTracker tracker(KltTrackerSettings{}, left, right);
+  constexpr std::size_t kFirst = 240, kFrames = 40;  // 8-9.3 s: climbing and moving
+  std::map<long, Eigen::Vector2d> previous;
+  Pose previous_pose;
+  std::vector<double> temporal, stereo;
+  int keyframes = 0;
+  for (std::size_t f = kFirst; f < kFirst + kFrames; ++f) {
+    const auto [l, r] = flight_->render_stereo(f);
+    const FrameFeatures frame = tracker.track(flight_->frame_stamp(f), l, r);
+    if (f > kFirst) keyframes += frame.keyframe;
+    int in_left = 0;
+    const Pose T_wl = flight_->camera_pose(f, 0), T_wr = flight_->camera_pose(f, 1);
+    std::map<long, Eigen::Vector2d> now;
+    for (const auto& feature : frame.features) {
+      if (feature.left && feature.right)
+        stereo.push_back(
+            epipolar_px(*feature.left_normalized, T_wl, *feature.right_normalized, T_wr));
+      if (!feature.left) continue;
+      ++in_left;
+      now[feature.id] = *feature.left_normalized;
+      const auto it = previous.find(feature.id);
+      if (it != previous.end())
+        temporal.push_back(epipolar_px(it->second, previous_pose, *feature.left_normalized, T_wl));
+    }
+    previous = now;
+    previous_pose = T_wl;
+    EXPECT_LE(in_left, 200) << "frame " << f;
+    EXPECT_GE(in_left, 100) << "frame " << f;  // replenished towards 150
+    EXPECT_GT(frame.stereo_matches, 50) << "frame " << f;
+  }
+  ASSERT_GT(temporal.size(), 3000u);
+  ASSERT_GT(stereo.size(), 2000u);
+  const auto percentile = [](std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    return v[static_cast<std::size_t>(q * (v.size() - 1))];
+  };
+  std::printf(
+      "epipolar distance: in time median %.3f px, 90th %.3f px (%zu); stereo median %.3f "
+      "px, 90th %.3f px (%zu); %d keyframes\n",
+      percentile(temporal, 0.5), percentile(temporal, 0.9), temporal.size(),
+      percentile(stereo, 0.5), percentile(stereo, 0.9), stereo.size(), keyframes);
+  // KLT on textures band-limited at the pixel, ~2 DN noise: a tenth of a
+  // pixel for most (measured 0.10 / 0.16). The tail (90th: ~1 px) is corners
+  // on occluding contours (tree crowns against the far background), which
+  // move unlike any point; the backend's Huber loss is there for them.
+  EXPECT_LT(percentile(temporal, 0.5), 0.2);
+  EXPECT_LT(percentile(temporal, 0.9), 1.5);
+  EXPECT_LT(percentile(stereo, 0.5), 0.3);
+  EXPECT_LT(percentile(stereo, 0.9), 2.0);
+  EXPECT_GE(keyframes, 1);
+}
+
+TEST_F(KltTracker, EveryFrameMatchingKeepsMoreStereoMatches) {
+  const CameraModel left(flight_->config().cameras.cameras[0]);
+  const CameraModel right(flight_->config().cameras.cameras[1]);
+  KltTrackerSettings every;
+  every.stereo_matching = KltTrackerSettings::StereoMatching::kEveryFrame;
+  StereoKltTracker bootstrap(KltTrackerSettings{}, left, right), rematch(every, left, right);
+  int matches_bootstrap = 0, matches_every = 0;
+  for (std::size_t f = 300; f < 315; ++f) {
+    const auto [l, r] = flight_->render_stereo(f);
+    matches_bootstrap = bootstrap.track(flight_->frame_stamp(f), l, r).stereo_matches;
+    matches_every = rematch.track(flight_->frame_stamp(f), l, r).stereo_matches;
+  }
+  EXPECT_GE(matches_every, matches_bootstrap);
+  EXPECT_GT(matches_every, 100);
+}
+
+TEST_F(KltTracker, BadInputIsAClearError) {
+  const CameraModel left(flight_->config().cameras.cameras[0]);
+  StereoKltTracker tracker(KltTrackerSettings{}, left, left);
+  const cv::Mat small(240, 424, CV_8UC1, cv::Scalar(0));
+  EXPECT_EQ(test::error_of([&] { tracker.track(5, small, small); }),
+            "frame 5: the left image is not a 848x480 mono8 image");
+  const std::string config = test::error_of([] {
+    read_klt_tracker_settings(ConfigNode::parse("stereo_matching: sometimes\n", "svio.yaml"));
+  });
+  EXPECT_NE(config.find("svio.yaml:1: stereo_matching: expected bootstrap or every_frame"),
+            std::string::npos)
+      << config;
+}
+
+}  // namespace
+}  // namespace fmc
