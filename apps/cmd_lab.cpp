@@ -21,6 +21,7 @@ int run_lab(int argc, const char* const* argv) {
   args.option("out", "DIR", "output directory (created)", std::nullopt, true);
   args.option("hold", "S", "override hold_s (seconds per station)");
   args.flag("no-plots", "skip the PNG plots");
+  args.flag("summarize", "only summarise (and plot) the DIR/lab_results.csv of an earlier run");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
   if (!args.parse(argc, argv)) return 0;
@@ -29,10 +30,15 @@ int run_lab(int argc, const char* const* argv) {
   if (args.find("hold")) config.hold_s = args.get_double("hold");
   const std::string out = args.get("out");
   std::filesystem::create_directories(out);
-  const ProgressLine progress("lab", "station", args.flag_set("quiet"));
-  const auto results = run_lab_experiment(
-      config, [&](std::size_t done, std::size_t total) { progress.update(done, total); });
-  write_lab_results_csv(out + "/lab_results.csv", results);
+  std::vector<LabResult> results;
+  if (args.flag_set("summarize")) {
+    results = read_lab_results_csv(out + "/lab_results.csv");
+  } else {
+    const ProgressLine progress("lab", "station", args.flag_set("quiet"));
+    results = run_lab_experiment(
+        config, [&](std::size_t done, std::size_t total) { progress.update(done, total); });
+    write_lab_results_csv(out + "/lab_results.csv", results);
+  }
   std::string table;
   std::ofstream(out + "/summary.json") << lab_summary_json(config, results, &table);
   std::printf("%s", table.c_str());

@@ -8,13 +8,14 @@
 #include <mutex>
 #include <sstream>
 
+#include "core/delimited_file.hpp"
 #include "core/error.hpp"
 
 namespace fmc {
 
 LabConfig read_lab_config(const ConfigNode& root) {
   root.expect_keys({"camera", "distances_m", "angles_deg", "hold_s", "cases", "scene", "render",
-                    "atm", "seed", "threads"});
+                    "atm", "seed", "threads", "min_frames_fraction"});
   LabConfig c;
   const ConfigNode camera = root["camera"];
   camera.expect_keys({"camchain", "rate_hz"});
@@ -47,6 +48,9 @@ LabConfig read_lab_config(const ConfigNode& root) {
   if (const auto r = root.find("render")) c.render = read_render_settings(*r);
   if (const auto a = root.find("atm")) c.atm = read_atm_settings(*a);
   c.seed = static_cast<unsigned long long>(root.get_or("seed", 1));
+  c.min_frames_fraction = root.get_or("min_frames_fraction", c.min_frames_fraction);
+  if (c.min_frames_fraction < 0.0 || c.min_frames_fraction > 1.0)
+    root["min_frames_fraction"].fail("expected 0 to 1");
   c.threads = root.get_or("threads", c.threads);
   if (c.threads < 1) root["threads"].fail("must be at least 1");
   return c;
@@ -189,6 +193,38 @@ void write_lab_results_csv(const std::string& path, const std::vector<LabResult>
   }
 }
 
+std::vector<LabResult> read_lab_results_csv(const std::string& path) {
+  DelimitedFile file(path, ',');
+  std::vector<LabResult> out;
+  while (file.next()) {
+    if (file.fields()[0] == "case") continue;  // the header
+    file.expect_at_least(10,
+                         "case, distance_m, angle_deg, err_x_m, err_y_m, std_x_m, std_y_m, "
+                         "ae_mean_m, frames_used, frames");
+    LabResult r;
+    bool known = false;
+    for (const AtmCase c :
+         {AtmCase::kSingleTag, AtmCase::kBundleMono, AtmCase::kBundleStereo, AtmCase::kJoint}) {
+      if (file.fields()[0] == to_string(c)) {
+        r.estimator = c;
+        known = true;
+      }
+    }
+    if (!known) file.fail("unknown case '" + file.fields()[0] + "'");
+    r.distance_m = file.number(1, "distance_m");
+    r.angle_deg = file.number(2, "angle_deg");
+    r.err_x_m = file.number(3, "err_x_m");
+    r.err_y_m = file.number(4, "err_y_m");
+    r.std_x_m = file.number(5, "std_x_m");
+    r.std_y_m = file.number(6, "std_y_m");
+    r.ae_mean_m = file.number(7, "ae_mean_m");
+    r.frames_used = static_cast<int>(file.number(8, "frames_used"));
+    r.frames = static_cast<int>(file.number(9, "frames"));
+    out.push_back(r);
+  }
+  return out;
+}
+
 std::string lab_summary_json(const LabConfig& c, const std::vector<LabResult>& results,
                              std::string* table) {
   // Per case: mean per-frame AE by distance (over angles) and overall, the
@@ -196,14 +232,20 @@ std::string lab_summary_json(const LabConfig& c, const std::vector<LabResult>& r
   struct CaseFigures {
     std::map<double, std::pair<double, int>> by_distance;
     double total = 0.0, worst_far = 0.0;
-    int n = 0, used = 0, frames = 0;
+    int n = 0, used = 0, frames = 0, unmeasured = 0;
   };
   std::map<AtmCase, CaseFigures> figures;
   const double far =
       c.distances_m.empty() ? 0.0 : *std::max_element(c.distances_m.begin(), c.distances_m.end());
   for (const auto& r : results) {
     CaseFigures& f = figures[r.estimator];
-    if (r.frames_used > 0) {
+    f.used += r.frames_used;
+    f.frames += r.frames;
+    if (r.frames_used < std::max(1.0, c.min_frames_fraction * r.frames)) {
+      ++f.unmeasured;
+      continue;
+    }
+    {
       auto& [sum, n] = f.by_distance[r.distance_m];
       sum += r.ae_mean_m;
       ++n;
@@ -211,8 +253,6 @@ std::string lab_summary_json(const LabConfig& c, const std::vector<LabResult>& r
       ++f.n;
     }
     if (r.distance_m == far) f.worst_far = std::max({f.worst_far, r.err_x_m, r.err_y_m});
-    f.used += r.frames_used;
-    f.frames += r.frames;
   }
   const auto mean_at = [&](AtmCase k, double d) {
     const auto& bd = figures[k].by_distance;
@@ -228,7 +268,7 @@ std::string lab_summary_json(const LabConfig& c, const std::vector<LabResult>& r
   json << "{\n  \"cases\": {";
   text << "case            mean AE [m]  by distance [m]:";
   for (const double d : c.distances_m) text << "  " << d << " m";
-  text << "   worst @" << far << " m   frames used\n";
+  text << "   worst @" << far << " m   frames used   stations unmeasured\n";
   bool first = true;
   for (const AtmCase k : c.cases) {
     const CaseFigures& f = figures[k];
@@ -247,11 +287,12 @@ std::string lab_summary_json(const LabConfig& c, const std::vector<LabResult>& r
       std::snprintf(line, sizeof(line), "  %6.4f", mean_at(k, d));
       text << line;
     }
-    std::snprintf(line, sizeof(line), "   %9.4f   %d/%d\n", f.worst_far, f.used, f.frames);
+    std::snprintf(line, sizeof(line), "   %9.4f   %d/%d   %d\n", f.worst_far, f.used, f.frames,
+                  f.unmeasured);
     text << line;
     json << "}}";
   }
-  json << "\n  },\n  \"claims\": {";
+  json << "\n  },\n  \"min_frames_fraction\": " << c.min_frames_fraction << ",\n  \"claims\": {";
   // The paper's qualitative results (Sec. 4.1.2) and this project's for Case 4.
   const auto has = [&](AtmCase k) { return figures.count(k) > 0 && figures[k].n > 0; };
   std::vector<std::pair<std::string, std::string>> claims;
@@ -270,13 +311,32 @@ std::string lab_summary_json(const LabConfig& c, const std::vector<LabResult>& r
                       figures[AtmCase::kBundleStereo].worst_far < 0.1 ? "true" : "false"});
   }
   if (has(AtmCase::kBundleStereo) && has(AtmCase::kJoint)) {
-    bool below = true;
-    for (const double d : c.distances_m)
-      below = below && mean_at(AtmCase::kJoint, d) < mean_at(AtmCase::kBundleStereo, d);
+    // Case 4 against Case 3 on the stations both measured (Case 3's gate
+    // leaves some unmeasured; comparing over different stations is unfair).
+    const auto measured = [&](const LabResult& r) {
+      return r.frames_used >= std::max(1.0, c.min_frames_fraction * r.frames);
+    };
+    std::map<std::pair<double, double>, const LabResult*> stereo;
+    for (const auto& r : results) {
+      if (r.estimator == AtmCase::kBundleStereo && measured(r))
+        stereo[{r.distance_m, r.angle_deg}] = &r;
+    }
+    std::map<double, std::pair<double, double>> sums;  // distance -> (joint, stereo)
+    for (const auto& r : results) {
+      if (r.estimator != AtmCase::kJoint || !measured(r)) continue;
+      const auto it = stereo.find({r.distance_m, r.angle_deg});
+      if (it == stereo.end()) continue;
+      sums[r.distance_m].first += r.ae_mean_m;
+      sums[r.distance_m].second += it->second->ae_mean_m;
+    }
+    bool below = !sums.empty();
+    for (const auto& [d, s] : sums) below = below && s.first < s.second;
     claims.push_back({"case4_below_case3_at_every_distance", below ? "true" : "false"});
-    claims.push_back(
-        {"case4_over_case3_at_max_distance",
-         std::to_string(mean_at(AtmCase::kJoint, far) / mean_at(AtmCase::kBundleStereo, far))});
+    const auto at_far = sums.find(far);
+    claims.push_back({"case4_over_case3_at_max_distance",
+                      at_far == sums.end()
+                          ? "null"
+                          : std::to_string(at_far->second.first / at_far->second.second)});
   }
   first = true;
   text << "\n";

@@ -27,6 +27,10 @@ struct LabConfig {
   AtmSettings atm;
   unsigned long long seed = 1;
   int threads = 2;  // stations measured in parallel
+  // The summary counts a station for a case only when at least this fraction
+  // of its frames gave an accepted measurement (a "10 s mean" of one frame is
+  // no mean); the CSV lists every station.
+  double min_frames_fraction = 0.1;
 };
 
 LabConfig read_lab_config(const ConfigNode& root);
@@ -47,6 +51,8 @@ using LabProgress = std::function<void(std::size_t done, std::size_t total)>;
 std::vector<LabResult> run_lab_experiment(const LabConfig& config, const LabProgress& progress);
 
 void write_lab_results_csv(const std::string& path, const std::vector<LabResult>& results);
+// Reads what write_lab_results_csv wrote; bad lines name the file and line.
+std::vector<LabResult> read_lab_results_csv(const std::string& path);
 
 // Per-case figures and the paper's qualitative claims checked on them, as
 // JSON; `table` gets a printable summary.

@@ -6,6 +6,8 @@ all angles) and against the angle (over all distances), per case.
 usage: scripts/plot_lab.py DIR   (reads DIR/lab_results.csv, writes DIR/lab_*.png)
 """
 import csv
+import json
+import os
 import sys
 from collections import defaultdict
 
@@ -27,10 +29,15 @@ def main():
     if len(sys.argv) != 2:
         sys.exit(__doc__)
     directory = sys.argv[1]
+    # Stations count as the summary counts them (see summary.json).
+    fraction = 0.1
+    if os.path.exists(directory + "/summary.json"):
+        with open(directory + "/summary.json") as f:
+            fraction = json.load(f).get("min_frames_fraction", fraction)
     rows = []
     with open(directory + "/lab_results.csv") as f:
         for r in csv.DictReader(f):
-            if int(r["frames_used"]) > 0:
+            if int(r["frames_used"]) >= max(1.0, fraction * int(r["frames"])):
                 rows.append(r)
     if not rows:
         sys.exit("plot_lab.py: no station with an accepted measurement")
