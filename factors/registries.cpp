@@ -6,6 +6,7 @@
 #include "factors/imu_preintegration.hpp"
 #include "factors/plugin_api.hpp"
 #include "factors/pose_factors.hpp"
+#include "factors/stereo_reprojection_factor.hpp"
 
 namespace fmc {
 
@@ -115,6 +116,14 @@ void register_builtins(Registries& r) {
                  "Eq. 15: preintegrated IMU motion and bias random walk between keyframes "
                  "(pose, speed-bias) i and j (15-dof)",
                  pose_keys, std::make_shared<ImuPreintegrationFactor>()});
+  r.factors.add({"stereo_reprojection",
+                 "Eq. 16-17: a landmark (anchor bearing, inverse depth) seen in a camera of "
+                 "another keyframe (normalized image error, whitened to pixels)",
+                 pose_keys, std::make_shared<StereoReprojectionFactor>()});
+  r.factors.add({"stereo_depth",
+                 "Eq. 17 in the anchor keyframe: its right-camera observation of a landmark "
+                 "(constrains the inverse depth through the extrinsics)",
+                 pose_keys, std::make_shared<StereoDepthFactor>()});
 
   const std::vector<ConfigKeyDoc> no_scale = {};
   const std::vector<ConfigKeyDoc> with_scale = {

@@ -14,12 +14,15 @@ namespace fmc {
 namespace {
 
 const char* kind_name(StateKind kind) {
-  return kind == StateKind::kPose ? "pose" : "speed_bias";
+  return kind == StateKind::kPose ? "pose"
+         : kind == StateKind::kSpeedBias ? "speed_bias"
+                                         : "inverse_depth";
 }
 
 StateKind parse_kind(const std::string& name, const std::string& where) {
   if (name == "pose") return StateKind::kPose;
   if (name == "speed_bias") return StateKind::kSpeedBias;
+  if (name == "inverse_depth") return StateKind::kInverseDepth;
   throw InputError(where + ": unknown state kind '" + name + "'");
 }
 

@@ -107,10 +107,10 @@ TEST_F(Cli, UnknownFactorNameListsTheValidOnes) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(count_lines(r.out), 1) << r.out;
   EXPECT_NE(
-      r.out.find(
-          config +
-          ":4: fusion.factors[1].type: unknown factor type 'absolut_pose'; did you mean "
-          "'absolute_pose'? (valid: absolute_pose, bundle_tag, imu_preintegration, relative_pose)"),
+      r.out.find(config +
+                 ":4: fusion.factors[1].type: unknown factor type 'absolut_pose'; did you mean "
+                 "'absolute_pose'? (valid: absolute_pose, bundle_tag, imu_preintegration, "
+                 "relative_pose, stereo_depth, stereo_reprojection)"),
       std::string::npos)
       << r.out;
 }

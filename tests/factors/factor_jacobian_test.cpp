@@ -76,7 +76,7 @@ TEST_P(EveryFactor, JacobiansMatchCentralDifferencesThroughManifolds) {
         b = test::pose_block(boxplus(pose_from_parameters(b.data()), delta));
         manifolds.push_back(&manifold_);
       } else {
-        test::perturb_speed_bias(&b, rng);
+        test::perturb_euclidean(&b, rng);
         manifolds.push_back(nullptr);
       }
       blocks.push_back(b.data());
@@ -108,14 +108,14 @@ TEST_P(EveryFactor, SolvePullsPerturbedStateBackToTruth) {
           for (int k = 3; k < 6; ++k) delta[k] = 0.3 * n(rng);  // ~17 deg
           estimate[i] = test::pose_block(boxplus(pose_from_parameters(estimate[i].data()), delta));
         } else {
-          test::perturb_speed_bias(&estimate[i], rng);
+          test::perturb_euclidean(&estimate[i], rng);
         }
       }
       blocks.push_back(estimate[i].data());
       if (pose) {
         problem.AddParameterBlock(blocks.back(), kPoseParameterSize, &manifold_);
       } else {
-        problem.AddParameterBlock(blocks.back(), parameter_size(StateKind::kSpeedBias));
+        problem.AddParameterBlock(blocks.back(), parameter_size(kinds[i]));
       }
       if (s.hold_constant[i]) problem.SetParameterBlockConstant(blocks.back());
     }
@@ -134,9 +134,13 @@ TEST_P(EveryFactor, SolvePullsPerturbedStateBackToTruth) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Registered, EveryFactor,
-                         ::testing::Values("relative_pose", "absolute_pose", "bundle_tag",
-                                           "altitude"),
+// Every registered factor (built-ins and the plugin), from the registry itself,
+// so a new factor cannot be left out of these tests.
+std::vector<std::string> registered_factor_names() {
+  return registries_with_plugins()->factors.names();
+}
+
+INSTANTIATE_TEST_SUITE_P(Registered, EveryFactor, ::testing::ValuesIn(registered_factor_names()),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

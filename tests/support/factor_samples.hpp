@@ -18,6 +18,7 @@
 #include "factors/bundle_tag_factor.hpp"
 #include "factors/factor_record.hpp"
 #include "factors/imu_preintegration.hpp"
+#include "factors/stereo_reprojection_factor.hpp"
 
 namespace fmc::test {
 
@@ -55,9 +56,14 @@ inline std::vector<double> random_sqrt_information(std::mt19937_64& rng, int n) 
   return s;
 }
 
-// Moves a speed-bias block [v, b_a, b_g] by ~0.3 m/s, ~0.05 m/s^2, ~0.01 rad/s.
-inline void perturb_speed_bias(std::vector<double>* block, std::mt19937_64& rng) {
+// Moves a Euclidean block: a speed-bias [v, b_a, b_g] by ~0.3 m/s,
+// ~0.05 m/s^2, ~0.01 rad/s; an inverse depth by ~10 %.
+inline void perturb_euclidean(std::vector<double>* block, std::mt19937_64& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
+  if (block->size() == 1) {
+    (*block)[0] *= 1.0 + 0.1 * n(rng);
+    return;
+  }
   for (int k = 0; k < 9; ++k)
     (*block)[static_cast<std::size_t>(k)] += (k < 3 ? 0.3 : k < 6 ? 0.05 : 0.01) * n(rng);
 }
@@ -173,6 +179,53 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
     };
     return s;
   };
+  // A landmark 3-8 m in front of the anchor's left camera, seen from a second
+  // keyframe ~0.5 m away (stereo_reprojection) or by the anchor's right camera.
+  const auto landmark_sample = [](std::mt19937_64& rng, bool same_keyframe) {
+    std::normal_distribution<double> n(0.0, 1.0);
+    std::uniform_real_distribution<double> u(-0.4, 0.4), depth(3.0, 8.0);
+    const Pose T_left_imu(Eigen::Vector3d(0.01, -0.005, 0.02),
+                          exp_so3(Eigen::Vector3d(0.01, 0.0, -0.01)));
+    const Pose T_right_imu(Eigen::Vector3d(-0.085, -0.004, 0.021),
+                           exp_so3(Eigen::Vector3d(0.0, 0.005, 0.0)));
+    const Pose T_i = random_pose(rng);
+    const Pose T_j =
+        same_keyframe
+            ? T_i
+            : T_i * Pose(Eigen::Vector3d(0.3 * n(rng), 0.3 * n(rng), 0.3 * n(rng)),
+                         exp_so3(Eigen::Vector3d(0.05 * n(rng), 0.05 * n(rng), 0.05 * n(rng))));
+    const Eigen::Vector2d bearing(u(rng), u(rng));
+    const double d = depth(rng);
+    const Eigen::Vector3d p_world = T_i * (T_left_imu.inverse() * (d * bearing.homogeneous()));
+    const Pose& T_cam_imu = same_keyframe ? T_right_imu : (n(rng) > 0.0 ? T_left_imu : T_right_imu);
+    const Eigen::Vector3d p_cam = T_cam_imu * (T_j.inverse() * p_world);
+    const Eigen::Vector2d observed = p_cam.head<2>() / p_cam.z();
+    FactorSample s;
+    s.record.type = same_keyframe ? "stereo_depth" : "stereo_reprojection";
+    s.record.keys = same_keyframe ? std::vector<StateKey>{2} : std::vector<StateKey>{0, 1, 2};
+    s.record.measurement =
+        stereo_reprojection_measurement(bearing, observed, T_left_imu, T_cam_imu);
+    s.record.sqrt_information = {430.0 / 1.5, 0.0, 0.0, 430.0 / 1.5};
+    if (same_keyframe) {
+      s.truth = {{1.0 / d}};
+      s.hold_constant = {false};
+      s.error = [d](const std::vector<std::vector<double>>& e) {
+        return std::abs(e[0][0] - 1.0 / d) * d * d;
+      };
+    } else {
+      s.truth = {pose_block(T_i), pose_block(T_j), {1.0 / d}};
+      s.hold_constant = {true, false, true};
+      // Only the observation's 2 dof are observable: the error in pixels.
+      s.error = [=](const std::vector<std::vector<double>>& e) {
+        const Eigen::Vector3d p =
+            T_cam_imu * (pose_from_parameters(e[1].data()).inverse() * p_world);
+        return 430.0 * (p.head<2>() / p.z() - observed).norm();
+      };
+    }
+    return s;
+  };
+  makers["stereo_reprojection"] = [=](std::mt19937_64& rng) { return landmark_sample(rng, false); };
+  makers["stereo_depth"] = [=](std::mt19937_64& rng) { return landmark_sample(rng, true); };
   makers["altitude"] = [](std::mt19937_64& rng) {
     const Pose a = random_pose(rng);
     FactorSample s;
