@@ -14,7 +14,7 @@ namespace fmc {
 namespace {
 
 const char* kind_name(StateKind kind) {
-  return kind == StateKind::kPose ? "pose"
+  return kind == StateKind::kPose        ? "pose"
          : kind == StateKind::kSpeedBias ? "speed_bias"
                                          : "inverse_depth";
 }

@@ -1,0 +1,152 @@
+#include "graph/marginalization.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <map>
+
+#include "core/error.hpp"
+
+namespace fmc {
+
+namespace {
+
+using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Pseudo-inverse of a symmetric positive semi-definite matrix, dropping
+// eigenvalues below `eps` times the largest.
+Eigen::MatrixXd pseudo_inverse(const Eigen::MatrixXd& A, double eps = 1e-10) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (A + A.transpose()));
+  const double largest = std::max(es.eigenvalues().maxCoeff(), 1e-300);
+  Eigen::VectorXd inverse = es.eigenvalues();
+  for (int i = 0; i < inverse.size(); ++i)
+    inverse[i] = inverse[i] > eps * largest ? 1.0 / inverse[i] : 0.0;
+  return es.eigenvectors() * inverse.asDiagonal() * es.eigenvectors().transpose();
+}
+
+}  // namespace
+
+MarginalizationPrior::MarginalizationPrior(const std::vector<MarginalizationTerm>& terms,
+                                           const std::vector<MarginalizationBlock>& blocks) {
+  // Tangent layout: kept blocks first, then dropped ones.
+  std::map<const double*, std::pair<int, int>> layout;  // values -> (offset, tangent)
+  std::map<const double*, const MarginalizationBlock*> by_values;
+  int kept_size = 0, total = 0;
+  for (const bool drop : {false, true}) {
+    for (const auto& b : blocks) {
+      if (b.drop != drop) continue;
+      const int tangent = b.manifold ? b.manifold->TangentSize() : b.ambient_size;
+      layout[b.values] = {total, tangent};
+      by_values[b.values] = &b;
+      total += tangent;
+      if (!drop) {
+        Kept k;
+        k.ambient = b.ambient_size;
+        k.tangent = tangent;
+        k.offset = kept_size;
+        k.manifold = b.manifold;
+        k.linearization_point.assign(b.values, b.values + b.ambient_size);
+        blocks_.push_back(k);
+        kept_.push_back(b.values);
+        kept_size += tangent;
+      }
+    }
+  }
+  if (kept_size == 0) throw Error("marginalisation: no state is kept");
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(total, total);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(total);
+  for (const auto& term : terms) {
+    const int m = term.cost->num_residuals();
+    const auto& sizes = term.cost->parameter_block_sizes();
+    std::vector<RowMajor> ambient(sizes.size());
+    std::vector<double*> jacobian_ptrs(sizes.size());
+    for (std::size_t i = 0; i < sizes.size(); ++i) {
+      ambient[i].resize(m, sizes[i]);
+      jacobian_ptrs[i] = ambient[i].data();
+    }
+    Eigen::VectorXd r(m);
+    if (!term.cost->Evaluate(term.parameters.data(), r.data(), jacobian_ptrs.data()))
+      throw Error("marginalisation: a factor could not be evaluated at the estimate");
+    // Robust loss: first-order reweighting by sqrt(rho'(|r|^2)).
+    double scale = 1.0;
+    if (term.loss != nullptr) {
+      double rho[3];
+      term.loss->Evaluate(r.squaredNorm(), rho);
+      scale = std::sqrt(std::max(rho[1], 0.0));
+    }
+    r *= scale;
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, total);
+    for (std::size_t i = 0; i < sizes.size(); ++i) {
+      const auto it = layout.find(term.parameters[i]);
+      if (it == layout.end()) throw Error("marginalisation: a factor uses an unlisted block");
+      const auto [offset, tangent] = it->second;
+      const MarginalizationBlock& b = *by_values.at(term.parameters[i]);
+      RowMajor plus(b.ambient_size, tangent);
+      if (b.manifold) {
+        b.manifold->PlusJacobian(b.values, plus.data());
+      } else {
+        plus.setIdentity();
+      }
+      J.middleCols(offset, tangent) = scale * ambient[i] * plus;
+    }
+    H += J.transpose() * J;
+    g += J.transpose() * r;
+  }
+  const int dropped = total - kept_size;
+  Eigen::MatrixXd H_star = H.topLeftCorner(kept_size, kept_size);
+  Eigen::VectorXd g_star = g.head(kept_size);
+  if (dropped > 0) {
+    const Eigen::MatrixXd H_mm_inverse = pseudo_inverse(H.bottomRightCorner(dropped, dropped));
+    const Eigen::MatrixXd H_km = H.topRightCorner(kept_size, dropped);
+    H_star -= H_km * H_mm_inverse * H_km.transpose();
+    g_star -= H_km * H_mm_inverse * g.tail(dropped);
+  }
+  information_ = 0.5 * (H_star + H_star.transpose());
+  // H* = V S V^T: J = sqrt(S) V^T, r0 = sqrt(S)^-1 V^T b* over the kept rank.
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(information_);
+  const double largest = std::max(es.eigenvalues().maxCoeff(), 1e-300);
+  std::vector<int> rank;
+  for (int i = 0; i < kept_size; ++i) {
+    if (es.eigenvalues()[i] > 1e-10 * largest) rank.push_back(i);
+  }
+  jacobian_.resize(static_cast<int>(rank.size()), kept_size);
+  residual_.resize(static_cast<int>(rank.size()));
+  for (std::size_t k = 0; k < rank.size(); ++k) {
+    const double s = std::sqrt(es.eigenvalues()[rank[k]]);
+    const Eigen::VectorXd v = es.eigenvectors().col(rank[k]);
+    jacobian_.row(static_cast<int>(k)) = s * v.transpose();
+    residual_[static_cast<int>(k)] = v.dot(g_star) / s;
+  }
+  set_num_residuals(static_cast<int>(rank.size()));
+  for (const auto& k : blocks_) mutable_parameter_block_sizes()->push_back(k.ambient);
+}
+
+bool MarginalizationPrior::Evaluate(double const* const* parameters, double* residuals,
+                                    double** jacobians) const {
+  Eigen::VectorXd dx(jacobian_.cols());
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    const Kept& k = blocks_[i];
+    if (k.manifold) {
+      if (!k.manifold->Minus(parameters[i], k.linearization_point.data(), dx.data() + k.offset))
+        return false;
+    } else {
+      for (int j = 0; j < k.ambient; ++j)
+        dx[k.offset + j] = parameters[i][j] - k.linearization_point[static_cast<std::size_t>(j)];
+    }
+  }
+  Eigen::Map<Eigen::VectorXd>(residuals, num_residuals()) = residual_ + jacobian_ * dx;
+  if (jacobians == nullptr) return true;
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    if (jacobians[i] == nullptr) continue;
+    const Kept& k = blocks_[i];
+    Eigen::Map<RowMajor> J(jacobians[i], num_residuals(), k.ambient);
+    if (k.manifold) {
+      RowMajor minus(k.tangent, k.ambient);  // d(x [-] x0) / dx
+      if (!k.manifold->MinusJacobian(parameters[i], minus.data())) return false;
+      J = jacobian_.middleCols(k.offset, k.tangent) * minus;
+    } else {
+      J = jacobian_.middleCols(k.offset, k.tangent);
+    }
+  }
+  return true;
+}
+
+}  // namespace fmc
