@@ -4,6 +4,8 @@
 #include "apps/commands.hpp"
 #include "core/calibration.hpp"
 #include "core/tag_map.hpp"
+#include "frontends/stereo_klt_tracker.hpp"
+#include "graph/atm_estimator.hpp"
 #include "graph/global_pose_graph.hpp"
 #include "sim/drift_flight.hpp"
 
@@ -51,9 +53,32 @@ int run_check_config(int argc, const char* const* argv) {
     config.expect_keys({"sensors", "tag_map", "svio", "atm", "fusion", "plugins", "seed"});
     auto registries = make_registries();
     registries->load_plugins(config);
+    // Everything is read before anything is printed: an error is the only line.
     const GlobalPoseGraph graph(config["fusion"], *registries);
-    std::printf("pipeline: fusion horizon %.1f s, %zu factor groups\n", graph.settings().horizon_s,
-                graph.graph().groups().size());
+    char line[256];
+    std::snprintf(line, sizeof(line), "pipeline: fusion horizon %.1f s, %zu factor groups\n",
+                  graph.settings().horizon_s, graph.graph().groups().size());
+    std::string report = line;
+    if (const auto atm = config.find("atm")) {
+      const AtmSettings s = read_atm_settings(*atm);
+      std::snprintf(line, sizeof(line), "atm: estimator %s, stereo gate %.3f m, decimate %.1f\n",
+                    to_string(s.estimator), s.stereo_gate_m, s.detector.decimate);
+      report += line;
+    }
+    if (const auto svio = config.find("svio")) {
+      svio->expect_keys({"frontend", "init", "window", "factors"});
+      if (const auto frontend = svio->find("frontend")) {
+        const KltTrackerSettings k = read_klt_tracker_settings(*frontend);
+        std::snprintf(line, sizeof(line),
+                      "svio frontend: %d-%d features on a %dx%d grid, stereo matching %s\n",
+                      k.min_features, k.max_features, k.grid_rows, k.grid_cols,
+                      k.stereo_matching == KltTrackerSettings::StereoMatching::kBootstrap
+                          ? "bootstrap"
+                          : "every_frame");
+        report += line;
+      }
+    }
+    std::printf("%s", report.c_str());
   } else {
     throw UsageError("--kind: unknown kind '" + kind +
                      "' (valid: pipeline, camchain, imu, tag_map, flight)");

@@ -14,5 +14,14 @@ fusion:
   factors:
     - {type: relative_pose, source: svio, weight: {policy: fixed, value: 0.1}}
     - {type: absolute_pose, source: atm, weight: {policy: fixed, value: 0.9}, loss: {type: huber, scale: 1.0}}
+# The ATM (Sec. 3.3) and the SVIO frontend (Sec. 3.2.1), read by the end-to-end
+# run; `fmc-svil check-config` validates them.
+atm:
+  estimator: bundle_stereo    # the paper's Case 3; joint is our Case 4
+  stereo_gate_m: 0.1          # delta of Sec. 3.3
+  detector: {decimate: 2.0, refine_edges: true}
+svio:
+  frontend: {max_features: 200, min_features: 150, grid: [4, 6], min_distance_px: 20,
+             stereo_matching: bootstrap, keyframe: {parallax_px: 10, min_track_ratio: 0.5}}
 plugins: []
 seed: 1

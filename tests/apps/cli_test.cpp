@@ -184,6 +184,26 @@ TEST_F(Cli, ReplayOfASavedGraphReproducesTheFusedTrajectory) {
   }
 }
 
+TEST_F(Cli, CheckConfigValidatesAtmAndFrontend) {
+  const Result ok = run("check-config " + kPipeline + " --kind pipeline");
+  ASSERT_EQ(ok.exit_code, 0) << ok.out;
+  EXPECT_NE(ok.out.find("atm: estimator bundle_stereo, stereo gate 0.100 m"), std::string::npos)
+      << ok.out;
+  EXPECT_NE(ok.out.find("svio frontend: 150-200 features on a 4x6 grid, stereo matching bootstrap"),
+            std::string::npos)
+      << ok.out;
+  const std::string dir = temp_dir("check_atm");
+  const std::string bad = write_file(
+      dir + "/p.yaml", "fusion:\n  factors: [{type: relative_pose}]\natm:\n  stereo_gate: 0.1\n");
+  const Result e = run("check-config " + bad + " --kind pipeline");
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_EQ(count_lines(e.out), 1) << e.out;
+  EXPECT_NE(e.out.find(bad + ":4: atm.stereo_gate: unknown key 'stereo_gate'; did you mean "
+                             "'stereo_gate_m'?"),
+            std::string::npos)
+      << e.out;
+}
+
 // A tiny lab run: every case at two stations, results and summary written.
 TEST_F(Cli, LabWritesResultsAndSummary) {
   const std::string dir = temp_dir("lab");
