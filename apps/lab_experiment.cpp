@@ -202,15 +202,9 @@ std::vector<LabResult> read_lab_results_csv(const std::string& path) {
                          "case, distance_m, angle_deg, err_x_m, err_y_m, std_x_m, std_y_m, "
                          "ae_mean_m, frames_used, frames");
     LabResult r;
-    bool known = false;
-    for (const AtmCase c :
-         {AtmCase::kSingleTag, AtmCase::kBundleMono, AtmCase::kBundleStereo, AtmCase::kJoint}) {
-      if (file.fields()[0] == to_string(c)) {
-        r.estimator = c;
-        known = true;
-      }
-    }
-    if (!known) file.fail("unknown case '" + file.fields()[0] + "'");
+    const auto named = atm_case_named(file.fields()[0]);
+    if (!named) file.fail("unknown case '" + file.fields()[0] + "'");
+    r.estimator = *named;
     r.distance_m = file.number(1, "distance_m");
     r.angle_deg = file.number(2, "angle_deg");
     r.err_x_m = file.number(3, "err_x_m");

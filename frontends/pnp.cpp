@@ -4,6 +4,7 @@
 #include <opencv2/core.hpp>
 
 #include "core/error.hpp"
+#include "frontends/tag_pose.hpp"
 
 namespace fmc {
 
@@ -35,13 +36,8 @@ std::optional<PnpResult> solve_pnp_ransac(const std::vector<Eigen::Vector3d>& po
     in_image.push_back(image[static_cast<std::size_t>(i)]);
   }
   cv::solvePnPRefineLM(in_object, in_image, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec);
-  const Eigen::Vector3d r(rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2));
-  const double angle = r.norm();
   PnpResult out;
-  out.T_cam_world =
-      Pose(Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)),
-           angle < 1e-15 ? Eigen::Quaterniond::Identity()
-                         : Eigen::Quaterniond(Eigen::AngleAxisd(angle, r / angle)));
+  out.T_cam_world = pose_from_rvec_tvec(rvec, tvec);
   out.inliers = inliers;
   return out;
 }

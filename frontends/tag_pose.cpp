@@ -28,8 +28,6 @@ std::vector<TagObservation> observe_tags(const std::vector<TagDetection>& detect
   return out;
 }
 
-namespace {
-
 Pose pose_from_rvec_tvec(const cv::Mat& rvec, const cv::Mat& tvec) {
   const Eigen::Vector3d r(rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2));
   const Eigen::Vector3d t(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
@@ -39,8 +37,6 @@ Pose pose_from_rvec_tvec(const cv::Mat& rvec, const cv::Mat& tvec) {
                                    : Eigen::Quaterniond(Eigen::AngleAxisd(angle, r / angle));
   return Pose(t, q);
 }
-
-}  // namespace
 
 PlanarTagPose estimate_tag_pose(const TagObservation& o, double tag_size_m) {
   // SOLVEPNP_IPPE_SQUARE wants the corners (-s/2, s/2), (s/2, s/2),

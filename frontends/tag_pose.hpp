@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <vector>
 
@@ -41,6 +42,9 @@ struct PlanarTagPose {
 std::vector<TagObservation> observe_tags(const std::vector<TagDetection>& detections, int camera,
                                          const CameraModel& model, const TagMap& map,
                                          int* unknown_ids);
+
+// OpenCV's rotation vector and translation (CV_64F, 3x1) as a Pose.
+Pose pose_from_rvec_tvec(const cv::Mat& rvec, const cv::Mat& tvec);
 
 PlanarTagPose estimate_tag_pose(const TagObservation& observation, double tag_size_m);
 

@@ -42,12 +42,17 @@ const char* to_string(AtmVerdict v) {
   return "?";
 }
 
-AtmCase read_atm_case(const ConfigNode& node) {
-  const std::string name = node.as<std::string>();
+std::optional<AtmCase> atm_case_named(const std::string& name) {
   for (const AtmCase c :
        {AtmCase::kSingleTag, AtmCase::kBundleMono, AtmCase::kBundleStereo, AtmCase::kJoint}) {
     if (name == to_string(c)) return c;
   }
+  return std::nullopt;
+}
+
+AtmCase read_atm_case(const ConfigNode& node) {
+  const std::string name = node.as<std::string>();
+  if (const auto c = atm_case_named(name)) return *c;
   node.fail("unknown estimator '" + name +
             "' (valid: single_tag, bundle_mono, bundle_stereo, joint)");
 }

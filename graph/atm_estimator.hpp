@@ -10,6 +10,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "core/calibration.hpp"
@@ -24,6 +25,7 @@ namespace fmc {
 enum class AtmCase { kSingleTag, kBundleMono, kBundleStereo, kJoint };
 const char* to_string(AtmCase c);
 // A case by its name (single_tag, bundle_mono, bundle_stereo, joint).
+std::optional<AtmCase> atm_case_named(const std::string& name);
 AtmCase read_atm_case(const ConfigNode& node);
 
 enum class AtmVerdict {
