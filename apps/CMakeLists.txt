@@ -1,6 +1,6 @@
 add_library(fmc_apps arg_parser.cpp cmd_fuse.cpp cmd_eval.cpp cmd_factors.cpp cmd_simulate_drift.cpp
   cmd_check_config.cpp
-  cmd_replay.cpp cmd_simulate.cpp cmd_lab.cpp lab_experiment.cpp)
+  cmd_replay.cpp cmd_simulate.cpp cmd_svio.cpp cmd_lab.cpp lab_experiment.cpp)
 target_compile_definitions(fmc_apps PRIVATE FMC_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
 target_include_directories(fmc_apps PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fmc_apps PUBLIC fmc_graph fmc_eval fmc_sim)

@@ -27,6 +27,8 @@ constexpr Command kCommands[] = {
      fmc::run_simulate},
     {"simulate-drift", "simulate a bridge flight's ground truth, drifting odometry and tag fixes",
      fmc::run_simulate_drift},
+    {"svio", "SVIO alone on a simulated flight or an EuRoC folder: trajectory, drift, timing",
+     fmc::run_svio},
     {"lab", "the laboratory experiment of Sec. 4.1: ATM Cases 1-4 against distance and angle",
      fmc::run_lab},
     {"check-config", "load a config (pipeline, camchain, imu, tag map, flight) and report it",

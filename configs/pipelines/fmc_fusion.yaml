@@ -23,5 +23,17 @@ atm:
 svio:
   frontend: {max_features: 200, min_features: 150, grid: [4, 6], min_distance_px: 20,
              stereo_matching: bootstrap, keyframe: {parallax_px: 10, min_track_ratio: 0.5}}
+  initialization: {window_s: 1.0}
+  window:
+    keyframes: 10
+    pixel_sigma: 1.0
+    max_iterations: 8
+    max_solver_time_s: 0.05
+    factors:
+      - {type: imu_preintegration}
+      - {type: stereo_reprojection, camera: left, loss: {type: huber, scale: 1.0}}
+      - {type: stereo_reprojection, camera: right, loss: {type: huber, scale: 1.0}}
+      - {type: stereo_depth, loss: {type: huber, scale: 1.0}}
+      - {type: marginalization_prior}
 plugins: []
 seed: 1

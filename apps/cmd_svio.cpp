@@ -1,0 +1,183 @@
+// fmc-svil svio: SVIO alone on a simulated flight (streamed, no images on
+// disk) or an EuRoC/ASL folder; the local trajectory in IR, its accuracy
+// against ground truth aligned at the first pose only (the paper's way), and
+// the per-frame cost of the frontend and the backend.
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "apps/arg_parser.hpp"
+#include "apps/commands.hpp"
+#include "apps/progress.hpp"
+#include "core/error.hpp"
+#include "core/trajectory_io.hpp"
+#include "eval/trajectory_metrics.hpp"
+#include "graph/svio_odometry.hpp"
+#include "sim/simulated_stream.hpp"
+
+namespace fmc {
+
+namespace {
+
+double peak_resident_mib() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;
+}
+
+struct SvioInput {
+  std::unique_ptr<SensorStream> stream;
+  CameraChain cameras;
+  ImuCalibration imu;
+  Trajectory ground_truth;  // IMU frame in the world, empty when unknown
+  double duration_s = 0.0;
+};
+
+SvioInput open_input(const ArgParser& args, double duration) {
+  SvioInput in;
+  if (args.find("sim")) {
+    SimulationConfig config = read_simulation_config(ConfigNode::load_file(args.get("sim")));
+    auto flight = std::make_shared<const SimulatedFlight>(config, duration);
+    in.cameras = config.cameras;
+    in.imu = config.imu_calibration;
+    for (const GroundTruthState& s : flight->ground_truth()) in.ground_truth.push_back({s.t, s.T_world_body});
+    in.duration_s = flight->duration_s();
+    in.stream = std::make_unique<SimulatedFlightStream>(flight, "sim:" + args.get("sim"));
+    return in;
+  }
+  if (!args.find("data")) throw UsageError("give --sim CONFIG or --data DIR");
+  const std::string dir = args.get("data");
+  const std::string camchain =
+      args.find("camchain") ? args.get("camchain") : dir + "/camchain.yaml";
+  const std::string imu = args.find("imu") ? args.get("imu") : dir + "/imu.yaml";
+  in.cameras = read_camchain_file(camchain);
+  in.imu = read_imu_calibration_file(imu);
+  const int width = in.cameras.cameras.empty() ? 0 : in.cameras.cameras[0].width;
+  const int height = in.cameras.cameras.empty() ? 0 : in.cameras.cameras[0].height;
+  in.stream = open_euroc_stream(dir, width, height);
+  const std::string gt = dir + "/mav0/state_groundtruth_estimate0/data.csv";
+  if (file_exists(gt)) in.ground_truth = read_euroc_csv(gt);
+  return in;
+}
+
+}  // namespace
+
+int run_svio(int argc, const char* const* argv) {
+  ArgParser args(
+      "svio PIPELINE",
+      "Runs SVIO alone (paper Sec. 3.2: KLT frontend, stationary initialisation, sliding\n"
+      "window with IMU and stereo reprojection factors and marginalisation) on a simulated\n"
+      "flight (--sim, rendered on the fly) or an EuRoC/ASL folder (--data). Writes\n"
+      "DIR/svio.tum (IMU poses in IR, flushed as it goes), DIR/svio.cov (pose covariance\n"
+      "given the window), DIR/timing.json and, with ground truth, DIR/metrics.json (APE\n"
+      "aligned at the first pose only).");
+  args.positional("PIPELINE", "pipeline YAML with an svio: section (configs/pipelines/)");
+  args.option("sim", "CONFIG", "simulator YAML (configs/sim/); streamed, no images on disk");
+  args.option("data", "DIR", "EuRoC/ASL folder (mav0/cam0, cam1, imu0)");
+  args.option("camchain", "FILE", "Kalibr camchain for --data (default DIR/camchain.yaml)");
+  args.option("imu", "FILE", "Kalibr imu.yaml for --data (default DIR/imu.yaml)");
+  args.option("duration", "S", "only the first S seconds of a simulated flight");
+  args.option("out", "DIR", "output directory (created)", std::nullopt, true);
+  args.flag("verbose", "echo every config value read");
+  args.flag("quiet", "no progress output");
+  if (!args.parse(argc, argv)) return 0;
+  set_config_echo(args.flag_set("verbose"));
+  if (args.find("sim") && args.find("data")) throw UsageError("give --sim or --data, not both");
+
+  const ConfigNode pipeline = ConfigNode::load_file(args.get("PIPELINE"));
+  auto registries = make_registries();
+  registries->load_plugins(pipeline);
+  const auto seed = static_cast<unsigned long long>(pipeline.get_or("seed", 1));
+  const SvioSettings settings =
+      pipeline.has("svio") ? read_svio_settings(pipeline["svio"], *registries, seed) : SvioSettings{};
+  const double duration = args.find("duration") ? args.get_double("duration") : 0.0;
+  SvioInput input = open_input(args, duration);
+  SvioOdometry odometry(settings, input.cameras, input.imu, *registries);
+
+  const std::string out = args.get("out");
+  std::filesystem::create_directories(out);
+  TumWriter trajectory(out + "/svio.tum");
+  std::ofstream covariance(out + "/svio.cov");
+  Trajectory estimated;
+  const ProgressLine progress("svio", "frame", args.flag_set("quiet"));
+  const std::size_t frames = input.stream->stereo_frames();
+  std::size_t frame = 0;
+  double frontend_s = 0.0, backend_s = 0.0, worst_frame_s = 0.0;
+  long keyframes = 0, reinitializations = 0;
+  const auto wall0 = std::chrono::steady_clock::now();
+  while (auto event = input.stream->next()) {
+    if (event->kind == SensorEvent::Kind::kStereo) ++frame;
+    for (const SvioEstimate& e : odometry.process(*event)) {
+      trajectory.write(e.t, e.state.T_IR_imu);
+      covariance << ns_to_seconds(e.t);
+      for (int i = 0; i < 6; ++i)
+        for (int j = 0; j < 6; ++j) covariance << ' ' << e.covariance(i, j);
+      covariance << '\n';
+      estimated.push_back({e.t, e.state.T_IR_imu});
+      frontend_s += e.frontend_s;
+      backend_s += e.backend_s;
+      worst_frame_s = std::max(worst_frame_s, e.frontend_s + e.backend_s);
+      keyframes += e.keyframe;
+      reinitializations += e.reinitialized;
+    }
+    if (event->kind == SensorEvent::Kind::kStereo && (frame % 30 == 0 || frame == frames)) {
+      char detail[96] = "";
+      if (!estimated.empty())
+        std::snprintf(detail, sizeof detail, "t %.1f s, %ld keyframes",
+                      ns_to_seconds(estimated.back().t - estimated.front().t), keyframes);
+      progress.update(frame, frames, detail);
+    }
+  }
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (estimated.size() < 2) throw Error("svio: fewer than two frames estimated (no stationary start?)");
+  const double flight_s = ns_to_seconds(estimated.back().t - estimated.front().t);
+  const double per_frame_ms = 1e3 / static_cast<double>(estimated.size());
+  const double svio_s = frontend_s + backend_s;
+  const auto& stats = odometry.window().statistics();
+  std::printf("svio on %s: %zu frames (%ld before initialisation), %.1f s\n",
+              input.stream->name().c_str(), estimated.size(), odometry.frames_dropped_before_init(),
+              flight_s);
+  std::printf("  keyframes %ld, window solves %ld, marginalisations %ld, reinitialisations %ld\n",
+              stats.keyframes, stats.window_solves, stats.marginalizations,
+              stats.reinitializations);
+  std::printf("  per frame: frontend %.2f ms, backend %.2f ms, worst %.1f ms\n",
+              frontend_s * per_frame_ms, backend_s * per_frame_ms, 1e3 * worst_frame_s);
+  std::printf("  real-time factor %.2f (SVIO work only, one thread), wall %.1f s\n",
+              flight_s / std::max(svio_s, 1e-9), wall_s);
+  std::printf("  peak resident %.1f MiB (includes the input)\n", peak_resident_mib());
+  {
+    std::ofstream timing(out + "/timing.json");
+    timing << "{\"frames\": " << estimated.size() << ", \"frontend_ms_per_frame\": "
+           << frontend_s * per_frame_ms << ", \"backend_ms_per_frame\": " << backend_s * per_frame_ms
+           << ", \"worst_frame_ms\": " << 1e3 * worst_frame_s
+           << ", \"real_time_factor\": " << flight_s / std::max(svio_s, 1e-9)
+           << ", \"wall_s\": " << wall_s << ", \"peak_resident_mib\": " << peak_resident_mib()
+           << ", \"keyframes\": " << stats.keyframes
+           << ", \"reinitializations\": " << stats.reinitializations << "}\n";
+  }
+  if (!input.ground_truth.empty()) {
+    EvaluationOptions options;
+    options.alignment = Alignment::kOrigin;
+    const EvaluationResult result = evaluate(input.ground_truth, estimated, options);
+    Pose last_truth;
+    interpolate_at(input.ground_truth, estimated.back().t, &last_truth);
+    const Pose aligned_last(result.alignment.apply(estimated.back().pose.p), estimated.back().pose.q);
+    const double final_drift = (aligned_last.p - last_truth.p).norm();
+    std::printf("  APE (aligned at the first pose): %s\n", statistics_header().c_str());
+    std::printf("  %s\n", format_statistics_row("svio", result.ape).c_str());
+    std::printf("  path %.1f m, final drift %.3f m = %.2f %% of distance\n", result.path_length_m,
+                final_drift, 100.0 * final_drift / std::max(result.path_length_m, 1e-9));
+    std::ofstream metrics(out + "/metrics.json");
+    metrics << to_json(result, options) << "\n";
+    std::ofstream drift(out + "/drift.json");
+    drift << "{\"final_drift_m\": " << final_drift << ", \"path_length_m\": " << result.path_length_m
+          << ", \"final_drift_percent\": " << 100.0 * final_drift / std::max(result.path_length_m, 1e-9)
+          << "}\n";
+  }
+  return 0;
+}
+
+}  // namespace fmc

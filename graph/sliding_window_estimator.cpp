@@ -1,0 +1,742 @@
+#include "graph/sliding_window_estimator.hpp"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <yaml-cpp/yaml.h>
+
+#include "core/error.hpp"
+#include "core/so3.hpp"
+#include "core/pose_manifold.hpp"
+#include "factors/stereo_reprojection_factor.hpp"
+#include "graph/gyro_bias_alignment.hpp"
+#include "graph/marginalization.hpp"
+
+namespace fmc {
+
+namespace {
+
+constexpr double kNsToS = 1e-9;
+
+FactorRecord make_record(const WindowFactorSettings& family, TimeNs stamp,
+                         std::vector<double> measurement, std::vector<double> sqrt_information) {
+  FactorRecord record;
+  record.type = family.type;
+  record.source = "svio";
+  record.group = family.type;
+  record.stamp = stamp;
+  record.measurement = std::move(measurement);
+  record.sqrt_information = std::move(sqrt_information);
+  return record;
+}
+
+std::vector<double> scaled_identity(int n, double s) {
+  std::vector<double> out = identity_sqrt_information(n);
+  for (double& v : out) v *= s;
+  return out;
+}
+
+WindowFactorSettings read_family(const ConfigNode& entry, WindowFactorSettings base) {
+  base.enabled = true;
+  base.type = entry["type"].as<std::string>();
+  if (const auto loss = entry.find("loss")) {
+    loss->expect_map();
+    YAML::Emitter out;
+    out << YAML::Flow << loss->yaml();
+    base.loss_yaml = out.c_str();
+  }
+  base.weight = entry.get_or("weight", base.weight);
+  if (!(base.weight > 0.0)) entry["weight"].fail("must be positive");
+  return base;
+}
+
+}  // namespace
+
+SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
+                                                   const Registries& registries) {
+  n.expect_keys({"keyframes", "pixel_sigma", "outlier_px", "max_keyframe_interval_s",
+                 "max_iterations", "max_solver_time_s", "tracking_iterations", "factors",
+                 "max_speed_mps", "max_accel_bias", "max_gyro_bias"});
+  SlidingWindowSettings s;
+  s.keyframes = n.get_or("keyframes", s.keyframes);
+  if (s.keyframes < 2) n["keyframes"].fail("must be at least 2");
+  s.pixel_sigma = n.get_or("pixel_sigma", s.pixel_sigma);
+  if (!(s.pixel_sigma > 0.0)) n["pixel_sigma"].fail("must be positive");
+  s.outlier_px = n.get_or("outlier_px", s.outlier_px);
+  if (!(s.outlier_px > 0.0)) n["outlier_px"].fail("must be positive");
+  s.max_keyframe_interval_s = n.get_or("max_keyframe_interval_s", s.max_keyframe_interval_s);
+  s.max_iterations = n.get_or("max_iterations", s.max_iterations);
+  if (s.max_iterations < 1) n["max_iterations"].fail("must be at least 1");
+  s.max_solver_time_s = n.get_or("max_solver_time_s", s.max_solver_time_s);
+  s.tracking_iterations = n.get_or("tracking_iterations", s.tracking_iterations);
+  s.max_speed_mps = n.get_or("max_speed_mps", s.max_speed_mps);
+  s.max_accel_bias = n.get_or("max_accel_bias", s.max_accel_bias);
+  s.max_gyro_bias = n.get_or("max_gyro_bias", s.max_gyro_bias);
+  const auto factors = n.find("factors");
+  if (!factors) return s;
+  // A listed factor is on, an unlisted one off. The role of an entry follows
+  // from its type's states, so a plugin type can stand in for a built-in one.
+  s.imu.enabled = s.left.enabled = s.right.enabled = s.depth.enabled = s.prior.enabled = false;
+  for (const ConfigNode& entry : factors->elements()) {
+    entry.expect_map();
+    entry.expect_keys({"type", "camera", "loss", "weight"});
+    const std::string type = entry["type"].as<std::string>();
+    if (type == "marginalization_prior") {
+      s.prior = read_family(entry, s.prior);
+      continue;
+    }
+    const ConfigNode type_node = entry["type"];
+    const FactorType& factor = *registries.factors.at(type, &type_node).value;
+    const std::vector<StateKind> kinds = factor.state_kinds();
+    using K = StateKind;
+    if (kinds == std::vector<K>{K::kPose, K::kSpeedBias, K::kPose, K::kSpeedBias} &&
+        factor.measurement_size() == 63) {
+      s.imu = read_family(entry, s.imu);
+    } else if (kinds == std::vector<K>{K::kPose, K::kPose, K::kInverseDepth} &&
+               factor.measurement_size() == 18) {
+      const std::string camera = entry["camera"].as<std::string>();
+      if (camera == "left") {
+        s.left = read_family(entry, s.left);
+      } else if (camera == "right") {
+        s.right = read_family(entry, s.right);
+      } else {
+        entry["camera"].fail("expected left or right");
+      }
+    } else if (kinds == std::vector<K>{K::kInverseDepth} && factor.measurement_size() == 18) {
+      s.depth = read_family(entry, s.depth);
+    } else {
+      entry["type"].fail("'" + type +
+                         "' does not tie the states of an IMU (pose, speed_bias, pose, "
+                         "speed_bias), reprojection (pose, pose, inverse_depth) or stereo depth "
+                         "(inverse_depth) factor");
+    }
+  }
+  return s;
+}
+
+struct SlidingWindowEstimator::Frame {
+  long id = 0;
+  TimeNs t = 0;
+  std::array<double, 7> pose{};
+  std::array<double, 9> speed_bias{};
+  std::optional<ImuPreintegrator> preintegration;  // from the previous frame of the window
+
+  NavigationState state() const {
+    NavigationState s;
+    s.t = t;
+    s.T_IR_imu = pose_from_parameters(pose.data());
+    s.v_IR = Eigen::Map<const Eigen::Vector3d>(speed_bias.data());
+    s.accel_bias = Eigen::Map<const Eigen::Vector3d>(speed_bias.data() + 3);
+    s.gyro_bias = Eigen::Map<const Eigen::Vector3d>(speed_bias.data() + 6);
+    return s;
+  }
+  void set(const NavigationState& s) {
+    t = s.t;
+    pose_to_parameters(s.T_IR_imu, pose.data());
+    Eigen::Map<Eigen::Vector3d>(speed_bias.data()) = s.v_IR;
+    Eigen::Map<Eigen::Vector3d>(speed_bias.data() + 3) = s.accel_bias;
+    Eigen::Map<Eigen::Vector3d>(speed_bias.data() + 6) = s.gyro_bias;
+  }
+  Pose T_IR_imu() const { return pose_from_parameters(pose.data()); }
+};
+
+struct SlidingWindowEstimator::Landmark {
+  struct Observation {
+    std::optional<Eigen::Vector2d> left, right;  // undistorted normalized
+  };
+  long anchor = 0;  // frame id
+  Eigen::Vector2d bearing = Eigen::Vector2d::Zero();
+  double inverse_depth = 0.0;
+  bool initialized = false;
+  std::map<long, Observation> observations;  // frame id -> observation
+
+  // Observations that tie the landmark to a frame other than its anchor.
+  int other_frames() const {
+    int n = 0;
+    for (const auto& [id, o] : observations) n += id != anchor && (o.left || o.right);
+    return n;
+  }
+};
+
+// One Ceres problem over window states. Costs, losses and manifolds stay
+// owned outside Ceres (the costs by this object).
+struct SlidingWindowEstimator::Problem {
+  ceres::Problem problem;
+  std::vector<std::unique_ptr<ceres::CostFunction>> costs;
+  PoseManifold manifold;
+  int landmarks = 0;
+
+  static ceres::Problem::Options options() {
+    ceres::Problem::Options o;
+    o.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    return o;
+  }
+  Problem() : problem(options()) {}
+
+  void add_frame(Frame* f, bool pose_constant, bool speed_bias_constant) {
+    if (problem.HasParameterBlock(f->pose.data())) return;
+    problem.AddParameterBlock(f->pose.data(), 7, &manifold);
+    problem.AddParameterBlock(f->speed_bias.data(), 9);
+    if (pose_constant) problem.SetParameterBlockConstant(f->pose.data());
+    if (speed_bias_constant) problem.SetParameterBlockConstant(f->speed_bias.data());
+  }
+  void add(Term term) {
+    problem.AddResidualBlock(term.cost.get(), const_cast<ceres::LossFunction*>(term.loss),
+                             term.blocks);
+    costs.push_back(std::move(term.cost));
+  }
+};
+
+namespace {
+
+std::unique_ptr<ceres::LossFunction> family_loss(const Registries& registries,
+                                                 const WindowFactorSettings& family) {
+  std::unique_ptr<ceres::LossFunction> base;
+  if (!family.loss_yaml.empty()) {
+    base = registries.create_loss(ConfigNode::parse(family.loss_yaml, family.type + " loss"));
+  }
+  if (family.weight == 1.0) return base;
+  // ScaledLoss of a null loss is weight * s.
+  return std::make_unique<ceres::ScaledLoss>(base.release(), family.weight,
+                                             ceres::TAKE_OWNERSHIP);
+}
+
+// The prior keeps a pointer to the manifold of each pose it constrains.
+const PoseManifold kPoseManifold;
+
+bool finite_state(const NavigationState& s) {
+  return s.T_IR_imu.p.allFinite() && s.T_IR_imu.q.coeffs().allFinite() && s.v_IR.allFinite() &&
+         s.accel_bias.allFinite() && s.gyro_bias.allFinite();
+}
+
+}  // namespace
+
+SlidingWindowEstimator::SlidingWindowEstimator(SlidingWindowSettings settings,
+                                               const Registries& registries, StereoRig rig,
+                                               ImuNoiseParameters noise)
+    : settings_(std::move(settings)),
+      registries_(registries),
+      rig_(rig),
+      T_right_left_(rig.T_right_imu * rig.T_left_imu.inverse()),
+      noise_(noise) {
+  // Fail at construction, not at the first solve, on an unknown type or loss.
+  for (const WindowFactorSettings* f :
+       {&settings_.imu, &settings_.left, &settings_.right, &settings_.depth}) {
+    if (f->enabled) registries_.factors.at(f->type);
+  }
+  imu_loss_ = family_loss(registries_, settings_.imu);
+  left_loss_ = family_loss(registries_, settings_.left);
+  right_loss_ = family_loss(registries_, settings_.right);
+  depth_loss_ = family_loss(registries_, settings_.depth);
+  prior_loss_ = family_loss(registries_, settings_.prior);
+}
+
+SlidingWindowEstimator::~SlidingWindowEstimator() = default;
+
+SlidingWindowEstimator::Frame* SlidingWindowEstimator::frame(long id) const {
+  if (frames_.empty()) return nullptr;
+  const long index = id - frames_.front()->id;
+  // Ids grow by one per keyframe, so the window is contiguous in ids.
+  if (index < 0 || index >= static_cast<long>(frames_.size())) return nullptr;
+  return frames_[static_cast<std::size_t>(index)].get();
+}
+
+const NavigationState& SlidingWindowEstimator::last_keyframe_state() const {
+  if (frames_.empty()) throw Error("sliding window: not started");
+  return last_good_;
+}
+
+void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeatures& features) {
+  frames_.clear();
+  landmarks_.clear();
+  prior_.reset();
+  auto first = std::make_unique<Frame>();
+  first->id = next_frame_id_++;
+  first->set(state);
+  frames_.push_back(std::move(first));
+  add_observations(frames_.back().get(), features);
+  initialize_landmarks(*frames_.back());
+  last_good_ = state;
+  ++statistics_.keyframes;
+}
+
+NavigationState SlidingWindowEstimator::predict(const ImuPreintegrator& pre) const {
+  const Frame& k = *frames_.back();
+  const NavigationState s = k.state();
+  const double dt = pre.dt();
+  const Eigen::Vector3d g(0.0, 0.0, noise_.gravity);
+  // First-order correction from the preintegration's biases to the keyframe's.
+  const Eigen::Vector3d dba = s.accel_bias - pre.accel_bias(), dbg = s.gyro_bias - pre.gyro_bias();
+  const Matrix15d& J = pre.jacobian();
+  const Eigen::Vector3d dp = pre.delta_p() + J.block<3, 3>(0, 9) * dba + J.block<3, 3>(0, 12) * dbg;
+  const Eigen::Vector3d dv = pre.delta_v() + J.block<3, 3>(6, 9) * dba + J.block<3, 3>(6, 12) * dbg;
+  const Eigen::Quaterniond dq = pre.delta_q() * exp_so3(J.block<3, 3>(3, 12) * dbg);
+  NavigationState out = s;
+  out.t = k.t + static_cast<TimeNs>(std::llround(dt * 1e9));
+  // Eq. 15 solved for state j.
+  out.T_IR_imu.p = s.T_IR_imu.p + s.v_IR * dt - 0.5 * g * dt * dt + s.T_IR_imu.q * dp;
+  out.v_IR = s.v_IR - g * dt + s.T_IR_imu.q * dv;
+  out.T_IR_imu.q = (s.T_IR_imu.q * dq).normalized();
+  return out;
+}
+
+std::optional<SlidingWindowEstimator::Term> SlidingWindowEstimator::imu_term(Frame* i,
+                                                                           Frame* j) const {
+  if (!settings_.imu.enabled || !j->preintegration || j->preintegration->size() < 2)
+    return std::nullopt;
+  FactorRecord record = make_record(settings_.imu, j->t,
+                                    imu_preintegration_measurement(*j->preintegration),
+                                    imu_preintegration_sqrt_information(*j->preintegration));
+  record.keys = {0, 1, 2, 3};
+  Term term;
+  term.cost = registries_.factors.at(settings_.imu.type).value->create_cost(record);
+  term.loss = imu_loss_.get();
+  term.blocks = {i->pose.data(), i->speed_bias.data(), j->pose.data(), j->speed_bias.data()};
+  return term;
+}
+
+std::unique_ptr<ceres::CostFunction> SlidingWindowEstimator::visual_cost(
+    const WindowFactorSettings& family, const Eigen::Vector2d& bearing,
+    const Eigen::Vector2d& observed, bool right, TimeNs stamp) const {
+  const double focal = right ? rig_.right_focal_px : rig_.left_focal_px;
+  FactorRecord record = make_record(
+      family, stamp,
+      stereo_reprojection_measurement(bearing, observed, rig_.T_left_imu,
+                                      right ? rig_.T_right_imu : rig_.T_left_imu),
+      scaled_identity(2, focal / settings_.pixel_sigma));
+  record.keys = std::vector<StateKey>(
+      registries_.factors.at(family.type).value->state_kinds().size(), 0);
+  return registries_.factors.at(family.type).value->create_cost(record);
+}
+
+std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::visual_terms(Landmark* l) {
+  std::vector<Term> terms;
+  Frame* anchor = frame(l->anchor);
+  if (anchor == nullptr || !l->initialized) return terms;
+  for (auto& [id, o] : l->observations) {
+    Frame* f = frame(id);
+    if (f == nullptr) continue;
+    if (id == l->anchor) {
+      if (o.right && settings_.depth.enabled) {
+        terms.push_back({visual_cost(settings_.depth, l->bearing, *o.right, true, f->t),
+                         depth_loss_.get(),
+                         {&l->inverse_depth}});
+      }
+      continue;
+    }
+    if (o.left && settings_.left.enabled) {
+      terms.push_back({visual_cost(settings_.left, l->bearing, *o.left, false, f->t),
+                       left_loss_.get(),
+                       {anchor->pose.data(), f->pose.data(), &l->inverse_depth}});
+    }
+    if (o.right && settings_.right.enabled) {
+      terms.push_back({visual_cost(settings_.right, l->bearing, *o.right, true, f->t),
+                       right_loss_.get(),
+                       {anchor->pose.data(), f->pose.data(), &l->inverse_depth}});
+    }
+  }
+  return terms;
+}
+
+void SlidingWindowEstimator::add_observations(Frame* f, const FrameFeatures& features) {
+  for (const TrackedFeature& feature : features.features) {
+    if (!feature.left_normalized && !feature.right_normalized) continue;
+    auto it = landmarks_.find(feature.id);
+    if (it == landmarks_.end()) {
+      // A landmark is anchored at its first left observation in a keyframe.
+      if (!feature.left_normalized) continue;
+      Landmark l;
+      l.anchor = f->id;
+      l.bearing = *feature.left_normalized;
+      it = landmarks_.emplace(feature.id, std::move(l)).first;
+      ++statistics_.landmarks_created;
+    }
+    Landmark::Observation& o = it->second.observations[f->id];
+    o.left = feature.left_normalized;
+    o.right = feature.right_normalized;
+  }
+}
+
+Eigen::Vector3d SlidingWindowEstimator::landmark_in_world(const Landmark& l) const {
+  const Frame* anchor = frame(l.anchor);
+  const Eigen::Vector3d p_left = l.bearing.homogeneous() / l.inverse_depth;
+  return anchor->T_IR_imu() * (rig_.T_left_imu.inverse() * p_left);
+}
+
+void SlidingWindowEstimator::initialize_landmarks(const Frame& newest) {
+  const Pose T_imu_left = rig_.T_left_imu.inverse();
+  for (auto& [id, l] : landmarks_) {
+    if (l.initialized) continue;
+    const Frame* anchor = frame(l.anchor);
+    if (anchor == nullptr) continue;
+    const Landmark::Observation& at_anchor = l.observations.at(l.anchor);
+    std::optional<Eigen::Vector3d> p_left;
+    if (at_anchor.right) {
+      p_left = triangulate_stereo(l.bearing, *at_anchor.right, T_right_left_,
+                                  settings_.triangulation);
+    }
+    if (!p_left && newest.id != l.anchor) {
+      // Two views: the anchor's left camera and the newest keyframe's cameras.
+      const auto it = l.observations.find(newest.id);
+      if (it != l.observations.end()) {
+        const Pose T_IR_anchor_left = anchor->T_IR_imu() * T_imu_left;
+        for (const bool right : {false, true}) {
+          const auto& z = right ? it->second.right : it->second.left;
+          if (!z || p_left) continue;
+          const Pose T_IR_cam =
+              newest.T_IR_imu() * (right ? rig_.T_right_imu : rig_.T_left_imu).inverse();
+          const Pose T_cam_anchor = T_IR_cam.inverse() * T_IR_anchor_left;
+          const Eigen::Vector3d ray_anchor = T_cam_anchor.q * l.bearing.homogeneous();
+          const double angle = std::acos(std::clamp(
+              ray_anchor.normalized().dot(z->homogeneous().normalized()), -1.0, 1.0));
+          if (angle < settings_.min_triangulation_angle_rad) continue;
+          p_left = triangulate_stereo(l.bearing, *z, T_cam_anchor, settings_.triangulation);
+        }
+      }
+    }
+    if (p_left) {
+      l.inverse_depth = 1.0 / p_left->z();
+      l.initialized = true;
+    }
+  }
+}
+
+WindowFrameEstimate SlidingWindowEstimator::track(Frame* current, const FrameFeatures& features) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Problem p;
+  Frame* last = frames_.back().get();
+  p.add_frame(last, true, true);
+  p.add_frame(current, false, false);
+  if (auto term = imu_term(last, current)) p.add(std::move(*term));
+  int used = 0;
+  for (const TrackedFeature& feature : features.features) {
+    const auto it = landmarks_.find(feature.id);
+    if (it == landmarks_.end() || !it->second.initialized) continue;
+    Landmark& l = it->second;
+    Frame* anchor = frame(l.anchor);
+    if (anchor == nullptr) continue;
+    p.add_frame(anchor, true, true);
+    bool any = false;
+    for (const bool right : {false, true}) {
+      const auto& z = right ? feature.right_normalized : feature.left_normalized;
+      const WindowFactorSettings& family = right ? settings_.right : settings_.left;
+      if (!z || !family.enabled) continue;
+      p.add({visual_cost(family, l.bearing, *z, right, current->t),
+             right ? right_loss_.get() : left_loss_.get(),
+             {anchor->pose.data(), current->pose.data(), &l.inverse_depth}});
+      any = true;
+    }
+    if (any) {
+      p.problem.SetParameterBlockConstant(&l.inverse_depth);
+      ++used;
+    }
+  }
+  WindowFrameEstimate estimate;
+  estimate.landmarks_used = used;
+  if (p.problem.NumResidualBlocks() > 0) {
+    ceres::Solver::Options options;
+    options.linear_solver_type = ceres::DENSE_QR;
+    options.max_num_iterations = settings_.tracking_iterations;
+    options.num_threads = 1;
+    options.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &p.problem, &summary);
+    // Covariance of the pose given the window: (J^T J)^-1 over [pose, speed-bias].
+    ceres::Problem::EvaluateOptions evaluate;
+    evaluate.parameter_blocks = {current->pose.data(), current->speed_bias.data()};
+    ceres::CRSMatrix crs;
+    if (p.problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs) && crs.num_cols == 15) {
+      Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+      for (int r = 0; r < crs.num_rows; ++r) {
+        for (int k = crs.rows[static_cast<std::size_t>(r)];
+             k < crs.rows[static_cast<std::size_t>(r) + 1]; ++k)
+          J(r, crs.cols[static_cast<std::size_t>(k)]) = crs.values[static_cast<std::size_t>(k)];
+      }
+      const Eigen::Matrix<double, 15, 15> H = J.transpose() * J;
+      const Eigen::LDLT<Eigen::Matrix<double, 15, 15>> ldlt(H);
+      if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
+        const Eigen::Matrix<double, 15, 15> cov =
+            ldlt.solve(Eigen::Matrix<double, 15, 15>::Identity());
+        if (cov.allFinite()) estimate.covariance = cov.topLeftCorner<6, 6>();
+      }
+    }
+  }
+  estimate.state = current->state();
+  estimate.solve_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return estimate;
+}
+
+void SlidingWindowEstimator::solve_window() {
+  Problem p;
+  for (std::size_t k = 0; k < frames_.size(); ++k) {
+    // Without a prior the first pose fixes the gauge (position and yaw).
+    p.add_frame(frames_[k].get(), k == 0 && !(prior_ && settings_.prior.enabled), false);
+  }
+  for (std::size_t k = 1; k < frames_.size(); ++k) {
+    if (auto term = imu_term(frames_[k - 1].get(), frames_[k].get())) p.add(std::move(*term));
+  }
+  auto owned_ordering = std::make_unique<ceres::ParameterBlockOrdering>();
+  for (auto& [id, l] : landmarks_) {
+    if (!l.initialized || l.other_frames() < 1) continue;
+    std::vector<Term> terms = visual_terms(&l);
+    bool ties_frames = false;
+    for (const Term& t : terms) ties_frames |= t.blocks.size() > 1;
+    if (!ties_frames) continue;
+    for (Term& t : terms) p.add(std::move(t));
+    owned_ordering->AddElementToGroup(&l.inverse_depth, 0);
+    ++p.landmarks;
+  }
+  if (prior_ && settings_.prior.enabled) {
+    p.problem.AddResidualBlock(prior_.get(), prior_loss_.get(), prior_->kept());
+  }
+  if (p.problem.NumResidualBlocks() == 0) return;
+  ceres::Solver::Options options;
+  if (p.landmarks > 0) {
+    for (const auto& f : frames_) {
+      owned_ordering->AddElementToGroup(f->pose.data(), 1);
+      owned_ordering->AddElementToGroup(f->speed_bias.data(), 1);
+    }
+    options.linear_solver_type = ceres::DENSE_SCHUR;
+    options.linear_solver_ordering.reset(owned_ordering.release());
+  } else {
+    options.linear_solver_type = ceres::DENSE_QR;
+  }
+  options.max_num_iterations = settings_.max_iterations;
+  options.max_solver_time_in_seconds = settings_.max_solver_time_s;
+  options.num_threads = 1;
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &p.problem, &summary);
+  ++statistics_.window_solves;
+  // Repropagate preintegrations whose biases moved far from their
+  // linearisation point (first-order correction no longer good).
+  for (std::size_t k = 1; k < frames_.size(); ++k) {
+    auto& pre = frames_[k]->preintegration;
+    if (!pre) continue;
+    const NavigationState s = frames_[k - 1]->state();
+    if ((s.accel_bias - pre->accel_bias()).norm() > 0.1 ||
+        (s.gyro_bias - pre->gyro_bias()).norm() > 0.01)
+      pre->repropagate(s.accel_bias, s.gyro_bias);
+  }
+}
+
+void SlidingWindowEstimator::remove_outliers() {
+  for (auto it = landmarks_.begin(); it != landmarks_.end();) {
+    Landmark& l = it->second;
+    if (!l.initialized) {
+      ++it;
+      continue;
+    }
+    const double depth = 1.0 / l.inverse_depth;
+    if (!(l.inverse_depth > 0.0) || depth < settings_.triangulation.min_depth_m ||
+        depth > settings_.triangulation.max_depth_m) {
+      it = landmarks_.erase(it);
+      ++statistics_.outliers_removed;
+      continue;
+    }
+    const Eigen::Vector3d p_IR = landmark_in_world(l);
+    for (auto& [id, o] : l.observations) {
+      const Frame* f = frame(id);
+      if (f == nullptr) continue;
+      const Pose T_imu_IR = f->T_IR_imu().inverse();
+      for (const bool right : {false, true}) {
+        auto& z = right ? o.right : o.left;
+        if (!z || (!right && id == l.anchor)) continue;
+        const Eigen::Vector3d p_cam = (right ? rig_.T_right_imu : rig_.T_left_imu) * (T_imu_IR * p_IR);
+        const double focal = right ? rig_.right_focal_px : rig_.left_focal_px;
+        const double error_px =
+            p_cam.z() > 1e-3 ? focal * (p_cam.head<2>() / p_cam.z() - *z).norm() : 1e9;
+        if (error_px > settings_.outlier_px) {
+          z.reset();
+          ++statistics_.outliers_removed;
+        }
+      }
+    }
+    ++it;
+  }
+}
+
+void SlidingWindowEstimator::marginalize_oldest() {
+  Frame* oldest = frames_.front().get();
+  const bool use_prior = settings_.prior.enabled;
+  if (use_prior) {
+    std::vector<Term> terms;
+    if (frames_.size() > 1) {
+      if (auto term = imu_term(oldest, frames_[1].get())) terms.push_back(std::move(*term));
+    }
+    // Every block a term uses: frame states (the oldest frame's dropped) and
+    // the inverse depths of its landmarks (dropped).
+    struct BlockInfo {
+      int size;
+      bool pose, drop;
+    };
+    std::map<double*, BlockInfo> frame_blocks;
+    for (const auto& f : frames_) {
+      frame_blocks[f->pose.data()] = {7, true, f.get() == oldest};
+      frame_blocks[f->speed_bias.data()] = {9, false, f.get() == oldest};
+    }
+    std::vector<MarginalizationBlock> blocks;
+    std::map<double*, bool> listed;
+    auto list = [&](double* values) {
+      if (!listed.emplace(values, true).second) return;
+      const auto it = frame_blocks.find(values);
+      if (it == frame_blocks.end()) {
+        blocks.push_back({values, 1, nullptr, true});
+      } else {
+        blocks.push_back({values, it->second.size, it->second.pose ? &kPoseManifold : nullptr,
+                          it->second.drop});
+      }
+    };
+    for (auto& [id, l] : landmarks_) {
+      if (l.anchor != oldest->id || !l.initialized || l.other_frames() < 1) continue;
+      for (Term& t : visual_terms(&l)) {
+        // Only factors that can be evaluated at the estimate (point in front).
+        std::vector<double> r(static_cast<std::size_t>(t.cost->num_residuals()));
+        if (!t.cost->Evaluate(t.blocks.data(), r.data(), nullptr)) continue;
+        terms.push_back(std::move(t));
+      }
+    }
+    for (const Term& t : terms)
+      for (double* b : t.blocks) list(b);
+    std::vector<MarginalizationTerm> marginalization_terms;
+    for (const Term& t : terms) marginalization_terms.push_back({t.cost.get(), t.loss, t.blocks});
+    if (prior_) {
+      marginalization_terms.push_back({prior_.get(), prior_loss_.get(), prior_->kept()});
+      for (double* b : prior_->kept()) list(b);
+    }
+    bool keeps = false;
+    for (const auto& b : blocks) keeps |= !b.drop;
+    if (keeps && !marginalization_terms.empty()) {
+      prior_ = std::make_unique<MarginalizationPrior>(marginalization_terms, blocks);
+    } else {
+      prior_.reset();
+    }
+    ++statistics_.marginalizations;
+  }
+  // Re-anchor the landmarks of the oldest keyframe in the next one that sees them.
+  const Pose T_imu_left = rig_.T_left_imu.inverse();
+  for (auto it = landmarks_.begin(); it != landmarks_.end();) {
+    Landmark& l = it->second;
+    std::optional<Eigen::Vector3d> p_IR;
+    if (l.anchor == oldest->id && l.initialized) p_IR = landmark_in_world(l);
+    l.observations.erase(oldest->id);
+    if (l.anchor == oldest->id) {
+      const auto next = std::find_if(l.observations.begin(), l.observations.end(),
+                                     [](const auto& o) { return o.second.left.has_value(); });
+      if (next == l.observations.end()) {
+        it = landmarks_.erase(it);
+        continue;
+      }
+      l.anchor = next->first;
+      l.bearing = *next->second.left;
+      l.initialized = false;
+      if (p_IR) {
+        const Pose T_IR_left = frame(l.anchor)->T_IR_imu() * T_imu_left;
+        const Eigen::Vector3d p_left = T_IR_left.inverse() * *p_IR;
+        if (p_left.z() > settings_.triangulation.min_depth_m) {
+          l.inverse_depth = 1.0 / p_left.z();
+          l.initialized = true;
+        }
+      }
+    }
+    if (l.observations.empty()) {
+      it = landmarks_.erase(it);
+      continue;
+    }
+    ++it;
+  }
+  frames_.pop_front();
+  frames_.front()->preintegration.reset();
+}
+
+bool SlidingWindowEstimator::diverged(const NavigationState& s) const {
+  return !finite_state(s) || s.v_IR.norm() > settings_.max_speed_mps ||
+         s.accel_bias.norm() > settings_.max_accel_bias ||
+         s.gyro_bias.norm() > settings_.max_gyro_bias;
+}
+
+void SlidingWindowEstimator::restart(const NavigationState& state,
+                                     const FrameFeatures& features) {
+  ++statistics_.reinitializations;
+  --statistics_.keyframes;  // start() counts the restart's keyframe again
+  start(state, features);
+}
+
+WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& features,
+                                                      const ImuPreintegrator& since_keyframe,
+                                                      const std::optional<Pose>& guess) {
+  if (frames_.empty()) throw Error("sliding window: add_frame before start");
+  auto current = std::make_unique<Frame>();
+  current->preintegration = since_keyframe;
+  NavigationState predicted = predict(since_keyframe);
+  predicted.t = features.t;
+  if (guess) predicted.T_IR_imu = *guess;
+  current->set(predicted);
+  WindowFrameEstimate estimate = track(current.get(), features);
+  const bool keyframe =
+      features.keyframe ||
+      (features.t - frames_.back()->t) * kNsToS > settings_.max_keyframe_interval_s;
+  if (keyframe && !diverged(estimate.state)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    current->id = next_frame_id_++;
+    frames_.push_back(std::move(current));
+    ++statistics_.keyframes;
+    add_observations(frames_.back().get(), features);
+    initialize_landmarks(*frames_.back());
+    solve_window();
+    remove_outliers();
+    if (static_cast<int>(frames_.size()) > settings_.keyframes) marginalize_oldest();
+    estimate.state = frames_.back()->state();
+    estimate.keyframe = true;
+    estimate.solve_time_s +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  if (diverged(estimate.state)) {
+    // Restart from the last good state at this frame's time: the IR frame and
+    // the trajectory so far are kept.
+    NavigationState restart_state = last_good_;
+    restart_state.t = features.t;
+    if (finite_state(predicted) && predicted.v_IR.norm() < settings_.max_speed_mps) {
+      restart_state.T_IR_imu = predicted.T_IR_imu;
+    }
+    restart(restart_state, features);
+    estimate.state = restart_state;
+    estimate.keyframe = true;
+    estimate.reinitialized = true;
+  }
+  if (estimate.keyframe) last_good_ = frames_.back()->state();
+  return estimate;
+}
+
+bool SlidingWindowEstimator::refine_gyro_bias(const std::vector<Eigen::Quaterniond>& q_vision) {
+  if (frames_.size() < 3 || q_vision.size() + 1 != frames_.size()) return false;
+  std::vector<ImuPreintegrator> preintegrations;
+  for (std::size_t k = 1; k < frames_.size(); ++k) {
+    if (!frames_[k]->preintegration) return false;
+    preintegrations.push_back(*frames_[k]->preintegration);
+  }
+  const GyroBiasAlignment alignment = align_gyro_bias(&preintegrations, q_vision);
+  if (!alignment.observable || !alignment.gyro_bias.allFinite()) return false;
+  for (std::size_t k = 0; k < frames_.size(); ++k) {
+    Eigen::Map<Eigen::Vector3d>(frames_[k]->speed_bias.data() + 6) = alignment.gyro_bias;
+    if (k > 0) frames_[k]->preintegration = preintegrations[k - 1];
+  }
+  last_good_ = frames_.back()->state();
+  return true;
+}
+
+std::vector<std::pair<long, Eigen::Vector3d>> SlidingWindowEstimator::landmark_points() const {
+  std::vector<std::pair<long, Eigen::Vector3d>> out;
+  for (const auto& [id, l] : landmarks_) {
+    if (l.initialized && frame(l.anchor) != nullptr) out.emplace_back(id, landmark_in_world(l));
+  }
+  return out;
+}
+
+}  // namespace fmc

@@ -1,0 +1,182 @@
+// The SVIO backend (paper Sec. 3.2.3, Eq. 11-17): a sliding window of
+// keyframes with states x_k = (p, q, v, b_a, b_g) in the gravity-aligned
+// frame IR, landmarks as inverse depths along their anchor keyframe's left
+// bearing, and the factors
+//   imu_preintegration    between consecutive keyframes (Eq. 15);
+//   stereo_reprojection   left and right observations in other keyframes
+//                         (Eq. 16-17), and stereo_depth for the anchor's own
+//                         right observation, all under a robust loss;
+//   marginalization_prior the Schur complement of the marginalised oldest
+//                         keyframe and the landmarks anchored in it (Eq. 14).
+// Factor types come from the registry by their YAML names, so a plugin with
+// the same states can replace any of them, and each can be switched off or
+// re-weighted. Frames that are not keyframes are tracked against the fixed
+// window (motion-only: their pose and speed-bias, with the IMU factor from the
+// last keyframe and their observations); their preintegration is merged by
+// integrating from the last keyframe, so no IMU information is lost.
+#pragma once
+
+#include <ceres/loss_function.h>
+
+#include <Eigen/Core>
+#include <array>
+#include <deque>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/config.hpp"
+#include "core/pose.hpp"
+#include "factors/imu_preintegration.hpp"
+#include "factors/registries.hpp"
+#include "frontends/stereo_klt_tracker.hpp"
+#include "frontends/triangulation.hpp"
+
+namespace fmc {
+
+class MarginalizationPrior;
+
+// One factor family of the window as named in YAML.
+struct WindowFactorSettings {
+  bool enabled = false;
+  std::string type;                       // registered factor type
+  std::string loss_yaml = "{type: trivial}";
+  double weight = 1.0;                    // scales the robustified cost
+};
+
+struct SlidingWindowSettings {
+  int keyframes = 10;
+  double pixel_sigma = 1.0;          // reprojection noise, pixels
+  double outlier_px = 3.0;           // observations further off are dropped after a solve
+  double max_keyframe_interval_s = 0.5;
+  int max_iterations = 8;            // per window solve
+  double max_solver_time_s = 0.05;   // per window solve
+  int tracking_iterations = 4;       // per motion-only solve
+  StereoTriangulationLimits triangulation;
+  double min_triangulation_angle_rad = 0.02;  // two-view initialisation of a landmark
+  // Divergence: beyond these the window restarts from the last good state.
+  double max_speed_mps = 20.0, max_accel_bias = 1.0, max_gyro_bias = 0.3;
+  WindowFactorSettings imu{true, "imu_preintegration", "{type: trivial}", 1.0};
+  WindowFactorSettings left{true, "stereo_reprojection", "{type: huber, scale: 1.0}", 1.0};
+  WindowFactorSettings right{true, "stereo_reprojection", "{type: huber, scale: 1.0}", 1.0};
+  WindowFactorSettings depth{true, "stereo_depth", "{type: huber, scale: 1.0}", 1.0};
+  WindowFactorSettings prior{true, "marginalization_prior", "", 1.0};
+};
+
+// Reads the `svio.window` section; factor types are checked in `registries`.
+SlidingWindowSettings read_sliding_window_settings(const ConfigNode& node,
+                                                   const Registries& registries);
+
+// The calibrated stereo rig: T_cam_imu of each camera and its focal length.
+struct StereoRig {
+  Pose T_left_imu, T_right_imu;
+  double left_focal_px = 1.0, right_focal_px = 1.0;
+};
+
+struct NavigationState {
+  TimeNs t = 0;
+  Pose T_IR_imu;
+  Eigen::Vector3d v_IR = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+};
+
+struct WindowFrameEstimate {
+  NavigationState state;
+  // Covariance of the pose (tangent [delta p, delta theta], world-frame
+  // rotation perturbation) given the window, from the motion-only problem.
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
+  bool keyframe = false;
+  bool reinitialized = false;  // the window restarted at this frame
+  int landmarks_used = 0;      // observations of this frame in its solve
+  double solve_time_s = 0.0;
+};
+
+struct SlidingWindowStatistics {
+  long keyframes = 0, window_solves = 0, marginalizations = 0, reinitializations = 0;
+  long landmarks_created = 0, outliers_removed = 0;
+};
+
+class SlidingWindowEstimator {
+ public:
+  SlidingWindowEstimator(SlidingWindowSettings settings, const Registries& registries,
+                         StereoRig rig, ImuNoiseParameters noise);
+  ~SlidingWindowEstimator();
+  SlidingWindowEstimator(const SlidingWindowEstimator&) = delete;
+  SlidingWindowEstimator& operator=(const SlidingWindowEstimator&) = delete;
+
+  // Starts the window at `state` with the first frame's features (stereo
+  // triangulated at true scale). The first keyframe's pose is held fixed until
+  // the first marginalisation, which fixes the gauge.
+  void start(const NavigationState& state, const FrameFeatures& features);
+  bool started() const { return !frames_.empty(); }
+
+  // The next frame: `since_keyframe` preintegrates the IMU from the last
+  // keyframe to this frame (at the last keyframe's biases); `guess`, when
+  // given, replaces the IMU prediction as the initial pose (PnP).
+  WindowFrameEstimate add_frame(const FrameFeatures& features,
+                                const ImuPreintegrator& since_keyframe,
+                                const std::optional<Pose>& guess = std::nullopt);
+
+  // Eq. 10 on the window: the keyframes' relative rotations `q_vision` (one
+  // per consecutive pair, oldest first) refine the gyroscope bias; applied
+  // when observable. Returns whether it was applied.
+  bool refine_gyro_bias(const std::vector<Eigen::Quaterniond>& q_vision);
+
+  const NavigationState& last_keyframe_state() const;
+  // The landmarks in IR (initialised ones), for PnP and plots.
+  std::vector<std::pair<long, Eigen::Vector3d>> landmark_points() const;
+  std::size_t window_size() const { return frames_.size(); }
+  const SlidingWindowStatistics& statistics() const { return statistics_; }
+  const SlidingWindowSettings& settings() const { return settings_; }
+
+ private:
+  struct Frame;
+  struct Landmark;
+  struct Problem;
+
+  struct Term {
+    std::unique_ptr<ceres::CostFunction> cost;
+    const ceres::LossFunction* loss = nullptr;
+    std::vector<double*> blocks;
+  };
+
+  NavigationState predict(const ImuPreintegrator& since_keyframe) const;
+  std::optional<Term> imu_term(Frame* i, Frame* j) const;
+  std::unique_ptr<ceres::CostFunction> visual_cost(const WindowFactorSettings& family,
+                                                   const Eigen::Vector2d& bearing,
+                                                   const Eigen::Vector2d& observed, bool right,
+                                                   TimeNs stamp) const;
+  // The visual factors of a landmark over the window's observations.
+  std::vector<Term> visual_terms(Landmark* landmark);
+  // Motion-only solve of `current` against the fixed window.
+  WindowFrameEstimate track(Frame* current, const FrameFeatures& features);
+  void add_observations(Frame* frame, const FrameFeatures& features);
+  void initialize_landmarks(const Frame& newest);
+  void solve_window();
+  void remove_outliers();
+  void marginalize_oldest();
+  bool diverged(const NavigationState& state) const;
+  void restart(const NavigationState& state, const FrameFeatures& features);
+  Eigen::Vector3d landmark_in_world(const Landmark& landmark) const;
+  Frame* frame(long id) const;  // null when not in the window
+
+  SlidingWindowSettings settings_;
+  const Registries& registries_;
+  StereoRig rig_;
+  Pose T_right_left_;
+  ImuNoiseParameters noise_;
+  std::deque<std::unique_ptr<Frame>> frames_;
+  std::map<long, Landmark> landmarks_;
+  std::unique_ptr<MarginalizationPrior> prior_;
+  // Each family's configured loss scaled by its weight (null: squared loss).
+  std::unique_ptr<ceres::LossFunction> imu_loss_, left_loss_, right_loss_, depth_loss_,
+      prior_loss_;
+  long next_frame_id_ = 0;
+  NavigationState last_good_;
+  SlidingWindowStatistics statistics_;
+};
+
+}  // namespace fmc

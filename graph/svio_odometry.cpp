@@ -1,0 +1,195 @@
+#include "graph/svio_odometry.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "core/error.hpp"
+#include "frontends/pnp.hpp"
+
+namespace fmc {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The IMU sample at time t, linear between two bracketing samples.
+ImuSample interpolate(const ImuSample& a, const ImuSample& b, TimeNs t) {
+  if (b.t <= a.t) return b;
+  const double s = static_cast<double>(t - a.t) / static_cast<double>(b.t - a.t);
+  ImuSample out;
+  out.t = t;
+  out.gyro = (1.0 - s) * a.gyro + s * b.gyro;
+  out.accel = (1.0 - s) * a.accel + s * b.accel;
+  return out;
+}
+
+StereoRig make_rig(const CameraChain& cameras) {
+  if (cameras.cameras.size() < 2) throw ConfigError("SVIO needs a stereo camchain (cam0, cam1)");
+  StereoRig rig;
+  rig.T_left_imu = cameras.cameras[0].T_cam_imu;
+  rig.T_right_imu = cameras.cameras[1].T_cam_imu;
+  rig.left_focal_px = cameras.cameras[0].intrinsics[0];
+  rig.right_focal_px = cameras.cameras[1].intrinsics[0];
+  return rig;
+}
+
+}  // namespace
+
+SvioSettings read_svio_settings(const ConfigNode& n, const Registries& registries,
+                                unsigned long long seed) {
+  n.expect_keys({"frontend", "window", "initialization", "pnp_frames", "pnp_threshold_px"});
+  SvioSettings s;
+  s.seed = seed;
+  if (const auto f = n.find("frontend")) s.frontend = read_klt_tracker_settings(*f);
+  if (const auto w = n.find("window")) s.window = read_sliding_window_settings(*w, registries);
+  if (const auto i = n.find("initialization")) {
+    i->expect_keys({"window_s", "spread_factor", "gravity", "gravity_tolerance"});
+    s.initialization.window_s = i->get_or("window_s", s.initialization.window_s);
+    if (!(s.initialization.window_s > 0.0)) (*i)["window_s"].fail("must be positive");
+    s.initialization.spread_factor = i->get_or("spread_factor", s.initialization.spread_factor);
+    s.initialization.gravity = i->get_or("gravity", s.initialization.gravity);
+    s.initialization.gravity_tolerance =
+        i->get_or("gravity_tolerance", s.initialization.gravity_tolerance);
+  }
+  s.pnp_frames = n.get_or("pnp_frames", s.pnp_frames);
+  if (s.pnp_frames < 0) n["pnp_frames"].fail("must be 0 or more");
+  s.pnp_threshold_px = n.get_or("pnp_threshold_px", s.pnp_threshold_px);
+  if (!(s.pnp_threshold_px > 0.0)) n["pnp_threshold_px"].fail("must be positive");
+  return s;
+}
+
+SvioOdometry::SvioOdometry(SvioSettings settings, const CameraChain& cameras,
+                           const ImuCalibration& imu, const Registries& registries)
+    : settings_(std::move(settings)),
+      left_model_(cameras.cameras.at(0)),
+      right_model_(cameras.cameras.size() > 1 ? cameras.cameras[1] : cameras.cameras.at(0)),
+      rig_(make_rig(cameras)),
+      noise_(imu_noise_from_kalibr(imu, settings_.initialization.gravity)),
+      timeshift_ns_(static_cast<TimeNs>(std::llround(cameras.cameras[0].timeshift_cam_imu_s * 1e9))),
+      tracker_(settings_.frontend, left_model_, right_model_),
+      initializer_(settings_.initialization, imu),
+      window_(settings_.window, registries, rig_, noise_) {}
+
+std::optional<Pose> SvioOdometry::pnp_guess(const FrameFeatures& features) const {
+  std::map<long, Eigen::Vector3d> points;
+  for (const auto& [id, p] : window_.landmark_points()) points.emplace(id, p);
+  std::vector<Eigen::Vector3d> world;
+  std::vector<Eigen::Vector2d> normalized;
+  for (const TrackedFeature& f : features.features) {
+    const auto it = points.find(f.id);
+    if (it == points.end() || !f.left_normalized) continue;
+    world.push_back(it->second);
+    normalized.push_back(*f.left_normalized);
+  }
+  const auto pnp = solve_pnp_ransac(world, normalized,
+                                    settings_.pnp_threshold_px / rig_.left_focal_px,
+                                    settings_.seed + static_cast<unsigned long long>(features.t));
+  if (!pnp || pnp->inliers.size() < 12) return std::nullopt;
+  // T_IR_imu = T_IR_left T_left_imu with T_IR_left = T_left_IR^-1.
+  return pnp->T_cam_world.inverse() * rig_.T_left_imu;
+}
+
+SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSample& at_frame) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SvioEstimate out;
+  out.t = frame.t_imu;
+  out.frontend_s = frame.frontend_s;
+  for (const auto& f : frame.features.features) out.features += f.left.has_value();
+  FrameFeatures features = frame.features;
+  features.t = frame.t_imu;
+  if (!window_.started()) {
+    // The first frame after the stationary initialisation: IR is the IMU's
+    // gravity-aligned pose at take-off (origin at the IMU).
+    NavigationState start;
+    start.t = frame.t_imu;
+    start.T_IR_imu = Pose(Eigen::Vector3d::Zero(), init_->q_IR_imu);
+    start.gyro_bias = init_->gyro_bias;
+    window_.start(start, features);
+    frames_since_start_ = 0;
+    pnp_keyframe_rotations_ = {start.T_IR_imu.q};
+    pnp_keyframes_complete_ = true;
+    out.state = start;
+    out.keyframe = true;
+  } else {
+    if (since_keyframe_->end() < at_frame.t) since_keyframe_->add(at_frame);
+    ++frames_since_start_;
+    const bool pnp_phase = frames_since_start_ <= settings_.pnp_frames;
+    const std::optional<Pose> guess = pnp_phase ? pnp_guess(features) : std::nullopt;
+    const WindowFrameEstimate e = window_.add_frame(features, *since_keyframe_, guess);
+    out.state = e.state;
+    out.covariance = e.covariance;
+    out.keyframe = e.keyframe;
+    out.reinitialized = e.reinitialized;
+    out.landmarks_used = e.landmarks_used;
+    if (e.reinitialized) {
+      frames_since_start_ = 0;
+      pnp_keyframe_rotations_ = {e.state.T_IR_imu.q};
+    } else if (pnp_phase && e.keyframe) {
+      pnp_keyframes_complete_ &= guess.has_value();
+      if (guess) pnp_keyframe_rotations_.push_back(guess->q);
+    }
+    if (frames_since_start_ == settings_.pnp_frames && pnp_keyframes_complete_) {
+      // Eq. 10 over the PnP keyframes of the window, before it runs on its own.
+      std::vector<Eigen::Quaterniond> q_vision;
+      for (std::size_t k = 1; k < pnp_keyframe_rotations_.size(); ++k)
+        q_vision.push_back(pnp_keyframe_rotations_[k - 1].conjugate() * pnp_keyframe_rotations_[k]);
+      gyro_refined_ |= window_.refine_gyro_bias(q_vision);
+    }
+  }
+  if (out.keyframe || !since_keyframe_) {
+    // A new keyframe: integrate from here at its biases.
+    const NavigationState& k = window_.last_keyframe_state();
+    since_keyframe_.emplace(noise_, k.accel_bias, k.gyro_bias);
+    since_keyframe_->add(at_frame);
+  }
+  out.backend_s = seconds_since(t0);
+  return out;
+}
+
+std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
+  std::vector<SvioEstimate> out;
+  if (event.kind == SensorEvent::Kind::kStereo) {
+    const auto t0 = std::chrono::steady_clock::now();
+    PendingFrame frame;
+    frame.t_imu = event.stereo.t + timeshift_ns_;
+    frame.features = tracker_.track(event.stereo.t, event.stereo.left, event.stereo.right);
+    frame.frontend_s = seconds_since(t0);
+    // Frames before the stationary initialisation keep the tracker going only.
+    if (!init_ || frame.t_imu <= init_->t) {
+      ++dropped_;
+      return out;
+    }
+    pending_.push_back(std::move(frame));
+    // A frame at (or, with a time shift, before) the last IMU sample is
+    // complete now; the IMU's own stamp stands in for it.
+    while (!pending_.empty() && last_imu_ && pending_.front().t_imu <= last_imu_->t) {
+      out.push_back(estimate_frame(pending_.front(), *last_imu_));
+      pending_.pop_front();
+    }
+    return out;
+  }
+  const ImuSample& sample = event.imu;
+  if (!sample.gyro.allFinite() || !sample.accel.allFinite())
+    throw InputError("IMU sample at " + std::to_string(sample.t) + " ns is not finite");
+  if (last_imu_ && sample.t <= last_imu_->t)
+    throw InputError("IMU sample at " + std::to_string(sample.t) +
+                     " ns does not follow the previous one (" + std::to_string(last_imu_->t) +
+                     " ns)");
+  if (!init_) {
+    if (auto init = initializer_.add(sample)) init_ = *init;
+  }
+  // Frames whose time the IMU has now reached.
+  while (!pending_.empty() && pending_.front().t_imu <= sample.t) {
+    const ImuSample at_frame =
+        last_imu_ ? interpolate(*last_imu_, sample, pending_.front().t_imu) : sample;
+    out.push_back(estimate_frame(pending_.front(), at_frame));
+    pending_.pop_front();
+  }
+  if (since_keyframe_ && since_keyframe_->end() < sample.t) since_keyframe_->add(sample);
+  last_imu_ = sample;
+  return out;
+}
+
+}  // namespace fmc

@@ -1,0 +1,90 @@
+// SVIO end to end (paper Sec. 3.2): the KLT frontend, the stationary
+// initialisation, PnP for the first frames with the Eq. 10 gyro-bias
+// refinement, and the sliding-window backend, driven by sensor events in
+// timestamp order. A frame is estimated as soon as the IMU has reached its
+// time (one IMU sample of latency); nothing looks further ahead.
+#pragma once
+
+#include <deque>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "core/calibration.hpp"
+#include "core/camera_model.hpp"
+#include "frontends/sensor_stream.hpp"
+#include "frontends/stationary_initializer.hpp"
+#include "frontends/stereo_klt_tracker.hpp"
+#include "graph/sliding_window_estimator.hpp"
+
+namespace fmc {
+
+struct SvioSettings {
+  StationaryInitSettings initialization;
+  KltTrackerSettings frontend;
+  SlidingWindowSettings window;
+  int pnp_frames = 15;             // frames after the start posed by PnP first
+  double pnp_threshold_px = 2.0;   // RANSAC inlier threshold
+  unsigned long long seed = 1;
+};
+
+// Reads the `svio` section (frontend, window, initialization, pnp_frames,
+// pnp_threshold_px); `seed` is the pipeline's.
+SvioSettings read_svio_settings(const ConfigNode& svio, const Registries& registries,
+                                unsigned long long seed);
+
+struct SvioEstimate {
+  TimeNs t = 0;  // IMU time of the frame (camera stamp + timeshift_cam_imu)
+  NavigationState state;
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
+  bool keyframe = false;
+  bool reinitialized = false;
+  int features = 0;        // tracked in the left image
+  int landmarks_used = 0;  // in the frame's own solve
+  double frontend_s = 0.0, backend_s = 0.0;
+};
+
+class SvioOdometry {
+ public:
+  SvioOdometry(SvioSettings settings, const CameraChain& cameras, const ImuCalibration& imu,
+               const Registries& registries);
+
+  // Consumes one event; returns the frames it completed (usually zero or one).
+  // Throws fmc::Error on a non-finite or non-monotonic IMU sample.
+  std::vector<SvioEstimate> process(const SensorEvent& event);
+
+  bool initialized() const { return init_.has_value(); }
+  const std::optional<StationaryInit>& initialization() const { return init_; }
+  const SlidingWindowEstimator& window() const { return window_; }
+  long frames_dropped_before_init() const { return dropped_; }
+  bool gyro_bias_refined() const { return gyro_refined_; }
+
+ private:
+  struct PendingFrame {
+    TimeNs t_imu = 0;
+    FrameFeatures features;
+    double frontend_s = 0.0;
+  };
+  SvioEstimate estimate_frame(const PendingFrame& frame, const ImuSample& at_frame);
+  std::optional<Pose> pnp_guess(const FrameFeatures& features) const;
+
+  SvioSettings settings_;
+  CameraModel left_model_, right_model_;
+  StereoRig rig_;
+  ImuNoiseParameters noise_;
+  TimeNs timeshift_ns_ = 0;
+  StereoKltTracker tracker_;
+  StationaryInitializer initializer_;
+  SlidingWindowEstimator window_;
+  std::optional<StationaryInit> init_;
+  std::optional<ImuSample> last_imu_;
+  std::optional<ImuPreintegrator> since_keyframe_;
+  std::deque<PendingFrame> pending_;
+  long frames_since_start_ = 0;
+  long dropped_ = 0;
+  bool gyro_refined_ = false;
+  std::vector<Eigen::Quaterniond> pnp_keyframe_rotations_;  // PnP phase, oldest first
+  bool pnp_keyframes_complete_ = true;
+};
+
+}  // namespace fmc
