@@ -73,11 +73,15 @@ MarginalizationPrior::MarginalizationPrior(const std::vector<MarginalizationTerm
       scale = std::sqrt(std::max(rho[1], 0.0));
     }
     r *= scale;
-    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, total);
+    // Per-block Jacobians in the tangent; H and g are accumulated block by
+    // block (a dense m x total Jacobian per term would dominate the cost).
+    std::vector<Eigen::MatrixXd> tangent_jacobians(sizes.size());
+    std::vector<std::pair<int, int>> offsets(sizes.size());
     for (std::size_t i = 0; i < sizes.size(); ++i) {
       const auto it = layout.find(term.parameters[i]);
       if (it == layout.end()) throw Error("marginalisation: a factor uses an unlisted block");
-      const auto [offset, tangent] = it->second;
+      offsets[i] = it->second;
+      const int tangent = it->second.second;
       const MarginalizationBlock& b = *by_values.at(term.parameters[i]);
       RowMajor plus(b.ambient_size, tangent);
       if (b.manifold) {
@@ -85,10 +89,16 @@ MarginalizationPrior::MarginalizationPrior(const std::vector<MarginalizationTerm
       } else {
         plus.setIdentity();
       }
-      J.middleCols(offset, tangent) = scale * ambient[i] * plus;
+      tangent_jacobians[i] = scale * ambient[i] * plus;
     }
-    H += J.transpose() * J;
-    g += J.transpose() * r;
+    for (std::size_t i = 0; i < sizes.size(); ++i) {
+      const auto [oi, ti] = offsets[i];
+      g.segment(oi, ti) += tangent_jacobians[i].transpose() * r;
+      for (std::size_t j = 0; j < sizes.size(); ++j) {
+        const auto [oj, tj] = offsets[j];
+        H.block(oi, oj, ti, tj) += tangent_jacobians[i].transpose() * tangent_jacobians[j];
+      }
+    }
   }
   const int dropped = total - kept_size;
   Eigen::MatrixXd H_star = H.topLeftCorner(kept_size, kept_size);

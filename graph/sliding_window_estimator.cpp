@@ -511,8 +511,10 @@ void SlidingWindowEstimator::solve_window() {
   options.max_solver_time_in_seconds = settings_.max_solver_time_s;
   options.num_threads = 1;
   options.logging_type = ceres::SILENT;
+  const Pose oldest_before = frames_.front()->T_IR_imu();
   ceres::Solver::Summary summary;
   ceres::Solve(options, &p.problem, &summary);
+  if (prior_ && settings_.prior.enabled) hold_gauge(oldest_before);
   ++statistics_.window_solves;
   // Repropagate preintegrations whose biases moved far from their
   // linearisation point (first-order correction no longer good).
@@ -523,6 +525,25 @@ void SlidingWindowEstimator::solve_window() {
     if ((s.accel_bias - pre->accel_bias()).norm() > 0.1 ||
         (s.gyro_bias - pre->gyro_bias()).norm() > 0.01)
       pre->repropagate(s.accel_bias, s.gyro_bias);
+  }
+}
+
+void SlidingWindowEstimator::hold_gauge(const Pose& oldest_before) {
+  // Position and yaw are unobservable in visual-inertial odometry: the solve
+  // may move the whole window along them. Undo that motion (as VINS-Mono
+  // does): the rotation about gravity closest to R_before R_after^T, and the
+  // translation, that put the oldest keyframe back where it was.
+  const Pose oldest_after = frames_.front()->T_IR_imu();
+  const Eigen::Matrix3d D =
+      oldest_before.q.toRotationMatrix() * oldest_after.q.toRotationMatrix().transpose();
+  const double yaw = std::atan2(D(1, 0) - D(0, 1), D(0, 0) + D(1, 1));
+  const Eigen::Quaterniond R_fix(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
+  for (const auto& f : frames_) {
+    NavigationState s = f->state();
+    s.T_IR_imu.p = R_fix * (s.T_IR_imu.p - oldest_after.p) + oldest_before.p;
+    s.T_IR_imu.q = (R_fix * s.T_IR_imu.q).normalized();
+    s.v_IR = R_fix * s.v_IR;
+    f->set(s);
   }
 }
 

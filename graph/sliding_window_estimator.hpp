@@ -156,6 +156,7 @@ class SlidingWindowEstimator {
   void add_observations(Frame* frame, const FrameFeatures& features);
   void initialize_landmarks(const Frame& newest);
   void solve_window();
+  void hold_gauge(const Pose& oldest_before);
   void remove_outliers();
   void marginalize_oldest();
   bool diverged(const NavigationState& state) const;

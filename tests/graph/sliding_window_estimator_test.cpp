@@ -1,0 +1,171 @@
+// The sliding-window backend on the simulator's zigzag path with exact
+// features: landmarks scattered about the path, projected through the true
+// camera poses into a forward-looking stereo rig, and the simulated IMU.
+// Without noise the window must follow the truth closely (the only errors are
+// midpoint integration and first-order bias correction); with the D455's
+// noise its drift must stay at odometry level; and every part of the window
+// (marginalisation, gauge hold, re-anchoring) is exercised by the long run.
+#include "graph/sliding_window_estimator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/so3.hpp"
+#include "sim/flight_path.hpp"
+#include "sim/imu_simulator.hpp"
+#include "tests/support/error_message.hpp"
+
+namespace fmc {
+namespace {
+
+struct Scene {
+  FlightPath path;
+  SimulatedImu imu;
+  std::vector<Eigen::Vector3d> landmarks;
+  StereoRig rig;
+};
+
+// The IMU is the body here (x forward, y left, z up); the cameras look along x.
+StereoRig forward_stereo_rig() {
+  Eigen::Matrix3d R_cam_imu;
+  R_cam_imu << 0, -1, 0, 0, 0, -1, 1, 0, 0;
+  StereoRig rig;
+  rig.T_left_imu = Pose(Eigen::Vector3d(0.02, 0.0, -0.01), Eigen::Quaterniond(R_cam_imu));
+  rig.T_right_imu = Pose(Eigen::Vector3d(-0.095, 0.0, 0.0), Eigen::Quaterniond::Identity()) *
+                    rig.T_left_imu;
+  rig.left_focal_px = rig.right_focal_px = 430.0;
+  return rig;
+}
+
+Scene make_scene(bool noise) {
+  FlightPattern pattern;
+  pattern.longitudinal_m = 16.0;
+  pattern.return_home = false;
+  Scene scene{FlightPath(flight_segments(pattern), Pose(), FlightDynamics{}), {}, {}, {}};
+  ImuSimulationConfig config;
+  config.noise = paper_imu_noise();
+  config.add_noise = noise;
+  config.initial_gyro_bias = Eigen::Vector3d(0.002, -0.001, 0.0015);
+  config.initial_accel_bias = Eigen::Vector3d(0.02, -0.03, 0.01);
+  scene.imu = simulate_imu(scene.path, config);
+  // Points on the ground, the deck (9 m up), the side walls and a far wall.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> along(-10.0, 45.0), across(-12.0, 12.0), up(0.0, 9.0);
+  for (int i = 0; i < 6000; ++i) {
+    const double x = along(rng), y = across(rng), z = up(rng);
+    switch (i % 4) {
+      case 0: scene.landmarks.emplace_back(x, y, 0.0); break;
+      case 1: scene.landmarks.emplace_back(x, y, 9.0); break;
+      case 2: scene.landmarks.emplace_back(x, y < 0 ? -12.0 : 12.0, z); break;
+      default: scene.landmarks.emplace_back(45.0, y, z); break;
+    }
+  }
+  scene.rig = forward_stereo_rig();
+  return scene;
+}
+
+// Features of the frame at IMU sample `k`, ids = landmark indices.
+FrameFeatures observe(const Scene& scene, std::size_t k, double pixel_sigma, std::mt19937* rng) {
+  FrameFeatures frame;
+  frame.t = scene.imu.samples[k].t;
+  const Pose T_world_imu = scene.path.state(ns_to_seconds(frame.t)).T_world_body;
+  std::normal_distribution<double> noise(0.0, pixel_sigma / 430.0);
+  for (std::size_t i = 0; i < scene.landmarks.size() && frame.features.size() < 200; ++i) {
+    const Eigen::Vector3d p_imu = T_world_imu.inverse() * scene.landmarks[i];
+    TrackedFeature f;
+    f.id = static_cast<long>(i);
+    for (const bool right : {false, true}) {
+      const Eigen::Vector3d p = (right ? scene.rig.T_right_imu : scene.rig.T_left_imu) * p_imu;
+      if (p.z() < 1.0 || p.z() > 40.0) continue;
+      const Eigen::Vector2d z = p.head<2>() / p.z();
+      if (std::abs(z.x()) > 0.9 || std::abs(z.y()) > 0.55) continue;
+      const Eigen::Vector2d noisy = pixel_sigma > 0 ? Eigen::Vector2d(z.x() + noise(*rng), z.y() + noise(*rng)) : z;
+      (right ? f.right_normalized : f.left_normalized) = noisy;
+    }
+    if (f.left_normalized) frame.features.push_back(f);
+  }
+  return frame;
+}
+
+struct RunResult {
+  double max_position_error = 0.0, final_position_error = 0.0, max_rotation_error = 0.0;
+  double path_length = 0.0;
+  SlidingWindowStatistics statistics;
+};
+
+// Runs the window from the truth at 3 s (still) to `end_s`, frames at 40 Hz
+// (every fifth IMU sample), a keyframe every sixth frame.
+RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_sigma,
+              double end_s) {
+  auto registries = make_registries();
+  SlidingWindowEstimator window(settings, *registries, scene.rig,
+                                imu_noise_from_kalibr(paper_imu_noise()));
+  std::mt19937 rng(3);
+  const std::size_t first = 600, step = 5;
+  const KinematicState s0 = scene.path.state(ns_to_seconds(scene.imu.samples[first].t));
+  NavigationState start;
+  start.t = scene.imu.samples[first].t;
+  start.T_IR_imu = s0.T_world_body;
+  start.gyro_bias = scene.imu.biases[first].gyro_bias;
+  start.accel_bias = scene.imu.biases[first].accel_bias;
+  window.start(start, observe(scene, first, pixel_sigma, &rng));
+  ImuPreintegrator pre(imu_noise_from_kalibr(paper_imu_noise()), start.accel_bias,
+                       start.gyro_bias);
+  pre.add(scene.imu.samples[first]);
+  RunResult result;
+  Eigen::Vector3d previous = s0.T_world_body.p;
+  for (std::size_t k = first + 1, n = 1; ns_to_seconds(scene.imu.samples[k].t) < end_s; ++k) {
+    pre.add(scene.imu.samples[k]);
+    if ((k - first) % step != 0) continue;
+    FrameFeatures frame = observe(scene, k, pixel_sigma, &rng);
+    frame.keyframe = n++ % 6 == 0;
+    const WindowFrameEstimate e = window.add_frame(frame, pre);
+    const KinematicState truth = scene.path.state(ns_to_seconds(frame.t));
+    const double error = (e.state.T_IR_imu.p - truth.T_world_body.p).norm();
+    result.max_position_error = std::max(result.max_position_error, error);
+    result.final_position_error = error;
+    result.max_rotation_error = std::max(
+        result.max_rotation_error, log_so3(truth.T_world_body.q.conjugate() * e.state.T_IR_imu.q).norm());
+    result.path_length += (truth.T_world_body.p - previous).norm();
+    previous = truth.T_world_body.p;
+    EXPECT_TRUE(e.state.T_IR_imu.p.allFinite());
+    if (e.keyframe) {
+      const NavigationState& kf = window.last_keyframe_state();
+      pre = ImuPreintegrator(imu_noise_from_kalibr(paper_imu_noise()), kf.accel_bias, kf.gyro_bias);
+      pre.add(scene.imu.samples[k]);
+    }
+  }
+  result.statistics = window.statistics();
+  return result;
+}
+
+TEST(SlidingWindowEstimator, FollowsTheTruthWithExactMeasurements) {
+  const Scene scene = make_scene(false);
+  const RunResult r = run(scene, SlidingWindowSettings{}, 0.0, 40.0);
+  std::printf("exact: path %.1f m, max error %.4f m, final %.4f m, max rotation %.4f deg, "
+              "%ld marginalisations, %ld reinitialisations\n",
+              r.path_length, r.max_position_error, r.final_position_error,
+              r.max_rotation_error * 180.0 / M_PI, r.statistics.marginalizations,
+              r.statistics.reinitializations);
+  EXPECT_GT(r.path_length, 20.0);
+  EXPECT_GT(r.statistics.marginalizations, 50);
+  EXPECT_EQ(r.statistics.reinitializations, 0);
+  // Exact data: what is left are integration errors of the mm order.
+  EXPECT_LT(r.max_position_error, 0.02);
+  EXPECT_LT(r.max_rotation_error, 0.2 * M_PI / 180.0);
+}
+
+TEST(SlidingWindowEstimator, DriftsLittleWithSensorNoise) {
+  const Scene scene = make_scene(true);
+  const RunResult r = run(scene, SlidingWindowSettings{}, 0.5, 40.0);
+  std::printf("noisy: path %.1f m, max error %.3f m, final %.3f m (%.2f %%), max rotation %.3f deg\n",
+              r.path_length, r.max_position_error, r.final_position_error,
+              100.0 * r.final_position_error / r.path_length, r.max_rotation_error * 180.0 / M_PI);
+  EXPECT_EQ(r.statistics.reinitializations, 0);
+  EXPECT_LT(r.final_position_error, 0.01 * r.path_length);
+  EXPECT_LT(r.max_rotation_error, 1.0 * M_PI / 180.0);
+}
+
+}  // namespace
+}  // namespace fmc
