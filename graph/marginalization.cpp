@@ -100,14 +100,47 @@ MarginalizationPrior::MarginalizationPrior(const std::vector<MarginalizationTerm
       }
     }
   }
-  const int dropped = total - kept_size;
-  Eigen::MatrixXd H_star = H.topLeftCorner(kept_size, kept_size);
-  Eigen::VectorXd g_star = g.head(kept_size);
-  if (dropped > 0) {
-    const Eigen::MatrixXd H_mm_inverse = pseudo_inverse(H.bottomRightCorner(dropped, dropped));
-    const Eigen::MatrixXd H_km = H.topRightCorner(kept_size, dropped);
+  // Dropped tangent dimensions coupled to no other dropped dimension (a
+  // landmark's inverse depth) are eliminated first, one scalar pivot each;
+  // what remains of the dropped block (the oldest keyframe) by pseudo-inverse.
+  // Sequential elimination gives the same Schur complement as the joint one.
+  std::vector<bool> candidate(static_cast<std::size_t>(total), false);
+  for (const auto& [values, at] : layout) {
+    if (at.first >= kept_size && at.second == 1) candidate[static_cast<std::size_t>(at.first)] = true;
+  }
+  std::vector<int> scalar, rest;
+  for (int i = kept_size; i < total; ++i) {
+    bool isolated = candidate[static_cast<std::size_t>(i)];
+    for (int j = kept_size; j < total && isolated; ++j)
+      isolated = i == j || !candidate[static_cast<std::size_t>(j)] || H(i, j) == 0.0;
+    (isolated ? scalar : rest).push_back(i);
+  }
+  std::vector<int> remaining;  // kept, then the coupled dropped dimensions
+  for (int i = 0; i < kept_size; ++i) remaining.push_back(i);
+  remaining.insert(remaining.end(), rest.begin(), rest.end());
+  const int n = static_cast<int>(remaining.size());
+  Eigen::MatrixXd H_r(n, n);
+  Eigen::VectorXd g_r(n);
+  for (int a = 0; a < n; ++a) {
+    g_r[a] = g[remaining[a]];
+    for (int b = 0; b < n; ++b) H_r(a, b) = H(remaining[a], remaining[b]);
+  }
+  for (const int m : scalar) {
+    const double pivot = H(m, m);
+    if (!(pivot > 1e-12)) continue;
+    Eigen::VectorXd h(n);
+    for (int a = 0; a < n; ++a) h[a] = H(remaining[a], m);
+    H_r.noalias() -= h * (h.transpose() / pivot);
+    g_r -= h * (g[m] / pivot);
+  }
+  Eigen::MatrixXd H_star = H_r.topLeftCorner(kept_size, kept_size);
+  Eigen::VectorXd g_star = g_r.head(kept_size);
+  const int coupled = n - kept_size;
+  if (coupled > 0) {
+    const Eigen::MatrixXd H_mm_inverse = pseudo_inverse(H_r.bottomRightCorner(coupled, coupled));
+    const Eigen::MatrixXd H_km = H_r.topRightCorner(kept_size, coupled);
     H_star -= H_km * H_mm_inverse * H_km.transpose();
-    g_star -= H_km * H_mm_inverse * g.tail(dropped);
+    g_star -= H_km * H_mm_inverse * g_r.tail(coupled);
   }
   information_ = 0.5 * (H_star + H_star.transpose());
   // H* = V S V^T: J = sqrt(S) V^T, r0 = sqrt(S)^-1 V^T b* over the kept rank.

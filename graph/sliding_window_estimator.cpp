@@ -514,6 +514,7 @@ void SlidingWindowEstimator::solve_window() {
   const Pose oldest_before = frames_.front()->T_IR_imu();
   ceres::Solver::Summary summary;
   ceres::Solve(options, &p.problem, &summary);
+  statistics_.solver_iterations += static_cast<long>(summary.iterations.size());
   if (prior_ && settings_.prior.enabled) hold_gauge(oldest_before);
   ++statistics_.window_solves;
   // Repropagate preintegrations whose biases moved far from their
@@ -700,6 +701,7 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
   if (guess) predicted.T_IR_imu = *guess;
   current->set(predicted);
   WindowFrameEstimate estimate = track(current.get(), features);
+  statistics_.tracking_s += estimate.solve_time_s;
   const bool keyframe =
       features.keyframe ||
       (features.t - frames_.back()->t) * kNsToS > settings_.max_keyframe_interval_s;
@@ -712,7 +714,11 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
     initialize_landmarks(*frames_.back());
     solve_window();
     remove_outliers();
+    const auto t1 = std::chrono::steady_clock::now();
+    statistics_.window_solve_s += std::chrono::duration<double>(t1 - t0).count();
     if (static_cast<int>(frames_.size()) > settings_.keyframes) marginalize_oldest();
+    statistics_.marginalization_s +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     estimate.state = frames_.back()->state();
     estimate.keyframe = true;
     estimate.solve_time_s +=

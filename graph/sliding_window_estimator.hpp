@@ -97,6 +97,8 @@ struct WindowFrameEstimate {
 struct SlidingWindowStatistics {
   long keyframes = 0, window_solves = 0, marginalizations = 0, reinitializations = 0;
   long landmarks_created = 0, outliers_removed = 0;
+  double window_solve_s = 0.0, marginalization_s = 0.0, tracking_s = 0.0;  // summed
+  long solver_iterations = 0;
 };
 
 class SlidingWindowEstimator {

@@ -91,6 +91,8 @@ FrameFeatures observe(const Scene& scene, std::size_t k, double pixel_sigma, std
 struct RunResult {
   double max_position_error = 0.0, final_position_error = 0.0, max_rotation_error = 0.0;
   double path_length = 0.0;
+  double keyframe_time_s = 0.0, frame_time_s = 0.0;
+  int keyframes = 0, frames = 0;
   SlidingWindowStatistics statistics;
 };
 
@@ -121,6 +123,8 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
     FrameFeatures frame = observe(scene, k, pixel_sigma, &rng);
     frame.keyframe = n++ % 6 == 0;
     const WindowFrameEstimate e = window.add_frame(frame, pre);
+    (e.keyframe ? result.keyframe_time_s : result.frame_time_s) += e.solve_time_s;
+    (e.keyframe ? result.keyframes : result.frames) += 1;
     const KinematicState truth = scene.path.state(ns_to_seconds(frame.t));
     const double error = (e.state.T_IR_imu.p - truth.T_world_body.p).norm();
     result.max_position_error = std::max(result.max_position_error, error);
@@ -148,6 +152,13 @@ TEST(SlidingWindowEstimator, FollowsTheTruthWithExactMeasurements) {
               r.path_length, r.max_position_error, r.final_position_error,
               r.max_rotation_error * 180.0 / M_PI, r.statistics.marginalizations,
               r.statistics.reinitializations);
+  std::printf("backend: %.2f ms per keyframe (%d), %.2f ms per other frame (%d)\n",
+              1e3 * r.keyframe_time_s / r.keyframes, r.keyframes, 1e3 * r.frame_time_s / r.frames,
+              r.frames);
+  std::printf("  window solves %.1f s (%.1f iterations each), marginalisation %.1f s, tracking %.1f s\n",
+              r.statistics.window_solve_s,
+              double(r.statistics.solver_iterations) / r.statistics.window_solves,
+              r.statistics.marginalization_s, r.statistics.tracking_s);
   EXPECT_GT(r.path_length, 20.0);
   EXPECT_GT(r.statistics.marginalizations, 50);
   EXPECT_EQ(r.statistics.reinitializations, 0);
