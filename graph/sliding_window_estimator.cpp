@@ -1,5 +1,6 @@
 #include "graph/sliding_window_estimator.hpp"
 
+#include <ceres/autodiff_cost_function.h>
 #include <ceres/ceres.h>
 
 #include <algorithm>
@@ -59,7 +60,7 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
                                                    const Registries& registries) {
   n.expect_keys({"keyframes", "pixel_sigma", "outlier_px", "max_keyframe_interval_s",
                  "max_iterations", "max_solver_time_s", "tracking_iterations", "factors",
-                 "max_speed_mps", "max_accel_bias", "max_gyro_bias"});
+                 "max_speed_mps", "max_accel_bias", "max_gyro_bias", "start_prior"});
   SlidingWindowSettings s;
   s.keyframes = n.get_or("keyframes", s.keyframes);
   if (s.keyframes < 2) n["keyframes"].fail("must be at least 2");
@@ -75,6 +76,17 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   s.max_speed_mps = n.get_or("max_speed_mps", s.max_speed_mps);
   s.max_accel_bias = n.get_or("max_accel_bias", s.max_accel_bias);
   s.max_gyro_bias = n.get_or("max_gyro_bias", s.max_gyro_bias);
+  if (const auto sp = n.find("start_prior")) {
+    sp->expect_keys({"position_m", "yaw_rad", "tilt_rad", "velocity_mps", "accel_bias", "gyro_bias"});
+    StartPriorSettings& p = s.start_prior;
+    for (auto [key, value] : {std::pair<const char*, double*>{"position_m", &p.position_m},
+                              {"yaw_rad", &p.yaw_rad}, {"tilt_rad", &p.tilt_rad},
+                              {"velocity_mps", &p.velocity_mps}, {"accel_bias", &p.accel_bias},
+                              {"gyro_bias", &p.gyro_bias}}) {
+      *value = sp->get_or(key, *value);
+      if (!(*value > 0.0)) (*sp)[key].fail("must be positive (a standard deviation)");
+    }
+  }
   const auto factors = n.find("factors");
   if (!factors) return s;
   // A listed factor is on, an unlisted one off. The role of an entry follows
@@ -209,6 +221,37 @@ std::unique_ptr<ceres::LossFunction> family_loss(const Registries& registries,
 // The prior keeps a pointer to the manifold of each pose it constrains.
 const PoseManifold kPoseManifold;
 
+// W [p - p0; 2 vec(q q0^-1)] (world-frame rotation error: tilt x, y; yaw z).
+struct PosePriorResidual {
+  PosePriorResidual(const Pose& T0, const Eigen::Vector3d& w_p, const Eigen::Vector3d& w_q)
+      : T0_(T0), w_p_(w_p), w_q_(w_q) {}
+  template <typename T>
+  bool operator()(const T* pose, T* r) const {
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> p(pose);
+    const Eigen::Map<const Eigen::Quaternion<T>> q(pose + 3);
+    const Eigen::Quaternion<T> dq = q * T0_.q.conjugate().cast<T>();
+    for (int i = 0; i < 3; ++i) {
+      r[i] = T(w_p_[i]) * (p[i] - T(T0_.p[i]));
+      r[3 + i] = T(w_q_[i]) * T(2.0) * dq.vec()[i] * (dq.w() < T(0) ? T(-1) : T(1));
+    }
+    return true;
+  }
+  Pose T0_;
+  Eigen::Vector3d w_p_, w_q_;
+};
+
+template <int N>
+struct VectorPriorResidual {
+  VectorPriorResidual(const Eigen::Matrix<double, N, 1>& x0, const Eigen::Matrix<double, N, 1>& w)
+      : x0_(x0), w_(w) {}
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    for (int i = 0; i < N; ++i) r[i] = T(w_[i]) * (x[i] - T(x0_[i]));
+    return true;
+  }
+  Eigen::Matrix<double, N, 1> x0_, w_;
+};
+
 bool finite_state(const NavigationState& s) {
   return s.T_IR_imu.p.allFinite() && s.T_IR_imu.q.coeffs().allFinite() && s.v_IR.allFinite() &&
          s.accel_bias.allFinite() && s.gyro_bias.allFinite();
@@ -263,6 +306,30 @@ void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeat
   initialize_landmarks(*frames_.back());
   last_good_ = state;
   ++statistics_.keyframes;
+  if (settings_.prior.enabled) {
+    // The start state as the first prior. Position and yaw are the gauge (IR
+    // is defined by them); tilt and accelerometer bias are only separable
+    // when the attitude changes, so without this a steady flight lets them
+    // wander together. The prior carries the start's knowledge on through
+    // every marginalisation.
+    const StartPriorSettings& sp = settings_.start_prior;
+    Frame& f = *frames_.back();
+    auto pose_cost = std::make_unique<ceres::AutoDiffCostFunction<PosePriorResidual, 6, 7>>(
+        new PosePriorResidual(state.T_IR_imu,
+                              Eigen::Vector3d::Constant(1.0 / sp.position_m),
+                              Eigen::Vector3d(1.0 / sp.tilt_rad, 1.0 / sp.tilt_rad, 1.0 / sp.yaw_rad)));
+    Eigen::Matrix<double, 9, 1> sb0, w;
+    sb0 << state.v_IR, state.accel_bias, state.gyro_bias;
+    w << Eigen::Vector3d::Constant(1.0 / sp.velocity_mps), Eigen::Vector3d::Constant(1.0 / sp.accel_bias),
+        Eigen::Vector3d::Constant(1.0 / sp.gyro_bias);
+    auto sb_cost = std::make_unique<ceres::AutoDiffCostFunction<VectorPriorResidual<9>, 9, 9>>(
+        new VectorPriorResidual<9>(sb0, w));
+    const std::vector<MarginalizationTerm> terms = {{pose_cost.get(), nullptr, {f.pose.data()}},
+                                                    {sb_cost.get(), nullptr, {f.speed_bias.data()}}};
+    const std::vector<MarginalizationBlock> blocks = {{f.pose.data(), 7, &kPoseManifold, false},
+                                                      {f.speed_bias.data(), 9, nullptr, false}};
+    prior_ = std::make_unique<MarginalizationPrior>(terms, blocks);
+  }
 }
 
 NavigationState SlidingWindowEstimator::predict(const ImuPreintegrator& pre) const {

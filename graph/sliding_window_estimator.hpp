@@ -46,6 +46,14 @@ struct WindowFactorSettings {
   double weight = 1.0;                    // scales the robustified cost
 };
 
+// Standard deviations of the start state's prior (with marginalization_prior
+// on): position and yaw pin the gauge, tilt and biases what the stationary
+// initialisation knows.
+struct StartPriorSettings {
+  double position_m = 1e-3, yaw_rad = 1e-3, tilt_rad = 0.01;
+  double velocity_mps = 0.05, accel_bias = 0.05, gyro_bias = 0.003;
+};
+
 struct SlidingWindowSettings {
   int keyframes = 10;
   double pixel_sigma = 1.0;          // reprojection noise, pixels
@@ -58,6 +66,7 @@ struct SlidingWindowSettings {
   double min_triangulation_angle_rad = 0.02;  // two-view initialisation of a landmark
   // Divergence: beyond these the window restarts from the last good state.
   double max_speed_mps = 20.0, max_accel_bias = 1.0, max_gyro_bias = 0.3;
+  StartPriorSettings start_prior;
   WindowFactorSettings imu{true, "imu_preintegration", "{type: trivial}", 1.0};
   WindowFactorSettings left{true, "stereo_reprojection", "{type: huber, scale: 1.0}", 1.0};
   WindowFactorSettings right{true, "stereo_reprojection", "{type: huber, scale: 1.0}", 1.0};

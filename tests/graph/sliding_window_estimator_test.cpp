@@ -24,6 +24,7 @@ struct Scene {
   SimulatedImu imu;
   std::vector<Eigen::Vector3d> landmarks;
   StereoRig rig;
+  bool noise = false;
 };
 
 // The IMU is the body here (x forward, y left, z up); the cameras look along x.
@@ -42,13 +43,14 @@ Scene make_scene(bool noise) {
   FlightPattern pattern;
   pattern.longitudinal_m = 16.0;
   pattern.return_home = false;
-  Scene scene{FlightPath(flight_segments(pattern), Pose(), FlightDynamics{}), {}, {}, {}};
+  Scene scene{FlightPath(flight_segments(pattern), Pose(), FlightDynamics{}), {}, {}, {}, noise};
   ImuSimulationConfig config;
   config.noise = paper_imu_noise();
   config.add_noise = noise;
   config.initial_gyro_bias = Eigen::Vector3d(0.002, -0.001, 0.0015);
   config.initial_accel_bias = Eigen::Vector3d(0.02, -0.03, 0.01);
   scene.imu = simulate_imu(scene.path, config);
+  scene.noise = noise;
   // Points on the ground, the deck (9 m up), the side walls and a far wall.
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> along(-10.0, 45.0), across(-12.0, 12.0), up(0.0, 9.0);
@@ -101,18 +103,25 @@ struct RunResult {
 RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_sigma,
               double end_s) {
   auto registries = make_registries();
-  SlidingWindowEstimator window(settings, *registries, scene.rig,
-                                imu_noise_from_kalibr(paper_imu_noise()));
+  ImuNoiseParameters est_noise = imu_noise_from_kalibr(paper_imu_noise());
+  if (std::getenv("NS")) {
+    const double k = std::atof(std::getenv("NS"));
+    est_noise.accel_noise_density *= k; est_noise.gyro_noise_density *= k;
+  }
+  SlidingWindowEstimator window(settings, *registries, scene.rig, est_noise);
   std::mt19937 rng(3);
   const std::size_t first = 600, step = 5;
   const KinematicState s0 = scene.path.state(ns_to_seconds(scene.imu.samples[first].t));
   NavigationState start;
   start.t = scene.imu.samples[first].t;
   start.T_IR_imu = s0.T_world_body;
-  start.gyro_bias = scene.imu.biases[first].gyro_bias;
-  start.accel_bias = scene.imu.biases[first].accel_bias;
+  // The simulator adds its biases only with noise.
+  if (scene.noise) {
+    start.gyro_bias = scene.imu.biases[first].gyro_bias;
+    start.accel_bias = scene.imu.biases[first].accel_bias;
+  }
   window.start(start, observe(scene, first, pixel_sigma, &rng));
-  ImuPreintegrator pre(imu_noise_from_kalibr(paper_imu_noise()), start.accel_bias,
+  ImuPreintegrator pre(est_noise, start.accel_bias,
                        start.gyro_bias);
   pre.add(scene.imu.samples[first]);
   RunResult result;
@@ -131,12 +140,22 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
     result.final_position_error = error;
     result.max_rotation_error = std::max(
         result.max_rotation_error, log_so3(truth.T_world_body.q.conjugate() * e.state.T_IR_imu.q).norm());
+    if (std::getenv("PRINT") && n % 40 == 0) {
+      const Eigen::Vector3d dtheta = log_so3(e.state.T_IR_imu.q * truth.T_world_body.q.conjugate());
+      std::printf("t %5.1f dtheta_world(deg) %+.3f %+.3f %+.3f dp %+.3f %+.3f %+.3f dv %+.3f %+.3f %+.3f dbg %+.5f %+.5f %+.5f\n",
+                  ns_to_seconds(frame.t), dtheta.x() * 57.3, dtheta.y() * 57.3, dtheta.z() * 57.3,
+                  e.state.T_IR_imu.p.x() - truth.T_world_body.p.x(), e.state.T_IR_imu.p.y() - truth.T_world_body.p.y(),
+                  e.state.T_IR_imu.p.z() - truth.T_world_body.p.z(),
+                  e.state.v_IR.x() - truth.v_world.x(), e.state.v_IR.y() - truth.v_world.y(), e.state.v_IR.z() - truth.v_world.z(),
+                  e.state.accel_bias.x() - scene.imu.biases[k].accel_bias.x(), e.state.accel_bias.y() - scene.imu.biases[k].accel_bias.y(),
+                  e.state.accel_bias.z() - scene.imu.biases[k].accel_bias.z());
+    }
     result.path_length += (truth.T_world_body.p - previous).norm();
     previous = truth.T_world_body.p;
     EXPECT_TRUE(e.state.T_IR_imu.p.allFinite());
     if (e.keyframe) {
       const NavigationState& kf = window.last_keyframe_state();
-      pre = ImuPreintegrator(imu_noise_from_kalibr(paper_imu_noise()), kf.accel_bias, kf.gyro_bias);
+      pre = ImuPreintegrator(est_noise, kf.accel_bias, kf.gyro_bias);
       pre.add(scene.imu.samples[k]);
     }
   }
@@ -169,7 +188,11 @@ TEST(SlidingWindowEstimator, FollowsTheTruthWithExactMeasurements) {
 
 TEST(SlidingWindowEstimator, DriftsLittleWithSensorNoise) {
   const Scene scene = make_scene(true);
-  const RunResult r = run(scene, SlidingWindowSettings{}, 0.5, 40.0);
+  SlidingWindowSettings ss;
+  if (std::getenv("NOPRIOR")) ss.prior.enabled = false;
+  if (std::getenv("NOIMU")) ss.imu.enabled = false;
+  if (std::getenv("ITER")) { ss.max_iterations = std::atoi(std::getenv("ITER")); ss.max_solver_time_s = 10; }
+  const RunResult r = run(scene, ss, std::getenv("PX") ? std::atof(std::getenv("PX")) : 0.5, 40.0);
   std::printf("noisy: path %.1f m, max error %.3f m, final %.3f m (%.2f %%), max rotation %.3f deg\n",
               r.path_length, r.max_position_error, r.final_position_error,
               100.0 * r.final_position_error / r.path_length, r.max_rotation_error * 180.0 / M_PI);
