@@ -43,7 +43,8 @@ SvioInput open_input(const ArgParser& args, double duration) {
     auto flight = std::make_shared<const SimulatedFlight>(config, duration);
     in.cameras = config.cameras;
     in.imu = config.imu_calibration;
-    for (const GroundTruthState& s : flight->ground_truth()) in.ground_truth.push_back({s.t, s.T_world_body});
+    for (const GroundTruthState& s : flight->ground_truth())
+      in.ground_truth.push_back({s.t, s.T_world_body});
     in.duration_s = flight->duration_s();
     in.stream = std::make_unique<SimulatedFlightStream>(flight, "sim:" + args.get("sim"));
     return in;
@@ -91,8 +92,9 @@ int run_svio(int argc, const char* const* argv) {
   auto registries = make_registries();
   registries->load_plugins(pipeline);
   const auto seed = static_cast<unsigned long long>(pipeline.get_or("seed", 1));
-  const SvioSettings settings =
-      pipeline.has("svio") ? read_svio_settings(pipeline["svio"], *registries, seed) : SvioSettings{};
+  const SvioSettings settings = pipeline.has("svio")
+                                    ? read_svio_settings(pipeline["svio"], *registries, seed)
+                                    : SvioSettings{};
   const double duration = args.find("duration") ? args.get_double("duration") : 0.0;
   SvioInput input = open_input(args, duration);
   SvioOdometry odometry(settings, input.cameras, input.imu, *registries);
@@ -131,8 +133,10 @@ int run_svio(int argc, const char* const* argv) {
       progress.update(frame, frames, detail);
     }
   }
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  if (estimated.size() < 2) throw Error("svio: fewer than two frames estimated (no stationary start?)");
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (estimated.size() < 2)
+    throw Error("svio: fewer than two frames estimated (no stationary start?)");
   const double flight_s = ns_to_seconds(estimated.back().t - estimated.front().t);
   const double per_frame_ms = 1e3 / static_cast<double>(estimated.size());
   const double svio_s = frontend_s + backend_s;
@@ -150,8 +154,9 @@ int run_svio(int argc, const char* const* argv) {
   std::printf("  peak resident %.1f MiB (includes the input)\n", peak_resident_mib());
   {
     std::ofstream timing(out + "/timing.json");
-    timing << "{\"frames\": " << estimated.size() << ", \"frontend_ms_per_frame\": "
-           << frontend_s * per_frame_ms << ", \"backend_ms_per_frame\": " << backend_s * per_frame_ms
+    timing << "{\"frames\": " << estimated.size()
+           << ", \"frontend_ms_per_frame\": " << frontend_s * per_frame_ms
+           << ", \"backend_ms_per_frame\": " << backend_s * per_frame_ms
            << ", \"worst_frame_ms\": " << 1e3 * worst_frame_s
            << ", \"real_time_factor\": " << flight_s / std::max(svio_s, 1e-9)
            << ", \"wall_s\": " << wall_s << ", \"peak_resident_mib\": " << peak_resident_mib()
@@ -164,7 +169,8 @@ int run_svio(int argc, const char* const* argv) {
     const EvaluationResult result = evaluate(input.ground_truth, estimated, options);
     Pose last_truth;
     interpolate_at(input.ground_truth, estimated.back().t, &last_truth);
-    const Pose aligned_last(result.alignment.apply(estimated.back().pose.p), estimated.back().pose.q);
+    const Pose aligned_last(result.alignment.apply(estimated.back().pose.p),
+                            estimated.back().pose.q);
     const double final_drift = (aligned_last.p - last_truth.p).norm();
     std::printf("  APE (aligned at the first pose): %s\n", statistics_header().c_str());
     std::printf("  %s\n", format_statistics_row("svio", result.ape).c_str());
@@ -173,9 +179,9 @@ int run_svio(int argc, const char* const* argv) {
     std::ofstream metrics(out + "/metrics.json");
     metrics << to_json(result, options) << "\n";
     std::ofstream drift(out + "/drift.json");
-    drift << "{\"final_drift_m\": " << final_drift << ", \"path_length_m\": " << result.path_length_m
-          << ", \"final_drift_percent\": " << 100.0 * final_drift / std::max(result.path_length_m, 1e-9)
-          << "}\n";
+    drift << "{\"final_drift_m\": " << final_drift
+          << ", \"path_length_m\": " << result.path_length_m << ", \"final_drift_percent\": "
+          << 100.0 * final_drift / std::max(result.path_length_m, 1e-9) << "}\n";
   }
   return 0;
 }

@@ -34,13 +34,12 @@ Eigen::Matrix<double, 3, 4> rotate_jacobian(const Eigen::Quaterniond& q, const E
 class StereoReprojectionCost final : public ceres::SizedCostFunction<2, 7, 7, 1> {
  public:
   StereoReprojectionCost(const std::vector<double>& m, const Eigen::Matrix2d& whitening)
-      : whitening_(whitening), bearing_(m[0], m[1], 1.0),
-        observed_(m[2], m[3]) {
+      : whitening_(whitening), bearing_(m[0], m[1], 1.0), observed_(m[2], m[3]) {
     const Pose T_left_imu(Eigen::Vector3d(m[4], m[5], m[6]),
                           Eigen::Quaterniond(m[10], m[7], m[8], m[9]));
     T_imu_left_ = T_left_imu.inverse();
-    T_cam_imu_ = Pose(Eigen::Vector3d(m[11], m[12], m[13]),
-                      Eigen::Quaterniond(m[17], m[14], m[15], m[16]));
+    T_cam_imu_ =
+        Pose(Eigen::Vector3d(m[11], m[12], m[13]), Eigen::Quaterniond(m[17], m[14], m[15], m[16]));
   }
 
   bool Evaluate(double const* const* parameters, double* residuals,
@@ -60,8 +59,7 @@ class StereoReprojectionCost final : public ceres::SizedCostFunction<2, 7, 7, 1>
     if (jacobians == nullptr) return true;
     Eigen::Matrix<double, 2, 3> A;
     A << iz, 0.0, -p_cam.x() * iz * iz, 0.0, iz, -p_cam.y() * iz * iz;
-    const Eigen::Matrix<double, 2, 3> A_imu_j =
-        whitening_ * A * T_cam_imu_.q.toRotationMatrix();
+    const Eigen::Matrix<double, 2, 3> A_imu_j = whitening_ * A * T_cam_imu_.q.toRotationMatrix();
     const Eigen::Matrix<double, 2, 3> A_world = A_imu_j * q_j.conjugate().toRotationMatrix();
     if (jacobians[0] != nullptr) {
       Matrix37 J;

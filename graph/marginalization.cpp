@@ -106,7 +106,8 @@ MarginalizationPrior::MarginalizationPrior(const std::vector<MarginalizationTerm
   // Sequential elimination gives the same Schur complement as the joint one.
   std::vector<bool> candidate(static_cast<std::size_t>(total), false);
   for (const auto& [values, at] : layout) {
-    if (at.first >= kept_size && at.second == 1) candidate[static_cast<std::size_t>(at.first)] = true;
+    if (at.first >= kept_size && at.second == 1)
+      candidate[static_cast<std::size_t>(at.first)] = true;
   }
   std::vector<int> scalar, rest;
   for (int i = kept_size; i < total; ++i) {

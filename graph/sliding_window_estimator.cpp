@@ -2,16 +2,15 @@
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/ceres.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
-#include <yaml-cpp/yaml.h>
-
 #include "core/error.hpp"
-#include "core/so3.hpp"
 #include "core/pose_manifold.hpp"
+#include "core/so3.hpp"
 #include "factors/stereo_reprojection_factor.hpp"
 #include "graph/gyro_bias_alignment.hpp"
 #include "graph/marginalization.hpp"
@@ -77,11 +76,14 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   s.max_accel_bias = n.get_or("max_accel_bias", s.max_accel_bias);
   s.max_gyro_bias = n.get_or("max_gyro_bias", s.max_gyro_bias);
   if (const auto sp = n.find("start_prior")) {
-    sp->expect_keys({"position_m", "yaw_rad", "tilt_rad", "velocity_mps", "accel_bias", "gyro_bias"});
+    sp->expect_keys(
+        {"position_m", "yaw_rad", "tilt_rad", "velocity_mps", "accel_bias", "gyro_bias"});
     StartPriorSettings& p = s.start_prior;
     for (auto [key, value] : {std::pair<const char*, double*>{"position_m", &p.position_m},
-                              {"yaw_rad", &p.yaw_rad}, {"tilt_rad", &p.tilt_rad},
-                              {"velocity_mps", &p.velocity_mps}, {"accel_bias", &p.accel_bias},
+                              {"yaw_rad", &p.yaw_rad},
+                              {"tilt_rad", &p.tilt_rad},
+                              {"velocity_mps", &p.velocity_mps},
+                              {"accel_bias", &p.accel_bias},
                               {"gyro_bias", &p.gyro_bias}}) {
       *value = sp->get_or(key, *value);
       if (!(*value > 0.0)) (*sp)[key].fail("must be positive (a standard deviation)");
@@ -214,8 +216,7 @@ std::unique_ptr<ceres::LossFunction> family_loss(const Registries& registries,
   }
   if (family.weight == 1.0) return base;
   // ScaledLoss of a null loss is weight * s.
-  return std::make_unique<ceres::ScaledLoss>(base.release(), family.weight,
-                                             ceres::TAKE_OWNERSHIP);
+  return std::make_unique<ceres::ScaledLoss>(base.release(), family.weight, ceres::TAKE_OWNERSHIP);
 }
 
 // The prior keeps a pointer to the manifold of each pose it constrains.
@@ -315,17 +316,19 @@ void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeat
     const StartPriorSettings& sp = settings_.start_prior;
     Frame& f = *frames_.back();
     auto pose_cost = std::make_unique<ceres::AutoDiffCostFunction<PosePriorResidual, 6, 7>>(
-        new PosePriorResidual(state.T_IR_imu,
-                              Eigen::Vector3d::Constant(1.0 / sp.position_m),
-                              Eigen::Vector3d(1.0 / sp.tilt_rad, 1.0 / sp.tilt_rad, 1.0 / sp.yaw_rad)));
+        new PosePriorResidual(
+            state.T_IR_imu, Eigen::Vector3d::Constant(1.0 / sp.position_m),
+            Eigen::Vector3d(1.0 / sp.tilt_rad, 1.0 / sp.tilt_rad, 1.0 / sp.yaw_rad)));
     Eigen::Matrix<double, 9, 1> sb0, w;
     sb0 << state.v_IR, state.accel_bias, state.gyro_bias;
-    w << Eigen::Vector3d::Constant(1.0 / sp.velocity_mps), Eigen::Vector3d::Constant(1.0 / sp.accel_bias),
+    w << Eigen::Vector3d::Constant(1.0 / sp.velocity_mps),
+        Eigen::Vector3d::Constant(1.0 / sp.accel_bias),
         Eigen::Vector3d::Constant(1.0 / sp.gyro_bias);
     auto sb_cost = std::make_unique<ceres::AutoDiffCostFunction<VectorPriorResidual<9>, 9, 9>>(
         new VectorPriorResidual<9>(sb0, w));
-    const std::vector<MarginalizationTerm> terms = {{pose_cost.get(), nullptr, {f.pose.data()}},
-                                                    {sb_cost.get(), nullptr, {f.speed_bias.data()}}};
+    const std::vector<MarginalizationTerm> terms = {
+        {pose_cost.get(), nullptr, {f.pose.data()}},
+        {sb_cost.get(), nullptr, {f.speed_bias.data()}}};
     const std::vector<MarginalizationBlock> blocks = {{f.pose.data(), 7, &kPoseManifold, false},
                                                       {f.speed_bias.data(), 9, nullptr, false}};
     prior_ = std::make_unique<MarginalizationPrior>(terms, blocks);
@@ -353,12 +356,12 @@ NavigationState SlidingWindowEstimator::predict(const ImuPreintegrator& pre) con
 }
 
 std::optional<SlidingWindowEstimator::Term> SlidingWindowEstimator::imu_term(Frame* i,
-                                                                           Frame* j) const {
+                                                                             Frame* j) const {
   if (!settings_.imu.enabled || !j->preintegration || j->preintegration->size() < 2)
     return std::nullopt;
-  FactorRecord record = make_record(settings_.imu, j->t,
-                                    imu_preintegration_measurement(*j->preintegration),
-                                    imu_preintegration_sqrt_information(*j->preintegration));
+  FactorRecord record =
+      make_record(settings_.imu, j->t, imu_preintegration_measurement(*j->preintegration),
+                  imu_preintegration_sqrt_information(*j->preintegration));
   record.keys = {0, 1, 2, 3};
   Term term;
   term.cost = registries_.factors.at(settings_.imu.type).value->create_cost(record);
@@ -371,13 +374,13 @@ std::unique_ptr<ceres::CostFunction> SlidingWindowEstimator::visual_cost(
     const WindowFactorSettings& family, const Eigen::Vector2d& bearing,
     const Eigen::Vector2d& observed, bool right, TimeNs stamp) const {
   const double focal = right ? rig_.right_focal_px : rig_.left_focal_px;
-  FactorRecord record = make_record(
-      family, stamp,
-      stereo_reprojection_measurement(bearing, observed, rig_.T_left_imu,
-                                      right ? rig_.T_right_imu : rig_.T_left_imu),
-      scaled_identity(2, focal / settings_.pixel_sigma));
-  record.keys = std::vector<StateKey>(
-      registries_.factors.at(family.type).value->state_kinds().size(), 0);
+  FactorRecord record =
+      make_record(family, stamp,
+                  stereo_reprojection_measurement(bearing, observed, rig_.T_left_imu,
+                                                  right ? rig_.T_right_imu : rig_.T_left_imu),
+                  scaled_identity(2, focal / settings_.pixel_sigma));
+  record.keys =
+      std::vector<StateKey>(registries_.factors.at(family.type).value->state_kinds().size(), 0);
   return registries_.factors.at(family.type).value->create_cost(record);
 }
 
@@ -444,8 +447,8 @@ void SlidingWindowEstimator::initialize_landmarks(const Frame& newest) {
     const Landmark::Observation& at_anchor = l.observations.at(l.anchor);
     std::optional<Eigen::Vector3d> p_left;
     if (at_anchor.right) {
-      p_left = triangulate_stereo(l.bearing, *at_anchor.right, T_right_left_,
-                                  settings_.triangulation);
+      p_left =
+          triangulate_stereo(l.bearing, *at_anchor.right, T_right_left_, settings_.triangulation);
     }
     if (!p_left && newest.id != l.anchor) {
       // Two views: the anchor's left camera and the newest keyframe's cameras.
@@ -459,8 +462,8 @@ void SlidingWindowEstimator::initialize_landmarks(const Frame& newest) {
               newest.T_IR_imu() * (right ? rig_.T_right_imu : rig_.T_left_imu).inverse();
           const Pose T_cam_anchor = T_IR_cam.inverse() * T_IR_anchor_left;
           const Eigen::Vector3d ray_anchor = T_cam_anchor.q * l.bearing.homogeneous();
-          const double angle = std::acos(std::clamp(
-              ray_anchor.normalized().dot(z->homogeneous().normalized()), -1.0, 1.0));
+          const double angle = std::acos(
+              std::clamp(ray_anchor.normalized().dot(z->homogeneous().normalized()), -1.0, 1.0));
           if (angle < settings_.min_triangulation_angle_rad) continue;
           p_left = triangulate_stereo(l.bearing, *z, T_cam_anchor, settings_.triangulation);
         }
@@ -637,7 +640,8 @@ void SlidingWindowEstimator::remove_outliers() {
       for (const bool right : {false, true}) {
         auto& z = right ? o.right : o.left;
         if (!z || (!right && id == l.anchor)) continue;
-        const Eigen::Vector3d p_cam = (right ? rig_.T_right_imu : rig_.T_left_imu) * (T_imu_IR * p_IR);
+        const Eigen::Vector3d p_cam =
+            (right ? rig_.T_right_imu : rig_.T_left_imu) * (T_imu_IR * p_IR);
         const double focal = right ? rig_.right_focal_px : rig_.left_focal_px;
         const double error_px =
             p_cam.z() > 1e-3 ? focal * (p_cam.head<2>() / p_cam.z() - *z).norm() : 1e9;
@@ -678,8 +682,8 @@ void SlidingWindowEstimator::marginalize_oldest() {
       if (it == frame_blocks.end()) {
         blocks.push_back({values, 1, nullptr, true});
       } else {
-        blocks.push_back({values, it->second.size, it->second.pose ? &kPoseManifold : nullptr,
-                          it->second.drop});
+        blocks.push_back(
+            {values, it->second.size, it->second.pose ? &kPoseManifold : nullptr, it->second.drop});
       }
     };
     for (auto& [id, l] : landmarks_) {
@@ -750,8 +754,7 @@ bool SlidingWindowEstimator::diverged(const NavigationState& s) const {
          s.gyro_bias.norm() > settings_.max_gyro_bias;
 }
 
-void SlidingWindowEstimator::restart(const NavigationState& state,
-                                     const FrameFeatures& features) {
+void SlidingWindowEstimator::restart(const NavigationState& state, const FrameFeatures& features) {
   ++statistics_.reinitializations;
   --statistics_.keyframes;  // start() counts the restart's keyframe again
   start(state, features);
@@ -769,9 +772,8 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
   current->set(predicted);
   WindowFrameEstimate estimate = track(current.get(), features);
   statistics_.tracking_s += estimate.solve_time_s;
-  const bool keyframe =
-      features.keyframe ||
-      (features.t - frames_.back()->t) * kNsToS > settings_.max_keyframe_interval_s;
+  const bool keyframe = features.keyframe || (features.t - frames_.back()->t) * kNsToS >
+                                                 settings_.max_keyframe_interval_s;
   if (keyframe && !diverged(estimate.state)) {
     const auto t0 = std::chrono::steady_clock::now();
     current->id = next_frame_id_++;

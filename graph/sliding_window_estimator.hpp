@@ -41,9 +41,9 @@ class MarginalizationPrior;
 // One factor family of the window as named in YAML.
 struct WindowFactorSettings {
   bool enabled = false;
-  std::string type;                       // registered factor type
+  std::string type;  // registered factor type
   std::string loss_yaml = "{type: trivial}";
-  double weight = 1.0;                    // scales the robustified cost
+  double weight = 1.0;  // scales the robustified cost
 };
 
 // Standard deviations of the start state's prior (with marginalization_prior
@@ -56,12 +56,12 @@ struct StartPriorSettings {
 
 struct SlidingWindowSettings {
   int keyframes = 10;
-  double pixel_sigma = 1.0;          // reprojection noise, pixels
-  double outlier_px = 3.0;           // observations further off are dropped after a solve
+  double pixel_sigma = 1.0;  // reprojection noise, pixels
+  double outlier_px = 3.0;   // observations further off are dropped after a solve
   double max_keyframe_interval_s = 0.5;
-  int max_iterations = 8;            // per window solve
-  double max_solver_time_s = 0.05;   // per window solve
-  int tracking_iterations = 4;       // per motion-only solve
+  int max_iterations = 8;           // per window solve
+  double max_solver_time_s = 0.05;  // per window solve
+  int tracking_iterations = 4;      // per motion-only solve
   StereoTriangulationLimits triangulation;
   double min_triangulation_angle_rad = 0.02;  // two-view initialisation of a landmark
   // Divergence: beyond these the window restarts from the last good state.
@@ -184,8 +184,7 @@ class SlidingWindowEstimator {
   std::map<long, Landmark> landmarks_;
   std::unique_ptr<MarginalizationPrior> prior_;
   // Each family's configured loss scaled by its weight (null: squared loss).
-  std::unique_ptr<ceres::LossFunction> imu_loss_, left_loss_, right_loss_, depth_loss_,
-      prior_loss_;
+  std::unique_ptr<ceres::LossFunction> imu_loss_, left_loss_, right_loss_, depth_loss_, prior_loss_;
   long next_frame_id_ = 0;
   NavigationState last_good_;
   SlidingWindowStatistics statistics_;

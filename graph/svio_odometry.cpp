@@ -67,7 +67,8 @@ SvioOdometry::SvioOdometry(SvioSettings settings, const CameraChain& cameras,
       right_model_(cameras.cameras.size() > 1 ? cameras.cameras[1] : cameras.cameras.at(0)),
       rig_(make_rig(cameras)),
       noise_(imu_noise_from_kalibr(imu, settings_.initialization.gravity)),
-      timeshift_ns_(static_cast<TimeNs>(std::llround(cameras.cameras[0].timeshift_cam_imu_s * 1e9))),
+      timeshift_ns_(
+          static_cast<TimeNs>(std::llround(cameras.cameras[0].timeshift_cam_imu_s * 1e9))),
       tracker_(settings_.frontend, left_model_, right_model_),
       initializer_(settings_.initialization, imu),
       window_(settings_.window, registries, rig_, noise_) {}
@@ -83,9 +84,9 @@ std::optional<Pose> SvioOdometry::pnp_guess(const FrameFeatures& features) const
     world.push_back(it->second);
     normalized.push_back(*f.left_normalized);
   }
-  const auto pnp = solve_pnp_ransac(world, normalized,
-                                    settings_.pnp_threshold_px / rig_.left_focal_px,
-                                    settings_.seed + static_cast<unsigned long long>(features.t));
+  const auto pnp =
+      solve_pnp_ransac(world, normalized, settings_.pnp_threshold_px / rig_.left_focal_px,
+                       settings_.seed + static_cast<unsigned long long>(features.t));
   if (!pnp || pnp->inliers.size() < 12) return std::nullopt;
   // T_IR_imu = T_IR_left T_left_imu with T_IR_left = T_left_IR^-1.
   return pnp->T_cam_world.inverse() * rig_.T_left_imu;

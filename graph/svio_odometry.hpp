@@ -23,8 +23,8 @@ struct SvioSettings {
   StationaryInitSettings initialization;
   KltTrackerSettings frontend;
   SlidingWindowSettings window;
-  int pnp_frames = 15;             // frames after the start posed by PnP first
-  double pnp_threshold_px = 2.0;   // RANSAC inlier threshold
+  int pnp_frames = 15;            // frames after the start posed by PnP first
+  double pnp_threshold_px = 2.0;  // RANSAC inlier threshold
   unsigned long long seed = 1;
 };
 

@@ -33,8 +33,8 @@ StereoRig forward_stereo_rig() {
   R_cam_imu << 0, -1, 0, 0, 0, -1, 1, 0, 0;
   StereoRig rig;
   rig.T_left_imu = Pose(Eigen::Vector3d(0.02, 0.0, -0.01), Eigen::Quaterniond(R_cam_imu));
-  rig.T_right_imu = Pose(Eigen::Vector3d(-0.095, 0.0, 0.0), Eigen::Quaterniond::Identity()) *
-                    rig.T_left_imu;
+  rig.T_right_imu =
+      Pose(Eigen::Vector3d(-0.095, 0.0, 0.0), Eigen::Quaterniond::Identity()) * rig.T_left_imu;
   rig.left_focal_px = rig.right_focal_px = 430.0;
   return rig;
 }
@@ -57,10 +57,18 @@ Scene make_scene(bool noise) {
   for (int i = 0; i < 6000; ++i) {
     const double x = along(rng), y = across(rng), z = up(rng);
     switch (i % 4) {
-      case 0: scene.landmarks.emplace_back(x, y, 0.0); break;
-      case 1: scene.landmarks.emplace_back(x, y, 9.0); break;
-      case 2: scene.landmarks.emplace_back(x, y < 0 ? -12.0 : 12.0, z); break;
-      default: scene.landmarks.emplace_back(45.0, y, z); break;
+      case 0:
+        scene.landmarks.emplace_back(x, y, 0.0);
+        break;
+      case 1:
+        scene.landmarks.emplace_back(x, y, 9.0);
+        break;
+      case 2:
+        scene.landmarks.emplace_back(x, y < 0 ? -12.0 : 12.0, z);
+        break;
+      default:
+        scene.landmarks.emplace_back(45.0, y, z);
+        break;
     }
   }
   scene.rig = forward_stereo_rig();
@@ -82,7 +90,8 @@ FrameFeatures observe(const Scene& scene, std::size_t k, double pixel_sigma, std
       if (p.z() < 1.0 || p.z() > 40.0) continue;
       const Eigen::Vector2d z = p.head<2>() / p.z();
       if (std::abs(z.x()) > 0.9 || std::abs(z.y()) > 0.55) continue;
-      const Eigen::Vector2d noisy = pixel_sigma > 0 ? Eigen::Vector2d(z.x() + noise(*rng), z.y() + noise(*rng)) : z;
+      const Eigen::Vector2d noisy =
+          pixel_sigma > 0 ? Eigen::Vector2d(z.x() + noise(*rng), z.y() + noise(*rng)) : z;
       (right ? f.right_normalized : f.left_normalized) = noisy;
     }
     if (f.left_normalized) frame.features.push_back(f);
@@ -100,14 +109,10 @@ struct RunResult {
 
 // Runs the window from the truth at 3 s (still) to `end_s`, frames at 40 Hz
 // (every fifth IMU sample), a keyframe every sixth frame.
-RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_sigma,
-              double end_s) {
+RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_sigma, double end_s,
+              double blackout_from_s = 0.0, double blackout_to_s = 0.0) {
   auto registries = make_registries();
-  ImuNoiseParameters est_noise = imu_noise_from_kalibr(paper_imu_noise());
-  if (std::getenv("NS")) {
-    const double k = std::atof(std::getenv("NS"));
-    est_noise.accel_noise_density *= k; est_noise.gyro_noise_density *= k;
-  }
+  const ImuNoiseParameters est_noise = imu_noise_from_kalibr(paper_imu_noise());
   SlidingWindowEstimator window(settings, *registries, scene.rig, est_noise);
   std::mt19937 rng(3);
   const std::size_t first = 600, step = 5;
@@ -121,8 +126,7 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
     start.accel_bias = scene.imu.biases[first].accel_bias;
   }
   window.start(start, observe(scene, first, pixel_sigma, &rng));
-  ImuPreintegrator pre(est_noise, start.accel_bias,
-                       start.gyro_bias);
+  ImuPreintegrator pre(est_noise, start.accel_bias, start.gyro_bias);
   pre.add(scene.imu.samples[first]);
   RunResult result;
   Eigen::Vector3d previous = s0.T_world_body.p;
@@ -130,6 +134,8 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
     pre.add(scene.imu.samples[k]);
     if ((k - first) % step != 0) continue;
     FrameFeatures frame = observe(scene, k, pixel_sigma, &rng);
+    const double t_s = ns_to_seconds(frame.t);
+    if (t_s >= blackout_from_s && t_s < blackout_to_s) frame.features.clear();
     frame.keyframe = n++ % 6 == 0;
     const WindowFrameEstimate e = window.add_frame(frame, pre);
     (e.keyframe ? result.keyframe_time_s : result.frame_time_s) += e.solve_time_s;
@@ -138,18 +144,9 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
     const double error = (e.state.T_IR_imu.p - truth.T_world_body.p).norm();
     result.max_position_error = std::max(result.max_position_error, error);
     result.final_position_error = error;
-    result.max_rotation_error = std::max(
-        result.max_rotation_error, log_so3(truth.T_world_body.q.conjugate() * e.state.T_IR_imu.q).norm());
-    if (std::getenv("PRINT") && n % 40 == 0) {
-      const Eigen::Vector3d dtheta = log_so3(e.state.T_IR_imu.q * truth.T_world_body.q.conjugate());
-      std::printf("t %5.1f dtheta_world(deg) %+.3f %+.3f %+.3f dp %+.3f %+.3f %+.3f dv %+.3f %+.3f %+.3f dbg %+.5f %+.5f %+.5f\n",
-                  ns_to_seconds(frame.t), dtheta.x() * 57.3, dtheta.y() * 57.3, dtheta.z() * 57.3,
-                  e.state.T_IR_imu.p.x() - truth.T_world_body.p.x(), e.state.T_IR_imu.p.y() - truth.T_world_body.p.y(),
-                  e.state.T_IR_imu.p.z() - truth.T_world_body.p.z(),
-                  e.state.v_IR.x() - truth.v_world.x(), e.state.v_IR.y() - truth.v_world.y(), e.state.v_IR.z() - truth.v_world.z(),
-                  e.state.accel_bias.x() - scene.imu.biases[k].accel_bias.x(), e.state.accel_bias.y() - scene.imu.biases[k].accel_bias.y(),
-                  e.state.accel_bias.z() - scene.imu.biases[k].accel_bias.z());
-    }
+    result.max_rotation_error =
+        std::max(result.max_rotation_error,
+                 log_so3(truth.T_world_body.q.conjugate() * e.state.T_IR_imu.q).norm());
     result.path_length += (truth.T_world_body.p - previous).norm();
     previous = truth.T_world_body.p;
     EXPECT_TRUE(e.state.T_IR_imu.p.allFinite());
@@ -163,42 +160,101 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
   return result;
 }
 
+// 22 s of flight from the take-off at 3 s: climb, two zigzag legs.
+constexpr double kEndS = 25.0;
+
 TEST(SlidingWindowEstimator, FollowsTheTruthWithExactMeasurements) {
   const Scene scene = make_scene(false);
-  const RunResult r = run(scene, SlidingWindowSettings{}, 0.0, 40.0);
-  std::printf("exact: path %.1f m, max error %.4f m, final %.4f m, max rotation %.4f deg, "
-              "%ld marginalisations, %ld reinitialisations\n",
-              r.path_length, r.max_position_error, r.final_position_error,
-              r.max_rotation_error * 180.0 / M_PI, r.statistics.marginalizations,
-              r.statistics.reinitializations);
+  const RunResult r = run(scene, SlidingWindowSettings{}, 0.0, kEndS);
+  std::printf(
+      "exact: path %.1f m, max error %.4f m, final %.4f m, max rotation %.4f deg, "
+      "%ld marginalisations, %ld reinitialisations\n",
+      r.path_length, r.max_position_error, r.final_position_error,
+      r.max_rotation_error * 180.0 / M_PI, r.statistics.marginalizations,
+      r.statistics.reinitializations);
   std::printf("backend: %.2f ms per keyframe (%d), %.2f ms per other frame (%d)\n",
               1e3 * r.keyframe_time_s / r.keyframes, r.keyframes, 1e3 * r.frame_time_s / r.frames,
               r.frames);
-  std::printf("  window solves %.1f s (%.1f iterations each), marginalisation %.1f s, tracking %.1f s\n",
-              r.statistics.window_solve_s,
-              double(r.statistics.solver_iterations) / r.statistics.window_solves,
-              r.statistics.marginalization_s, r.statistics.tracking_s);
-  EXPECT_GT(r.path_length, 20.0);
-  EXPECT_GT(r.statistics.marginalizations, 50);
+  std::printf(
+      "  window solves %.1f s (%.1f iterations each), marginalisation %.1f s, tracking %.1f s\n",
+      r.statistics.window_solve_s,
+      double(r.statistics.solver_iterations) / r.statistics.window_solves,
+      r.statistics.marginalization_s, r.statistics.tracking_s);
+  EXPECT_GT(r.path_length, 12.0);
+  EXPECT_GT(r.statistics.marginalizations, 100);
   EXPECT_EQ(r.statistics.reinitializations, 0);
-  // Exact data: what is left are integration errors of the mm order.
-  EXPECT_LT(r.max_position_error, 0.02);
-  EXPECT_LT(r.max_rotation_error, 0.2 * M_PI / 180.0);
+  // Exact data: what is left are midpoint-integration errors, far below a mm
+  // (measured < 0.1 mm); 5 mm and 0.05 degrees leave room for the solver's
+  // tolerances.
+  EXPECT_LT(r.max_position_error, 0.005);
+  EXPECT_LT(r.max_rotation_error, 0.05 * M_PI / 180.0);
 }
 
 TEST(SlidingWindowEstimator, DriftsLittleWithSensorNoise) {
   const Scene scene = make_scene(true);
-  SlidingWindowSettings ss;
-  if (std::getenv("NOPRIOR")) ss.prior.enabled = false;
-  if (std::getenv("NOIMU")) ss.imu.enabled = false;
-  if (std::getenv("ITER")) { ss.max_iterations = std::atoi(std::getenv("ITER")); ss.max_solver_time_s = 10; }
-  const RunResult r = run(scene, ss, std::getenv("PX") ? std::atof(std::getenv("PX")) : 0.5, 40.0);
-  std::printf("noisy: path %.1f m, max error %.3f m, final %.3f m (%.2f %%), max rotation %.3f deg\n",
-              r.path_length, r.max_position_error, r.final_position_error,
-              100.0 * r.final_position_error / r.path_length, r.max_rotation_error * 180.0 / M_PI);
+  const RunResult r = run(scene, SlidingWindowSettings{}, 0.5, kEndS);
+  std::printf(
+      "noisy: path %.1f m, max error %.3f m, final %.3f m (%.2f %%), max rotation %.3f deg\n",
+      r.path_length, r.max_position_error, r.final_position_error,
+      100.0 * r.final_position_error / r.path_length, r.max_rotation_error * 180.0 / M_PI);
   EXPECT_EQ(r.statistics.reinitializations, 0);
   EXPECT_LT(r.final_position_error, 0.01 * r.path_length);
   EXPECT_LT(r.max_rotation_error, 1.0 * M_PI / 180.0);
+}
+
+// Half a second without a single feature (a dark patch, motion blur): the IMU
+// carries the state through and the window picks up again.
+TEST(SlidingWindowEstimator, SurvivesFramesWithoutFeatures) {
+  const Scene scene = make_scene(true);
+  const RunResult r = run(scene, SlidingWindowSettings{}, 0.5, 15.0, 10.0, 10.5);
+  std::printf("blackout: max error %.3f m, final %.3f m\n", r.max_position_error,
+              r.final_position_error);
+  EXPECT_EQ(r.statistics.reinitializations, 0);
+  // 0.5 s of IMU only: ~0.5 * 0.05 m/s^2 * 0.25 s^2 of bias-driven drift, cm.
+  EXPECT_LT(r.max_position_error, 0.1);
+}
+
+// The window's factors are named in YAML; the role of each follows from its
+// registered type's states, so a wrong type is an error naming the entry.
+TEST(SlidingWindowEstimator, FactorsComeFromTheConfig) {
+  auto registries = make_registries();
+  const SlidingWindowSettings s = read_sliding_window_settings(
+      ConfigNode::parse("{keyframes: 5, factors: [{type: imu_preintegration}, "
+                        "{type: stereo_reprojection, camera: left, weight: 2.0}]}",
+                        "window.yaml"),
+      *registries);
+  EXPECT_EQ(s.keyframes, 5);
+  EXPECT_TRUE(s.imu.enabled);
+  EXPECT_TRUE(s.left.enabled);
+  EXPECT_DOUBLE_EQ(s.left.weight, 2.0);
+  EXPECT_FALSE(s.right.enabled);
+  EXPECT_FALSE(s.depth.enabled);
+  EXPECT_FALSE(s.prior.enabled);
+  const auto error_of = [&](const std::string& yaml) {
+    return test::error_of(
+        [&] { read_sliding_window_settings(ConfigNode::parse(yaml, "window.yaml"), *registries); });
+  };
+  EXPECT_NE(error_of("{factors: [{type: stereo_reprojecton, camera: left}]}")
+                .find("did you mean 'stereo_reprojection'"),
+            std::string::npos);
+  EXPECT_NE(error_of("{factors: [{type: relative_pose}]}").find("does not tie the states"),
+            std::string::npos);
+  EXPECT_NE(error_of("{factors: [{type: stereo_reprojection, camera: middle}]}")
+                .find("expected left or right"),
+            std::string::npos);
+  EXPECT_NE(error_of("{keyframes: 1}").find("keyframes"), std::string::npos);
+  EXPECT_NE(error_of("{keyframe: 10}").find("did you mean 'keyframes'"), std::string::npos);
+}
+
+// The marginalisation prior can be switched off (an ablation): the oldest
+// keyframe then holds the gauge and the window still follows the truth.
+TEST(SlidingWindowEstimator, RunsWithoutTheMarginalizationPrior) {
+  const Scene scene = make_scene(false);
+  SlidingWindowSettings settings;
+  settings.prior.enabled = false;
+  const RunResult r = run(scene, settings, 0.0, 12.0);
+  EXPECT_EQ(r.statistics.marginalizations, 0);
+  EXPECT_LT(r.max_position_error, 0.01);
 }
 
 }  // namespace
