@@ -7,6 +7,7 @@
 #include "frontends/stereo_klt_tracker.hpp"
 #include "graph/atm_estimator.hpp"
 #include "graph/global_pose_graph.hpp"
+#include "graph/svio_odometry.hpp"
 #include "sim/drift_flight.hpp"
 
 namespace fmc {
@@ -66,17 +67,25 @@ int run_check_config(int argc, const char* const* argv) {
       report += line;
     }
     if (const auto svio = config.find("svio")) {
-      svio->expect_keys({"frontend", "init", "window", "factors"});
-      if (const auto frontend = svio->find("frontend")) {
-        const KltTrackerSettings k = read_klt_tracker_settings(*frontend);
-        std::snprintf(line, sizeof(line),
-                      "svio frontend: %d-%d features on a %dx%d grid, stereo matching %s\n",
-                      k.min_features, k.max_features, k.grid_rows, k.grid_cols,
-                      k.stereo_matching == KltTrackerSettings::StereoMatching::kBootstrap
-                          ? "bootstrap"
-                          : "every_frame");
-        report += line;
+      const SvioSettings sv = read_svio_settings(*svio, *registries, 1);
+      const KltTrackerSettings& k = sv.frontend;
+      std::snprintf(
+          line, sizeof(line), "svio frontend: %d-%d features on a %dx%d grid, stereo matching %s\n",
+          k.min_features, k.max_features, k.grid_rows, k.grid_cols,
+          k.stereo_matching == KltTrackerSettings::StereoMatching::kBootstrap ? "bootstrap"
+                                                                              : "every_frame");
+      report += line;
+      const SlidingWindowSettings& w = sv.window;
+      std::string factors;
+      for (const WindowFactorSettings* f : {&w.imu, &w.left, &w.right, &w.depth, &w.prior}) {
+        if (!f->enabled) continue;
+        factors += (factors.empty() ? "" : ", ") + f->type;
+        if (f == &w.left) factors += " (left)";
+        if (f == &w.right) factors += " (right)";
       }
+      std::snprintf(line, sizeof(line), "svio window: %d keyframes, factors: %s\n", w.keyframes,
+                    factors.c_str());
+      report += line;
     }
     std::printf("%s", report.c_str());
   } else {

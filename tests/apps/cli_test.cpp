@@ -67,7 +67,7 @@ std::string* Cli::flight_ = nullptr;
 
 TEST_F(Cli, EveryCommandHasHelp) {
   for (const char* command :
-       {"fuse", "eval", "factors", "simulate-drift", "check-config", "replay", "lab"}) {
+       {"fuse", "eval", "factors", "simulate-drift", "check-config", "replay", "lab", "svio"}) {
     const Result r = run(std::string(command) + " --help");
     EXPECT_EQ(r.exit_code, 0) << command;
     EXPECT_NE(r.out.find(std::string("usage: fmc-svil ") + command), std::string::npos) << r.out;
@@ -192,6 +192,11 @@ TEST_F(Cli, CheckConfigValidatesAtmAndFrontend) {
   EXPECT_NE(ok.out.find("svio frontend: 150-200 features on a 4x6 grid, stereo matching bootstrap"),
             std::string::npos)
       << ok.out;
+  EXPECT_NE(
+      ok.out.find("svio window: 10 keyframes, factors: imu_preintegration, stereo_reprojection "
+                  "(left), stereo_reprojection (right), stereo_depth, marginalization_prior"),
+      std::string::npos)
+      << ok.out;
   const std::string dir = temp_dir("check_atm");
   const std::string bad = write_file(
       dir + "/p.yaml", "fusion:\n  factors: [{type: relative_pose}]\natm:\n  stereo_gate: 0.1\n");
@@ -234,6 +239,34 @@ TEST_F(Cli, LabWritesResultsAndSummary) {
   EXPECT_NE(e.out.find(bad + ":2: cases[0]: unknown estimator 'stereo'"), std::string::npos)
       << e.out;
   EXPECT_EQ(count_lines(e.out), 1) << e.out;
+}
+
+// SVIO alone on the first 6 s of a rendered flight (3 s still, the climb):
+// trajectory, covariances, timing and metrics written, the error small.
+TEST_F(Cli, SvioRunsOnASimulatedFlight) {
+  const std::string dir = temp_dir("svio");
+  const Result r = run("svio " + kPipeline + " --sim " + std::string(FMC_SOURCE_DIR) +
+                       "/configs/sim/zigzag_cloudy.yaml --duration 6 --out " + dir + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("APE (aligned at the first pose)"), std::string::npos) << r.out;
+  // Frames after the 1 s stationary window; the first ~30 only warm the tracker.
+  const Trajectory svio = read_tum(dir + "/svio.tum");
+  EXPECT_GT(svio.size(), 120u);
+  std::stringstream metrics;
+  metrics << std::ifstream(dir + "/metrics.json").rdbuf();
+  const std::string m = metrics.str();
+  const auto rmse_at = m.find("\"rmse\": ");
+  ASSERT_NE(rmse_at, std::string::npos) << m;
+  // Still, then a 1 m climb: the window holds a few centimetres (measured ~1 cm).
+  EXPECT_LT(std::stod(m.substr(rmse_at + 9)), 0.05) << m;
+  std::stringstream timing;
+  timing << std::ifstream(dir + "/timing.json").rdbuf();
+  EXPECT_NE(timing.str().find("\"real_time_factor\""), std::string::npos);
+  // Input that cannot be read is one line naming it.
+  const Result e = run("svio " + kPipeline + " --data " + dir + "/missing --out " + dir);
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_EQ(count_lines(e.out), 1) << e.out;
+  EXPECT_NE(e.out.find(dir + "/missing"), std::string::npos) << e.out;
 }
 
 TEST_F(Cli, AFaultMidwayKeepsTheTrajectorySoFar) {
