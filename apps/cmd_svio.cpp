@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core.hpp>
 
 #include "apps/arg_parser.hpp"
 #include "apps/commands.hpp"
@@ -82,10 +83,13 @@ int run_svio(int argc, const char* const* argv) {
   args.option("imu", "FILE", "Kalibr imu.yaml for --data (default DIR/imu.yaml)");
   args.option("duration", "S", "only the first S seconds of a simulated flight");
   args.option("out", "DIR", "output directory (created)", std::nullopt, true);
+  args.option("threads", "N", "OpenCV threads for the frontend (1: the one-core benchmark)", "1");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
   if (!args.parse(argc, argv)) return 0;
   set_config_echo(args.flag_set("verbose"));
+  if (args.get_int("threads") < 1) throw UsageError("--threads must be at least 1");
+  cv::setNumThreads(args.get_int("threads"));
   if (args.find("sim") && args.find("data")) throw UsageError("give --sim or --data, not both");
 
   const ConfigNode pipeline = ConfigNode::load_file(args.get("PIPELINE"));

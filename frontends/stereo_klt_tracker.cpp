@@ -206,10 +206,11 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
   }
   track_stream(&left_, left, left_model_);
   if (settings_.stereo_matching == KltTrackerSettings::StereoMatching::kEveryFrame) {
-    track_stream(&right_, right, right_model_);  // keeps the pyramid; matches are redone
+    // Matches are redone from the left: only the right pyramid is needed.
     right_.points.clear();
     right_.ids.clear();
     right_.lengths.clear();
+    track_stream(&right_, right, right_model_);
   } else {
     track_stream(&right_, right, right_model_);
   }

@@ -20,9 +20,12 @@ atm:
   estimator: bundle_stereo    # the paper's Case 3; joint is our Case 4
   stereo_gate_m: 0.1          # delta of Sec. 3.3
   detector: {decimate: 2.0, refine_edges: true}
+# stereo_matching: every_frame re-matches left to right on each frame; the
+# paper's bootstrap (right tracked on its own after the first match) lets the
+# two streams drift apart and biases depth (Zigzag 40 s: 0.18 m vs 0.14 m APE).
 svio:
   frontend: {max_features: 200, min_features: 150, grid: [4, 6], min_distance_px: 20,
-             stereo_matching: bootstrap, keyframe: {parallax_px: 10, min_track_ratio: 0.5}}
+             stereo_matching: every_frame, keyframe: {parallax_px: 10, min_track_ratio: 0.5}}
   initialization: {window_s: 1.0}
   window:
     keyframes: 10

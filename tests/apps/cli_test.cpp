@@ -189,7 +189,7 @@ TEST_F(Cli, CheckConfigValidatesAtmAndFrontend) {
   ASSERT_EQ(ok.exit_code, 0) << ok.out;
   EXPECT_NE(ok.out.find("atm: estimator bundle_stereo, stereo gate 0.100 m"), std::string::npos)
       << ok.out;
-  EXPECT_NE(ok.out.find("svio frontend: 150-200 features on a 4x6 grid, stereo matching bootstrap"),
+  EXPECT_NE(ok.out.find("svio frontend: 150-200 features on a 4x6 grid, stereo matching every_frame"),
             std::string::npos)
       << ok.out;
   EXPECT_NE(
