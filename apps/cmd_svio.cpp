@@ -73,8 +73,10 @@ int run_svio(int argc, const char* const* argv) {
       "Runs SVIO alone (paper Sec. 3.2: KLT frontend, stationary initialisation, sliding\n"
       "window with IMU and stereo reprojection factors and marginalisation) on a simulated\n"
       "flight (--sim, rendered on the fly) or an EuRoC/ASL folder (--data). Writes\n"
-      "DIR/svio.tum (IMU poses in IR, flushed as it goes), DIR/svio.cov (pose covariance\n"
-      "given the window), DIR/timing.json and, with ground truth, DIR/metrics.json (APE\n"
+      "DIR/svio.tum (IMU poses in IR, flushed as it goes), DIR/svio.cov (covariance of the\n"
+      "motion since the previous pose, 36 values, [p, theta]), with --imu-rate\n"
+      "DIR/svio_imu.tum (propagated at every IMU sample), DIR/timing.json and, with ground truth, "
+      "DIR/metrics.json (APE\n"
       "aligned at the first pose only).");
   args.positional("PIPELINE", "pipeline YAML with an svio: section (configs/pipelines/)");
   args.option("sim", "CONFIG", "simulator YAML (configs/sim/); streamed, no images on disk");
@@ -83,6 +85,7 @@ int run_svio(int argc, const char* const* argv) {
   args.option("imu", "FILE", "Kalibr imu.yaml for --data (default DIR/imu.yaml)");
   args.option("duration", "S", "only the first S seconds of a simulated flight");
   args.option("out", "DIR", "output directory (created)", std::nullopt, true);
+  args.flag("imu-rate", "also write DIR/svio_imu.tum at the IMU rate");
   args.option("threads", "N", "OpenCV threads for the frontend (1: the one-core benchmark)", "1");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
@@ -106,6 +109,8 @@ int run_svio(int argc, const char* const* argv) {
   const std::string out = args.get("out");
   std::filesystem::create_directories(out);
   TumWriter trajectory(out + "/svio.tum");
+  std::optional<TumWriter> imu_rate;
+  if (args.flag_set("imu-rate")) imu_rate.emplace(out + "/svio_imu.tum");
   std::ofstream covariance(out + "/svio.cov");
   Trajectory estimated;
   const ProgressLine progress("svio", "frame", args.flag_set("quiet"));
@@ -120,7 +125,7 @@ int run_svio(int argc, const char* const* argv) {
       trajectory.write(e.t, e.state.T_IR_imu);
       covariance << ns_to_seconds(e.t);
       for (int i = 0; i < 6; ++i)
-        for (int j = 0; j < 6; ++j) covariance << ' ' << e.covariance(i, j);
+        for (int j = 0; j < 6; ++j) covariance << ' ' << e.relative_covariance(i, j);
       covariance << '\n';
       estimated.push_back({e.t, e.state.T_IR_imu});
       frontend_s += e.frontend_s;
@@ -129,6 +134,9 @@ int run_svio(int argc, const char* const* argv) {
       keyframes += e.keyframe;
       reinitializations += e.reinitialized;
     }
+    if (imu_rate && event->kind == SensorEvent::Kind::kImu && odometry.imu_rate_state() &&
+        odometry.imu_rate_state()->t == event->imu.t)
+      imu_rate->write(event->imu.t, odometry.imu_rate_state()->T_IR_imu);
     if (event->kind == SensorEvent::Kind::kStereo && (frame % 30 == 0 || frame == frames)) {
       char detail[96] = "";
       if (!estimated.empty())

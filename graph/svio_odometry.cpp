@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/so3.hpp"
 #include "frontends/pnp.hpp"
 
 namespace fmc {
@@ -145,9 +146,35 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
     since_keyframe_.emplace(noise_, k.accel_bias, k.gyro_bias);
     since_keyframe_->add(at_frame);
   }
+  out.relative_covariance = out.covariance + previous_covariance_.value_or(out.covariance);
+  previous_covariance_ = out.covariance;
+  imu_rate_state_ = out.state;
+  imu_rate_state_->t = at_frame.t;
   out.backend_s = seconds_since(t0);
   return out;
 }
+
+namespace {
+
+// One midpoint step of the navigation state between two IMU samples at the
+// state's biases (the mean of the preintegration, Eq. 6-8).
+NavigationState propagate(NavigationState s, const ImuSample& a, const ImuSample& b,
+                          double gravity) {
+  const double dt = ns_to_seconds(b.t - a.t);
+  const Eigen::Vector3d g(0.0, 0.0, -gravity);
+  const Eigen::Quaterniond q0 = s.T_IR_imu.q;
+  const Eigen::Quaterniond q1 =
+      (q0 * exp_so3(0.5 * (a.gyro + b.gyro) * dt - s.gyro_bias * dt)).normalized();
+  const Eigen::Vector3d acc =
+      0.5 * (q0 * (a.accel - s.accel_bias) + q1 * (b.accel - s.accel_bias)) + g;
+  s.T_IR_imu.p += s.v_IR * dt + 0.5 * acc * dt * dt;
+  s.v_IR += acc * dt;
+  s.T_IR_imu.q = q1;
+  s.t = b.t;
+  return s;
+}
+
+}  // namespace
 
 std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
   std::vector<SvioEstimate> out;
@@ -189,6 +216,12 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
     pending_.pop_front();
   }
   if (since_keyframe_ && since_keyframe_->end() < sample.t) since_keyframe_->add(sample);
+  if (imu_rate_state_ && last_imu_ && imu_rate_state_->t < sample.t) {
+    const ImuSample from = imu_rate_state_->t > last_imu_->t
+                               ? interpolate(*last_imu_, sample, imu_rate_state_->t)
+                               : *last_imu_;
+    imu_rate_state_ = propagate(*imu_rate_state_, from, sample, noise_.gravity);
+  }
   last_imu_ = sample;
   return out;
 }

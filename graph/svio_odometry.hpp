@@ -36,7 +36,12 @@ SvioSettings read_svio_settings(const ConfigNode& svio, const Registries& regist
 struct SvioEstimate {
   TimeNs t = 0;  // IMU time of the frame (camera stamp + timeshift_cam_imu)
   NavigationState state;
+  // Pose covariance given the window ([delta p, delta theta], world frame).
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
+  // Of the motion since the previous output: the two poses' covariances
+  // summed (errors taken as independent, which overstates it: both are
+  // relative to the same window). What adaptive fusion weights use.
+  Eigen::Matrix<double, 6, 6> relative_covariance = Eigen::Matrix<double, 6, 6>::Identity();
   bool keyframe = false;
   bool reinitialized = false;
   int features = 0;        // tracked in the left image
@@ -58,6 +63,9 @@ class SvioOdometry {
   const SlidingWindowEstimator& window() const { return window_; }
   long frames_dropped_before_init() const { return dropped_; }
   bool gyro_bias_refined() const { return gyro_refined_; }
+  // The state at the last IMU sample, propagated from the last frame's
+  // estimate (IMU-rate output); empty before the first estimate.
+  const std::optional<NavigationState>& imu_rate_state() const { return imu_rate_state_; }
 
  private:
   struct PendingFrame {
@@ -85,6 +93,8 @@ class SvioOdometry {
   bool gyro_refined_ = false;
   std::vector<Eigen::Quaterniond> pnp_keyframe_rotations_;  // PnP phase, oldest first
   bool pnp_keyframes_complete_ = true;
+  std::optional<NavigationState> imu_rate_state_;
+  std::optional<Eigen::Matrix<double, 6, 6>> previous_covariance_;
 };
 
 }  // namespace fmc

@@ -189,8 +189,9 @@ TEST_F(Cli, CheckConfigValidatesAtmAndFrontend) {
   ASSERT_EQ(ok.exit_code, 0) << ok.out;
   EXPECT_NE(ok.out.find("atm: estimator bundle_stereo, stereo gate 0.100 m"), std::string::npos)
       << ok.out;
-  EXPECT_NE(ok.out.find("svio frontend: 150-200 features on a 4x6 grid, stereo matching every_frame"),
-            std::string::npos)
+  EXPECT_NE(
+      ok.out.find("svio frontend: 150-200 features on a 4x6 grid, stereo matching every_frame"),
+      std::string::npos)
       << ok.out;
   EXPECT_NE(
       ok.out.find("svio window: 10 keyframes, factors: imu_preintegration, stereo_reprojection "
@@ -245,13 +246,21 @@ TEST_F(Cli, LabWritesResultsAndSummary) {
 // trajectory, covariances, timing and metrics written, the error small.
 TEST_F(Cli, SvioRunsOnASimulatedFlight) {
   const std::string dir = temp_dir("svio");
-  const Result r = run("svio " + kPipeline + " --sim " + std::string(FMC_SOURCE_DIR) +
-                       "/configs/sim/zigzag_cloudy.yaml --duration 6 --out " + dir + " --quiet");
+  const Result r =
+      run("svio " + kPipeline + " --sim " + std::string(FMC_SOURCE_DIR) +
+          "/configs/sim/zigzag_cloudy.yaml --duration 6 --out " + dir + " --quiet --imu-rate");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("APE (aligned at the first pose)"), std::string::npos) << r.out;
   // Frames after the 1 s stationary window; the first ~30 only warm the tracker.
   const Trajectory svio = read_tum(dir + "/svio.tum");
   EXPECT_GT(svio.size(), 120u);
+  // IMU rate (200 Hz against 30 Hz frames), propagated between the frames: it
+  // meets the next frame's estimate within the window's correction (mm).
+  const Trajectory imu_rate = read_tum(dir + "/svio_imu.tum");
+  EXPECT_GT(imu_rate.size(), 6 * svio.size());
+  Pose at_last_frame;
+  ASSERT_TRUE(interpolate_at(imu_rate, svio.back().t, &at_last_frame));
+  EXPECT_LT((at_last_frame.p - svio.back().pose.p).norm(), 0.01);
   std::stringstream metrics;
   metrics << std::ifstream(dir + "/metrics.json").rdbuf();
   const std::string m = metrics.str();
