@@ -57,9 +57,10 @@ WindowFactorSettings read_family(const ConfigNode& entry, WindowFactorSettings b
 
 SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
                                                    const Registries& registries) {
-  n.expect_keys({"keyframes", "pixel_sigma", "outlier_px", "max_keyframe_interval_s",
-                 "max_iterations", "max_solver_time_s", "tracking_iterations", "factors",
-                 "max_speed_mps", "max_accel_bias", "max_gyro_bias", "start_prior"});
+  n.expect_keys({"keyframes", "pixel_sigma", "outlier_px", "max_landmark_outliers",
+                 "max_keyframe_interval_s", "max_iterations", "max_solver_time_s",
+                 "tracking_iterations", "factors", "max_speed_mps", "max_accel_bias",
+                 "max_gyro_bias", "start_prior"});
   SlidingWindowSettings s;
   s.keyframes = n.get_or("keyframes", s.keyframes);
   if (s.keyframes < 2) n["keyframes"].fail("must be at least 2");
@@ -67,6 +68,8 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   if (!(s.pixel_sigma > 0.0)) n["pixel_sigma"].fail("must be positive");
   s.outlier_px = n.get_or("outlier_px", s.outlier_px);
   if (!(s.outlier_px > 0.0)) n["outlier_px"].fail("must be positive");
+  s.max_landmark_outliers = n.get_or("max_landmark_outliers", s.max_landmark_outliers);
+  if (s.max_landmark_outliers < 1) n["max_landmark_outliers"].fail("must be at least 1");
   s.max_keyframe_interval_s = n.get_or("max_keyframe_interval_s", s.max_keyframe_interval_s);
   s.max_iterations = n.get_or("max_iterations", s.max_iterations);
   if (s.max_iterations < 1) n["max_iterations"].fail("must be at least 1");
@@ -165,6 +168,7 @@ struct SlidingWindowEstimator::Landmark {
   Eigen::Vector2d bearing = Eigen::Vector2d::Zero();
   double inverse_depth = 0.0;
   bool initialized = false;
+  int outliers = 0;                          // observations removed so far
   std::map<long, Observation> observations;  // frame id -> observation
 
   // Observations that tie the landmark to a frame other than its anchor.
@@ -299,6 +303,7 @@ void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeat
   frames_.clear();
   landmarks_.clear();
   prior_.reset();
+  if (!restarting_) first_start_ = state;
   auto first = std::make_unique<Frame>();
   first->id = next_frame_id_++;
   first->set(state);
@@ -313,7 +318,14 @@ void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeat
     // when the attitude changes, so without this a steady flight lets them
     // wander together. The prior carries the start's knowledge on through
     // every marginalisation.
-    const StartPriorSettings& sp = settings_.start_prior;
+    StartPriorSettings sp = settings_.start_prior;
+    if (restarting_) {
+      // After a divergence velocity and biases are not known this well.
+      sp.velocity_mps = std::max(sp.velocity_mps, 1.0);
+      sp.accel_bias = std::max(sp.accel_bias, 0.2);
+      sp.gyro_bias = std::max(sp.gyro_bias, 0.01);
+      sp.tilt_rad = std::max(sp.tilt_rad, 0.03);
+    }
     Frame& f = *frames_.back();
     auto pose_cost = std::make_unique<ceres::AutoDiffCostFunction<PosePriorResidual, 6, 7>>(
         new PosePriorResidual(
@@ -416,6 +428,7 @@ std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::visual_terms(L
 void SlidingWindowEstimator::add_observations(Frame* f, const FrameFeatures& features) {
   for (const TrackedFeature& feature : features.features) {
     if (!feature.left_normalized && !feature.right_normalized) continue;
+    if (rejected_features_.count(feature.id) != 0) continue;
     auto it = landmarks_.find(feature.id);
     if (it == landmarks_.end()) {
       // A landmark is anchored at its first left observation in a keyframe.
@@ -648,8 +661,18 @@ void SlidingWindowEstimator::remove_outliers() {
         if (error_px > settings_.outlier_px) {
           z.reset();
           ++statistics_.outliers_removed;
+          ++l.outliers;
         }
       }
+    }
+    if (l.outliers >= settings_.max_landmark_outliers) {
+      // A point that keeps disagreeing moves (water, an occluding contour):
+      // drop it and ignore its track from now on.
+      rejected_features_.insert(it->first);
+      if (rejected_features_.size() > 4096) rejected_features_.erase(rejected_features_.begin());
+      it = landmarks_.erase(it);
+      ++statistics_.landmarks_rejected;
+      continue;
     }
     ++it;
   }
@@ -757,7 +780,9 @@ bool SlidingWindowEstimator::diverged(const NavigationState& s) const {
 void SlidingWindowEstimator::restart(const NavigationState& state, const FrameFeatures& features) {
   ++statistics_.reinitializations;
   --statistics_.keyframes;  // start() counts the restart's keyframe again
+  restarting_ = true;
   start(state, features);
+  restarting_ = false;
 }
 
 WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& features,
@@ -794,12 +819,24 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   if (diverged(estimate.state)) {
-    // Restart from the last good state at this frame's time: the IR frame and
-    // the trajectory so far are kept.
+    // Restart at this frame from the last good state, carried forward at its
+    // velocity: the IR frame and the trajectory so far are kept. The gyro
+    // still gives the attitude; biases beyond half their plausible range go
+    // back to the first start's, and the restart's prior on velocity and
+    // biases is wide (the window re-estimates them).
     NavigationState restart_state = last_good_;
     restart_state.t = features.t;
-    if (finite_state(predicted) && predicted.v_IR.norm() < settings_.max_speed_mps) {
-      restart_state.T_IR_imu = predicted.T_IR_imu;
+    const double since_good_s = ns_to_seconds(features.t - last_good_.t);
+    if (last_good_.v_IR.norm() < 0.5 * settings_.max_speed_mps) {
+      restart_state.T_IR_imu.p += last_good_.v_IR * since_good_s;
+    } else {
+      restart_state.v_IR.setZero();
+    }
+    if (predicted.T_IR_imu.q.coeffs().allFinite()) restart_state.T_IR_imu.q = predicted.T_IR_imu.q;
+    if (restart_state.accel_bias.norm() > 0.5 * settings_.max_accel_bias ||
+        restart_state.gyro_bias.norm() > 0.5 * settings_.max_gyro_bias) {
+      restart_state.accel_bias = first_start_.accel_bias;
+      restart_state.gyro_bias = first_start_.gyro_bias;
     }
     restart(restart_state, features);
     estimate.state = restart_state;

@@ -24,6 +24,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -56,8 +57,9 @@ struct StartPriorSettings {
 
 struct SlidingWindowSettings {
   int keyframes = 10;
-  double pixel_sigma = 1.0;  // reprojection noise, pixels
-  double outlier_px = 3.0;   // observations further off are dropped after a solve
+  double pixel_sigma = 1.0;       // reprojection noise, pixels
+  double outlier_px = 3.0;        // observations further off are dropped after a solve
+  int max_landmark_outliers = 2;  // a landmark with this many is dropped, its track ignored
   double max_keyframe_interval_s = 0.5;
   int max_iterations = 8;           // per window solve
   double max_solver_time_s = 0.05;  // per window solve
@@ -105,7 +107,7 @@ struct WindowFrameEstimate {
 
 struct SlidingWindowStatistics {
   long keyframes = 0, window_solves = 0, marginalizations = 0, reinitializations = 0;
-  long landmarks_created = 0, outliers_removed = 0;
+  long landmarks_created = 0, outliers_removed = 0, landmarks_rejected = 0;
   double window_solve_s = 0.0, marginalization_s = 0.0, tracking_s = 0.0;  // summed
   long solver_iterations = 0;
 };
@@ -182,11 +184,14 @@ class SlidingWindowEstimator {
   ImuNoiseParameters noise_;
   std::deque<std::unique_ptr<Frame>> frames_;
   std::map<long, Landmark> landmarks_;
+  std::set<long> rejected_features_;  // feature ids whose landmark was rejected
   std::unique_ptr<MarginalizationPrior> prior_;
   // Each family's configured loss scaled by its weight (null: squared loss).
   std::unique_ptr<ceres::LossFunction> imu_loss_, left_loss_, right_loss_, depth_loss_, prior_loss_;
   long next_frame_id_ = 0;
   NavigationState last_good_;
+  NavigationState first_start_;  // the state start() was first given
+  bool restarting_ = false;
   SlidingWindowStatistics statistics_;
 };
 

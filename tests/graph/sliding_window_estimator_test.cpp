@@ -110,7 +110,7 @@ struct RunResult {
 // Runs the window from the truth at 3 s (still) to `end_s`, frames at 40 Hz
 // (every fifth IMU sample), a keyframe every sixth frame.
 RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_sigma, double end_s,
-              double blackout_from_s = 0.0, double blackout_to_s = 0.0) {
+              double blackout_from_s = 0.0, double blackout_to_s = 0.0, double kick_at_s = -1.0) {
   auto registries = make_registries();
   const ImuNoiseParameters est_noise = imu_noise_from_kalibr(paper_imu_noise());
   SlidingWindowEstimator window(settings, *registries, scene.rig, est_noise);
@@ -131,7 +131,11 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
   RunResult result;
   Eigen::Vector3d previous = s0.T_world_body.p;
   for (std::size_t k = first + 1, n = 1; ns_to_seconds(scene.imu.samples[k].t) < end_s; ++k) {
-    pre.add(scene.imu.samples[k]);
+    ImuSample sample = scene.imu.samples[k];
+    // A glitch: one sample with a 200 g spike (a knock, a corrupt reading).
+    if (kick_at_s > 0.0 && std::abs(ns_to_seconds(sample.t) - kick_at_s) < 0.0025)
+      sample.accel.x() += 2000.0;
+    pre.add(sample);
     if ((k - first) % step != 0) continue;
     FrameFeatures frame = observe(scene, k, pixel_sigma, &rng);
     const double t_s = ns_to_seconds(frame.t);
@@ -212,6 +216,22 @@ TEST(SlidingWindowEstimator, SurvivesFramesWithoutFeatures) {
   EXPECT_EQ(r.statistics.reinitializations, 0);
   // 0.5 s of IMU only: ~0.5 * 0.05 m/s^2 * 0.25 s^2 of bias-driven drift, cm.
   EXPECT_LT(r.max_position_error, 0.1);
+}
+
+// An IMU glitch that throws the state far off (implausible speed) is caught:
+// the window restarts from the last good state, carried forward, and goes on
+// without a NaN and without losing the frame.
+TEST(SlidingWindowEstimator, RestartsAfterADivergence) {
+  const Scene scene = make_scene(true);
+  SlidingWindowSettings settings;
+  settings.max_speed_mps = 3.0;  // the flight's peak is 1.75 m/s
+  const RunResult r = run(scene, settings, 0.5, 15.0, 0.0, 0.0, 10.0);
+  std::printf("glitch: %ld restarts, max error %.3f m, final %.3f m\n",
+              r.statistics.reinitializations, r.max_position_error, r.final_position_error);
+  EXPECT_GE(r.statistics.reinitializations, 1);
+  EXPECT_LE(r.statistics.reinitializations, 3);
+  // The restart loses the window's knowledge but not the frame: decimetres.
+  EXPECT_LT(r.final_position_error, 0.5);
 }
 
 // The window's factors are named in YAML; the role of each follows from its
