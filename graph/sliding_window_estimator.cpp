@@ -391,9 +391,9 @@ std::unique_ptr<ceres::CostFunction> SlidingWindowEstimator::visual_cost(
                   stereo_reprojection_measurement(bearing, observed, rig_.T_left_imu,
                                                   right ? rig_.T_right_imu : rig_.T_left_imu),
                   scaled_identity(2, focal / settings_.pixel_sigma));
-  record.keys =
-      std::vector<StateKey>(registries_.factors.at(family.type).value->state_kinds().size(), 0);
-  return registries_.factors.at(family.type).value->create_cost(record);
+  const FactorType& type = *registries_.factors.at(family.type).value;
+  record.keys = std::vector<StateKey>(type.state_kinds().size(), 0);
+  return type.create_cost(record);
 }
 
 std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::visual_terms(Landmark* l) {
