@@ -32,6 +32,7 @@ FlightPath::FlightPath(std::vector<PathSegment> segments, const Pose& T_world_ta
   if (std::abs(R(2, 2) - 1.0) > 1e-9)
     throw Error("flight: the take-off pose must be level (a rotation about z only)");
   if (!(dynamics.cruise_speed_mps > 0.0)) throw Error("flight: cruise speed must be positive");
+  if (!(dynamics.yaw_rate_dps > 0.0)) throw Error("flight: yaw rate must be positive");
   R_world_takeoff_ = R;
   p_world_takeoff_ = T_world_takeoff.p;
   yaw_takeoff_ = std::atan2(R(1, 0), R(0, 0));
@@ -47,6 +48,9 @@ FlightPath::FlightPath(std::vector<PathSegment> segments, const Pose& T_world_ta
     if (advance > 1.0) yaw = 0.0;    // outbound: face along the bridge
     if (advance < -1.0) yaw = M_PI;  // flying back: face the way home
     s.yaw1 = yaw;
+    s.yaw_duration =
+        std::min(s.duration, std::max(dynamics.min_segment_s, std::abs(s.yaw1 - s.yaw0) * 180.0 /
+                                                                  M_PI / dynamics.yaw_rate_dps));
     t += s.duration;
     segments_.push_back(s);
   }
@@ -80,9 +84,11 @@ KinematicState FlightPath::state(double t_s) const {
         v = c1 * u1;
         a = c2 * u1 * u1 + c1 * u2;
         j = c3 * u1 * u1 * u1 + 3.0 * c2 * u1 * u2 + c1 * u3;
-        yaw_rate = (s.yaw1 - s.yaw0) * u1;
       }
-      yaw = s.yaw0 + (s.yaw1 - s.yaw0) * u;
+      const double tau_yaw = std::min(1.0, (t_s - s.t0) / s.yaw_duration);
+      yaw = s.yaw0 + (s.yaw1 - s.yaw0) * minimum_snap_law(tau_yaw, 0);
+      if (tau_yaw < 1.0)
+        yaw_rate = (s.yaw1 - s.yaw0) * minimum_snap_law(tau_yaw, 1) / s.yaw_duration;
     }
   }
   KinematicState out;

@@ -9,7 +9,9 @@
 // is x forward, y left, z up; its z axis follows the thrust direction
 // a + g e_z (a multicopter tilts to accelerate) and its yaw follows a policy:
 // face along the bridge (+x of the take-off frame) outbound, turn to face -x
-// on legs that fly back.
+// on legs that fly back. A turn is made at the start of its leg (as PX4's
+// mission mode heads for the next waypoint), on its own minimum-snap law at a
+// mean rate of yaw_rate_dps, so the camera looks where the drone flies.
 #pragma once
 
 #include <vector>
@@ -24,6 +26,7 @@ struct FlightDynamics {
   double min_segment_s = 2.0;
   double still_start_s = 3.0;  // at rest on the ground before take-off (IMU initialisation)
   double still_end_s = 2.0;
+  double yaw_rate_dps = 20.0;  // mean yaw rate of a turn (peak = 2.19x)
   double gravity_mps2 = 9.81;
 };
 
@@ -54,6 +57,7 @@ class FlightPath {
     double duration = 0.0;
     double yaw0 = 0.0;
     double yaw1 = 0.0;
+    double yaw_duration = 0.0;  // the turn from yaw0 to yaw1, from t0
   };
   std::vector<TimedSegment> segments_;
   Eigen::Matrix3d R_world_takeoff_;
