@@ -103,7 +103,8 @@ int ArgParser::get_int(const std::string& name) const {
 }
 
 std::string ArgParser::help() const {
-  std::string out = "usage: fmc-svil " + command_;
+  // The command's name (its positionals, if spelled in command_, come next).
+  std::string out = "usage: fmc-svil " + command_.substr(0, command_.find(' '));
   for (const auto& p : positionals_) out += " " + p.name;
   for (const auto& o : options_) {
     if (o.required) out += " --" + o.name + " " + o.value_name;

@@ -4,8 +4,9 @@
 #include "apps/commands.hpp"
 #include "core/calibration.hpp"
 #include "core/tag_map.hpp"
-#include "frontends/stereo_klt_tracker.hpp"
 #include "graph/atm_estimator.hpp"
+#include "graph/fmc_svil_pipeline.hpp"
+#include "graph/fmc_svil_pipeline.hpp"
 #include "graph/global_pose_graph.hpp"
 #include "graph/svio_odometry.hpp"
 #include "sim/drift_flight.hpp"
@@ -51,15 +52,24 @@ int run_check_config(int argc, const char* const* argv) {
                 c.seed);
   } else if (kind == "pipeline") {
     const ConfigNode config = ConfigNode::load_file(file);
-    config.expect_keys({"sensors", "tag_map", "svio", "atm", "fusion", "plugins", "seed"});
+    config.expect_keys(pipeline_sections());
     auto registries = make_registries();
     registries->load_plugins(config);
     // Everything is read before anything is printed: an error is the only line.
-    const GlobalPoseGraph graph(config["fusion"], *registries);
+    if (config.has("atm") != config.has("fusion")) {
+      (config.has("atm") ? config["atm"] : config["fusion"])
+          .fail("atm and fusion go together (the fusion uses the ATM's fixes)");
+    }
     char line[256];
-    std::snprintf(line, sizeof(line), "pipeline: fusion horizon %.1f s, %zu factor groups\n",
-                  graph.settings().horizon_s, graph.graph().groups().size());
-    std::string report = line;
+    std::string report;
+    if (config.has("fusion")) {
+      const GlobalPoseGraph graph(config["fusion"], *registries);
+      std::snprintf(line, sizeof(line), "pipeline: fusion horizon %.1f s, %zu factor groups\n",
+                    graph.settings().horizon_s, graph.graph().groups().size());
+      report = line;
+    } else {
+      report = "pipeline: SVIO alone (no atm, no fusion)\n";
+    }
     if (const auto atm = config.find("atm")) {
       const AtmSettings s = read_atm_settings(*atm);
       std::snprintf(line, sizeof(line), "atm: estimator %s, stereo gate %.3f m, decimate %.1f\n",

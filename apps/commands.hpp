@@ -4,6 +4,7 @@
 
 namespace fmc {
 
+int run_run(int argc, const char* const* argv);
 int run_fuse(int argc, const char* const* argv);
 int run_eval(int argc, const char* const* argv);
 int run_factors(int argc, const char* const* argv);

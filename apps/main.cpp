@@ -16,6 +16,8 @@ struct Command {
 };
 
 constexpr Command kCommands[] = {
+    {"run", "FMC-SVIL end to end on a recorded (EuRoC, ROS1 bag) or simulated flight",
+     fmc::run_run},
     {"fuse", "fuse logged odometry and tag fixes in the weighted global pose graph (Eq. 23-25)",
      fmc::run_fuse},
     {"eval", "APE/RPE of an estimated trajectory against a reference, evo-compatible",

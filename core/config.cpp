@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <set>
 #include <sstream>
@@ -14,6 +15,51 @@ namespace {
 bool g_echo = false;
 std::mutex g_echo_mutex;
 std::set<std::string> g_echoed;
+// file -> key path -> value, for config_values_read.
+std::map<std::string, std::map<std::string, std::string>> g_values_read;
+
+void record_value(const std::string& file, const std::string& path, const std::string& value) {
+  const std::lock_guard<std::mutex> lock(g_echo_mutex);
+  g_values_read[file].emplace(path, value);
+}
+
+// "a.b[2].c" -> {"a", "b", "[2]", "c"}.
+std::vector<std::string> path_segments(const std::string& path) {
+  std::vector<std::string> out;
+  std::string current;
+  for (const char c : path) {
+    if (c == '.' || c == '[') {
+      if (!current.empty()) out.push_back(current);
+      current = c == '[' ? "[" : "";
+    } else if (c == ']') {
+      out.push_back(current + "]");
+      current.clear();
+    } else {
+      current += c;
+    }
+  }
+  if (!current.empty()) out.push_back(current);
+  return out;
+}
+
+void insert_value(YAML::Node node, const std::vector<std::string>& segments, std::size_t i,
+                  const std::string& value) {
+  if (i == segments.size()) return;
+  const std::string& s = segments[i];
+  YAML::Node child;
+  if (s.front() == '[') {
+    const auto index = static_cast<std::size_t>(std::stoul(s.substr(1, s.size() - 2)));
+    while (node.size() <= index) node.push_back(YAML::Node());
+    child = node[index];
+  } else {
+    child = node[s];
+  }
+  if (i + 1 == segments.size()) {
+    child = value;
+  } else {
+    insert_value(child, segments, i + 1, value);
+  }
+}
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> row(b.size() + 1);
@@ -49,6 +95,8 @@ const char* expectation<std::string>() {
   return "a string";
 }
 
+bool file_exists_for_config(const std::string& path) { return std::ifstream(path).good(); }
+
 }  // namespace
 
 void set_config_echo(bool verbose) { g_echo = verbose; }
@@ -71,12 +119,42 @@ std::string resolve_path(const std::string& base_directory, const std::string& p
   return base_directory + "/" + path;
 }
 
-ConfigNode ConfigNode::load_file(const std::string& path) {
+namespace {
+
+// `over` laid on `base`: maps merge key by key, anything else replaces.
+YAML::Node merged(const YAML::Node& base, const YAML::Node& over) {
+  if (!base.IsMap() || !over.IsMap()) return YAML::Clone(over);
+  YAML::Node out = YAML::Clone(base);
+  for (const auto& entry : over) {
+    const std::string key = entry.first.as<std::string>();
+    out[key] = out[key] ? merged(out[key], entry.second) : YAML::Clone(entry.second);
+  }
+  return out;
+}
+
+YAML::Node load_with_extends(const std::string& path, int depth) {
   std::ifstream in(path);
   if (!in) throw ConfigError(path + ": cannot open config file");
   std::stringstream buffer;
   buffer << in.rdbuf();
-  return parse(buffer.str(), path);
+  YAML::Node root = ConfigNode::parse(buffer.str(), path).yaml();
+  if (!root.IsMap() || !root["extends"]) return root;
+  const ConfigNode file_root(root, std::make_shared<const std::string>(path), "");
+  const ConfigNode extends = file_root["extends"];
+  if (depth >= 8) extends.fail("extends nests deeper than 8 files (a cycle?)");
+  const std::string base_path = resolve_path(file_root.directory(), extends.as<std::string>());
+  if (!file_exists_for_config(base_path)) extends.fail("no such file: " + base_path);
+  YAML::Node own = YAML::Clone(root);
+  own.remove("extends");
+  return merged(load_with_extends(base_path, depth + 1), own);
+}
+
+}  // namespace
+
+ConfigNode ConfigNode::load_file(const std::string& path) {
+  // A root `extends: FILE` (relative to this file) lays this file over FILE;
+  // errors name this file, and relative paths resolve against its directory.
+  return ConfigNode(load_with_extends(path, 0), std::make_shared<const std::string>(path), "");
 }
 
 ConfigNode ConfigNode::parse(const std::string& text, const std::string& name) {
@@ -150,7 +228,32 @@ std::vector<ConfigNode> ConfigNode::elements() const {
   return out;
 }
 
+std::string ConfigNode::scalar_text(double v) {
+  std::ostringstream out;
+  out.precision(15);
+  out << v;
+  return out.str();
+}
+
+void ConfigNode::note_default(const std::string& key, const std::string& value) const {
+  record_value(*file_, child_path(key), value);
+  if (g_echo) ConfigNode(YAML::Node(), file_, child_path(key)).echo(value + " (default)");
+}
+
+YAML::Node config_values_read(const std::string& file) {
+  std::map<std::string, std::string> values;
+  {
+    const std::lock_guard<std::mutex> lock(g_echo_mutex);
+    const auto it = g_values_read.find(file);
+    if (it != g_values_read.end()) values = it->second;
+  }
+  YAML::Node root(YAML::NodeType::Map);
+  for (const auto& [path, value] : values) insert_value(root, path_segments(path), 0, value);
+  return root;
+}
+
 void ConfigNode::echo(const std::string& value) const {
+  record_value(*file_, path_, value);
   if (!g_echo) return;
   const std::lock_guard<std::mutex> lock(g_echo_mutex);
   const std::string line = *file_ + ": " + path_ + " = " + value;

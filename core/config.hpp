@@ -51,10 +51,13 @@ class ConfigNode {
   T get(const std::string& key) const {
     return (*this)[key].as<T>();
   }
+  // The value at `key`, else `fallback` (which is recorded as the value used).
   template <typename T>
   T get_or(const std::string& key, const T& fallback) const {
     const auto child = find(key);
-    return child ? child->as<T>() : fallback;
+    if (child) return child->as<T>();
+    note_default(key, scalar_text(fallback));
+    return fallback;
   }
   // A sequence of numbers; `expected_size` < 0 accepts any length.
   std::vector<double> as_numbers(int expected_size = -1) const;
@@ -73,6 +76,11 @@ class ConfigNode {
  private:
   std::string child_path(const std::string& key) const;
   void echo(const std::string& value) const;
+  void note_default(const std::string& key, const std::string& value) const;
+  static std::string scalar_text(double v);
+  static std::string scalar_text(int v) { return std::to_string(v); }
+  static std::string scalar_text(bool v) { return v ? "true" : "false"; }
+  static std::string scalar_text(const std::string& v) { return v; }
 
   YAML::Node node_;
   std::shared_ptr<const std::string> file_;
@@ -82,6 +90,11 @@ class ConfigNode {
 // With verbose on, every scalar value read from any config is printed once to
 // stderr as "[config] file: key.path = value".
 void set_config_echo(bool verbose);
+
+// Every value read so far from config `file` (parsed as load_file or parse
+// named it), defaults supplied by get_or included, as a YAML tree in the
+// file's own layout: what a run actually used (config.resolved.yaml).
+YAML::Node config_values_read(const std::string& file);
 
 // The candidate closest to `key` by edit distance (empty if none is close).
 std::string nearest_key(const std::string& key, const std::vector<std::string>& candidates);

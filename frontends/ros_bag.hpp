@@ -10,6 +10,7 @@
 
 #include "core/euroc_layout.hpp"
 #include "core/imu_sample.hpp"
+#include "frontends/sensor_stream.hpp"
 
 namespace fmc {
 
@@ -44,5 +45,16 @@ Trajectory read_bag_poses(const std::string& path, const std::string& topic);
 std::vector<BagImage> read_bag_images(const std::string& path, const std::string& topic);
 // Every topic with its message type and count, as "topic type count" lines.
 std::vector<std::string> list_bag_topics(const std::string& path);
+
+// A bag as a SensorStream: the IMU read up front, images decoded one stereo
+// frame at a time (sensor_msgs/Image mono8, rgb8, bgr8 or
+// sensor_msgs/CompressedImage), cam0 and cam1 paired by equal header stamps.
+// A missing topic, a truncated bag, an undecodable image or one that is not
+// width x height (when given) is an error naming the bag, topic and stamp.
+struct BagTopics {
+  std::string cam0, cam1, imu;
+};
+std::unique_ptr<SensorStream> open_bag_stream(const std::string& path, const BagTopics& topics,
+                                              int width = 0, int height = 0);
 
 }  // namespace fmc

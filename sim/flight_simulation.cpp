@@ -154,8 +154,14 @@ SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::s
   write_euroc_imu(layout.imu_csv(), samples);
   write_euroc_groundtruth(layout.groundtruth_csv(), states);
   summary.imu_samples = samples.size();
-  write_camchain_file(directory + "/camchain.yaml", c.cameras);
-  write_imu_calibration_file(directory + "/imu.yaml", c.imu_calibration);
+  // The calibration names the topics of the bag written beside it.
+  CameraChain cameras = c.cameras;
+  for (std::size_t i = 0; i < cameras.cameras.size(); ++i)
+    cameras.cameras[i].rostopic = "/cam" + std::to_string(i) + "/image_raw";
+  ImuCalibration imu = c.imu_calibration;
+  imu.rostopic = "/imu0";
+  write_camchain_file(directory + "/camchain.yaml", cameras);
+  write_imu_calibration_file(directory + "/imu.yaml", imu);
   write_tag_map_file(directory + "/tag_map.yaml", flight.world().mapped_tags);
   write_tag_map_file(directory + "/tag_map_true.yaml", flight.world().true_tags);
 

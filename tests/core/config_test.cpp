@@ -170,5 +170,53 @@ TEST(Config, VerboseEchoesEachValueOnce) {
   EXPECT_EQ(echoed, "[config] echo.yaml: a = 1.5\n");
 }
 
+TEST(Config, ValuesReadIncludingDefaultsRebuildTheFileLayout) {
+  const ConfigNode root = ConfigNode::parse(
+      "svio:\n  window: {keyframes: 7}\n  factors:\n    - {type: a}\n    - {type: b, weight: 2.5}\n"
+      "unused: 3\n",
+      "resolved_test.yaml");
+  EXPECT_EQ(root["svio"]["window"].get<int>("keyframes"), 7);
+  EXPECT_DOUBLE_EQ(root["svio"]["window"].get_or("pixel_sigma", 1.25), 1.25);  // a default
+  const auto factors = root["svio"]["factors"].elements();
+  EXPECT_EQ(factors[1].get<std::string>("type"), "b");
+  EXPECT_DOUBLE_EQ(factors[1].get_or("weight", 1.0), 2.5);
+  EXPECT_EQ(factors[0].get<std::string>("type"), "a");
+
+  const YAML::Node used = config_values_read("resolved_test.yaml");
+  EXPECT_EQ(used["svio"]["window"]["keyframes"].as<int>(), 7);
+  EXPECT_DOUBLE_EQ(used["svio"]["window"]["pixel_sigma"].as<double>(), 1.25);
+  ASSERT_TRUE(used["svio"]["factors"].IsSequence());
+  ASSERT_EQ(used["svio"]["factors"].size(), 2u);
+  EXPECT_EQ(used["svio"]["factors"][0]["type"].as<std::string>(), "a");
+  EXPECT_DOUBLE_EQ(used["svio"]["factors"][1]["weight"].as<double>(), 2.5);
+  EXPECT_FALSE(used["unused"]);  // never read, so not "used"
+  EXPECT_EQ(config_values_read("never_loaded.yaml").size(), 0u);
+}
+
+TEST(Config, ExtendsLaysAFileOverItsBase) {
+  const std::string base =
+      write_temp("base_cfg.yaml", "a: {x: 1, y: 2}\nlist: [1, 2, 3]\noff: {z: 1}\n");
+  const std::string base_name = base.substr(base.rfind('/') + 1);  // beside the child
+  const std::string child =
+      write_temp("child_cfg.yaml", "extends: " + base_name + "\na: {y: 5}\nlist: [9]\noff: null\n");
+  const ConfigNode root = ConfigNode::load_file(child);
+  EXPECT_EQ(root["a"].get<int>("x"), 1);          // from the base
+  EXPECT_EQ(root["a"].get<int>("y"), 5);          // overridden
+  EXPECT_EQ(root["list"].elements().size(), 1u);  // lists replace
+  EXPECT_FALSE(root.has("off"));                  // null switches a section off
+  EXPECT_FALSE(root.has("extends"));
+  EXPECT_EQ(root.file(), child);
+
+  const std::string missing = write_temp("orphan_cfg.yaml", "extends: nowhere.yaml\n");
+  const std::string message = error_of([&] { ConfigNode::load_file(missing); });
+  EXPECT_NE(message.find("orphan_cfg.yaml"), std::string::npos) << message;
+  EXPECT_NE(message.find("extends"), std::string::npos) << message;
+  const std::string loop_path = test::temp_path("loop_cfg.yaml");
+  const std::string loop =
+      write_temp("loop_cfg.yaml", "extends: " + loop_path.substr(loop_path.rfind('/') + 1) + "\n");
+  EXPECT_NE(error_of([&] { ConfigNode::load_file(loop); }).find("deeper than 8"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace fmc

@@ -1,0 +1,299 @@
+// fmc-svil run: the whole method (SVIO + ATM + weighted global pose graph) on
+// a recorded flight (EuRoC/ASL folder, ROS1 bag) or a simulated one, online
+// in timestamp order. Every output is written as it goes, so Ctrl-C or a
+// fault midway leaves valid files of everything so far.
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <sstream>
+
+#include "apps/arg_parser.hpp"
+#include "apps/commands.hpp"
+#include "apps/progress.hpp"
+#include "apps/resource_monitor.hpp"
+#include "apps/run_input.hpp"
+#include "core/error.hpp"
+#include "eval/trajectory_metrics.hpp"
+#include "graph/fmc_svil_pipeline.hpp"
+
+namespace fmc {
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+void on_interrupt(int) { g_interrupted = 1; }
+
+std::string git_revision() {
+  const std::string command = std::string("git -C '") + FMC_SOURCE_DIR +
+                              "' describe --always --dirty --abbrev=12 2>/dev/null";
+  std::string out;
+  if (std::FILE* pipe = popen(command.c_str(), "r")) {
+    char buffer[128];
+    while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) out += buffer;
+    pclose(pipe);
+  }
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  return out.empty() ? "unknown" : out;
+}
+
+void write_transform(const std::string& path, const Pose& T) {
+  std::ofstream out(path);
+  out.precision(12);
+  out << "# T_world_IR: maps points of the initial reference frame IR into the world frame\n"
+      << T.matrix() << "\n";
+}
+
+void write_resolved_config(const std::string& path, const std::string& pipeline_file,
+                           const RunInput& input, const std::string& command) {
+  YAML::Emitter out;
+  out << YAML::BeginMap;
+  out << YAML::Key << "run" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "git_revision" << YAML::Value << git_revision();
+  out << YAML::Key << "command" << YAML::Value << command;
+  out << YAML::Key << "pipeline" << YAML::Value << pipeline_file;
+  out << YAML::Key << "input" << YAML::Value << input.stream->name();
+  out << YAML::Key << "camchain" << YAML::Value << input.camchain_source;
+  out << YAML::Key << "imu" << YAML::Value << input.imu_source;
+  out << YAML::Key << "tag_map" << YAML::Value
+      << (input.tag_map_source.empty() ? "none" : input.tag_map_source);
+  out << YAML::EndMap;
+  // Every value the pipeline used, defaults included, in the pipeline's layout.
+  const YAML::Node used = config_values_read(pipeline_file);
+  for (const auto& entry : used) out << YAML::Key << entry.first << YAML::Value << entry.second;
+  out << YAML::EndMap;
+  std::ofstream file(path);
+  file << "# Every value this run used (defaults included); rerun with the same revision.\n"
+       << out.c_str() << "\n";
+}
+
+struct RunTotals {
+  std::size_t frames = 0, odometry = 0;
+  double wall_s = 0.0;
+};
+
+void write_timing(const std::string& path, const FmcSvilPipeline& pipeline, const RunTotals& r,
+                  double flight_s) {
+  const PipelineTiming& t = pipeline.timing();
+  const double per_frame = 1e3 / static_cast<double>(std::max<std::size_t>(1, r.frames));
+  // The online cost: frame stage (ATM beside the frontend) + backend + fusion.
+  const double work_s =
+      (pipeline.atm() ? t.frame_stage_s : t.frontend_s) + t.backend_s + t.fusion_s;
+  std::ofstream out(path);
+  out << "{\"frames\": " << r.frames
+      << ", \"ms_per_frame\": {\"svio_frontend\": " << t.frontend_s * per_frame
+      << ", \"svio_backend\": " << t.backend_s * per_frame << ", \"atm\": " << t.atm_s * per_frame
+      << ", \"fusion\": " << t.fusion_s * per_frame
+      << ", \"frame_stage\": " << t.frame_stage_s * per_frame << "}"
+      << ", \"total_s\": {\"work\": " << work_s << ", \"wall\": " << r.wall_s << "}"
+      << ", \"flight_s\": " << flight_s
+      << ", \"real_time_factor\": " << flight_s / std::max(work_s, 1e-9)
+      << ", \"real_time_factor_wall\": " << flight_s / std::max(r.wall_s, 1e-9)
+      << ", \"peak_resident_mib\": " << ResourceMonitor::peak_resident_mib() << "}\n";
+}
+
+// metrics.json: the global trajectory in the world frame with no alignment
+// (it claims to be global), the smoothed one too, and SVIO aligned at its
+// first pose (the paper's way).
+void write_metrics(const std::string& path, const Trajectory& truth, const Trajectory& online,
+                   const Trajectory& smoothed, const Trajectory& svio, const RunTotals& r,
+                   double flight_s) {
+  std::ostringstream json;
+  EvaluationOptions none;
+  none.alignment = Alignment::kNone;
+  EvaluationOptions origin;
+  origin.alignment = Alignment::kOrigin;
+  std::string head = "{";
+  if (online.size() >= 2) {
+    std::string global = to_json(evaluate(truth, online, none), none);
+    head = global.substr(0, global.size() - 1) + ", ";  // extend the object
+    if (smoothed.size() >= 2)
+      head += "\"smoothed\": " + to_json(evaluate(truth, smoothed, none), none) + ", ";
+  }
+  json << head << "\"duration_s\": " << flight_s << ", \"frames\": " << r.frames;
+  if (svio.size() >= 2) json << ", \"svio\": " << to_json(evaluate(truth, svio, origin), origin);
+  json << "}\n";
+  std::ofstream(path) << json.str();
+}
+
+void print_table(const Trajectory& truth, const Trajectory& online, const Trajectory& smoothed,
+                 const Trajectory& svio) {
+  EvaluationOptions none;
+  EvaluationOptions origin;
+  origin.alignment = Alignment::kOrigin;
+  std::printf(
+      "\nAPE (m) against ground truth (FMC-SVIL: world frame, no alignment; SVIO: "
+      "aligned at its first pose)\n%s\n",
+      statistics_header().c_str());
+  if (svio.size() >= 2)
+    std::printf("%s\n", format_statistics_row("SVIO", evaluate(truth, svio, origin).ape).c_str());
+  if (online.size() >= 2) {
+    std::printf(
+        "%s\n",
+        format_statistics_row("FMC-SVIL (online)", evaluate(truth, online, none).ape).c_str());
+  }
+  if (smoothed.size() >= 2) {
+    std::printf(
+        "%s\n",
+        format_statistics_row("FMC-SVIL (smoothed)", evaluate(truth, smoothed, none).ape).c_str());
+  }
+}
+
+}  // namespace
+
+int run_run(int argc, const char* const* argv) {
+  ArgParser args(
+      "run PIPELINE",
+      "FMC-SVIL end to end (paper Fig. 2): SVIO, the ATM on every stereo frame (beside the\n"
+      "frontend) and the weighted global pose graph, online in timestamp order. --data is an\n"
+      "EuRoC/ASL folder, a ROS1 bag or a simulator YAML (rendered on the fly). Writes, as it\n"
+      "goes: DIR/trajectory.tum (global, world frame, each pose as output online),\n"
+      "DIR/svio.tum (+ .cov, local IR frame), DIR/atm.tum (accepted fixes), DIR/atm.csv (every\n"
+      "frame's verdict), DIR/resources.csv (CPU, memory); at the end DIR/trajectory_smoothed.tum,\n"
+      "DIR/T_world_IR.txt, DIR/config.resolved.yaml, DIR/timing.json and, with ground truth,\n"
+      "DIR/metrics.json. Ctrl-C stops early and still writes all of them.");
+  args.positional("PIPELINE", "pipeline YAML (configs/pipelines/fmc_svil.yaml)");
+  args.option("data", "PATH", "EuRoC/ASL folder, ROS1 .bag, or simulator .yaml", std::nullopt,
+              true);
+  args.option("out", "DIR", "output directory (created)", std::nullopt, true);
+  args.option("camchain", "FILE", "Kalibr camchain (default: beside the data, else sensors:)");
+  args.option("imu", "FILE", "Kalibr imu.yaml (default: beside the data, else sensors:)");
+  args.option("tag-map", "FILE", "tag map (default: beside the data, else tag_map:)");
+  args.option("duration", "S", "simulator only: the first S seconds of the flight");
+  args.option("threads", "N", "OpenCV threads for the frontend", "1");
+  args.flag("verbose", "echo every config value read");
+  args.flag("quiet", "no progress output");
+  if (!args.parse(argc, argv)) return 0;
+  set_config_echo(args.flag_set("verbose"));
+  if (args.get_int("threads") < 1) throw UsageError("--threads must be at least 1");
+  cv::setNumThreads(args.get_int("threads"));
+
+  const std::string pipeline_file = args.get("PIPELINE");
+  const ConfigNode pipeline_config = ConfigNode::load_file(pipeline_file);
+  auto registries = make_registries();
+  registries->load_plugins(pipeline_config);
+  RunInputOptions input_options;
+  input_options.data = args.get("data");
+  if (args.find("camchain")) input_options.camchain = args.get("camchain");
+  if (args.find("imu")) input_options.imu = args.get("imu");
+  if (args.find("tag-map")) input_options.tag_map = args.get("tag-map");
+  input_options.duration_s = args.find("duration") ? args.get_double("duration") : 0.0;
+  input_options.pipeline = &pipeline_config;
+  RunInput input = open_run_input(input_options);
+  FmcSvilPipeline pipeline(pipeline_config, input.cameras, input.imu, input.tag_map, *registries);
+
+  const std::string out = args.get("out");
+  std::filesystem::create_directories(out);
+  std::string command = "fmc-svil run";
+  for (int i = 0; i < argc; ++i) command += std::string(" ") + argv[i];
+  write_resolved_config(out + "/config.resolved.yaml", pipeline_file, input, command);
+  ResourceMonitor resources(out + "/resources.csv", 0.5);
+  TumWriter world_writer(out + "/trajectory.tum");
+  TumWriter svio_writer(out + "/svio.tum");
+  TumWriter atm_writer(out + "/atm.tum");
+  std::ofstream svio_cov(out + "/svio.cov");
+  std::ofstream atm_csv(out + "/atm.csv");
+  atm_csv << "t_s,verdict,estimator,bundle,tags,corners,cameras,unknown_ids,stereo_difference_m,"
+             "ambiguity_ratio,position_sigma_m\n";
+
+  Trajectory online, svio;
+  RunTotals totals;
+  const ProgressLine progress("run", "frame", args.flag_set("quiet"));
+  const std::size_t frames = input.stream->stereo_frames();
+  const auto wall0 = std::chrono::steady_clock::now();
+  g_interrupted = 0;
+  const auto previous_handler = std::signal(SIGINT, on_interrupt);
+  std::optional<std::string> fault;
+  try {
+    while (!g_interrupted) {
+      auto event = input.stream->next();
+      if (!event) break;
+      const bool stereo = event->kind == SensorEvent::Kind::kStereo;
+      totals.frames += stereo;
+      const PipelineOutput result = pipeline.process(*event);
+      if (result.atm) {
+        const AtmMeasurement& m = *result.atm;
+        if (m.accepted()) atm_writer.write(m.t, m.T_world_body);
+        atm_csv << format_seconds(m.t) << ',' << to_string(m.verdict) << ','
+                << to_string(m.estimator) << ',' << m.bundle << ',' << m.tags_used << ','
+                << m.corners_used << ',' << m.cameras_used << ',' << m.unknown_ids << ','
+                << m.stereo_difference_m << ',' << m.ambiguity_ratio << ',' << m.position_sigma_m
+                << '\n';
+      }
+      for (const SvioEstimate& e : result.odometry) {
+        svio_writer.write(e.t, e.state.T_IR_imu);
+        svio.push_back({e.t, e.state.T_IR_imu});
+        svio_cov << format_seconds(e.t);
+        for (int i = 0; i < 6; ++i)
+          for (int j = 0; j < 6; ++j) svio_cov << ' ' << e.relative_covariance(i, j);
+        svio_cov << '\n';
+      }
+      for (const StampedPose& pose : result.world) {
+        world_writer.write(pose.t, pose.pose);
+        online.push_back(pose);
+      }
+      if (stereo && (totals.frames % 30 == 0 || totals.frames == frames)) {
+        char detail[128] = "";
+        const Trajectory& latest = pipeline.fusing() ? online : svio;
+        if (!latest.empty()) {
+          const double t = ns_to_seconds(latest.back().t - latest.front().t);
+          Pose truth;
+          if (pipeline.fusing() && !input.ground_truth.empty() &&
+              interpolate_at(input.ground_truth, latest.back().t, &truth)) {
+            std::snprintf(detail, sizeof detail, "t %.1f s, fixes %ld, error %.2f m", t,
+                          pipeline.atm_accepted(), (latest.back().pose.p - truth.p).norm());
+          } else {
+            std::snprintf(detail, sizeof detail, "t %.1f s, fixes %ld", t, pipeline.atm_accepted());
+          }
+        }
+        progress.update(totals.frames, frames, detail);
+      }
+    }
+    pipeline.finish();
+  } catch (const std::exception& e) {
+    fault = e.what();  // finish the outputs first: they hold everything so far
+  }
+  std::signal(SIGINT, previous_handler);
+  totals.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  totals.odometry = svio.size();
+  const double flight_s = svio.size() >= 2 ? ns_to_seconds(svio.back().t - svio.front().t) : 0.0;
+
+  Trajectory smoothed;
+  if (const GlobalPoseGraph* graph = pipeline.fusion()) {
+    smoothed = graph->trajectory();
+    write_tum(out + "/trajectory_smoothed.tum", smoothed);
+    write_transform(out + "/T_world_IR.txt", graph->T_world_IR());
+  }
+  write_timing(out + "/timing.json", pipeline, totals, flight_s);
+  const bool evaluable = !input.ground_truth.empty() && svio.size() >= 2;
+  if (evaluable) {
+    write_metrics(out + "/metrics.json", input.ground_truth, online, smoothed, svio, totals,
+                  flight_s);
+  }
+  if (fault) throw Error(*fault + " (outputs so far are in " + out + ")");
+
+  const PipelineTiming& t = pipeline.timing();
+  const double per_frame = 1e3 / static_cast<double>(std::max<std::size_t>(1, totals.frames));
+  std::printf("run on %s: %zu frames, %zu poses, %.1f s of flight%s\n",
+              input.stream->name().c_str(), totals.frames, svio.size(), flight_s,
+              g_interrupted ? " (interrupted)" : "");
+  if (pipeline.fusing()) {
+    const FusionStats& s = pipeline.fusion()->stats();
+    std::printf("  ATM: %ld frames, %ld fixes accepted; fusion: %d fixes attached, %d solves\n",
+                pipeline.atm_frames(), pipeline.atm_accepted(), s.measurements_attached, s.solves);
+  }
+  std::printf(
+      "  per frame: frontend %.2f ms, backend %.2f ms, ATM %.2f ms (beside the frontend), "
+      "fusion %.2f ms\n",
+      t.frontend_s * per_frame, t.backend_s * per_frame, t.atm_s * per_frame,
+      t.fusion_s * per_frame);
+  std::printf("  wall %.1f s (real-time factor %.2f), peak resident %.1f MiB\n", totals.wall_s,
+              flight_s / std::max(totals.wall_s, 1e-9), ResourceMonitor::peak_resident_mib());
+  if (evaluable) print_table(input.ground_truth, online, smoothed, svio);
+  std::printf("wrote %s/ (trajectory.tum, svio.tum, atm.tum, timing.json%s)\n", out.c_str(),
+              evaluable ? ", metrics.json" : "");
+  return g_interrupted ? 130 : 0;
+}
+
+}  // namespace fmc

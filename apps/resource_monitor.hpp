@@ -1,0 +1,42 @@
+// CPU and memory of this process over a run (paper Fig. 19), sampled in a
+// background thread and written as CSV lines as it goes:
+//   wall_s,cpu_percent,rss_mib   (cpu_percent of one core, since the last sample)
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+namespace fmc {
+
+class ResourceMonitor {
+ public:
+  ResourceMonitor(const std::string& csv_path, double period_s);
+  ~ResourceMonitor();  // stops and joins the sampler
+  ResourceMonitor(const ResourceMonitor&) = delete;
+  ResourceMonitor& operator=(const ResourceMonitor&) = delete;
+
+  // Current and peak resident set size of this process, MiB.
+  static double resident_mib();
+  static double peak_resident_mib();
+  // User + system CPU time of this process, seconds.
+  static double cpu_seconds();
+
+ private:
+  void run();
+  struct FileCloser {
+    void operator()(std::FILE* f) const { std::fclose(f); }
+  };
+  std::unique_ptr<std::FILE, FileCloser> file_;
+  double period_s_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stop_ = false;
+  std::thread thread_;
+};
+
+}  // namespace fmc

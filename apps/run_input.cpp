@@ -1,0 +1,117 @@
+#include "apps/run_input.hpp"
+
+#include <filesystem>
+
+#include "core/error.hpp"
+#include "frontends/ros_bag.hpp"
+#include "sim/simulated_stream.hpp"
+
+namespace fmc {
+namespace {
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// The file for `key`: the explicit option, else `beside` when it exists, else
+// the pipeline's `section.key` (relative to the pipeline file), else none.
+std::optional<std::string> choose(const std::optional<std::string>& explicit_path,
+                                  const std::string& beside, const ConfigNode* pipeline,
+                                  const std::string& section, const std::string& key) {
+  if (explicit_path) return explicit_path;
+  if (!beside.empty() && file_exists(beside)) return beside;
+  if (pipeline == nullptr || !pipeline->has(section)) return std::nullopt;
+  const ConfigNode node = (*pipeline)[section];
+  const ConfigNode value = key.empty() ? node : node[key];
+  return resolve_path(pipeline->directory(), value.as<std::string>());
+}
+
+std::string required(const std::optional<std::string>& path, const std::string& what,
+                     const std::string& data) {
+  if (!path) {
+    throw InputError(data + ": no " + what + " found beside the data; give --" + what +
+                     " or set it in the pipeline's sensors: section");
+  }
+  return *path;
+}
+
+void load_calibration(RunInput& in, const RunInputOptions& o, const std::string& dir) {
+  const auto camchain =
+      choose(o.camchain, dir + "/camchain.yaml", o.pipeline, "sensors", "camchain");
+  const auto imu = choose(o.imu, dir + "/imu.yaml", o.pipeline, "sensors", "imu");
+  in.camchain_source = required(camchain, "camchain", o.data);
+  in.imu_source = required(imu, "imu", o.data);
+  in.cameras = read_camchain_file(in.camchain_source);
+  in.imu = read_imu_calibration_file(in.imu_source);
+  if (in.cameras.cameras.size() < 2)
+    throw InputError(in.camchain_source + ": two cameras (cam0, cam1) are needed");
+  if (const auto map = choose(o.tag_map, dir + "/tag_map.yaml", o.pipeline, "tag_map", "")) {
+    in.tag_map_source = *map;
+    in.tag_map = read_tag_map_file(*map);
+  }
+}
+
+BagTopics bag_topics(const RunInput& in, const ConfigNode* pipeline) {
+  BagTopics topics{in.cameras.cameras[0].rostopic, in.cameras.cameras[1].rostopic, in.imu.rostopic};
+  if (pipeline != nullptr && pipeline->has("sensors")) {
+    if (const auto t = (*pipeline)["sensors"].find("topics")) {
+      t->expect_keys({"cam0", "cam1", "imu"});
+      topics.cam0 = t->get_or("cam0", topics.cam0);
+      topics.cam1 = t->get_or("cam1", topics.cam1);
+      topics.imu = t->get_or("imu", topics.imu);
+    }
+  }
+  return topics;
+}
+
+}  // namespace
+
+RunInput open_run_input(const RunInputOptions& o) {
+  RunInput in;
+  const std::string& data = o.data;
+  if (std::filesystem::is_directory(data)) {
+    in.kind = "euroc";
+    load_calibration(in, o, data);
+    const auto& cam = in.cameras.cameras[0];
+    in.stream = open_euroc_stream(data, cam.width, cam.height);
+    const std::string gt = data + "/mav0/state_groundtruth_estimate0/data.csv";
+    if (file_exists(gt)) in.ground_truth = read_euroc_csv(gt);
+    return in;
+  }
+  if (!file_exists(data)) throw InputError(data + ": no such file or directory");
+  if (ends_with(data, ".bag")) {
+    in.kind = "bag";
+    const std::string dir = std::filesystem::path(data).parent_path().string();
+    load_calibration(in, o, dir.empty() ? "." : dir);
+    const auto& cam = in.cameras.cameras[0];
+    in.stream = open_bag_stream(data, bag_topics(in, o.pipeline), cam.width, cam.height);
+    for (const std::string& line : list_bag_topics(data)) {
+      if (line.rfind("/groundtruth ", 0) == 0)
+        in.ground_truth = read_bag_poses(data, "/groundtruth");
+    }
+    return in;
+  }
+  if (ends_with(data, ".yaml") || ends_with(data, ".yml")) {
+    in.kind = "sim";
+    const SimulationConfig config = read_simulation_config(ConfigNode::load_file(data));
+    auto flight = std::make_shared<const SimulatedFlight>(config, o.duration_s);
+    in.cameras = config.cameras;
+    in.imu = config.imu_calibration;
+    in.camchain_source = in.imu_source = data + " (simulated)";
+    if (o.tag_map) {
+      in.tag_map = read_tag_map_file(*o.tag_map);
+      in.tag_map_source = *o.tag_map;
+    } else {
+      in.tag_map = flight->world().mapped_tags;
+      in.tag_map_source = data + " (the simulated world's map)";
+    }
+    for (const GroundTruthState& s : flight->ground_truth())
+      in.ground_truth.push_back({s.t, s.T_world_body});
+    in.stream = std::make_unique<SimulatedFlightStream>(flight, "sim:" + data);
+    return in;
+  }
+  throw InputError(data + ": not a directory (EuRoC/ASL), a .bag or a simulator .yaml");
+}
+
+}  // namespace fmc

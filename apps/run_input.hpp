@@ -1,0 +1,45 @@
+// The recorded or simulated flight a run consumes, opened from one path:
+//   a directory          an EuRoC/ASL folder (mav0/cam0, cam1, imu0), with
+//                        DIR/camchain.yaml, DIR/imu.yaml, DIR/tag_map.yaml
+//                        and ground truth when present;
+//   FILE.bag             a ROS1 bag (topics from the pipeline's sensors.topics,
+//                        else the calibration files' rostopic), calibration
+//                        and tag map beside it or from the pipeline;
+//   FILE.yaml            a simulator config, rendered on the fly.
+// Explicit files (--camchain, --imu, --tag-map) win over those found beside
+// the data, which win over the pipeline's `sensors:` and `tag_map:` keys.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "core/calibration.hpp"
+#include "core/config.hpp"
+#include "core/tag_map.hpp"
+#include "core/trajectory_io.hpp"
+#include "frontends/sensor_stream.hpp"
+
+namespace fmc {
+
+struct RunInputOptions {
+  std::string data;  // the path
+  std::optional<std::string> camchain, imu, tag_map;
+  double duration_s = 0.0;               // simulator only: the first S seconds (0: all)
+  const ConfigNode* pipeline = nullptr;  // for sensors: and tag_map:
+};
+
+struct RunInput {
+  std::string kind;  // "euroc", "bag" or "sim"
+  std::unique_ptr<SensorStream> stream;
+  CameraChain cameras;
+  ImuCalibration imu;
+  std::optional<TagMap> tag_map;
+  Trajectory ground_truth;  // IMU frame in the world, empty when unknown
+  // Where each came from, for the resolved config.
+  std::string camchain_source, imu_source, tag_map_source;
+};
+
+RunInput open_run_input(const RunInputOptions& options);
+
+}  // namespace fmc

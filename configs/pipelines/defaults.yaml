@@ -1,0 +1,48 @@
+# Shared defaults of every pipeline: the paper's method (FMC-SVIL, Fig. 2)
+# with our SVIO settings. A pipeline says `extends: defaults.yaml` and then
+# only what it changes (maps merge key by key; lists and values replace; a
+# section set to null is switched off). configs/pipelines/fmc_svil.yaml is the
+# paper's method, svio_only.yaml SVIO alone, fmc_svil_joint.yaml our Case 4
+# tag estimator with covariance weights.
+#
+# The fusion module (Sec. 3.4): SVIO relative factors weighted 0.1, ATM
+# absolute factors weighted 0.9 (Eq. 23), identity information.
+fusion:
+  odometry_source: svio
+  horizon_s: 120                 # older nodes are held fixed
+  solve_every: 1                 # solve after every attached fix
+  transform_time_constant_s: 10  # recency weighting of T_world_IR
+  max_association_gap_s: 0.1
+  # Warm-started solves converge in 2-3 steps; a step under ~1e-6 of the
+  # coordinates (0.1 mm at 100 m) ends them.
+  solver: {max_iterations: 10, function_tolerance: 1.0e-6, parameter_tolerance: 1.0e-6,
+           linear_solver: sparse_normal_cholesky, num_threads: 1}
+  factors:
+    - {type: relative_pose, source: svio, weight: {policy: fixed, value: 0.1}}
+    - {type: absolute_pose, source: atm, weight: {policy: fixed, value: 0.9}, loss: {type: huber, scale: 1.0}}
+# The ATM (Sec. 3.3) and the SVIO frontend (Sec. 3.2.1), read by the end-to-end
+# run; `fmc-svil check-config` validates them.
+atm:
+  estimator: bundle_stereo    # the paper's Case 3; joint is our Case 4
+  stereo_gate_m: 0.1          # delta of Sec. 3.3
+  detector: {decimate: 2.0, refine_edges: true}
+# stereo_matching: every_frame re-matches left to right on each frame; the
+# paper's bootstrap (right tracked on its own after the first match) lets the
+# two streams drift apart and biases depth (Zigzag 40 s: 0.18 m vs 0.14 m APE).
+svio:
+  frontend: {max_features: 200, min_features: 150, grid: [4, 6], min_distance_px: 20,
+             stereo_matching: every_frame, keyframe: {parallax_px: 10, min_track_ratio: 0.5}}
+  initialization: {window_s: 1.0}
+  window:
+    keyframes: 10
+    pixel_sigma: 1.0
+    max_iterations: 8
+    max_solver_time_s: 0.05
+    factors:
+      - {type: imu_preintegration}
+      - {type: stereo_reprojection, camera: left, loss: {type: huber, scale: 1.0}}
+      - {type: stereo_reprojection, camera: right, loss: {type: huber, scale: 1.0}}
+      - {type: stereo_depth, loss: {type: huber, scale: 1.0}}
+      - {type: marginalization_prior}
+plugins: []
+seed: 1

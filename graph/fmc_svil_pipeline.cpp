@@ -1,0 +1,108 @@
+#include "graph/fmc_svil_pipeline.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <future>
+
+#include "core/error.hpp"
+
+namespace fmc {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+const std::vector<std::string>& pipeline_sections() {
+  static const std::vector<std::string> sections = {"sensors", "tag_map", "svio", "atm",
+                                                    "fusion",  "plugins", "seed"};
+  return sections;
+}
+
+FmcSvilPipeline::FmcSvilPipeline(const ConfigNode& pipeline, const CameraChain& cameras,
+                                 const ImuCalibration& imu, std::optional<TagMap> tag_map,
+                                 const Registries& registries) {
+  pipeline.expect_keys(pipeline_sections());
+  if (cameras.cameras.size() < 2)
+    throw InputError("the camchain must hold two cameras (cam0 left, cam1 right)");
+  const auto seed = static_cast<unsigned long long>(pipeline.get_or("seed", 1));
+  const SvioSettings svio = pipeline.has("svio")
+                                ? read_svio_settings(pipeline["svio"], registries, seed)
+                                : SvioSettings{};
+  svio_ = std::make_unique<SvioOdometry>(svio, cameras, imu, registries);
+  timeshift_ns_ = static_cast<TimeNs>(std::llround(cameras.cameras[0].timeshift_cam_imu_s * 1e9));
+
+  const bool has_atm = pipeline.has("atm"), has_fusion = pipeline.has("fusion");
+  if (has_atm != has_fusion) {
+    (has_atm ? pipeline["atm"] : pipeline["fusion"])
+        .fail(has_atm ? "an atm section needs a fusion section to use its fixes"
+                      : "a fusion section needs an atm section for its fixes");
+  }
+  if (!has_atm) return;
+  if (!tag_map)
+    pipeline["atm"].fail("no tag map: give one (--tag-map, or tag_map: in the pipeline)");
+  atm_ = std::make_unique<AtmEstimator>(read_atm_settings(pipeline["atm"]), cameras,
+                                        std::move(*tag_map));
+  fusion_ = std::make_unique<GlobalPoseGraph>(pipeline["fusion"], registries);
+  if (!fusion_->consumes("atm"))
+    pipeline["fusion"]["factors"].fail("no factor takes source 'atm' (the ATM's fixes)");
+}
+
+FmcSvilPipeline::~FmcSvilPipeline() = default;
+
+PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
+  PipelineOutput out;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::future<AtmMeasurement> atm;
+  if (atm_ && event.kind == SensorEvent::Kind::kStereo) {
+    // The detectors only read the frame, which outlives the future.
+    atm = std::async(std::launch::async, [this, &event] {
+      const auto start = std::chrono::steady_clock::now();
+      AtmMeasurement m = atm_->process(event.stereo);
+      m.t = event.stereo.t + timeshift_ns_;
+      timing_.atm_s += seconds_since(start);
+      return m;
+    });
+  }
+  out.odometry = svio_->process(event);
+  if (atm.valid()) {
+    out.atm = atm.get();
+    ++atm_frames_;
+    timing_.frame_stage_s += seconds_since(t0);
+    if (out.atm->accepted()) {
+      ++atm_accepted_;
+      const auto start = std::chrono::steady_clock::now();
+      const std::vector<double> values = atm_fix_values(*out.atm);
+      if (out.atm->has_covariance) {
+        const Eigen::MatrixXd covariance = atm_fix_covariance(*out.atm);
+        fusion_->add_measurement("atm", out.atm->t, values, &covariance);
+      } else {
+        fusion_->add_measurement("atm", out.atm->t, values);
+      }
+      timing_.fusion_s += seconds_since(start);
+    }
+  }
+  for (const SvioEstimate& e : out.odometry) {
+    timing_.frontend_s += e.frontend_s;
+    timing_.backend_s += e.backend_s;
+    if (!fusion_) continue;
+    const auto start = std::chrono::steady_clock::now();
+    const Eigen::MatrixXd covariance = e.relative_covariance;
+    fusion_->add_odometry(e.t, e.state.T_IR_imu, &covariance);
+    // No world pose before the first fix has placed IR in the world.
+    if (fusion_->stats().solves > 0) out.world.push_back(fusion_->online_trajectory().back());
+    timing_.fusion_s += seconds_since(start);
+  }
+  return out;
+}
+
+void FmcSvilPipeline::finish() {
+  if (!fusion_) return;
+  const auto start = std::chrono::steady_clock::now();
+  fusion_->finish();
+  timing_.fusion_s += seconds_since(start);
+}
+
+}  // namespace fmc

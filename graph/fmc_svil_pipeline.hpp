@@ -1,0 +1,75 @@
+// FMC-SVIL end to end (paper Fig. 2): SVIO gives the local pose in IR, the
+// ATM gives world-frame fixes whenever a bundle is in view, and the weighted
+// global pose graph (Eq. 23-25) fuses them into T_world_body, all driven by
+// sensor events in timestamp order as online. On each stereo frame the ATM
+// runs in a thread of its own while the SVIO frontend tracks the same frame;
+// the fix enters the graph before the frame's odometry (same stamp).
+//
+// The pipeline's sections decide what runs: `svio` always; `atm` and `fusion`
+// together (or neither: SVIO alone, no world frame).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "core/calibration.hpp"
+#include "core/config.hpp"
+#include "core/tag_map.hpp"
+#include "factors/registries.hpp"
+#include "graph/atm_estimator.hpp"
+#include "graph/global_pose_graph.hpp"
+#include "graph/svio_odometry.hpp"
+
+namespace fmc {
+
+// What one event produced.
+struct PipelineOutput {
+  std::vector<SvioEstimate> odometry;  // frames SVIO completed (IR frame)
+  // Online world pose of each, when fusing, from the first solve on (before
+  // it, where IR sits in the world is unknown).
+  std::vector<StampedPose> world;
+  std::optional<AtmMeasurement> atm;  // this event's frame, any verdict (IMU time)
+};
+
+struct PipelineTiming {
+  double frontend_s = 0.0, backend_s = 0.0, atm_s = 0.0, fusion_s = 0.0;
+  // Wall time of the frame stage (ATM and frontend side by side).
+  double frame_stage_s = 0.0;
+};
+
+class FmcSvilPipeline {
+ public:
+  // `pipeline` is the whole pipeline YAML; `tag_map` is needed when it has an
+  // `atm` section. `registries` must outlive the pipeline.
+  FmcSvilPipeline(const ConfigNode& pipeline, const CameraChain& cameras, const ImuCalibration& imu,
+                  std::optional<TagMap> tag_map, const Registries& registries);
+  ~FmcSvilPipeline();
+  FmcSvilPipeline(const FmcSvilPipeline&) = delete;
+  FmcSvilPipeline& operator=(const FmcSvilPipeline&) = delete;
+
+  PipelineOutput process(const SensorEvent& event);
+  // Associates what is pending in the graph and runs its last solve.
+  void finish();
+
+  bool fusing() const { return fusion_ != nullptr; }
+  const SvioOdometry& svio() const { return *svio_; }
+  const GlobalPoseGraph* fusion() const { return fusion_.get(); }
+  const AtmEstimator* atm() const { return atm_.get(); }
+  const PipelineTiming& timing() const { return timing_; }
+  long atm_frames() const { return atm_frames_; }
+  long atm_accepted() const { return atm_accepted_; }
+
+ private:
+  std::unique_ptr<SvioOdometry> svio_;
+  std::unique_ptr<AtmEstimator> atm_;
+  std::unique_ptr<GlobalPoseGraph> fusion_;
+  TimeNs timeshift_ns_ = 0;  // camera stamp + this = IMU time
+  PipelineTiming timing_;
+  long atm_frames_ = 0, atm_accepted_ = 0;
+};
+
+// The sections a pipeline YAML may have.
+const std::vector<std::string>& pipeline_sections();
+
+}  // namespace fmc
