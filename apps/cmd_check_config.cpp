@@ -6,7 +6,6 @@
 #include "core/tag_map.hpp"
 #include "graph/atm_estimator.hpp"
 #include "graph/fmc_svil_pipeline.hpp"
-#include "graph/fmc_svil_pipeline.hpp"
 #include "graph/global_pose_graph.hpp"
 #include "graph/svio_odometry.hpp"
 #include "sim/drift_flight.hpp"

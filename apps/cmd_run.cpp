@@ -152,7 +152,8 @@ int run_run(int argc, const char* const* argv) {
       "DIR/svio.tum (+ .cov, local IR frame), DIR/atm.tum (accepted fixes), DIR/atm.csv (every\n"
       "frame's verdict), DIR/resources.csv (CPU, memory); at the end DIR/trajectory_smoothed.tum,\n"
       "DIR/T_world_IR.txt, DIR/config.resolved.yaml, DIR/timing.json and, with ground truth,\n"
-      "DIR/metrics.json. Ctrl-C stops early and still writes all of them.");
+      "DIR/metrics.json and DIR/groundtruth.tum. Plots: scripts/plot_run.py DIR. Ctrl-C stops "
+      "early and still writes all of them.");
   args.positional("PIPELINE", "pipeline YAML (configs/pipelines/fmc_svil.yaml)");
   args.option("data", "PATH", "EuRoC/ASL folder, ROS1 .bag, or simulator .yaml", std::nullopt,
               true);
@@ -187,7 +188,9 @@ int run_run(int argc, const char* const* argv) {
   std::filesystem::create_directories(out);
   std::string command = "fmc-svil run";
   for (int i = 0; i < argc; ++i) command += std::string(" ") + argv[i];
-  write_resolved_config(out + "/config.resolved.yaml", pipeline_file, input, command);
+  write_resolved_config(out + "/config.resolved.yaml", pipeline_config.file(), input, command);
+  // For evaluation and plots only; nothing in the run reads it.
+  if (!input.ground_truth.empty()) write_tum(out + "/groundtruth.tum", input.ground_truth);
   ResourceMonitor resources(out + "/resources.csv", 0.5);
   TumWriter world_writer(out + "/trajectory.tum");
   TumWriter svio_writer(out + "/svio.tum");

@@ -2,8 +2,6 @@
 // disk) or an EuRoC/ASL folder; the local trajectory in IR, its accuracy
 // against ground truth aligned at the first pose only (the paper's way), and
 // the per-frame cost of the frontend and the backend.
-#include <sys/resource.h>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +11,8 @@
 #include "apps/arg_parser.hpp"
 #include "apps/commands.hpp"
 #include "apps/progress.hpp"
+#include "apps/resource_monitor.hpp"
+#include "apps/run_input.hpp"
 #include "core/error.hpp"
 #include "core/trajectory_io.hpp"
 #include "eval/trajectory_metrics.hpp"
@@ -20,52 +20,6 @@
 #include "sim/simulated_stream.hpp"
 
 namespace fmc {
-
-namespace {
-
-double peak_resident_mib() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;
-}
-
-struct SvioInput {
-  std::unique_ptr<SensorStream> stream;
-  CameraChain cameras;
-  ImuCalibration imu;
-  Trajectory ground_truth;  // IMU frame in the world, empty when unknown
-  double duration_s = 0.0;
-};
-
-SvioInput open_input(const ArgParser& args, double duration) {
-  SvioInput in;
-  if (args.find("sim")) {
-    SimulationConfig config = read_simulation_config(ConfigNode::load_file(args.get("sim")));
-    auto flight = std::make_shared<const SimulatedFlight>(config, duration);
-    in.cameras = config.cameras;
-    in.imu = config.imu_calibration;
-    for (const GroundTruthState& s : flight->ground_truth())
-      in.ground_truth.push_back({s.t, s.T_world_body});
-    in.duration_s = flight->duration_s();
-    in.stream = std::make_unique<SimulatedFlightStream>(flight, "sim:" + args.get("sim"));
-    return in;
-  }
-  if (!args.find("data")) throw UsageError("give --sim CONFIG or --data DIR");
-  const std::string dir = args.get("data");
-  const std::string camchain =
-      args.find("camchain") ? args.get("camchain") : dir + "/camchain.yaml";
-  const std::string imu = args.find("imu") ? args.get("imu") : dir + "/imu.yaml";
-  in.cameras = read_camchain_file(camchain);
-  in.imu = read_imu_calibration_file(imu);
-  const int width = in.cameras.cameras.empty() ? 0 : in.cameras.cameras[0].width;
-  const int height = in.cameras.cameras.empty() ? 0 : in.cameras.cameras[0].height;
-  in.stream = open_euroc_stream(dir, width, height);
-  const std::string gt = dir + "/mav0/state_groundtruth_estimate0/data.csv";
-  if (file_exists(gt)) in.ground_truth = read_euroc_csv(gt);
-  return in;
-}
-
-}  // namespace
 
 int run_svio(int argc, const char* const* argv) {
   ArgParser args(
@@ -80,7 +34,7 @@ int run_svio(int argc, const char* const* argv) {
       "aligned at the first pose only).");
   args.positional("PIPELINE", "pipeline YAML with an svio: section (configs/pipelines/)");
   args.option("sim", "CONFIG", "simulator YAML (configs/sim/); streamed, no images on disk");
-  args.option("data", "DIR", "EuRoC/ASL folder (mav0/cam0, cam1, imu0)");
+  args.option("data", "PATH", "EuRoC/ASL folder (mav0/cam0, cam1, imu0) or ROS1 .bag");
   args.option("camchain", "FILE", "Kalibr camchain for --data (default DIR/camchain.yaml)");
   args.option("imu", "FILE", "Kalibr imu.yaml for --data (default DIR/imu.yaml)");
   args.option("duration", "S", "only the first S seconds of a simulated flight");
@@ -102,8 +56,14 @@ int run_svio(int argc, const char* const* argv) {
   const SvioSettings settings = pipeline.has("svio")
                                     ? read_svio_settings(pipeline["svio"], *registries, seed)
                                     : SvioSettings{};
-  const double duration = args.find("duration") ? args.get_double("duration") : 0.0;
-  SvioInput input = open_input(args, duration);
+  if (!args.find("sim") && !args.find("data")) throw UsageError("give --sim CONFIG or --data DIR");
+  RunInputOptions input_options;
+  input_options.data = args.find("sim") ? args.get("sim") : args.get("data");
+  if (args.find("camchain")) input_options.camchain = args.get("camchain");
+  if (args.find("imu")) input_options.imu = args.get("imu");
+  input_options.duration_s = args.find("duration") ? args.get_double("duration") : 0.0;
+  input_options.pipeline = &pipeline;
+  RunInput input = open_run_input(input_options);
   SvioOdometry odometry(settings, input.cameras, input.imu, *registries);
 
   const std::string out = args.get("out");
@@ -163,7 +123,8 @@ int run_svio(int argc, const char* const* argv) {
               frontend_s * per_frame_ms, backend_s * per_frame_ms, 1e3 * worst_frame_s);
   std::printf("  real-time factor %.2f (SVIO work only, one thread), wall %.1f s\n",
               flight_s / std::max(svio_s, 1e-9), wall_s);
-  std::printf("  peak resident %.1f MiB (includes the input)\n", peak_resident_mib());
+  std::printf("  peak resident %.1f MiB (includes the input)\n",
+              ResourceMonitor::peak_resident_mib());
   {
     std::ofstream timing(out + "/timing.json");
     timing << "{\"frames\": " << estimated.size()
@@ -171,7 +132,8 @@ int run_svio(int argc, const char* const* argv) {
            << ", \"backend_ms_per_frame\": " << backend_s * per_frame_ms
            << ", \"worst_frame_ms\": " << 1e3 * worst_frame_s
            << ", \"real_time_factor\": " << flight_s / std::max(svio_s, 1e-9)
-           << ", \"wall_s\": " << wall_s << ", \"peak_resident_mib\": " << peak_resident_mib()
+           << ", \"wall_s\": " << wall_s
+           << ", \"peak_resident_mib\": " << ResourceMonitor::peak_resident_mib()
            << ", \"keyframes\": " << stats.keyframes
            << ", \"reinitializations\": " << stats.reinitializations << "}\n";
   }
