@@ -2,50 +2,24 @@
 // input answered by one line naming the file and the key or line, a non-zero
 // exit and no crash.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 
 #include "core/trajectory_io.hpp"
-#include "tests/support/temp_path.hpp"
+#include "tests/support/cli_runner.hpp"
 
 namespace fmc {
 namespace {
 
-struct Result {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr
-};
-
-Result run(const std::string& arguments) {
-  const std::string command = std::string(FMC_CLI) + " " + arguments + " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof(buffer), pipe) != nullptr) r.out += buffer;
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
-}
-
-std::string temp_dir(const std::string& name) {
-  const std::string dir = test::temp_path("cli_") + name;
-  std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
-  return dir;
-}
-
+using Result = test::CliResult;
+Result run(const std::string& arguments) { return test::run_cli(arguments); }
+std::string temp_dir(const std::string& name) { return test::fresh_temp_dir(name); }
 std::string write_file(const std::string& path, const std::string& text) {
-  std::ofstream(path) << text;
-  return path;
+  return test::write_text_file(path, text);
 }
-
-int count_lines(const std::string& text) {
-  int n = 0;
-  for (const char c : text) n += c == '\n';
-  return n;
-}
+using test::count_lines;
 
 const std::string kPipeline = std::string(FMC_SOURCE_DIR) + "/configs/pipelines/fmc_fusion.yaml";
 

@@ -1,0 +1,238 @@
+// fmc-svil run end to end on a short rendered flight: the same trajectory from
+// the EuRoC folder, the ROS1 bag and the live simulator; the outputs a user
+// relies on; bad input answered by one line and a non-zero exit; Ctrl-C
+// leaves valid files.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+
+#include "core/trajectory_io.hpp"
+#include "tests/support/cli_runner.hpp"
+
+namespace fmc {
+namespace {
+
+using test::CliResult;
+using test::run_cli;
+
+const std::string kSource = FMC_SOURCE_DIR;
+const std::string kFlightConfig = kSource + "/configs/sim/demo.yaml";
+// Three seconds at rest (initialisation, the take-off bundle in view), then
+// the climb: enough for the whole chain, short enough for a unit test.
+constexpr double kSeconds = 4.5;
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class Run : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new std::string(test::fresh_temp_dir("run"));
+    // Solves bounded by iterations only, so a loaded machine cannot change
+    // the result (the shipped pipeline also bounds each solve's time).
+    test::write_text_file(*dir_ + "/pipeline.yaml",
+                          "extends: " + kSource +
+                              "/configs/pipelines/fmc_svil.yaml\n"
+                              "svio: {window: {max_solver_time_s: 100}}\n");
+    const CliResult r = run_cli("simulate " + kFlightConfig + " --duration " +
+                                std::to_string(kSeconds) + " --bag --quiet --out " + flight());
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+  }
+  static void TearDownTestSuite() {
+    std::system(("rm -rf " + *dir_).c_str());
+    delete dir_;
+  }
+  static std::string flight() { return *dir_ + "/flight"; }
+  static std::string pipeline() { return *dir_ + "/pipeline.yaml"; }
+  static CliResult run(const std::string& data, const std::string& out,
+                       const std::string& extra = "") {
+    return run_cli("run " + pipeline() + " --data " + data + " --out " + out + " --quiet " + extra);
+  }
+  static std::string* dir_;
+};
+std::string* Run::dir_ = nullptr;
+
+double max_position_difference(const Trajectory& a, const Trajectory& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+    EXPECT_EQ(a[i].t, b[i].t) << i;
+    worst = std::max(worst, (a[i].pose.p - b[i].pose.p).norm());
+  }
+  return worst;
+}
+
+TEST_F(Run, EurocFolderBagAndLiveSimulatorGiveTheSameTrajectory) {
+  const std::string out = *dir_ + "/same";
+  const CliResult euroc = run(flight(), out + "/euroc");
+  ASSERT_EQ(euroc.exit_code, 0) << euroc.out;
+  const CliResult bag = run(flight() + "/flight.bag", out + "/bag");
+  ASSERT_EQ(bag.exit_code, 0) << bag.out;
+  const CliResult live =
+      run(kFlightConfig, out + "/live", "--duration " + std::to_string(kSeconds));
+  ASSERT_EQ(live.exit_code, 0) << live.out;
+
+  for (const char* file : {"/svio.tum", "/trajectory.tum"}) {
+    const Trajectory e = read_trajectory(out + "/euroc" + file);
+    ASSERT_GT(e.size(), 30u) << file;  // over a second of output
+    // The same images and IMU samples (PNG and mono8 are lossless) through a
+    // deterministic pipeline: equal up to float formatting.
+    EXPECT_LT(max_position_difference(e, read_trajectory(out + "/bag" + file)), 1e-6) << file;
+    EXPECT_LT(max_position_difference(e, read_trajectory(out + "/live" + file)), 1e-6) << file;
+  }
+  // At rest in front of the take-off bundle, the global pose is right from
+  // the first output on: within the ATM's few centimetres (Sec. 4.1).
+  const std::string metrics = read_text(out + "/euroc/metrics.json");
+  EXPECT_NE(metrics.find("\"svio\""), std::string::npos) << metrics;
+  const auto rmse_at = metrics.find("\"rmse\": ");
+  ASSERT_NE(rmse_at, std::string::npos) << metrics;
+  EXPECT_LT(std::stod(metrics.substr(rmse_at + 8)), 0.15) << metrics;
+}
+
+TEST_F(Run, WritesEveryOutputAndTheValuesUsed) {
+  const std::string out = *dir_ + "/outputs";
+  const CliResult r = run(flight(), out);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  for (const char* file : {"trajectory.tum", "trajectory_smoothed.tum", "svio.tum", "svio.cov",
+                           "atm.tum", "atm.csv", "T_world_IR.txt", "config.resolved.yaml",
+                           "timing.json", "metrics.json", "resources.csv", "groundtruth.tum"}) {
+    EXPECT_TRUE(std::filesystem::is_regular_file(out + "/" + file)) << file;
+  }
+  EXPECT_FALSE(read_trajectory(out + "/atm.tum").empty());
+  const std::string resolved = read_text(out + "/config.resolved.yaml");
+  EXPECT_NE(resolved.find("git_revision:"), std::string::npos) << resolved;
+  // A value from the file (the extends chain) and a default nobody wrote.
+  EXPECT_NE(resolved.find("stereo_gate_m: 0.1"), std::string::npos) << resolved;
+  EXPECT_NE(resolved.find("pnp_frames: 15"), std::string::npos) << resolved;
+  const std::string timing = read_text(out + "/timing.json");
+  for (const char* key : {"\"svio_frontend\"", "\"atm\"", "\"fusion\"", "\"real_time_factor\"",
+                          "\"peak_resident_mib\""})
+    EXPECT_NE(timing.find(key), std::string::npos) << key << " in " << timing;
+  const std::string metrics = read_text(out + "/metrics.json");
+  for (const char* key : {"\"ape\"", "\"median\"", "\"path_length_m\"", "\"duration_s\"",
+                          "\"frames\"", "\"alignment\": \"none\"", "\"alignment\": \"origin\""})
+    EXPECT_NE(metrics.find(key), std::string::npos) << key << " in " << metrics;
+  EXPECT_NE(r.out.find("FMC-SVIL (online)"), std::string::npos) << r.out;
+}
+
+TEST_F(Run, SvioOnlyPipelineHasNoWorldFrame) {
+  const std::string out = *dir_ + "/svio_only";
+  const CliResult r = run_cli("run " + kSource + "/configs/pipelines/svio_only.yaml --data " +
+                              flight() + " --out " + out + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_FALSE(read_trajectory(out + "/svio.tum").empty());
+  EXPECT_TRUE(read_text(out + "/trajectory.tum").empty());
+  EXPECT_FALSE(std::filesystem::exists(out + "/T_world_IR.txt"));
+}
+
+// Bad input: one line naming what is wrong, a non-zero exit, no crash.
+void expect_one_line_error(const CliResult& r, const std::string& needle) {
+  EXPECT_NE(r.exit_code, 0) << r.out;
+  EXPECT_LT(r.exit_code, 128) << "crashed: " << r.out;
+  EXPECT_NE(r.out.find(needle), std::string::npos) << r.out;
+  EXPECT_EQ(test::count_lines(r.out), 1) << r.out;
+}
+
+std::string copy_flight(const std::string& from, const std::string& to) {
+  std::filesystem::remove_all(to);
+  std::filesystem::copy(from, to, std::filesystem::copy_options::recursive);
+  return to;
+}
+
+TEST_F(Run, BagMissingATopicNamesIt) {
+  const std::string topics = test::write_text_file(
+      *dir_ + "/topics.yaml",
+      "extends: " + pipeline() + "\nsensors: {topics: {cam1: /camera/right/missing}}\n");
+  expect_one_line_error(run_cli("run " + topics + " --data " + flight() +
+                                "/flight.bag --quiet --out " + *dir_ + "/bad_topic"),
+                        "/camera/right/missing");
+}
+
+TEST_F(Run, TruncatedBagIsAnError) {
+  const std::string bag = *dir_ + "/truncated/flight.bag";
+  std::filesystem::create_directories(*dir_ + "/truncated");
+  for (const char* f : {"camchain.yaml", "imu.yaml", "tag_map.yaml"})
+    std::filesystem::copy_file(flight() + "/" + f, *dir_ + "/truncated/" + f);
+  std::filesystem::copy_file(flight() + "/flight.bag", bag);
+  std::filesystem::resize_file(bag, std::filesystem::file_size(bag) / 2);
+  expect_one_line_error(run(bag, *dir_ + "/truncated_out"), "flight.bag");
+}
+
+TEST_F(Run, FolderWithoutImuNamesTheFile) {
+  const std::string data = copy_flight(flight(), *dir_ + "/no_imu");
+  std::filesystem::remove_all(data + "/mav0/imu0");
+  expect_one_line_error(run(data, *dir_ + "/no_imu_out"), "imu0");
+}
+
+TEST_F(Run, ImagesOfTheWrongSizeNameTheFile) {
+  const std::string data = copy_flight(flight(), *dir_ + "/wrong_size");
+  std::string camchain = read_text(data + "/camchain.yaml");
+  for (std::size_t at = camchain.find("[848, 480]"); at != std::string::npos;
+       at = camchain.find("[848, 480]"))
+    camchain.replace(at, 10, "[640, 480]");
+  test::write_text_file(data + "/camchain.yaml", camchain);
+  expect_one_line_error(run(data, *dir_ + "/wrong_size_out"), "the calibration says 640x480");
+}
+
+// Rewrites one data line (1-based, after the header) of an EuRoC IMU CSV.
+std::string edit_imu(const std::string& data, int line,
+                     const std::function<std::string(const std::string&)>& edit) {
+  const std::string path = data + "/mav0/imu0/data.csv";
+  std::istringstream in(read_text(path));
+  std::string text, row;
+  for (int n = 0; std::getline(in, row); ++n) text += (n == line ? edit(row) : row) + "\n";
+  test::write_text_file(path, text);
+  return path;
+}
+
+TEST_F(Run, NonMonotonicImuStampsNameTheLine) {
+  const std::string data = copy_flight(flight(), *dir_ + "/backwards");
+  edit_imu(data, 10, [](const std::string& row) {
+    return std::to_string(std::stoll(row.substr(0, row.find(','))) - 1000000000LL) +
+           row.substr(row.find(','));
+  });
+  expect_one_line_error(run(data, *dir_ + "/backwards_out"), "data.csv:11");
+}
+
+TEST_F(Run, NanImuSampleNamesTheLine) {
+  const std::string data = copy_flight(flight(), *dir_ + "/nan");
+  edit_imu(data, 20, [](const std::string& row) {
+    return row.substr(0, row.find(',')) + ",nan,0,0,0,0,9.81";
+  });
+  expect_one_line_error(run(data, *dir_ + "/nan_out"), "data.csv:21");
+}
+
+TEST_F(Run, TagMapListingAnIdTwiceIsAnError) {
+  const std::string data = copy_flight(flight(), *dir_ + "/twice");
+  std::string map = read_text(data + "/tag_map.yaml");
+  const auto first = map.find("{id: 1,");
+  ASSERT_NE(first, std::string::npos) << map.substr(0, 400);
+  map.replace(first, 7, "{id: 0,");
+  test::write_text_file(data + "/tag_map.yaml", map);
+  expect_one_line_error(run(data, *dir_ + "/twice_out"), "appears twice");
+}
+
+TEST_F(Run, InterruptLeavesValidTrajectories) {
+  const std::string out = *dir_ + "/interrupted";
+  // SIGINT after a few seconds, while the live simulator still renders.
+  const std::string command = "timeout --preserve-status -s INT 6 " + std::string(FMC_CLI) +
+                              " run " + pipeline() + " --data " + kFlightConfig + " --out " + out +
+                              " --quiet > " + *dir_ + "/interrupted.log 2>&1";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130) << read_text(*dir_ + "/interrupted.log");
+  const Trajectory svio = read_trajectory(out + "/svio.tum");  // parses: every line complete
+  EXPECT_FALSE(svio.empty());
+  EXPECT_TRUE(std::filesystem::is_regular_file(out + "/timing.json"));
+  EXPECT_NE(read_text(*dir_ + "/interrupted.log").find("(interrupted)"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace fmc
