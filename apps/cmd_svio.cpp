@@ -40,6 +40,9 @@ int run_svio(int argc, const char* const* argv) {
   args.option("duration", "S", "only the first S seconds of a simulated flight");
   args.option("out", "DIR", "output directory (created)", std::nullopt, true);
   args.flag("imu-rate", "also write DIR/svio_imu.tum at the IMU rate");
+  args.flag("frame-log",
+            "also write DIR/frames.csv: per frame keyframe, features tracked, landmarks used, "
+            "frontend and backend ms");
   args.option("threads", "N", "OpenCV threads for the frontend (1: the one-core benchmark)", "1");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
@@ -71,6 +74,11 @@ int run_svio(int argc, const char* const* argv) {
   TumWriter trajectory(out + "/svio.tum");
   std::optional<TumWriter> imu_rate;
   if (args.flag_set("imu-rate")) imu_rate.emplace(out + "/svio_imu.tum");
+  std::optional<std::ofstream> frame_log;
+  if (args.flag_set("frame-log")) {
+    frame_log.emplace(out + "/frames.csv");
+    *frame_log << "t_s,keyframe,features,landmarks_used,reinitialized,frontend_ms,backend_ms\n";
+  }
   std::ofstream covariance(out + "/svio.cov");
   Trajectory estimated;
   const ProgressLine progress("svio", "frame", args.flag_set("quiet"));
@@ -88,6 +96,11 @@ int run_svio(int argc, const char* const* argv) {
         for (int j = 0; j < 6; ++j) covariance << ' ' << e.relative_covariance(i, j);
       covariance << '\n';
       estimated.push_back({e.t, e.state.T_IR_imu});
+      if (frame_log) {
+        *frame_log << format_seconds(e.t) << ',' << e.keyframe << ',' << e.features << ','
+                   << e.landmarks_used << ',' << e.reinitialized << ',' << 1e3 * e.frontend_s << ','
+                   << 1e3 * e.backend_s << '\n';
+      }
       frontend_s += e.frontend_s;
       backend_s += e.backend_s;
       worst_frame_s = std::max(worst_frame_s, e.frontend_s + e.backend_s);
