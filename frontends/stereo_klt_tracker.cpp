@@ -170,28 +170,48 @@ void StereoKltTracker::replenish_left(const cv::Mat& image) {
 
 void StereoKltTracker::match_into_right(const std::vector<std::size_t>& indices) {
   if (indices.empty() || right_.pyramid.empty()) return;
-  std::vector<cv::Point2f> from, to, back;
-  for (const std::size_t i : indices) from.push_back(left_.points[i]);
-  std::vector<unsigned char> status, status_back;
-  std::vector<float> error;
-  cv::calcOpticalFlowPyrLK(left_.pyramid, right_.pyramid, from, to, status, error,
-                           window(settings_), settings_.pyramid_levels);
-  cv::calcOpticalFlowPyrLK(right_.pyramid, left_.pyramid, to, back, status_back, error,
-                           window(settings_), settings_.pyramid_levels);
   std::map<long, std::size_t> in_right;
   for (std::size_t k = 0; k < right_.ids.size(); ++k) in_right[right_.ids[k]] = k;
-  for (std::size_t k = 0; k < indices.size(); ++k) {
-    if (!status[k] || !status_back[k] || !inside(to[k], right_.image)) continue;
-    const cv::Point2f d = back[k] - from[k];
-    if (std::hypot(d.x, d.y) > settings_.forward_backward_px) continue;
-    const long id = left_.ids[indices[k]];
-    const auto it = in_right.find(id);
-    if (it != in_right.end()) {
-      right_.points[it->second] = to[k];
-    } else {
-      right_.points.push_back(to[k]);
-      right_.ids.push_back(id);
-      right_.lengths.push_back(1);
+  // Two groups: features matched in the previous frame start from that
+  // disparity, which changes little from frame to frame (two pyramid levels
+  // suffice); the others search from zero disparity on the full pyramid.
+  for (const bool seeded : {true, false}) {
+    std::vector<std::size_t> group;
+    std::vector<cv::Point2f> from, to;
+    for (const std::size_t i : indices) {
+      const auto seed = previous_disparity_.find(left_.ids[i]);
+      if ((seed != previous_disparity_.end()) != seeded) continue;
+      group.push_back(i);
+      from.push_back(left_.points[i]);
+      to.push_back(seeded ? left_.points[i] + seed->second : left_.points[i]);
+    }
+    if (group.empty()) continue;
+    const int levels = seeded ? std::min(1, settings_.pyramid_levels) : settings_.pyramid_levels;
+    const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+    std::vector<unsigned char> status, status_back;
+    std::vector<float> error;
+    cv::calcOpticalFlowPyrLK(left_.pyramid, right_.pyramid, from, to, status, error,
+                             window(settings_), levels, criteria,
+                             seeded ? cv::OPTFLOW_USE_INITIAL_FLOW : 0);
+    // Forward-backward check: back from the match; seeded ones start at
+    // where they came from (the check still fails a match whose patch differs).
+    std::vector<cv::Point2f> back = seeded ? from : to;
+    cv::calcOpticalFlowPyrLK(right_.pyramid, left_.pyramid, to, back, status_back, error,
+                             window(settings_), levels, criteria,
+                             seeded ? cv::OPTFLOW_USE_INITIAL_FLOW : 0);
+    for (std::size_t k = 0; k < group.size(); ++k) {
+      if (!status[k] || !status_back[k] || !inside(to[k], right_.image)) continue;
+      const cv::Point2f d = back[k] - from[k];
+      if (std::hypot(d.x, d.y) > settings_.forward_backward_px) continue;
+      const long id = left_.ids[group[k]];
+      const auto it = in_right.find(id);
+      if (it != in_right.end()) {
+        right_.points[it->second] = to[k];
+      } else {
+        right_.points.push_back(to[k]);
+        right_.ids.push_back(id);
+        right_.lengths.push_back(1);
+      }
     }
   }
 }
@@ -203,6 +223,16 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
       throw InputError(std::string("frame ") + std::to_string(t) + ": the " + name +
                        " image is not a " + std::to_string(model->width()) + "x" +
                        std::to_string(model->height()) + " mono8 image");
+  }
+  previous_disparity_.clear();
+  if (settings_.stereo_matching == KltTrackerSettings::StereoMatching::kEveryFrame) {
+    // Each feature's disparity in the last frame starts its new match.
+    std::map<long, cv::Point2f> left_at;
+    for (std::size_t i = 0; i < left_.ids.size(); ++i) left_at[left_.ids[i]] = left_.points[i];
+    for (std::size_t k = 0; k < right_.ids.size(); ++k) {
+      const auto it = left_at.find(right_.ids[k]);
+      if (it != left_at.end()) previous_disparity_[right_.ids[k]] = right_.points[k] - it->second;
+    }
   }
   track_stream(&left_, left, left_model_);
   if (settings_.stereo_matching == KltTrackerSettings::StereoMatching::kEveryFrame) {

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <map>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <vector>
@@ -79,6 +80,8 @@ class StereoKltTracker {
   const CameraModel& right_model_;
   Stream left_, right_;
   long next_id_ = 0;
+  // every_frame: right minus left of each feature matched in the last frame.
+  std::map<long, cv::Point2f> previous_disparity_;
   bool first_ = true;
   // Keyframe bookkeeping: the left positions of the last keyframe's features.
   std::vector<std::pair<long, cv::Point2f>> keyframe_points_;

@@ -396,6 +396,21 @@ std::unique_ptr<ceres::CostFunction> SlidingWindowEstimator::visual_cost(
   return type.create_cost(record);
 }
 
+namespace {
+
+// Whether a term evaluates to finite residuals where the states are now. A
+// reprojection whose point is behind the camera cannot; Ceres would fail the
+// whole solve at its first evaluation.
+bool evaluates_here(const ceres::CostFunction& cost, const std::vector<double*>& blocks) {
+  std::vector<double> r(static_cast<std::size_t>(cost.num_residuals()));
+  if (!cost.Evaluate(blocks.data(), r.data(), nullptr)) return false;
+  for (const double v : r)
+    if (!std::isfinite(v)) return false;
+  return true;
+}
+
+}  // namespace
+
 std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::visual_terms(Landmark* l) {
   std::vector<Term> terms;
   Frame* anchor = frame(l->anchor);
@@ -405,21 +420,28 @@ std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::visual_terms(L
     if (f == nullptr) continue;
     if (id == l->anchor) {
       if (o.right && settings_.depth.enabled) {
-        terms.push_back({visual_cost(settings_.depth, l->bearing, *o.right, true, f->t),
-                         depth_loss_.get(),
-                         {&l->inverse_depth}});
+        Term t{visual_cost(settings_.depth, l->bearing, *o.right, true, f->t),
+               depth_loss_.get(),
+               {&l->inverse_depth}};
+        if (evaluates_here(*t.cost, t.blocks))
+          terms.push_back(std::move(t));
+        else
+          ++statistics_.observations_unevaluable;
       }
       continue;
     }
-    if (o.left && settings_.left.enabled) {
-      terms.push_back({visual_cost(settings_.left, l->bearing, *o.left, false, f->t),
-                       left_loss_.get(),
-                       {anchor->pose.data(), f->pose.data(), &l->inverse_depth}});
-    }
-    if (o.right && settings_.right.enabled) {
-      terms.push_back({visual_cost(settings_.right, l->bearing, *o.right, true, f->t),
-                       right_loss_.get(),
-                       {anchor->pose.data(), f->pose.data(), &l->inverse_depth}});
+    for (const bool right : {false, true}) {
+      const auto& z = right ? o.right : o.left;
+      const WindowFactorSettings& family = right ? settings_.right : settings_.left;
+      if (!z || !family.enabled) continue;
+      Term t{visual_cost(family, l->bearing, *z, right, f->t),
+             right ? right_loss_.get() : left_loss_.get(),
+             {anchor->pose.data(), f->pose.data(), &l->inverse_depth}};
+      if (!evaluates_here(*t.cost, t.blocks)) {
+        ++statistics_.observations_unevaluable;
+        continue;
+      }
+      terms.push_back(std::move(t));
     }
   }
   return terms;
@@ -509,9 +531,14 @@ WindowFrameEstimate SlidingWindowEstimator::track(Frame* current, const FrameFea
       const auto& z = right ? feature.right_normalized : feature.left_normalized;
       const WindowFactorSettings& family = right ? settings_.right : settings_.left;
       if (!z || !family.enabled) continue;
-      p.add({visual_cost(family, l.bearing, *z, right, current->t),
+      Term t{visual_cost(family, l.bearing, *z, right, current->t),
              right ? right_loss_.get() : left_loss_.get(),
-             {anchor->pose.data(), current->pose.data(), &l.inverse_depth}});
+             {anchor->pose.data(), current->pose.data(), &l.inverse_depth}};
+      if (!evaluates_here(*t.cost, t.blocks)) {
+        ++statistics_.observations_unevaluable;
+        continue;
+      }
+      p.add(std::move(t));
       any = true;
     }
     if (any) {

@@ -108,6 +108,9 @@ struct WindowFrameEstimate {
 struct SlidingWindowStatistics {
   long keyframes = 0, window_solves = 0, marginalizations = 0, reinitializations = 0;
   long landmarks_created = 0, outliers_removed = 0, landmarks_rejected = 0;
+  // Observations left out of a solve because their point is behind the camera
+  // at the current estimate (one such term would fail the whole solve).
+  long observations_unevaluable = 0;
   double window_solve_s = 0.0, marginalization_s = 0.0, tracking_s = 0.0;  // summed
   long solver_iterations = 0;
 };
