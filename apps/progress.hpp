@@ -25,7 +25,9 @@ class ProgressLine {
       std::fprintf(stderr, "\r%s: %s %zu/%zu (%3zu%%)%s%s", label_.c_str(), unit_.c_str(), done,
                    total, percent, detail.empty() ? "" : "  ", detail.c_str());
       if (done == total) std::fprintf(stderr, "\n");
-    } else if (done == total || done % std::max<std::size_t>(1, total / 10) == 0) {
+    } else if (done == total || 10 * done >= next_tenth_ * total) {
+      // Callers report every few units: print once per tenth crossed.
+      next_tenth_ = 10 * done / total + 1;
       std::fprintf(stderr, "%s: %s %zu/%zu (%zu%%)%s%s\n", label_.c_str(), unit_.c_str(), done,
                    total, percent, detail.empty() ? "" : "  ", detail.c_str());
     }
@@ -34,6 +36,7 @@ class ProgressLine {
  private:
   std::string label_, unit_;
   bool quiet_, terminal_;
+  mutable std::size_t next_tenth_ = 1;
 };
 
 }  // namespace fmc
