@@ -216,7 +216,8 @@ void StereoKltTracker::match_into_right(const std::vector<std::size_t>& indices)
   }
 }
 
-FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::Mat& right) {
+FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::Mat& right,
+                                      const Eigen::Matrix3d* R_now_keyframe) {
   for (const auto& [image, model, name] :
        {std::tuple{&left, &left_model_, "left"}, std::tuple{&right, &right_model_, "right"}}) {
     if (image->type() != CV_8UC1 || image->cols != model->width() || image->rows != model->height())
@@ -279,7 +280,13 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
   for (const auto& [id, p] : keyframe_points_) {
     const auto it = now.find(id);
     if (it == now.end()) continue;
-    parallax += std::hypot(it->second.x - p.x, it->second.y - p.y);
+    cv::Point2f from = p;
+    if (R_now_keyframe != nullptr) {
+      const auto rotated = left_model_.project(*R_now_keyframe * left_model_.ray({p.x, p.y}));
+      if (rotated)
+        from = cv::Point2f(static_cast<float>(rotated->x()), static_cast<float>(rotated->y()));
+    }
+    parallax += std::hypot(it->second.x - from.x, it->second.y - from.y);
     ++survived;
   }
   out.mean_parallax_px = survived > 0 ? parallax / survived : 0.0;

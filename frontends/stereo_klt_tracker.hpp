@@ -61,7 +61,12 @@ struct FrameFeatures {
 class StereoKltTracker {
  public:
   StereoKltTracker(KltTrackerSettings settings, const CameraModel& left, const CameraModel& right);
-  FrameFeatures track(TimeNs t, const cv::Mat& left, const cv::Mat& right);
+  // `R_now_keyframe`, when given, rotates left-camera vectors of the last
+  // keyframe into this frame's (from the gyro): the keyframe parallax is then
+  // measured after removing rotation, which moves features without making
+  // them triangulable (VINS-Mono's rotation-compensated parallax).
+  FrameFeatures track(TimeNs t, const cv::Mat& left, const cv::Mat& right,
+                      const Eigen::Matrix3d* R_now_keyframe = nullptr);
 
  private:
   struct Stream {

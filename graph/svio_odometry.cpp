@@ -182,7 +182,16 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
     const auto t0 = std::chrono::steady_clock::now();
     PendingFrame frame;
     frame.t_imu = event.stereo.t + timeshift_ns_;
-    frame.features = tracker_.track(event.stereo.t, event.stereo.left, event.stereo.right);
+    // The gyro's rotation since the last keyframe, in the left camera, takes
+    // rotation out of the keyframe parallax.
+    std::optional<Eigen::Matrix3d> R_now_keyframe;
+    if (since_keyframe_ && init_) {
+      const Eigen::Matrix3d R_cam_imu = rig_.T_left_imu.q.toRotationMatrix();
+      R_now_keyframe = R_cam_imu * since_keyframe_->delta_q().toRotationMatrix().transpose() *
+                       R_cam_imu.transpose();
+    }
+    frame.features = tracker_.track(event.stereo.t, event.stereo.left, event.stereo.right,
+                                    R_now_keyframe ? &*R_now_keyframe : nullptr);
     frame.frontend_s = seconds_since(t0);
     // Frames before the stationary initialisation keep the tracker going only.
     if (!init_ || frame.t_imu <= init_->t) {

@@ -8,6 +8,7 @@
 #include <algorithm>
 
 #include "core/so3.hpp"
+#include "sim/bridge_renderer.hpp"
 #include "sim/flight_simulation.hpp"
 #include "tests/support/error_message.hpp"
 
@@ -110,6 +111,51 @@ TEST_F(KltTracker, EveryFrameMatchingKeepsMoreStereoMatches) {
   }
   EXPECT_GE(matches_every, matches_bootstrap);
   EXPECT_GT(matches_every, 100);
+}
+
+// A pure rotation moves every feature but makes none triangulable: with the
+// gyro's rotation given, the keyframe parallax is measured after removing it
+// (VINS-Mono's compensated parallax), so turning in place does not make every
+// frame a keyframe; without it, it does.
+TEST_F(KltTracker, RotationCompensatedParallaxIgnoresTurningInPlace) {
+  const CameraModel left(flight_->config().cameras.cameras[0]);
+  const CameraModel right(flight_->config().cameras.cameras[1]);
+  const BridgeRenderer renderer(flight_->world(), flight_->config().render);
+  // Under the first span, 4 m up, yawing at 20 deg/s (the flights' turn rate).
+  const Pose T_cam1_cam0 = flight_->camera_pose(0, 1).inverse() * flight_->camera_pose(0, 0);
+  const Pose T_world_start = flight_->camera_pose(300, 0);
+  const auto camera_at = [&](int k) {
+    const double yaw = k * (20.0 * M_PI / 180.0) / 30.0;
+    // Yaw about the world's vertical through the camera centre.
+    return Pose(
+        T_world_start.p,
+        Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) * T_world_start.q);
+  };
+  int keyframes[2] = {0, 0};
+  for (const bool compensated : {false, true}) {
+    StereoKltTracker tracker(KltTrackerSettings{}, left, right);
+    Pose T_world_keyframe = camera_at(0);
+    for (int k = 0; k < 45; ++k) {
+      const Pose T_world_left = camera_at(k);
+      const cv::Mat l = renderer.render(left, T_world_left, 0.0, 11 + k);
+      const cv::Mat r = renderer.render(right, T_world_left * T_cam1_cam0.inverse(), 0.0, 97 + k);
+      const Eigen::Matrix3d R_now_keyframe =
+          (T_world_left.q.conjugate() * T_world_keyframe.q).toRotationMatrix();
+      const FrameFeatures out =
+          tracker.track(k * 33333333LL, l, r, compensated ? &R_now_keyframe : nullptr);
+      if (k == 0) continue;
+      if (out.keyframe) {
+        ++keyframes[compensated];
+        T_world_keyframe = T_world_left;
+      }
+    }
+  }
+  std::printf("turning in place 1.5 s: %d keyframes uncompensated, %d compensated\n", keyframes[0],
+              keyframes[1]);
+  // 30 degrees of yaw sweep ~220 px: a keyframe every ~10 px without the
+  // gyro, none by parallax with it (track-ratio keyframes may remain).
+  EXPECT_GE(keyframes[0], 10);
+  EXPECT_LE(keyframes[1], 3);
 }
 
 TEST_F(KltTracker, BadInputIsAClearError) {
