@@ -61,7 +61,17 @@ void write_resolved_config(const std::string& path, const std::string& pipeline_
   out << YAML::EndMap;
   // Every value the pipeline used, defaults included, in the pipeline's layout.
   const YAML::Node used = config_values_read(pipeline_file);
-  for (const auto& entry : used) out << YAML::Key << entry.first << YAML::Value << entry.second;
+  for (const auto& entry : used) {
+    if (entry.first.as<std::string>() == "extends") continue;  // resolved already
+    out << YAML::Key << entry.first << YAML::Value << entry.second;
+  }
+  // And what the other files (calibration, tag map, simulator) gave.
+  out << YAML::Key << "files_read" << YAML::Value << YAML::BeginMap;
+  for (const std::string& file : config_files_read()) {
+    if (file == pipeline_file) continue;
+    out << YAML::Key << file << YAML::Value << config_values_read(file);
+  }
+  out << YAML::EndMap;
   out << YAML::EndMap;
   std::ofstream file(path);
   file << "# Every value this run used (defaults included); rerun with the same revision.\n"

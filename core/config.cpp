@@ -240,6 +240,13 @@ void ConfigNode::note_default(const std::string& key, const std::string& value) 
   if (g_echo) ConfigNode(YAML::Node(), file_, child_path(key)).echo(value + " (default)");
 }
 
+std::vector<std::string> config_files_read() {
+  const std::lock_guard<std::mutex> lock(g_echo_mutex);
+  std::vector<std::string> files;
+  for (const auto& entry : g_values_read) files.push_back(entry.first);
+  return files;
+}
+
 YAML::Node config_values_read(const std::string& file) {
   std::map<std::string, std::string> values;
   {

@@ -95,6 +95,8 @@ void set_config_echo(bool verbose);
 // named it), defaults supplied by get_or included, as a YAML tree in the
 // file's own layout: what a run actually used (config.resolved.yaml).
 YAML::Node config_values_read(const std::string& file);
+// The files config_values_read knows, in name order.
+std::vector<std::string> config_files_read();
 
 // The candidate closest to `key` by edit distance (empty if none is close).
 std::string nearest_key(const std::string& key, const std::vector<std::string>& candidates);
