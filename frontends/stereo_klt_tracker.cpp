@@ -44,7 +44,9 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
     }
   }
   if (const auto k = n.find("keyframe")) {
-    k->expect_keys({"parallax_px", "min_track_ratio"});
+    k->expect_keys({"parallax_px", "min_track_ratio", "rotation_compensated"});
+    s.keyframe_rotation_compensated =
+        k->get_or("rotation_compensated", s.keyframe_rotation_compensated);
     s.keyframe_parallax_px = k->get_or("parallax_px", s.keyframe_parallax_px);
     s.keyframe_min_track_ratio = k->get_or("min_track_ratio", s.keyframe_min_track_ratio);
   }
@@ -281,7 +283,7 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
     const auto it = now.find(id);
     if (it == now.end()) continue;
     cv::Point2f from = p;
-    if (R_now_keyframe != nullptr) {
+    if (R_now_keyframe != nullptr && settings_.keyframe_rotation_compensated) {
       const auto rotated = left_model_.project(*R_now_keyframe * left_model_.ray({p.x, p.y}));
       if (rotated)
         from = cv::Point2f(static_cast<float>(rotated->x()), static_cast<float>(rotated->y()));

@@ -38,6 +38,9 @@ struct KltTrackerSettings {
   } stereo_matching = StereoMatching::kBootstrap;
   double keyframe_parallax_px = 10.0;
   double keyframe_min_track_ratio = 0.5;
+  // Parallax measured after removing the gyro's rotation (when the caller
+  // gives it); false measures raw parallax, as the paper states it.
+  bool keyframe_rotation_compensated = true;
 };
 
 KltTrackerSettings read_klt_tracker_settings(const ConfigNode& node);

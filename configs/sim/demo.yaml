@@ -1,6 +1,7 @@
 # The demo flight (scripts/demo): the paper's Zigzag (Sec. 4.2) cut to 24 m along the
-# bridge (four lateral passes, past pier 1 and its tag bundle), then up to 10 m and home:
-# about two minutes of flight. Run: fmc-svil run configs/pipelines/fmc_svil.yaml --data THIS --out DIR
+# bridge (four lateral passes, past pier 1 and its tag bundle), then home beside the
+# bridge at the same 4 m (the paper's flights climb to 10 m for the way home, where our
+# SVIO still fails: see experiments/table5): about two minutes of flight. Run: fmc-svil run configs/pipelines/fmc_svil.yaml --data THIS --out DIR
 world:
   spans: 5                 # 25 m spans, about 125 m
   span_m: 25.0
@@ -21,6 +22,7 @@ flight:
   height_amplitude_m: 0.0
   cruise_speed_mps: 1.0
   still_start_s: 3.0       # at rest for the stationary initialisation
+  return_height_m: 4.0     # home at the survey height, beside the piers
 camera:
   camchain: ../sensors/d455_camchain.yaml
   rate_hz: 30
