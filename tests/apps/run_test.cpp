@@ -2,8 +2,12 @@
 // the EuRoC folder, the ROS1 bag and the live simulator; the outputs a user
 // relies on; bad input answered by one line and a non-zero exit; Ctrl-C
 // leaves valid files.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -41,23 +45,40 @@ class Run : public ::testing::Test {
                           "extends: " + kSource +
                               "/configs/pipelines/fmc_svil.yaml\n"
                               "svio: {window: {max_solver_time_s: 100}}\n");
-    const CliResult r = run_cli("simulate " + kFlightConfig + " --duration " +
-                                std::to_string(kSeconds) + " --bag --quiet --out " + flight());
-    ASSERT_EQ(r.exit_code, 0) << r.out;
+    // ctest runs each test in its own process: the flight is rendered once
+    // per build of fmc-svil and shared (written aside, then renamed in place).
+    namespace fs = std::filesystem;
+    const auto stamp = fs::last_write_time(FMC_CLI).time_since_epoch().count() ^
+                       fs::last_write_time(kFlightConfig).time_since_epoch().count();
+    flight_ = new std::string(std::string(FMC_BINARY_DIR) + "/test_data/run_flight_" +
+                              std::to_string(static_cast<unsigned long long>(stamp)));
+    if (!fs::is_directory(*flight_)) {
+      const std::string aside = *flight_ + ".part" + std::to_string(::getpid());
+      fs::create_directories(fs::path(aside).parent_path());
+      const CliResult r = run_cli("simulate " + kFlightConfig + " --duration " +
+                                  std::to_string(kSeconds) + " --bag --quiet --out " + aside);
+      ASSERT_EQ(r.exit_code, 0) << r.out;
+      std::error_code ignored;
+      fs::rename(aside, *flight_, ignored);  // another process may have won
+      fs::remove_all(aside, ignored);
+    }
   }
   static void TearDownTestSuite() {
     std::system(("rm -rf " + *dir_).c_str());
     delete dir_;
+    delete flight_;
   }
-  static std::string flight() { return *dir_ + "/flight"; }
+  static std::string flight() { return *flight_; }
   static std::string pipeline() { return *dir_ + "/pipeline.yaml"; }
   static CliResult run(const std::string& data, const std::string& out,
                        const std::string& extra = "") {
     return run_cli("run " + pipeline() + " --data " + data + " --out " + out + " --quiet " + extra);
   }
   static std::string* dir_;
+  static std::string* flight_;
 };
 std::string* Run::dir_ = nullptr;
+std::string* Run::flight_ = nullptr;
 
 double max_position_difference(const Trajectory& a, const Trajectory& b) {
   EXPECT_EQ(a.size(), b.size());
@@ -221,17 +242,33 @@ TEST_F(Run, TagMapListingAnIdTwiceIsAnError) {
 
 TEST_F(Run, InterruptLeavesValidTrajectories) {
   const std::string out = *dir_ + "/interrupted";
-  // SIGINT after a few seconds, while the live simulator still renders.
-  const std::string command = "timeout --preserve-status -s INT 6 " + std::string(FMC_CLI) +
-                              " run " + pipeline() + " --data " + kFlightConfig + " --out " + out +
-                              " --quiet > " + *dir_ + "/interrupted.log 2>&1";
-  const int status = std::system(command.c_str());
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 130) << read_text(*dir_ + "/interrupted.log");
+  const std::string log = *dir_ + "/interrupted.log";
+  // The whole two-minute demo flight, rendered live: SIGINT comes once some
+  // poses are out (however slow the machine), long before the end.
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    const std::string pipeline_path = pipeline();
+    execl(FMC_CLI, FMC_CLI, "run", pipeline_path.c_str(), "--data", kFlightConfig.c_str(), "--out",
+          out.c_str(), "--quiet", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const auto lines = [&] { return test::count_lines(read_text(out + "/svio.tum")); };
+  for (int waited = 0; lines() < 20 && waited < 3000; ++waited) usleep(100000);  // <= 300 s
+  const int written_before = lines();
+  kill(child, SIGINT);
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status)) << read_text(log);
+  EXPECT_EQ(WEXITSTATUS(status), 130) << read_text(log);
+  EXPECT_GE(written_before, 20) << read_text(log);
   const Trajectory svio = read_trajectory(out + "/svio.tum");  // parses: every line complete
-  EXPECT_FALSE(svio.empty());
+  EXPECT_GE(static_cast<int>(svio.size()), written_before);
   EXPECT_TRUE(std::filesystem::is_regular_file(out + "/timing.json"));
-  EXPECT_NE(read_text(*dir_ + "/interrupted.log").find("(interrupted)"), std::string::npos);
+  EXPECT_NE(read_text(log).find("(interrupted)"), std::string::npos) << read_text(log);
 }
 
 }  // namespace
