@@ -8,6 +8,10 @@ target_compile_definitions(fmc_test_support INTERFACE
   FMC_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
   FMC_BINARY_DIR="${PROJECT_BINARY_DIR}"
   FMC_PLUGIN_DIR="${PROJECT_BINARY_DIR}/plugins")
+if(FMC_SANITIZE)
+  # Tests too slow to run under the sanitizers skip there (the Release stage runs them).
+  target_compile_definitions(fmc_test_support INTERFACE FMC_SANITIZED=1)
+endif()
 
 # fmc_add_test(NAME SOURCES... DEPS ...)
 function(fmc_add_test name)

@@ -91,6 +91,11 @@ double max_position_difference(const Trajectory& a, const Trajectory& b) {
 }
 
 TEST_F(Run, EurocFolderBagAndLiveSimulatorGiveTheSameTrajectory) {
+#ifdef FMC_SANITIZED
+  // Three runs and a live render take over ctest's 300 s under ASan; the
+  // Release build runs this test, the sanitizers see run() in the others.
+  GTEST_SKIP() << "too slow under the sanitizers (runs in the Release build)";
+#endif
   const std::string out = *dir_ + "/same";
   const CliResult euroc = run(flight(), out + "/euroc");
   ASSERT_EQ(euroc.exit_code, 0) << euroc.out;
