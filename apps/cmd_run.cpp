@@ -79,7 +79,7 @@ void write_resolved_config(const std::string& path, const std::string& pipeline_
 }
 
 struct RunTotals {
-  std::size_t frames = 0, odometry = 0;
+  std::size_t frames = 0;
   double wall_s = 0.0;
 };
 
@@ -103,51 +103,49 @@ void write_timing(const std::string& path, const FmcSvilPipeline& pipeline, cons
       << ", \"peak_resident_mib\": " << ResourceMonitor::peak_resident_mib() << "}\n";
 }
 
-// metrics.json: the global trajectory in the world frame with no alignment
-// (it claims to be global), the smoothed one too, and SVIO aligned at its
-// first pose (the paper's way).
-void write_metrics(const std::string& path, const Trajectory& truth, const Trajectory& online,
-                   const Trajectory& smoothed, const Trajectory& svio, const RunTotals& r,
-                   double flight_s) {
-  std::ostringstream json;
-  EvaluationOptions none;
-  none.alignment = Alignment::kNone;
-  EvaluationOptions origin;
-  origin.alignment = Alignment::kOrigin;
-  std::string head = "{";
-  if (online.size() >= 2) {
-    std::string global = to_json(evaluate(truth, online, none), none);
-    head = global.substr(0, global.size() - 1) + ", ";  // extend the object
-    if (smoothed.size() >= 2)
-      head += "\"smoothed\": " + to_json(evaluate(truth, smoothed, none), none) + ", ";
-  }
-  json << head << "\"duration_s\": " << flight_s << ", \"frames\": " << r.frames;
-  if (svio.size() >= 2) json << ", \"svio\": " << to_json(evaluate(truth, svio, origin), origin);
-  json << "}\n";
-  std::ofstream(path) << json.str();
+// The run against ground truth: the global trajectory in the world frame
+// with no alignment (it claims to be global), the smoothed one too, and SVIO
+// aligned at its first pose (the paper's way). Each evaluated once.
+struct RunEvaluation {
+  EvaluationOptions none, origin;
+  std::optional<EvaluationResult> online, smoothed, svio;
+};
+
+RunEvaluation evaluate_run(const Trajectory& truth, const Trajectory& online,
+                           const Trajectory& smoothed, const Trajectory& svio) {
+  RunEvaluation e;
+  e.none.alignment = Alignment::kNone;
+  e.origin.alignment = Alignment::kOrigin;
+  if (online.size() >= 2) e.online = evaluate(truth, online, e.none);
+  if (online.size() >= 2 && smoothed.size() >= 2) e.smoothed = evaluate(truth, smoothed, e.none);
+  if (svio.size() >= 2) e.svio = evaluate(truth, svio, e.origin);
+  return e;
 }
 
-void print_table(const Trajectory& truth, const Trajectory& online, const Trajectory& smoothed,
-                 const Trajectory& svio) {
-  EvaluationOptions none;
-  EvaluationOptions origin;
-  origin.alignment = Alignment::kOrigin;
+void write_metrics(const std::string& path, const RunEvaluation& e, const RunTotals& r,
+                   double flight_s) {
+  std::string head = "{";
+  if (e.online) {
+    const std::string global = to_json(*e.online, e.none);
+    head = global.substr(0, global.size() - 1) + ", ";  // extend the object
+    if (e.smoothed) head += "\"smoothed\": " + to_json(*e.smoothed, e.none) + ", ";
+  }
+  std::ofstream out(path);
+  out << head << "\"duration_s\": " << flight_s << ", \"frames\": " << r.frames;
+  if (e.svio) out << ", \"svio\": " << to_json(*e.svio, e.origin);
+  out << "}\n";
+}
+
+void print_table(const RunEvaluation& e) {
   std::printf(
       "\nAPE (m) against ground truth (FMC-SVIL: world frame, no alignment; SVIO: "
       "aligned at its first pose)\n%s\n",
       statistics_header().c_str());
-  if (svio.size() >= 2)
-    std::printf("%s\n", format_statistics_row("SVIO", evaluate(truth, svio, origin).ape).c_str());
-  if (online.size() >= 2) {
-    std::printf(
-        "%s\n",
-        format_statistics_row("FMC-SVIL (online)", evaluate(truth, online, none).ape).c_str());
-  }
-  if (smoothed.size() >= 2) {
-    std::printf(
-        "%s\n",
-        format_statistics_row("FMC-SVIL (smoothed)", evaluate(truth, smoothed, none).ape).c_str());
-  }
+  if (e.svio) std::printf("%s\n", format_statistics_row("SVIO", e.svio->ape).c_str());
+  if (e.online)
+    std::printf("%s\n", format_statistics_row("FMC-SVIL (online)", e.online->ape).c_str());
+  if (e.smoothed)
+    std::printf("%s\n", format_statistics_row("FMC-SVIL (smoothed)", e.smoothed->ape).c_str());
 }
 
 }  // namespace
@@ -269,7 +267,6 @@ int run_run(int argc, const char* const* argv) {
   }
   std::signal(SIGINT, previous_handler);
   totals.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  totals.odometry = svio.size();
   const double flight_s = svio.size() >= 2 ? ns_to_seconds(svio.back().t - svio.front().t) : 0.0;
 
   Trajectory smoothed;
@@ -279,10 +276,10 @@ int run_run(int argc, const char* const* argv) {
     write_transform(out + "/T_world_IR.txt", graph->T_world_IR());
   }
   write_timing(out + "/timing.json", pipeline, totals, flight_s);
-  const bool evaluable = !input.ground_truth.empty() && svio.size() >= 2;
-  if (evaluable) {
-    write_metrics(out + "/metrics.json", input.ground_truth, online, smoothed, svio, totals,
-                  flight_s);
+  std::optional<RunEvaluation> evaluation;
+  if (!input.ground_truth.empty() && svio.size() >= 2) {
+    evaluation = evaluate_run(input.ground_truth, online, smoothed, svio);
+    write_metrics(out + "/metrics.json", *evaluation, totals, flight_s);
   }
   if (fault) throw Error(*fault + " (outputs so far are in " + out + ")");
 
@@ -303,9 +300,9 @@ int run_run(int argc, const char* const* argv) {
       t.fusion_s * per_frame);
   std::printf("  wall %.1f s (real-time factor %.2f), peak resident %.1f MiB\n", totals.wall_s,
               flight_s / std::max(totals.wall_s, 1e-9), ResourceMonitor::peak_resident_mib());
-  if (evaluable) print_table(input.ground_truth, online, smoothed, svio);
+  if (evaluation) print_table(*evaluation);
   std::printf("wrote %s/ (trajectory.tum, svio.tum, atm.tum, timing.json%s)\n", out.c_str(),
-              evaluable ? ", metrics.json" : "");
+              evaluation ? ", metrics.json" : "");
   return g_interrupted ? 130 : 0;
 }
 
