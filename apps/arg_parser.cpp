@@ -22,6 +22,11 @@ void ArgParser::flag(const std::string& name, const std::string& help) {
   options_.push_back({name, "", help, std::nullopt, false, true});
 }
 
+void ArgParser::repeated_option(const std::string& name, const std::string& value_name,
+                                const std::string& help) {
+  options_.push_back({name, value_name, help + " (repeatable)", std::nullopt, false, false, true});
+}
+
 bool ArgParser::parse(int argc, const char* const* argv) {
   std::size_t next_positional = 0;
   for (int i = 0; i < argc; ++i) {
@@ -45,12 +50,12 @@ bool ArgParser::parse(int argc, const char* const* argv) {
       if (spec->is_flag) {
         if (inline_value) throw UsageError("flag '--" + name + "' takes no value");
         values_[name] = "1";
-      } else if (inline_value) {
-        values_[name] = *inline_value;
       } else {
-        if (i + 1 >= argc)
+        if (!inline_value && i + 1 >= argc)
           throw UsageError("option '--" + name + "' needs a value (" + spec->value_name + ")");
-        values_[name] = argv[++i];
+        const std::string value = inline_value ? *inline_value : std::string(argv[++i]);
+        if (spec->repeated) repeated_values_[name].push_back(value);
+        values_[name] = value;
       }
       continue;
     }
@@ -83,6 +88,11 @@ std::optional<std::string> ArgParser::find(const std::string& name) const {
 }
 
 bool ArgParser::flag_set(const std::string& name) const { return values_.count(name) != 0; }
+
+std::vector<std::string> ArgParser::get_all(const std::string& name) const {
+  const auto it = repeated_values_.find(name);
+  return it == repeated_values_.end() ? std::vector<std::string>{} : it->second;
+}
 
 double ArgParser::get_double(const std::string& name) const {
   const std::string text = get(name);

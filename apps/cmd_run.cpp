@@ -38,6 +38,17 @@ std::string git_revision() {
   return out.empty() ? "unknown" : out;
 }
 
+// `text` as one shell word (single-quoted when it holds anything special).
+std::string shell_quoted(const std::string& text) {
+  const bool plain = !text.empty() && text.find_first_not_of(
+                                          "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                          "0123456789_./=:,+-@%") == std::string::npos;
+  if (plain) return text;
+  std::string out = "'";
+  for (const char c : text) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
 void write_transform(const std::string& path, const Pose& T) {
   std::ofstream out(path);
   out.precision(12);
@@ -166,10 +177,8 @@ int run_run(int argc, const char* const* argv) {
   args.option("data", "PATH", "EuRoC/ASL folder, ROS1 .bag, or simulator .yaml", std::nullopt,
               true);
   args.option("out", "DIR", "output directory (created)", std::nullopt, true);
-  args.option("camchain", "FILE", "Kalibr camchain (default: beside the data, else sensors:)");
-  args.option("imu", "FILE", "Kalibr imu.yaml (default: beside the data, else sensors:)");
   args.option("tag-map", "FILE", "tag map (default: beside the data, else tag_map:)");
-  args.option("duration", "S", "simulator only: the first S seconds of the flight");
+  add_run_input_arguments(args);
   args.option("threads", "N", "OpenCV threads for the frontend", "1");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
@@ -179,23 +188,18 @@ int run_run(int argc, const char* const* argv) {
   cv::setNumThreads(args.get_int("threads"));
 
   const std::string pipeline_file = args.get("PIPELINE");
-  const ConfigNode pipeline_config = ConfigNode::load_file(pipeline_file);
+  const ConfigNode pipeline_config = ConfigNode::load_file(pipeline_file, pipeline_overrides(args));
   auto registries = make_registries();
   registries->load_plugins(pipeline_config);
-  RunInputOptions input_options;
+  RunInputOptions input_options = run_input_options(args, &pipeline_config);
   input_options.data = args.get("data");
-  if (args.find("camchain")) input_options.camchain = args.get("camchain");
-  if (args.find("imu")) input_options.imu = args.get("imu");
-  if (args.find("tag-map")) input_options.tag_map = args.get("tag-map");
-  input_options.duration_s = args.find("duration") ? args.get_double("duration") : 0.0;
-  input_options.pipeline = &pipeline_config;
   RunInput input = open_run_input(input_options);
   FmcSvilPipeline pipeline(pipeline_config, input.cameras, input.imu, input.tag_map, *registries);
 
   const std::string out = args.get("out");
   std::filesystem::create_directories(out);
   std::string command = "fmc-svil run";
-  for (int i = 0; i < argc; ++i) command += std::string(" ") + argv[i];
+  for (int i = 0; i < argc; ++i) command += " " + shell_quoted(argv[i]);
   write_resolved_config(out + "/config.resolved.yaml", pipeline_config.file(), input, command);
   // For evaluation and plots only; nothing in the run reads it.
   if (!input.ground_truth.empty()) write_tum(out + "/groundtruth.tum", input.ground_truth);

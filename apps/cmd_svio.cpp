@@ -35,9 +35,7 @@ int run_svio(int argc, const char* const* argv) {
   args.positional("PIPELINE", "pipeline YAML with an svio: section (configs/pipelines/)");
   args.option("sim", "CONFIG", "simulator YAML (configs/sim/); streamed, no images on disk");
   args.option("data", "PATH", "EuRoC/ASL folder (mav0/cam0, cam1, imu0) or ROS1 .bag");
-  args.option("camchain", "FILE", "Kalibr camchain for --data (default DIR/camchain.yaml)");
-  args.option("imu", "FILE", "Kalibr imu.yaml for --data (default DIR/imu.yaml)");
-  args.option("duration", "S", "only the first S seconds of a simulated flight");
+  add_run_input_arguments(args);
   args.option("out", "DIR", "output directory (created)", std::nullopt, true);
   args.flag("imu-rate", "also write DIR/svio_imu.tum at the IMU rate");
   args.flag("frame-log",
@@ -52,7 +50,7 @@ int run_svio(int argc, const char* const* argv) {
   cv::setNumThreads(args.get_int("threads"));
   if (args.find("sim") && args.find("data")) throw UsageError("give --sim or --data, not both");
 
-  const ConfigNode pipeline = ConfigNode::load_file(args.get("PIPELINE"));
+  const ConfigNode pipeline = ConfigNode::load_file(args.get("PIPELINE"), pipeline_overrides(args));
   auto registries = make_registries();
   registries->load_plugins(pipeline);
   const auto seed = static_cast<unsigned long long>(pipeline.get_or("seed", 1));
@@ -60,12 +58,8 @@ int run_svio(int argc, const char* const* argv) {
                                     ? read_svio_settings(pipeline["svio"], *registries, seed)
                                     : SvioSettings{};
   if (!args.find("sim") && !args.find("data")) throw UsageError("give --sim CONFIG or --data DIR");
-  RunInputOptions input_options;
+  RunInputOptions input_options = run_input_options(args, &pipeline);
   input_options.data = args.find("sim") ? args.get("sim") : args.get("data");
-  if (args.find("camchain")) input_options.camchain = args.get("camchain");
-  if (args.find("imu")) input_options.imu = args.get("imu");
-  input_options.duration_s = args.find("duration") ? args.get_double("duration") : 0.0;
-  input_options.pipeline = &pipeline;
   RunInput input = open_run_input(input_options);
   SvioOdometry odometry(settings, input.cameras, input.imu, *registries);
 

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 
+#include "apps/arg_parser.hpp"
 #include "core/error.hpp"
 #include "frontends/ros_bag.hpp"
 #include "sim/simulated_stream.hpp"
@@ -94,7 +95,8 @@ RunInput open_run_input(const RunInputOptions& o) {
   }
   if (ends_with(data, ".yaml") || ends_with(data, ".yml")) {
     in.kind = "sim";
-    const SimulationConfig config = read_simulation_config(ConfigNode::load_file(data));
+    const SimulationConfig config =
+        read_simulation_config(ConfigNode::load_file(data, o.simulator_overrides));
     auto flight = std::make_shared<const SimulatedFlight>(config, o.duration_s);
     in.cameras = config.cameras;
     in.imu = config.imu_calibration;
@@ -112,6 +114,41 @@ RunInput open_run_input(const RunInputOptions& o) {
     return in;
   }
   throw InputError(data + ": not a directory (EuRoC/ASL), a .bag or a simulator .yaml");
+}
+
+namespace {
+std::vector<ConfigOverride> parsed_overrides(const ArgParser& args, const std::string& option) {
+  std::vector<ConfigOverride> out;
+  for (const std::string& text : args.get_all(option)) out.push_back(ConfigOverride::parse(text));
+  return out;
+}
+}  // namespace
+
+void add_run_input_arguments(ArgParser& args) {
+  args.option("camchain", "FILE", "Kalibr camchain (default: beside the data, else sensors:)");
+  args.option("imu", "FILE", "Kalibr imu.yaml (default: beside the data, else sensors:)");
+  args.option("duration", "S", "simulator only: the first S seconds of the flight");
+  args.repeated_option("set", "KEY=VALUE",
+                       "override a pipeline value, e.g. svio.window.keyframes=15 or "
+                       "fusion.factors[absolute_pose].weight.value=0.5");
+  args.repeated_option("sim-set", "KEY=VALUE",
+                       "simulator only: override a simulator value, e.g. render.lighting=cloudy");
+}
+
+RunInputOptions run_input_options(const ArgParser& args, const ConfigNode* pipeline) {
+  RunInputOptions o;
+  if (args.find("camchain")) o.camchain = args.get("camchain");
+  if (args.find("imu")) o.imu = args.get("imu");
+  if (args.find("tag-map")) o.tag_map = args.get("tag-map");
+  o.duration_s = args.find("duration") ? args.get_double("duration") : 0.0;
+  if (o.duration_s < 0.0) throw UsageError("--duration must not be negative");
+  o.simulator_overrides = parsed_overrides(args, "sim-set");
+  o.pipeline = pipeline;
+  return o;
+}
+
+std::vector<ConfigOverride> pipeline_overrides(const ArgParser& args) {
+  return parsed_overrides(args, "set");
 }
 
 }  // namespace fmc

@@ -13,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/calibration.hpp"
 #include "core/config.hpp"
@@ -25,8 +26,9 @@ namespace fmc {
 struct RunInputOptions {
   std::string data;  // the path
   std::optional<std::string> camchain, imu, tag_map;
-  double duration_s = 0.0;               // simulator only: the first S seconds (0: all)
-  const ConfigNode* pipeline = nullptr;  // for sensors: and tag_map:
+  double duration_s = 0.0;                          // simulator only: the first S seconds (0: all)
+  std::vector<ConfigOverride> simulator_overrides;  // simulator only: --sim-set KEY=VALUE
+  const ConfigNode* pipeline = nullptr;             // for sensors: and tag_map:
 };
 
 struct RunInput {
@@ -41,5 +43,14 @@ struct RunInput {
 };
 
 RunInput open_run_input(const RunInputOptions& options);
+
+class ArgParser;
+// The options shared by the commands that read a flight: --camchain, --imu,
+// --duration, --set (pipeline overrides) and --sim-set (simulator overrides).
+void add_run_input_arguments(ArgParser& args);
+// RunInputOptions from those (data and tag map are the caller's).
+RunInputOptions run_input_options(const ArgParser& args, const ConfigNode* pipeline);
+// The --set overrides, parsed.
+std::vector<ConfigOverride> pipeline_overrides(const ArgParser& args);
 
 }  // namespace fmc

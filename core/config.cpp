@@ -149,7 +149,133 @@ YAML::Node load_with_extends(const std::string& path, int depth) {
   return merged(load_with_extends(base_path, depth + 1), own);
 }
 
+std::string trimmed(const std::string& s) {
+  const auto begin = s.find_first_not_of(" \t");
+  if (begin == std::string::npos) return "";
+  return s.substr(begin, s.find_last_not_of(" \t") - begin + 1);
+}
+
+// The element of `list` that `selector` (the text inside [..]) names.
+YAML::Node select_element(const YAML::Node& list, const std::string& selector,
+                          const std::string& where) {
+  if (!list.IsSequence())
+    throw ConfigError(where + ": not a list, cannot select [" + selector + "]");
+  if (!selector.empty() && std::all_of(selector.begin(), selector.end(), ::isdigit)) {
+    const std::size_t index = std::stoul(selector);
+    if (index >= list.size()) {
+      throw ConfigError(where + ": no element [" + selector + "] (the list has " +
+                        std::to_string(list.size()) + ")");
+    }
+    return list[index];
+  }
+  const auto equals = selector.find('=');
+  const std::string key =
+      equals == std::string::npos ? "type" : trimmed(selector.substr(0, equals));
+  const std::string value =
+      equals == std::string::npos ? selector : trimmed(selector.substr(equals + 1));
+  std::vector<std::size_t> matches;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const YAML::Node element = list[i];
+    if (element.IsMap() && element[key] && element[key].IsScalar() &&
+        element[key].Scalar() == value)
+      matches.push_back(i);
+  }
+  if (matches.empty()) throw ConfigError(where + ": no element with " + key + " '" + value + "'");
+  if (matches.size() > 1) {
+    throw ConfigError(where + ": " + std::to_string(matches.size()) + " elements have " + key +
+                      " '" + value + "'; choose one by [index] or [key=value]");
+  }
+  return list[matches.front()];
+}
+
+void apply_override(YAML::Node& root, const ConfigOverride& o, const std::string& file) {
+  const std::string where = file + ": --set " + o.key;
+  YAML::Node value;
+  try {
+    value = YAML::Load(o.value);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(where + ": malformed YAML value '" + o.value + "': " + e.msg);
+  }
+  // Split "a.b[sel].c" into names and selectors, keeping '=' and '.' inside [..].
+  std::vector<std::pair<bool, std::string>> steps;  // (is selector, text)
+  std::string current;
+  for (std::size_t i = 0; i < o.key.size(); ++i) {
+    const char c = o.key[i];
+    if (c == '[') {
+      const auto close = o.key.find(']', i);
+      if (close == std::string::npos) throw ConfigError(where + ": unclosed '['");
+      if (!current.empty()) steps.emplace_back(false, current);
+      current.clear();
+      steps.emplace_back(true, trimmed(o.key.substr(i + 1, close - i - 1)));
+      i = close;
+    } else if (c == '.') {
+      if (!current.empty()) steps.emplace_back(false, current);
+      current.clear();
+    } else {
+      current += c;
+    }
+  }
+  if (!current.empty()) steps.emplace_back(false, current);
+  if (steps.empty()) throw ConfigError(where + ": empty key");
+  if (!root.IsMap()) root = YAML::Node(YAML::NodeType::Map);
+  YAML::Node node = root;
+  std::string walked;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const auto& [is_selector, text] = steps[i];
+    const bool last = i + 1 == steps.size();
+    if (is_selector) {
+      YAML::Node element = select_element(node, text, file + ": --set " + walked);
+      walked += "[" + text + "]";
+      if (last) {
+        element = value;
+        return;
+      }
+      node.reset(element);
+      continue;
+    }
+    walked += (walked.empty() ? "" : ".") + text;
+    if (node.IsNull() || !node.IsDefined()) node = YAML::Node(YAML::NodeType::Map);
+    if (!node.IsMap())
+      throw ConfigError(file + ": --set " + walked + ": the value above '" + text +
+                        "' is not a map");
+    if (last) {
+      node[text] = value;
+      return;
+    }
+    YAML::Node child = node[text];
+    if (!child.IsDefined() || child.IsNull()) {
+      node[text] = YAML::Node(YAML::NodeType::Map);
+      child.reset(node[text]);
+    }
+    node.reset(child);
+  }
+}
+
 }  // namespace
+
+ConfigOverride ConfigOverride::parse(const std::string& assignment) {
+  // The first '=' outside [..] splits key and value.
+  int depth = 0;
+  for (std::size_t i = 0; i < assignment.size(); ++i) {
+    const char c = assignment[i];
+    if (c == '[') ++depth;
+    if (c == ']') --depth;
+    if (c == '=' && depth == 0) {
+      ConfigOverride o{trimmed(assignment.substr(0, i)), trimmed(assignment.substr(i + 1))};
+      if (o.key.empty()) break;
+      return o;
+    }
+  }
+  throw ConfigError("--set '" + assignment +
+                    "': expected KEY=VALUE, e.g. svio.window.keyframes=15");
+}
+
+ConfigNode ConfigNode::load_file(const std::string& path,
+                                 const std::vector<ConfigOverride>& overrides) {
+  YAML::Node root = load_with_extends(path, 0);
+  for (const ConfigOverride& o : overrides) apply_override(root, o, path);
+  return ConfigNode(root, std::make_shared<const std::string>(path), "");
+}
 
 ConfigNode ConfigNode::load_file(const std::string& path) {
   // A root `extends: FILE` (relative to this file) lays this file over FILE;

@@ -16,10 +16,30 @@
 
 namespace fmc {
 
+// One `--set KEY=VALUE` of the command line: the value (YAML) replaces the
+// one at KEY after the file (and what it extends) is loaded. KEY is a dotted
+// path; a list element is chosen by [index], by [type] (the element whose
+// `type` is that, e.g. fusion.factors[absolute_pose].weight.value) or by
+// [key=value] (svio.window.factors[camera=left].loss.scale).
+struct ConfigOverride {
+  std::string key;
+  std::string value;  // YAML text: 0.5, sunny, [5, 10], {policy: fixed, value: 0.9}, null
+
+  // Parses "KEY=VALUE"; throws ConfigError naming the text.
+  static ConfigOverride parse(const std::string& assignment);
+  std::string text() const { return key + "=" + value; }
+};
+
 class ConfigNode {
  public:
   // Parses a file; a syntax error names the file, line and column.
   static ConfigNode load_file(const std::string& path);
+  // Parses a file and applies `overrides` in order; a key path that does not
+  // lead anywhere (a missing list element, a scalar in the way) is an error
+  // naming the override. New map keys are created, so a typo is reported by
+  // the unknown-key check of whoever reads that section.
+  static ConfigNode load_file(const std::string& path,
+                              const std::vector<ConfigOverride>& overrides);
   // Parses text; `name` stands in for the file name in errors.
   static ConfigNode parse(const std::string& text, const std::string& name);
 

@@ -124,7 +124,7 @@ TEST_F(Run, EurocFolderBagAndLiveSimulatorGiveTheSameTrajectory) {
 
 TEST_F(Run, WritesEveryOutputAndTheValuesUsed) {
   const std::string out = *dir_ + "/outputs";
-  const CliResult r = run(flight(), out);
+  const CliResult r = run(flight(), out, "--set 'svio.frontend.max_features=190'");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   for (const char* file : {"trajectory.tum", "trajectory_smoothed.tum", "svio.tum", "svio.cov",
                            "atm.tum", "atm.csv", "T_world_IR.txt", "config.resolved.yaml",
@@ -137,6 +137,9 @@ TEST_F(Run, WritesEveryOutputAndTheValuesUsed) {
   // A value from the file (the extends chain) and a default nobody wrote.
   EXPECT_NE(resolved.find("stereo_gate_m: 0.1"), std::string::npos) << resolved;
   EXPECT_NE(resolved.find("pnp_frames: 15"), std::string::npos) << resolved;
+  // A command-line override, and the command that reproduces the run.
+  EXPECT_NE(resolved.find("max_features: 190"), std::string::npos) << resolved;
+  EXPECT_NE(resolved.find("--set svio.frontend.max_features=190"), std::string::npos) << resolved;
   const std::string timing = read_text(out + "/timing.json");
   for (const char* key : {"\"svio_frontend\"", "\"atm\"", "\"fusion\"", "\"real_time_factor\"",
                           "\"peak_resident_mib\""})
@@ -170,6 +173,13 @@ std::string copy_flight(const std::string& from, const std::string& to) {
   std::filesystem::remove_all(to);
   std::filesystem::copy(from, to, std::filesystem::copy_options::recursive);
   return to;
+}
+
+TEST_F(Run, OverrideOfAMistypedKeySuggestsTheRightOne) {
+  const CliResult r = run(flight(), *dir_ + "/typo", "--set svio.window.keyframse=5");
+  expect_one_line_error(r, "unknown key 'keyframse'; did you mean 'keyframes'?");
+  const CliResult list = run(flight(), *dir_ + "/typo", "--set 'fusion.factors[imu].weight=1'");
+  expect_one_line_error(list, "no element with type 'imu'");
 }
 
 TEST_F(Run, BagMissingATopicNamesIt) {

@@ -218,5 +218,52 @@ TEST(Config, ExtendsLaysAFileOverItsBase) {
             std::string::npos);
 }
 
+TEST(Config, OverridesReplaceValuesSelectedByPathTypeOrIndex) {
+  const std::string file = write_temp(
+      "override_cfg.yaml",
+      "fusion:\n  factors:\n    - {type: relative_pose, weight: {policy: fixed, value: 0.1}}\n"
+      "    - {type: absolute_pose, weight: {policy: fixed, value: 0.9}}\n"
+      "svio:\n  window: {keyframes: 10}\n  factors:\n    - {type: reproj, camera: left}\n"
+      "    - {type: reproj, camera: right}\natm: {estimator: joint}\nseed: 1\n");
+  const auto parse = [](const std::vector<std::string>& texts) {
+    std::vector<ConfigOverride> out;
+    for (const auto& t : texts) out.push_back(ConfigOverride::parse(t));
+    return out;
+  };
+  const ConfigNode root = ConfigNode::load_file(
+      file, parse({"fusion.factors[absolute_pose].weight.value=0.5", "svio.window.keyframes = 15",
+                   "svio.factors[camera=right].loss={type: huber, scale: 2}",
+                   "fusion.factors[0].weight={policy: covariance}", "atm=null", "seed=7",
+                   "new.section.key=[1, 2]"}));
+  const auto factors = root["fusion"]["factors"].elements();
+  EXPECT_DOUBLE_EQ(factors[1]["weight"].get<double>("value"), 0.5);
+  EXPECT_EQ(factors[0]["weight"].get<std::string>("policy"), "covariance");
+  EXPECT_FALSE(factors[0]["weight"].has("value"));  // the whole map replaced
+  EXPECT_EQ(root["svio"]["window"].get<int>("keyframes"), 15);
+  EXPECT_DOUBLE_EQ(root["svio"]["factors"].elements()[1]["loss"].get<double>("scale"), 2.0);
+  EXPECT_FALSE(root["svio"]["factors"].elements()[0].has("loss"));
+  EXPECT_FALSE(root.has("atm"));  // null switches a section off, as in extends
+  EXPECT_EQ(root.get<int>("seed"), 7);
+  EXPECT_EQ(root["new"]["section"]["key"].as_numbers().size(), 2u);
+
+  // The file on disk is untouched.
+  EXPECT_EQ(ConfigNode::load_file(file).get<int>("seed"), 1);
+
+  const auto error_for = [&](const std::string& text) {
+    return error_of([&] { ConfigNode::load_file(file, parse({text})); });
+  };
+  const std::string ambiguous = error_for("svio.factors[reproj].camera=x");
+  EXPECT_NE(ambiguous.find("2 elements have type 'reproj'"), std::string::npos) << ambiguous;
+  EXPECT_NE(ambiguous.find("override_cfg.yaml"), std::string::npos) << ambiguous;
+  const std::string missing = error_for("fusion.factors[imu].weight=1");
+  EXPECT_NE(missing.find("no element with type 'imu'"), std::string::npos) << missing;
+  EXPECT_NE(error_for("fusion.factors[5].weight=1").find("the list has 2"), std::string::npos);
+  EXPECT_NE(error_for("seed.x=1").find("not a map"), std::string::npos);
+  EXPECT_NE(error_for("seed=[1, 2").find("malformed YAML"), std::string::npos);
+  EXPECT_NE(error_of([] { ConfigOverride::parse("no_equals_sign"); }).find("KEY=VALUE"),
+            std::string::npos);
+  EXPECT_EQ(ConfigOverride::parse("a[k=v].b=c=d").value, "c=d");  // first '=' outside [..]
+}
+
 }  // namespace
 }  // namespace fmc
