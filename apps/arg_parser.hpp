@@ -16,6 +16,9 @@ class UsageError : public Error {
   using Error::Error;
 };
 
+// `text` as one shell word (single-quoted when it holds anything special).
+std::string shell_quoted(const std::string& text);
+
 class ArgParser {
  public:
   ArgParser(std::string command, std::string summary);

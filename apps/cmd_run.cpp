@@ -38,17 +38,6 @@ std::string git_revision() {
   return out.empty() ? "unknown" : out;
 }
 
-// `text` as one shell word (single-quoted when it holds anything special).
-std::string shell_quoted(const std::string& text) {
-  const bool plain = !text.empty() && text.find_first_not_of(
-                                          "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
-                                          "0123456789_./=:,+-@%") == std::string::npos;
-  if (plain) return text;
-  std::string out = "'";
-  for (const char c : text) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
 void write_transform(const std::string& path, const Pose& T) {
   std::ofstream out(path);
   out.precision(12);

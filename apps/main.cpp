@@ -31,6 +31,8 @@ constexpr Command kCommands[] = {
      fmc::run_simulate_drift},
     {"svio", "SVIO alone on a simulated flight or an EuRoC folder: trajectory, drift, timing",
      fmc::run_svio},
+    {"sweep", "many runs over a grid of config values, locally in parallel or on Slurm",
+     fmc::run_sweep},
     {"lab", "the laboratory experiment of Sec. 4.1: ATM Cases 1-4 against distance and angle",
      fmc::run_lab},
     {"check-config", "load a config (pipeline, camchain, imu, tag map, flight) and report it",

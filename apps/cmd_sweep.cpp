@@ -1,0 +1,110 @@
+// fmc-svil sweep: many variants of the same flights (issue 7), run locally N
+// at a time or as a Slurm job array, gathered into one results table.
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+#include "apps/arg_parser.hpp"
+#include "apps/commands.hpp"
+#include "apps/sweep_runner.hpp"
+#include "apps/sweep_spec.hpp"
+#include "core/error.hpp"
+
+namespace fmc {
+namespace {
+
+int collect_only(int argc, const char* const* argv) {
+  ArgParser args("sweep --collect DIR",
+                 "Gathers DIR/results.csv from the runs of a sweep folder (after a Slurm array, "
+                 "or at any time).");
+  args.option("collect", "DIR", "the sweep's output folder", std::nullopt, true);
+  if (!args.parse(argc, argv)) return 0;
+  const SweepLayout layout{args.get("collect")};
+  const int rows = collect_results(layout);
+  std::printf("wrote %s (%d runs); plots: scripts/plot_sweep.py %s\n", layout.results_csv().c_str(),
+              rows, layout.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int run_sweep(int argc, const char* const* argv) {
+  for (int i = 0; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--collect") == 0 || std::strncmp(argv[i], "--collect=", 10) == 0)
+      return collect_only(argc, argv);
+  }
+  ArgParser args(
+      "sweep SWEEP",
+      "Runs a base pipeline on several flights with config values varied over a grid and/or\n"
+      "named variants (see experiments/*/sweep.yaml). Each run is one 'fmc-svil run' in\n"
+      "DIR/runs/<id>/ with its resolved config, log and status; a finished run is not redone,\n"
+      "a failed one is recorded and the sweep goes on. DIR/results.csv has one row per run:\n"
+      "the varied values and the metrics. Plots: scripts/plot_sweep.py DIR.\n"
+      "Also: 'fmc-svil sweep --collect DIR' rebuilds results.csv (e.g. after --slurm).");
+  args.positional("SWEEP", "sweep YAML (pipeline, flights, grid, variants, slurm)");
+  args.option("out", "DIR", "output folder (created; rerun with the same to resume)", std::nullopt,
+              true);
+  args.option("jobs", "N", "runs at a time locally; with --slurm the array's limit (0: none)", "1");
+  args.flag("slurm", "submit a Slurm job array (sbatch --array), one task per missing run");
+  args.option("run", "ID", "run only this run (what each Slurm task does)");
+  args.flag("list", "print the runs and their state, run nothing");
+  args.flag("quiet", "no progress output");
+  args.epilog(
+      "Exit status: 0 when every run is done, 1 when some failed, 130 when interrupted\n"
+      "(Ctrl-C or SIGTERM: running runs are stopped and keep what they wrote).");
+  if (!args.parse(argc, argv)) return 0;
+  const int jobs = args.get_int("jobs");
+  if (jobs < 0 || (jobs == 0 && !args.flag_set("slurm")))
+    throw UsageError("--jobs must be at least 1 (0 only with --slurm)");
+
+  const SweepSpec spec = read_sweep_spec(args.get("SWEEP"));
+  const std::vector<SweepRun> runs = spec.runs();
+  const SweepLayout layout{args.get("out")};
+  std::filesystem::create_directories(layout.out);
+  write_run_index(spec, runs, layout);
+
+  if (const auto id = args.find("run")) {
+    for (const SweepRun& run : runs) {
+      if (run.id != *id) continue;
+      const RunStatus status = run_one(spec, run, layout);
+      return status == RunStatus::kDone ? 0 : status == RunStatus::kInterrupted ? 130 : 1;
+    }
+    throw UsageError("no run '" + *id + "' in " + spec.file + " (see --list)");
+  }
+  if (args.flag_set("list")) {
+    for (const SweepRun& run : runs) {
+      const RunStatus s = read_run_status(layout, run.id);
+      std::printf("%-12s %s\n",
+                  s == RunStatus::kDone          ? "done"
+                  : s == RunStatus::kFailed      ? "failed"
+                  : s == RunStatus::kInterrupted ? "interrupted"
+                                                 : "to run",
+                  run.id.c_str());
+    }
+    return 0;
+  }
+  if (args.flag_set("slurm")) {
+    const std::string job = submit_slurm_array(spec, runs, layout, jobs);
+    if (job.empty()) {
+      std::printf("sweep: all %zu runs are done; nothing submitted\n", runs.size());
+      collect_results(layout);
+    } else {
+      std::printf("sweep: submitted Slurm job array %s (%s/slurm/sweep.sbatch)\n", job.c_str(),
+                  layout.out.c_str());
+      std::printf("when it has finished: fmc-svil sweep --collect %s\n", layout.out.c_str());
+    }
+    return 0;
+  }
+
+  const LocalSweepResult result =
+      run_sweep_locally(spec, runs, layout, jobs, args.flag_set("quiet"));
+  const int rows = collect_results(layout);
+  std::printf("sweep: %d done now, %d done before, %d failed%s; wrote %s (%d rows)\n", result.done,
+              result.skipped, result.failed,
+              result.interrupted ? ", interrupted (rerun to finish)" : "",
+              layout.results_csv().c_str(), rows);
+  if (result.interrupted) return 130;
+  return result.failed > 0 ? 1 : 0;
+}
+
+}  // namespace fmc

@@ -1,0 +1,233 @@
+#include "apps/sweep_spec.hpp"
+
+#include <filesystem>
+#include <map>
+#include <set>
+
+#include "core/error.hpp"
+
+namespace fmc {
+namespace {
+
+bool is_simulator_config(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  return ext == ".yaml" || ext == ".yml";
+}
+
+std::string absolute(const std::string& base_directory, const std::string& path) {
+  return std::filesystem::absolute(resolve_path(base_directory, path)).lexically_normal().string();
+}
+
+// A value as one line of flow YAML (what --set takes).
+std::string flow_text(const YAML::Node& node) {
+  if (node.IsScalar()) return node.Scalar();
+  YAML::Emitter out;
+  out.SetMapFormat(YAML::Flow);
+  out.SetSeqFormat(YAML::Flow);
+  out << node;
+  return out.c_str();
+}
+
+// Characters safe in a directory name; the rest become '-'.
+std::string sanitized(const std::string& text) {
+  std::string out;
+  for (const char c : text)
+    out +=
+        std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '+' || c == '-' ? c : '-';
+  return out.empty() ? "-" : out;
+}
+
+// The last plain name of a key path: fusion.factors[absolute_pose].weight.value -> value.
+std::string last_name(const std::string& key) {
+  std::string name, current;
+  int depth = 0;
+  for (const char c : key) {
+    if (c == '[') ++depth;
+    if (c == ']') --depth;
+    if (depth > 0 || c == ']' || c == '[') continue;
+    if (c == '.') {
+      if (!current.empty()) name = current;
+      current.clear();
+    } else {
+      current += c;
+    }
+  }
+  return current.empty() ? name : current;
+}
+
+std::vector<ConfigOverride> overrides_of(const ConfigNode& node) {
+  node.expect_map();
+  std::vector<ConfigOverride> out;
+  for (const std::string& key : node.keys()) out.push_back({key, flow_text(node.yaml()[key])});
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> expand_range(const std::string& text) {
+  const auto dots = text.find("..");
+  if (dots == std::string::npos) return {text};
+  try {
+    std::size_t used_first = 0, used_last = 0;
+    const long first = std::stol(text.substr(0, dots), &used_first);
+    const long last = std::stol(text.substr(dots + 2), &used_last);
+    if (used_first != dots || used_last != text.size() - dots - 2 || last < first) return {text};
+    std::vector<std::string> out;
+    for (long v = first; v <= last; ++v) out.push_back(std::to_string(v));
+    return out;
+  } catch (const std::exception&) {
+    return {text};
+  }
+}
+
+SweepSpec read_sweep_spec(const std::string& path) {
+  const ConfigNode root = ConfigNode::load_file(path);
+  root.expect_keys({"pipeline", "flights", "grid", "variants", "slurm"});
+  SweepSpec spec;
+  spec.file = std::filesystem::absolute(path).lexically_normal().string();
+  spec.pipeline = absolute(root.directory(), root.get<std::string>("pipeline"));
+  if (!std::filesystem::is_regular_file(spec.pipeline))
+    root["pipeline"].fail("no such file: " + spec.pipeline);
+
+  std::set<std::string> flight_names;
+  for (const ConfigNode& f : root["flights"].elements()) {
+    f.expect_keys({"name", "data", "duration"});
+    SweepFlight flight;
+    flight.name = f.get<std::string>("name");
+    if (sanitized(flight.name) != flight.name)
+      f["name"].fail("use letters, digits, '.', '+' and '-' only");
+    if (!flight_names.insert(flight.name).second)
+      f["name"].fail("two flights named " + flight.name);
+    flight.data = absolute(root.directory(), f.get<std::string>("data"));
+    if (!std::filesystem::exists(flight.data))
+      f["data"].fail("no such file or directory: " + flight.data);
+    flight.simulated = is_simulator_config(flight.data);
+    flight.duration_s = f.get_or("duration", 0.0);
+    if (flight.duration_s < 0.0) f["duration"].fail("must not be negative");
+    if (flight.duration_s > 0.0 && !flight.simulated)
+      f["duration"].fail("applies to simulated flights only");
+    spec.flights.push_back(flight);
+  }
+  if (spec.flights.empty()) root["flights"].fail("name at least one flight");
+
+  if (const auto grid = root.find("grid")) {
+    grid->expect_map();
+    for (const std::string& key : grid->keys()) {
+      const ConfigNode values = (*grid)[key];
+      SweepAxis axis;
+      axis.key = key;
+      if (values.is_sequence()) {
+        for (const ConfigNode& v : values.elements()) {
+          for (const std::string& text :
+               v.is_scalar() ? expand_range(v.yaml().Scalar()) : std::vector{flow_text(v.yaml())})
+            axis.values.push_back(text);
+        }
+      } else if (values.is_scalar()) {
+        axis.values = expand_range(values.yaml().Scalar());
+      } else {
+        values.fail("expected a list of values or a range like 1..10");
+      }
+      if (axis.values.empty()) values.fail("no values");
+      if (key.rfind("sim.", 0) == 0) {
+        for (const SweepFlight& f : spec.flights)
+          if (!f.simulated)
+            values.fail("sim.* keys vary the simulator, but flight '" + f.name + "' is recorded");
+      }
+      spec.axes.push_back(axis);
+    }
+    // Labels: the key's last name, or the whole key where two would clash.
+    std::map<std::string, int> uses;
+    for (const SweepAxis& a : spec.axes) ++uses[last_name(a.key)];
+    for (SweepAxis& a : spec.axes)
+      a.label = uses[last_name(a.key)] > 1 ? sanitized(a.key) : sanitized(last_name(a.key));
+  }
+
+  if (const auto variants = root.find("variants")) {
+    std::set<std::string> names;
+    for (const ConfigNode& v : variants->elements()) {
+      v.expect_keys({"name", "set", "sim_set"});
+      SweepVariant variant;
+      variant.name = v.get<std::string>("name");
+      if (sanitized(variant.name) != variant.name)
+        v["name"].fail("use letters, digits, '.', '+' and '-' only");
+      if (!names.insert(variant.name).second) v["name"].fail("two variants named " + variant.name);
+      if (const auto set = v.find("set")) variant.pipeline = overrides_of(*set);
+      if (const auto set = v.find("sim_set")) variant.simulator = overrides_of(*set);
+      spec.variants.push_back(variant);
+    }
+  }
+
+  if (const auto slurm = root.find("slurm")) {
+    slurm->expect_keys({"partition", "time", "mem", "cpus_per_task", "extra"});
+    spec.slurm.partition = slurm->get_or<std::string>("partition", "");
+    spec.slurm.time = slurm->get_or<std::string>("time", "");
+    spec.slurm.mem = slurm->get_or<std::string>("mem", "");
+    spec.slurm.cpus_per_task = slurm->get_or("cpus_per_task", 2);
+    if (spec.slurm.cpus_per_task < 1) (*slurm)["cpus_per_task"].fail("must be at least 1");
+    if (const auto extra = slurm->find("extra"))
+      for (const ConfigNode& e : extra->elements()) spec.slurm.extra.push_back(e.as<std::string>());
+  }
+
+  // Every run's overrides must lead somewhere in the pipeline (a wrong list
+  // selector is reported now, not by each run).
+  for (const SweepRun& run : spec.runs()) {
+    try {
+      ConfigNode::load_file(spec.pipeline, run.pipeline_overrides);
+    } catch (const ConfigError& e) {
+      throw ConfigError(spec.file + ": run " + run.id + ": " + e.what());
+    }
+  }
+  return spec;
+}
+
+std::vector<SweepRun> SweepSpec::runs() const {
+  // The grid's combinations, the last axis varying fastest.
+  std::vector<std::vector<std::size_t>> combinations{{}};
+  for (const SweepAxis& axis : axes) {
+    std::vector<std::vector<std::size_t>> next;
+    for (const auto& partial : combinations) {
+      for (std::size_t i = 0; i < axis.values.size(); ++i) {
+        next.push_back(partial);
+        next.back().push_back(i);
+      }
+    }
+    combinations = std::move(next);
+  }
+  const std::vector<SweepVariant> variant_list =
+      variants.empty() ? std::vector<SweepVariant>{SweepVariant{}} : variants;
+
+  std::vector<SweepRun> out;
+  std::map<std::string, int> ids;
+  for (const SweepFlight& flight : flights) {
+    for (const SweepVariant& variant : variant_list) {
+      for (const auto& combination : combinations) {
+        SweepRun run;
+        run.flight = flight;
+        run.variant = variant.name;
+        run.pipeline_overrides = variant.pipeline;
+        if (flight.simulated) run.simulator_overrides = variant.simulator;
+        std::string id = flight.name + (variant.name.empty() ? "" : "_" + variant.name);
+        for (std::size_t a = 0; a < axes.size(); ++a) {
+          const SweepAxis& axis = axes[a];
+          const std::string& value = axis.values[combination[a]];
+          run.axis_values.push_back(value);
+          id += "_" + axis.label + "=" + sanitized(value);
+          if (axis.key == "seed") {
+            run.pipeline_overrides.push_back({"seed", value});
+            if (flight.simulated) run.simulator_overrides.push_back({"seed", value});
+          } else if (axis.key.rfind("sim.", 0) == 0) {
+            run.simulator_overrides.push_back({axis.key.substr(4), value});
+          } else {
+            run.pipeline_overrides.push_back({axis.key, value});
+          }
+        }
+        const int n = ++ids[id];
+        run.id = n == 1 ? id : id + "_" + std::to_string(n);
+        out.push_back(std::move(run));
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace fmc

@@ -1,0 +1,77 @@
+// A sweep: one base pipeline run on several flights with config values
+// varied over a grid and/or a list of named variants (issue 7). Each run is
+// one `fmc-svil run` with --set/--sim-set overrides; its id names what it
+// varies (zigzag_value=0.9_seed=3), so a rerun finds the runs already done.
+//
+//   pipeline: ../../configs/pipelines/fmc_svil.yaml
+//   flights:
+//     - {name: zigzag, data: ../../configs/sim/zigzag_sunny.yaml, duration: 60}
+//     - {name: recorded, data: /flights/pier3.bag}
+//   grid:                                 # every combination
+//     fusion.factors[absolute_pose].weight.value: [0.5, 0.7, 0.9, 0.99]
+//     seed: 1..10                         # pipeline and simulator seed
+//     sim.render.lighting: [sunny, cloudy]  # sim.* keys go to the simulator
+//   variants:                             # crossed with the grid
+//     - {name: paper}
+//     - {name: covariance, set: {fusion.factors[absolute_pose].weight: {policy: covariance}}}
+//   slurm: {partition: batch, time: "01:00:00", cpus_per_task: 2, mem: 4G}
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/config.hpp"
+
+namespace fmc {
+
+struct SweepFlight {
+  std::string name;
+  std::string data;  // absolute: EuRoC folder, .bag or simulator .yaml
+  bool simulated = false;
+  double duration_s = 0.0;  // simulator only; 0: the whole flight
+};
+
+struct SweepAxis {
+  std::string key;                  // as written: a pipeline key path, `seed`, or sim.<key>
+  std::string label;                // short name used in run ids
+  std::vector<std::string> values;  // YAML text of each value
+};
+
+struct SweepVariant {
+  std::string name;
+  std::vector<ConfigOverride> pipeline, simulator;
+};
+
+struct SweepRun {
+  std::string id;
+  SweepFlight flight;
+  std::string variant;                   // empty when the sweep has no variants
+  std::vector<std::string> axis_values;  // one per axis, YAML text
+  std::vector<ConfigOverride> pipeline_overrides, simulator_overrides;
+};
+
+struct SlurmSettings {
+  std::string partition, time, mem;
+  int cpus_per_task = 2;
+  std::vector<std::string> extra;  // further #SBATCH lines, e.g. --qos=normal
+};
+
+struct SweepSpec {
+  std::string file;      // the sweep YAML
+  std::string pipeline;  // absolute
+  std::vector<SweepFlight> flights;
+  std::vector<SweepAxis> axes;
+  std::vector<SweepVariant> variants;
+  SlurmSettings slurm;
+
+  // Flights x variants x grid, in that nesting order; ids are unique.
+  std::vector<SweepRun> runs() const;
+};
+
+// Reads and checks a sweep file; errors name the file, line and key.
+SweepSpec read_sweep_spec(const std::string& path);
+
+// "1..10" -> 1, 2, ..., 10; anything else -> itself (one value).
+std::vector<std::string> expand_range(const std::string& text);
+
+}  // namespace fmc
