@@ -6,6 +6,7 @@
 
 #include "apps/arg_parser.hpp"
 #include "apps/commands.hpp"
+#include "apps/run_input.hpp"
 #include "core/trajectory_io.hpp"
 #include "eval/trajectory_metrics.hpp"
 #include "graph/stream_fusion.hpp"
@@ -68,12 +69,14 @@ int run_fuse(int argc, const char* const* argv) {
   args.flag("no-sidecars", "ignore FILE.cov sidecars found beside the inputs");
   args.flag("save-graph",
             "write DIR/graph.txt, the factor graph as the last solve saw it (fmc-svil replay)");
+  args.repeated_option("set", "KEY=VALUE",
+                       "override a config value, e.g. fusion.factors[absolute_pose].weight=0.5");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
   if (!args.parse(argc, argv)) return 0;
   set_config_echo(args.flag_set("verbose"));
 
-  const ConfigNode config = ConfigNode::load_file(args.get("CONFIG"));
+  const ConfigNode config = ConfigNode::load_file(args.get("CONFIG"), pipeline_overrides(args));
   config.expect_keys(kPipelineKeys);
   auto registries = make_registries();
   registries->load_plugins(config);

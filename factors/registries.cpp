@@ -67,6 +67,11 @@ std::unique_ptr<ceres::LossFunction> Registries::create_loss(const ConfigNode& n
 }
 
 std::unique_ptr<WeightPolicy> Registries::create_weight_policy(const ConfigNode& node) const {
+  if (node.is_scalar()) {  // `weight: 0.9` is short for {policy: fixed, value: 0.9}
+    const double value = node.as<double>();
+    if (value < 0.0) node.fail("weight must be >= 0");
+    return std::make_unique<FixedWeightPolicy>(value);
+  }
   node.expect_map();
   const ConfigNode policy = node["policy"];
   const auto& entry = weight_policies.at(policy.as<std::string>(), &policy);
@@ -79,7 +84,8 @@ std::unique_ptr<WeightPolicy> Registries::create_weight_policy(const ConfigNode&
 std::vector<ConfigKeyDoc> common_factor_keys() {
   return {{"name", "group name (default: the type); loss and weight apply per group"},
           {"source", "measurement stream feeding it (e.g. svio, atm)"},
-          {"weight", "{policy: fixed, value: W} | {policy: covariance, scale: S} | ..."},
+          {"weight",
+           "W | {policy: fixed, value: W} | {policy: covariance, scale: S} | {policy: residual}"},
           {"loss", "{type: huber|cauchy|tukey|trivial, scale: S}"},
           {"sigma", "residual standard deviation(s): a number or one per residual entry"}};
 }
@@ -157,6 +163,29 @@ void register_builtins(Registries& r) {
          const double scale = node.get_or<double>("scale", 1.0);
          if (!(scale > 0.0)) node["scale"].fail("scale must be positive");
          return std::make_unique<CovarianceWeightPolicy>(scale);
+       }});
+  r.weight_policies.add(
+      {"residual",
+       "adaptive: variance component estimation from each group's chi-square between solves",
+       {{"initial", "weight before the first solve (default 1)"},
+        {"min", "lower bound (default 1e-3)"},
+        {"max", "upper bound (default 1e6)"},
+        {"rate", "damping in (0, 1]; 1 jumps to the estimate (default 0.5)"},
+        {"min_redundancy", "group redundancy below which the weight is kept (default 10)"},
+        {"covariance", "start from the measurements' covariances, not identity (default false)"}},
+       [](const ConfigNode& node) -> std::unique_ptr<WeightPolicy> {
+         ResidualWeightPolicy::Settings s;
+         s.initial = node.get_or("initial", s.initial);
+         s.min = node.get_or("min", s.min);
+         s.max = node.get_or("max", s.max);
+         s.rate = node.get_or("rate", s.rate);
+         s.min_redundancy = node.get_or("min_redundancy", s.min_redundancy);
+         s.covariance = node.get_or("covariance", s.covariance);
+         if (!(s.min > 0.0) || !(s.max >= s.min)) node.fail("need 0 < min <= max");
+         if (!(s.initial >= s.min && s.initial <= s.max))
+           node["initial"].fail("outside [min, max]");
+         if (!(s.rate > 0.0 && s.rate <= 1.0)) node["rate"].fail("must be in (0, 1]");
+         return std::make_unique<ResidualWeightPolicy>(s);
        }});
 }
 

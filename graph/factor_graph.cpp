@@ -1,10 +1,15 @@
 #include "graph/factor_graph.hpp"
 
+#include <ceres/crs_matrix.h>
 #include <ceres/problem.h>
 
+#include <Eigen/Dense>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -24,6 +29,76 @@ StateKind parse_kind(const std::string& name, const std::string& where) {
   if (name == "speed_bias") return StateKind::kSpeedBias;
   if (name == "inverse_depth") return StateKind::kInverseDepth;
   throw InputError(where + ": unknown state kind '" + name + "'");
+}
+
+// Each group's redundancy r_g = n_g - tr(J_g N^-1 J_g^T), J the whitened,
+// weighted (and robustly corrected) Jacobian at the solution and N = J^T J.
+// tr(J_g N^-1 J_g^T) = tr(N^-1 N_g): exact from the dense inverse for small
+// problems, else E[z^T N^-1 N_g z] over Rademacher z (Hutchinson), which
+// needs one solve per probe for all groups together.
+std::map<std::string, double> group_redundancies(
+    ceres::Problem& problem,
+    const std::vector<std::pair<std::string, std::vector<ceres::ResidualBlockId>>>& groups,
+    const SolverSettings& settings) {
+  constexpr int kExactRedundancyDimension = 600;
+  std::map<std::string, double> out;
+  ceres::Problem::EvaluateOptions evaluate;
+  std::vector<double*> blocks;
+  problem.GetParameterBlocks(&blocks);
+  for (double* block : blocks)
+    if (!problem.IsParameterBlockConstant(block)) evaluate.parameter_blocks.push_back(block);
+  std::vector<std::pair<int, int>> rows;  // each group's residual rows [begin, end)
+  int row = 0;
+  for (const auto& [name, ids] : groups) {
+    const int begin = row;
+    for (const auto id : ids) {
+      evaluate.residual_blocks.push_back(id);
+      row += problem.GetCostFunctionForResidualBlock(id)->num_residuals();
+    }
+    rows.emplace_back(begin, row);
+  }
+  evaluate.apply_loss_function = true;
+  ceres::CRSMatrix crs;
+  if (evaluate.parameter_blocks.empty() ||
+      !problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs))
+    return out;
+  using SparseMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+  const Eigen::Map<const SparseMatrix> J(crs.num_rows, crs.num_cols,
+                                         static_cast<int>(crs.values.size()), crs.rows.data(),
+                                         crs.cols.data(), crs.values.data());
+  const Eigen::SparseMatrix<double> N = Eigen::SparseMatrix<double>(J.transpose()) * J;
+  const int u = crs.num_cols;
+  std::vector<double> trace(groups.size(), 0.0);
+  if (u <= kExactRedundancyDimension) {
+    const Eigen::MatrixXd N_dense(N);
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(N_dense);
+    if (ldlt.info() != Eigen::Success) return out;
+    const Eigen::MatrixXd Jd(J);
+    const Eigen::MatrixXd X = ldlt.solve(Jd.transpose());  // N^-1 J^T
+    for (std::size_t g = 0; g < groups.size(); ++g)
+      for (int r = rows[g].first; r < rows[g].second; ++r) trace[g] += Jd.row(r).dot(X.col(r));
+  } else {
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(N);
+    if (ldlt.info() != Eigen::Success) return out;
+    std::mt19937_64 rng(settings.seed);
+    std::bernoulli_distribution coin(0.5);
+    const int probes = std::max(1, settings.redundancy_probes);
+    for (int k = 0; k < probes; ++k) {
+      Eigen::VectorXd z(u);
+      for (int i = 0; i < u; ++i) z[i] = coin(rng) ? 1.0 : -1.0;
+      const Eigen::VectorXd y = ldlt.solve(z);
+      const Eigen::VectorXd Jz = J * z, Jy = J * y;
+      for (std::size_t g = 0; g < groups.size(); ++g) {
+        const int n = rows[g].second - rows[g].first;
+        trace[g] += Jz.segment(rows[g].first, n).dot(Jy.segment(rows[g].first, n)) / probes;
+      }
+    }
+  }
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const int n = rows[g].second - rows[g].first;
+    out[groups[g].first] = std::clamp(n - trace[g], 0.0, static_cast<double>(n));
+  }
+  return out;
 }
 
 // One group's loss for the problem: the configured loss scaled by omega.
@@ -153,11 +228,19 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
   report.message = summary.BriefReport();
 
   // Per-group diagnostics: weighted robust cost and unweighted chi-square.
+  std::map<std::string, double> redundancy;
+  if (settings.group_diagnostics && settings.group_redundancy) {
+    std::vector<std::pair<std::string, std::vector<ceres::ResidualBlockId>>> groups;
+    for (const auto& [name, group_loss] : losses)
+      if (!group_loss.blocks.empty()) groups.emplace_back(name, group_loss.blocks);
+    redundancy = group_redundancies(problem, groups, settings);
+  }
   for (auto& [name, group_loss] : losses) {
     if (group_loss.blocks.empty() || !settings.group_diagnostics) continue;
     GroupDiagnostics d;
     d.group = name;
     d.residual_blocks = static_cast<int>(group_loss.blocks.size());
+    if (const auto it = redundancy.find(name); it != redundancy.end()) d.redundancy = it->second;
     ceres::Problem::EvaluateOptions evaluate;
     evaluate.residual_blocks = group_loss.blocks;
     evaluate.apply_loss_function = false;

@@ -44,6 +44,12 @@ struct SolverSettings {
   double parameter_tolerance = 1e-10;
   // Per-group cost and chi-square after the solve (one extra evaluation).
   bool group_diagnostics = true;
+  // Also each group's redundancy (what adaptive weights need): exact up to
+  // kExactRedundancyDimension free dimensions, else a Hutchinson estimate
+  // from this many Rademacher probes drawn with `seed`.
+  bool group_redundancy = false;
+  int redundancy_probes = 32;
+  unsigned long long seed = 1;
 };
 
 struct SolveReport {

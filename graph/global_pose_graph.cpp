@@ -354,9 +354,11 @@ void GlobalPoseGraph::maybe_solve(bool force) {
   }
   if (!snapshot_path_.empty()) graph_.save(snapshot_path_);
   SolverSettings solver = settings_.solver;
-  solver.group_diagnostics =
-      force || std::any_of(specs_.begin(), specs_.end(),
-                           [](const auto& spec) { return spec->policy->wants_diagnostics(); });
+  const bool adaptive = std::any_of(specs_.begin(), specs_.end(), [](const auto& spec) {
+    return spec->policy->wants_diagnostics();
+  });
+  solver.group_diagnostics = force || adaptive;
+  solver.group_redundancy = adaptive;
   const SolveReport report = graph_.solve(registries_, solver);
   attached_since_solve_ = 0;
   ++stats_.solves;

@@ -65,6 +65,41 @@ TEST(Registries, WeightPolicies) {
               r->create_weight_policy(ConfigNode::parse("{policy: fixed, value: -1}", "w.yaml"));
             }).find("w.yaml:1: value: weight must be >= 0"),
             std::string::npos);
+  const auto shorthand = r->create_weight_policy(ConfigNode::parse("0.7", "w.yaml"));
+  EXPECT_DOUBLE_EQ(shorthand->weight(), 0.7);
+  EXPECT_FALSE(shorthand->wants_diagnostics());
+
+  auto residual = r->create_weight_policy(
+      ConfigNode::parse("{policy: residual, initial: 1, rate: 1, max: 10}", "w.yaml"));
+  EXPECT_TRUE(residual->wants_diagnostics());
+  EXPECT_FALSE(residual->uses_measurement_covariance());
+  GroupDiagnostics d;
+  d.residual_dimension = 100;
+  d.redundancy = 50.0;
+  d.chi_square = 200.0;  // 4x the 50 expected: the variance factor is 4
+  EXPECT_TRUE(residual->update(d));
+  EXPECT_DOUBLE_EQ(residual->weight(), 0.25);
+  d.chi_square = 1.0;  // would be 50: held at max
+  residual->update(d);
+  EXPECT_DOUBLE_EQ(residual->weight(), 10.0);
+  d.redundancy = 4.0;  // too little redundancy to judge: kept
+  d.chi_square = 1e6;
+  EXPECT_FALSE(residual->update(d));
+  EXPECT_DOUBLE_EQ(residual->weight(), 10.0);
+  d.redundancy = -1.0;  // not computed: kept
+  EXPECT_FALSE(residual->update(d));
+  d.redundancy = 50.0;
+  auto damped = r->create_weight_policy(
+      ConfigNode::parse("{policy: residual, rate: 0.5, covariance: true}", "w.yaml"));
+  EXPECT_TRUE(damped->uses_measurement_covariance());
+  d.residual_dimension = 100;
+  d.chi_square = 200.0;
+  damped->update(d);
+  EXPECT_NEAR(damped->weight(), 0.5, 1e-12);  // halfway in the log from 1 to 0.25
+  EXPECT_NE(error_of([&] {
+              r->create_weight_policy(ConfigNode::parse("{policy: residual, rate: 0}", "w.yaml"));
+            }).find("rate: must be in (0, 1]"),
+            std::string::npos);
   EXPECT_NE(error_of([&] {
               r->create_weight_policy(ConfigNode::parse("{policy: adaptiv}", "w.yaml"));
             }).find("unknown weight policy 'adaptiv'"),

@@ -65,6 +65,74 @@ TEST(FactorGraph, SolvesAChainToTheTruth) {
   EXPECT_EQ(report.groups[1].residual_dimension, 19 * 6);
 }
 
+// A chain of poses with relative factors of noise 0.01 and an absolute fix of
+// noise 0.1 on every pose, identity information, started at the paper's
+// weights (0.1 / 0.9): the residual policy's fixed point is the variance
+// component estimate omega = 1 / sigma^2 of each group (Forstner).
+TEST(FactorGraph, ResidualPolicyRecoversTheNoiseLevelOfEachGroup) {
+  std::mt19937_64 rng(5);
+  constexpr double kRelativeSigma = 0.01, kAbsoluteSigma = 0.1;
+  constexpr int kPoses = 200;
+  FactorGraph graph;
+  ResidualWeightPolicy::Settings settings;
+  settings.rate = 1.0;
+  settings.initial = 0.1;
+  ResidualWeightPolicy relative_policy(settings);
+  settings.initial = 0.9;
+  ResidualWeightPolicy absolute_policy(settings);
+  graph.set_group({"relative", "{type: trivial}", relative_policy.weight()});
+  graph.set_group({"absolute", "{type: trivial}", absolute_policy.weight()});
+  const auto noisy = [&rng](const Pose& pose, double sigma) {
+    std::normal_distribution<double> noise(0.0, sigma);
+    Vector6d delta;
+    for (int k = 0; k < 6; ++k) delta[k] = noise(rng);
+    return boxplus(pose, delta);
+  };
+  std::vector<Pose> truth{Pose()};
+  for (int i = 1; i < kPoses; ++i) truth.push_back(truth.back() * test::random_pose(rng, 0.5));
+  for (int i = 0; i < kPoses; ++i) {
+    graph.add_state(i, {StateKind::kPose, i, test::pose_block(truth[i]), false});
+    graph.add_record({"absolute_pose",
+                      "atm",
+                      "absolute",
+                      i,
+                      {StateKey(i)},
+                      test::pose_block(noisy(truth[i], kAbsoluteSigma)),
+                      identity_sqrt_information(6),
+                      1.0});
+    if (i == 0) continue;
+    graph.add_record({"relative_pose",
+                      "svio",
+                      "relative",
+                      i,
+                      {StateKey(i - 1), StateKey(i)},
+                      test::pose_block(noisy(truth[i - 1].inverse() * truth[i], kRelativeSigma)),
+                      identity_sqrt_information(6),
+                      1.0});
+  }
+  const auto registries = make_registries();
+  SolverSettings solver;
+  solver.group_diagnostics = true;
+  solver.group_redundancy = true;
+  for (int iteration = 0; iteration < 15; ++iteration) {
+    const SolveReport report = graph.solve(*registries, solver);
+    ASSERT_TRUE(report.usable) << report.message;
+    ASSERT_EQ(report.groups.size(), 2u);
+    // The redundancies sum to m - u = 6 (n - 1) + 6 n - 6 n.
+    EXPECT_NEAR(report.groups[0].redundancy + report.groups[1].redundancy, 6.0 * (kPoses - 1),
+                1e-6 * kPoses);
+    for (const GroupDiagnostics& d : report.groups) {
+      ResidualWeightPolicy& policy = d.group == "relative" ? relative_policy : absolute_policy;
+      policy.update(d);
+      graph.set_group({d.group, "{type: trivial}", policy.weight()});
+    }
+  }
+  // Each chi-square has a few hundred degrees of freedom (relative spread
+  // under 10 %); 25 % is well over 2 sigma.
+  EXPECT_NEAR(relative_policy.weight() * kRelativeSigma * kRelativeSigma, 1.0, 0.25);
+  EXPECT_NEAR(absolute_policy.weight() * kAbsoluteSigma * kAbsoluteSigma, 1.0, 0.25);
+}
+
 TEST(FactorGraph, SavedGraphReplaysBitForBit) {
   std::mt19937_64 rng(2);
   FactorGraph original = make_chain(rng);
