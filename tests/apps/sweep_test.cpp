@@ -1,0 +1,168 @@
+// fmc-svil sweep: the expansion of a sweep file into runs, and on a tiny
+// sweep of short simulated flights: results.csv, a failing run recorded
+// without stopping the others, and a killed sweep that a rerun finishes
+// without redoing what was done.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "apps/sweep_runner.hpp"
+#include "apps/sweep_spec.hpp"
+#include "tests/support/cli_runner.hpp"
+#include "tests/support/error_message.hpp"
+
+namespace fmc {
+namespace {
+
+namespace fs = std::filesystem;
+using test::CliResult;
+using test::run_cli;
+
+const std::string kSource = FMC_SOURCE_DIR;
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+// A sweep file in `dir` with the given body after the pipeline line.
+std::string write_sweep(const std::string& dir, const std::string& body) {
+  return test::write_text_file(
+      dir + "/sweep.yaml", "pipeline: " + kSource + "/configs/pipelines/fmc_svil.yaml\n" + body);
+}
+
+TEST(SweepSpec, GridTimesVariantsOnEveryFlightWithReadableIds) {
+  const std::string dir = test::fresh_temp_dir("sweep_spec");
+  const std::string file =
+      write_sweep(dir, "flights:\n  - {name: zz, data: " + kSource +
+                           "/configs/sim/zigzag_sunny.yaml, duration: 30}\n"
+                           "grid:\n  fusion.factors[absolute_pose].weight.value: [0.5, 0.9]\n"
+                           "  seed: 1..3\n  sim.render.lighting: [sunny]\n"
+                           "variants:\n  - {name: paper}\n"
+                           "  - name: adaptive\n    set:\n"
+                           "      fusion.factors[absolute_pose].weight: {policy: residual}\n");
+  const SweepSpec spec = read_sweep_spec(file);
+  const std::vector<SweepRun> runs = spec.runs();
+  ASSERT_EQ(runs.size(), 2u * 2u * 3u * 1u);
+  EXPECT_EQ(runs.front().id, "zz_paper_value=0.5_seed=1_lighting=sunny");
+  EXPECT_EQ(runs.back().id, "zz_adaptive_value=0.9_seed=3_lighting=sunny");
+  EXPECT_DOUBLE_EQ(runs.front().flight.duration_s, 30.0);
+  // seed goes to both the pipeline and the simulator; sim.* to the simulator.
+  const SweepRun& last = runs.back();
+  ASSERT_EQ(last.pipeline_overrides.size(), 3u);
+  EXPECT_EQ(last.pipeline_overrides[0].text(),
+            "fusion.factors[absolute_pose].weight={policy: residual}");
+  EXPECT_EQ(last.pipeline_overrides[1].text(), "fusion.factors[absolute_pose].weight.value=0.9");
+  EXPECT_EQ(last.pipeline_overrides[2].text(), "seed=3");
+  ASSERT_EQ(last.simulator_overrides.size(), 2u);
+  EXPECT_EQ(last.simulator_overrides[0].text(), "seed=3");
+  EXPECT_EQ(last.simulator_overrides[1].text(), "render.lighting=sunny");
+  EXPECT_EQ(expand_range("3..5"), (std::vector<std::string>{"3", "4", "5"}));
+  EXPECT_EQ(expand_range("a..b"), std::vector<std::string>{"a..b"});
+}
+
+TEST(SweepSpec, BadSweepsNameTheFileAndKey) {
+  const std::string dir = test::fresh_temp_dir("sweep_bad");
+  const std::string flight =
+      "flights:\n  - {name: zz, data: " + kSource + "/configs/sim/zigzag_sunny.yaml}\n";
+  const auto error_for = [&](const std::string& body) {
+    return test::error_of([&] { read_sweep_spec(write_sweep(dir, body)); });
+  };
+  EXPECT_NE(error_for(flight + "grd: {seed: [1]}\n").find("did you mean 'grid'"),
+            std::string::npos);
+  EXPECT_NE(error_for("flights:\n  - {name: x, data: /no/such.yaml}\n").find("no such file"),
+            std::string::npos);
+  const std::string selector = error_for(flight + "grid:\n  fusion.factors[imu].weight: [1]\n");
+  EXPECT_NE(selector.find("no element with type 'imu'"), std::string::npos) << selector;
+  EXPECT_NE(selector.find("sweep.yaml"), std::string::npos) << selector;
+  // A recorded flight has no simulator to vary.
+  const std::string recorded = error_for("flights:\n  - {name: rec, data: " + dir +
+                                         "}\ngrid: {sim.render.lighting: [cloudy]}\n");
+  EXPECT_NE(recorded.find("'rec' is recorded"), std::string::npos) << recorded;
+  EXPECT_NE(error_for(flight + "variants:\n  - {name: a}\n  - {name: a}\n").find("two variants"),
+            std::string::npos);
+}
+
+// Short flights (1.2 s at rest: the initialisation and the take-off bundle)
+// keep each run to a few seconds.
+const std::string kTinyFlights =
+    "flights:\n  - {name: demo, data: " + kSource + "/configs/sim/demo.yaml, duration: 1.2}\n";
+
+TEST(Sweep, RecordsAFailedRunAndFinishesTheOthers) {
+  const std::string dir = test::fresh_temp_dir("sweep_fail");
+  const std::string file = write_sweep(
+      dir, kTinyFlights +
+               "variants:\n  - {name: good}\n  - {name: typo, set: {svio.window.keyframse: 5}}\n");
+  const CliResult r = run_cli("sweep " + file + " --out " + dir + "/out --jobs 2");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  const std::vector<std::string> rows = lines_of(read_text(dir + "/out/results.csv"));
+  ASSERT_EQ(rows.size(), 3u) << r.out;
+  EXPECT_EQ(rows[0].rfind("run,flight,variant,status,ape_rmse", 0), 0u) << rows[0];
+  EXPECT_EQ(rows[1].rfind("demo_good,demo,good,done,0.", 0), 0u) << rows[1];
+  EXPECT_EQ(rows[2].rfind("demo_typo,demo,typo,failed,", 0), 0u) << rows[2];
+  EXPECT_NE(rows[2].find("did you mean 'keyframes'"), std::string::npos) << rows[2];
+  // Each run keeps the command that reproduces it.
+  EXPECT_NE(
+      read_text(dir + "/out/runs/demo_typo/command.txt").find("--set svio.window.keyframse=5"),
+      std::string::npos);
+}
+
+TEST(Sweep, AKilledSweepResumesWithOnlyTheMissingRuns) {
+  const std::string dir = test::fresh_temp_dir("sweep_resume");
+  const std::string file = write_sweep(dir, kTinyFlights + "grid: {seed: 1..3}\n");
+  const std::string out = dir + "/out";
+  const std::string first_status = out + "/runs/demo_seed=1/status";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl(FMC_CLI, FMC_CLI, "sweep", file.c_str(), "--out", out.c_str(), "--jobs", "1",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Stop it once the first run is done (SIGTERM, as a scheduler or kill would).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(240);
+  while (!fs::exists(first_status) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(fs::exists(first_status)) << "the first run never finished";
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  EXPECT_EQ(read_text(first_status), "done\n");
+  EXPECT_NE(read_text(out + "/runs/demo_seed=3/status"), "done\n");  // not reached yet
+  const auto first_time = fs::last_write_time(first_status);
+
+  const CliResult rerun = run_cli("sweep " + file + " --out " + out + " --jobs 1");
+  ASSERT_EQ(rerun.exit_code, 0) << rerun.out;
+  EXPECT_NE(rerun.out.find("1 already done, 2 to run"), std::string::npos) << rerun.out;
+  EXPECT_EQ(fs::last_write_time(first_status), first_time);  // not redone
+  const std::vector<std::string> rows = lines_of(read_text(out + "/results.csv"));
+  ASSERT_EQ(rows.size(), 4u);
+  for (std::size_t i = 1; i < rows.size(); ++i)
+    EXPECT_NE(rows[i].find(",done,"), std::string::npos) << rows[i];
+  // --collect rebuilds the same table from the folder alone.
+  const std::string table = read_text(out + "/results.csv");
+  fs::remove(out + "/results.csv");
+  ASSERT_EQ(run_cli("sweep --collect " + out).exit_code, 0);
+  EXPECT_EQ(read_text(out + "/results.csv"), table);
+}
+
+}  // namespace
+}  // namespace fmc
