@@ -44,3 +44,10 @@ add_test(NAME bag_lists_with_python_rosbag
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/frontends/bag_lists_with_python_rosbag.py
           $<TARGET_FILE:fmc-svil> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(bag_lists_with_python_rosbag PROPERTIES TIMEOUT 300)
+if(NOT FMC_SANITIZE)
+  # The sweep on a local single-node Slurm (skipped, exit 77, where Slurm cannot start).
+  add_test(NAME sweep_runs_as_a_slurm_job_array
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/sweep_slurm_test.sh $<TARGET_FILE:fmc-svil>
+            ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_data)
+  set_tests_properties(sweep_runs_as_a_slurm_job_array PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)
+endif()
