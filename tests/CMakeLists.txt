@@ -51,3 +51,7 @@ if(NOT FMC_SANITIZE)
             ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_data)
   set_tests_properties(sweep_runs_as_a_slurm_job_array PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)
 endif()
+add_test(NAME plot_sweep_summarises_results
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/apps/plot_sweep_test.py
+          ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_data)
+set_tests_properties(plot_sweep_summarises_results PROPERTIES TIMEOUT 120)
