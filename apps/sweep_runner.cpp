@@ -126,7 +126,7 @@ pid_t spawn_run(const SweepSpec& spec, const SweepRun& run, const SweepLayout& l
 RunStatus record_exit(const SweepLayout& layout, const std::string& id, int wait_status) {
   const std::string dir = layout.run_dir(id);
   const int code = WIFEXITED(wait_status) ? WEXITSTATUS(wait_status) : 128 + WTERMSIG(wait_status);
-  if (code == 0 && fs::exists(dir + "/timing.json")) {
+  if (code == 0) {
     write_status(dir, "done");
     return RunStatus::kDone;
   }
@@ -174,8 +174,15 @@ std::string number_text(const std::optional<double>& v) {
 
 std::vector<std::string> run_arguments(const SweepSpec& spec, const SweepRun& run,
                                        const SweepLayout& layout) {
-  std::vector<std::string> a{"run",   spec.pipeline,          "--data", run.flight.data,
-                             "--out", layout.run_dir(run.id), "--quiet"};
+  std::vector<std::string> a;
+  if (run.flight.logged()) {
+    a = {"fuse",  spec.pipeline,          "--odom", run.flight.odom, "--fixes", run.flight.fixes,
+         "--out", layout.run_dir(run.id), "--quiet"};
+    if (!run.flight.gt.empty()) a.insert(a.end(), {"--gt", run.flight.gt});
+  } else {
+    a = {"run",   spec.pipeline,          "--data", run.flight.data,
+         "--out", layout.run_dir(run.id), "--quiet"};
+  }
   if (run.flight.duration_s > 0.0) {
     char buffer[32];
     std::snprintf(buffer, sizeof buffer, "%g", run.flight.duration_s);
@@ -286,7 +293,10 @@ LocalSweepResult run_sweep_locally(const SweepSpec& spec, const std::vector<Swee
     if (s == RunStatus::kDone) {
       ++result.done;
       const YAML::Node metrics = load_json(layout.run_dir(r.run->id) + "/metrics.json");
-      if (const auto rmse = metric(metrics, {"ape", "rmse"})) {
+      const bool fused = metrics.IsMap() && metrics["online"];
+      if (const auto rmse =
+              metric(metrics, fused ? std::vector<std::string>{"online", "ape", "rmse"}
+                                    : std::vector<std::string>{"ape", "rmse"})) {
         detail = ", APE RMSE " + number_text(rmse) + " m";
       } else if (const auto svio = metric(metrics, {"svio", "ape", "rmse"})) {
         detail = ", SVIO APE RMSE " + number_text(svio) + " m";
@@ -378,6 +388,7 @@ int collect_results(const SweepLayout& layout) {
   static const std::vector<std::string> kStatistics{"rmse", "mean", "median", "std", "min", "max"};
   out << ",status";
   for (const std::string& s : kStatistics) out << ",ape_" << s;
+  out << ",smoothed_ape_rmse";
   for (const std::string& s : kStatistics) out << ",svio_ape_" << s;
   out << ",path_length_m,duration_s,frames,real_time_factor,peak_resident_mib,error\n";
   int rows = 0, line_number = 1;
@@ -402,9 +413,22 @@ int collect_results(const SweepLayout& layout) {
         status == RunStatus::kDone ? load_json(dir + "/metrics.json") : YAML::Node();
     const YAML::Node timing =
         status == RunStatus::kDone ? load_json(dir + "/timing.json") : YAML::Node();
-    for (const std::string& s : kStatistics) out << ',' << number_text(metric(metrics, {"ape", s}));
+    // `run` keys the online global trajectory "ape" (smoothed, svio beside
+    // it); `fuse` keys the smoothed one "ape" (online, odometry beside it).
+    using Path = std::vector<std::string>;
+    const bool fused = metrics.IsMap() && metrics["online"];
+    const Path online = fused ? Path{"online", "ape"} : Path{"ape"};
+    const Path smoothed = fused ? Path{"ape"} : Path{"smoothed", "ape"};
+    const Path local = fused ? Path{"odometry", "ape"} : Path{"svio", "ape"};
+    const auto with = [](Path path, const std::string& last) {
+      path.push_back(last);
+      return path;
+    };
     for (const std::string& s : kStatistics)
-      out << ',' << number_text(metric(metrics, {"svio", "ape", s}));
+      out << ',' << number_text(metric(metrics, with(online, s)));
+    out << ',' << number_text(metric(metrics, with(smoothed, "rmse")));
+    for (const std::string& s : kStatistics)
+      out << ',' << number_text(metric(metrics, with(local, s)));
     auto path_length = metric(metrics, {"path_length_m"});
     if (!path_length) path_length = metric(metrics, {"svio", "path_length_m"});
     out << ',' << number_text(path_length) << ',' << number_text(metric(metrics, {"duration_s"}))

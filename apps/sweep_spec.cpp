@@ -1,5 +1,6 @@
 #include "apps/sweep_spec.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -90,14 +91,37 @@ SweepSpec read_sweep_spec(const std::string& path) {
     root["pipeline"].fail("no such file: " + spec.pipeline);
 
   std::set<std::string> flight_names;
+  bool any_seed_path = false;
   for (const ConfigNode& f : root["flights"].elements()) {
-    f.expect_keys({"name", "data", "duration"});
+    f.expect_keys({"name", "data", "duration", "odom", "fixes", "gt"});
     SweepFlight flight;
     flight.name = f.get<std::string>("name");
     if (sanitized(flight.name) != flight.name)
       f["name"].fail("use letters, digits, '.', '+' and '-' only");
     if (!flight_names.insert(flight.name).second)
       f["name"].fail("two flights named " + flight.name);
+    if (f.has("data") == f.has("odom"))
+      f.fail("give data (for fmc-svil run) or odom and fixes (for fmc-svil fuse)");
+    if (f.has("odom")) {
+      // Logged streams; paths holding {seed} are checked per run.
+      const std::vector<std::pair<std::string, std::string*>> paths{
+          {"odom", &flight.odom}, {"fixes", &flight.fixes}, {"gt", &flight.gt}};
+      for (const auto& [key, target] : paths) {
+        if (!f.has(key)) {
+          if (key != "gt") f.fail("missing required key '" + key + "'");
+          continue;
+        }
+        *target = absolute(root.directory(), f.get<std::string>(key));
+        if (target->find("{seed}") != std::string::npos) {
+          any_seed_path = true;
+        } else if (!std::filesystem::exists(*target)) {
+          f[key].fail("no such file: " + *target);
+        }
+      }
+      if (f.has("duration")) f["duration"].fail("applies to simulated flights only");
+      spec.flights.push_back(flight);
+      continue;
+    }
     flight.data = absolute(root.directory(), f.get<std::string>("data"));
     if (!std::filesystem::exists(flight.data))
       f["data"].fail("no such file or directory: " + flight.data);
@@ -141,6 +165,10 @@ SweepSpec read_sweep_spec(const std::string& path) {
     for (SweepAxis& a : spec.axes)
       a.label = uses[last_name(a.key)] > 1 ? sanitized(a.key) : sanitized(last_name(a.key));
   }
+
+  if (any_seed_path && std::none_of(spec.axes.begin(), spec.axes.end(),
+                                    [](const SweepAxis& a) { return a.key == "seed"; }))
+    root["flights"].fail("a path holds {seed} but the grid has no seed axis");
 
   if (const auto variants = root.find("variants")) {
     std::set<std::string> names;
@@ -219,6 +247,13 @@ std::vector<SweepRun> SweepSpec::runs() const {
             run.simulator_overrides.push_back({axis.key.substr(4), value});
           } else {
             run.pipeline_overrides.push_back({axis.key, value});
+          }
+        }
+        for (std::size_t a = 0; a < axes.size(); ++a) {
+          if (axes[a].key != "seed") continue;
+          for (std::string* path : {&run.flight.odom, &run.flight.fixes, &run.flight.gt}) {
+            for (auto at = path->find("{seed}"); at != std::string::npos; at = path->find("{seed}"))
+              path->replace(at, 6, run.axis_values[a]);
           }
         }
         const int n = ++ids[id];

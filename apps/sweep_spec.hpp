@@ -7,6 +7,8 @@
 //   flights:
 //     - {name: zigzag, data: ../../configs/sim/zigzag_sunny.yaml, duration: 60}
 //     - {name: recorded, data: /flights/pier3.bag}
+//     - {name: logged, odom: stage1/runs/zz_seed={seed}/svio.tum,   # fusion only
+//        fixes: stage1/runs/zz_seed={seed}/atm.tum, gt: stage1/runs/zz_seed={seed}/groundtruth.tum}
 //   grid:                                 # every combination
 //     fusion.factors[absolute_pose].weight.value: [0.5, 0.7, 0.9, 0.99]
 //     seed: 1..10                         # pipeline and simulator seed
@@ -24,11 +26,17 @@
 
 namespace fmc {
 
+// A flight is data for `fmc-svil run` (EuRoC folder, ROS1 bag, simulator
+// YAML) or logged streams for `fmc-svil fuse` (odometry, fixes, ground truth:
+// the fusion module alone, seconds per run). Paths are absolute; in logged
+// paths `{seed}` stands for the run's seed.
 struct SweepFlight {
   std::string name;
-  std::string data;  // absolute: EuRoC folder, .bag or simulator .yaml
+  std::string data;
   bool simulated = false;
-  double duration_s = 0.0;  // simulator only; 0: the whole flight
+  double duration_s = 0.0;      // simulator only; 0: the whole flight
+  std::string odom, fixes, gt;  // logged streams (data empty)
+  bool logged() const { return data.empty(); }
 };
 
 struct SweepAxis {

@@ -31,22 +31,21 @@ StateKind parse_kind(const std::string& name, const std::string& where) {
   throw InputError(where + ": unknown state kind '" + name + "'");
 }
 
-// Each group's redundancy r_g = n_g - tr(J_g N^-1 J_g^T), J the whitened,
-// weighted (and robustly corrected) Jacobian at the solution and N = J^T J.
-// tr(J_g N^-1 J_g^T) = tr(N^-1 N_g): exact from the dense inverse for small
-// problems, else E[z^T N^-1 N_g z] over Rademacher z (Hutchinson), which
-// needs one solve per probe for all groups together.
+// Each group's redundancy r_g = n_g - tr(H_gg), H = J N^-1 J^T the hat
+// matrix of the whitened, weighted (and robustly corrected) Jacobian J at the
+// solution, N = J^T J. Exact from a dense factorisation for small problems;
+// else Hutchinson's estimate r_g = E[z^T (I - H_gg) z] over Rademacher z on the
+// group's rows, whose spread sqrt(2 ||I - H_gg||_F^2 / K) <= sqrt(2 r_g / K) is
+// small exactly where r_g is (K probes, one solve each).
 std::map<std::string, double> group_redundancies(
-    ceres::Problem& problem,
+    ceres::Problem& problem, const std::vector<double*>& free_blocks,
     const std::vector<std::pair<std::string, std::vector<ceres::ResidualBlockId>>>& groups,
     const SolverSettings& settings) {
   constexpr int kExactRedundancyDimension = 600;
   std::map<std::string, double> out;
+  if (free_blocks.empty()) return out;
   ceres::Problem::EvaluateOptions evaluate;
-  std::vector<double*> blocks;
-  problem.GetParameterBlocks(&blocks);
-  for (double* block : blocks)
-    if (!problem.IsParameterBlockConstant(block)) evaluate.parameter_blocks.push_back(block);
+  evaluate.parameter_blocks = free_blocks;
   std::vector<std::pair<int, int>> rows;  // each group's residual rows [begin, end)
   int row = 0;
   for (const auto& [name, ids] : groups) {
@@ -59,38 +58,34 @@ std::map<std::string, double> group_redundancies(
   }
   evaluate.apply_loss_function = true;
   ceres::CRSMatrix crs;
-  if (evaluate.parameter_blocks.empty() ||
-      !problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs))
-    return out;
-  using SparseMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
-  const Eigen::Map<const SparseMatrix> J(crs.num_rows, crs.num_cols,
-                                         static_cast<int>(crs.values.size()), crs.rows.data(),
-                                         crs.cols.data(), crs.values.data());
+  if (!problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs)) return out;
+  using RowMajor = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+  const Eigen::Map<const RowMajor> J(crs.num_rows, crs.num_cols,
+                                     static_cast<int>(crs.values.size()), crs.rows.data(),
+                                     crs.cols.data(), crs.values.data());
   const Eigen::SparseMatrix<double> N = Eigen::SparseMatrix<double>(J.transpose()) * J;
-  const int u = crs.num_cols;
-  std::vector<double> trace(groups.size(), 0.0);
-  if (u <= kExactRedundancyDimension) {
-    const Eigen::MatrixXd N_dense(N);
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(N_dense);
+  std::vector<double> trace(groups.size(), 0.0);  // tr(H_gg)
+  if (crs.num_cols <= kExactRedundancyDimension) {
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt{Eigen::MatrixXd(N)};
     if (ldlt.info() != Eigen::Success) return out;
     const Eigen::MatrixXd Jd(J);
     const Eigen::MatrixXd X = ldlt.solve(Jd.transpose());  // N^-1 J^T
     for (std::size_t g = 0; g < groups.size(); ++g)
       for (int r = rows[g].first; r < rows[g].second; ++r) trace[g] += Jd.row(r).dot(X.col(r));
   } else {
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(N);
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(N);
     if (ldlt.info() != Eigen::Success) return out;
     std::mt19937_64 rng(settings.seed);
     std::bernoulli_distribution coin(0.5);
     const int probes = std::max(1, settings.redundancy_probes);
-    for (int k = 0; k < probes; ++k) {
-      Eigen::VectorXd z(u);
-      for (int i = 0; i < u; ++i) z[i] = coin(rng) ? 1.0 : -1.0;
-      const Eigen::VectorXd y = ldlt.solve(z);
-      const Eigen::VectorXd Jz = J * z, Jy = J * y;
-      for (std::size_t g = 0; g < groups.size(); ++g) {
-        const int n = rows[g].second - rows[g].first;
-        trace[g] += Jz.segment(rows[g].first, n).dot(Jy.segment(rows[g].first, n)) / probes;
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      const int n = rows[g].second - rows[g].first;
+      const auto J_g = J.middleRows(rows[g].first, n);
+      for (int k = 0; k < probes; ++k) {
+        Eigen::VectorXd z(n);
+        for (int i = 0; i < n; ++i) z[i] = coin(rng) ? 1.0 : -1.0;
+        const Eigen::VectorXd y = ldlt.solve(Eigen::VectorXd(J_g.transpose() * z));
+        trace[g] += z.dot(J_g * y) / probes;  // z^T H_gg z
       }
     }
   }
@@ -172,6 +167,7 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
 
   std::map<StateKey, bool> added;
   std::vector<double*> blocks;
+  std::vector<double*> free_blocks;  // in the order added (deterministic)
   for (const auto& record : records_) {
     bool any_free = false;
     for (const StateKey key : record.keys) any_free = any_free || !state(key).constant;
@@ -185,7 +181,11 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
       if (added.emplace(key, true).second) {
         problem.AddParameterBlock(s.values.data(), static_cast<int>(s.values.size()));
         if (s.kind == StateKind::kPose) problem.SetManifold(s.values.data(), &pose_manifold);
-        if (s.constant) problem.SetParameterBlockConstant(s.values.data());
+        if (s.constant) {
+          problem.SetParameterBlockConstant(s.values.data());
+        } else {
+          free_blocks.push_back(s.values.data());
+        }
       }
     }
     GroupLoss& group_loss = losses.at(record.group);
@@ -233,7 +233,7 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
     std::vector<std::pair<std::string, std::vector<ceres::ResidualBlockId>>> groups;
     for (const auto& [name, group_loss] : losses)
       if (!group_loss.blocks.empty()) groups.emplace_back(name, group_loss.blocks);
-    redundancy = group_redundancies(problem, groups, settings);
+    redundancy = group_redundancies(problem, free_blocks, groups, settings);
   }
   for (auto& [name, group_loss] : losses) {
     if (group_loss.blocks.empty() || !settings.group_diagnostics) continue;

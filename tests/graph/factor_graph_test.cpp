@@ -118,9 +118,10 @@ TEST(FactorGraph, ResidualPolicyRecoversTheNoiseLevelOfEachGroup) {
     const SolveReport report = graph.solve(*registries, solver);
     ASSERT_TRUE(report.usable) << report.message;
     ASSERT_EQ(report.groups.size(), 2u);
-    // The redundancies sum to m - u = 6 (n - 1) + 6 n - 6 n.
+    // The redundancies sum to m - u = 6 (n - 1) + 6 n - 6 n; each estimate
+    // spreads by at most sqrt(2 r / 32) = 6 here, so 5 % of the sum is > 6 sigma.
     EXPECT_NEAR(report.groups[0].redundancy + report.groups[1].redundancy, 6.0 * (kPoses - 1),
-                1e-6 * kPoses);
+                0.05 * 6.0 * (kPoses - 1));
     for (const GroupDiagnostics& d : report.groups) {
       ResidualWeightPolicy& policy = d.group == "relative" ? relative_policy : absolute_policy;
       policy.update(d);
