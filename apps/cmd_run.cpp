@@ -38,6 +38,14 @@ std::string git_revision() {
   return out.empty() ? "unknown" : out;
 }
 
+// One line of a covariance sidecar: the stamp and the 36 values, row-major.
+void write_covariance_line(std::ofstream& out, TimeNs t, const Matrix6d& covariance) {
+  out << format_seconds(t);
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) out << ' ' << covariance(i, j);
+  out << '\n';
+}
+
 void write_transform(const std::string& path, const Pose& T) {
   std::ofstream out(path);
   out.precision(12);
@@ -157,7 +165,8 @@ int run_run(int argc, const char* const* argv) {
       "frontend) and the weighted global pose graph, online in timestamp order. --data is an\n"
       "EuRoC/ASL folder, a ROS1 bag or a simulator YAML (rendered on the fly). Writes, as it\n"
       "goes: DIR/trajectory.tum (global, world frame, each pose as output online),\n"
-      "DIR/svio.tum (+ .cov, local IR frame), DIR/atm.tum (accepted fixes), DIR/atm.csv (every\n"
+      "DIR/svio.tum (+ .cov, local IR frame), DIR/atm.tum (accepted fixes, + .cov when the\n"
+      "estimator gives one), DIR/atm.csv (every\n"
       "frame's verdict), DIR/resources.csv (CPU, memory); at the end DIR/trajectory_smoothed.tum,\n"
       "DIR/T_world_IR.txt, DIR/config.resolved.yaml, DIR/timing.json and, with ground truth,\n"
       "DIR/metrics.json and DIR/groundtruth.tum. Plots: scripts/plot_run.py DIR. Ctrl-C stops "
@@ -197,6 +206,7 @@ int run_run(int argc, const char* const* argv) {
   TumWriter svio_writer(out + "/svio.tum");
   TumWriter atm_writer(out + "/atm.tum");
   std::ofstream svio_cov(out + "/svio.cov");
+  std::ofstream atm_cov(out + "/atm.cov");  // fixes with a covariance (the joint estimator)
   std::ofstream atm_csv(out + "/atm.csv");
   atm_csv << "t_s,verdict,estimator,bundle,tags,corners,cameras,unknown_ids,stereo_difference_m,"
              "ambiguity_ratio,position_sigma_m\n";
@@ -218,7 +228,10 @@ int run_run(int argc, const char* const* argv) {
       const PipelineOutput result = pipeline.process(*event);
       if (result.atm) {
         const AtmMeasurement& m = *result.atm;
-        if (m.accepted()) atm_writer.write(m.t, m.T_world_body);
+        if (m.accepted()) {
+          atm_writer.write(m.t, m.T_world_body);
+          if (m.has_covariance) write_covariance_line(atm_cov, m.t, atm_fix_covariance(m));
+        }
         atm_csv << format_seconds(m.t) << ',' << to_string(m.verdict) << ','
                 << to_string(m.estimator) << ',' << m.bundle << ',' << m.tags_used << ','
                 << m.corners_used << ',' << m.cameras_used << ',' << m.unknown_ids << ','
@@ -228,10 +241,7 @@ int run_run(int argc, const char* const* argv) {
       for (const SvioEstimate& e : result.odometry) {
         svio_writer.write(e.t, e.state.T_IR_imu);
         svio.push_back({e.t, e.state.T_IR_imu});
-        svio_cov << format_seconds(e.t);
-        for (int i = 0; i < 6; ++i)
-          for (int j = 0; j < 6; ++j) svio_cov << ' ' << e.relative_covariance(i, j);
-        svio_cov << '\n';
+        write_covariance_line(svio_cov, e.t, e.relative_covariance);
       }
       for (const StampedPose& pose : result.world) {
         world_writer.write(pose.t, pose.pose);

@@ -179,6 +179,8 @@ std::vector<std::string> run_arguments(const SweepSpec& spec, const SweepRun& ru
     a = {"fuse",  spec.pipeline,          "--odom", run.flight.odom, "--fixes", run.flight.fixes,
          "--out", layout.run_dir(run.id), "--quiet"};
     if (!run.flight.gt.empty()) a.insert(a.end(), {"--gt", run.flight.gt});
+    if (!run.flight.odom_cov.empty()) a.insert(a.end(), {"--odom-cov", run.flight.odom_cov});
+    if (!run.flight.fixes_cov.empty()) a.insert(a.end(), {"--fixes-cov", run.flight.fixes_cov});
   } else {
     a = {"run",   spec.pipeline,          "--data", run.flight.data,
          "--out", layout.run_dir(run.id), "--quiet"};

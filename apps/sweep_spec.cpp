@@ -93,7 +93,7 @@ SweepSpec read_sweep_spec(const std::string& path) {
   std::set<std::string> flight_names;
   bool any_seed_path = false;
   for (const ConfigNode& f : root["flights"].elements()) {
-    f.expect_keys({"name", "data", "duration", "odom", "fixes", "gt"});
+    f.expect_keys({"name", "data", "duration", "odom", "fixes", "gt", "odom_cov", "fixes_cov"});
     SweepFlight flight;
     flight.name = f.get<std::string>("name");
     if (sanitized(flight.name) != flight.name)
@@ -105,10 +105,14 @@ SweepSpec read_sweep_spec(const std::string& path) {
     if (f.has("odom")) {
       // Logged streams; paths holding {seed} are checked per run.
       const std::vector<std::pair<std::string, std::string*>> paths{
-          {"odom", &flight.odom}, {"fixes", &flight.fixes}, {"gt", &flight.gt}};
+          {"odom", &flight.odom},
+          {"fixes", &flight.fixes},
+          {"gt", &flight.gt},
+          {"odom_cov", &flight.odom_cov},
+          {"fixes_cov", &flight.fixes_cov}};
       for (const auto& [key, target] : paths) {
         if (!f.has(key)) {
-          if (key != "gt") f.fail("missing required key '" + key + "'");
+          if (key == "odom" || key == "fixes") f.fail("missing required key '" + key + "'");
           continue;
         }
         *target = absolute(root.directory(), f.get<std::string>(key));
@@ -251,7 +255,8 @@ std::vector<SweepRun> SweepSpec::runs() const {
         }
         for (std::size_t a = 0; a < axes.size(); ++a) {
           if (axes[a].key != "seed") continue;
-          for (std::string* path : {&run.flight.odom, &run.flight.fixes, &run.flight.gt}) {
+          for (std::string* path : {&run.flight.odom, &run.flight.fixes, &run.flight.gt,
+                                    &run.flight.odom_cov, &run.flight.fixes_cov}) {
             for (auto at = path->find("{seed}"); at != std::string::npos; at = path->find("{seed}"))
               path->replace(at, 6, run.axis_values[a]);
           }

@@ -8,7 +8,8 @@
 //     - {name: zigzag, data: ../../configs/sim/zigzag_sunny.yaml, duration: 60}
 //     - {name: recorded, data: /flights/pier3.bag}
 //     - {name: logged, odom: stage1/runs/zz_seed={seed}/svio.tum,   # fusion only
-//        fixes: stage1/runs/zz_seed={seed}/atm.tum, gt: stage1/runs/zz_seed={seed}/groundtruth.tum}
+//        fixes: stage1/runs/zz_seed={seed}/atm.tum, gt: stage1/runs/zz_seed={seed}/groundtruth.tum,
+//        odom_cov: .../svio.cov, fixes_cov: .../atm.cov}                 # optional
 //   grid:                                 # every combination
 //     fusion.factors[absolute_pose].weight.value: [0.5, 0.7, 0.9, 0.99]
 //     seed: 1..10                         # pipeline and simulator seed
@@ -34,8 +35,9 @@ struct SweepFlight {
   std::string name;
   std::string data;
   bool simulated = false;
-  double duration_s = 0.0;      // simulator only; 0: the whole flight
-  std::string odom, fixes, gt;  // logged streams (data empty)
+  double duration_s = 0.0;          // simulator only; 0: the whole flight
+  std::string odom, fixes, gt;      // logged streams (data empty)
+  std::string odom_cov, fixes_cov;  // their covariance sidecars (optional)
   bool logged() const { return data.empty(); }
 };
 

@@ -60,7 +60,7 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   n.expect_keys({"keyframes", "pixel_sigma", "outlier_px", "max_landmark_outliers",
                  "max_keyframe_interval_s", "max_iterations", "max_solver_time_s",
                  "tracking_iterations", "factors", "max_speed_mps", "max_accel_bias",
-                 "max_gyro_bias", "start_prior"});
+                 "max_gyro_bias", "start_prior", "far_point_disparity_px", "max_depth_m"});
   SlidingWindowSettings s;
   s.keyframes = n.get_or("keyframes", s.keyframes);
   if (s.keyframes < 2) n["keyframes"].fail("must be at least 2");
@@ -78,6 +78,11 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   s.max_speed_mps = n.get_or("max_speed_mps", s.max_speed_mps);
   s.max_accel_bias = n.get_or("max_accel_bias", s.max_accel_bias);
   s.max_gyro_bias = n.get_or("max_gyro_bias", s.max_gyro_bias);
+  s.far_point_disparity_px = n.get_or("far_point_disparity_px", s.far_point_disparity_px);
+  if (s.far_point_disparity_px < 0.0) n["far_point_disparity_px"].fail("must not be negative");
+  s.triangulation.max_depth_m = n.get_or("max_depth_m", s.triangulation.max_depth_m);
+  if (!(s.triangulation.max_depth_m > s.triangulation.min_depth_m))
+    n["max_depth_m"].fail("must exceed the minimum depth");
   if (const auto sp = n.find("start_prior")) {
     sp->expect_keys(
         {"position_m", "yaw_rad", "tilt_rad", "velocity_mps", "accel_bias", "gyro_bias"});
@@ -398,6 +403,8 @@ std::unique_ptr<ceres::CostFunction> SlidingWindowEstimator::visual_cost(
 
 namespace {
 
+constexpr double kMinInverseDepth = 1e-3;  // 1 km
+
 // Whether a term evaluates to finite residuals where the states are now. A
 // reprojection whose point is behind the camera cannot; Ceres would fail the
 // whole solve at its first evaluation.
@@ -484,6 +491,21 @@ void SlidingWindowEstimator::initialize_landmarks(const Frame& newest) {
     if (at_anchor.right) {
       p_left =
           triangulate_stereo(l.bearing, *at_anchor.right, T_right_left_, settings_.triangulation);
+      if (!p_left && settings_.far_point_disparity_px > 0.0) {
+        // Beyond the baseline's reach when the right ray is the left one's
+        // direction within noise: start at the far limit; the stereo depth
+        // factor keeps the inverse depth near zero, the bearings hold rotation.
+        const Eigen::Vector3d ray_right = T_right_left_.q * l.bearing.homogeneous();
+        const double disparity_px =
+            ray_right.z() > 0.0
+                ? rig_.right_focal_px *
+                      (ray_right.head<2>() / ray_right.z() - *at_anchor.right).norm()
+                : 1e9;
+        if (disparity_px < settings_.far_point_disparity_px) {
+          p_left = Eigen::Vector3d(l.bearing.homogeneous()) * settings_.triangulation.max_depth_m;
+          ++statistics_.far_landmarks;
+        }
+      }
     }
     if (!p_left && newest.id != l.anchor) {
       // Two views: the anchor's left camera and the newest keyframe's cameras.
@@ -599,6 +621,8 @@ void SlidingWindowEstimator::solve_window() {
     for (const Term& t : terms) ties_frames |= t.blocks.size() > 1;
     if (!ties_frames) continue;
     for (Term& t : terms) p.add(std::move(t));
+    // Inverse depth stays positive: a point may recede to 1 km, not behind.
+    p.problem.SetParameterLowerBound(&l.inverse_depth, 0, kMinInverseDepth);
     owned_ordering->AddElementToGroup(&l.inverse_depth, 0);
     ++p.landmarks;
   }
@@ -666,8 +690,10 @@ void SlidingWindowEstimator::remove_outliers() {
       continue;
     }
     const double depth = 1.0 / l.inverse_depth;
-    if (!(l.inverse_depth > 0.0) || depth < settings_.triangulation.min_depth_m ||
-        depth > settings_.triangulation.max_depth_m) {
+    // Far points stay (kept at or beyond the far limit by a bound in the solve).
+    const bool too_far =
+        settings_.far_point_disparity_px <= 0.0 && depth > settings_.triangulation.max_depth_m;
+    if (!(l.inverse_depth > 0.0) || depth < settings_.triangulation.min_depth_m || too_far) {
       it = landmarks_.erase(it);
       ++statistics_.outliers_removed;
       continue;

@@ -66,6 +66,12 @@ struct SlidingWindowSettings {
   int tracking_iterations = 4;      // per motion-only solve
   StereoTriangulationLimits triangulation;
   double min_triangulation_angle_rad = 0.02;  // two-view initialisation of a landmark
+  // A landmark whose right-camera ray is parallel to its left one within this
+  // many pixels is beyond the stereo baseline's reach: it starts at the far
+  // limit (triangulation.max_depth_m) and is kept for the rotation it
+  // constrains (0, the default: far points are dropped; S-shaped flight:
+  // 2 px made the return leg worse, 106 m against 7 m RMSE).
+  double far_point_disparity_px = 0.0;
   // Divergence: beyond these the window restarts from the last good state.
   double max_speed_mps = 20.0, max_accel_bias = 1.0, max_gyro_bias = 0.3;
   StartPriorSettings start_prior;
@@ -111,6 +117,7 @@ struct SlidingWindowStatistics {
   // Observations left out of a solve because their point is behind the camera
   // at the current estimate (one such term would fail the whole solve).
   long observations_unevaluable = 0;
+  long far_landmarks = 0;  // started at the far limit (beyond the stereo baseline)
   double window_solve_s = 0.0, marginalization_s = 0.0, tracking_s = 0.0;  // summed
   long solver_iterations = 0;
 };

@@ -497,9 +497,16 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
       albedo = 0.22 + 0.10 * fbm(flowing, 0.8, 5, footprint, seed + 41);
       break;
     }
-    case Material::kFoliage:
-      albedo = 0.22 + 0.22 * fbm(Eigen::Vector3f(p.cast<float>()), 2.5, 6, footprint, seed + 43);
+    case Material::kFoliage: {
+      // Clumps of sunlit leaves and dark gaps between them: high contrast at
+      // the leaf scale, so corners lie on the crown rather than only on its
+      // silhouette (a sliding occluding contour, not a point). Far away the
+      // footprint filters the clumps to their mean grey.
+      const double clumps =
+          fbm(Eigen::Vector3f(p.cast<float>()), 3.0, 6, footprint, seed + 43);
+      albedo = 0.06 + 0.34 * (0.5 + 0.5 * std::tanh(4.0 * clumps));
       break;
+    }
     case Material::kBark:
       albedo = 0.28 + 0.10 * fbm(in_plane(p, hit.normal), 5.0, 4, footprint, seed + 47);
       break;
