@@ -1,8 +1,10 @@
 // fmc-svil sweep: many variants of the same flights (issue 7), run locally N
 // at a time or as a Slurm job array, gathered into one results table.
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <sstream>
 
 #include "apps/arg_parser.hpp"
 #include "apps/commands.hpp"
@@ -46,6 +48,8 @@ int run_sweep(int argc, const char* const* argv) {
               true);
   args.option("jobs", "N", "runs at a time locally; with --slurm the array's limit (0: none)", "1");
   args.flag("slurm", "submit a Slurm job array (sbatch --array), one task per missing run");
+  args.option("seeds", "RANGE", "replace the grid's seed values, e.g. 1..3 or 1,4,7");
+  args.option("duration", "S", "simulate only the first S seconds of every simulated flight");
   args.option("run", "ID", "run only this run (what each Slurm task does)");
   args.flag("list", "print the runs and their state, run nothing");
   args.flag("quiet", "no progress output");
@@ -57,7 +61,23 @@ int run_sweep(int argc, const char* const* argv) {
   if (jobs < 0 || (jobs == 0 && !args.flag_set("slurm")))
     throw UsageError("--jobs must be at least 1 (0 only with --slurm)");
 
-  const SweepSpec spec = read_sweep_spec(args.get("SWEEP"));
+  SweepSpec spec = read_sweep_spec(args.get("SWEEP"));
+  if (const auto seeds = args.find("seeds")) {
+    const auto axis = std::find_if(spec.axes.begin(), spec.axes.end(),
+                                   [](const SweepAxis& a) { return a.key == "seed"; });
+    if (axis == spec.axes.end()) throw UsageError("--seeds: " + spec.file + " has no seed axis");
+    axis->values.clear();
+    std::stringstream list(*seeds);
+    for (std::string item; std::getline(list, item, ',');)
+      for (const std::string& v : expand_range(item)) axis->values.push_back(v);
+    if (axis->values.empty()) throw UsageError("--seeds: no values in '" + *seeds + "'");
+  }
+  if (args.find("duration")) {
+    const double duration = args.get_double("duration");
+    if (!(duration > 0.0)) throw UsageError("--duration must be positive");
+    for (SweepFlight& f : spec.flights)
+      if (f.simulated) f.duration_s = duration;
+  }
   const std::vector<SweepRun> runs = spec.runs();
   const SweepLayout layout{args.get("out")};
   std::filesystem::create_directories(layout.out);

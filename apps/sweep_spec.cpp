@@ -34,7 +34,9 @@ std::string sanitized(const std::string& text) {
   std::string out;
   for (const char c : text)
     out +=
-        std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '+' || c == '-' ? c : '-';
+        std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '+' || c == '-' || c == '_'
+            ? c
+            : '-';
   return out.empty() ? "-" : out;
 }
 
@@ -97,7 +99,7 @@ SweepSpec read_sweep_spec(const std::string& path) {
     SweepFlight flight;
     flight.name = f.get<std::string>("name");
     if (sanitized(flight.name) != flight.name)
-      f["name"].fail("use letters, digits, '.', '+' and '-' only");
+      f["name"].fail("use letters, digits and . + - _ only");
     if (!flight_names.insert(flight.name).second)
       f["name"].fail("two flights named " + flight.name);
     if (f.has("data") == f.has("odom"))
@@ -181,7 +183,7 @@ SweepSpec read_sweep_spec(const std::string& path) {
       SweepVariant variant;
       variant.name = v.get<std::string>("name");
       if (sanitized(variant.name) != variant.name)
-        v["name"].fail("use letters, digits, '.', '+' and '-' only");
+        v["name"].fail("use letters, digits and . + - _ only");
       if (!names.insert(variant.name).second) v["name"].fail("two variants named " + variant.name);
       if (const auto set = v.find("set")) variant.pipeline = overrides_of(*set);
       if (const auto set = v.find("sim_set")) variant.simulator = overrides_of(*set);

@@ -99,6 +99,18 @@ TEST(SweepSpec, BadSweepsNameTheFileAndKey) {
             std::string::npos);
 }
 
+TEST(SweepSpec, EveryShippedStudyParses) {
+  int files = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(kSource + "/experiments")) {
+    if (entry.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(entry.path().string());
+    const SweepSpec spec = read_sweep_spec(entry.path().string());
+    EXPECT_FALSE(spec.runs().empty());
+    ++files;
+  }
+  EXPECT_GE(files, 10);
+}
+
 // Short flights (1.2 s at rest: the initialisation and the take-off bundle)
 // keep each run to a few seconds.
 const std::string kTinyFlights =

@@ -1,0 +1,10 @@
+# Ablation: tag installation error (the mapped bundle poses off the true
+# ones by this sigma, per axis) from 0 to 5 cm.
+#   fmc-svil sweep experiments/ablation/installation.yaml --out results/ablation/installation --jobs 2
+#   scripts/plot_sweep.py results/ablation/installation
+pipeline: ../../configs/pipelines/fmc_svil.yaml
+flights:
+  - {name: zigzag, data: ../../configs/sim/zigzag_sunny.yaml}
+grid:
+  sim.world.installation_sigma_m: [0.0, 0.01, 0.02, 0.05]
+  seed: 1..10

@@ -1,0 +1,11 @@
+# Ablation: stereo matching as the paper does it (left-right KLT only to
+# bootstrap new features, the right stream tracked on its own) against
+# re-matching left to right on every frame (VINS-Fusion style).
+#   fmc-svil sweep experiments/ablation/stereo_matching.yaml --out results/ablation/stereo_matching --jobs 2
+#   scripts/plot_sweep.py results/ablation/stereo_matching
+pipeline: ../../configs/pipelines/fmc_svil.yaml
+flights:
+  - {name: zigzag, data: ../../configs/sim/zigzag_sunny.yaml}
+grid:
+  svio.frontend.stereo_matching: [bootstrap, every_frame]
+  seed: 1..10

@@ -1,0 +1,13 @@
+# Weights study, stage 1: the measurement streams. FMC-SVIL with the joint
+# tag estimator (Case 4: fixes with a covariance) on both paper flights, ten
+# seeds each (simulator noise and pipeline seed). Stage 2 (stage2*.yaml)
+# refuses these streams through the fusion module under each weight policy,
+# so every policy sees the very same odometry and fixes.
+#   fmc-svil sweep experiments/weights/stage1.yaml --out results/weights/stage1 --jobs 2
+# Cost: 20 full flights (about 15 min each here, rendering included).
+pipeline: ../../configs/pipelines/fmc_svil_joint.yaml
+flights:
+  - {name: zigzag, data: ../../configs/sim/zigzag_sunny.yaml}
+  - {name: s_shape, data: ../../configs/sim/s_shape_sunny.yaml}
+grid:
+  seed: 1..10

@@ -1,0 +1,8 @@
+# Stage 1 on a laptop budget: the first 60 s of each flight, three seeds.
+#   fmc-svil sweep experiments/weights/stage1_quick.yaml --out results/weights/stage1 --jobs 2
+pipeline: ../../configs/pipelines/fmc_svil_joint.yaml
+flights:
+  - {name: zigzag, data: ../../configs/sim/zigzag_sunny.yaml, duration: 60}
+  - {name: s_shape, data: ../../configs/sim/s_shape_sunny.yaml, duration: 60}
+grid:
+  seed: 1..3
