@@ -381,7 +381,7 @@ ceres::LinearSolverType parse_linear_solver(const std::string& name) {
 SolverSettings read_solver_settings(const ConfigNode& node) {
   node.expect_keys({"max_iterations", "max_solver_time_s", "num_threads", "linear_solver",
                     "function_tolerance", "gradient_tolerance", "parameter_tolerance",
-                    "sparse_library"});
+                    "sparse_library", "redundancy_probes"});
   SolverSettings s;
   s.max_iterations = node.get_or<int>("max_iterations", s.max_iterations);
   s.max_solver_time_s = node.get_or<double>("max_solver_time_s", s.max_solver_time_s);
@@ -394,6 +394,8 @@ SolverSettings read_solver_settings(const ConfigNode& node) {
   s.function_tolerance = node.get_or<double>("function_tolerance", s.function_tolerance);
   s.gradient_tolerance = node.get_or<double>("gradient_tolerance", s.gradient_tolerance);
   s.parameter_tolerance = node.get_or<double>("parameter_tolerance", s.parameter_tolerance);
+  s.redundancy_probes = node.get_or<int>("redundancy_probes", s.redundancy_probes);
+  if (s.redundancy_probes < 1) node["redundancy_probes"].fail("must be at least 1");
   if (s.max_iterations <= 0) node["max_iterations"].fail("must be positive");
   if (s.num_threads <= 0) node["num_threads"].fail("must be positive");
   try {
