@@ -25,6 +25,7 @@ struct Scene {
   std::vector<Eigen::Vector3d> landmarks;
   StereoRig rig;
   bool noise = false;
+  double max_visible_m = 40.0;  // points further away are not observed
 };
 
 // The IMU is the body here (x forward, y left, z up); the cameras look along x.
@@ -87,7 +88,7 @@ FrameFeatures observe(const Scene& scene, std::size_t k, double pixel_sigma, std
     f.id = static_cast<long>(i);
     for (const bool right : {false, true}) {
       const Eigen::Vector3d p = (right ? scene.rig.T_right_imu : scene.rig.T_left_imu) * p_imu;
-      if (p.z() < 1.0 || p.z() > 40.0) continue;
+      if (p.z() < 1.0 || p.z() > scene.max_visible_m) continue;
       const Eigen::Vector2d z = p.head<2>() / p.z();
       if (std::abs(z.x()) > 0.9 || std::abs(z.y()) > 0.55) continue;
       const Eigen::Vector2d noisy =
@@ -192,6 +193,28 @@ TEST(SlidingWindowEstimator, FollowsTheTruthWithExactMeasurements) {
   // tolerances.
   EXPECT_LT(r.max_position_error, 0.005);
   EXPECT_LT(r.max_rotation_error, 0.05 * M_PI / 180.0);
+}
+
+// The far wall moved to 400 m, beyond the stereo baseline's reach (0.1 px of
+// disparity): with far points on, its landmarks start at the far limit and
+// stay; exact data must still give the exact-data accuracy.
+TEST(SlidingWindowEstimator, FarPointsBeyondTheBaselineAreKeptAndHarmless) {
+  Scene scene = make_scene(false);
+  for (Eigen::Vector3d& p : scene.landmarks)
+    if (p.x() == 45.0) p.x() = 400.0;
+  scene.max_visible_m = 1000.0;
+  SlidingWindowSettings settings;
+  settings.far_point_disparity_px = 2.0;
+  const RunResult r = run(scene, settings, 0.0, kEndS);
+  std::printf("far points: %ld started at the far limit, max error %.4f m, %.4f deg\n",
+              r.statistics.far_landmarks, r.max_position_error,
+              r.max_rotation_error * 180.0 / M_PI);
+  EXPECT_GT(r.statistics.far_landmarks, 20);
+  EXPECT_EQ(r.statistics.reinitializations, 0);
+  EXPECT_LT(r.max_position_error, 0.005);
+  EXPECT_LT(r.max_rotation_error, 0.05 * M_PI / 180.0);
+  // Off (the default), none is made.
+  EXPECT_EQ(run(scene, SlidingWindowSettings{}, 0.0, 6.0).statistics.far_landmarks, 0);
 }
 
 TEST(SlidingWindowEstimator, DriftsLittleWithSensorNoise) {
