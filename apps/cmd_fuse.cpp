@@ -24,13 +24,6 @@ std::optional<CovarianceTable> sidecar(const ArgParser& args, const std::string&
   return std::nullopt;
 }
 
-void write_transform(const std::string& path, const Pose& T) {
-  std::ofstream out(path);
-  out.precision(12);
-  out << "# T_world_IR: maps points of the initial reference frame IR into the world frame\n"
-      << T.matrix() << "\n";
-}
-
 void print_progress(std::size_t index, std::size_t count, const GlobalPoseGraph& graph,
                     bool terminal) {
   const std::size_t step = std::max<std::size_t>(1, count / 10);
@@ -116,7 +109,7 @@ int run_fuse(int argc, const char* const* argv) {
   }
   const Trajectory trajectory = graph.trajectory();
   write_tum(out + "/trajectory.tum", trajectory);
-  write_transform(out + "/T_world_IR.txt", graph.T_world_IR());
+  write_T_world_IR(out + "/T_world_IR.txt", graph.T_world_IR());
 
   const FusionStats& s = graph.stats();
   if (s.odometry_duplicates > 0) {

@@ -46,13 +46,6 @@ void write_covariance_line(std::ofstream& out, TimeNs t, const Matrix6d& covaria
   out << '\n';
 }
 
-void write_transform(const std::string& path, const Pose& T) {
-  std::ofstream out(path);
-  out.precision(12);
-  out << "# T_world_IR: maps points of the initial reference frame IR into the world frame\n"
-      << T.matrix() << "\n";
-}
-
 void write_resolved_config(const std::string& path, const std::string& pipeline_file,
                            const RunInput& input, const std::string& command) {
   YAML::Emitter out;
@@ -276,7 +269,7 @@ int run_run(int argc, const char* const* argv) {
   if (const GlobalPoseGraph* graph = pipeline.fusion()) {
     smoothed = graph->trajectory();
     write_tum(out + "/trajectory_smoothed.tum", smoothed);
-    write_transform(out + "/T_world_IR.txt", graph->T_world_IR());
+    write_T_world_IR(out + "/T_world_IR.txt", graph->T_world_IR());
   }
   write_timing(out + "/timing.json", pipeline, totals, flight_s);
   std::optional<RunEvaluation> evaluation;

@@ -147,4 +147,12 @@ void write_covariance_sidecar(const std::string& path, const std::vector<TimeNs>
   }
 }
 
+void write_T_world_IR(const std::string& path, const Pose& T_world_IR) {
+  std::ofstream out(path);
+  if (!out) throw InputError(path + ": cannot open for writing");
+  out.precision(12);
+  out << "# T_world_IR: maps points of the initial reference frame IR into the world frame\n"
+      << T_world_IR.matrix() << "\n";
+}
+
 }  // namespace fmc

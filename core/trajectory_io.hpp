@@ -36,6 +36,8 @@ class TumWriter {
 };
 
 void write_tum(const std::string& path, const Trajectory& trajectory);
+// DIR/T_world_IR.txt: the 4x4 matrix mapping IR points into the world, with a comment line.
+void write_T_world_IR(const std::string& path, const Pose& T_world_IR);
 
 // Covariance sidecar: one line per stamp, `t c1 .. c6` (the diagonal) or
 // `t c11 .. c66` (36 values, row-major), order [position, rotation].
