@@ -62,8 +62,7 @@ int run_fuse(int argc, const char* const* argv) {
   args.flag("no-sidecars", "ignore FILE.cov sidecars found beside the inputs");
   args.flag("save-graph",
             "write DIR/graph.txt, the factor graph as the last solve saw it (fmc-svil replay)");
-  args.repeated_option("set", "KEY=VALUE",
-                       "override a config value, e.g. fusion.factors[absolute_pose].weight=0.5");
+  add_pipeline_override_argument(args);
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
   if (!args.parse(argc, argv)) return 0;

@@ -94,12 +94,7 @@ int run_sweep(int argc, const char* const* argv) {
   if (args.flag_set("list")) {
     for (const SweepRun& run : runs) {
       const RunStatus s = read_run_status(layout, run.id);
-      std::printf("%-12s %s\n",
-                  s == RunStatus::kDone          ? "done"
-                  : s == RunStatus::kFailed      ? "failed"
-                  : s == RunStatus::kInterrupted ? "interrupted"
-                                                 : "to run",
-                  run.id.c_str());
+      std::printf("%-12s %s\n", s == RunStatus::kMissing ? "to run" : to_string(s), run.id.c_str());
     }
     return 0;
   }

@@ -124,13 +124,17 @@ std::vector<ConfigOverride> parsed_overrides(const ArgParser& args, const std::s
 }
 }  // namespace
 
+void add_pipeline_override_argument(ArgParser& args) {
+  args.repeated_option("set", "KEY=VALUE",
+                       "override a pipeline value, e.g. svio.window.keyframes=15 or "
+                       "fusion.factors[absolute_pose].weight.value=0.5");
+}
+
 void add_run_input_arguments(ArgParser& args) {
   args.option("camchain", "FILE", "Kalibr camchain (default: beside the data, else sensors:)");
   args.option("imu", "FILE", "Kalibr imu.yaml (default: beside the data, else sensors:)");
   args.option("duration", "S", "simulator only: the first S seconds of the flight");
-  args.repeated_option("set", "KEY=VALUE",
-                       "override a pipeline value, e.g. svio.window.keyframes=15 or "
-                       "fusion.factors[absolute_pose].weight.value=0.5");
+  add_pipeline_override_argument(args);
   args.repeated_option("sim-set", "KEY=VALUE",
                        "simulator only: override a simulator value, e.g. render.lighting=cloudy");
 }

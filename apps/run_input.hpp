@@ -50,6 +50,8 @@ class ArgParser;
 void add_run_input_arguments(ArgParser& args);
 // RunInputOptions from those (data and tag map are the caller's).
 RunInputOptions run_input_options(const ArgParser& args, const ConfigNode* pipeline);
+// --set KEY=VALUE (repeatable), for commands that read a pipeline but no flight.
+void add_pipeline_override_argument(ArgParser& args);
 // The --set overrides, parsed.
 std::vector<ConfigOverride> pipeline_overrides(const ArgParser& args);
 

@@ -154,6 +154,22 @@ std::optional<double> metric(const YAML::Node& root, const std::vector<std::stri
   }
 }
 
+// Where a run's metrics.json keeps each trajectory's APE: `run` keys the
+// online global trajectory "ape" (smoothed and svio beside it); `fuse` keys
+// the smoothed one "ape" (online and odometry beside it).
+struct ApePaths {
+  std::vector<std::string> online, smoothed, local;
+};
+ApePaths ape_paths(const YAML::Node& metrics) {
+  if (metrics.IsMap() && metrics["online"])
+    return {{"online", "ape"}, {"ape"}, {"odometry", "ape"}};
+  return {{"ape"}, {"smoothed", "ape"}, {"svio", "ape"}};
+}
+std::vector<std::string> with(std::vector<std::string> path, const std::string& last) {
+  path.push_back(last);
+  return path;
+}
+
 YAML::Node load_json(const std::string& path) {
   if (!fs::exists(path)) return YAML::Node();
   try {
@@ -171,6 +187,20 @@ std::string number_text(const std::optional<double>& v) {
 }
 
 }  // namespace
+
+const char* to_string(RunStatus status) {
+  switch (status) {
+    case RunStatus::kDone:
+      return "done";
+    case RunStatus::kFailed:
+      return "failed";
+    case RunStatus::kInterrupted:
+      return "interrupted";
+    case RunStatus::kMissing:
+      break;
+  }
+  return "missing";
+}
 
 std::vector<std::string> run_arguments(const SweepSpec& spec, const SweepRun& run,
                                        const SweepLayout& layout) {
@@ -295,10 +325,7 @@ LocalSweepResult run_sweep_locally(const SweepSpec& spec, const std::vector<Swee
     if (s == RunStatus::kDone) {
       ++result.done;
       const YAML::Node metrics = load_json(layout.run_dir(r.run->id) + "/metrics.json");
-      const bool fused = metrics.IsMap() && metrics["online"];
-      if (const auto rmse =
-              metric(metrics, fused ? std::vector<std::string>{"online", "ape", "rmse"}
-                                    : std::vector<std::string>{"ape", "rmse"})) {
+      if (const auto rmse = metric(metrics, with(ape_paths(metrics).online, "rmse"))) {
         detail = ", APE RMSE " + number_text(rmse) + " m";
       } else if (const auto svio = metric(metrics, {"svio", "ape", "rmse"})) {
         detail = ", SVIO APE RMSE " + number_text(svio) + " m";
@@ -406,26 +433,12 @@ int collect_results(const SweepLayout& layout) {
     const std::string dir = layout.run_dir(fields[0]);
     const RunStatus status = read_run_status(layout, fields[0]);
     for (std::size_t i = 0; i < fields.size(); ++i) out << (i ? "," : "") << csv_field(fields[i]);
-    out << ','
-        << (status == RunStatus::kDone          ? "done"
-            : status == RunStatus::kFailed      ? "failed"
-            : status == RunStatus::kInterrupted ? "interrupted"
-                                                : "missing");
+    out << ',' << to_string(status);
     const YAML::Node metrics =
         status == RunStatus::kDone ? load_json(dir + "/metrics.json") : YAML::Node();
     const YAML::Node timing =
         status == RunStatus::kDone ? load_json(dir + "/timing.json") : YAML::Node();
-    // `run` keys the online global trajectory "ape" (smoothed, svio beside
-    // it); `fuse` keys the smoothed one "ape" (online, odometry beside it).
-    using Path = std::vector<std::string>;
-    const bool fused = metrics.IsMap() && metrics["online"];
-    const Path online = fused ? Path{"online", "ape"} : Path{"ape"};
-    const Path smoothed = fused ? Path{"ape"} : Path{"smoothed", "ape"};
-    const Path local = fused ? Path{"odometry", "ape"} : Path{"svio", "ape"};
-    const auto with = [](Path path, const std::string& last) {
-      path.push_back(last);
-      return path;
-    };
+    const auto [online, smoothed, local] = ape_paths(metrics);
     for (const std::string& s : kStatistics)
       out << ',' << number_text(metric(metrics, with(online, s)));
     out << ',' << number_text(metric(metrics, with(smoothed, "rmse")));

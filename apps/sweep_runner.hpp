@@ -14,6 +14,8 @@ namespace fmc {
 
 // What a run's status file says.
 enum class RunStatus { kMissing, kDone, kFailed, kInterrupted };
+// "missing", "done", "failed" or "interrupted" (results.csv's status column).
+const char* to_string(RunStatus status);
 
 struct SweepLayout {
   std::string out;

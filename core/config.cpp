@@ -272,15 +272,11 @@ ConfigOverride ConfigOverride::parse(const std::string& assignment) {
 
 ConfigNode ConfigNode::load_file(const std::string& path,
                                  const std::vector<ConfigOverride>& overrides) {
+  // A root `extends: FILE` (relative to this file) lays this file over FILE;
+  // errors name this file, and relative paths resolve against its directory.
   YAML::Node root = load_with_extends(path, 0);
   for (const ConfigOverride& o : overrides) apply_override(root, o, path);
   return ConfigNode(root, std::make_shared<const std::string>(path), "");
-}
-
-ConfigNode ConfigNode::load_file(const std::string& path) {
-  // A root `extends: FILE` (relative to this file) lays this file over FILE;
-  // errors name this file, and relative paths resolve against its directory.
-  return ConfigNode(load_with_extends(path, 0), std::make_shared<const std::string>(path), "");
 }
 
 ConfigNode ConfigNode::parse(const std::string& text, const std::string& name) {

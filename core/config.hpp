@@ -32,14 +32,13 @@ struct ConfigOverride {
 
 class ConfigNode {
  public:
-  // Parses a file; a syntax error names the file, line and column.
-  static ConfigNode load_file(const std::string& path);
-  // Parses a file and applies `overrides` in order; a key path that does not
-  // lead anywhere (a missing list element, a scalar in the way) is an error
-  // naming the override. New map keys are created, so a typo is reported by
-  // the unknown-key check of whoever reads that section.
+  // Parses a file (a syntax error names the file, line and column) and
+  // applies `overrides` in order; a key path that does not lead anywhere (a
+  // missing list element, a scalar in the way) is an error naming the
+  // override. New map keys are created, so a typo is reported by the
+  // unknown-key check of whoever reads that section.
   static ConfigNode load_file(const std::string& path,
-                              const std::vector<ConfigOverride>& overrides);
+                              const std::vector<ConfigOverride>& overrides = {});
   // Parses text; `name` stands in for the file name in errors.
   static ConfigNode parse(const std::string& text, const std::string& name);
 
