@@ -40,7 +40,7 @@ int run_svio(int argc, const char* const* argv) {
   args.flag("imu-rate", "also write DIR/svio_imu.tum at the IMU rate");
   args.flag("frame-log",
             "also write DIR/frames.csv: per frame keyframe, features tracked, landmarks used, "
-            "frontend and backend ms");
+            "frontend and backend ms, velocity (IR) and the accelerometer and gyro biases");
   args.option("threads", "N", "OpenCV threads for the frontend (1: the one-core benchmark)", "1");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
@@ -71,7 +71,8 @@ int run_svio(int argc, const char* const* argv) {
   std::optional<std::ofstream> frame_log;
   if (args.flag_set("frame-log")) {
     frame_log.emplace(out + "/frames.csv");
-    *frame_log << "t_s,keyframe,features,landmarks_used,reinitialized,frontend_ms,backend_ms\n";
+    *frame_log << "t_s,keyframe,features,landmarks_used,reinitialized,frontend_ms,backend_ms,"
+                  "vx,vy,vz,bax,bay,baz,bgx,bgy,bgz\n";
   }
   std::ofstream covariance(out + "/svio.cov");
   Trajectory estimated;
@@ -93,7 +94,10 @@ int run_svio(int argc, const char* const* argv) {
       if (frame_log) {
         *frame_log << format_seconds(e.t) << ',' << e.keyframe << ',' << e.features << ','
                    << e.landmarks_used << ',' << e.reinitialized << ',' << 1e3 * e.frontend_s << ','
-                   << 1e3 * e.backend_s << '\n';
+                   << 1e3 * e.backend_s;
+        for (const Eigen::Vector3d* v : {&e.state.v_IR, &e.state.accel_bias, &e.state.gyro_bias})
+          *frame_log << ',' << v->x() << ',' << v->y() << ',' << v->z();
+        *frame_log << '\n';
       }
       frontend_s += e.frontend_s;
       backend_s += e.backend_s;

@@ -401,9 +401,8 @@ bool BridgeRenderer::in_shadow(const Eigen::Vector3d& point) const {
   return false;
 }
 
-double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                                double footprint_per_m, double t_s,
-                                const std::vector<int>& candidates, int* primitive) const {
+BridgeRenderer::Hit BridgeRenderer::first_hit(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                                              const std::vector<int>& candidates) const {
   Hit hit;
   // Ground plane z = 0.
   if (d.z() < -1e-9) {
@@ -453,6 +452,23 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
       hit.bundle = q.bundle;
     }
   }
+  return hit;
+}
+
+std::optional<double> BridgeRenderer::distance_along(const Eigen::Vector3d& origin,
+                                                     const Eigen::Vector3d& direction) const {
+  std::vector<int> all(world_.boxes.size() + world_.spheres.size() + world_.quads.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  const Eigen::Vector3d d = direction.normalized();
+  const Hit hit = first_hit(origin, d, all);
+  if (hit.primitive == -1 || !std::isfinite(hit.t)) return std::nullopt;
+  return hit.t;
+}
+
+double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                                double footprint_per_m, double t_s,
+                                const std::vector<int>& candidates, int* primitive) const {
+  const Hit hit = first_hit(o, d, candidates);
   *primitive = hit.primitive;
   const bool sunny = sunny_;
   if (hit.primitive == -1 || hit.t > 400.0) {
@@ -502,8 +518,7 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
       // the leaf scale, so corners lie on the crown rather than only on its
       // silhouette (a sliding occluding contour, not a point). Far away the
       // footprint filters the clumps to their mean grey.
-      const double clumps =
-          fbm(Eigen::Vector3f(p.cast<float>()), 3.0, 6, footprint, seed + 43);
+      const double clumps = fbm(Eigen::Vector3f(p.cast<float>()), 3.0, 6, footprint, seed + 43);
       albedo = 0.06 + 0.34 * (0.5 + 0.5 * std::tanh(4.0 * clumps));
       break;
     }

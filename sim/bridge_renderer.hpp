@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,10 @@ class BridgeRenderer {
   // static scene is rendered once and exposed for every frame.
   cv::Mat render_radiance(const CameraModel& camera, const Pose& T_world_cam, double t_s) const;
   cv::Mat expose(const cv::Mat& radiance, unsigned long long noise_seed) const;
+  // Ground truth for tests: the distance from `origin` along `direction` to the
+  // first surface of the scene (none: the ray reaches the sky).
+  std::optional<double> distance_along(const Eigen::Vector3d& origin,
+                                       const Eigen::Vector3d& direction) const;
 
  private:
   struct Hit;
@@ -55,6 +60,8 @@ class BridgeRenderer {
   // Undistorted normalized coordinates at every integer pixel (and one beyond
   // each side) of a camera, computed once per camera model.
   std::shared_ptr<const RayTable> ray_table(const CameraModel& camera) const;
+  Hit first_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                const std::vector<int>& candidates) const;
   double radiance(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double footprint,
                   double t_s, const std::vector<int>& candidates, int* primitive) const;
   // Whether the ray from `point` towards the sun hits an occluder.

@@ -97,6 +97,75 @@ TEST_F(KltTracker, TracksFollowTheTrueMotion) {
   EXPECT_GE(keyframes, 1);
 }
 
+// Stereo depth is only as good as the disparity: a systematic disparity error
+// of 0.04 px is a 0.5 % depth (and SVIO scale) error at 5 m (disparity
+// 430 * 0.095 / 5 = 8 px). Each match is checked against the scene's true
+// surface: the left pixel's ray meets it at X (ray-cast in the renderer's
+// world), X projects into the right camera, and the matched right pixel
+// should sit there.
+TEST_F(KltTracker, StereoMatchesHaveNoDisparityBias) {
+  const CameraModel left(flight_->config().cameras.cameras[0]);
+  const CameraModel right(flight_->config().cameras.cameras[1]);
+  const BridgeRenderer renderer(flight_->world(), flight_->config().render);
+  KltTrackerSettings settings;
+  settings.stereo_matching = KltTrackerSettings::StereoMatching::kEveryFrame;
+  StereoKltTracker tracker(settings, left, right);
+  std::vector<double> along, across;
+  int contours = 0;
+  for (std::size_t f = 240; f < 300; f += 6) {
+    const auto [l, r] = flight_->render_stereo(f);
+    const FrameFeatures frame = tracker.track(flight_->frame_stamp(f), l, r);
+    const Pose T_wl = flight_->camera_pose(f, 0), T_wr = flight_->camera_pose(f, 1);
+    for (const auto& feature : frame.features) {
+      if (!feature.left || !feature.right) continue;
+      const Eigen::Vector3d ray = T_wl.q * feature.left_normalized->homogeneous();
+      const auto distance = renderer.distance_along(T_wl.p, ray);
+      if (!distance) continue;
+      // Only points inside a surface: at an occluding contour the two cameras
+      // see different points, and no single depth is the truth (this also
+      // leaves out far ground at grazing view, whose depth changes fast).
+      bool interior = true;
+      for (const auto& [dx, dy] : {std::pair{-3, 0}, {3, 0}, {0, -3}, {0, 3}}) {
+        const Eigen::Vector2d n = *feature.left_normalized + Eigen::Vector2d(dx, dy) / 430.0;
+        const auto d = renderer.distance_along(T_wl.p, T_wl.q * n.homogeneous());
+        interior &= d && std::abs(*d - *distance) < 0.05 * *distance;
+      }
+      if (!interior) {
+        ++contours;
+        continue;
+      }
+      const Eigen::Vector3d X = T_wl.p + *distance * ray.normalized();
+      const Eigen::Vector3d in_right = T_wr.inverse() * X;
+      const Eigen::Vector2d expected = in_right.head<2>() / in_right.z();
+      const Eigen::Vector2d error = 430.0 * (*feature.right_normalized - expected);
+      if (error.norm() > 1.0) continue;  // occluding contours, mismatches
+      along.push_back(error.x());        // the baseline is along x
+      across.push_back(error.y());
+    }
+  }
+  ASSERT_GT(along.size(), 300u);
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  const auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return s / v.size();
+  };
+  std::printf(
+      "stereo error against the true surface (%zu matches; %d left out, depth not "
+      "smooth within 3 px): "
+      "along the baseline median %+.4f px, mean %+.4f px; across median %+.4f px, "
+      "mean %+.4f px\n",
+      along.size(), contours, median(along), mean(along), median(across), mean(across));
+  // Measured: +0.010 px median, +0.03 px mean (the mean carries the tail up
+  // to 1 px). 0.03 px is a 0.4 % depth error at 5 m.
+  EXPECT_LT(std::abs(median(along)), 0.03);
+  EXPECT_LT(std::abs(mean(along)), 0.06);
+  EXPECT_LT(std::abs(median(across)), 0.03);
+}
+
 TEST_F(KltTracker, EveryFrameMatchingKeepsMoreStereoMatches) {
   const CameraModel left(flight_->config().cameras.cameras[0]);
   const CameraModel right(flight_->config().cameras.cameras[1]);

@@ -125,6 +125,23 @@ TEST_F(Render, SameSeedSameBytesDifferentSeedDifferentNoise) {
   EXPECT_GT(stddev[0], 10.0) << "a textured scene, not a flat image";
 }
 
+// The ray-cast ground truth the frontend tests use: the ground below, a
+// bundle's sheet straight ahead, nothing (sky) straight up from above the deck.
+TEST_F(Render, DistanceAlongARayIsTheFirstSurface) {
+  const BridgeRenderer renderer(world_, RenderSettings{});
+  const Eigen::Vector3d open_field(world_.config.takeoff.x() - 20.0, 30.0, 3.0);
+  const auto down = renderer.distance_along(open_field, -Eigen::Vector3d::UnitZ());
+  ASSERT_TRUE(down.has_value());
+  EXPECT_NEAR(*down, 3.0, 1e-9);
+  EXPECT_FALSE(renderer.distance_along(Eigen::Vector3d(0.0, 0.0, 50.0), Eigen::Vector3d::UnitZ())
+                   .has_value());
+  const Pose& T_world_bundle = world_.true_tags.bundles[1].T_world_bundle;
+  const Eigen::Vector3d normal = T_world_bundle.q * Eigen::Vector3d::UnitZ();
+  const auto to_sheet = renderer.distance_along(T_world_bundle.p + 2.0 * normal, -3.0 * normal);
+  ASSERT_TRUE(to_sheet.has_value());
+  EXPECT_NEAR(*to_sheet, 2.0, 1e-9);
+}
+
 // Sunny glare: a halo where the sun is in sight, nothing when the deck hides it.
 TEST_F(Render, GlareOnlyWhenTheSunIsInSight) {
   const CameraModel camera(chain_.cameras[0]);
