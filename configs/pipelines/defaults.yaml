@@ -35,7 +35,17 @@ svio:
   initialization: {window_s: 1.0}
   window:
     keyframes: 10
-    pixel_sigma: 1.0
+    # The frontend's accuracy (KLT: ~0.1 px median, a tail to ~1 px at
+    # occluding contours) sets the reprojection noise, and the outlier gate at
+    # 3 sigma drops contour tracks, which slide along crowns and edges and
+    # otherwise bias scale and the accelerometer bias. Landmarks beyond 35 m
+    # (stereo disparity under 1.2 px) are dropped: at tree crowns and the
+    # horizon the disparity is off by ~0.2 px, a fifth of it. SVIO APE RMSE,
+    # Zigzag sunny (first 225 s) / S-shaped sunny: 0.81 / - m with 1 px, 3 px,
+    # 60 m; 0.64 / 0.98 m with 35 m; 0.31 / 0.61 m with all three as here.
+    pixel_sigma: 0.5
+    outlier_px: 1.5
+    max_depth_m: 35.0
     max_iterations: 8
     max_solver_time_s: 0.05
     factors:
