@@ -476,7 +476,10 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
     return sunny ? 1.25 : 0.95;  // sky
   }
   const Eigen::Vector3d p = o + hit.t * d;
-  const double footprint = hit.t * footprint_per_m / std::max(0.2, std::abs(hit.normal.dot(d)));
+  // The texture filter's width: the pixel's footprint, stretched at grazing
+  // view (up to 50x: far ground at 10 m height; a lower cap left it aliased,
+  // flickering from view to view and giving KLT corners that are no points).
+  const double footprint = hit.t * footprint_per_m / std::max(0.02, std::abs(hit.normal.dot(d)));
   const unsigned long long seed = world_.config.seed * 7919ull;
   double albedo = 0.5;
   switch (hit.material) {

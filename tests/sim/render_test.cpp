@@ -142,6 +142,56 @@ TEST_F(Render, DistanceAlongARayIsTheFirstSurface) {
   EXPECT_NEAR(*to_sheet, 2.0, 1e-9);
 }
 
+// A turn in place moves every pixel by the rotation alone: the second view,
+// warped back through it, must agree with the first (but at sharp edges,
+// which the warp's interpolation blurs). Far ground seen at
+// a grazing angle is where an under-filtered texture aliases and flickers
+// from view to view, giving KLT corners that are not points of the scene.
+TEST_F(Render, RotatedViewsAgreeAwayFromEdges) {
+  const CameraModel camera(chain_.cameras[0]);
+  RenderSettings settings;
+  settings.lighting = "cloudy";
+  settings.noise = false;
+  const BridgeRenderer renderer(world_, settings);
+  // 10 m up beside the bridge, looking out over the field (the flights' turn).
+  const Eigen::Vector3d position(60.0, -8.0, 10.2);
+  Eigen::Matrix3d R;  // camera z along -y (level), y down
+  R << -1, 0, 0, 0, 0, -1, 0, -1, 0;
+  const Pose T_world_a(position, Eigen::Quaterniond(R));
+  const Pose T_world_b(position, Eigen::Quaterniond(Eigen::AngleAxisd(3.0 * M_PI / 180.0,
+                                                                      Eigen::Vector3d::UnitZ())) *
+                                     T_world_a.q);
+  const cv::Mat a = renderer.render(camera, T_world_a, 0.0, 1);
+  const cv::Mat b = renderer.render(camera, T_world_b, 0.0, 1);
+  const Eigen::Matrix3d R_a_b = (T_world_a.q.conjugate() * T_world_b.q).toRotationMatrix();
+  int valid = 0, disagree = 0;
+  double sum = 0.0;
+  for (int y = 0; y < b.rows; ++y) {
+    for (int x = 0; x < b.cols; ++x) {
+      const auto p = camera.project(R_a_b * camera.ray({double(x), double(y)}));
+      if (!p || p->x() < 0 || p->y() < 0 || p->x() > a.cols - 2 || p->y() > a.rows - 2) continue;
+      const int u = static_cast<int>(p->x()), v = static_cast<int>(p->y());
+      const double fx = p->x() - u, fy = p->y() - v;
+      const auto at = [&](int r, int c) { return static_cast<double>(a.at<unsigned char>(r, c)); };
+      const double warped = (1 - fy) * ((1 - fx) * at(v, u) + fx * at(v, u + 1)) +
+                            fy * ((1 - fx) * at(v + 1, u) + fx * at(v + 1, u + 1));
+      const double difference = std::abs(warped - b.at<unsigned char>(y, x));
+      ++valid;
+      sum += difference;
+      disagree += difference > 16.0;
+    }
+  }
+  const double fraction = static_cast<double>(disagree) / valid;
+  std::printf("rotated views: %d pixels, mean difference %.3f DN, %.3f %% differ by > 16 DN\n",
+              valid, sum / valid, 100.0 * fraction);
+  ASSERT_GT(valid, 300000);
+  // Measured 0.26 DN and 0.56 % (sharp edges, through the bilinear warp);
+  // with the grazing footprint capped at 5x (aliasing far ground) it was
+  // 0.46 DN and 0.97 %.
+  EXPECT_LT(sum / valid, 0.35);
+  EXPECT_LT(fraction, 0.0075);
+}
+
 // Sunny glare: a halo where the sun is in sight, nothing when the deck hides it.
 TEST_F(Render, GlareOnlyWhenTheSunIsInSight) {
   const CameraModel camera(chain_.cameras[0]);
