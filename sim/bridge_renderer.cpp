@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <numeric>
 
 #include "core/error.hpp"
 
@@ -162,6 +163,9 @@ double line_pattern(double s, double period, double width, double footprint) {
   const double coverage = std::clamp(1.0 - (d - 0.5 * width) / blur, 0.0, 1.0);
   return coverage * std::min(1.0, width / blur);
 }
+
+// Surfaces further than this are drawn as sky (and are no surface to the ray cast).
+constexpr double kSkyBeyondM = 400.0;
 
 // ---- intersections ----------------------------------------------------------
 
@@ -458,10 +462,10 @@ BridgeRenderer::Hit BridgeRenderer::first_hit(const Eigen::Vector3d& o, const Ei
 std::optional<double> BridgeRenderer::distance_along(const Eigen::Vector3d& origin,
                                                      const Eigen::Vector3d& direction) const {
   std::vector<int> all(world_.boxes.size() + world_.spheres.size() + world_.quads.size());
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  std::iota(all.begin(), all.end(), 0);
   const Eigen::Vector3d d = direction.normalized();
   const Hit hit = first_hit(origin, d, all);
-  if (hit.primitive == -1 || !std::isfinite(hit.t)) return std::nullopt;
+  if (hit.primitive == -1 || !(hit.t <= kSkyBeyondM)) return std::nullopt;
   return hit.t;
 }
 
@@ -471,7 +475,7 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
   const Hit hit = first_hit(o, d, candidates);
   *primitive = hit.primitive;
   const bool sunny = sunny_;
-  if (hit.primitive == -1 || hit.t > 400.0) {
+  if (hit.primitive == -1 || hit.t > kSkyBeyondM) {
     *primitive = -1;
     return sunny ? 1.25 : 0.95;  // sky
   }

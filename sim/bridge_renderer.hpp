@@ -49,7 +49,8 @@ class BridgeRenderer {
   cv::Mat render_radiance(const CameraModel& camera, const Pose& T_world_cam, double t_s) const;
   cv::Mat expose(const cv::Mat& radiance, unsigned long long noise_seed) const;
   // Ground truth for tests: the distance from `origin` along `direction` to the
-  // first surface of the scene (none: the ray reaches the sky).
+  // first surface of the scene (none: the ray reaches the sky, or a surface
+  // so far away that render() draws sky there).
   std::optional<double> distance_along(const Eigen::Vector3d& origin,
                                        const Eigen::Vector3d& direction) const;
 

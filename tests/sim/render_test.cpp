@@ -147,7 +147,7 @@ TEST_F(Render, DistanceAlongARayIsTheFirstSurface) {
 // which the warp's interpolation blurs). Far ground seen at
 // a grazing angle is where an under-filtered texture aliases and flickers
 // from view to view, giving KLT corners that are not points of the scene.
-TEST_F(Render, RotatedViewsAgreeAwayFromEdges) {
+TEST_F(Render, TurnInPlaceRendersConsistently) {
   const CameraModel camera(chain_.cameras[0]);
   RenderSettings settings;
   settings.lighting = "cloudy";
