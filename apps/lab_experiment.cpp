@@ -142,18 +142,19 @@ std::vector<LabResult> run_lab_experiment(const LabConfig& c, const LabProgress&
       std::vector<Accumulator> acc(c.cases.size());
       for (int f = 0; f < frames; ++f) {
         std::vector<TagDetection> detections[2][2];
+        cv::Mat images[2][2];
         for (int scene = 0; scene < 2; ++scene) {
           for (int cam = 0; cam < 2; ++cam) {
             const unsigned long long seed =
                 c.seed * 0x9E3779B97F4A7C15ull ^ (s * 1000003ull + f * 4ull + scene * 2ull + cam);
-            detections[scene][cam] =
-                detectors[cam].detect(scenes[scene].renderer->expose(radiance[scene][cam], seed));
+            images[scene][cam] = scenes[scene].renderer->expose(radiance[scene][cam], seed);
+            detections[scene][cam] = detectors[cam].detect(images[scene][cam]);
           }
         }
         for (std::size_t k = 0; k < c.cases.size(); ++k) {
           const int scene = c.cases[k] == AtmCase::kSingleTag ? 1 : 0;
-          const AtmMeasurement m =
-              estimators[k]->estimate(f, detections[scene][0], detections[scene][1]);
+          const AtmMeasurement m = estimators[k]->estimate(
+              f, detections[scene][0], detections[scene][1], &images[scene][0], &images[scene][1]);
           if (m.accepted()) acc[k].add(lab_xy(c.scene, m.T_world_body.p) - truth_xy);
         }
       }

@@ -28,6 +28,19 @@ class PoseManifold final : public ceres::Manifold {
   ceres::EigenQuaternionManifold rotation_;
 };
 
+// Ceres' EigenQuaternionManifold moves q to [cos|d|, sin|d| d/|d|] * q: a
+// rotation by the angle 2|d|, so the manifold's rotation tangent is half the
+// rotation vector. A covariance in the tangent (ceres::Covariance, or
+// (J^T J)^-1 of Problem::Evaluate's tangent Jacobian) becomes one of
+// [delta_p; theta], theta the rotation vector (left-multiplied, world), by this.
+inline Matrix6d rotation_vector_covariance(const Matrix6d& tangent_covariance) {
+  Matrix6d out = tangent_covariance;
+  out.topRightCorner<3, 3>() *= 2.0;
+  out.bottomLeftCorner<3, 3>() *= 2.0;
+  out.bottomRightCorner<3, 3>() *= 4.0;
+  return out;
+}
+
 inline void pose_to_parameters(const Pose& pose, double* parameters) {
   Eigen::Map<Eigen::Vector3d> position(parameters);
   Eigen::Map<Eigen::Vector4d> quaternion(parameters + 3);

@@ -59,7 +59,8 @@ AtmCase read_atm_case(const ConfigNode& node) {
 
 AtmSettings read_atm_settings(const ConfigNode& n) {
   n.expect_keys({"detector", "estimator", "stereo_gate_m", "corner_sigma_px", "huber_px",
-                 "max_iterations", "min_ambiguity_ratio", "max_position_sigma_m", "parallel"});
+                 "max_iterations", "min_ambiguity_ratio", "max_position_sigma_m", "parallel",
+                 "photometric"});
   AtmSettings s;
   if (const auto d = n.find("detector")) s.detector = read_tag_detector_settings(*d);
   if (const auto e = n.find("estimator")) s.estimator = read_atm_case(*e);
@@ -75,6 +76,24 @@ AtmSettings read_atm_settings(const ConfigNode& n) {
   s.max_position_sigma_m = n.get_or("max_position_sigma_m", s.max_position_sigma_m);
   if (!(s.max_position_sigma_m > 0.0)) n["max_position_sigma_m"].fail("must be positive");
   s.parallel = n.get_or("parallel", s.parallel);
+  if (const auto p = n.find("photometric")) {
+    p->expect_keys({"enabled", "max_pixels_per_tag", "sigma_dn", "huber_dn", "max_iterations",
+                    "max_correction_m", "max_correction_rad"});
+    PhotometricTagSettings& ph = s.photometric;
+    const auto positive = [&](const char* key, double* value) {
+      *value = p->get_or(key, *value);
+      if (!(*value > 0.0)) (*p)[key].fail("must be positive");
+    };
+    ph.enabled = p->get_or("enabled", ph.enabled);
+    ph.max_pixels_per_tag = p->get_or("max_pixels_per_tag", ph.max_pixels_per_tag);
+    if (ph.max_pixels_per_tag < 16) (*p)["max_pixels_per_tag"].fail("must be at least 16");
+    ph.max_iterations = p->get_or("max_iterations", ph.max_iterations);
+    if (ph.max_iterations < 1) (*p)["max_iterations"].fail("must be at least 1");
+    positive("sigma_dn", &ph.sigma_dn);
+    positive("huber_dn", &ph.huber_dn);
+    positive("max_correction_m", &ph.max_correction_m);
+    positive("max_correction_rad", &ph.max_correction_rad);
+  }
   return s;
 }
 
@@ -171,6 +190,8 @@ AtmEstimator::AtmEstimator(AtmSettings settings, CameraChain cameras, TagMap map
     models_.emplace_back(cameras_.cameras[static_cast<std::size_t>(i)]);
     detectors_[i] = std::make_unique<TagDetector>(settings_.detector);
   }
+  if (settings_.estimator == AtmCase::kJoint && settings_.photometric.enabled)
+    refiner_ = std::make_unique<PhotometricTagRefiner>(map_, cameras_, settings_.photometric);
 }
 
 AtmEstimator::~AtmEstimator() = default;
@@ -188,13 +209,15 @@ AtmMeasurement AtmEstimator::process(const StereoFrame& frame) const {
   if (settings_.parallel) {
     auto right = std::async(std::launch::async, [&] { return detectors_[1]->detect(frame.right); });
     const auto left = detectors_[0]->detect(frame.left);
-    return estimate(frame.t, left, right.get());
+    return estimate(frame.t, left, right.get(), &frame.left, &frame.right);
   }
-  return estimate(frame.t, detectors_[0]->detect(frame.left), detectors_[1]->detect(frame.right));
+  return estimate(frame.t, detectors_[0]->detect(frame.left), detectors_[1]->detect(frame.right),
+                  &frame.left, &frame.right);
 }
 
 AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>& left,
-                                      const std::vector<TagDetection>& right) const {
+                                      const std::vector<TagDetection>& right,
+                                      const cv::Mat* left_image, const cv::Mat* right_image) const {
   AtmMeasurement m;
   m.t = t;
   m.estimator = settings_.estimator;
@@ -281,10 +304,20 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
       m.covariance = joint.covariance;
       m.has_covariance = joint.has_covariance;
       m.rms_px = joint.rms_px;
+      if (refiner_ && (left_image != nullptr || right_image != nullptr)) {
+        const PhotometricTagEstimate refined =
+            refiner_->refine(obs, {left_image, right_image}, joint.T_world_body);
+        if (refined.converged && refined.has_covariance) {
+          m.T_world_body = refined.T_world_body;
+          m.covariance = refined.covariance;
+          m.photometric = true;
+          m.pixels_used = refined.pixels;
+          m.rms_dn = refined.rms_dn;
+        }
+      }
       m.ambiguity_ratio = joint.ambiguity_ratio;
-      m.position_sigma_m = joint.has_covariance
-                               ? std::sqrt(joint.covariance.topLeftCorner<3, 3>().trace())
-                               : std::numeric_limits<double>::infinity();
+      m.position_sigma_m = m.has_covariance ? std::sqrt(m.covariance.topLeftCorner<3, 3>().trace())
+                                            : std::numeric_limits<double>::infinity();
       if (joint.ambiguity_ratio < settings_.min_ambiguity_ratio) {
         m.verdict = AtmVerdict::kAmbiguous;
       } else if (m.position_sigma_m > settings_.max_position_sigma_m) {

@@ -5,7 +5,9 @@
 //   bundle_stereo  Case 3: Eq. 18-19 per camera, Eq. 20-21, the stereo gate,
 //                  Eq. 22 (the paper's ATM);
 //   joint          Case 4: every corner of every bundle in both cameras in
-//                  one robust reprojection solve, with a covariance.
+//                  one robust reprojection solve, with a covariance, then
+//                  (with the images) the photometric refinement over every
+//                  pixel of the tags (graph/photometric_tag_refiner.hpp).
 // Each frame gives an AtmMeasurement whose verdict says whether it is a fix.
 #pragma once
 
@@ -19,6 +21,7 @@
 #include "frontends/sensor_stream.hpp"
 #include "frontends/tag_detector.hpp"
 #include "graph/joint_tag_estimator.hpp"
+#include "graph/photometric_tag_refiner.hpp"
 
 namespace fmc {
 
@@ -44,9 +47,10 @@ struct AtmSettings {
   AtmCase estimator = AtmCase::kBundleStereo;
   double stereo_gate_m = 0.1;  // delta of Sec. 3.3
   JointTagSettings joint;
-  double min_ambiguity_ratio = 1.5;   // Case 4: below this the fix is ambiguous
-  double max_position_sigma_m = 0.2;  // Case 4: above this the fix is too uncertain
-  bool parallel = true;               // left and right detection in two threads
+  PhotometricTagSettings photometric;  // Case 4's refinement over the tags' pixels
+  double min_ambiguity_ratio = 1.5;    // Case 4: below this the fix is ambiguous
+  double max_position_sigma_m = 0.2;   // Case 4: above this the fix is too uncertain
+  bool parallel = true;                // left and right detection in two threads
 };
 
 AtmSettings read_atm_settings(const ConfigNode& node);
@@ -64,6 +68,9 @@ struct AtmMeasurement {
   double stereo_difference_m = 0;  // Case 3: |p_left - p_right|
   double ambiguity_ratio = 0;      // per-tag IPPE (Cases 1-3, worst tag) or joint (Case 4)
   double rms_px = 0;               // Case 4: corner reprojection RMS
+  bool photometric = false;        // Case 4: the pose is the photometric refinement's
+  int pixels_used = 0;             // Case 4 photometric: pixels fitted
+  double rms_dn = 0;               // Case 4 photometric: brightness residual RMS
   // Case 4's quality figure: sqrt(trace) of the position covariance, metres.
   double position_sigma_m = 0;
   bool accepted() const { return verdict == AtmVerdict::kAccepted; }
@@ -85,9 +92,12 @@ class AtmEstimator {
 
   // Detects in both images (in parallel) and estimates.
   AtmMeasurement process(const StereoFrame& frame) const;
-  // The estimate from detections already made (left, right).
+  // The estimate from detections already made (left, right); Case 4 refines
+  // photometrically when it is given the images they were made in.
   AtmMeasurement estimate(TimeNs t, const std::vector<TagDetection>& left,
-                          const std::vector<TagDetection>& right) const;
+                          const std::vector<TagDetection>& right,
+                          const cv::Mat* left_image = nullptr,
+                          const cv::Mat* right_image = nullptr) const;
   const AtmSettings& settings() const { return settings_; }
 
  private:
@@ -96,6 +106,7 @@ class AtmEstimator {
   TagMap map_;
   std::vector<CameraModel> models_;
   std::unique_ptr<TagDetector> detectors_[2];
+  std::unique_ptr<PhotometricTagRefiner> refiner_;  // Case 4 with photometric.enabled
 };
 
 }  // namespace fmc

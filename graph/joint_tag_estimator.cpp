@@ -116,7 +116,8 @@ JointTagEstimate estimate_joint_tag_pose(const std::vector<TagObservation>& obse
   if (covariance.Compute(blocks, problem.get())) {
     double c[36];
     if (covariance.GetCovarianceMatrixInTangentSpace({block}, c)) {
-      out.covariance = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(c);
+      out.covariance = rotation_vector_covariance(
+          Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(c));
       out.has_covariance = out.covariance.allFinite();
     }
   }

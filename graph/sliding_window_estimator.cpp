@@ -594,7 +594,8 @@ WindowFrameEstimate SlidingWindowEstimator::track(Frame* current, const FrameFea
       if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
         const Eigen::Matrix<double, 15, 15> cov =
             ldlt.solve(Eigen::Matrix<double, 15, 15>::Identity());
-        if (cov.allFinite()) estimate.covariance = cov.topLeftCorner<6, 6>();
+        if (cov.allFinite())
+          estimate.covariance = rotation_vector_covariance(cov.topLeftCorner<6, 6>());
       }
     }
   }

@@ -1,9 +1,5 @@
 #include "sim/bridge_renderer.hpp"
 
-#include <apriltag/apriltag.h>
-#include <apriltag/common/image_u8.h>
-#include <apriltag/tag36h11.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -250,31 +246,11 @@ RenderSettings read_render_settings(const ConfigNode& n) {
 
 BridgeRenderer::BridgeRenderer(const BridgeWorld& world, RenderSettings settings)
     : world_(world), settings_(std::move(settings)), sunny_(settings_.lighting == "sunny") {
-  apriltag_family_t* family = tag36h11_create();
   int max_id = -1;
   for (const auto& b : world_.true_tags.bundles) {
     for (const auto& t : b.tags) max_id = std::max(max_id, t.id);
   }
-  if (max_id >= static_cast<int>(family->ncodes)) {
-    tag36h11_destroy(family);
-    throw Error("tag id " + std::to_string(max_id) + " is beyond the tag36h11 family");
-  }
-  tag_bits_.resize(static_cast<std::size_t>(max_id + 1));
-  for (int id = 0; id <= max_id; ++id) {
-    image_u8_t* image = apriltag_to_image(family, id);
-    tag_cells_ = image->width;
-    auto& bits = tag_bits_[static_cast<std::size_t>(id)];
-    bits.resize(static_cast<std::size_t>(image->width * image->height));
-    for (int r = 0; r < image->height; ++r) {
-      for (int c = 0; c < image->width; ++c)
-        bits[static_cast<std::size_t>(r * image->width + c)] =
-            image->buf[r * image->stride + c] > 127;
-    }
-    // Debian's libapriltag 3.3 does not export image_u8_destroy; it is these two frees.
-    std::free(image->buf);
-    std::free(image);
-  }
-  tag36h11_destroy(family);
+  for (int id = 0; id <= max_id; ++id) tag_patterns_.push_back(tag36h11_pattern(id));
   for (const auto& q : world_.quads) quad_rotations_.push_back(q.T_world_quad.q.toRotationMatrix());
   inverse_sun_ = settings_.sun_direction.cwiseInverse();
   build_shadow_grid();
@@ -321,16 +297,15 @@ double BridgeRenderer::tag_albedo(int bundle, double x, double y) const {
   constexpr double kWhite = 0.85, kBlack = 0.04;
   for (const auto& tag : world_.true_tags.bundles[static_cast<std::size_t>(bundle)].tags) {
     // tag36h11: the black square (size) spans 8 of the 10 cells.
-    const double cell = tag.size_m / (tag_cells_ - 2);
+    const TagPattern& pattern = tag_patterns_[static_cast<std::size_t>(tag.id)];
+    const int cells = pattern.cells;
+    const double cell = tag.size_m / (cells - 2);
     const double lx = x - tag.T_bundle_tag.p.x(), ly = y - tag.T_bundle_tag.p.y();
-    const double half = 0.5 * tag_cells_ * cell;
+    const double half = 0.5 * cells * cell;
     if (std::abs(lx) >= half || std::abs(ly) >= half) continue;
-    const int col = std::clamp(static_cast<int>(std::floor((lx + half) / cell)), 0, tag_cells_ - 1);
-    const int row = std::clamp(static_cast<int>(std::floor((half - ly) / cell)), 0, tag_cells_ - 1);
-    return tag_bits_[static_cast<std::size_t>(tag.id)]
-                    [static_cast<std::size_t>(row * tag_cells_ + col)]
-               ? kWhite
-               : kBlack;
+    const int col = std::clamp(static_cast<int>(std::floor((lx + half) / cell)), 0, cells - 1);
+    const int row = std::clamp(static_cast<int>(std::floor((half - ly) / cell)), 0, cells - 1);
+    return pattern.is_white(row, col) ? kWhite : kBlack;
   }
   return kWhite;
 }

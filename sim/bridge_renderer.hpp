@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/camera_model.hpp"
+#include "frontends/tag36h11_pattern.hpp"
 #include "sim/bridge_world.hpp"
 
 namespace fmc {
@@ -75,8 +76,7 @@ class BridgeRenderer {
   bool sunny_ = false;
   Eigen::Vector3d inverse_sun_;  // for the shadow rays' slab tests
   // Tag bit patterns (10 x 10 cells for tag36h11, 0 black / 1 white), per tag id.
-  std::vector<std::vector<unsigned char>> tag_bits_;
-  int tag_cells_ = 10;
+  std::vector<TagPattern> tag_patterns_;  // by tag id
   // Quads' rotations, cached.
   std::vector<Eigen::Matrix3d> quad_rotations_;
   // Shadow grid: occluders by the cell of their projection along the sun

@@ -44,10 +44,14 @@ int main(int argc, char** argv) {
         "ATM on %d rendered 848x480 stereo pairs (bundle at 1.5-5 m, 0-43 deg), decimate %g:\n",
         frames, decimate);
     for (const bool parallel : {false, true}) {
-      for (const AtmCase c :
-           {AtmCase::kSingleTag, AtmCase::kBundleMono, AtmCase::kBundleStereo, AtmCase::kJoint}) {
+      // Case 4 twice: the corner solve alone, and with the photometric refinement.
+      for (const auto& [c, photometric] :
+           {std::pair{AtmCase::kSingleTag, false}, std::pair{AtmCase::kBundleMono, false},
+            std::pair{AtmCase::kBundleStereo, false}, std::pair{AtmCase::kJoint, false},
+            std::pair{AtmCase::kJoint, true}}) {
         AtmSettings settings;
         settings.estimator = c;
+        settings.photometric.enabled = photometric;
         settings.parallel = parallel;
         settings.detector.decimate = decimate;
         const AtmEstimator atm(settings, chain, world.true_tags);
@@ -57,7 +61,10 @@ int main(int argc, char** argv) {
         const double ms =
             1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
             frames;
-        std::printf("  %-13s %-22s %6.2f ms per stereo pair (%d/%d accepted)\n", to_string(c),
+        const std::string name = std::string(to_string(c)) + (c != AtmCase::kJoint ? ""
+                                                              : photometric        ? "+photo"
+                                                                                   : "");
+        std::printf("  %-13s %-22s %6.2f ms per stereo pair (%d/%d accepted)\n", name.c_str(),
                     parallel ? "left || right" : "one core", ms, accepted, frames);
       }
     }

@@ -8,6 +8,7 @@
 
 #include "core/calibration.hpp"
 #include "sim/bridge_renderer.hpp"
+#include "sim/lab_scene.hpp"
 #include "tests/support/error_message.hpp"
 
 namespace fmc {
@@ -210,12 +211,114 @@ TEST_F(Atm, BadInputIsAClearError) {
       test::error_of([] { read_atm_settings(ConfigNode::parse("estimator: union\n", "p.yaml")); });
   EXPECT_NE(message.find("p.yaml:1: estimator: unknown estimator 'union'"), std::string::npos)
       << message;
+  const std::string photometric = test::error_of(
+      [] { read_atm_settings(ConfigNode::parse("photometric:\n  huber_dn: -2\n", "p.yaml")); });
+  EXPECT_NE(photometric.find("p.yaml:2: photometric.huber_dn: must be positive"), std::string::npos)
+      << photometric;
   StereoFrame small;
   small.left = cv::Mat(240, 424, CV_8UC1, cv::Scalar(0));
   small.right = small.left;
   const std::string size = test::error_of([&] { estimator(AtmCase::kJoint).process(small); });
   EXPECT_NE(size.find("cam0 image is 424x240, the calibration says 848x480"), std::string::npos)
       << size;
+}
+
+}  // namespace
+}  // namespace fmc
+
+namespace fmc {
+namespace {
+
+// The lab of Sec. 4.1 at 5 m and 30 deg (cloudy, as the lab experiment): the
+// bundle's tags are 13 px wide, where libapriltag's corners are biased by
+// 0.2-0.4 px (outwards, mostly). Over frames with fresh noise the corner
+// solve keeps that bias; the photometric refinement fits every pixel of the
+// tags through their printed pattern and must remove most of it.
+TEST(AtmPhotometric, RemovesMostOfTheCornerBiasOnSmallTags) {
+  const CameraChain chain =
+      read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
+  const LabSceneConfig scene;
+  const BridgeWorld world = make_lab_world(scene);
+  RenderSettings render;
+  render.lighting = "cloudy";
+  const BridgeRenderer renderer(world, render);
+  const Eigen::Vector3d rig_in_body =
+      0.5 * (chain.cameras[0].T_cam_imu.inverse().p + chain.cameras[1].T_cam_imu.inverse().p);
+  const Pose truth = lab_station(scene, 5.0, 30.0 * M_PI / 180.0, rig_in_body);
+  AtmSettings settings;
+  settings.estimator = AtmCase::kJoint;
+  settings.detector.decimate = 1.0;
+  settings.detector.refine_edges = true;
+  const AtmEstimator photometric(settings, chain, world.mapped_tags);
+  settings.photometric.enabled = false;
+  const AtmEstimator corners(settings, chain, world.mapped_tags);
+  cv::Mat radiance[2];
+  for (int c = 0; c < 2; ++c)
+    radiance[c] = renderer.render_radiance(
+        CameraModel(chain.cameras[static_cast<std::size_t>(c)]),
+        truth * chain.cameras[static_cast<std::size_t>(c)].T_cam_imu.inverse(), 0.0);
+  Eigen::Vector3d sum_corners = Eigen::Vector3d::Zero(), sum_photometric = Eigen::Vector3d::Zero();
+  double sigma = 0.0;
+  int n = 0;
+  for (int f = 0; f < 12; ++f) {
+    StereoFrame frame;
+    frame.t = f;
+    frame.left = renderer.expose(radiance[0], 1000 + 2 * f);
+    frame.right = renderer.expose(radiance[1], 1001 + 2 * f);
+    const AtmMeasurement c = corners.process(frame);
+    const AtmMeasurement p = photometric.process(frame);
+    if (!c.accepted() || !p.accepted()) continue;
+    EXPECT_FALSE(c.photometric);
+    EXPECT_TRUE(p.photometric);
+    EXPECT_GT(p.pixels_used, 8 * 60);  // 8 tag views of ~13 x 13 px, border margin excluded
+    sum_corners += c.T_world_body.p - truth.p;
+    sum_photometric += p.T_world_body.p - truth.p;
+    sigma += p.position_sigma_m;
+    ++n;
+  }
+  ASSERT_GE(n, 8);
+  const double corner_error = (sum_corners / n).norm(),
+               photometric_error = (sum_photometric / n).norm();
+  std::printf(
+      "5 m, 30 deg, %d frames: mean position error corners %.4f m, photometric %.4f m "
+      "(reported sigma %.4f m)\n",
+      n, corner_error, photometric_error, sigma / n);
+  // Measured: corners 0.03-0.04 m, photometric ~0.01 m (a remaining bias from
+  // the footprint's box approximation); the noise on a 12-frame mean is
+  // a few millimetres.
+  EXPECT_LT(photometric_error, 0.5 * corner_error);
+  EXPECT_LT(photometric_error, 0.02);
+}
+
+TEST(AtmPhotometric, WithoutImagesCaseFourIsTheCornerSolve) {
+  const CameraChain chain =
+      read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
+  const BridgeWorld world = make_lab_world(LabSceneConfig{});
+  const BridgeRenderer renderer(world, RenderSettings{});
+  const Eigen::Vector3d rig_in_body =
+      0.5 * (chain.cameras[0].T_cam_imu.inverse().p + chain.cameras[1].T_cam_imu.inverse().p);
+  const Pose truth = lab_station(LabSceneConfig{}, 2.0, 0.5, rig_in_body);
+  AtmSettings settings;
+  settings.estimator = AtmCase::kJoint;
+  const AtmEstimator atm(settings, chain, world.mapped_tags);
+  std::vector<TagDetection> detections[2];
+  cv::Mat images[2];
+  const TagDetector detector(settings.detector);
+  for (int c = 0; c < 2; ++c) {
+    images[c] = renderer.render(
+        CameraModel(chain.cameras[static_cast<std::size_t>(c)]),
+        truth * chain.cameras[static_cast<std::size_t>(c)].T_cam_imu.inverse(), 0.0, 40 + c);
+    detections[c] = detector.detect(images[c]);
+  }
+  const AtmMeasurement without = atm.estimate(0, detections[0], detections[1]);
+  const AtmMeasurement with = atm.estimate(0, detections[0], detections[1], &images[0], &images[1]);
+  ASSERT_TRUE(without.accepted());
+  ASSERT_TRUE(with.accepted());
+  EXPECT_FALSE(without.photometric);
+  EXPECT_TRUE(with.photometric);
+  // At 2 m both are within centimetres of the truth and of each other.
+  EXPECT_LT((without.T_world_body.p - truth.p).norm(), 0.03);
+  EXPECT_LT((with.T_world_body.p - truth.p).norm(), 0.03);
 }
 
 }  // namespace

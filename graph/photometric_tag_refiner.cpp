@@ -1,0 +1,208 @@
+#include "graph/photometric_tag_refiner.hpp"
+
+#include <ceres/ceres.h>
+
+#include <cmath>
+#include <optional>
+
+#include "core/error.hpp"
+#include "core/pose_manifold.hpp"
+#include "factors/tag_photometric_factor.hpp"
+#include "frontends/tag36h11_pattern.hpp"
+
+namespace fmc {
+namespace {
+
+// Where the ray through normalized point n (camera frame) meets the tag plane
+// z = 0, in tag coordinates; nullopt when it does not (behind the camera).
+std::optional<Eigen::Vector2d> on_tag(const Pose& T_tag_cam, const Eigen::Vector2d& n) {
+  const Eigen::Vector3d d = T_tag_cam.q * Eigen::Vector3d(n.x(), n.y(), 1.0);
+  const Eigen::Vector3d& o = T_tag_cam.p;
+  if (!(d.z() * o.z() < 0.0)) return std::nullopt;
+  const double s = -o.z() / d.z();
+  return Eigen::Vector2d(o.x() + s * d.x(), o.y() + s * d.y());
+}
+
+struct TagSamples {
+  std::size_t observation = 0;
+  std::vector<TagPixelSample> pixels;
+  double black_dn = 0.0, contrast_dn = 0.0;  // the affine response's start
+};
+
+}  // namespace
+
+PhotometricTagRefiner::PhotometricTagRefiner(const TagMap& map, const CameraChain& cameras,
+                                             PhotometricTagSettings settings)
+    : map_(map), cameras_(cameras), settings_(settings) {
+  for (const auto& c : cameras_.cameras) models_.emplace_back(c);
+  if (map_.family != "tag36h11")
+    throw Error("photometric tag refinement: the pattern of family '" + map_.family +
+                "' is not known (tag36h11 only)");
+  for (const auto& b : map_.bundles) {
+    patterns_.emplace_back();
+    for (const auto& t : b.tags)
+      patterns_.back().push_back(std::make_shared<const TagPattern>(tag36h11_pattern(t.id)));
+  }
+}
+
+PhotometricTagEstimate PhotometricTagRefiner::refine(
+    const std::vector<TagObservation>& observations, const std::array<const cv::Mat*, 2>& images,
+    const Pose& T_world_body_start) const {
+  PhotometricTagEstimate out;
+  std::vector<TagSamples> samples;
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    const TagObservation& o = observations[i];
+    const cv::Mat* image = images[static_cast<std::size_t>(o.camera)];
+    if (image == nullptr || image->empty() || image->type() != CV_8UC1) continue;
+    const CameraCalibration& camera = cameras_.cameras[static_cast<std::size_t>(o.camera)];
+    const CameraModel& model = models_[static_cast<std::size_t>(o.camera)];
+    const TagInBundle& tag = map_.bundles[o.bundle].tags[o.tag];
+    const TagPattern& pattern = *patterns_[o.bundle][o.tag];
+    const Pose T_world_tag = map_.bundles[o.bundle].T_world_bundle * tag.T_bundle_tag;
+    const Pose T_cam_tag = camera.T_cam_imu * T_world_body_start.inverse() * T_world_tag;
+    const Pose T_tag_cam = T_cam_tag.inverse();
+    const double cell = tag.size_m / (pattern.cells - 2);
+    const double half = 0.5 * pattern.cells * cell;
+    // The pixels that see the tag's grid (its white border included).
+    double u0 = image->cols, v0 = image->rows, u1 = -1.0, v1 = -1.0;
+    bool projects = true;
+    for (const auto& [x, y] : {std::pair{-half, -half}, std::pair{half, -half},
+                               std::pair{half, half}, std::pair{-half, half}}) {
+      const auto px = model.project(T_cam_tag * Eigen::Vector3d(x, y, 0.0));
+      if (!px) {
+        projects = false;
+        break;
+      }
+      u0 = std::min(u0, px->x());
+      v0 = std::min(v0, px->y());
+      u1 = std::max(u1, px->x());
+      v1 = std::max(v1, px->y());
+    }
+    if (!projects) continue;
+    const int ua = std::max(0, static_cast<int>(std::ceil(u0)));
+    const int va = std::max(0, static_cast<int>(std::ceil(v0)));
+    const int ub = std::min(image->cols - 1, static_cast<int>(std::floor(u1)));
+    const int vb = std::min(image->rows - 1, static_cast<int>(std::floor(v1)));
+    if (ub < ua || vb < va) continue;
+    const double area = static_cast<double>(ub - ua + 1) * (vb - va + 1);
+    const int stride = std::max(
+        1,
+        static_cast<int>(std::ceil(std::sqrt(area / std::max(1, settings_.max_pixels_per_tag)))));
+    // Footprints must stay on the grid while the pose moves by a fraction of a cell.
+    const double limit = half - 0.25 * cell;
+    const double reach = cell / 3.0;
+    int flat = 0;
+    TagSamples ts;
+    ts.observation = i;
+    double sw = 0.0, sww = 0.0, si = 0.0, swi = 0.0;
+    for (int v = va; v <= vb; v += stride) {
+      for (int u = ua; u <= ub; u += stride) {
+        const double dn = image->at<unsigned char>(v, u);
+        if (dn < 2.0 || dn > 253.0) continue;  // clipped: the affine model does not hold
+        const auto n_at = [&](double du, double dv) {
+          return model.undistort(model.from_pixel({u + du, v + dv}));
+        };
+        const Eigen::Vector2d n = n_at(0.0, 0.0);
+        const auto c = on_tag(T_tag_cam, n);
+        const auto l = on_tag(T_tag_cam, n_at(-0.5, 0.0)), r = on_tag(T_tag_cam, n_at(0.5, 0.0));
+        const auto t = on_tag(T_tag_cam, n_at(0.0, -0.5)), b = on_tag(T_tag_cam, n_at(0.0, 0.5));
+        if (!c || !l || !r || !t || !b) continue;
+        const Eigen::Vector2d eu = *r - *l, ev = *b - *t;
+        TagPixelSample s;
+        s.intensity_dn = dn;
+        s.ray_cam = Eigen::Vector3d(n.x(), n.y(), 1.0);
+        s.half_footprint_x_m = 0.5 * (std::abs(eu.x()) + std::abs(ev.x()));
+        s.half_footprint_y_m = 0.5 * (std::abs(eu.y()) + std::abs(ev.y()));
+        if (std::abs(c->x()) + s.half_footprint_x_m > limit ||
+            std::abs(c->y()) + s.half_footprint_y_m > limit)
+          continue;
+        const double w = pattern.box_filtered(c->x(), c->y(), s.half_footprint_x_m,
+                                              s.half_footprint_y_m, tag.size_m);
+        // Only pixels near a cell edge inform the pose; of the flat ones
+        // (a third of a cell from any edge) every fourth is kept for the
+        // response (black level and contrast).
+        const double grown = pattern.box_filtered(c->x(), c->y(), s.half_footprint_x_m + reach,
+                                                  s.half_footprint_y_m + reach, tag.size_m);
+        if ((grown < 1e-9 || grown > 1.0 - 1e-9) && (++flat % 4) != 0) continue;
+        sw += w;
+        sww += w * w;
+        si += dn;
+        swi += w * dn;
+        ts.pixels.push_back(s);
+      }
+    }
+    // The affine response at the start: least squares of dn on w.
+    const double m = static_cast<double>(ts.pixels.size());
+    const double det = m * sww - sw * sw;
+    if (m < 16.0 || !(det > 1e-9 * m * m)) continue;
+    ts.contrast_dn = (m * swi - sw * si) / det;
+    ts.black_dn = (si - ts.contrast_dn * sw) / m;
+    if (!(ts.contrast_dn > 5.0)) continue;  // no usable contrast on this tag
+    samples.push_back(std::move(ts));
+  }
+  if (samples.empty()) return out;
+
+  double pose[kPoseParameterSize];
+  pose_to_parameters(T_world_body_start, pose);
+  std::vector<std::array<double, 2>> responses(samples.size());
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  PoseManifold manifold;
+  ceres::HuberLoss loss(settings_.huber_dn / settings_.sigma_dn);
+  ceres::Problem problem(problem_options);
+  problem.AddParameterBlock(pose, kPoseParameterSize, &manifold);
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const TagObservation& o = observations[samples[k].observation];
+    const TagBundle& bundle = map_.bundles[o.bundle];
+    const TagInBundle& tag = bundle.tags[o.tag];
+    const Pose T_world_tag = bundle.T_world_bundle * tag.T_bundle_tag;
+    const Pose& T_cam_body = cameras_.cameras[static_cast<std::size_t>(o.camera)].T_cam_imu;
+    responses[k] = {samples[k].black_dn, samples[k].contrast_dn};
+    for (const TagPixelSample& s : samples[k].pixels) {
+      problem.AddResidualBlock(TagPhotometricResidual::create(TagPhotometricResidual(
+                                   s, patterns_[o.bundle][o.tag], tag.size_m, T_world_tag,
+                                   T_cam_body, settings_.sigma_dn)),
+                               &loss, pose, responses[k].data());
+    }
+    out.pixels += static_cast<int>(samples[k].pixels.size());
+  }
+  out.tags = static_cast<int>(samples.size());
+  ceres::Solver::Options solver;
+  solver.max_num_iterations = settings_.max_iterations;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) return out;
+  out.T_world_body = pose_from_parameters(pose);
+  const Vector6d moved = boxminus(out.T_world_body, T_world_body_start);
+  if (moved.head<3>().norm() > settings_.max_correction_m ||
+      moved.tail<3>().norm() > settings_.max_correction_rad)
+    return out;
+  out.converged = true;
+  out.rms_dn = settings_.sigma_dn * std::sqrt(2.0 * summary.final_cost / out.pixels);
+  // Covariance of the pose tangent: (J^T J)^-1 in sigma units, times the
+  // a-posteriori variance factor (the fit's residual variance over sigma^2).
+  const int parameters = 6 + 2 * out.tags;
+  if (out.pixels > parameters) {
+    ceres::Covariance::Options options;
+    options.algorithm_type = ceres::DENSE_SVD;
+    options.null_space_rank = -1;
+    ceres::Covariance covariance(options);
+    const std::vector<std::pair<const double*, const double*>> blocks = {{pose, pose}};
+    if (covariance.Compute(blocks, &problem)) {
+      double c[36];
+      if (covariance.GetCovarianceMatrixInTangentSpace({pose}, c)) {
+        const double variance_factor = 2.0 * summary.final_cost / (out.pixels - parameters);
+        out.covariance = variance_factor *
+                         rotation_vector_covariance(
+                             Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(c));
+        out.has_covariance = out.covariance.allFinite();
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace fmc

@@ -1,0 +1,66 @@
+// Photometric refinement of a tag-based body pose (Case 4, beyond the paper):
+// starting from the corner solution, every pixel on every observed tag in both
+// images is fitted by the tag's printed pattern, box-filtered over the pixel's
+// footprint on the tag, through an affine response per tag and camera
+// (factors/tag_photometric_factor.hpp). On small tags libapriltag's corners are
+// biased by a few tenths of a pixel (the neighbouring cells' edges pull the
+// fitted border lines); the pattern model has no such bias, and it uses
+// hundreds of pixels per tag instead of four corners.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "core/calibration.hpp"
+#include "core/camera_model.hpp"
+#include "core/pose.hpp"
+#include "core/tag_map.hpp"
+#include "core/tag_pattern.hpp"
+#include "frontends/tag_pose.hpp"
+
+namespace fmc {
+
+struct PhotometricTagSettings {
+  bool enabled = true;
+  int max_pixels_per_tag = 400;  // per tag and camera; larger tags are sampled on a grid
+  double sigma_dn = 2.0;         // pixel noise for whitening (covariance is rescaled a posteriori)
+  double huber_dn = 8.0;         // robust loss threshold, digital numbers
+  int max_iterations = 15;
+  double max_correction_m = 0.1;  // a larger move from the corner solution is rejected
+  double max_correction_rad = 0.1;
+};
+
+struct PhotometricTagEstimate {
+  Pose T_world_body;
+  // Tangent [delta_p (world), delta_theta (world, left-multiplied)], m^2 / rad^2,
+  // scaled by the a-posteriori variance factor of the fit.
+  Matrix6d covariance = Matrix6d::Zero();
+  bool has_covariance = false;
+  bool converged = false;
+  int pixels = 0;  // residuals used
+  int tags = 0;    // tag observations (tag and camera) used
+  double rms_dn = 0.0;
+};
+
+class PhotometricTagRefiner {
+ public:
+  PhotometricTagRefiner(const TagMap& map, const CameraChain& cameras,
+                        PhotometricTagSettings settings);
+
+  // images[c]: the mono8 image of camera c (nullptr: that camera is not used).
+  PhotometricTagEstimate refine(const std::vector<TagObservation>& observations,
+                                const std::array<const cv::Mat*, 2>& images,
+                                const Pose& T_world_body_start) const;
+  const PhotometricTagSettings& settings() const { return settings_; }
+
+ private:
+  TagMap map_;
+  CameraChain cameras_;
+  std::vector<CameraModel> models_;
+  std::vector<std::vector<std::shared_ptr<const TagPattern>>> patterns_;  // [bundle][tag]
+  PhotometricTagSettings settings_;
+};
+
+}  // namespace fmc

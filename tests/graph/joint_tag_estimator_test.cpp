@@ -1,0 +1,103 @@
+// Case 4's covariance is the spread of its estimates: corners with Gaussian
+// noise of the configured sigma, solved many times, scatter as the reported
+// covariance says, in position and in rotation (the rotation vector, not
+// Ceres' half-angle quaternion tangent).
+#include "graph/joint_tag_estimator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/camera_model.hpp"
+#include "core/so3.hpp"
+
+namespace fmc {
+namespace {
+
+TEST(JointTagEstimator, CovarianceMatchesTheMonteCarloSpread) {
+  const CameraChain chain =
+      read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
+  // A 2x2 bundle of 160 mm tags (40 mm gaps) in the world's x-z plane, facing -y.
+  TagMap map;
+  TagBundle bundle;
+  bundle.name = "b";
+  bundle.T_world_bundle =
+      Pose(Eigen::Vector3d(0.0, 0.0, 1.5),
+           Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX())));
+  int id = 0;
+  for (const double x : {-0.1, 0.1}) {
+    for (const double y : {-0.1, 0.1})
+      bundle.tags.push_back(
+          {id++, 0.16, Pose(Eigen::Vector3d(x, y, 0.0), Eigen::Quaterniond::Identity())});
+  }
+  map.bundles.push_back(bundle);
+  // The body 2.5 m from the bundle at 25 deg, cameras (IMU z) towards it.
+  const Eigen::Vector3d target = bundle.T_world_bundle.p;
+  const double angle = 25.0 * M_PI / 180.0;
+  const Eigen::Vector3d eye =
+      target + 2.5 * Eigen::Vector3d(std::sin(angle), -std::cos(angle), 0.1);
+  const Eigen::Vector3d z = (target - eye).normalized(),
+                        x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+  Eigen::Matrix3d R;
+  R << x, z.cross(x), z;
+  const Pose truth(eye, Eigen::Quaterniond(R));
+
+  JointTagSettings settings;
+  settings.corner_sigma_px = 0.25;
+  settings.huber_px = 100.0;  // Gaussian noise only: least squares
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, settings.corner_sigma_px);
+  const int trials = 400;
+  std::vector<Vector6d> errors;
+  Matrix6d reported = Matrix6d::Zero();
+  for (int t = 0; t < trials; ++t) {
+    std::vector<TagObservation> observations;
+    for (int c = 0; c < 2; ++c) {
+      const CameraModel model(chain.cameras[static_cast<std::size_t>(c)]);
+      const Pose T_cam_world =
+          chain.cameras[static_cast<std::size_t>(c)].T_cam_imu * truth.inverse();
+      for (std::size_t k = 0; k < bundle.tags.size(); ++k) {
+        TagObservation o;
+        o.camera = c;
+        o.bundle = 0;
+        o.tag = k;
+        o.detection.id = bundle.tags[k].id;
+        const double h = 0.08, cx[4] = {-h, h, h, -h}, cy[4] = {-h, -h, h, h};
+        for (int j = 0; j < 4; ++j) {
+          const Eigen::Vector3d p_world =
+              bundle.T_world_bundle *
+              (bundle.tags[k].T_bundle_tag * Eigen::Vector3d(cx[j], cy[j], 0.0));
+          const auto px = model.project(T_cam_world * p_world);
+          ASSERT_TRUE(px.has_value());
+          o.detection.corners[static_cast<std::size_t>(j)] =
+              *px + Eigen::Vector2d(noise(rng), noise(rng));
+          o.normalized[static_cast<std::size_t>(j)] =
+              model.undistort(model.from_pixel(o.detection.corners[static_cast<std::size_t>(j)]));
+        }
+        observations.push_back(o);
+      }
+    }
+    const JointTagEstimate e =
+        estimate_joint_tag_pose(observations, map, chain, truth, std::nullopt, settings);
+    ASSERT_TRUE(e.converged && e.has_covariance);
+    Vector6d d;
+    d.head<3>() = e.T_world_body.p - truth.p;
+    d.tail<3>() = log_so3(e.T_world_body.q * truth.q.conjugate());  // world, left-multiplied
+    errors.push_back(d);
+    reported += e.covariance / trials;
+  }
+  Vector6d mean = Vector6d::Zero();
+  for (const auto& d : errors) mean += d / trials;
+  Matrix6d sample = Matrix6d::Zero();
+  for (const auto& d : errors) sample += (d - mean) * (d - mean).transpose() / (trials - 1);
+  // A variance from n samples has a relative standard error of sqrt(2 / n)
+  // (7 % for 400): each diagonal within 25 % (3.5 standard errors).
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_NEAR(sample(i, i) / reported(i, i), 1.0, 0.25)
+        << (i < 3 ? "position" : "rotation") << " axis " << i % 3 << ": sample sigma "
+        << std::sqrt(sample(i, i)) << ", reported " << std::sqrt(reported(i, i));
+  }
+}
+
+}  // namespace
+}  // namespace fmc
