@@ -6,10 +6,10 @@
 // row = floor((half - y) / cell), cell = size / (cells - 2), half = cells * cell / 2.
 #pragma once
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <type_traits>
 #include <vector>
 
 namespace fmc {
@@ -24,48 +24,41 @@ struct TagPattern {
 
   // Fraction of white in the box [x - hx, x + hx] x [y - hy, y + hy] (tag
   // frame, metres) of a tag of black-square edge size_m; outside the grid the
-  // tag is white (the bundle's plate). T: double or a ceres::Jet in x and y;
-  // it is continuous and piecewise bilinear in (x, y), so derivatives exist
+  // tag is white (the bundle's plate). It is continuous and piecewise
+  // bilinear in (x, y); `gradient` (optional) gets d/dx, d/dy, which exist
   // wherever a box edge is not exactly on a cell edge.
-  template <typename T>
-  T box_filtered(const T& x, const T& y, double hx, double hy, double size_m) const {
+  double box_filtered(double x, double y, double hx, double hy, double size_m,
+                      Eigen::Vector2d* gradient = nullptr) const {
     const double cell = size_m / (cells - 2);
     const double half = 0.5 * cells * cell;
-    const T x0 = x - hx, x1 = x + hx, y0 = y - hy, y1 = y + hy;
-    const auto value = [](const T& v) {
-      if constexpr (std::is_same_v<T, double>) {
-        return v;
-      } else {
-        return v.a;
-      }
-    };
-    const int c0 = static_cast<int>(std::floor((value(x0) + half) / cell));
-    const int c1 = static_cast<int>(std::floor((value(x1) + half) / cell));
-    const int r0 = static_cast<int>(std::floor((half - value(y1)) / cell));
-    const int r1 = static_cast<int>(std::floor((half - value(y0)) / cell));
-    T black(0.0);  // black area; white = box area - black
-    for (int r = std::max(r0, 0); r <= std::min(r1, cells - 1); ++r) {
+    const double x0 = x - hx, x1 = x + hx, y0 = y - hy, y1 = y + hy;
+    const int c0 = std::max(0, static_cast<int>(std::floor((x0 + half) / cell)));
+    const int c1 = std::min(cells - 1, static_cast<int>(std::floor((x1 + half) / cell)));
+    const int r0 = std::max(0, static_cast<int>(std::floor((half - y1) / cell)));
+    const int r1 = std::min(cells - 1, static_cast<int>(std::floor((half - y0) / cell)));
+    // Black area in the box and its derivatives: each black cell adds the
+    // product of the overlaps along x and y; an overlap's derivative is +1
+    // where the box's leading edge is inside the cell, -1 for the trailing one.
+    double black = 0.0, d_black_dx = 0.0, d_black_dy = 0.0;
+    for (int r = r0; r <= r1; ++r) {
       const double top = half - r * cell, bottom = top - cell;
-      const T oy = min_of(y1, top) - max_of(y0, bottom);
-      if (!(value(oy) > 0.0)) continue;
-      for (int c = std::max(c0, 0); c <= std::min(c1, cells - 1); ++c) {
+      const double oy = std::min(y1, top) - std::max(y0, bottom);
+      if (!(oy > 0.0)) continue;
+      const double doy = (y1 < top ? 1.0 : 0.0) - (y0 > bottom ? 1.0 : 0.0);
+      for (int c = c0; c <= c1; ++c) {
         if (is_white(r, c)) continue;
         const double left = -half + c * cell, right = left + cell;
-        const T ox = min_of(x1, right) - max_of(x0, left);
-        if (value(ox) > 0.0) black += ox * oy;
+        const double ox = std::min(x1, right) - std::max(x0, left);
+        if (!(ox > 0.0)) continue;
+        const double dox = (x1 < right ? 1.0 : 0.0) - (x0 > left ? 1.0 : 0.0);
+        black += ox * oy;
+        d_black_dx += dox * oy;
+        d_black_dy += ox * doy;
       }
     }
-    return T(1.0) - black / (4.0 * hx * hy);
-  }
-
- private:
-  template <typename T>
-  static T min_of(const T& a, double b) {
-    return a < T(b) ? a : T(b);
-  }
-  template <typename T>
-  static T max_of(const T& a, double b) {
-    return a > T(b) ? a : T(b);
+    const double area = 4.0 * hx * hy;
+    if (gradient != nullptr) *gradient = Eigen::Vector2d(-d_black_dx / area, -d_black_dy / area);
+    return 1.0 - black / area;
   }
 };
 

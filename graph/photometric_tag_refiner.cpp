@@ -160,9 +160,8 @@ PhotometricTagEstimate PhotometricTagRefiner::refine(
     const Pose& T_cam_body = cameras_.cameras[static_cast<std::size_t>(o.camera)].T_cam_imu;
     responses[k] = {samples[k].black_dn, samples[k].contrast_dn};
     for (const TagPixelSample& s : samples[k].pixels) {
-      problem.AddResidualBlock(TagPhotometricResidual::create(TagPhotometricResidual(
-                                   s, patterns_[o.bundle][o.tag], tag.size_m, T_world_tag,
-                                   T_cam_body, settings_.sigma_dn)),
+      problem.AddResidualBlock(new TagPhotometricCost(s, patterns_[o.bundle][o.tag], tag.size_m,
+                                                      T_world_tag, T_cam_body, settings_.sigma_dn),
                                &loss, pose, responses[k].data());
     }
     out.pixels += static_cast<int>(samples[k].pixels.size());

@@ -37,6 +37,7 @@ TEST(TagPattern, BoxFilteredIsTheWhiteAreaFraction) {
   const double cell = kTagSize / 8.0, half = 5.0 * cell;
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> at(-0.09, 0.09), width(0.002, 0.03);
+  int informative = 0;
   for (int trial = 0; trial < 50; ++trial) {
     const double x = at(rng), y = at(rng), hx = width(rng), hy = width(rng);
     // Brute force: the box sampled on a 400 x 400 grid of cell lookups.
@@ -53,8 +54,23 @@ TEST(TagPattern, BoxFilteredIsTheWhiteAreaFraction) {
       }
     }
     // Grid sampling resolves a cell edge to 1/n of the box: error <= 2/n per axis.
-    EXPECT_NEAR(pattern->box_filtered(x, y, hx, hy, kTagSize), white / double(n * n), 4.0 / n);
+    Eigen::Vector2d gradient;
+    EXPECT_NEAR(pattern->box_filtered(x, y, hx, hy, kTagSize, &gradient), white / double(n * n),
+                4.0 / n);
+    // The gradient against central differences (exact where no box edge
+    // crosses a cell edge within the step).
+    const double h = 1e-8;
+    const double dx = (pattern->box_filtered(x + h, y, hx, hy, kTagSize) -
+                       pattern->box_filtered(x - h, y, hx, hy, kTagSize)) /
+                      (2 * h);
+    const double dy = (pattern->box_filtered(x, y + h, hx, hy, kTagSize) -
+                       pattern->box_filtered(x, y - h, hx, hy, kTagSize)) /
+                      (2 * h);
+    EXPECT_NEAR(gradient.x(), dx, 1e-5 / hy);
+    EXPECT_NEAR(gradient.y(), dy, 1e-5 / hx);
+    informative += gradient.norm() > 1.0;
   }
+  EXPECT_GT(informative, 10);  // boxes on edges, where the gradient is not zero
 }
 
 struct Scene {
@@ -108,13 +124,12 @@ TEST(TagPhotometricFactor, JacobiansMatchCentralDifferencesThroughManifolds) {
   double response[2] = {s.black + 3.0, s.contrast - 10.0};
   int informative = 0;
   for (std::size_t i = 0; i < s.pixels.size(); i += 7) {
-    const std::unique_ptr<ceres::CostFunction> cost(
-        TagPhotometricResidual::create(TagPhotometricResidual(s.pixels[i], s.pattern, kTagSize,
-                                                              s.T_world_tag, s.T_cam_body, 2.0)));
-    const auto c = test::compare_jacobians(*cost, {pose, response}, {&manifold, nullptr}, 1e-7);
-    // The model is piecewise bilinear: central differences are exact to
-    // rounding unless a box edge crosses a cell edge within the step (1e-7
-    // rad or m moves the footprint by < 1e-6 of a cell: practically never).
+    const TagPhotometricCost cost(s.pixels[i], s.pattern, kTagSize, s.T_world_tag, s.T_cam_body,
+                                  2.0);
+    const auto c = test::compare_jacobians(cost, {pose, response}, {&manifold, nullptr}, 1e-7);
+    // Analytic against central differences: the model is piecewise bilinear,
+    // so differences are exact to rounding unless a box edge crosses a cell
+    // edge within the step (1e-7 moves the footprint by < 1e-5 of a cell).
     EXPECT_LT(c.max_abs_error, 1e-5 * std::max(1.0, c.max_entry)) << "pixel " << i;
     informative += c.max_entry > 100.0;  // on an edge: dI/dpose is large
   }
@@ -133,9 +148,9 @@ TEST(TagPhotometricFactor, SolvePullsPerturbedPoseBackToTruth) {
   ceres::Problem problem(options);
   problem.AddParameterBlock(pose, 7, &manifold);
   for (const auto& p : s.pixels)
-    problem.AddResidualBlock(TagPhotometricResidual::create(TagPhotometricResidual(
-                                 p, s.pattern, kTagSize, s.T_world_tag, s.T_cam_body, 2.0)),
-                             nullptr, pose, response);
+    problem.AddResidualBlock(
+        new TagPhotometricCost(p, s.pattern, kTagSize, s.T_world_tag, s.T_cam_body, 2.0), nullptr,
+        pose, response);
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::DENSE_QR;
   solver.max_num_iterations = 50;
