@@ -78,7 +78,7 @@ AtmSettings read_atm_settings(const ConfigNode& n) {
   s.parallel = n.get_or("parallel", s.parallel);
   if (const auto p = n.find("photometric")) {
     p->expect_keys({"enabled", "max_pixels_per_tag", "sigma_dn", "huber_dn", "max_iterations",
-                    "max_correction_m", "max_correction_rad"});
+                    "max_correction_m", "max_correction_rad", "max_correction_sigmas"});
     PhotometricTagSettings& ph = s.photometric;
     const auto positive = [&](const char* key, double* value) {
       *value = p->get_or(key, *value);
@@ -93,6 +93,7 @@ AtmSettings read_atm_settings(const ConfigNode& n) {
     positive("huber_dn", &ph.huber_dn);
     positive("max_correction_m", &ph.max_correction_m);
     positive("max_correction_rad", &ph.max_correction_rad);
+    positive("max_correction_sigmas", &ph.max_correction_sigmas);
   }
   return s;
 }
@@ -306,7 +307,8 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
       m.rms_px = joint.rms_px;
       if (refiner_ && (left_image != nullptr || right_image != nullptr)) {
         const PhotometricTagEstimate refined =
-            refiner_->refine(obs, {left_image, right_image}, joint.T_world_body);
+            refiner_->refine(obs, {left_image, right_image}, joint.T_world_body,
+                             joint.has_covariance ? &joint.covariance : nullptr);
         if (refined.converged && refined.has_covariance) {
           m.T_world_body = refined.T_world_body;
           m.covariance = refined.covariance;

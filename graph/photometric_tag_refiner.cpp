@@ -47,7 +47,7 @@ PhotometricTagRefiner::PhotometricTagRefiner(const TagMap& map, const CameraChai
 
 PhotometricTagEstimate PhotometricTagRefiner::refine(
     const std::vector<TagObservation>& observations, const std::array<const cv::Mat*, 2>& images,
-    const Pose& T_world_body_start) const {
+    const Pose& T_world_body_start, const Matrix6d* start_covariance) const {
   PhotometricTagEstimate out;
   std::vector<TagSamples> samples;
   for (std::size_t i = 0; i < observations.size(); ++i) {
@@ -176,9 +176,15 @@ PhotometricTagEstimate PhotometricTagRefiner::refine(
   if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) return out;
   out.T_world_body = pose_from_parameters(pose);
   const Vector6d moved = boxminus(out.T_world_body, T_world_body_start);
-  if (moved.head<3>().norm() > settings_.max_correction_m ||
-      moved.tail<3>().norm() > settings_.max_correction_rad)
-    return out;
+  double max_move_m = settings_.max_correction_m, max_move_rad = settings_.max_correction_rad;
+  if (start_covariance != nullptr && start_covariance->allFinite()) {
+    const double k = settings_.max_correction_sigmas;
+    max_move_m =
+        std::max(max_move_m, k * std::sqrt(start_covariance->topLeftCorner<3, 3>().trace()));
+    max_move_rad =
+        std::max(max_move_rad, k * std::sqrt(start_covariance->bottomRightCorner<3, 3>().trace()));
+  }
+  if (moved.head<3>().norm() > max_move_m || moved.tail<3>().norm() > max_move_rad) return out;
   out.converged = true;
   out.rms_dn = settings_.sigma_dn * std::sqrt(2.0 * summary.final_cost / out.pixels);
   // Covariance of the pose tangent: (J^T J)^-1 in sigma units, times the

@@ -28,8 +28,12 @@ struct PhotometricTagSettings {
   double sigma_dn = 2.0;         // pixel noise for whitening (covariance is rescaled a posteriori)
   double huber_dn = 8.0;         // robust loss threshold, digital numbers
   int max_iterations = 15;
-  double max_correction_m = 0.1;  // a larger move from the corner solution is rejected
-  double max_correction_rad = 0.1;
+  // The refinement may move the corner solution by at most the larger of
+  // these and max_correction_sigmas of the corner solution's own sigma (when
+  // given); a larger move is rejected (a wrong basin, not a correction).
+  double max_correction_m = 0.05;
+  double max_correction_rad = 0.05;
+  double max_correction_sigmas = 4.0;
 };
 
 struct PhotometricTagEstimate {
@@ -49,10 +53,12 @@ class PhotometricTagRefiner {
   PhotometricTagRefiner(const TagMap& map, const CameraChain& cameras,
                         PhotometricTagSettings settings);
 
-  // images[c]: the mono8 image of camera c (nullptr: that camera is not used).
+  // images[c]: the mono8 image of camera c (nullptr: that camera is not used);
+  // start_covariance: the corner solution's, [p; theta] (nullptr: fixed bounds).
   PhotometricTagEstimate refine(const std::vector<TagObservation>& observations,
                                 const std::array<const cv::Mat*, 2>& images,
-                                const Pose& T_world_body_start) const;
+                                const Pose& T_world_body_start,
+                                const Matrix6d* start_covariance = nullptr) const;
   const PhotometricTagSettings& settings() const { return settings_; }
 
  private:

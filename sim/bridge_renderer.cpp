@@ -223,7 +223,7 @@ struct BridgeRenderer::Hit {
 
 RenderSettings read_render_settings(const ConfigNode& n) {
   n.expect_keys({"lighting", "sun_direction", "exposure", "gain_dn_per_electron", "read_noise_dn",
-                 "noise", "edge_samples", "glare"});
+                 "noise", "edge_samples", "tag_samples", "glare"});
   RenderSettings s;
   s.lighting = n.get_or<std::string>("lighting", s.lighting);
   if (s.lighting != "sunny" && s.lighting != "cloudy")
@@ -238,9 +238,11 @@ RenderSettings read_render_settings(const ConfigNode& n) {
   s.read_noise_dn = n.get_or("read_noise_dn", s.read_noise_dn);
   s.noise = n.get_or("noise", s.noise);
   s.edge_samples = n.get_or("edge_samples", s.edge_samples);
+  s.tag_samples = n.get_or("tag_samples", s.tag_samples);
   s.glare = n.get_or("glare", s.glare);
   if (s.glare < 0.0) n["glare"].fail("must be zero or positive");
   if (s.edge_samples < 1 || s.edge_samples > 8) n["edge_samples"].fail("expected 1 to 8");
+  if (s.tag_samples < 1 || s.tag_samples > 16) n["tag_samples"].fail("expected 1 to 16");
   return s;
 }
 
@@ -689,25 +691,34 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
       };
       // A 2x2 look first: if the edge does not cross this pixel (all four hit
       // the centre's primitive, not a tag), their mean is the pixel.
+      const auto is_tag = [&](int hit) {
+        return hit >= n_quads_start &&
+               world_.quads[static_cast<std::size_t>(hit - n_quads_start)].material ==
+                   Material::kTag;
+      };
       double sum = 0.0;
-      bool uniform = id < n_quads_start;
+      bool uniform = id < n_quads_start, on_tag = is_tag(id);
       for (int j = 0; j < 2; ++j) {
         for (int i = 0; i < 2; ++i) {
           int hit = -1;
           sum += sample(i, j, 2, &hit);
           uniform = uniform && hit == id;
+          on_tag = on_tag || is_tag(hit);
         }
       }
       if (uniform) {
         refined[static_cast<std::size_t>(v * W + u)] = static_cast<float>(sum / 4.0);
         continue;
       }
+      // Tag pixels get the finer grid: a grid of k point samples puts an edge
+      // to within 1/(2k) of a pixel, and the tags' pose is read from their edges.
+      const int grid = on_tag ? std::max(n, settings_.tag_samples) : n;
       sum = 0.0;
       int unused = 0;
-      for (int j = 0; j < n; ++j) {
-        for (int i = 0; i < n; ++i) sum += sample(i, j, n, &unused);
+      for (int j = 0; j < grid; ++j) {
+        for (int i = 0; i < grid; ++i) sum += sample(i, j, grid, &unused);
       }
-      refined[static_cast<std::size_t>(v * W + u)] = static_cast<float>(sum / (n * n));
+      refined[static_cast<std::size_t>(v * W + u)] = static_cast<float>(sum / (grid * grid));
     }
   }
   // Glare (sunny, the sun not hidden by the deck from the camera): light

@@ -1,7 +1,7 @@
 // Renders mono8 camera images of a BridgeWorld through the calibrated
 // distortion model: every pixel's ray comes from its undistorted coordinate.
 // Textures are procedural and band-limited by each ray's footprint; pixels on
-// object edges and on tags are supersampled (4x4), so corners and tag edges
+// object edges are supersampled (4x4) and tag pixels finer (12x12), so corners and tag edges
 // are sub-pixel exact. Lighting: `sunny` (sun with hard shadows of the deck,
 // high contrast, lens glare towards the sun) or `cloudy` (uniform diffuse). Sensor: exposure, gain,
 // shot and read noise, seeded per frame.
@@ -27,7 +27,8 @@ struct RenderSettings {
   double gain_dn_per_electron = 0.25;
   double read_noise_dn = 1.5;
   bool noise = true;
-  int edge_samples = 4;  // per axis on edges and tags
+  int edge_samples = 4;  // per axis on edges between primitives
+  int tag_samples = 12;  // per axis on tag pixels (their edges give the tag poses)
   double glare = 1.0;    // sunny only: strength of the lens glare (0 turns it off)
 };
 

@@ -1,8 +1,13 @@
 # Beyond the paper: the joint stereo-bundle estimator (Case 4: every corner in
-# both cameras, one robust solve, with a covariance) and fusion weights from
-# the measurements' covariances (SVIO relative covariance, ATM covariance).
+# both cameras, one robust solve, then a photometric refinement over every
+# pixel of the tags, with a covariance) and fusion weights from the
+# measurements' covariances (SVIO relative covariance, ATM covariance).
 extends: defaults.yaml
-atm: {estimator: joint}
+atm:
+  estimator: joint
+  # The refinement removes libapriltag's corner bias on small (far) tags; off,
+  # Case 4 is the corner solve alone (experiments/lab: 2.6 vs 1.1 cm at 5 m).
+  photometric: {enabled: true, max_pixels_per_tag: 400, huber_dn: 8.0}
 fusion:
   factors:
     - {type: relative_pose, source: svio, weight: {policy: covariance, scale: 1.0}}

@@ -283,11 +283,14 @@ TEST(AtmPhotometric, RemovesMostOfTheCornerBiasOnSmallTags) {
       "5 m, 30 deg, %d frames: mean position error corners %.4f m, photometric %.4f m "
       "(reported sigma %.4f m)\n",
       n, corner_error, photometric_error, sigma / n);
-  // Measured: corners 0.03-0.04 m, photometric ~0.01 m (a remaining bias from
-  // the footprint's box approximation); the noise on a 12-frame mean is
-  // a few millimetres.
-  EXPECT_LT(photometric_error, 0.5 * corner_error);
-  EXPECT_LT(photometric_error, 0.02);
+  // Measured: corners 0.033 m, photometric 0.003 m. The mean of 12 frames
+  // has a noise of ~sigma / sqrt(12) = 1 mm; what remains is the renderer's
+  // own edge quantisation (12 x 12 point samples per tag pixel: an edge to
+  // 1/24 px, ~2 mm at 5 m), so 1 cm is three times what the physics allows.
+  EXPECT_LT(photometric_error, 0.25 * corner_error);
+  EXPECT_LT(photometric_error, 0.01);
+  // The reported sigma is the per-frame spread's order (not a tenth of it).
+  EXPECT_GT(sigma / n, 0.001);
 }
 
 TEST(AtmPhotometric, WithoutImagesCaseFourIsTheCornerSolve) {
