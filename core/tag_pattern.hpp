@@ -32,10 +32,12 @@ struct TagPattern {
     const double cell = size_m / (cells - 2);
     const double half = 0.5 * cells * cell;
     const double x0 = x - hx, x1 = x + hx, y0 = y - hy, y1 = y + hy;
-    const int c0 = std::max(0, static_cast<int>(std::floor((x0 + half) / cell)));
-    const int c1 = std::min(cells - 1, static_cast<int>(std::floor((x1 + half) / cell)));
-    const int r0 = std::max(0, static_cast<int>(std::floor((half - y1) / cell)));
-    const int r1 = std::min(cells - 1, static_cast<int>(std::floor((half - y0) / cell)));
+    // Cell indices, clamped before the cast (a grazing ray lands far away).
+    const auto index = [&](double t) {
+      return static_cast<int>(std::floor(std::clamp(t / cell, -1.0, cells + 1.0)));
+    };
+    const int c0 = std::max(0, index(x0 + half)), c1 = std::min(cells - 1, index(x1 + half));
+    const int r0 = std::max(0, index(half - y1)), r1 = std::min(cells - 1, index(half - y0));
     // Black area in the box and its derivatives: each black cell adds the
     // product of the overlaps along x and y; an overlap's derivative is +1
     // where the box's leading edge is inside the cell, -1 for the trailing one.

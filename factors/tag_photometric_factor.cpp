@@ -40,6 +40,7 @@ bool TagPhotometricCost::Evaluate(double const* const* parameters, double* resid
   if (!(d.z() * o.z() < 0.0)) return false;  // the ray does not meet the tag plane
   const double s = -o.z() / d.z();
   const Eigen::Vector3d X = o + s * d;
+  if (!X.allFinite()) return false;
   Eigen::Vector2d gradient;
   const double w = pattern_->box_filtered(X.x(), X.y(), sample_.half_footprint_x_m,
                                           sample_.half_footprint_y_m, tag_size_m_, &gradient);
