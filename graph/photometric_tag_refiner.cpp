@@ -85,9 +85,19 @@ PhotometricTagEstimate PhotometricTagRefiner::refine(
     const int vb = std::min(image->rows - 1, static_cast<int>(std::floor(v1)));
     if (ub < ua || vb < va) continue;
     const double area = static_cast<double>(ub - ua + 1) * (vb - va + 1);
-    const int stride = std::max(
-        1,
-        static_cast<int>(std::ceil(std::sqrt(area / std::max(1, settings_.max_pixels_per_tag)))));
+    // A regular grid of at most max_pixels_per_tag pixels over the box (a
+    // fractional step: a box just over the budget loses few pixels).
+    const double step = std::max(1.0, std::sqrt(area / std::max(1, settings_.max_pixels_per_tag)));
+    // The pixel footprint on the tag, from the pixel nearest the tag's centre
+    // (it varies by a few per cent across a tag: a symmetric blur error).
+    const auto n_at = [&](double u, double v) { return model.undistort(model.from_pixel({u, v})); };
+    const double uc = std::round(0.5 * (u0 + u1)), vc = std::round(0.5 * (v0 + v1));
+    const auto l = on_tag(T_tag_cam, n_at(uc - 0.5, vc)), r = on_tag(T_tag_cam, n_at(uc + 0.5, vc));
+    const auto t = on_tag(T_tag_cam, n_at(uc, vc - 0.5)), b = on_tag(T_tag_cam, n_at(uc, vc + 0.5));
+    if (!l || !r || !t || !b) continue;
+    const Eigen::Vector2d eu = *r - *l, ev = *b - *t;
+    const double hx = 0.5 * (std::abs(eu.x()) + std::abs(ev.x()));
+    const double hy = 0.5 * (std::abs(eu.y()) + std::abs(ev.y()));
     // Footprints must stay on the grid while the pose moves by a fraction of a cell.
     const double limit = half - 0.25 * cell;
     const double reach = cell / 3.0;
@@ -95,24 +105,22 @@ PhotometricTagEstimate PhotometricTagRefiner::refine(
     TagSamples ts;
     ts.observation = i;
     double sw = 0.0, sww = 0.0, si = 0.0, swi = 0.0;
-    for (int v = va; v <= vb; v += stride) {
-      for (int u = ua; u <= ub; u += stride) {
+    for (double fv = va; fv <= vb + 0.5; fv += step) {
+      const int v = static_cast<int>(std::lround(fv));
+      if (v > vb) break;
+      for (double fu = ua; fu <= ub + 0.5; fu += step) {
+        const int u = static_cast<int>(std::lround(fu));
+        if (u > ub) break;
         const double dn = image->at<unsigned char>(v, u);
         if (dn < 2.0 || dn > 253.0) continue;  // clipped: the affine model does not hold
-        const auto n_at = [&](double du, double dv) {
-          return model.undistort(model.from_pixel({u + du, v + dv}));
-        };
-        const Eigen::Vector2d n = n_at(0.0, 0.0);
+        const Eigen::Vector2d n = n_at(u, v);
         const auto c = on_tag(T_tag_cam, n);
-        const auto l = on_tag(T_tag_cam, n_at(-0.5, 0.0)), r = on_tag(T_tag_cam, n_at(0.5, 0.0));
-        const auto t = on_tag(T_tag_cam, n_at(0.0, -0.5)), b = on_tag(T_tag_cam, n_at(0.0, 0.5));
-        if (!c || !l || !r || !t || !b) continue;
-        const Eigen::Vector2d eu = *r - *l, ev = *b - *t;
+        if (!c) continue;
         TagPixelSample s;
         s.intensity_dn = dn;
         s.ray_cam = Eigen::Vector3d(n.x(), n.y(), 1.0);
-        s.half_footprint_x_m = 0.5 * (std::abs(eu.x()) + std::abs(ev.x()));
-        s.half_footprint_y_m = 0.5 * (std::abs(eu.y()) + std::abs(ev.y()));
+        s.half_footprint_x_m = hx;
+        s.half_footprint_y_m = hy;
         if (std::abs(c->x()) + s.half_footprint_x_m > limit ||
             std::abs(c->y()) + s.half_footprint_y_m > limit)
           continue;
@@ -169,7 +177,8 @@ PhotometricTagEstimate PhotometricTagRefiner::refine(
   out.tags = static_cast<int>(samples.size());
   ceres::Solver::Options solver;
   solver.max_num_iterations = settings_.max_iterations;
-  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // 22 unknowns, thousands of rows
+  solver.function_tolerance = 1e-4;  // relative cost change: the pose has stopped moving
   solver.num_threads = 1;
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);

@@ -24,7 +24,7 @@ namespace fmc {
 
 struct PhotometricTagSettings {
   bool enabled = true;
-  int max_pixels_per_tag = 400;  // per tag and camera; larger tags are sampled on a grid
+  int max_pixels_per_tag = 250;  // per tag and camera; larger tags are sampled on a grid
   double sigma_dn = 2.0;         // pixel noise for whitening (covariance is rescaled a posteriori)
   double huber_dn = 8.0;         // robust loss threshold, digital numbers
   int max_iterations = 15;

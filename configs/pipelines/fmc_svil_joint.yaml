@@ -6,8 +6,8 @@ extends: defaults.yaml
 atm:
   estimator: joint
   # The refinement removes libapriltag's corner bias on small (far) tags; off,
-  # Case 4 is the corner solve alone (experiments/lab: 2.6 vs 1.1 cm at 5 m).
-  photometric: {enabled: true, max_pixels_per_tag: 400, huber_dn: 8.0}
+  # Case 4 is the corner solve alone (experiments/lab: 3 cm vs 3 mm at 5 m).
+  photometric: {enabled: true, max_pixels_per_tag: 250, huber_dn: 8.0}
 fusion:
   factors:
     - {type: relative_pose, source: svio, weight: {policy: covariance, scale: 1.0}}
