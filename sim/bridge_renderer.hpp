@@ -28,7 +28,7 @@ struct RenderSettings {
   double read_noise_dn = 1.5;
   bool noise = true;
   int edge_samples = 4;  // per axis on edges between primitives
-  int tag_samples = 12;  // per axis on tag pixels (their edges give the tag poses)
+  int tag_samples = 4;   // per axis on tag pixels (the lab sets 12: tag edges to 1/24 px)
   double glare = 1.0;    // sunny only: strength of the lens glare (0 turns it off)
 };
 

@@ -15,6 +15,7 @@ scene:
   tag_height_m: 1.2
 render:
   lighting: cloudy        # indoors: uniform light
+  tag_samples: 12         # tag edges to 1/24 px (4: 1/8 px, a bias at 5 m)
 atm:
   detector: {decimate: 1.0, refine_edges: true}
   stereo_gate_m: 0.1      # delta of Sec. 3.3

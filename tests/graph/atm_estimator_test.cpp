@@ -241,6 +241,7 @@ TEST(AtmPhotometric, RemovesMostOfTheCornerBiasOnSmallTags) {
   const BridgeWorld world = make_lab_world(scene);
   RenderSettings render;
   render.lighting = "cloudy";
+  render.tag_samples = 12;  // as the lab: tag edges to 1/24 px
   const BridgeRenderer renderer(world, render);
   const Eigen::Vector3d rig_in_body =
       0.5 * (chain.cameras[0].T_cam_imu.inverse().p + chain.cameras[1].T_cam_imu.inverse().p);
