@@ -305,7 +305,9 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
       m.covariance = joint.covariance;
       m.has_covariance = joint.has_covariance;
       m.rms_px = joint.rms_px;
-      if (refiner_ && (left_image != nullptr || right_image != nullptr)) {
+      // An ambiguous fix is rejected whatever its pose: no refinement for it.
+      const bool ambiguous = joint.ambiguity_ratio < settings_.min_ambiguity_ratio;
+      if (refiner_ && !ambiguous && (left_image != nullptr || right_image != nullptr)) {
         const PhotometricTagEstimate refined =
             refiner_->refine(obs, {left_image, right_image}, joint.T_world_body,
                              joint.has_covariance ? &joint.covariance : nullptr);
@@ -320,7 +322,7 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
       m.ambiguity_ratio = joint.ambiguity_ratio;
       m.position_sigma_m = m.has_covariance ? std::sqrt(m.covariance.topLeftCorner<3, 3>().trace())
                                             : std::numeric_limits<double>::infinity();
-      if (joint.ambiguity_ratio < settings_.min_ambiguity_ratio) {
+      if (ambiguous) {
         m.verdict = AtmVerdict::kAmbiguous;
       } else if (m.position_sigma_m > settings_.max_position_sigma_m) {
         m.verdict = AtmVerdict::kUncertain;

@@ -117,13 +117,10 @@ TEST(TagDetector, CornerOrderFollowsTheTagFrame) {
         EXPECT_LT((o.detection.corners[k] - truth).norm(), 0.5)
             << "tag " << tag.id << " corner " << k;
       }
-      // The IPPE pose of each tag is its true pose to about a centimetre at
-      // 2 m: libapriltag's corners on a 34 px tag are off by up to ~0.2 px,
-      // a depth error of up to 2 m * 0.2 / 34 = 1.2 cm (a wrong corner order
-      // would be off by decimetres).
+      // The IPPE pose of each tag is its true pose to a few millimetres at 2 m.
       const PlanarTagPose pose = estimate_tag_pose(o, tag.size_m);
       const Pose T_cam_tag_true = T_world_cam.inverse() * bundle.T_world_bundle * tag.T_bundle_tag;
-      EXPECT_LT((pose.T_cam_tag.p - T_cam_tag_true.p).norm(), 0.015) << tag.id;
+      EXPECT_LT((pose.T_cam_tag.p - T_cam_tag_true.p).norm(), 0.01) << tag.id;
       EXPECT_GE(pose.ambiguity_ratio(), 1.0);
     }
   }
