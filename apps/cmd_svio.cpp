@@ -40,7 +40,9 @@ int run_svio(int argc, const char* const* argv) {
   args.flag("imu-rate", "also write DIR/svio_imu.tum at the IMU rate");
   args.flag("frame-log",
             "also write DIR/frames.csv: per frame keyframe, features tracked, landmarks used, "
-            "frontend and backend ms, velocity (IR) and the accelerometer and gyro biases");
+            "frontend and backend ms, velocity (IR), the accelerometer and gyro biases, and the "
+            "frontend's account (stereo matches, features lost in tracking and to RANSAC, new "
+            "ones, keyframe parallax and track ratio)");
   args.option("threads", "N", "OpenCV threads for the frontend (1: the one-core benchmark)", "1");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
@@ -72,7 +74,8 @@ int run_svio(int argc, const char* const* argv) {
   if (args.flag_set("frame-log")) {
     frame_log.emplace(out + "/frames.csv");
     *frame_log << "t_s,keyframe,features,landmarks_used,reinitialized,frontend_ms,backend_ms,"
-                  "vx,vy,vz,bax,bay,baz,bgx,bgy,bgz\n";
+                  "vx,vy,vz,bax,bay,baz,bgx,bgy,bgz,stereo_matches,lost_in_tracking,lost_to_ransac,"
+                  "new_features,parallax_px,track_ratio\n";
   }
   std::ofstream covariance(out + "/svio.cov");
   Trajectory estimated;
@@ -97,7 +100,9 @@ int run_svio(int argc, const char* const* argv) {
                    << 1e3 * e.backend_s;
         for (const Eigen::Vector3d* v : {&e.state.v_IR, &e.state.accel_bias, &e.state.gyro_bias})
           *frame_log << ',' << v->x() << ',' << v->y() << ',' << v->z();
-        *frame_log << '\n';
+        *frame_log << ',' << e.stereo_matches << ',' << e.lost_in_tracking << ','
+                   << e.lost_to_ransac << ',' << e.new_features << ',' << e.parallax_px << ','
+                   << e.track_ratio << '\n';
       }
       frontend_s += e.frontend_s;
       backend_s += e.backend_s;

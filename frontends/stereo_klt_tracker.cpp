@@ -1,5 +1,6 @@
 #include "frontends/stereo_klt_tracker.hpp"
 
+#include <algorithm>
 #include <map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -12,7 +13,7 @@ namespace fmc {
 KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
   n.expect_keys({"max_features", "min_features", "grid", "min_distance_px", "quality_level",
                  "window_px", "pyramid_levels", "forward_backward_px", "ransac_px",
-                 "stereo_matching", "keyframe"});
+                 "detection_level", "noise_factor", "stereo_matching", "keyframe"});
   KltTrackerSettings s;
   s.max_features = n.get_or("max_features", s.max_features);
   s.min_features = n.get_or("min_features", s.min_features);
@@ -28,6 +29,10 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
   }
   s.min_distance_px = n.get_or("min_distance_px", s.min_distance_px);
   s.quality_level = n.get_or("quality_level", s.quality_level);
+  s.detection_level = n.get_or("detection_level", s.detection_level);
+  if (s.detection_level < 0 || s.detection_level > 3) n["detection_level"].fail("expected 0 to 3");
+  s.noise_factor = n.get_or("noise_factor", s.noise_factor);
+  if (!(s.noise_factor >= 0.0)) n["noise_factor"].fail("must not be negative");
   s.window_px = n.get_or("window_px", s.window_px);
   if (s.window_px < 5 || s.window_px % 2 == 0) n["window_px"].fail("must be odd, 5 or more");
   s.pyramid_levels = n.get_or("pyramid_levels", s.pyramid_levels);
@@ -80,7 +85,9 @@ std::vector<cv::Point2f> ideal_pixels(const std::vector<cv::Point2f>& points,
 
 }  // namespace
 
-void StereoKltTracker::track_stream(Stream* s, const cv::Mat& image, const CameraModel& model) {
+StereoKltTracker::StreamLosses StereoKltTracker::track_stream(Stream* s, const cv::Mat& image,
+                                                              const CameraModel& model) {
+  StreamLosses losses;
   std::vector<cv::Mat> pyramid;
   cv::buildOpticalFlowPyramid(image, pyramid, window(settings_), settings_.pyramid_levels);
   if (!s->points.empty() && !s->pyramid.empty()) {
@@ -99,6 +106,7 @@ void StereoKltTracker::track_stream(Stream* s, const cv::Mat& image, const Camer
       ids.push_back(s->ids[i]);
       lengths.push_back(s->lengths[i] + 1);
     }
+    losses.in_tracking = static_cast<int>(next.size() - kept_next.size());
     // RANSAC fundamental-matrix test between the frames (8+ points).
     if (kept_next.size() >= 8) {
       std::vector<unsigned char> inliers;
@@ -113,6 +121,7 @@ void StereoKltTracker::track_stream(Stream* s, const cv::Mat& image, const Camer
           lengths[w] = lengths[i];
           ++w;
         }
+        losses.to_ransac = static_cast<int>(kept_next.size() - w);
         kept_next.resize(w);
         ids.resize(w);
         lengths.resize(w);
@@ -124,15 +133,27 @@ void StereoKltTracker::track_stream(Stream* s, const cv::Mat& image, const Camer
   }
   s->image = image;
   s->pyramid = std::move(pyramid);
+  return losses;
 }
 
-void StereoKltTracker::replenish_left(const cv::Mat& image) {
+int StereoKltTracker::replenish_left(const cv::Mat& image) {
   const int have = static_cast<int>(left_.points.size());
-  if (have >= settings_.min_features && !first_) return;
+  if (have >= settings_.min_features && !first_) return 0;
+  // Corners are detected on a pyramid level (a binomial blur and
+  // subsampling per level: sensor noise, white, loses ~3.7x in amplitude per
+  // level, texture of a few pixels and more keeps its contrast) and tracked at
+  // full resolution; KLT needs a trackable window, not a corner's exact spot.
+  cv::Mat level_image = image;
+  for (int k = 0; k < settings_.detection_level; ++k) {
+    cv::Mat down;
+    cv::pyrDown(level_image, down);
+    level_image = down;
+  }
+  const float scale = static_cast<float>(1 << settings_.detection_level);
   // Cells below their share get new corners, away from the tracked ones.
   const int cells = settings_.grid_rows * settings_.grid_cols;
   const int quota = (settings_.max_features + cells - 1) / cells;
-  cv::Mat mask(image.size(), CV_8UC1, cv::Scalar(255));
+  cv::Mat mask(level_image.size(), CV_8UC1, cv::Scalar(255));
   std::vector<int> count(static_cast<std::size_t>(cells), 0);
   const double cell_w = static_cast<double>(image.cols) / settings_.grid_cols;
   const double cell_h = static_cast<double>(image.rows) / settings_.grid_rows;
@@ -142,32 +163,68 @@ void StereoKltTracker::replenish_left(const cv::Mat& image) {
     return r * settings_.grid_cols + c;
   };
   for (const auto& p : left_.points) {
-    cv::circle(mask, p, static_cast<int>(settings_.min_distance_px), cv::Scalar(0), -1);
+    cv::circle(mask, p / scale, static_cast<int>(settings_.min_distance_px / scale), cv::Scalar(0),
+               -1);
     ++count[static_cast<std::size_t>(cell_of(p))];
   }
   std::vector<std::size_t> added;
   int room = settings_.max_features - have;
+  const double min_distance2 = settings_.min_distance_px * settings_.min_distance_px;
   for (int cell = 0; cell < cells && room > 0; ++cell) {
-    const int want = std::min(room, quota - count[static_cast<std::size_t>(cell)]);
+    int want = std::min(room, quota - count[static_cast<std::size_t>(cell)]);
     if (want <= 0) continue;
     const int r = cell / settings_.grid_cols, c = cell % settings_.grid_cols;
-    const cv::Rect rect(static_cast<int>(c * cell_w), static_cast<int>(r * cell_h),
-                        static_cast<int>(cell_w), static_cast<int>(cell_h));
-    std::vector<cv::Point2f> corners;
-    cv::goodFeaturesToTrack(image(rect), corners, want, settings_.quality_level,
-                            settings_.min_distance_px, mask(rect));
-    for (auto p : corners) {
-      p.x += static_cast<float>(rect.x);
-      p.y += static_cast<float>(rect.y);
+    const cv::Rect rect(static_cast<int>(c * cell_w / scale), static_cast<int>(r * cell_h / scale),
+                        static_cast<int>(cell_w / scale), static_cast<int>(cell_h / scale));
+    // Shi-Tomasi response: the smaller eigenvalue of the gradient structure
+    // tensor (as cv::goodFeaturesToTrack). A corner must pass the quality
+    // level relative to the cell's best and stand noise_factor above the
+    // cell's median response, the noise floor (flat areas and edges, most of
+    // any cell, have a smaller eigenvalue of noise only): a cell of sky or
+    // water gets no corners of sensor noise, which KLT cannot track.
+    cv::Mat response;
+    cv::cornerMinEigenVal(level_image(rect), response, 3, 3);
+    std::vector<float> values(response.begin<float>(), response.end<float>());
+    std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+    const float noise_floor = values[values.size() / 2];
+    double best = 0.0;
+    cv::minMaxLoc(response, nullptr, &best);
+    const float threshold = std::max(static_cast<float>(settings_.quality_level * best),
+                                     static_cast<float>(settings_.noise_factor) * noise_floor);
+    cv::Mat local_max;
+    cv::dilate(response, local_max, cv::Mat());
+    std::vector<std::pair<float, cv::Point2f>> candidates;
+    for (int v = 1; v + 1 < response.rows; ++v) {
+      const float* value = response.ptr<float>(v);
+      const float* peak = local_max.ptr<float>(v);
+      const unsigned char* free = mask.ptr<unsigned char>(rect.y + v) + rect.x;
+      for (int u = 1; u + 1 < response.cols; ++u)
+        if (value[u] > threshold && value[u] == peak[u] && free[u] != 0)
+          candidates.push_back({value[u], cv::Point2f(static_cast<float>(rect.x + u) * scale,
+                                                      static_cast<float>(rect.y + v) * scale)});
+    }
+    std::sort(candidates.begin(), candidates.end(),
+              [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (const auto& [value, p] : candidates) {
+      if (want <= 0) break;
+      // Away from the corners added so far (the mask holds the tracked ones).
+      bool clear = true;
+      for (const std::size_t i : added) {
+        const cv::Point2f d = left_.points[i] - p;
+        clear &= d.x * d.x + d.y * d.y >= min_distance2;
+      }
+      if (!clear) continue;
       added.push_back(left_.points.size());
       left_.points.push_back(p);
       left_.ids.push_back(next_id_++);
       left_.lengths.push_back(1);
+      --want;
       --room;
     }
   }
   if (settings_.stereo_matching == KltTrackerSettings::StereoMatching::kBootstrap)
     match_into_right(added);
+  return static_cast<int>(added.size());
 }
 
 void StereoKltTracker::match_into_right(const std::vector<std::size_t>& indices) {
@@ -175,8 +232,9 @@ void StereoKltTracker::match_into_right(const std::vector<std::size_t>& indices)
   std::map<long, std::size_t> in_right;
   for (std::size_t k = 0; k < right_.ids.size(); ++k) in_right[right_.ids[k]] = k;
   // Two groups: features matched in the previous frame start from that
-  // disparity, which changes little from frame to frame (two pyramid levels
-  // suffice); the others search from zero disparity on the full pyramid.
+  // disparity, which changes by a pixel or less from frame to frame (the
+  // finest level's window suffices); the others search from zero disparity on
+  // the full pyramid.
   for (const bool seeded : {true, false}) {
     std::vector<std::size_t> group;
     std::vector<cv::Point2f> from, to;
@@ -188,7 +246,7 @@ void StereoKltTracker::match_into_right(const std::vector<std::size_t>& indices)
       to.push_back(seeded ? left_.points[i] + seed->second : left_.points[i]);
     }
     if (group.empty()) continue;
-    const int levels = seeded ? std::min(1, settings_.pyramid_levels) : settings_.pyramid_levels;
+    const int levels = seeded ? 0 : settings_.pyramid_levels;
     const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
     std::vector<unsigned char> status, status_back;
     std::vector<float> error;
@@ -237,7 +295,7 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
       if (it != left_at.end()) previous_disparity_[right_.ids[k]] = right_.points[k] - it->second;
     }
   }
-  track_stream(&left_, left, left_model_);
+  const StreamLosses left_losses = track_stream(&left_, left, left_model_);
   if (settings_.stereo_matching == KltTrackerSettings::StereoMatching::kEveryFrame) {
     // Matches are redone from the left: only the right pyramid is needed.
     right_.points.clear();
@@ -247,15 +305,50 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
   } else {
     track_stream(&right_, right, right_model_);
   }
-  replenish_left(left);
-  if (settings_.stereo_matching == KltTrackerSettings::StereoMatching::kEveryFrame) {
-    std::vector<std::size_t> all(left_.points.size());
-    for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
-    match_into_right(all);
-  }
-
+  // Keyframe: parallax and track ratio of the last keyframe's features in the
+  // tracked left stream (before replenishing: new features are not among them).
   FrameFeatures out;
   out.t = t;
+  {
+    std::map<long, cv::Point2f> tracked;
+    for (std::size_t i = 0; i < left_.points.size(); ++i) tracked[left_.ids[i]] = left_.points[i];
+    double parallax = 0.0;
+    int survived = 0;
+    for (const auto& [id, p] : keyframe_points_) {
+      const auto it = tracked.find(id);
+      if (it == tracked.end()) continue;
+      cv::Point2f from = p;
+      if (R_now_keyframe != nullptr && settings_.keyframe_rotation_compensated) {
+        const auto rotated = left_model_.project(*R_now_keyframe * left_model_.ray({p.x, p.y}));
+        if (rotated)
+          from = cv::Point2f(static_cast<float>(rotated->x()), static_cast<float>(rotated->y()));
+      }
+      parallax += std::hypot(it->second.x - from.x, it->second.y - from.y);
+      ++survived;
+    }
+    out.mean_parallax_px = survived > 0 ? parallax / survived : 0.0;
+    out.track_ratio =
+        keyframe_points_.empty() ? 0.0 : static_cast<double>(survived) / keyframe_points_.size();
+    out.keyframe = first_ || out.mean_parallax_px > settings_.keyframe_parallax_px ||
+                   out.track_ratio < settings_.keyframe_min_track_ratio;
+  }
+
+  out.lost_in_tracking = left_losses.in_tracking;
+  out.lost_to_ransac = left_losses.to_ransac;
+  const std::size_t tracked_count = left_.points.size();
+  out.new_features = replenish_left(left);
+  if (settings_.stereo_matching == KltTrackerSettings::StereoMatching::kEveryFrame) {
+    // Re-match the features matched in the last frame (seeded by their
+    // disparity) and the new ones; a feature that failed to match (occluded
+    // or outside the right image) is retried at keyframes only, as its
+    // search from zero disparity on the full pyramid costs four seeded ones.
+    std::vector<std::size_t> indices;
+    for (std::size_t i = 0; i < left_.points.size(); ++i)
+      if (i >= tracked_count || out.keyframe || previous_disparity_.count(left_.ids[i]) > 0)
+        indices.push_back(i);
+    match_into_right(indices);
+  }
+
   std::map<long, TrackedFeature> by_id;
   for (std::size_t i = 0; i < left_.points.size(); ++i) {
     TrackedFeature& f = by_id[left_.ids[i]];
@@ -274,31 +367,10 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
   }
   for (auto& [id, f] : by_id) out.features.push_back(f);
 
-  // Keyframe: parallax and track ratio against the last keyframe (left).
-  std::map<long, cv::Point2f> now;
-  for (std::size_t i = 0; i < left_.points.size(); ++i) now[left_.ids[i]] = left_.points[i];
-  double parallax = 0.0;
-  int survived = 0;
-  for (const auto& [id, p] : keyframe_points_) {
-    const auto it = now.find(id);
-    if (it == now.end()) continue;
-    cv::Point2f from = p;
-    if (R_now_keyframe != nullptr && settings_.keyframe_rotation_compensated) {
-      const auto rotated = left_model_.project(*R_now_keyframe * left_model_.ray({p.x, p.y}));
-      if (rotated)
-        from = cv::Point2f(static_cast<float>(rotated->x()), static_cast<float>(rotated->y()));
-    }
-    parallax += std::hypot(it->second.x - from.x, it->second.y - from.y);
-    ++survived;
-  }
-  out.mean_parallax_px = survived > 0 ? parallax / survived : 0.0;
-  out.track_ratio =
-      keyframe_points_.empty() ? 0.0 : static_cast<double>(survived) / keyframe_points_.size();
-  out.keyframe = first_ || out.mean_parallax_px > settings_.keyframe_parallax_px ||
-                 out.track_ratio < settings_.keyframe_min_track_ratio;
   if (out.keyframe) {
     keyframe_points_.clear();
-    for (const auto& [id, p] : now) keyframe_points_.push_back({id, p});
+    for (std::size_t i = 0; i < left_.points.size(); ++i)
+      keyframe_points_.push_back({left_.ids[i], left_.points[i]});
   }
   first_ = false;
   return out;

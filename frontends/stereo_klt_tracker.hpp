@@ -27,7 +27,16 @@ struct KltTrackerSettings {
   int min_features = 150;  // replenish when fewer are tracked
   int grid_rows = 4, grid_cols = 6;
   double min_distance_px = 20.0;
-  double quality_level = 0.01;  // Shi-Tomasi, relative to the best corner
+  double quality_level = 0.01;  // Shi-Tomasi, relative to the cell's best corner
+  // Corners are detected on this pyramid level (0: full resolution) and must
+  // exceed noise_factor times their cell's median response (the noise floor).
+  // Zigzag cloudy, frame pairs from fresh detections: at level 0 without the
+  // floor 19 % of tracks under the bridge and 44 % beside it at 10 m (sky
+  // noise) are RANSAC outliers; at level 1 with 10, 2-3 % (with 5, 8-30 %;
+  // with 15, 2 % and a fifth fewer corners). Whole flight, SVIO APE RMSE:
+  // 1.14 m before, 0.46 m with 10, 0.87 m with 15 (max_depth_m 60).
+  int detection_level = 1;
+  double noise_factor = 10.0;
   int window_px = 21;
   int pyramid_levels = 3;
   double forward_backward_px = 0.5;  // left-right check
@@ -59,6 +68,10 @@ struct FrameFeatures {
   double mean_parallax_px = 0.0;  // since the last keyframe (left stream)
   double track_ratio = 1.0;       // of the last keyframe's features still tracked
   int stereo_matches = 0;         // features seen in both images
+  // Where the left stream's features went this frame (diagnostics).
+  int lost_in_tracking = 0;  // KLT failed or left the image
+  int lost_to_ransac = 0;    // outliers of the fundamental-matrix test
+  int new_features = 0;      // detected to replenish the grid
 };
 
 class StereoKltTracker {
@@ -79,8 +92,12 @@ class StereoKltTracker {
     std::vector<long> ids;
     std::vector<int> lengths;
   };
-  void track_stream(Stream* stream, const cv::Mat& image, const CameraModel& model);
-  void replenish_left(const cv::Mat& image);
+  struct StreamLosses {
+    int in_tracking = 0, to_ransac = 0;
+  };
+  StreamLosses track_stream(Stream* stream, const cv::Mat& image, const CameraModel& model);
+  // Returns how many features it added.
+  int replenish_left(const cv::Mat& image);
   void match_into_right(const std::vector<std::size_t>& left_indices);
 
   KltTrackerSettings settings_;

@@ -99,6 +99,12 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
   out.t = frame.t_imu;
   out.frontend_s = frame.frontend_s;
   for (const auto& f : frame.features.features) out.features += f.left.has_value();
+  out.stereo_matches = frame.features.stereo_matches;
+  out.lost_in_tracking = frame.features.lost_in_tracking;
+  out.lost_to_ransac = frame.features.lost_to_ransac;
+  out.new_features = frame.features.new_features;
+  out.parallax_px = frame.features.mean_parallax_px;
+  out.track_ratio = frame.features.track_ratio;
   FrameFeatures features = frame.features;
   features.t = frame.t_imu;
   if (!window_.started()) {

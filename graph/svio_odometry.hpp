@@ -46,6 +46,9 @@ struct SvioEstimate {
   bool reinitialized = false;
   int features = 0;        // tracked in the left image
   int landmarks_used = 0;  // in the frame's own solve
+  // The frontend's account of the frame (FrameFeatures).
+  int stereo_matches = 0, lost_in_tracking = 0, lost_to_ransac = 0, new_features = 0;
+  double parallax_px = 0.0, track_ratio = 1.0;
   double frontend_s = 0.0, backend_s = 0.0;
 };
 

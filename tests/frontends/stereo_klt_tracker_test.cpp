@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <opencv2/imgproc.hpp>
 
 #include "core/so3.hpp"
 #include "sim/bridge_renderer.hpp"
@@ -86,14 +87,16 @@ TEST_F(KltTracker, TracksFollowTheTrueMotion) {
       "px, 90th %.3f px (%zu); %d keyframes\n",
       percentile(temporal, 0.5), percentile(temporal, 0.9), temporal.size(),
       percentile(stereo, 0.5), percentile(stereo, 0.9), stereo.size(), keyframes);
-  // KLT on textures band-limited at the pixel, ~2 DN noise: a tenth of a
-  // pixel for most (measured 0.10 / 0.16). The tail (90th: ~1 px) is corners
-  // on occluding contours (tree crowns against the far background), which
-  // move unlike any point; the backend's Huber loss is there for them.
-  EXPECT_LT(percentile(temporal, 0.5), 0.2);
-  EXPECT_LT(percentile(temporal, 0.9), 1.5);
-  EXPECT_LT(percentile(stereo, 0.5), 0.3);
-  EXPECT_LT(percentile(stereo, 0.9), 2.0);
+  // KLT on textures band-limited at the pixel, 2-8 DN noise: a tenth of a
+  // pixel for most. The tail is corners on occluding contours (tree crowns
+  // against the far background), which move unlike any point, and corners of
+  // noise; with detection on pyramid level 1 above the noise floor measured
+  // 0.06 / 0.29 px in time, 0.12 / 0.56 px stereo (at level 0 without the
+  // floor the 90th percentiles were ~1.0 and ~0.8 px).
+  EXPECT_LT(percentile(temporal, 0.5), 0.15);
+  EXPECT_LT(percentile(temporal, 0.9), 0.6);
+  EXPECT_LT(percentile(stereo, 0.5), 0.25);
+  EXPECT_LT(percentile(stereo, 0.9), 1.0);
   EXPECT_GE(keyframes, 1);
 }
 
@@ -225,6 +228,62 @@ TEST_F(KltTracker, RotationCompensatedParallaxIgnoresTurningInPlace) {
   // gyro, none by parallax with it (track-ratio keyframes may remain).
   EXPECT_GE(keyframes[0], 10);
   EXPECT_LE(keyframes[1], 3);
+}
+
+// Flying beside the bridge at 10 m, the top of the image is sky: a bright,
+// uniform radiance with the sensor's shot noise (the simulator's sensor at
+// 240 DN: sigma 7.9 DN), the bottom far ground of low contrast. A 3x3
+// Shi-Tomasi response of that noise is as large as the ground's corners, so a
+// quality level alone (per cell or per image) fills the sky with corners KLT
+// cannot track (measured on the Zigzag flight: 44 % of tracks beside the
+// bridge were RANSAC outliers). Detection on pyramid level 1 with the noise
+// floor gives none there; the test also shows the failure without them.
+TEST_F(KltTracker, NoCornersOnSensorNoise) {
+  const CameraModel left(flight_->config().cameras.cameras[0]);
+  const CameraModel right(flight_->config().cameras.cameras[1]);
+  cv::RNG rng(7);
+  // Below the horizon (row 240): blocks of 8-24 px at grey levels 70-130,
+  // blurred like far ground (sigma 1.5 px).
+  cv::Mat radiance(left.height(), left.width(), CV_32FC1, cv::Scalar(100.0));
+  for (int k = 0; k < 600; ++k) {
+    const int x = rng.uniform(0, left.width() - 24), y = rng.uniform(240, left.height() - 8);
+    const int w = rng.uniform(8, 24), h = rng.uniform(8, 24);
+    cv::rectangle(radiance, cv::Rect(x, y, w, std::min(h, left.height() - y)),
+                  cv::Scalar(rng.uniform(70.0, 130.0)), -1);
+  }
+  cv::GaussianBlur(radiance, radiance, cv::Size(0, 0), 1.5);
+  radiance(cv::Rect(0, 0, left.width(), 240)).setTo(240.0);
+  // Shot and read noise as the simulator's sensor (0.25 DN per electron, 1.5 DN).
+  cv::Mat image(radiance.size(), CV_8UC1);
+  for (int v = 0; v < image.rows; ++v)
+    for (int u = 0; u < image.cols; ++u) {
+      const float dn = radiance.at<float>(v, u);
+      image.at<unsigned char>(v, u) =
+          cv::saturate_cast<unsigned char>(dn + rng.gaussian(std::sqrt(0.25 * dn + 1.5 * 1.5)));
+    }
+  const auto corners_in_sky = [&](const KltTrackerSettings& settings, int* below) {
+    StereoKltTracker tracker(settings, left, right);
+    const FrameFeatures out = tracker.track(0, image, image);
+    int in_sky = 0;
+    *below = 0;
+    for (const auto& f : out.features) {
+      if (!f.left) continue;
+      // The blur reaches ~5 px above the horizon; a corner's block one more.
+      (f.left->y() < 232.0 ? in_sky : *below) += 1;
+    }
+    return in_sky;
+  };
+  int below = 0, below_plain = 0;
+  KltTrackerSettings plain;
+  plain.detection_level = 0;
+  plain.noise_factor = 0.0;
+  const int in_sky = corners_in_sky(KltTrackerSettings{}, &below);
+  const int in_sky_plain = corners_in_sky(plain, &below_plain);
+  std::printf("corners in the noise / in the texture: %d / %d (level 0, no floor: %d / %d)\n",
+              in_sky, below, in_sky_plain, below_plain);
+  EXPECT_EQ(in_sky, 0);
+  EXPECT_GE(below, 60);         // most of the 12 textured cells' share (9 each)
+  EXPECT_GE(in_sky_plain, 50);  // what the floor and the level remove
 }
 
 TEST_F(KltTracker, BadInputIsAClearError) {
