@@ -26,6 +26,8 @@ atm:
   estimator: bundle_stereo    # the paper's Case 3; joint is our Case 4
   stereo_gate_m: 0.1          # delta of Sec. 3.3
   detector: {decimate: 2.0, refine_edges: true}
+# Corners come from pyramid level 1 above each cell's noise floor
+# (detection_level: 1, noise_factor: 10; see frontends/stereo_klt_tracker.hpp).
 # stereo_matching: every_frame re-matches left to right on each frame; the
 # paper's bootstrap (right tracked on its own after the first match) lets the
 # two streams drift apart and biases depth (Zigzag 40 s: 0.18 m vs 0.14 m APE).
@@ -35,8 +37,8 @@ svio:
   initialization: {window_s: 1.0}
   window:
     keyframes: 10
-    # The frontend's accuracy (KLT: ~0.1 px median, a tail to ~1 px at
-    # occluding contours) sets the reprojection noise, and the outlier gate at
+    # The frontend's accuracy (KLT: ~0.06 px median, 90th percentile 0.3 px,
+    # a tail to ~1 px at occluding contours) sets the reprojection noise, and the outlier gate at
     # 3 sigma drops contour tracks, which slide along crowns and edges and
     # otherwise bias scale and the accelerometer bias. Landmarks beyond 35 m
     # (stereo disparity under 1.2 px) are dropped: at tree crowns and the
