@@ -38,6 +38,8 @@ const char* to_string(AtmVerdict v) {
       return "uncertain";
     case AtmVerdict::kNotConverged:
       return "not_converged";
+    case AtmVerdict::kTooFewTags:
+      return "too_few_tags";
   }
   return "?";
 }
@@ -60,7 +62,7 @@ AtmCase read_atm_case(const ConfigNode& node) {
 AtmSettings read_atm_settings(const ConfigNode& n) {
   n.expect_keys({"detector", "estimator", "stereo_gate_m", "corner_sigma_px", "huber_px",
                  "max_iterations", "min_ambiguity_ratio", "max_position_sigma_m", "parallel",
-                 "photometric"});
+                 "photometric", "min_tag_views"});
   AtmSettings s;
   if (const auto d = n.find("detector")) s.detector = read_tag_detector_settings(*d);
   if (const auto e = n.find("estimator")) s.estimator = read_atm_case(*e);
@@ -75,6 +77,8 @@ AtmSettings read_atm_settings(const ConfigNode& n) {
   s.min_ambiguity_ratio = n.get_or("min_ambiguity_ratio", s.min_ambiguity_ratio);
   s.max_position_sigma_m = n.get_or("max_position_sigma_m", s.max_position_sigma_m);
   if (!(s.max_position_sigma_m > 0.0)) n["max_position_sigma_m"].fail("must be positive");
+  s.min_tag_views = n.get_or("min_tag_views", s.min_tag_views);
+  if (s.min_tag_views < 1) n["min_tag_views"].fail("must be at least 1");
   s.parallel = n.get_or("parallel", s.parallel);
   if (const auto p = n.find("photometric")) {
     p->expect_keys({"enabled", "max_pixels_per_tag", "sigma_dn", "huber_dn", "max_iterations",
@@ -281,6 +285,16 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
       // Start from Case 2 in the camera that sees the busiest bundle best.
       const auto bundle = busiest_bundle(obs, -1);
       if (!bundle) return m;
+      m.bundle = "all";
+      m.tags_used = static_cast<int>(obs.size());
+      bool seen[2] = {false, false};
+      for (const auto& o : obs) seen[o.camera] = true;
+      m.cameras_used = static_cast<int>(seen[0]) + static_cast<int>(seen[1]);
+      if (m.tags_used < settings_.min_tag_views) {
+        m.corners_used = 4 * m.tags_used;
+        m.verdict = AtmVerdict::kTooFewTags;
+        return m;
+      }
       int camera = 0;
       int in_left = 0, in_right = 0;
       for (const auto& o : obs) {
@@ -291,12 +305,7 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
       const JointTagEstimate joint = estimate_joint_tag_pose(
           obs, map_, cameras_, body_from(camera, *bundle, start->T_cam_bundle),
           body_from(camera, *bundle, start->T_cam_bundle_alternative), settings_.joint);
-      m.bundle = "all";
-      m.tags_used = static_cast<int>(obs.size());
       m.corners_used = joint.corners;
-      bool seen[2] = {false, false};
-      for (const auto& o : obs) seen[o.camera] = true;
-      m.cameras_used = static_cast<int>(seen[0]) + static_cast<int>(seen[1]);
       if (!joint.converged) {
         m.verdict = AtmVerdict::kNotConverged;
         return m;

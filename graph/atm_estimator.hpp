@@ -39,6 +39,7 @@ enum class AtmVerdict {
   kAmbiguous,     // Case 4: the other planar solution fits nearly as well
   kUncertain,     // Case 4: the covariance's position sigma is over the limit
   kNotConverged,  // Case 4: the solve failed
+  kTooFewTags,    // Case 4: fewer tag views (tags x cameras) than min_tag_views
 };
 const char* to_string(AtmVerdict v);
 
@@ -50,7 +51,13 @@ struct AtmSettings {
   PhotometricTagSettings photometric;  // Case 4's refinement over the tags' pixels
   double min_ambiguity_ratio = 1.5;    // Case 4: below this the fix is ambiguous
   double max_position_sigma_m = 0.2;   // Case 4: above this the fix is too uncertain
-  bool parallel = true;                // left and right detection in two threads
+  // Case 4: one tag in one camera is refused. Its tilt is second-order in the
+  // corners when the tag is small (10 px at 6.5 m), so the fix can be off by
+  // distance x tilt error (metres) while its linearised covariance says
+  // decimetres: on the cloudy Zigzag six such fixes were off by 3-6 m with a
+  // position sigma of 0.11-0.18 m and passed every other check.
+  int min_tag_views = 2;
+  bool parallel = true;  // left and right detection in two threads
 };
 
 AtmSettings read_atm_settings(const ConfigNode& node);

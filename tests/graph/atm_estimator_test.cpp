@@ -181,8 +181,9 @@ TEST_F(Atm, StereoGateRejectsDisagreeingCameras) {
 }
 
 // Face-on at 5 m one tag's two planar solutions fit almost equally (Sec. 3.3)
-// and its 14 px leave metres of uncertainty: whatever comes out is flagged
-// (ambiguous or uncertain) or right.
+// and its 14 px leave metres of uncertainty: one tag in one camera is refused
+// (too_few_tags) by default; with min_tag_views 1, whatever comes out is
+// flagged (ambiguous or uncertain) or right.
 TEST_F(Atm, FaceOnSingleTagIsFlaggedOrRight) {
   const Pose truth = body_facing_bundle(5.0, 0.0);
   TagDetector detector{TagDetectorSettings{}};
@@ -192,7 +193,11 @@ TEST_F(Atm, FaceOnSingleTagIsFlaggedOrRight) {
     auto left = detector.detect(frame.left);
     ASSERT_FALSE(left.empty());
     left.resize(1);
-    const AtmMeasurement m = estimator(AtmCase::kJoint).estimate(1, left, {});
+    EXPECT_EQ(estimator(AtmCase::kJoint).estimate(1, left, {}).verdict, AtmVerdict::kTooFewTags);
+    AtmSettings one_view;
+    one_view.estimator = AtmCase::kJoint;
+    one_view.min_tag_views = 1;
+    const AtmMeasurement m = AtmEstimator(one_view, chain_, world_.true_tags).estimate(1, left, {});
     ASSERT_TRUE(m.verdict == AtmVerdict::kAccepted || m.verdict == AtmVerdict::kAmbiguous ||
                 m.verdict == AtmVerdict::kUncertain)
         << to_string(m.verdict);
@@ -213,6 +218,9 @@ TEST_F(Atm, BadInputIsAClearError) {
       << message;
   const std::string photometric = test::error_of(
       [] { read_atm_settings(ConfigNode::parse("photometric:\n  huber_dn: -2\n", "p.yaml")); });
+  const std::string views =
+      test::error_of([] { read_atm_settings(ConfigNode::parse("min_tag_views: 0\n", "p.yaml")); });
+  EXPECT_NE(views.find("p.yaml:1: min_tag_views: must be at least 1"), std::string::npos) << views;
   EXPECT_NE(photometric.find("p.yaml:2: photometric.huber_dn: must be positive"), std::string::npos)
       << photometric;
   StereoFrame small;
