@@ -302,9 +302,27 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
       }
       if (in_right > in_left) camera = 1;
       const auto start = bundle_pose_in_camera(obs, camera, *bundle, map_, false);
+      // Other starts: the bundle's alternative and both planar solutions of
+      // the largest tag in each camera (see estimate_joint_tag_pose).
+      std::vector<Pose> alternatives = {
+          body_from(camera, *bundle, start->T_cam_bundle_alternative)};
+      for (const int c : {0, 1}) {
+        const TagObservation* largest = nullptr;
+        for (const auto& o : obs) {
+          if (o.camera == c &&
+              (largest == nullptr || quad_area_px(o.detection) > quad_area_px(largest->detection)))
+            largest = &o;
+        }
+        if (largest == nullptr) continue;
+        const TagInBundle& tag = map_.bundles[largest->bundle].tags[largest->tag];
+        const PlanarTagPose planar = estimate_tag_pose(*largest, tag.size_m);
+        for (const Pose& T_cam_tag : {planar.T_cam_tag, planar.T_cam_tag_alternative})
+          alternatives.push_back(
+              body_from(c, largest->bundle, T_cam_tag * tag.T_bundle_tag.inverse()));
+      }
       const JointTagEstimate joint = estimate_joint_tag_pose(
-          obs, map_, cameras_, body_from(camera, *bundle, start->T_cam_bundle),
-          body_from(camera, *bundle, start->T_cam_bundle_alternative), settings_.joint);
+          obs, map_, cameras_, body_from(camera, *bundle, start->T_cam_bundle), alternatives,
+          settings_.joint);
       m.corners_used = joint.corners;
       if (!joint.converged) {
         m.verdict = AtmVerdict::kNotConverged;

@@ -82,30 +82,45 @@ class JointProblem {
 
 JointTagEstimate estimate_joint_tag_pose(const std::vector<TagObservation>& observations,
                                          const TagMap& map, const CameraChain& cameras,
-                                         const Pose& initial,
-                                         const std::optional<Pose>& alternative,
+                                         const Pose& initial, const std::vector<Pose>& alternatives,
                                          const JointTagSettings& settings) {
   JointTagEstimate out;
   JointProblem joint(observations, map, cameras, settings);
   out.corners = joint.corners();
   if (out.corners < 4) return out;
+  // Every start is solved; the least cost wins. Two solutions are the same
+  // minimum within 1 cm and 0.5 degrees (planar ambiguities are metres and
+  // degrees apart; a looser test keeps two runs into one minimum from
+  // looking ambiguous).
+  std::vector<Solution> solutions;
+  solutions.push_back(joint.solve(initial));
+  for (const Pose& start : alternatives) solutions.push_back(joint.solve(start));
+  const Solution* best = nullptr;
+  for (const Solution& s : solutions) {
+    if (s.usable && (best == nullptr || s.cost < best->cost)) best = &s;
+  }
+  if (best == nullptr) return out;
+  const auto same = [](const Pose& a, const Pose& b) {
+    const Vector6d d = boxminus(a, b);
+    return d.head<3>().norm() < 0.01 && d.tail<3>().norm() < 0.5 * M_PI / 180.0;
+  };
+  out.ambiguity_ratio = std::numeric_limits<double>::infinity();
+  for (const Solution& s : solutions) {
+    if (s.usable && !same(s.pose, best->pose))
+      out.ambiguity_ratio = std::min(out.ambiguity_ratio, s.cost / std::max(best->cost, 1e-12));
+  }
+  // Again from the winner, keeping the problem for the covariance (one or
+  // two iterations: it starts at the minimum).
   ceres::Problem* raw = nullptr;
   double block[kPoseParameterSize];
-  const Solution best = joint.solve(initial, &raw, block);
+  const Solution solution = joint.solve(best->pose, &raw, block);
   const std::unique_ptr<ceres::Problem> problem(raw);
-  if (!best.usable) return out;
-  out.T_world_body = best.pose;
-  out.cost = best.cost;
+  if (!solution.usable) return out;
+  out.T_world_body = solution.pose;
+  out.cost = solution.cost;
   out.converged = true;
   // cost = 1/2 sum |r / sigma|^2 (inside the Huber region): RMS in pixels.
-  out.rms_px = settings.corner_sigma_px * std::sqrt(2.0 * best.cost / out.corners);
-  out.ambiguity_ratio = std::numeric_limits<double>::infinity();
-  if (alternative) {
-    const Solution other = joint.solve(*alternative);
-    const Vector6d d = boxminus(other.pose, best.pose);
-    const bool same = d.head<3>().norm() < 1e-3 && d.tail<3>().norm() < 1e-3;
-    if (other.usable && !same) out.ambiguity_ratio = other.cost / std::max(best.cost, 1e-12);
-  }
+  out.rms_px = settings.corner_sigma_px * std::sqrt(2.0 * solution.cost / out.corners);
   // Covariance of the tangent at the solution: (J^T J)^-1 of the whitened
   // residuals, already in m^2 and rad^2 since residuals are in sigmas.
   ceres::Covariance::Options options;

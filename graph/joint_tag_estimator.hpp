@@ -30,18 +30,22 @@ struct JointTagEstimate {
   double rms_px = 0.0;
   int corners = 0;
   double cost = 0.0;
-  // Cost of the alternative solution over this one's (large: unambiguous);
-  // infinity when the alternative start converged to the same pose.
+  // Cost of the best other minimum over this one's (large: unambiguous);
+  // infinity when every start converged to this pose.
   double ambiguity_ratio = 0.0;
   bool converged = false;
 };
 
-// `initial` and `alternative`: the two planar starts (e.g. from the largest
-// tag's two IPPE solutions).
+// Solved from `initial` and from each of `alternatives` (planar starts: the
+// bundle's union pose and its alternative, each tag's two IPPE solutions);
+// the least-cost minimum is the estimate, the next distinct one sets the
+// ambiguity ratio. A single pair of starts is not enough: on small tags both
+// of a bundle's starts can fall into the wrong basin (cloudy Zigzag, 57.2 s:
+// two minima 2.2 m apart with costs 29.7 and 31.0, the bundle's two starts
+// both reaching the wrong one, each single tag's two starts one each).
 JointTagEstimate estimate_joint_tag_pose(const std::vector<TagObservation>& observations,
                                          const TagMap& map, const CameraChain& cameras,
-                                         const Pose& initial,
-                                         const std::optional<Pose>& alternative,
+                                         const Pose& initial, const std::vector<Pose>& alternatives,
                                          const JointTagSettings& settings);
 
 }  // namespace fmc
