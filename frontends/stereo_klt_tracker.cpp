@@ -367,13 +367,39 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
   }
   for (auto& [id, f] : by_id) out.features.push_back(f);
 
+  FramePoints now;
+  now.reserve(left_.points.size());
+  for (std::size_t i = 0; i < left_.points.size(); ++i)
+    now.push_back({left_.ids[i], left_.points[i]});
   if (out.keyframe) {
-    keyframe_points_.clear();
-    for (std::size_t i = 0; i < left_.points.size(); ++i)
-      keyframe_points_.push_back({left_.ids[i], left_.points[i]});
+    previous_keyframe_points_ = std::move(keyframe_points_);
+    previous_keyframe_t_ = keyframe_t_;
+    keyframe_points_ = now;
+    keyframe_t_ = t;
   }
+  recent_points_.emplace_back(t, std::move(now));
+  constexpr std::size_t kRecentFrames = 8;  // covers a camera-IMU delay of a few frames
+  if (recent_points_.size() > kRecentFrames) recent_points_.pop_front();
   first_ = false;
   return out;
+}
+
+void StereoKltTracker::set_keyframe(const TimeNs t, const bool keyframe) {
+  if (keyframe && keyframe_t_ != t) {
+    for (const auto& [frame_t, points] : recent_points_) {
+      if (frame_t != t) continue;
+      previous_keyframe_points_ = std::move(keyframe_points_);
+      previous_keyframe_t_ = keyframe_t_;
+      keyframe_points_ = points;
+      keyframe_t_ = t;
+      return;
+    }
+  } else if (!keyframe && keyframe_t_ == t) {
+    keyframe_points_ = std::move(previous_keyframe_points_);
+    keyframe_t_ = previous_keyframe_t_;
+    previous_keyframe_points_.clear();
+    previous_keyframe_t_ = -1;
+  }
 }
 
 }  // namespace fmc

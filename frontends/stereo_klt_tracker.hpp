@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <deque>
 #include <map>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -83,6 +84,11 @@ class StereoKltTracker {
   // them triangulable (VINS-Mono's rotation-compensated parallax).
   FrameFeatures track(TimeNs t, const cv::Mat& left, const cv::Mat& right,
                       const Eigen::Matrix3d* R_now_keyframe = nullptr);
+  // The estimator has the last word on keyframes (it adds one after a
+  // maximum interval and drops one whose solve diverged): the parallax and
+  // track-ratio reference then follows its decision for the frame at `t`, so
+  // that parallax is measured from the keyframe the gyro rotation is from.
+  void set_keyframe(TimeNs t, bool keyframe);
 
  private:
   struct Stream {
@@ -108,8 +114,12 @@ class StereoKltTracker {
   // every_frame: right minus left of each feature matched in the last frame.
   std::map<long, cv::Point2f> previous_disparity_;
   bool first_ = true;
-  // Keyframe bookkeeping: the left positions of the last keyframe's features.
-  std::vector<std::pair<long, cv::Point2f>> keyframe_points_;
+  // Keyframe bookkeeping: the left positions of the last keyframe's features,
+  // the reference before it, and the last few frames' (for set_keyframe).
+  using FramePoints = std::vector<std::pair<long, cv::Point2f>>;
+  FramePoints keyframe_points_, previous_keyframe_points_;
+  TimeNs keyframe_t_ = -1, previous_keyframe_t_ = -1;
+  std::deque<std::pair<TimeNs, FramePoints>> recent_points_;
 };
 
 }  // namespace fmc

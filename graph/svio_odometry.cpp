@@ -146,6 +146,7 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
       gyro_refined_ |= window_.refine_gyro_bias(q_vision);
     }
   }
+  tracker_.set_keyframe(frame.features.t, out.keyframe);
   if (out.keyframe || !since_keyframe_) {
     // A new keyframe: integrate from here at its biases.
     const NavigationState& k = window_.last_keyframe_state();

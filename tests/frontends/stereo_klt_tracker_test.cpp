@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "core/so3.hpp"
 #include "sim/bridge_renderer.hpp"
@@ -228,6 +229,56 @@ TEST_F(KltTracker, RotationCompensatedParallaxIgnoresTurningInPlace) {
   // gyro, none by parallax with it (track-ratio keyframes may remain).
   EXPECT_GE(keyframes[0], 10);
   EXPECT_LE(keyframes[1], 3);
+}
+
+// The estimator has the last word on keyframes: the parallax reference
+// follows set_keyframe, both when it adds a keyframe the tracker did not ask
+// for (a maximum interval) and when it drops one the tracker asked for (a
+// diverged solve).
+TEST_F(KltTracker, ParallaxIsFromTheKeyframeTheEstimatorKept) {
+  const CameraModel left(flight_->config().cameras.cameras[0]);
+  const CameraModel right(flight_->config().cameras.cameras[1]);
+  // Frames 200-350 (6.7-11.7 s): the flight moves a few px per frame.
+  std::vector<std::pair<cv::Mat, cv::Mat>> images;
+  std::vector<TimeNs> stamps;
+  for (std::size_t f = 200; f < 350; f += 6) {
+    images.push_back(flight_->render_stereo(f));
+    stamps.push_back(flight_->frame_stamp(f));
+  }
+  const auto run = [&](const double parallax_px, const auto& decide) {
+    KltTrackerSettings settings;
+    settings.keyframe_parallax_px = parallax_px;
+    settings.keyframe_min_track_ratio = 0.0;  // keyframes by parallax only
+    StereoKltTracker tracker(settings, left, right);
+    std::vector<FrameFeatures> frames;
+    for (std::size_t k = 0; k < images.size(); ++k) {
+      frames.push_back(tracker.track(stamps[k], images[k].first, images[k].second));
+      if (const auto keyframe = decide(frames.size() - 1, frames.back().keyframe))
+        tracker.set_keyframe(frames.back().t, *keyframe);
+    }
+    return frames;
+  };
+  const auto own = run(1e9, [](std::size_t, bool) { return std::optional<bool>(); });
+  ASSERT_GT(own.back().mean_parallax_px, 5.0) << "the test needs motion";
+  // A keyframe added at frame 12: parallax starts again from it.
+  const auto added = run(1e9, [](std::size_t i, bool) {
+    return i == 12 ? std::optional<bool>(true) : std::optional<bool>();
+  });
+  for (std::size_t i = 0; i <= 12; ++i)
+    EXPECT_DOUBLE_EQ(added[i].mean_parallax_px, own[i].mean_parallax_px);
+  EXPECT_LT(added[13].mean_parallax_px, 0.5 * own[13].mean_parallax_px);
+  // Every keyframe the tracker asks for dropped: as if it had asked for none.
+  const auto dropped = run(0.5 * own[3].mean_parallax_px, [](std::size_t i, bool keyframe) {
+    return i > 0 && keyframe ? std::optional<bool>(false) : std::optional<bool>();
+  });
+  int asked = 0;
+  for (std::size_t i = 1; i < own.size(); ++i) {
+    asked += dropped[i].keyframe;
+    EXPECT_NEAR(dropped[i].mean_parallax_px, own[i].mean_parallax_px,
+                1e-6 + 1e-6 * own[i].mean_parallax_px)
+        << "frame " << i;
+  }
+  EXPECT_GT(asked, 5);
 }
 
 // Flying beside the bridge at 10 m, the top of the image is sky: a bright,
