@@ -3,7 +3,7 @@
 // rendered views of a pier bundle at 1.5-5 m; and with the two images in
 // parallel (as a run does). Prints figures; asserts nothing.
 //
-//   build/bin/atm_benchmark [FRAMES=60] [DECIMATE=2]
+//   build/bin/atm_benchmark [FRAMES=60] [DECIMATE=2] [BLUR=0 (quad_sigma)]
 #include <chrono>
 #include <cstdio>
 #include <vector>
@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   try {
     const int frames = argc > 1 ? std::atoi(argv[1]) : 60;
     const double decimate = argc > 2 ? std::atof(argv[2]) : 2.0;
+    const double blur = argc > 3 ? std::atof(argv[3]) : 0.0;
     const CameraChain chain =
         read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
     const BridgeWorld world = make_bridge_world(BridgeWorldConfig{});
@@ -41,8 +42,9 @@ int main(int argc, char** argv) {
       views.push_back(frame);
     }
     std::printf(
-        "ATM on %d rendered 848x480 stereo pairs (bundle at 1.5-5 m, 0-43 deg), decimate %g:\n",
-        frames, decimate);
+        "ATM on %d rendered 848x480 stereo pairs (bundle at 1.5-5 m, 0-43 deg), decimate %g, "
+        "blur %g:\n",
+        frames, decimate, blur);
     for (const bool parallel : {false, true}) {
       // Case 4 twice: the corner solve alone, and with the photometric refinement.
       for (const auto& [c, photometric] :
@@ -54,6 +56,7 @@ int main(int argc, char** argv) {
         settings.photometric.enabled = photometric;
         settings.parallel = parallel;
         settings.detector.decimate = decimate;
+        settings.detector.blur = blur;
         const AtmEstimator atm(settings, chain, world.true_tags);
         int accepted = 0;
         const auto start = std::chrono::steady_clock::now();
