@@ -491,9 +491,10 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
       break;
     }
     case Material::kWater: {
-      const Eigen::Vector3f flowing(static_cast<float>(p.x() + 0.35 * t_s),
-                                    static_cast<float>(p.y() + 0.12 * t_s),
-                                    static_cast<float>(0.3 * t_s));
+      const double flow = world_.config.river_flow_mps * t_s;
+      const Eigen::Vector3f flowing(static_cast<float>(p.x() + flow),
+                                    static_cast<float>(p.y() + (0.12 / 0.35) * flow),
+                                    static_cast<float>((0.3 / 0.35) * flow));
       albedo = 0.22 + 0.10 * fbm(flowing, 0.8, 5, footprint, seed + 41);
       break;
     }

@@ -48,6 +48,7 @@ BridgeWorldConfig read_bridge_world_config(const ConfigNode& n) {
                  "deck_thickness_m",
                  "river_start_m",
                  "river_width_m",
+                 "river_flow_mps",
                  "trees",
                  "tag_height_m",
                  "tag_size_m",
@@ -69,6 +70,8 @@ BridgeWorldConfig read_bridge_world_config(const ConfigNode& n) {
   c.deck_thickness_m = n.get_or("deck_thickness_m", c.deck_thickness_m);
   c.river_start_m = n.get_or("river_start_m", c.river_start_m);
   c.river_width_m = n.get_or("river_width_m", c.river_width_m);
+  c.river_flow_mps = n.get_or("river_flow_mps", c.river_flow_mps);
+  if (c.river_flow_mps < 0.0) n["river_flow_mps"].fail("must not be negative (0: still water)");
   c.trees = n.get_or("trees", c.trees);
   c.tag_height_m = n.get_or("tag_height_m", c.tag_height_m);
   c.tag_size_m = n.get_or("tag_size_m", c.tag_size_m);

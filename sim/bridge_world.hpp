@@ -51,6 +51,10 @@ struct BridgeWorldConfig {
   double deck_thickness_m = 0.25;
   double river_start_m = 50.0;  // the river crosses the third span
   double river_width_m = 12.0;
+  // The water's texture drifts downstream (along +x, a third of it across)
+  // and churns; 0 is still water (an ablation: moving texture is the
+  // features a VIO must reject).
+  double river_flow_mps = 0.35;
   int trees = 24;
   double tag_height_m = 4.0;
   double tag_size_m = 0.16;

@@ -125,6 +125,30 @@ TEST_F(Render, SameSeedSameBytesDifferentSeedDifferentNoise) {
   EXPECT_GT(stddev[0], 10.0) << "a textured scene, not a flat image";
 }
 
+// The river's texture moves with time (and nothing else does); with
+// river_flow_mps 0 the water is still. A camera 6 m above the river looks
+// down at it, beside the bridge, with the same sensor noise at both times.
+TEST_F(Render, OnlyTheRiverMovesAndStillWaterDoesNot) {
+  const CameraModel camera(chain_.cameras[0]);
+  const double x = world_.config.river_start_m + 0.5 * world_.config.river_width_m;
+  Eigen::Matrix3d R;  // camera z down, x along the bridge
+  R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  const Pose over_water(Eigen::Vector3d(x, -15.0, 6.0), Eigen::Quaterniond(R));
+  const Pose over_ground(Eigen::Vector3d(x - 20.0, -15.0, 6.0), Eigen::Quaterniond(R));
+  BridgeWorldConfig still = world_.config;
+  still.river_flow_mps = 0.0;
+  const BridgeWorld still_world = make_bridge_world(still);
+  const BridgeRenderer flowing(world_, RenderSettings{}), calm(still_world, RenderSettings{});
+  const auto change = [&](const BridgeRenderer& r, const Pose& T_world_cam) {
+    return cv::norm(r.render(camera, T_world_cam, 10.0, 5), r.render(camera, T_world_cam, 12.0, 5),
+                    cv::NORM_L1) /
+           (camera.width() * camera.height());
+  };
+  EXPECT_GT(change(flowing, over_water), 1.0) << "DN per pixel";
+  EXPECT_EQ(change(calm, over_water), 0.0);
+  EXPECT_EQ(change(flowing, over_ground), 0.0);
+}
+
 // The ray-cast ground truth the frontend tests use: the ground below, a
 // bundle's sheet straight ahead, nothing (sky) straight up from above the deck.
 TEST_F(Render, DistanceAlongARayIsTheFirstSurface) {
