@@ -114,6 +114,10 @@ double quad_area_px(const TagDetection& d) {
   return 0.5 * std::abs(a);
 }
 
+bool smaller_quad(const TagObservation* a, const TagObservation* b) {
+  return quad_area_px(a->detection) < quad_area_px(b->detection);
+}
+
 // Case 2 for one camera and one bundle (Eq. 18-19), with the largest tag's
 // alternative planar solution carried to the bundle (for Case 4's check).
 struct CameraBundlePose {
@@ -130,9 +134,7 @@ std::optional<CameraBundlePose> bundle_pose_in_camera(const std::vector<TagObser
     if (o.camera == camera && o.bundle == bundle) members.push_back(&o);
   }
   if (members.empty()) return std::nullopt;
-  const auto largest = std::max_element(members.begin(), members.end(), [](auto* a, auto* b) {
-    return quad_area_px(a->detection) < quad_area_px(b->detection);
-  });
+  const auto largest = std::max_element(members.begin(), members.end(), smaller_quad);
   std::iter_swap(members.begin(), largest);  // the largest tag first
   if (largest_only) members.resize(1);
   CameraBundlePose out;
@@ -309,9 +311,7 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
       for (const int c : {0, 1}) {
         const TagObservation* largest = nullptr;
         for (const auto& o : obs) {
-          if (o.camera == c &&
-              (largest == nullptr || quad_area_px(o.detection) > quad_area_px(largest->detection)))
-            largest = &o;
+          if (o.camera == c && (largest == nullptr || smaller_quad(largest, &o))) largest = &o;
         }
         if (largest == nullptr) continue;
         const TagInBundle& tag = map_.bundles[largest->bundle].tags[largest->tag];

@@ -2,6 +2,7 @@
 
 #include <ceres/ceres.h>
 
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -92,30 +93,39 @@ JointTagEstimate estimate_joint_tag_pose(const std::vector<TagObservation>& obse
   // minimum within 1 cm and 0.5 degrees (planar ambiguities are metres and
   // degrees apart; a looser test keeps two runs into one minimum from
   // looking ambiguous).
-  std::vector<Solution> solutions;
-  solutions.push_back(joint.solve(initial));
-  for (const Pose& start : alternatives) solutions.push_back(joint.solve(start));
-  const Solution* best = nullptr;
-  for (const Solution& s : solutions) {
-    if (s.usable && (best == nullptr || s.cost < best->cost)) best = &s;
+  // Each start's problem is kept: the winner's gives the covariance.
+  struct Run {
+    Solution solution;
+    std::array<double, kPoseParameterSize> block{};
+    std::unique_ptr<ceres::Problem> problem;
+  };
+  std::vector<std::unique_ptr<Run>> runs;  // stable blocks: each problem points into its own
+  for (std::size_t k = 0; k <= alternatives.size(); ++k) {
+    auto run = std::make_unique<Run>();
+    ceres::Problem* raw = nullptr;
+    run->solution = joint.solve(k == 0 ? initial : alternatives[k - 1], &raw, run->block.data());
+    run->problem.reset(raw);
+    runs.push_back(std::move(run));
+  }
+  const Run* best = nullptr;
+  for (const auto& r : runs) {
+    if (r->solution.usable && (best == nullptr || r->solution.cost < best->solution.cost))
+      best = r.get();
   }
   if (best == nullptr) return out;
   const auto same = [](const Pose& a, const Pose& b) {
     const Vector6d d = boxminus(a, b);
     return d.head<3>().norm() < 0.01 && d.tail<3>().norm() < 0.5 * M_PI / 180.0;
   };
+  const Solution& solution = best->solution;
   out.ambiguity_ratio = std::numeric_limits<double>::infinity();
-  for (const Solution& s : solutions) {
-    if (s.usable && !same(s.pose, best->pose))
-      out.ambiguity_ratio = std::min(out.ambiguity_ratio, s.cost / std::max(best->cost, 1e-12));
+  for (const auto& r : runs) {
+    if (r->solution.usable && !same(r->solution.pose, solution.pose))
+      out.ambiguity_ratio =
+          std::min(out.ambiguity_ratio, r->solution.cost / std::max(solution.cost, 1e-12));
   }
-  // Again from the winner, keeping the problem for the covariance (one or
-  // two iterations: it starts at the minimum).
-  ceres::Problem* raw = nullptr;
-  double block[kPoseParameterSize];
-  const Solution solution = joint.solve(best->pose, &raw, block);
-  const std::unique_ptr<ceres::Problem> problem(raw);
-  if (!solution.usable) return out;
+  ceres::Problem* const problem = best->problem.get();
+  const double* const block = best->block.data();
   out.T_world_body = solution.pose;
   out.cost = solution.cost;
   out.converged = true;
@@ -128,7 +138,7 @@ JointTagEstimate estimate_joint_tag_pose(const std::vector<TagObservation>& obse
   options.null_space_rank = -1;
   ceres::Covariance covariance(options);
   const std::vector<std::pair<const double*, const double*>> blocks = {{block, block}};
-  if (covariance.Compute(blocks, problem.get())) {
+  if (covariance.Compute(blocks, problem)) {
     double c[36];
     if (covariance.GetCovarianceMatrixInTangentSpace({block}, c)) {
       out.covariance = rotation_vector_covariance(
