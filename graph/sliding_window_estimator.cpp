@@ -60,7 +60,8 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   n.expect_keys({"keyframes", "pixel_sigma", "outlier_px", "max_landmark_outliers",
                  "max_keyframe_interval_s", "max_iterations", "max_solver_time_s",
                  "tracking_iterations", "factors", "max_speed_mps", "max_accel_bias",
-                 "max_gyro_bias", "start_prior", "far_point_disparity_px", "max_depth_m"});
+                 "max_gyro_bias", "start_prior", "far_point_disparity_px", "max_depth_m",
+                 "min_triangulation_angle_rad", "validate_new_landmarks"});
   SlidingWindowSettings s;
   s.keyframes = n.get_or("keyframes", s.keyframes);
   if (s.keyframes < 2) n["keyframes"].fail("must be at least 2");
@@ -75,6 +76,11 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   if (s.max_iterations < 1) n["max_iterations"].fail("must be at least 1");
   s.max_solver_time_s = n.get_or("max_solver_time_s", s.max_solver_time_s);
   s.tracking_iterations = n.get_or("tracking_iterations", s.tracking_iterations);
+  s.min_triangulation_angle_rad =
+      n.get_or("min_triangulation_angle_rad", s.min_triangulation_angle_rad);
+  if (!(s.min_triangulation_angle_rad > 0.0))
+    n["min_triangulation_angle_rad"].fail("must be positive");
+  s.validate_new_landmarks = n.get_or("validate_new_landmarks", s.validate_new_landmarks);
   s.max_speed_mps = n.get_or("max_speed_mps", s.max_speed_mps);
   s.max_accel_bias = n.get_or("max_accel_bias", s.max_accel_bias);
   s.max_gyro_bias = n.get_or("max_gyro_bias", s.max_gyro_bias);
@@ -474,6 +480,29 @@ void SlidingWindowEstimator::add_observations(Frame* f, const FrameFeatures& fea
   }
 }
 
+double SlidingWindowEstimator::reprojection_error_px(const Eigen::Vector3d& p_IR, const Frame& f,
+                                                     const Eigen::Vector2d& observed,
+                                                     bool right) const {
+  const Eigen::Vector3d p_cam =
+      (right ? rig_.T_right_imu : rig_.T_left_imu) * (f.T_IR_imu().inverse() * p_IR);
+  const double focal = right ? rig_.right_focal_px : rig_.left_focal_px;
+  return p_cam.z() > 1e-3 ? focal * (p_cam.head<2>() / p_cam.z() - observed).norm() : 1e9;
+}
+
+int SlidingWindowEstimator::outlier_views(const Landmark& l) const {
+  const Eigen::Vector3d p_IR = landmark_in_world(l);
+  int n = 0;
+  for (const auto& [id, o] : l.observations) {
+    const Frame* f = frame(id);
+    if (f == nullptr) continue;
+    // The anchor's left observation is the landmark's bearing: exact.
+    if (o.left && id != l.anchor)
+      n += reprojection_error_px(p_IR, *f, *o.left, false) > settings_.outlier_px;
+    if (o.right) n += reprojection_error_px(p_IR, *f, *o.right, true) > settings_.outlier_px;
+  }
+  return n;
+}
+
 Eigen::Vector3d SlidingWindowEstimator::landmark_in_world(const Landmark& l) const {
   const Frame* anchor = frame(l.anchor);
   const Eigen::Vector3d p_left = l.bearing.homogeneous() / l.inverse_depth;
@@ -529,6 +558,15 @@ void SlidingWindowEstimator::initialize_landmarks(const Frame& newest) {
     if (p_left) {
       l.inverse_depth = 1.0 / p_left->z();
       l.initialized = true;
+      // A depth that the landmark's other views contradict (a two-view angle
+      // made by rotation error in a turn in place, a wrong stereo match) would
+      // enter the solve with residuals of hundreds of pixels and drag the
+      // window's velocity and biases (S-shaped sunny, the turn at 10 m:
+      // 1 m/s and 0.4 m/s^2 in one solve). Such a landmark waits.
+      if (settings_.validate_new_landmarks && outlier_views(l) >= settings_.max_landmark_outliers) {
+        l.initialized = false;
+        ++statistics_.initializations_refused;
+      }
     }
   }
 }
@@ -703,16 +741,10 @@ void SlidingWindowEstimator::remove_outliers() {
     for (auto& [id, o] : l.observations) {
       const Frame* f = frame(id);
       if (f == nullptr) continue;
-      const Pose T_imu_IR = f->T_IR_imu().inverse();
       for (const bool right : {false, true}) {
         auto& z = right ? o.right : o.left;
         if (!z || (!right && id == l.anchor)) continue;
-        const Eigen::Vector3d p_cam =
-            (right ? rig_.T_right_imu : rig_.T_left_imu) * (T_imu_IR * p_IR);
-        const double focal = right ? rig_.right_focal_px : rig_.left_focal_px;
-        const double error_px =
-            p_cam.z() > 1e-3 ? focal * (p_cam.head<2>() / p_cam.z() - *z).norm() : 1e9;
-        if (error_px > settings_.outlier_px) {
+        if (reprojection_error_px(p_IR, *f, *z, right) > settings_.outlier_px) {
           z.reset();
           ++statistics_.outliers_removed;
           ++l.outliers;

@@ -66,6 +66,10 @@ struct SlidingWindowSettings {
   int tracking_iterations = 4;      // per motion-only solve
   StereoTriangulationLimits triangulation;
   double min_triangulation_angle_rad = 0.02;  // two-view initialisation of a landmark
+  // A new landmark whose other views in the window disagree with its depth
+  // (as many beyond outlier_px as max_landmark_outliers) stays uninitialised
+  // (Zigzag cloudy SVIO: 0.825 m without, 0.316 m with).
+  bool validate_new_landmarks = true;
   // A landmark whose right-camera ray is parallel to its left one within this
   // many pixels is beyond the stereo baseline's reach: it starts at the far
   // limit (triangulation.max_depth_m) and is kept for the rotation it
@@ -117,7 +121,8 @@ struct SlidingWindowStatistics {
   // Observations left out of a solve because their point is behind the camera
   // at the current estimate (one such term would fail the whole solve).
   long observations_unevaluable = 0;
-  long far_landmarks = 0;  // started at the far limit (beyond the stereo baseline)
+  long far_landmarks = 0;            // started at the far limit (beyond the stereo baseline)
+  long initializations_refused = 0;  // new depths the landmark's other views contradicted
   double window_solve_s = 0.0, marginalization_s = 0.0, tracking_s = 0.0;  // summed
   long solver_iterations = 0;
 };
@@ -185,6 +190,10 @@ class SlidingWindowEstimator {
   bool diverged(const NavigationState& state) const;
   void restart(const NavigationState& state, const FrameFeatures& features);
   Eigen::Vector3d landmark_in_world(const Landmark& landmark) const;
+  double reprojection_error_px(const Eigen::Vector3d& p_IR, const Frame& frame,
+                               const Eigen::Vector2d& observed, bool right) const;
+  // The landmark's observations in the window beyond outlier_px at its depth.
+  int outlier_views(const Landmark& landmark) const;
   Frame* frame(long id) const;  // null when not in the window
 
   SlidingWindowSettings settings_;

@@ -48,6 +48,11 @@ svio:
     pixel_sigma: 0.5
     outlier_px: 1.5
     max_depth_m: 35.0
+    # A new landmark (stereo or two-view depth) whose other views in the window
+    # disagree with it waits: in a turn in place a rotation error alone makes a
+    # two-view angle, and such depths dragged the window off (SVIO APE RMSE,
+    # Zigzag cloudy 0.825 -> 0.316 m, S-shaped sunny 2.391 -> 1.430 m).
+    validate_new_landmarks: true
     max_iterations: 8
     max_solver_time_s: 0.05
     factors:

@@ -26,6 +26,10 @@ struct Scene {
   StereoRig rig;
   bool noise = false;
   double max_visible_m = 40.0;  // points further away are not observed
+  // Every n-th landmark (0: none) is a track that jumps between two corners
+  // (as KLT does at an occluding contour): no right match, and in every other
+  // keyframe interval (0.75 s) the left observation is the next landmark's.
+  std::size_t jumping_every = 0;
 };
 
 // The IMU is the body here (x forward, y left, z up); the cameras look along x.
@@ -94,6 +98,15 @@ FrameFeatures observe(const Scene& scene, std::size_t k, double pixel_sigma, std
       const Eigen::Vector2d noisy =
           pixel_sigma > 0 ? Eigen::Vector2d(z.x() + noise(*rng), z.y() + noise(*rng)) : z;
       (right ? f.right_normalized : f.left_normalized) = noisy;
+    }
+    if (scene.jumping_every > 0 && i % scene.jumping_every == 0) {
+      f.right_normalized.reset();
+      if ((k / 30) % 2 == 1 && i + 1 < scene.landmarks.size()) {
+        const Eigen::Vector3d p =
+            scene.rig.T_left_imu * (T_world_imu.inverse() * scene.landmarks[i + 1]);
+        f.left_normalized.reset();
+        if (p.z() > 1.0) f.left_normalized = Eigen::Vector2d(p.head<2>() / p.z());
+      }
     }
     if (f.left_normalized) frame.features.push_back(f);
   }
@@ -227,6 +240,31 @@ TEST(SlidingWindowEstimator, DriftsLittleWithSensorNoise) {
   EXPECT_EQ(r.statistics.reinitializations, 0);
   EXPECT_LT(r.final_position_error, 0.01 * r.path_length);
   EXPECT_LT(r.max_rotation_error, 1.0 * M_PI / 180.0);
+}
+
+// Tracks that jump between two corners have no stereo depth and a two-view
+// depth their other views contradict: validated, they never enter the window,
+// and exact data keeps the exact-data accuracy; unvalidated, each enters the
+// solve with residuals of many pixels until the outlier test removes it.
+TEST(SlidingWindowEstimator, NewLandmarksTheirOtherViewsContradictWait) {
+  Scene scene = make_scene(false);
+  scene.jumping_every = 10;
+  const RunResult validated = run(scene, SlidingWindowSettings{}, 0.0, 12.0);
+  SlidingWindowSettings off;
+  off.validate_new_landmarks = false;
+  const RunResult unvalidated = run(scene, off, 0.0, 12.0);
+  std::printf(
+      "jumping tracks: validated %ld refused, max error %.4f m %.4f deg; unvalidated %.4f m "
+      "%.4f deg\n",
+      validated.statistics.initializations_refused, validated.max_position_error,
+      validated.max_rotation_error * 180.0 / M_PI, unvalidated.max_position_error,
+      unvalidated.max_rotation_error * 180.0 / M_PI);
+  EXPECT_GT(validated.statistics.initializations_refused, 50);
+  EXPECT_EQ(unvalidated.statistics.initializations_refused, 0);
+  EXPECT_EQ(validated.statistics.reinitializations, 0);
+  EXPECT_LT(validated.max_position_error, 0.005);
+  EXPECT_LT(validated.max_rotation_error, 0.05 * M_PI / 180.0);
+  EXPECT_GT(unvalidated.max_position_error, 2.0 * validated.max_position_error);
 }
 
 // Half a second without a single feature (a dark patch, motion blur): the IMU
