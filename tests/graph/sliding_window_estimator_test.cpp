@@ -28,7 +28,8 @@ struct Scene {
   double max_visible_m = 40.0;  // points further away are not observed
   // Every n-th landmark (0: none) is a track that jumps between two corners
   // (as KLT does at an occluding contour): no right match, and in every other
-  // keyframe interval (0.75 s) the left observation is the next landmark's.
+  // keyframe interval (30 IMU samples, 0.15 s) the left observation is the next
+  // landmark's.
   std::size_t jumping_every = 0;
 };
 
