@@ -8,9 +8,13 @@ target_compile_definitions(fmc_test_support INTERFACE
   FMC_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
   FMC_BINARY_DIR="${PROJECT_BINARY_DIR}"
   FMC_PLUGIN_DIR="${PROJECT_BINARY_DIR}/plugins")
+# Per-test timeout: ASan + UBSan make the rendering and solver paths 5-10x
+# slower, so the sanitized build allows three times as long.
+set(FMC_TEST_TIMEOUT 300)
 if(FMC_SANITIZE)
   # Tests too slow to run under the sanitizers skip there (the Release stage runs them).
   target_compile_definitions(fmc_test_support INTERFACE FMC_SANITIZED=1)
+  set(FMC_TEST_TIMEOUT 900)
 endif()
 
 # fmc_add_test(NAME SOURCES... DEPS ...)
@@ -18,7 +22,7 @@ function(fmc_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE fmc_test_support ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${FMC_TEST_TIMEOUT})
 endfunction()
 
 fmc_add_test(core_tests SOURCES core/geometry_test.cpp core/config_test.cpp core/trajectory_io_test.cpp DEPS fmc_core)
