@@ -209,6 +209,7 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
   options.function_tolerance = settings.function_tolerance;
   options.gradient_tolerance = settings.gradient_tolerance;
   options.parameter_tolerance = settings.parameter_tolerance;
+  options.initial_trust_region_radius = settings.initial_trust_region_radius;
   options.logging_type = ceres::SILENT;
   if (settings.sparse_library == "eigen_sparse") {
     options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
@@ -222,6 +223,7 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
   ceres::Solve(options, &problem, &summary);
 
   report.usable = summary.IsSolutionUsable();
+  report.converged = summary.termination_type == ceres::CONVERGENCE;
   report.iterations = static_cast<int>(summary.iterations.size());
   report.initial_cost = summary.initial_cost;
   report.final_cost = summary.final_cost;
@@ -381,7 +383,7 @@ ceres::LinearSolverType parse_linear_solver(const std::string& name) {
 SolverSettings read_solver_settings(const ConfigNode& node) {
   node.expect_keys({"max_iterations", "max_solver_time_s", "num_threads", "linear_solver",
                     "function_tolerance", "gradient_tolerance", "parameter_tolerance",
-                    "sparse_library", "redundancy_probes"});
+                    "sparse_library", "redundancy_probes", "initial_trust_region_radius"});
   SolverSettings s;
   s.max_iterations = node.get_or<int>("max_iterations", s.max_iterations);
   s.max_solver_time_s = node.get_or<double>("max_solver_time_s", s.max_solver_time_s);
@@ -395,6 +397,10 @@ SolverSettings read_solver_settings(const ConfigNode& node) {
   s.gradient_tolerance = node.get_or<double>("gradient_tolerance", s.gradient_tolerance);
   s.parameter_tolerance = node.get_or<double>("parameter_tolerance", s.parameter_tolerance);
   s.redundancy_probes = node.get_or<int>("redundancy_probes", s.redundancy_probes);
+  s.initial_trust_region_radius =
+      node.get_or<double>("initial_trust_region_radius", s.initial_trust_region_radius);
+  if (!(s.initial_trust_region_radius > 0.0))
+    node["initial_trust_region_radius"].fail("must be positive");
   if (s.redundancy_probes < 1) node["redundancy_probes"].fail("must be at least 1");
   if (s.max_iterations <= 0) node["max_iterations"].fail("must be positive");
   if (s.num_threads <= 0) node["num_threads"].fail("must be positive");

@@ -42,6 +42,10 @@ struct SolverSettings {
   double function_tolerance = 1e-6;
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-10;
+  // Levenberg-Marquardt's first radius; its damping is diag(J^T J) / radius.
+  // Ceres' default 1e4 over-damps a long odometry chain, whose slowest mode
+  // (the drift between two fixes) has an eigenvalue far below 1e-4 diag.
+  double initial_trust_region_radius = 1e4;
   // Per-group cost and chi-square after the solve (one extra evaluation).
   bool group_diagnostics = true;
   // Also each group's redundancy (what adaptive weights need): exact up to
@@ -54,6 +58,7 @@ struct SolverSettings {
 
 struct SolveReport {
   bool usable = false;
+  bool converged = false;  // a tolerance ended it, not max_iterations or the time limit
   int iterations = 0;
   int residual_blocks = 0;
   int parameter_blocks = 0;

@@ -362,6 +362,8 @@ void GlobalPoseGraph::maybe_solve(bool force) {
   const SolveReport report = graph_.solve(registries_, solver);
   attached_since_solve_ = 0;
   ++stats_.solves;
+  stats_.iterations += report.iterations;
+  if (report.residual_blocks > 0 && !report.converged) ++stats_.unconverged_solves;
   stats_.solve_time_s += report.time_s;
   stats_.last_solve = report;
   if (!report.usable) return;

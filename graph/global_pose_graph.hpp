@@ -41,6 +41,8 @@ struct FusionStats {
   int measurements_unassociated = 0;  // no odometry within the gap: dropped
   int measurements_unused = 0;        // no factor takes their source
   int solves = 0;
+  int iterations = 0;          // Ceres iterations over all solves (each counts its 0th)
+  int unconverged_solves = 0;  // ended by max_iterations or the time limit
   double solve_time_s = 0.0;
   SolveReport last_solve;
 };

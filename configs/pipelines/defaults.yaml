@@ -13,10 +13,16 @@ fusion:
   solve_every: 1                 # solve after every attached fix
   transform_time_constant_s: 10  # recency weighting of T_world_IR
   max_association_gap_s: 0.1
-  # Warm-started solves converge in 2-3 steps; a step under ~1e-6 of the
-  # coordinates (0.1 mm at 100 m) ends them.
+  # Warm-started solves converge in 2-4 steps; a step under ~1e-6 of the
+  # coordinates (0.1 mm at 100 m) ends them. The drift between two fixes is
+  # the chain's slowest mode (eigenvalue ~ w (pi/N)^2 for N nodes, 1e-7 at
+  # 120 s): Ceres' first trust region (1e4, damping 1e-4 diag) held it back
+  # for 10+ steps; 1e8 starts near Gauss-Newton (fusion benchmark: 4.8 -> 2.7
+  # iterations per solve, 9 -> 0 of 40 unconverged; 1e12 overshoots more often
+  # where a minute of yaw drift makes the correction nonlinear).
   solver: {max_iterations: 10, function_tolerance: 1.0e-6, parameter_tolerance: 1.0e-6,
-           linear_solver: sparse_normal_cholesky, num_threads: 1}
+           initial_trust_region_radius: 1.0e8, linear_solver: sparse_normal_cholesky,
+           num_threads: 1}
   factors:
     - {type: relative_pose, source: svio, weight: {policy: fixed, value: 0.1}}
     - {type: absolute_pose, source: atm, weight: {policy: fixed, value: 0.9}, loss: {type: huber, scale: 1.0}}

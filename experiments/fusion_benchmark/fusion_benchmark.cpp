@@ -62,7 +62,9 @@ int main(int argc, char** argv) {
                 ns_to_seconds(streams.odometry.back().t));
     std::printf("  fixes attached      %d (interpolated nodes %d)\n", stats.measurements_attached,
                 stats.interpolated_nodes);
-    std::printf("  solves              %d\n", stats.solves);
+    std::printf("  solves              %d (%.1f iterations each, %d not converged)\n", stats.solves,
+                static_cast<double>(stats.iterations) / std::max(1, stats.solves),
+                stats.unconverged_solves);
     std::printf("  total fusion time   %.3f s (solver %.3f s, %.1f ms per solve)\n", seconds,
                 stats.solve_time_s, 1e3 * stats.solve_time_s / std::max(1, stats.solves));
     std::printf("  fused APE RMSE      %.3f m over %.0f m\n", fused.ape.rmse, fused.path_length_m);

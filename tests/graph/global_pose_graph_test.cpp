@@ -85,6 +85,56 @@ TEST(GlobalPoseGraph, FusedErrorIsAtMostAThirdOfTheOdometrys) {
   }
 }
 
+// The drift between two passes by tags is the odometry chain's slowest mode:
+// for N nodes of weight w its Hessian eigenvalue is ~ w (pi / N)^2 (1e-7 for
+// two minutes of 30 Hz odometry), far below Levenberg-Marquardt's first
+// damping when the trust region starts at Ceres' 1e4 (1e-4 of the diagonal).
+// Started near Gauss-Newton (1e8) the solves converge in a few steps; at 1e4
+// a pass's first fix often needs more than max_iterations.
+TEST(GlobalPoseGraph, SolvesConvergeWhenTheTrustRegionStartsWide) {
+  const auto registries = make_registries();
+  // The fusion benchmark's flight, 120 m of it: bundles 40 m apart, fixes at
+  // 2 Hz, ~80 s of zigzag drift before each pass's first fix.
+  DriftFlightConfig c;
+  c.pattern.longitudinal_m = 120.0;
+  c.pattern.leg_m = 8.0;
+  c.pattern.lateral_m = 8.0;
+  c.fix_rate_hz = 2.0;
+  c.max_fixes_per_pass = 10;
+  c.fix_range_m = 3.0;
+  for (int i = 0; i < 4; ++i) c.bundle_positions.emplace_back(-3.0 + 40.0 * i, 0.0, 4.0);
+  const DriftFlight flight = simulate_drift_flight(c);
+  EvaluationOptions origin;
+  origin.alignment = Alignment::kOrigin;
+  const double odometry = evaluate(flight.ground_truth, flight.odometry, origin).ape.rmse;
+  const auto fuse_with_radius = [&](const std::string& radius) {
+    std::string yaml = kPaperFusion;
+    const std::string from = "solver: {max_iterations: 10}";
+    yaml.replace(yaml.find(from), from.size(),
+                 "solver: {max_iterations: 10, function_tolerance: 1.0e-6, parameter_tolerance: "
+                 "1.0e-6, initial_trust_region_radius: " +
+                     radius + "}");
+    GlobalPoseGraph graph(fusion_config(yaml), *registries);
+    fuse_streams(graph, streams_of(flight, false));
+    const double fused = evaluate(flight.ground_truth, graph.trajectory(), {}).ape.rmse;
+    std::printf(
+        "radius %s: %d solves, %.1f iterations each, %d not converged; APE odometry "
+        "%.3f m, fused %.3f m\n",
+        radius.c_str(), graph.stats().solves,
+        static_cast<double>(graph.stats().iterations) / graph.stats().solves,
+        graph.stats().unconverged_solves, odometry, fused);
+    EXPECT_LE(fused, odometry / 3.0) << "radius " << radius;
+    return graph.stats();
+  };
+  const FusionStats wide = fuse_with_radius("1.0e8");
+  const FusionStats narrow = fuse_with_radius("1.0e4");
+  // Measured: 2 of 60 solves end unconverged at 1e8 (2.8 iterations each),
+  // 8 at 1e4 (3.8 each).
+  EXPECT_GE(narrow.unconverged_solves, 4) << "the test needs the over-damped case to mean anything";
+  EXPECT_LE(2 * wide.unconverged_solves, narrow.unconverged_solves);
+  EXPECT_LT(wide.iterations, 0.85 * narrow.iterations);
+}
+
 TEST(GlobalPoseGraph, RecoversTheLocalToWorldTransformFromExactData) {
   // Perfect odometry and fixes: the solution must be the truth and T_world_IR
   // the true take-off pose, whatever the fix pattern.
@@ -250,6 +300,9 @@ TEST(GlobalPoseGraph, ConfigErrorsNameTheKey) {
             std::string::npos);
   EXPECT_NE(error_of("fusion:\n  factors:\n    - {type: absolute_pose}\n")
                 .find("needs at least one factor between consecutive poses"),
+            std::string::npos);
+  EXPECT_NE(error_of("fusion:\n  solver: {initial_trust_region_radius: 0}\n  factors: []\n")
+                .find("fusion.yaml:2: fusion.solver.initial_trust_region_radius: must be positive"),
             std::string::npos);
   EXPECT_NE(error_of("fusion:\n  factors:\n    - {type: relative_pose, wieght: 1}\n")
                 .find("unknown key 'wieght'; did you mean 'weight'?"),
