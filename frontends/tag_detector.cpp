@@ -13,7 +13,8 @@ constexpr int kCornerOrder[4] = {0, 1, 2, 3};  // ours[k] = libapriltag's p[kCor
 }  // namespace
 
 TagDetectorSettings read_tag_detector_settings(const ConfigNode& n) {
-  n.expect_keys({"family", "decimate", "blur", "refine_edges", "threads", "max_hamming"});
+  n.expect_keys({"family", "decimate", "blur", "refine_edges", "threads", "max_hamming",
+                 "min_white_black_diff"});
   TagDetectorSettings s;
   s.family = n.get_or<std::string>("family", s.family);
   if (s.family != "tag36h11") n["family"].fail("only tag36h11 is supported");
@@ -26,6 +27,9 @@ TagDetectorSettings read_tag_detector_settings(const ConfigNode& n) {
   if (s.threads < 1) n["threads"].fail("must be at least 1");
   s.max_hamming = n.get_or("max_hamming", s.max_hamming);
   if (s.max_hamming < 0 || s.max_hamming > 3) n["max_hamming"].fail("expected 0 to 3");
+  s.min_white_black_diff = n.get_or("min_white_black_diff", s.min_white_black_diff);
+  if (s.min_white_black_diff < 0 || s.min_white_black_diff > 255)
+    n["min_white_black_diff"].fail("expected 0 to 255 (grey levels)");
   return s;
 }
 
@@ -43,6 +47,7 @@ TagDetector::TagDetector(const TagDetectorSettings& settings) : impl_(std::make_
   impl_->detector->quad_sigma = static_cast<float>(settings.blur);
   impl_->detector->refine_edges = settings.refine_edges ? 1 : 0;
   impl_->detector->nthreads = settings.threads;
+  impl_->detector->qtp.min_white_black_diff = settings.min_white_black_diff;
   impl_->max_hamming = settings.max_hamming;
 }
 

@@ -24,6 +24,12 @@ struct TagDetectorSettings {
   bool refine_edges = true;
   int threads = 1;      // libapriltag's own worker threads per detector
   int max_hamming = 1;  // detections with more corrected bits are dropped
+  // qtp.min_white_black_diff: a quad candidate's white side must be this much
+  // brighter (0-255) than its black side. At 30 the concrete's texture stops
+  // making thousands of candidates (detection 2.5x faster, atm_benchmark), but
+  // on the sunny Zigzag (first 75 s) tags in shadow or glare are lost: single-
+  // camera frames 39 -> 134, FMC-SVIL 0.144 -> 0.808 m. libapriltag's 5 stays.
+  int min_white_black_diff = 5;
 };
 
 TagDetectorSettings read_tag_detector_settings(const ConfigNode& node);

@@ -126,5 +126,53 @@ TEST(TagDetector, CornerOrderFollowsTheTagFrame) {
   }
 }
 
+// min_white_black_diff reaches libapriltag: the bundle at 2 m is found at
+// full contrast whatever the threshold, and with its contrast cut to a tenth
+// (black and white ~15 grey levels apart) only below that difference.
+TEST(TagDetector, MinimumContrastDropsFaintQuads) {
+  const CameraChain chain =
+      read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
+  const BridgeWorld world = make_bridge_world(BridgeWorldConfig{});
+  const TagBundle& bundle = world.true_tags.bundles[1];
+  RenderSettings render;
+  render.noise = false;
+  const BridgeRenderer renderer(world, render);
+  const Eigen::Matrix3d R_wb = bundle.T_world_bundle.q.toRotationMatrix();
+  Eigen::Matrix3d R;  // looking along the bundle's -z, image x along -y_bundle
+  R << -R_wb.col(1).cross(-R_wb.col(2)).normalized(), Eigen::Vector3d::Zero(), -R_wb.col(2);
+  R.col(1) = R.col(2).cross(R.col(0));
+  const Pose T_world_cam(bundle.T_world_bundle.p + 2.0 * R_wb.col(2), Eigen::Quaterniond(R));
+  const cv::Mat image = renderer.render(CameraModel(chain.cameras[0]), T_world_cam, 0.0, 1);
+  cv::Mat faint;
+  image.convertTo(faint, CV_8U, 0.1, 115.0);  // 128 + 0.1 (v - 128)
+  const auto detect = [](const cv::Mat& img, int min_difference) {
+    TagDetectorSettings settings;
+    settings.min_white_black_diff = min_difference;
+    return TagDetector(settings).detect(img).size();
+  };
+  EXPECT_EQ(detect(image, 5), 4u);
+  EXPECT_EQ(detect(image, 30), 4u);
+  EXPECT_EQ(detect(faint, TagDetectorSettings{}.min_white_black_diff), 4u);
+  EXPECT_EQ(detect(faint, 30), 0u);
+}
+
+TEST(TagDetector, SettingsOutOfRangeNameTheKey) {
+  const auto error_of = [](const std::string& yaml) {
+    try {
+      read_tag_detector_settings(ConfigNode::parse(yaml, "atm.yaml")["detector"]);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_NE(error_of("detector: {min_white_black_diff: 300}\n")
+                .find("atm.yaml:1: detector.min_white_black_diff: expected 0 to 255"),
+            std::string::npos)
+      << error_of("detector: {min_white_black_diff: 300}\n");
+  EXPECT_NE(
+      error_of("detector: {min_white_black: 3}\n").find("did you mean 'min_white_black_diff'"),
+      std::string::npos);
+}
+
 }  // namespace
 }  // namespace fmc
