@@ -41,6 +41,7 @@ FusionSettings read_fusion_settings(const ConfigNode& fusion) {
   s.solve_every = fusion.get_or<int>("solve_every", s.solve_every);
   s.transform_time_constant_s =
       fusion.get_or<double>("transform_time_constant_s", s.transform_time_constant_s);
+  s.gravity_aligned = fusion.get_or<bool>("gravity_aligned", s.gravity_aligned);
   s.max_association_gap_s = fusion.get_or<double>("max_association_gap_s", s.max_association_gap_s);
   if (const auto t = fusion.find("initial_T_world_IR"))
     s.initial_T_world_IR = read_xyz_quaternion(*t);
@@ -55,7 +56,8 @@ FusionSettings read_fusion_settings(const ConfigNode& fusion) {
 GlobalPoseGraph::GlobalPoseGraph(const ConfigNode& fusion, const Registries& registries)
     : registries_(registries) {
   fusion.expect_keys({"odometry_source", "horizon_s", "solve_every", "transform_time_constant_s",
-                      "max_association_gap_s", "initial_T_world_IR", "solver", "factors"});
+                      "gravity_aligned", "max_association_gap_s", "initial_T_world_IR", "solver",
+                      "factors"});
   settings_ = read_fusion_settings(fusion);
   T_world_IR_ = settings_.initial_T_world_IR;
 
@@ -397,8 +399,13 @@ void GlobalPoseGraph::estimate_T_world_IR() {
     used.push_back(&n);
   }
   if (used.empty()) return;
-  const Eigen::Quaterniond q =
-      average_quaternions(rotations.data(), weights.data(), rotations.size());
+  Eigen::Quaterniond q = average_quaternions(rotations.data(), weights.data(), rotations.size());
+  if (settings_.gravity_aligned) {
+    // Keep the yaw about world z only: the rotation taking IR's x axis to its
+    // horizontal direction in the world.
+    const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
+    q = Eigen::Quaterniond(Eigen::AngleAxisd(std::atan2(x.y(), x.x()), Eigen::Vector3d::UnitZ()));
+  }
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   double total = 0.0;
   for (std::size_t i = 0; i < used.size(); ++i) {

@@ -27,8 +27,15 @@ struct FusionSettings {
   double horizon_s = 120.0;                 // nodes older than this (behind the newest) are fixed
   int solve_every = 1;                      // solve after this many attached measurements
   double transform_time_constant_s = 10.0;  // recency weighting of T_world_IR (<= 0: uniform)
-  double max_association_gap_s = 0.1;       // farthest a measurement may be from odometry
-  Pose initial_T_world_IR;                  // used until the first solve
+  // The odometry's IR frame is gravity aligned (Sec. 3.2.2) and so is a z-up
+  // world: T_world_IR then has four degrees of freedom (yaw and position), and
+  // the tags' roll and pitch noise (Case 3 at the take-off bundle: 0.6 deg
+  // mean, 0.6 deg spread about the viewing direction's normal) stays out of
+  // it. Off by default: on logged runs it moved FMC-SVIL's online APE both ways
+  // (demo 0.497 -> 0.442 m, sunny Zigzag 75 s 0.157 -> 0.163 m).
+  bool gravity_aligned = false;
+  double max_association_gap_s = 0.1;  // farthest a measurement may be from odometry
+  Pose initial_T_world_IR;             // used until the first solve
   SolverSettings solver;
 };
 

@@ -12,6 +12,7 @@ fusion:
   horizon_s: 120                 # older nodes are held fixed
   solve_every: 1                 # solve after every attached fix
   transform_time_constant_s: 10  # recency weighting of T_world_IR
+  gravity_aligned: false         # true: T_world_IR is yaw and position only (4 dof)
   max_association_gap_s: 0.1
   # Warm-started solves converge in 2-4 steps; a step under ~1e-6 of the
   # coordinates (0.1 mm at 100 m) ends them. The drift between two fixes is

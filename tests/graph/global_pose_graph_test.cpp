@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "core/so3.hpp"
@@ -156,6 +158,33 @@ TEST(GlobalPoseGraph, RecoversTheLocalToWorldTransformFromExactData) {
   EXPECT_LT(evaluate(flight.ground_truth, graph.trajectory(), EvaluationOptions{}).ape.max, 1e-5);
 }
 
+// Fixes whose orientations are all pitched by 1 deg (a tag bias about a
+// horizontal axis): with gravity_aligned the transform keeps the gravity-
+// aligned truth's roll and pitch (yaw-only rotation); without, it tilts.
+TEST(GlobalPoseGraph, GravityAlignedTransformKeepsTheVerticalOutOfTagTilt) {
+  DriftFlightConfig c = bridge_flight(4);
+  c.scale_error = c.yaw_drift_deg_per_m = c.pitch_drift_deg_per_m = 0.0;
+  c.position_noise_m_per_sqrt_m = c.rotation_noise_deg_per_sqrt_m = 0.0;
+  c.fix_sigma_position_m = c.fix_sigma_rotation_deg = 0.0;
+  const DriftFlight flight = simulate_drift_flight(c);
+  LoggedStreams streams = streams_of(flight, false);
+  const Eigen::Quaterniond tilt(Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d::UnitY()));
+  for (auto& fix : streams.fixes) fix.pose.q = tilt * fix.pose.q;
+  const auto registries = make_registries();
+  const auto vertical_error_deg = [&](bool gravity_aligned) {
+    std::string yaml = kPaperFusion;
+    yaml.insert(yaml.find("  factors:"),
+                std::string("  gravity_aligned: ") + (gravity_aligned ? "true" : "false") + "\n");
+    GlobalPoseGraph graph(fusion_config(yaml), *registries);
+    fuse_streams(graph, streams);
+    const Eigen::Vector3d z = graph.T_world_IR().q * Eigen::Vector3d::UnitZ();
+    return std::acos(std::clamp(z.z(), -1.0, 1.0)) * 180.0 / M_PI;
+  };
+  EXPECT_LT(vertical_error_deg(true), 1e-9);
+  // Without: the fixes' positions along 100 m hold the tilt to ~0.3 deg.
+  EXPECT_GT(vertical_error_deg(false), 0.2);
+}
+
 TEST(GlobalPoseGraph, FixBetweenOdometryStampsGetsAnInterpolatedNode) {
   const auto registries = make_registries();
   GlobalPoseGraph graph(fusion_config(kPaperFusion), *registries);
@@ -303,6 +332,8 @@ TEST(GlobalPoseGraph, ConfigErrorsNameTheKey) {
             std::string::npos);
   EXPECT_NE(error_of("fusion:\n  solver: {initial_trust_region_radius: 0}\n  factors: []\n")
                 .find("fusion.yaml:2: fusion.solver.initial_trust_region_radius: must be positive"),
+            std::string::npos);
+  EXPECT_NE(error_of("fusion:\n  gravity_aligned: maybe\n  factors: []\n").find("fusion.yaml:2"),
             std::string::npos);
   EXPECT_NE(error_of("fusion:\n  factors:\n    - {type: relative_pose, wieght: 1}\n")
                 .find("unknown key 'wieght'; did you mean 'weight'?"),
