@@ -286,8 +286,10 @@ int run_run(int argc, const char* const* argv) {
               g_interrupted ? " (interrupted)" : "");
   if (pipeline.fusing()) {
     const FusionStats& s = pipeline.fusion()->stats();
-    std::printf("  ATM: %ld frames, %ld fixes accepted; fusion: %d fixes attached, %d solves\n",
-                pipeline.atm_frames(), pipeline.atm_accepted(), s.measurements_attached, s.solves);
+    std::printf(
+        "  ATM: %ld frames, %ld fixes accepted; fusion: %d fixes attached, %d gated, %d solves\n",
+        pipeline.atm_frames(), pipeline.atm_accepted(), s.measurements_attached,
+        s.measurements_gated, s.solves);
   }
   std::printf(
       "  per frame: frontend %.2f ms, backend %.2f ms, ATM %.2f ms (beside the frontend), "

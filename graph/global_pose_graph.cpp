@@ -48,6 +48,18 @@ FusionSettings read_fusion_settings(const ConfigNode& fusion) {
   if (const auto solver = fusion.find("solver")) s.solver = read_solver_settings(*solver);
   if (!(s.horizon_s > 0.0)) fusion["horizon_s"].fail("must be positive (seconds)");
   if (s.solve_every < 1) fusion["solve_every"].fail("must be at least 1");
+  if (const auto gate = fusion.find("fix_gate")) {
+    gate->expect_keys({"position_m", "growth_per_m", "after_fixes", "reopen_after"});
+    auto& g = s.fix_gate;
+    g.position_m = gate->get_or<double>("position_m", g.position_m);
+    g.growth_per_m = gate->get_or<double>("growth_per_m", g.growth_per_m);
+    g.after_fixes = gate->get_or<int>("after_fixes", g.after_fixes);
+    g.reopen_after = gate->get_or<int>("reopen_after", g.reopen_after);
+    if (!(g.position_m >= 0.0)) (*gate)["position_m"].fail("must be zero (off) or positive");
+    if (!(g.growth_per_m >= 0.0)) (*gate)["growth_per_m"].fail("must be zero or positive");
+    if (g.after_fixes < 1) (*gate)["after_fixes"].fail("must be at least 1");
+    if (g.reopen_after < 1) (*gate)["reopen_after"].fail("must be at least 1");
+  }
   if (!(s.max_association_gap_s > 0.0))
     fusion["max_association_gap_s"].fail("must be positive (seconds)");
   return s;
@@ -56,8 +68,8 @@ FusionSettings read_fusion_settings(const ConfigNode& fusion) {
 GlobalPoseGraph::GlobalPoseGraph(const ConfigNode& fusion, const Registries& registries)
     : registries_(registries) {
   fusion.expect_keys({"odometry_source", "horizon_s", "solve_every", "transform_time_constant_s",
-                      "gravity_aligned", "max_association_gap_s", "initial_T_world_IR", "solver",
-                      "factors"});
+                      "gravity_aligned", "fix_gate", "max_association_gap_s", "initial_T_world_IR",
+                      "solver", "factors"});
   settings_ = read_fusion_settings(fusion);
   T_world_IR_ = settings_.initial_T_world_IR;
 
@@ -205,7 +217,28 @@ void GlobalPoseGraph::add_relative_factors(const Node& from, const Node& to,
   }
 }
 
+bool GlobalPoseGraph::gated(const PendingMeasurement& m, StateKey key) {
+  const auto& gate = settings_.fix_gate;
+  if (gate.position_m <= 0.0 || m.values.size() != 7 || !solved_once_) return false;
+  if (fixes_accepted_ < gate.after_fixes) return false;
+  // Nodes are keyed in the order they were added (add_node).
+  const Node& node = nodes_.at(static_cast<std::size_t>(key - nodes_.front().key));
+  const Eigen::Vector3d predicted = T_world_IR_ * node.T_IR_body.p;
+  const Eigen::Vector3d measured(m.values[0], m.values[1], m.values[2]);
+  const double limit = gate.position_m + gate.growth_per_m * (path_m_ - path_at_last_fix_m_);
+  if ((measured - predicted).norm() <= limit || gated_in_a_row_ >= gate.reopen_after) {
+    gated_in_a_row_ = 0;
+    return false;
+  }
+  ++gated_in_a_row_;
+  return true;
+}
+
 void GlobalPoseGraph::attach(const PendingMeasurement& m, StateKey key) {
+  if (gated(m, key)) {
+    ++stats_.measurements_gated;
+    return;
+  }
   bool used = false;
   for (const auto& spec : specs_) {
     if (spec->arity != 1 || spec->source != m.source) continue;
@@ -229,6 +262,10 @@ void GlobalPoseGraph::attach(const PendingMeasurement& m, StateKey key) {
   if (used) {
     ++stats_.measurements_attached;
     ++attached_since_solve_;
+    if (m.values.size() == 7) {
+      ++fixes_accepted_;
+      path_at_last_fix_m_ = path_m_;
+    }
   } else {
     ++stats_.measurements_unused;
   }
@@ -325,6 +362,7 @@ void GlobalPoseGraph::add_odometry(TimeNs t, const Pose& T_IR_body,
     throw Error("odometry stamp " + format_seconds(t) + " s is not after the previous node (" +
                 format_seconds(nodes_.back().t) + " s)");
   }
+  path_m_ += nodes_.empty() ? 0.0 : (T_IR_body.p - nodes_.back().T_IR_body.p).norm();
   std::vector<PendingMeasurement> attach_to_new;
   const TimeNs previous_t = nodes_.empty() ? t : nodes_.back().t;
   flush_pending(t, T_IR_body, covariance, &attach_to_new);

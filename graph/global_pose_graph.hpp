@@ -34,6 +34,17 @@ struct FusionSettings {
   // it. Off by default: on logged runs it moved FMC-SVIL's online APE both ways
   // (demo 0.497 -> 0.442 m, sunny Zigzag 75 s 0.157 -> 0.163 m).
   bool gravity_aligned = false;
+  // Innovation gate on pose fixes: once `after_fixes` fixes are in, a fix whose
+  // position is farther than position_m + growth_per_m * (odometry path since
+  // the last accepted fix) from the current online estimate is dropped (a
+  // planar-ambiguity flip moves Case 3 fixes by metres); after `reopen_after`
+  // drops in a row the next fix is taken whatever it says. position_m 0: off.
+  struct FixGate {
+    double position_m = 0.0;
+    double growth_per_m = 0.02;
+    int after_fixes = 3;
+    int reopen_after = 10;
+  } fix_gate;
   double max_association_gap_s = 0.1;  // farthest a measurement may be from odometry
   Pose initial_T_world_IR;             // used until the first solve
   SolverSettings solver;
@@ -47,6 +58,7 @@ struct FusionStats {
   int measurements_late = 0;          // attached to the nearest existing node
   int measurements_unassociated = 0;  // no odometry within the gap: dropped
   int measurements_unused = 0;        // no factor takes their source
+  int measurements_gated = 0;         // dropped by the fix gate
   int solves = 0;
   int iterations = 0;          // Ceres iterations over all solves (each counts its 0th)
   int unconverged_solves = 0;  // ended by max_iterations or the time limit
@@ -111,6 +123,7 @@ class GlobalPoseGraph {
   void add_relative_factors(const Node& from, const Node& to, const Eigen::MatrixXd* covariance,
                             double fraction);
   void attach(const PendingMeasurement& m, StateKey key);
+  bool gated(const PendingMeasurement& m, StateKey key);
   const Node* nearest_node(TimeNs t) const;
   void flush_pending(TimeNs t_new, const Pose& T_IR_new, const Eigen::MatrixXd* covariance,
                      std::vector<PendingMeasurement>* attach_to_new);
@@ -129,6 +142,10 @@ class GlobalPoseGraph {
   std::size_t first_free_node_ = 0;  // nodes before this index are fixed (horizon)
   int attached_since_solve_ = 0;
   bool solved_once_ = false;
+  double path_m_ = 0.0;              // odometry path length so far
+  double path_at_last_fix_m_ = 0.0;  // ... when the last pose fix was accepted
+  int fixes_accepted_ = 0;
+  int gated_in_a_row_ = 0;
   Pose T_world_IR_;
   Trajectory online_;
   FusionStats stats_;

@@ -13,6 +13,11 @@ fusion:
   solve_every: 1                 # solve after every attached fix
   transform_time_constant_s: 10  # recency weighting of T_world_IR
   gravity_aligned: false         # true: T_world_IR is yaw and position only (4 dof)
+  # Innovation gate on tag fixes (graph/global_pose_graph.hpp), off (0). At
+  # position_m 0.5 it dropped the paper pipeline's flipped Case 3 fixes on
+  # logged runs (demo 0.497 -> 0.347 m, sunny Zigzag 75 s 0.811 -> 0.191 m);
+  # with odometry drifting 2 % it drops good fixes too.
+  fix_gate: {position_m: 0, growth_per_m: 0.02, after_fixes: 3, reopen_after: 10}
   max_association_gap_s: 0.1
   # Warm-started solves converge in 2-4 steps; a step under ~1e-6 of the
   # coordinates (0.1 mm at 100 m) ends them. The drift between two fixes is

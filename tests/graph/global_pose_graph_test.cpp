@@ -185,6 +185,66 @@ TEST(GlobalPoseGraph, GravityAlignedTransformKeepsTheVerticalOutOfTagTilt) {
   EXPECT_GT(vertical_error_deg(false), 0.2);
 }
 
+std::string with_fix_gate(double position_m) {
+  std::string yaml = kPaperFusion;
+  yaml.insert(yaml.find("  factors:"),
+              "  fix_gate: {position_m: " + std::to_string(position_m) + "}\n");
+  return yaml;
+}
+
+// One fix in ten is 2 m off (a planar-ambiguity flip) and the odometry
+// drifts like our SVIO (0.5 % scale, 0.01 deg/m yaw): the gate drops the
+// outliers and the fused error falls. (With the drift flight's default 2 %
+// and 0.08 deg/m the prediction is a metre off after a span and the gate
+// drops good fixes too: it is off by default.)
+TEST(GlobalPoseGraph, FixGateDropsOutlyingFixes) {
+  DriftFlightConfig c = bridge_flight(5);
+  c.scale_error = 0.005;
+  c.yaw_drift_deg_per_m = 0.01;
+  c.fix_outlier_probability = 0.1;
+  c.fix_outlier_m = 2.0;
+  const DriftFlight flight = simulate_drift_flight(c);
+  const auto registries = make_registries();
+  const auto fuse = [&](double gate_m) {
+    GlobalPoseGraph graph(fusion_config(with_fix_gate(gate_m)), *registries);
+    fuse_streams(graph, streams_of(flight, false));
+    const double ape = evaluate(flight.ground_truth, graph.online_trajectory(), {}).ape.rmse;
+    std::printf("gate %.1f m: %d fixes attached, %d gated, online APE %.3f m\n", gate_m,
+                graph.stats().measurements_attached, graph.stats().measurements_gated, ape);
+    return std::make_pair(graph.stats(), ape);
+  };
+  const auto [open, open_ape] = fuse(0.0);
+  const auto [gated, gated_ape] = fuse(0.5);
+  EXPECT_EQ(open.measurements_gated, 0);
+  EXPECT_GE(gated.measurements_gated, 2);
+  // 2 m outliers against a 0.5 m gate: at most the ~10 % outliers go.
+  EXPECT_LE(gated.measurements_gated, open.measurements_attached / 5);
+  EXPECT_LT(gated_ape, 0.8 * open_ape);
+}
+
+// Odometry far off (10 % scale error) makes every fix look like an outlier
+// once the first pass is over; after reopen_after drops in a row the gate
+// takes one: a third of the fixes and more still arrive.
+TEST(GlobalPoseGraph, FixGateReopensAfterDropsInARow) {
+  DriftFlightConfig c = bridge_flight(6);
+  c.scale_error = 0.1;
+  const DriftFlight flight = simulate_drift_flight(c);
+  const auto registries = make_registries();
+  std::string yaml = kPaperFusion;
+  yaml.insert(yaml.find("  factors:"),
+              "  fix_gate: {position_m: 0.2, growth_per_m: 0.0, reopen_after: 3}\n");
+  GlobalPoseGraph graph(fusion_config(yaml), *registries);
+  fuse_streams(graph, streams_of(flight, false));
+  std::printf("%zu fixes: %d attached, %d gated\n", flight.fixes.size(),
+              graph.stats().measurements_attached, graph.stats().measurements_gated);
+  EXPECT_GT(graph.stats().measurements_gated, 0);
+  EXPECT_GT(graph.stats().measurements_attached, static_cast<int>(flight.fixes.size()) / 3);
+  EvaluationOptions origin;
+  origin.alignment = Alignment::kOrigin;
+  EXPECT_LT(evaluate(flight.ground_truth, graph.trajectory(), {}).ape.rmse,
+            evaluate(flight.ground_truth, flight.odometry, origin).ape.rmse / 3.0);
+}
+
 TEST(GlobalPoseGraph, FixBetweenOdometryStampsGetsAnInterpolatedNode) {
   const auto registries = make_registries();
   GlobalPoseGraph graph(fusion_config(kPaperFusion), *registries);
@@ -334,6 +394,12 @@ TEST(GlobalPoseGraph, ConfigErrorsNameTheKey) {
                 .find("fusion.yaml:2: fusion.solver.initial_trust_region_radius: must be positive"),
             std::string::npos);
   EXPECT_NE(error_of("fusion:\n  gravity_aligned: maybe\n  factors: []\n").find("fusion.yaml:2"),
+            std::string::npos);
+  EXPECT_NE(error_of("fusion:\n  fix_gate: {position_m: -1}\n  factors: []\n")
+                .find("fusion.yaml:2: fusion.fix_gate.position_m: must be zero (off) or positive"),
+            std::string::npos);
+  EXPECT_NE(error_of("fusion:\n  fix_gate: {reopen_aftr: 3}\n  factors: []\n")
+                .find("did you mean 'reopen_after'"),
             std::string::npos);
   EXPECT_NE(error_of("fusion:\n  factors:\n    - {type: relative_pose, wieght: 1}\n")
                 .find("unknown key 'wieght'; did you mean 'weight'?"),
