@@ -219,7 +219,7 @@ void GlobalPoseGraph::add_relative_factors(const Node& from, const Node& to,
 
 bool GlobalPoseGraph::gated(const PendingMeasurement& m, StateKey key) {
   const auto& gate = settings_.fix_gate;
-  if (gate.position_m <= 0.0 || m.values.size() != 7 || !solved_once_) return false;
+  if (gate.position_m <= 0.0 || !is_pose_fix(m) || !solved_once_) return false;
   if (fixes_accepted_ < gate.after_fixes) return false;
   // Nodes are keyed in the order they were added (add_node).
   const Node& node = nodes_.at(static_cast<std::size_t>(key - nodes_.front().key));
@@ -262,7 +262,7 @@ void GlobalPoseGraph::attach(const PendingMeasurement& m, StateKey key) {
   if (used) {
     ++stats_.measurements_attached;
     ++attached_since_solve_;
-    if (m.values.size() == 7) {
+    if (is_pose_fix(m)) {
       ++fixes_accepted_;
       path_at_last_fix_m_ = path_m_;
     }

@@ -123,6 +123,8 @@ class GlobalPoseGraph {
   void add_relative_factors(const Node& from, const Node& to, const Eigen::MatrixXd* covariance,
                             double fraction);
   void attach(const PendingMeasurement& m, StateKey key);
+  // A world pose [p, q_xyzw] (what the fix gate judges), not another unary measurement.
+  static bool is_pose_fix(const PendingMeasurement& m) { return m.values.size() == 7; }
   bool gated(const PendingMeasurement& m, StateKey key);
   const Node* nearest_node(TimeNs t) const;
   void flush_pending(TimeNs t_new, const Pose& T_IR_new, const Eigen::MatrixXd* covariance,

@@ -87,6 +87,13 @@ TEST(GlobalPoseGraph, FusedErrorIsAtMostAThirdOfTheOdometrys) {
   }
 }
 
+// The paper's fusion with `lines` (each "  key: value\n") added to its map.
+std::string paper_fusion_with(const std::string& lines) {
+  std::string yaml = kPaperFusion;
+  yaml.insert(yaml.find("  factors:"), lines);
+  return yaml;
+}
+
 // The drift between two passes by tags is the odometry chain's slowest mode:
 // for N nodes of weight w its Hessian eigenvalue is ~ w (pi / N)^2 (1e-7 for
 // two minutes of 30 Hz odometry), far below Levenberg-Marquardt's first
@@ -172,9 +179,8 @@ TEST(GlobalPoseGraph, GravityAlignedTransformKeepsTheVerticalOutOfTagTilt) {
   for (auto& fix : streams.fixes) fix.pose.q = tilt * fix.pose.q;
   const auto registries = make_registries();
   const auto vertical_error_deg = [&](bool gravity_aligned) {
-    std::string yaml = kPaperFusion;
-    yaml.insert(yaml.find("  factors:"),
-                std::string("  gravity_aligned: ") + (gravity_aligned ? "true" : "false") + "\n");
+    const std::string yaml = paper_fusion_with(std::string("  gravity_aligned: ") +
+                                               (gravity_aligned ? "true" : "false") + "\n");
     GlobalPoseGraph graph(fusion_config(yaml), *registries);
     fuse_streams(graph, streams);
     const Eigen::Vector3d z = graph.T_world_IR().q * Eigen::Vector3d::UnitZ();
@@ -183,13 +189,6 @@ TEST(GlobalPoseGraph, GravityAlignedTransformKeepsTheVerticalOutOfTagTilt) {
   EXPECT_LT(vertical_error_deg(true), 1e-9);
   // Without: the fixes' positions along 100 m hold the tilt to ~0.3 deg.
   EXPECT_GT(vertical_error_deg(false), 0.2);
-}
-
-std::string with_fix_gate(double position_m) {
-  std::string yaml = kPaperFusion;
-  yaml.insert(yaml.find("  factors:"),
-              "  fix_gate: {position_m: " + std::to_string(position_m) + "}\n");
-  return yaml;
 }
 
 // One fix in ten is 2 m off (a planar-ambiguity flip) and the odometry
@@ -206,7 +205,9 @@ TEST(GlobalPoseGraph, FixGateDropsOutlyingFixes) {
   const DriftFlight flight = simulate_drift_flight(c);
   const auto registries = make_registries();
   const auto fuse = [&](double gate_m) {
-    GlobalPoseGraph graph(fusion_config(with_fix_gate(gate_m)), *registries);
+    GlobalPoseGraph graph(fusion_config(paper_fusion_with(
+                              "  fix_gate: {position_m: " + std::to_string(gate_m) + "}\n")),
+                          *registries);
     fuse_streams(graph, streams_of(flight, false));
     const double ape = evaluate(flight.ground_truth, graph.online_trajectory(), {}).ape.rmse;
     std::printf("gate %.1f m: %d fixes attached, %d gated, online APE %.3f m\n", gate_m,
@@ -230,10 +231,9 @@ TEST(GlobalPoseGraph, FixGateReopensAfterDropsInARow) {
   c.scale_error = 0.1;
   const DriftFlight flight = simulate_drift_flight(c);
   const auto registries = make_registries();
-  std::string yaml = kPaperFusion;
-  yaml.insert(yaml.find("  factors:"),
-              "  fix_gate: {position_m: 0.2, growth_per_m: 0.0, reopen_after: 3}\n");
-  GlobalPoseGraph graph(fusion_config(yaml), *registries);
+  GlobalPoseGraph graph(fusion_config(paper_fusion_with(
+                            "  fix_gate: {position_m: 0.2, growth_per_m: 0.0, reopen_after: 3}\n")),
+                        *registries);
   fuse_streams(graph, streams_of(flight, false));
   std::printf("%zu fixes: %d attached, %d gated\n", flight.fixes.size(),
               graph.stats().measurements_attached, graph.stats().measurements_gated);
