@@ -132,21 +132,85 @@ YAML::Node merged(const YAML::Node& base, const YAML::Node& over) {
   return out;
 }
 
-YAML::Node load_with_extends(const std::string& path, int depth) {
+std::string joined_path(const std::string& parent, const std::string& key) {
+  return parent.empty() ? key : parent + "." + key;
+}
+
+}  // namespace
+
+struct ConfigOrigins {
+  struct Origin {
+    std::shared_ptr<const std::string> file;
+    int line = 0;  // 1-based; 0: none (a --set value)
+  };
+  std::map<std::string, Origin> at;  // by key path, as ConfigNode names paths
+
+  // Every path of `node` (at `path`, written at `line` of `file`).
+  void record(const YAML::Node& node, const std::string& path,
+              const std::shared_ptr<const std::string>& file, int line) {
+    at[path] = Origin{file, line};
+    if (node.IsMap()) {
+      for (const auto& entry : node) {
+        const int key_line = entry.first.Mark().line >= 0 ? entry.first.Mark().line + 1 : line;
+        record(entry.second, joined_path(path, entry.first.as<std::string>()), file, key_line);
+      }
+    } else if (node.IsSequence()) {
+      for (std::size_t i = 0; i < node.size(); ++i) {
+        const int element_line = node[i].Mark().line >= 0 ? node[i].Mark().line + 1 : line;
+        record(node[i], path + "[" + std::to_string(i) + "]", file, element_line);
+      }
+    }
+  }
+  // Forgets `path` and everything below it (a value that was replaced).
+  void forget(const std::string& path) {
+    for (auto it = at.lower_bound(path);
+         it != at.end() && it->first.compare(0, path.size(), path) == 0;) {
+      const std::string& key = it->first;
+      const bool below =
+          key.size() == path.size() || key[path.size()] == '.' || key[path.size()] == '[';
+      it = below ? at.erase(it) : std::next(it);
+    }
+  }
+  // The origins of `over` laid on `base` at `path`, as merged() lays them.
+  void overlay(const YAML::Node& base, const YAML::Node& over, const std::string& path,
+               const std::shared_ptr<const std::string>& file) {
+    for (const auto& entry : over) {
+      const std::string key = entry.first.as<std::string>();
+      const std::string child = joined_path(path, key);
+      const YAML::Node below = base.IsMap() ? base[key] : YAML::Node();
+      if (below && below.IsMap() && entry.second.IsMap()) {
+        at[child] = Origin{file, entry.first.Mark().line + 1};
+        overlay(below, entry.second, child, file);
+      } else {
+        forget(child);
+        record(entry.second, child, file, entry.first.Mark().line + 1);
+      }
+    }
+  }
+};
+
+namespace {
+
+YAML::Node load_with_extends(const std::string& path, int depth, ConfigOrigins& origins) {
   std::ifstream in(path);
   if (!in) throw ConfigError(path + ": cannot open config file");
   std::stringstream buffer;
   buffer << in.rdbuf();
   YAML::Node root = ConfigNode::parse(buffer.str(), path).yaml();
-  if (!root.IsMap() || !root["extends"]) return root;
-  const ConfigNode file_root(root, std::make_shared<const std::string>(path), "");
+  const auto file = std::make_shared<const std::string>(path);
+  if (!root.IsMap() || !root["extends"]) {
+    origins.record(root, "", file, 0);
+    return root;
+  }
+  const ConfigNode file_root(root, file, "");
   const ConfigNode extends = file_root["extends"];
   if (depth >= 8) extends.fail("extends nests deeper than 8 files (a cycle?)");
   const std::string base_path = resolve_path(file_root.directory(), extends.as<std::string>());
   if (!file_exists_for_config(base_path)) extends.fail("no such file: " + base_path);
-  YAML::Node own = YAML::Clone(root);
-  own.remove("extends");
-  return merged(load_with_extends(base_path, depth + 1), own);
+  const YAML::Node base = load_with_extends(base_path, depth + 1, origins);
+  root.remove("extends");
+  origins.overlay(base, root, "", file);
+  return merged(base, root);
 }
 
 std::string trimmed(const std::string& s) {
@@ -155,9 +219,9 @@ std::string trimmed(const std::string& s) {
   return s.substr(begin, s.find_last_not_of(" \t") - begin + 1);
 }
 
-// The element of `list` that `selector` (the text inside [..]) names.
-YAML::Node select_element(const YAML::Node& list, const std::string& selector,
-                          const std::string& where) {
+// The index of the element of `list` that `selector` (the text inside [..]) names.
+std::size_t select_element(const YAML::Node& list, const std::string& selector,
+                           const std::string& where) {
   if (!list.IsSequence())
     throw ConfigError(where + ": not a list, cannot select [" + selector + "]");
   if (!selector.empty() && std::all_of(selector.begin(), selector.end(), ::isdigit)) {
@@ -166,7 +230,7 @@ YAML::Node select_element(const YAML::Node& list, const std::string& selector,
       throw ConfigError(where + ": no element [" + selector + "] (the list has " +
                         std::to_string(list.size()) + ")");
     }
-    return list[index];
+    return index;
   }
   const auto equals = selector.find('=');
   const std::string key =
@@ -185,10 +249,11 @@ YAML::Node select_element(const YAML::Node& list, const std::string& selector,
     throw ConfigError(where + ": " + std::to_string(matches.size()) + " elements have " + key +
                       " '" + value + "'; choose one by [index] or [key=value]");
   }
-  return list[matches.front()];
+  return matches.front();
 }
 
-void apply_override(YAML::Node& root, const ConfigOverride& o, const std::string& file) {
+void apply_override(YAML::Node& root, const ConfigOverride& o, const std::string& file,
+                    ConfigOrigins& origins) {
   const std::string where = file + ": --set " + o.key;
   YAML::Node value;
   try {
@@ -220,26 +285,37 @@ void apply_override(YAML::Node& root, const ConfigOverride& o, const std::string
   if (!root.IsMap()) root = YAML::Node(YAML::NodeType::Map);
   YAML::Node node = root;
   std::string walked;
+  std::string path;  // as ConfigNode names it: list elements by index
+  const auto source = std::make_shared<const std::string>("--set " + o.text());
+  const auto record = [&] {
+    origins.forget(path);
+    origins.record(value, path, source, 0);
+  };
   for (std::size_t i = 0; i < steps.size(); ++i) {
     const auto& [is_selector, text] = steps[i];
     const bool last = i + 1 == steps.size();
     if (is_selector) {
-      YAML::Node element = select_element(node, text, file + ": --set " + walked);
+      const std::size_t index = select_element(node, text, file + ": --set " + walked);
+      YAML::Node element = node[index];
       walked += "[" + text + "]";
+      path += "[" + std::to_string(index) + "]";
       if (last) {
         element = value;
+        record();
         return;
       }
       node.reset(element);
       continue;
     }
     walked += (walked.empty() ? "" : ".") + text;
+    path = joined_path(path, text);
     if (node.IsNull() || !node.IsDefined()) node = YAML::Node(YAML::NodeType::Map);
     if (!node.IsMap())
       throw ConfigError(file + ": --set " + walked + ": the value above '" + text +
                         "' is not a map");
     if (last) {
       node[text] = value;
+      record();
       return;
     }
     YAML::Node child = node[text];
@@ -274,9 +350,14 @@ ConfigNode ConfigNode::load_file(const std::string& path,
                                  const std::vector<ConfigOverride>& overrides) {
   // A root `extends: FILE` (relative to this file) lays this file over FILE;
   // errors name this file, and relative paths resolve against its directory.
-  YAML::Node root = load_with_extends(path, 0);
-  for (const ConfigOverride& o : overrides) apply_override(root, o, path);
-  return ConfigNode(root, std::make_shared<const std::string>(path), "");
+  auto origins = std::make_shared<ConfigOrigins>();
+  YAML::Node root = load_with_extends(path, 0, *origins);
+  for (const ConfigOverride& o : overrides) apply_override(root, o, path, *origins);
+  const auto file = std::make_shared<const std::string>(path);
+  origins->at[""] = ConfigOrigins::Origin{file, 0};
+  ConfigNode node(root, file, "");
+  node.origins_ = std::move(origins);
+  return node;
 }
 
 ConfigNode ConfigNode::parse(const std::string& text, const std::string& name) {
@@ -297,10 +378,24 @@ std::string ConfigNode::directory() const {
 }
 
 std::string ConfigNode::location() const {
+  const std::string what = path_.empty() ? std::string("(top level)") : path_;
+  if (origins_) {
+    const auto origin = origins_->at.find(path_);
+    if (origin != origins_->at.end()) {
+      const auto& [file, line] = origin->second;
+      return *file + (line > 0 ? ":" + std::to_string(line) : "") + ": " + what;
+    }
+  }
   std::string where = *file_;
   if (node_.IsDefined() && node_.Mark().line >= 0)
     where += ":" + std::to_string(node_.Mark().line + 1);
-  return where + ": " + (path_.empty() ? std::string("(top level)") : path_);
+  return where + ": " + what;
+}
+
+ConfigNode ConfigNode::child_node(YAML::Node node, std::string path) const {
+  ConfigNode child(std::move(node), file_, std::move(path));
+  child.origins_ = origins_;
+  return child;
 }
 
 void ConfigNode::fail(const std::string& message) const {
@@ -330,7 +425,7 @@ ConfigNode ConfigNode::operator[](const std::string& key) const {
   expect_map();
   const YAML::Node child = node_[key];
   if (!child.IsDefined() || child.IsNull()) fail("missing required key '" + key + "'");
-  return ConfigNode(child, file_, child_path(key));
+  return child_node(child, child_path(key));
 }
 
 std::optional<ConfigNode> ConfigNode::find(const std::string& key) const {
@@ -338,14 +433,14 @@ std::optional<ConfigNode> ConfigNode::find(const std::string& key) const {
   expect_map();
   const YAML::Node child = node_[key];
   if (!child.IsDefined() || child.IsNull()) return std::nullopt;
-  return ConfigNode(child, file_, child_path(key));
+  return child_node(child, child_path(key));
 }
 
 std::vector<ConfigNode> ConfigNode::elements() const {
   if (!node_.IsSequence()) fail("expected a list");
   std::vector<ConfigNode> out;
   for (std::size_t i = 0; i < node_.size(); ++i) {
-    out.emplace_back(node_[i], file_, path_ + "[" + std::to_string(i) + "]");
+    out.push_back(child_node(node_[i], path_ + "[" + std::to_string(i) + "]"));
   }
   return out;
 }
@@ -444,7 +539,7 @@ void ConfigNode::expect_keys(const std::vector<std::string>& allowed) const {
   for (const auto& item : node_) {
     const std::string key = item.first.as<std::string>();
     if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
-    const ConfigNode child(item.first, file_, child_path(key));
+    const ConfigNode child = child_node(item.first, child_path(key));
     const std::string suggestion = nearest_key(key, allowed);
     std::string message = "unknown key '" + key + "'";
     if (!suggestion.empty()) message += "; did you mean '" + suggestion + "'?";

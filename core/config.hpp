@@ -30,6 +30,11 @@ struct ConfigOverride {
   std::string text() const { return key + "=" + value; }
 };
 
+// Where each key path of a loaded config was written (file and line): a file
+// laid over another by `extends:` or changed by `--set` is one merged tree
+// whose nodes no longer carry their file's marks. Defined in config.cpp.
+struct ConfigOrigins;
+
 class ConfigNode {
  public:
   // Parses a file (a syntax error names the file, line and column) and
@@ -94,6 +99,8 @@ class ConfigNode {
 
  private:
   std::string child_path(const std::string& key) const;
+  // A child node at `path`, knowing the origins this node knows.
+  ConfigNode child_node(YAML::Node node, std::string path) const;
   void echo(const std::string& value) const;
   void note_default(const std::string& key, const std::string& value) const;
   static std::string scalar_text(double v);
@@ -104,6 +111,7 @@ class ConfigNode {
   YAML::Node node_;
   std::shared_ptr<const std::string> file_;
   std::string path_;
+  std::shared_ptr<const ConfigOrigins> origins_;  // set by load_file
 };
 
 // With verbose on, every scalar value read from any config is printed once to

@@ -218,6 +218,41 @@ TEST(Config, ExtendsLaysAFileOverItsBase) {
             std::string::npos);
 }
 
+TEST(Config, ErrorsNameTheFileAndLineEachValueCameFrom) {
+  // Through `extends:` and `--set` the config is one merged tree; an error must
+  // still point at the file and line the user has to edit.
+  const std::string base = write_temp(
+      "origin_base.yaml",
+      "svio:\n  window:\n    keyframes: 10\n    outlier_px: 1.5\n  bogus_key: 3\nlist: [1, 2]\n");
+  const std::string base_name = base.substr(base.rfind('/') + 1);
+  const std::string child =
+      write_temp("origin_child.yaml", "extends: " + base_name +
+                                          "\n# the window\nsvio:\n  window:\n    keyframes: ten\n"
+                                          "list:\n  - 7\n  - x\n");
+  const ConfigNode root = ConfigNode::load_file(child);
+  const std::string in_child = error_of([&] { root["svio"]["window"].get<int>("keyframes"); });
+  EXPECT_NE(in_child.find(child + ":5: svio.window.keyframes: expected an integer"),
+            std::string::npos)
+      << in_child;
+  EXPECT_EQ(root["svio"]["window"]["outlier_px"].location(), base + ":4: svio.window.outlier_px");
+  const std::string unknown = error_of([&] { root["svio"].expect_keys({"window"}); });
+  EXPECT_NE(unknown.find(base + ":5: svio.bogus_key: unknown key"), std::string::npos) << unknown;
+  const std::string element = error_of([&] { root["list"].elements()[1].as<int>(); });
+  EXPECT_NE(element.find(child + ":8: list[1]"), std::string::npos) << element;
+  EXPECT_EQ(root.location(), child + ": (top level)");
+
+  const ConfigNode overridden =
+      ConfigNode::load_file(child, {ConfigOverride::parse("svio.window.outlier_px=abc")});
+  const std::string from_set =
+      error_of([&] { overridden["svio"]["window"].get<double>("outlier_px"); });
+  EXPECT_NE(from_set.find("--set svio.window.outlier_px=abc: svio.window.outlier_px: expected a "
+                          "number"),
+            std::string::npos)
+      << from_set;
+  EXPECT_EQ(overridden["svio"]["window"]["keyframes"].location(),
+            child + ":5: svio.window.keyframes");
+}
+
 TEST(Config, OverridesReplaceValuesSelectedByPathTypeOrIndex) {
   const std::string file = write_temp(
       "override_cfg.yaml",
