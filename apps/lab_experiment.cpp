@@ -188,9 +188,12 @@ void write_lab_results_csv(const std::string& path, const std::vector<LabResult>
   out << "case,distance_m,angle_deg,err_x_m,err_y_m,std_x_m,std_y_m,ae_mean_m,frames_used,frames\n";
   out.precision(6);
   for (const auto& r : results) {
-    out << to_string(r.estimator) << ',' << r.distance_m << ',' << r.angle_deg << ',' << r.err_x_m
-        << ',' << r.err_y_m << ',' << r.std_x_m << ',' << r.std_y_m << ',' << r.ae_mean_m << ','
-        << r.frames_used << ',' << r.frames << '\n';
+    out << to_string(r.estimator) << ',' << r.distance_m << ',' << r.angle_deg << ',';
+    for (const double v : {r.err_x_m, r.err_y_m, r.std_x_m, r.std_y_m, r.ae_mean_m}) {
+      if (std::isfinite(v)) out << v;
+      out << ',';
+    }
+    out << r.frames_used << ',' << r.frames << '\n';
   }
 }
 
@@ -208,12 +211,17 @@ std::vector<LabResult> read_lab_results_csv(const std::string& path) {
     r.estimator = *named;
     r.distance_m = file.number(1, "distance_m");
     r.angle_deg = file.number(2, "angle_deg");
-    r.err_x_m = file.number(3, "err_x_m");
-    r.err_y_m = file.number(4, "err_y_m");
-    r.std_x_m = file.number(5, "std_x_m");
-    r.std_y_m = file.number(6, "std_y_m");
-    r.ae_mean_m = file.number(7, "ae_mean_m");
     r.frames_used = static_cast<int>(file.number(8, "frames_used"));
+    // Empty errors: a station where no frame was used (and only there).
+    const auto error_field = [&](std::size_t i, const char* what) {
+      if (file.fields()[i].empty() && r.frames_used == 0) return static_cast<double>(NAN);
+      return file.number(i, what);
+    };
+    r.err_x_m = error_field(3, "err_x_m");
+    r.err_y_m = error_field(4, "err_y_m");
+    r.std_x_m = error_field(5, "std_x_m");
+    r.std_y_m = error_field(6, "std_y_m");
+    r.ae_mean_m = error_field(7, "ae_mean_m");
     r.frames = static_cast<int>(file.number(9, "frames"));
     out.push_back(r);
   }

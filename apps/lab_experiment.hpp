@@ -4,6 +4,7 @@
 // hold_s at the camera rate with fresh sensor noise every frame.
 #pragma once
 
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
@@ -42,7 +43,9 @@ LabConfig read_lab_config(const ConfigNode& root);
 struct LabResult {
   AtmCase estimator = AtmCase::kBundleStereo;
   double distance_m = 0, angle_deg = 0;
-  double err_x_m = 0, err_y_m = 0, std_x_m = 0, std_y_m = 0, ae_mean_m = 0;
+  // NaN (written as empty CSV fields) where no frame was used: such a station
+  // has no error, and a 0 would read as a perfect one.
+  double err_x_m = NAN, err_y_m = NAN, std_x_m = NAN, std_y_m = NAN, ae_mean_m = NAN;
   int frames_used = 0, frames = 0;
 };
 
