@@ -76,21 +76,20 @@ class NoiseLattice {
   std::vector<float> values3_, values2_;
 };
 
-const NoiseLattice& lattice() {
-  static const NoiseLattice table(0x5EEDull);
-  return table;
-}
+// Built when the library loads: a function-local static would cost a guard
+// check on every one of the renderer's hottest calls.
+const NoiseLattice kLattice(0x5EEDull);
 
 // Each seed offsets the lattice, so materials and octaves decorrelate.
 float seed_offset(unsigned long long seed) { return static_cast<float>(seed % 1024) * 17.31f; }
 
-float value_noise(const Eigen::Vector3f& p, unsigned long long seed) {
+[[gnu::always_inline]] inline float value_noise(const Eigen::Vector3f& p, unsigned long long seed) {
   const float o = seed_offset(seed);
-  return lattice().at(p.x() + o, p.y() + 0.61f * o, p.z() + 0.37f * o);
+  return kLattice.at(p.x() + o, p.y() + 0.61f * o, p.z() + 0.37f * o);
 }
-float value_noise(const Eigen::Vector2f& p, unsigned long long seed) {
+[[gnu::always_inline]] inline float value_noise(const Eigen::Vector2f& p, unsigned long long seed) {
   const float o = seed_offset(seed);
-  return lattice().at(p.x() + o, p.y() + 0.61f * o);
+  return kLattice.at(p.x() + o, p.y() + 0.61f * o);
 }
 
 // Fractal noise with octaves of frequency f0 * 2^k; an octave is faded out as
@@ -165,8 +164,9 @@ constexpr double kSkyBeyondM = 400.0;
 
 // ---- intersections ----------------------------------------------------------
 
-bool hit_box(const BoxPrimitive& b, const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d,
-             double t_max, double* t_hit, Eigen::Vector3d* normal) {
+[[gnu::always_inline]] inline bool hit_box(const BoxPrimitive& b, const Eigen::Vector3d& o,
+                                           const Eigen::Vector3d& inv_d, double t_max,
+                                           double* t_hit, Eigen::Vector3d* normal) {
   double t0 = 0.0, t1 = t_max;
   int axis = -1;
   double sign = 0.0;

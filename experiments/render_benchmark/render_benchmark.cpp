@@ -46,6 +46,15 @@ int main(int argc, char** argv) {
       std::size_t png_bytes = 0;
       const auto start = std::chrono::steady_clock::now();
       double encode_s = 0.0;
+      // FNV-1a over every rendered byte: an optimisation of the renderer that
+      // claims to change no pixel must leave it unchanged.
+      unsigned long long checksum = 0xCBF29CE484222325ull;
+      const auto digest = [&checksum](const cv::Mat& image) {
+        for (int row = 0; row < image.rows; ++row) {
+          const unsigned char* p = image.ptr<unsigned char>(row);
+          for (int i = 0; i < image.cols; ++i) checksum = (checksum ^ p[i]) * 0x100000001B3ull;
+        }
+      };
       for (int f = 0; f < frames; ++f) {
         const double t = stamps[static_cast<std::size_t>(f)];
         auto r = std::async(std::launch::async, [&] {
@@ -54,6 +63,8 @@ int main(int argc, char** argv) {
         const cv::Mat l = renderer.render(left, camera_pose(0, t), t, 2 * f);
         const cv::Mat rr = r.get();
         const auto encode_start = std::chrono::steady_clock::now();
+        digest(l);
+        digest(rr);
         std::vector<unsigned char> buffer;
         cv::imencode(".png", l, buffer);
         png_bytes += buffer.size();
@@ -73,6 +84,7 @@ int main(int argc, char** argv) {
           "encoding; "
           "real time is 30)\n",
           preset, frames, frames / render_s, frames / total);
+      std::printf("  checksum of the rendered frames: %016llx\n", checksum);
       std::printf(
           "  Zigzag flight: %.0f s, %.0f stereo frames, about %.0f MiB on disk (%.1f KiB per "
           "PNG)\n",
