@@ -145,20 +145,23 @@ struct ConfigOrigins {
   };
   std::map<std::string, Origin> at;  // by key path, as ConfigNode names paths
 
-  // Every path of `node` (at `path`, written at `line` of `file`).
+  // Every path of `node` (at `path`; `line` where its mark has none), as the
+  // node's own mark names it in a file read alone (a block map's first key).
+  // `marked` false: the node's marks are not lines of `file` (a --set value).
   void record(const YAML::Node& node, const std::string& path,
-              const std::shared_ptr<const std::string>& file, int line) {
-    at[path] = Origin{file, line};
+              const std::shared_ptr<const std::string>& file, int line, bool marked = true) {
+    const auto line_of = [&](const YAML::Mark& mark, int otherwise) {
+      return marked && mark.line >= 0 ? mark.line + 1 : otherwise;
+    };
+    at[path] = Origin{file, line_of(node.Mark(), line)};
     if (node.IsMap()) {
       for (const auto& entry : node) {
-        const int key_line = entry.first.Mark().line >= 0 ? entry.first.Mark().line + 1 : line;
-        record(entry.second, joined_path(path, entry.first.as<std::string>()), file, key_line);
+        record(entry.second, joined_path(path, entry.first.as<std::string>()), file,
+               line_of(entry.first.Mark(), line), marked);
       }
     } else if (node.IsSequence()) {
-      for (std::size_t i = 0; i < node.size(); ++i) {
-        const int element_line = node[i].Mark().line >= 0 ? node[i].Mark().line + 1 : line;
-        record(node[i], path + "[" + std::to_string(i) + "]", file, element_line);
-      }
+      for (std::size_t i = 0; i < node.size(); ++i)
+        record(node[i], path + "[" + std::to_string(i) + "]", file, line, marked);
     }
   }
   // Forgets `path` and everything below it (a value that was replaced).
@@ -179,7 +182,7 @@ struct ConfigOrigins {
       const std::string child = joined_path(path, key);
       const YAML::Node below = base.IsMap() ? base[key] : YAML::Node();
       if (below && below.IsMap() && entry.second.IsMap()) {
-        at[child] = Origin{file, entry.first.Mark().line + 1};
+        at[child] = Origin{file, entry.second.Mark().line + 1};
         overlay(below, entry.second, child, file);
       } else {
         forget(child);
@@ -289,7 +292,7 @@ void apply_override(YAML::Node& root, const ConfigOverride& o, const std::string
   const auto source = std::make_shared<const std::string>("--set " + o.text());
   const auto record = [&] {
     origins.forget(path);
-    origins.record(value, path, source, 0);
+    origins.record(value, path, source, 0, false);
   };
   for (std::size_t i = 0; i < steps.size(); ++i) {
     const auto& [is_selector, text] = steps[i];
