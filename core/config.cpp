@@ -352,7 +352,8 @@ ConfigOverride ConfigOverride::parse(const std::string& assignment) {
 ConfigNode ConfigNode::load_file(const std::string& path,
                                  const std::vector<ConfigOverride>& overrides) {
   // A root `extends: FILE` (relative to this file) lays this file over FILE;
-  // errors name this file, and relative paths resolve against its directory.
+  // errors name the file and line each value came from (or its --set), and
+  // relative paths resolve against this file's directory.
   auto origins = std::make_shared<ConfigOrigins>();
   YAML::Node root = load_with_extends(path, 0, *origins);
   for (const ConfigOverride& o : overrides) apply_override(root, o, path, *origins);
@@ -406,7 +407,7 @@ void ConfigNode::fail(const std::string& message) const {
 }
 
 std::string ConfigNode::child_path(const std::string& key) const {
-  return path_.empty() ? key : path_ + "." + key;
+  return joined_path(path_, key);
 }
 
 void ConfigNode::expect_map() const {
