@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "core/trajectory_io.hpp"
@@ -26,18 +27,17 @@ const std::string kPipeline = std::string(FMC_SOURCE_DIR) + "/configs/pipelines/
 class Cli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    flight_ = new std::string(temp_dir("flight"));
+    flight_ = temp_dir("flight");
     const Result r = run("simulate-drift " + std::string(FMC_SOURCE_DIR) +
                          "/configs/sim/fusion_demo.yaml --out " + *flight_);
     ASSERT_EQ(r.exit_code, 0) << r.out;
   }
   static void TearDownTestSuite() {
     std::system(("rm -rf " + *flight_).c_str());
-    delete flight_;
+    flight_.reset();
   }
-  static std::string* flight_;
+  static inline std::optional<std::string> flight_;
 };
-std::string* Cli::flight_ = nullptr;
 
 TEST_F(Cli, EveryCommandHasHelp) {
   for (const char* command :

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <optional>
 #include <sstream>
 
 #include "core/trajectory_io.hpp"
@@ -38,7 +39,7 @@ std::string read_text(const std::string& path) {
 class Run : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::string(test::fresh_temp_dir("run"));
+    dir_ = test::fresh_temp_dir("run");
     // Solves bounded by iterations only, so a loaded machine cannot change
     // the result (the shipped pipeline also bounds each solve's time).
     test::write_text_file(*dir_ + "/pipeline.yaml",
@@ -50,8 +51,8 @@ class Run : public ::testing::Test {
     namespace fs = std::filesystem;
     const auto stamp = fs::last_write_time(FMC_CLI).time_since_epoch().count() ^
                        fs::last_write_time(kFlightConfig).time_since_epoch().count();
-    flight_ = new std::string(std::string(FMC_BINARY_DIR) + "/test_data/run_flight_" +
-                              std::to_string(static_cast<unsigned long long>(stamp)));
+    flight_ = std::string(std::string(FMC_BINARY_DIR) + "/test_data/run_flight_" +
+                          std::to_string(static_cast<unsigned long long>(stamp)));
     if (!fs::is_directory(*flight_)) {
       const std::string aside = *flight_ + ".part" + std::to_string(::getpid());
       fs::create_directories(fs::path(aside).parent_path());
@@ -65,8 +66,8 @@ class Run : public ::testing::Test {
   }
   static void TearDownTestSuite() {
     std::system(("rm -rf " + *dir_).c_str());
-    delete dir_;
-    delete flight_;
+    dir_.reset();
+    flight_.reset();
   }
   static std::string flight() { return *flight_; }
   static std::string pipeline() { return *dir_ + "/pipeline.yaml"; }
@@ -74,11 +75,9 @@ class Run : public ::testing::Test {
                        const std::string& extra = "") {
     return run_cli("run " + pipeline() + " --data " + data + " --out " + out + " --quiet " + extra);
   }
-  static std::string* dir_;
-  static std::string* flight_;
+  static inline std::optional<std::string> dir_;
+  static inline std::optional<std::string> flight_;
 };
-std::string* Run::dir_ = nullptr;
-std::string* Run::flight_ = nullptr;
 
 double max_position_difference(const Trajectory& a, const Trajectory& b) {
   EXPECT_EQ(a.size(), b.size());

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <memory>
 #include <opencv2/imgproc.hpp>
 #include <optional>
 
@@ -20,15 +21,14 @@ namespace {
 class KltTracker : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    flight_ = new SimulatedFlight(
+    flight_ = std::make_unique<SimulatedFlight>(
         read_simulation_config(
             ConfigNode::load_file(std::string(FMC_SOURCE_DIR) + "/configs/sim/zigzag_cloudy.yaml")),
         12.0);
   }
-  static void TearDownTestSuite() { delete flight_; }
-  static SimulatedFlight* flight_;
+  static void TearDownTestSuite() { flight_.reset(); }
+  static inline std::unique_ptr<SimulatedFlight> flight_;
 };
-SimulatedFlight* KltTracker::flight_ = nullptr;
 
 // Distance in pixels (focal 430) of normalized point b from the epipolar line
 // of normalized point a, for cameras at T_world_a and T_world_b.

@@ -8,6 +8,7 @@
 #include "core/calibration.hpp"
 #include "core/so3.hpp"
 #include "sim/bridge_renderer.hpp"
+#include "tests/support/temp_path.hpp"
 
 namespace fmc {
 namespace {
@@ -249,7 +250,7 @@ TEST_F(Render, GlareOnlyWhenTheSunIsInSight) {
   EXPECT_EQ(cv::norm(glaring.render(camera, under, 0.0, 1), plain.render(camera, under, 0.0, 1),
                      cv::NORM_INF),
             0.0);
-  cv::imwrite(::testing::TempDir() + "glare.png", a);
+  cv::imwrite(test::temp_path("glare.png"), a);
 }
 
 }  // namespace
