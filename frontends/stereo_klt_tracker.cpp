@@ -13,7 +13,8 @@ namespace fmc {
 KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
   n.expect_keys({"max_features", "min_features", "grid", "min_distance_px", "quality_level",
                  "window_px", "pyramid_levels", "forward_backward_px", "ransac_px",
-                 "detection_level", "noise_factor", "stereo_matching", "keyframe"});
+                 "detection_level", "noise_factor", "min_eigen_ratio", "redistribute_quota",
+                 "stereo_matching", "keyframe"});
   KltTrackerSettings s;
   s.max_features = n.get_or("max_features", s.max_features);
   s.min_features = n.get_or("min_features", s.min_features);
@@ -33,6 +34,10 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
   if (s.detection_level < 0 || s.detection_level > 3) n["detection_level"].fail("expected 0 to 3");
   s.noise_factor = n.get_or("noise_factor", s.noise_factor);
   if (!(s.noise_factor >= 0.0)) n["noise_factor"].fail("must not be negative");
+  s.min_eigen_ratio = n.get_or("min_eigen_ratio", s.min_eigen_ratio);
+  s.redistribute_quota = n.get_or("redistribute_quota", s.redistribute_quota);
+  if (!(s.min_eigen_ratio >= 0.0 && s.min_eigen_ratio <= 1.0))
+    n["min_eigen_ratio"].fail("expected 0 to 1");
   s.window_px = n.get_or("window_px", s.window_px);
   if (s.window_px < 5 || s.window_px % 2 == 0) n["window_px"].fail("must be odd, 5 or more");
   s.pyramid_levels = n.get_or("pyramid_levels", s.pyramid_levels);
@@ -170,9 +175,26 @@ int StereoKltTracker::replenish_left(const cv::Mat& image) {
   std::vector<std::size_t> added;
   int room = settings_.max_features - have;
   const double min_distance2 = settings_.min_distance_px * settings_.min_distance_px;
+  // Adds the corner unless it is near one added before (the mask holds the
+  // tracked ones).
+  const auto add = [&](const cv::Point2f& p) {
+    for (const std::size_t i : added) {
+      const cv::Point2f d = left_.points[i] - p;
+      if (d.x * d.x + d.y * d.y < min_distance2) return false;
+    }
+    added.push_back(left_.points.size());
+    left_.points.push_back(p);
+    left_.ids.push_back(next_id_++);
+    left_.lengths.push_back(1);
+    --room;
+    return true;
+  };
+  // Corners past their cell's share, for the share of cells without any
+  // (sky, water, a dark girder face: half the image at 10 m).
+  std::vector<std::pair<float, cv::Point2f>> spare;
   for (int cell = 0; cell < cells && room > 0; ++cell) {
     int want = std::min(room, quota - count[static_cast<std::size_t>(cell)]);
-    if (want <= 0) continue;
+    if (want <= 0 && !settings_.redistribute_quota) continue;
     const int r = cell / settings_.grid_cols, c = cell % settings_.grid_cols;
     const cv::Rect rect(static_cast<int>(c * cell_w / scale), static_cast<int>(r * cell_h / scale),
                         static_cast<int>(cell_w / scale), static_cast<int>(cell_h / scale));
@@ -191,6 +213,24 @@ int StereoKltTracker::replenish_left(const cv::Mat& image) {
     cv::minMaxLoc(response, nullptr, &best);
     const float threshold = std::max(static_cast<float>(settings_.quality_level * best),
                                      static_cast<float>(settings_.noise_factor) * noise_floor);
+    // The tracking window's structure tensor (the window KLT solves with, on
+    // this level): along a straight edge its smaller eigenvalue is noise only
+    // and the track slides along the edge (the deck's top against the sky, a
+    // shadow's border, a pier's side). On a line towards the focus of
+    // expansion the slide looks like a far point that does not move, whose
+    // reprojection error the window explains by turning the camera (S-shaped
+    // sunny return leg at 10 m: 40 % of the candidates have a ratio under
+    // 0.05; the test takes SVIO from 1.43 to 0.85 m there).
+    cv::Mat eigen;
+    if (settings_.min_eigen_ratio > 0.0)
+      cv::cornerEigenValsAndVecs(level_image(rect), eigen,
+                                 std::max(3, static_cast<int>(settings_.window_px / scale) | 1), 3);
+    const auto well_conditioned = [&](int u, int v) {
+      if (eigen.empty()) return true;
+      const auto& e = eigen.at<cv::Vec6f>(v, u);
+      const float small = std::min(e[0], e[1]), large = std::max(e[0], e[1]);
+      return small >= static_cast<float>(settings_.min_eigen_ratio) * large;
+    };
     cv::Mat local_max;
     cv::dilate(response, local_max, cv::Mat());
     std::vector<std::pair<float, cv::Point2f>> candidates;
@@ -199,28 +239,26 @@ int StereoKltTracker::replenish_left(const cv::Mat& image) {
       const float* peak = local_max.ptr<float>(v);
       const unsigned char* free = mask.ptr<unsigned char>(rect.y + v) + rect.x;
       for (int u = 1; u + 1 < response.cols; ++u)
-        if (value[u] > threshold && value[u] == peak[u] && free[u] != 0)
+        if (value[u] > threshold && value[u] == peak[u] && free[u] != 0 && well_conditioned(u, v))
           candidates.push_back({value[u], cv::Point2f(static_cast<float>(rect.x + u) * scale,
                                                       static_cast<float>(rect.y + v) * scale)});
     }
     std::sort(candidates.begin(), candidates.end(),
               [](const auto& a, const auto& b) { return a.first > b.first; });
-    for (const auto& [value, p] : candidates) {
-      if (want <= 0) break;
-      // Away from the corners added so far (the mask holds the tracked ones).
-      bool clear = true;
-      for (const std::size_t i : added) {
-        const cv::Point2f d = left_.points[i] - p;
-        clear &= d.x * d.x + d.y * d.y >= min_distance2;
+    for (const auto& candidate : candidates) {
+      if (want <= 0 || room <= 0) {
+        if (settings_.redistribute_quota) spare.push_back(candidate);
+        continue;
       }
-      if (!clear) continue;
-      added.push_back(left_.points.size());
-      left_.points.push_back(p);
-      left_.ids.push_back(next_id_++);
-      left_.lengths.push_back(1);
-      --want;
-      --room;
+      if (add(candidate.second)) --want;
     }
+  }
+  // Unused shares go to the strongest spare corners anywhere.
+  std::sort(spare.begin(), spare.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (const auto& candidate : spare) {
+    if (room <= 0) break;
+    add(candidate.second);
   }
   if (settings_.stereo_matching == KltTrackerSettings::StereoMatching::kBootstrap)
     match_into_right(added);

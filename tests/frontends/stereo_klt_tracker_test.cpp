@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -334,7 +335,74 @@ TEST_F(KltTracker, NoCornersOnSensorNoise) {
               in_sky, below, in_sky_plain, below_plain);
   EXPECT_EQ(in_sky, 0);
   EXPECT_GE(below, 60);         // most of the 12 textured cells' share (9 each)
+  EXPECT_LE(below, 12 * 9);     // at most their share
   EXPECT_GE(in_sky_plain, 50);  // what the floor and the level remove
+  // With the sky's share given to the textured cells: more corners, still
+  // none in the sky, up to max_features.
+  KltTrackerSettings redistributed;
+  redistributed.redistribute_quota = true;
+  int below_redistributed = 0;
+  EXPECT_EQ(corners_in_sky(redistributed, &below_redistributed), 0);
+  std::printf("with the sky's share redistributed: %d in the texture\n", below_redistributed);
+  EXPECT_GE(below_redistributed, below + 40);
+  EXPECT_LE(below_redistributed, redistributed.max_features);
+}
+
+TEST_F(KltTracker, NoCornersOnStraightEdges) {
+  const CameraModel left(flight_->config().cameras.cameras[0]);
+  const CameraModel right(flight_->config().cameras.cameras[1]);
+  cv::RNG rng(11);
+  // The deck's top against the sky, as beside the bridge at 10 m on a sunny
+  // day: a dark band (grey 30) under a bright sky (240), its top a straight
+  // edge slanting by 4 deg over the whole width, anti-aliased; below it, on
+  // the left third, blocks of texture (real corners).
+  cv::Mat radiance(left.height(), left.width(), CV_32FC1, cv::Scalar(240.0));
+  const double slope = std::tan(4.0 * M_PI / 180.0);
+  const auto edge_row = [&](double u) { return 200.0 + slope * u; };
+  for (int v = 0; v < radiance.rows; ++v)
+    for (int u = 0; u < radiance.cols; ++u)
+      if (v > edge_row(u)) radiance.at<float>(v, u) = 30.0f;
+  for (int k = 0; k < 300; ++k) {
+    const int x = rng.uniform(0, 260), y = rng.uniform(300, left.height() - 8);
+    const int w = rng.uniform(8, 24), h = rng.uniform(8, 24);
+    cv::rectangle(radiance, cv::Rect(x, y, w, std::min(h, left.height() - y)),
+                  cv::Scalar(rng.uniform(40.0, 160.0)), -1);
+  }
+  cv::GaussianBlur(radiance, radiance, cv::Size(0, 0), 0.7);
+  cv::Mat image(radiance.size(), CV_8UC1);
+  for (int v = 0; v < image.rows; ++v)
+    for (int u = 0; u < image.cols; ++u) {
+      const float dn = radiance.at<float>(v, u);
+      image.at<unsigned char>(v, u) =
+          cv::saturate_cast<unsigned char>(dn + rng.gaussian(std::sqrt(0.25 * dn + 1.5 * 1.5)));
+    }
+  const auto corners_on_edge = [&](const KltTrackerSettings& settings, int* in_texture) {
+    StereoKltTracker tracker(settings, left, right);
+    const FrameFeatures out = tracker.track(0, image, image);
+    int on_edge = 0;
+    *in_texture = 0;
+    for (const auto& f : out.features) {
+      if (!f.left) continue;
+      // Detected on level 1 (2 px cells) with a 3x3 block: within 6 px.
+      if (std::abs(f.left->y() - edge_row(f.left->x())) < 6.0) ++on_edge;
+      if (f.left->x() < 250.0 && f.left->y() > 300.0) ++*in_texture;
+    }
+    return on_edge;
+  };
+  int in_texture = 0, in_texture_plain = 0;
+  KltTrackerSettings ratio_test, plain;
+  ratio_test.min_eigen_ratio = 0.05;
+  plain.min_eigen_ratio = 0.0;
+  const int on_edge = corners_on_edge(ratio_test, &in_texture);
+  const int on_edge_plain = corners_on_edge(plain, &in_texture_plain);
+  std::printf("corners on the edge / in the texture: %d / %d (no ratio test: %d / %d)\n", on_edge,
+              in_texture, on_edge_plain, in_texture_plain);
+  EXPECT_EQ(on_edge, 0);
+  EXPECT_GE(on_edge_plain, 10);  // what the test removes
+  // The texture keeps its corners: the cells it fills (two columns, two rows
+  // of the 4x6 grid) get their share of 9 each.
+  EXPECT_GE(in_texture, 25);
+  EXPECT_GE(in_texture, in_texture_plain - 3);
 }
 
 TEST_F(KltTracker, BadInputIsAClearError) {
