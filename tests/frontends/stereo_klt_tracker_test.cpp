@@ -290,6 +290,31 @@ TEST_F(KltTracker, ParallaxIsFromTheKeyframeTheEstimatorKept) {
 // cannot track (measured on the Zigzag flight: 44 % of tracks beside the
 // bridge were RANSAC outliers). Detection on pyramid level 1 with the noise
 // floor gives none there; the test also shows the failure without them.
+// Blocks of `count` random grey levels in [grey_low, grey_high], 8-24 px,
+// with their top-left corner in `where`.
+void add_texture_blocks(cv::Mat* radiance, cv::RNG* rng, int count, const cv::Rect& where,
+                        double grey_low, double grey_high) {
+  for (int k = 0; k < count; ++k) {
+    const int x = rng->uniform(where.x, where.x + where.width);
+    const int y = rng->uniform(where.y, where.y + where.height);
+    const int w = rng->uniform(8, 24), h = rng->uniform(8, 24);
+    cv::rectangle(*radiance, cv::Rect(x, y, w, std::min(h, radiance->rows - y)),
+                  cv::Scalar(rng->uniform(grey_low, grey_high)), -1);
+  }
+}
+
+// Shot and read noise as the simulator's sensor (0.25 DN per electron, 1.5 DN).
+cv::Mat expose_with_noise(const cv::Mat& radiance, cv::RNG* rng) {
+  cv::Mat image(radiance.size(), CV_8UC1);
+  for (int v = 0; v < image.rows; ++v)
+    for (int u = 0; u < image.cols; ++u) {
+      const float dn = radiance.at<float>(v, u);
+      image.at<unsigned char>(v, u) =
+          cv::saturate_cast<unsigned char>(dn + rng->gaussian(std::sqrt(0.25 * dn + 1.5 * 1.5)));
+    }
+  return image;
+}
+
 TEST_F(KltTracker, NoCornersOnSensorNoise) {
   const CameraModel left(flight_->config().cameras.cameras[0]);
   const CameraModel right(flight_->config().cameras.cameras[1]);
@@ -297,22 +322,11 @@ TEST_F(KltTracker, NoCornersOnSensorNoise) {
   // Below the horizon (row 240): blocks of 8-24 px at grey levels 70-130,
   // blurred like far ground (sigma 1.5 px).
   cv::Mat radiance(left.height(), left.width(), CV_32FC1, cv::Scalar(100.0));
-  for (int k = 0; k < 600; ++k) {
-    const int x = rng.uniform(0, left.width() - 24), y = rng.uniform(240, left.height() - 8);
-    const int w = rng.uniform(8, 24), h = rng.uniform(8, 24);
-    cv::rectangle(radiance, cv::Rect(x, y, w, std::min(h, left.height() - y)),
-                  cv::Scalar(rng.uniform(70.0, 130.0)), -1);
-  }
+  add_texture_blocks(&radiance, &rng, 600,
+                     cv::Rect(0, 240, left.width() - 24, left.height() - 8 - 240), 70.0, 130.0);
   cv::GaussianBlur(radiance, radiance, cv::Size(0, 0), 1.5);
   radiance(cv::Rect(0, 0, left.width(), 240)).setTo(240.0);
-  // Shot and read noise as the simulator's sensor (0.25 DN per electron, 1.5 DN).
-  cv::Mat image(radiance.size(), CV_8UC1);
-  for (int v = 0; v < image.rows; ++v)
-    for (int u = 0; u < image.cols; ++u) {
-      const float dn = radiance.at<float>(v, u);
-      image.at<unsigned char>(v, u) =
-          cv::saturate_cast<unsigned char>(dn + rng.gaussian(std::sqrt(0.25 * dn + 1.5 * 1.5)));
-    }
+  const cv::Mat image = expose_with_noise(radiance, &rng);
   const auto corners_in_sky = [&](const KltTrackerSettings& settings, int* below) {
     StereoKltTracker tracker(settings, left, right);
     const FrameFeatures out = tracker.track(0, image, image);
@@ -362,20 +376,10 @@ TEST_F(KltTracker, NoCornersOnStraightEdges) {
   for (int v = 0; v < radiance.rows; ++v)
     for (int u = 0; u < radiance.cols; ++u)
       if (v > edge_row(u)) radiance.at<float>(v, u) = 30.0f;
-  for (int k = 0; k < 300; ++k) {
-    const int x = rng.uniform(0, 260), y = rng.uniform(300, left.height() - 8);
-    const int w = rng.uniform(8, 24), h = rng.uniform(8, 24);
-    cv::rectangle(radiance, cv::Rect(x, y, w, std::min(h, left.height() - y)),
-                  cv::Scalar(rng.uniform(40.0, 160.0)), -1);
-  }
+  add_texture_blocks(&radiance, &rng, 300, cv::Rect(0, 300, 260, left.height() - 8 - 300), 40.0,
+                     160.0);
   cv::GaussianBlur(radiance, radiance, cv::Size(0, 0), 0.7);
-  cv::Mat image(radiance.size(), CV_8UC1);
-  for (int v = 0; v < image.rows; ++v)
-    for (int u = 0; u < image.cols; ++u) {
-      const float dn = radiance.at<float>(v, u);
-      image.at<unsigned char>(v, u) =
-          cv::saturate_cast<unsigned char>(dn + rng.gaussian(std::sqrt(0.25 * dn + 1.5 * 1.5)));
-    }
+  const cv::Mat image = expose_with_noise(radiance, &rng);
   const auto corners_on_edge = [&](const KltTrackerSettings& settings, int* in_texture) {
     StereoKltTracker tracker(settings, left, right);
     const FrameFeatures out = tracker.track(0, image, image);
