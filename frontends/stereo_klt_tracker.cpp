@@ -192,6 +192,7 @@ int StereoKltTracker::replenish_left(const cv::Mat& image) {
   // Corners past their cell's share, for the share of cells without any
   // (sky, water, a dark girder face: half the image at 10 m).
   std::vector<std::pair<float, cv::Point2f>> spare;
+  const auto stronger = [](const auto& a, const auto& b) { return a.first > b.first; };
   for (int cell = 0; cell < cells && room > 0; ++cell) {
     int want = std::min(room, quota - count[static_cast<std::size_t>(cell)]);
     if (want <= 0 && !settings_.redistribute_quota) continue;
@@ -243,8 +244,7 @@ int StereoKltTracker::replenish_left(const cv::Mat& image) {
           candidates.push_back({value[u], cv::Point2f(static_cast<float>(rect.x + u) * scale,
                                                       static_cast<float>(rect.y + v) * scale)});
     }
-    std::sort(candidates.begin(), candidates.end(),
-              [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::sort(candidates.begin(), candidates.end(), stronger);
     for (const auto& candidate : candidates) {
       if (want <= 0 || room <= 0) {
         if (settings_.redistribute_quota) spare.push_back(candidate);
@@ -254,8 +254,7 @@ int StereoKltTracker::replenish_left(const cv::Mat& image) {
     }
   }
   // Unused shares go to the strongest spare corners anywhere.
-  std::sort(spare.begin(), spare.end(),
-            [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::sort(spare.begin(), spare.end(), stronger);
   for (const auto& candidate : spare) {
     if (room <= 0) break;
     add(candidate.second);
