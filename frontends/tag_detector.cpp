@@ -3,6 +3,10 @@
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
 
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
 #include "core/error.hpp"
 
 namespace fmc {
@@ -14,7 +18,7 @@ constexpr int kCornerOrder[4] = {0, 1, 2, 3};  // ours[k] = libapriltag's p[kCor
 
 TagDetectorSettings read_tag_detector_settings(const ConfigNode& n) {
   n.expect_keys({"family", "decimate", "blur", "refine_edges", "threads", "max_hamming",
-                 "min_white_black_diff"});
+                 "min_white_black_diff", "upsample", "upsample_below_px"});
   TagDetectorSettings s;
   s.family = n.get_or<std::string>("family", s.family);
   if (s.family != "tag36h11") n["family"].fail("only tag36h11 is supported");
@@ -30,42 +34,38 @@ TagDetectorSettings read_tag_detector_settings(const ConfigNode& n) {
   s.min_white_black_diff = n.get_or("min_white_black_diff", s.min_white_black_diff);
   if (s.min_white_black_diff < 0 || s.min_white_black_diff > 255)
     n["min_white_black_diff"].fail("expected 0 to 255 (grey levels)");
+  s.upsample = n.get_or("upsample", s.upsample);
+  if (s.upsample < 1 || s.upsample > 8) n["upsample"].fail("expected 1 (off) to 8");
+  s.upsample_below_px = n.get_or("upsample_below_px", s.upsample_below_px);
+  if (!(s.upsample_below_px > 0.0)) n["upsample_below_px"].fail("must be positive (pixels)");
   return s;
 }
 
 struct TagDetector::Impl {
   apriltag_family_t* family = nullptr;
   apriltag_detector_t* detector = nullptr;
-  int max_hamming = 1;
+  // Full resolution, one thread, for small crops; with a family of its own
+  // (a detector frees its families' decode tables).
+  apriltag_family_t* refiner_family = nullptr;
+  apriltag_detector_t* refiner = nullptr;
+  TagDetectorSettings settings;
+
+  // libapriltag's detections in an image, corners in our convention.
+  std::vector<TagDetection> run(apriltag_detector_t* td, const cv::Mat& mono8) const;
+  // `det` detected again in its neighbourhood upsampled; false when lost there.
+  bool refine_upsampled(const cv::Mat& mono8, TagDetection* det) const;
 };
 
-TagDetector::TagDetector(const TagDetectorSettings& settings) : impl_(std::make_unique<Impl>()) {
-  impl_->family = tag36h11_create();
-  impl_->detector = apriltag_detector_create();
-  apriltag_detector_add_family_bits(impl_->detector, impl_->family, settings.max_hamming);
-  impl_->detector->quad_decimate = static_cast<float>(settings.decimate);
-  impl_->detector->quad_sigma = static_cast<float>(settings.blur);
-  impl_->detector->refine_edges = settings.refine_edges ? 1 : 0;
-  impl_->detector->nthreads = settings.threads;
-  impl_->detector->qtp.min_white_black_diff = settings.min_white_black_diff;
-  impl_->max_hamming = settings.max_hamming;
-}
-
-TagDetector::~TagDetector() {
-  apriltag_detector_destroy(impl_->detector);
-  tag36h11_destroy(impl_->family);
-}
-
-std::vector<TagDetection> TagDetector::detect(const cv::Mat& mono8) const {
-  if (mono8.type() != CV_8UC1) throw Error("tag detection needs a mono8 image");
+std::vector<TagDetection> TagDetector::Impl::run(apriltag_detector_t* td,
+                                                 const cv::Mat& mono8) const {
   image_u8_t image{mono8.cols, mono8.rows, static_cast<int32_t>(mono8.step),
                    const_cast<uint8_t*>(mono8.data)};
-  zarray_t* found = apriltag_detector_detect(impl_->detector, &image);
+  zarray_t* found = apriltag_detector_detect(td, &image);
   std::vector<TagDetection> out;
   for (int i = 0; i < zarray_size(found); ++i) {
     apriltag_detection_t* d = nullptr;
     zarray_get(found, i, &d);
-    if (d->hamming > impl_->max_hamming) continue;
+    if (d->hamming > settings.max_hamming) continue;
     TagDetection det;
     det.id = d->id;
     det.hamming = d->hamming;
@@ -80,6 +80,90 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& mono8) const {
     out.push_back(det);
   }
   apriltag_detections_destroy(found);
+  return out;
+}
+
+bool TagDetector::Impl::refine_upsampled(const cv::Mat& mono8, TagDetection* det) const {
+  Eigen::Vector2d lo = det->corners[0], hi = det->corners[0];
+  for (const auto& c : det->corners) {
+    lo = lo.cwiseMin(c);
+    hi = hi.cwiseMax(c);
+  }
+  // The white quiet zone (one cell) and room for the quad search around it.
+  const double margin = std::max(4.0, 0.35 * (hi - lo).maxCoeff());
+  const int x0 = std::max(0, static_cast<int>(std::floor(lo.x() - margin)));
+  const int y0 = std::max(0, static_cast<int>(std::floor(lo.y() - margin)));
+  const int x1 = std::min(mono8.cols, static_cast<int>(std::ceil(hi.x() + margin)) + 1);
+  const int y1 = std::min(mono8.rows, static_cast<int>(std::ceil(hi.y() + margin)) + 1);
+  if (x1 - x0 < 4 || y1 - y0 < 4) return false;
+  const int k = settings.upsample;
+  cv::Mat crop;
+  cv::resize(mono8(cv::Rect(x0, y0, x1 - x0, y1 - y0)), crop, cv::Size(), k, k, cv::INTER_CUBIC);
+  const Eigen::Vector2d centre =
+      0.25 * (det->corners[0] + det->corners[1] + det->corners[2] + det->corners[3]);
+  // cv::resize puts the crop's pixel centre c at (c + 0.5) / k - 0.5 of the source.
+  const auto to_source = [&](const Eigen::Vector2d& c) {
+    return Eigen::Vector2d(x0 + (c.x() + 0.5) / k - 0.5, y0 + (c.y() + 0.5) / k - 0.5);
+  };
+  for (const TagDetection& again : run(refiner, crop)) {
+    if (again.id != det->id) continue;
+    TagDetection mapped = again;
+    Eigen::Vector2d mapped_centre = Eigen::Vector2d::Zero();
+    for (auto& c : mapped.corners) {
+      c = to_source(c);
+      mapped_centre += 0.25 * c;
+    }
+    if ((mapped_centre - centre).norm() > 0.25 * (hi - lo).maxCoeff()) continue;
+    *det = mapped;
+    return true;
+  }
+  return false;
+}
+
+TagDetector::TagDetector(const TagDetectorSettings& settings) : impl_(std::make_unique<Impl>()) {
+  impl_->family = tag36h11_create();
+  impl_->detector = apriltag_detector_create();
+  apriltag_detector_add_family_bits(impl_->detector, impl_->family, settings.max_hamming);
+  impl_->detector->quad_decimate = static_cast<float>(settings.decimate);
+  impl_->detector->quad_sigma = static_cast<float>(settings.blur);
+  impl_->detector->refine_edges = settings.refine_edges ? 1 : 0;
+  impl_->detector->nthreads = settings.threads;
+  impl_->detector->qtp.min_white_black_diff = settings.min_white_black_diff;
+  impl_->settings = settings;
+  if (settings.upsample > 1) {
+    impl_->refiner_family = tag36h11_create();
+    impl_->refiner = apriltag_detector_create();
+    apriltag_detector_add_family_bits(impl_->refiner, impl_->refiner_family, settings.max_hamming);
+    impl_->refiner->quad_decimate = 1.0f;
+    impl_->refiner->quad_sigma = static_cast<float>(settings.blur);
+    impl_->refiner->refine_edges = settings.refine_edges ? 1 : 0;
+    impl_->refiner->nthreads = 1;
+    impl_->refiner->qtp.min_white_black_diff = settings.min_white_black_diff;
+  }
+}
+
+TagDetector::~TagDetector() {
+  if (impl_->refiner != nullptr) {
+    apriltag_detector_destroy(impl_->refiner);
+    tag36h11_destroy(impl_->refiner_family);
+  }
+  apriltag_detector_destroy(impl_->detector);
+  tag36h11_destroy(impl_->family);
+}
+
+std::vector<TagDetection> TagDetector::detect(const cv::Mat& mono8) const {
+  if (mono8.type() != CV_8UC1) throw Error("tag detection needs a mono8 image");
+  std::vector<TagDetection> out = impl_->run(impl_->detector, mono8);
+  if (impl_->refiner == nullptr) return out;
+  for (TagDetection& det : out) {
+    double longest = 0.0;
+    for (int k = 0; k < 4; ++k)
+      longest = std::max(longest, (det.corners[static_cast<std::size_t>(k)] -
+                                   det.corners[static_cast<std::size_t>((k + 1) % 4)])
+                                      .norm());
+    // A tag lost in its crop keeps its first corners.
+    if (longest < impl_->settings.upsample_below_px) impl_->refine_upsampled(mono8, &det);
+  }
   return out;
 }
 

@@ -30,6 +30,13 @@ struct TagDetectorSettings {
   // on the sunny Zigzag (first 75 s) tags in shadow or glare are lost: single-
   // camera frames 39 -> 134, FMC-SVIL 0.144 -> 0.808 m. libapriltag's 5 stays.
   int min_white_black_diff = 5;
+  // Small tags detected again in their neighbourhood upsampled by this factor
+  // (1: off): libapriltag's edge refinement steps by whole pixels over +-2 px,
+  // coarse against a 14 px tag's 1.7 px cells; upsampled, the step and the
+  // range shrink by the factor. Tags whose longest side is at least
+  // `upsample_below_px` keep their first corners.
+  int upsample = 1;
+  double upsample_below_px = 40.0;
 };
 
 TagDetectorSettings read_tag_detector_settings(const ConfigNode& node);

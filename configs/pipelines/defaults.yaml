@@ -38,8 +38,10 @@ atm:
   estimator: bundle_stereo    # the paper's Case 3; joint is our Case 4
   stereo_gate_m: 0.1          # delta of Sec. 3.3
   # min_white_black_diff 30 detects 2.5x faster but loses tags in sunny shadow
-  # (frontends/tag_detector.hpp); libapriltag's 5 is kept.
-  detector: {decimate: 2.0, refine_edges: true, min_white_black_diff: 5}
+  # (frontends/tag_detector.hpp); libapriltag's 5 is kept. upsample: 2 detects
+  # tags under 40 px again in a 2x upsampled crop (corners at 5 m 0.22 -> 0.13 px
+  # RMS; the lab uses it).
+  detector: {decimate: 2.0, refine_edges: true, min_white_black_diff: 5, upsample: 1}
 # Corners come from pyramid level 1 above each cell's noise floor
 # (detection_level: 1, noise_factor: 10; see frontends/stereo_klt_tracker.hpp).
 # stereo_matching: every_frame re-matches left to right on each frame; the

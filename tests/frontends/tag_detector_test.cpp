@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include "core/calibration.hpp"
 #include "frontends/tag_pose.hpp"
 #include "sim/bridge_renderer.hpp"
+#include "sim/lab_scene.hpp"
 
 namespace fmc {
 namespace {
@@ -156,6 +158,73 @@ TEST(TagDetector, MinimumContrastDropsFaintQuads) {
   EXPECT_EQ(detect(faint, 30), 0u);
 }
 
+// Corner RMS against the projected truth of the lab bundle's 160 mm tags at
+// 5 m (14 px: 1.7 px cells), over `frames` noisy frames at each angle; every
+// tag must be found in every frame.
+double lab_corner_rms(const TagDetectorSettings& settings, int frames) {
+  const CameraChain chain =
+      read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
+  const CameraModel camera(chain.cameras[0]);
+  const LabSceneConfig scene;
+  const BridgeWorld world = make_lab_world(scene);
+  RenderSettings render;
+  render.lighting = "cloudy";
+  render.tag_samples = 12;
+  const BridgeRenderer renderer(world, render);
+  const TagDetector detector(settings);
+  const TagBundle& bundle = world.true_tags.bundles[0];
+  double sum_sq = 0.0;
+  int corners = 0;
+  for (const double angle_deg : {0.0, 40.0}) {
+    const Pose T_world_cam =
+        lab_station(scene, 5.0, angle_deg * M_PI / 180.0, Eigen::Vector3d::Zero()) *
+        chain.cameras[0].T_cam_imu.inverse();
+    const cv::Mat radiance = renderer.render_radiance(camera, T_world_cam, 0.0);
+    for (int f = 0; f < frames; ++f) {
+      const auto detections = detector.detect(renderer.expose(radiance, 100 + f));
+      EXPECT_EQ(detections.size(), 4u) << angle_deg << " deg, frame " << f;
+      for (const auto& d : detections) {
+        const TagInBundle* tag = nullptr;
+        for (const auto& t : bundle.tags) {
+          if (t.id == d.id) tag = &t;
+        }
+        if (tag == nullptr) {
+          ADD_FAILURE() << "unexpected id " << d.id;
+          continue;
+        }
+        const double h = 0.5 * tag->size_m;
+        const Eigen::Vector3d in_tag[4] = {{-h, -h, 0}, {h, -h, 0}, {h, h, 0}, {-h, h, 0}};
+        for (std::size_t k = 0; k < 4; ++k) {
+          const Eigen::Vector2d truth = *camera.project(
+              T_world_cam.inverse() * (bundle.T_world_bundle * (tag->T_bundle_tag * in_tag[k])));
+          sum_sq += (d.corners[k] - truth).squaredNorm();
+          ++corners;
+        }
+      }
+    }
+  }
+  return std::sqrt(sum_sq / std::max(1, corners));
+}
+
+// libapriltag's edge refinement steps by whole pixels over +-2 px, coarse on
+// 14 px tags: its corners sit 0.22 px RMS from the truth there (0.13 px of it
+// a bias outwards). Detected again in a 2x upsampled crop, the steps halve;
+// measured 0.10 px at 0 deg and 0.16 px at 40 deg, so at most 0.8 of the
+// plain corners leaves room for the noise of 8 frames per angle.
+TEST(TagDetector, UpsampledRedetectionBringsSmallTagCornersCloser) {
+  TagDetectorSettings plain;
+  plain.decimate = 1.0;
+  TagDetectorSettings upsampled = plain;
+  upsampled.upsample = 2;
+  const double rms_plain = lab_corner_rms(plain, 8);
+  const double rms_upsampled = lab_corner_rms(upsampled, 8);
+  std::printf("corner RMS at 5 m: %.3f px plain, %.3f px upsampled 2x\n", rms_plain, rms_upsampled);
+  EXPECT_LT(rms_upsampled, 0.8 * rms_plain);
+  // Tags at least upsample_below_px long keep libapriltag's corners exactly.
+  upsampled.upsample_below_px = 10.0;
+  EXPECT_EQ(lab_corner_rms(upsampled, 2), lab_corner_rms(plain, 2));
+}
+
 TEST(TagDetector, SettingsOutOfRangeNameTheKey) {
   const auto error_of = [](const std::string& yaml) {
     try {
@@ -169,6 +238,10 @@ TEST(TagDetector, SettingsOutOfRangeNameTheKey) {
                 .find("atm.yaml:1: detector.min_white_black_diff: expected 0 to 255"),
             std::string::npos)
       << error_of("detector: {min_white_black_diff: 300}\n");
+  EXPECT_NE(error_of("detector: {upsample: 0}\n")
+                .find("atm.yaml:1: detector.upsample: expected 1 (off) to 8"),
+            std::string::npos)
+      << error_of("detector: {upsample: 0}\n");
   EXPECT_NE(
       error_of("detector: {min_white_black: 3}\n").find("did you mean 'min_white_black_diff'"),
       std::string::npos);
