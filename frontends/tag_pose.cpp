@@ -82,7 +82,22 @@ double union_cost(const Pose& T_est, const std::vector<Pose>& measurements) {
   return cost;
 }
 
-BundleUnion union_bundle_pose(const std::vector<TagPoseCandidates>& candidates) {
+// Summed squared reprojection error (normalized units) of every candidate
+// tag's corners under a bundle pose; corners behind the camera count 1 each.
+double bundle_reprojection(const Pose& T_cam_bundle,
+                           const std::vector<TagPoseCandidates>& candidates) {
+  double sum = 0.0;
+  for (const auto& c : candidates) {
+    for (std::size_t k = 0; k < 4; ++k) {
+      const Eigen::Vector3d p = T_cam_bundle * c.corners_in_bundle[k];
+      sum += p.z() > 1e-6 ? (p.head<2>() / p.z() - c.observed_normalized[k]).squaredNorm() : 1.0;
+    }
+  }
+  return sum;
+}
+
+BundleUnion union_bundle_pose(const std::vector<TagPoseCandidates>& candidates,
+                              UnionChoice choice) {
   const std::size_t n = std::min<std::size_t>(candidates.size(), 10);  // 2^10 choices at most
   std::vector<Pose> chosen(candidates.size());
   // (Eq. 18 cost, summed reprojection error) of a choice, and its union.
@@ -94,7 +109,10 @@ BundleUnion union_bundle_pose(const std::vector<TagPoseCandidates>& candidates) 
       reprojection += candidates[i].error[pick];
     }
     const Pose T = union_bundle_pose(chosen);
-    *key = {union_cost(T, chosen), reprojection};
+    const double cost = union_cost(T, chosen);
+    *key = choice == UnionChoice::kReprojection
+               ? std::pair{bundle_reprojection(T, candidates), cost}
+               : std::pair{cost, reprojection};
     return T;
   };
   const auto better = [](const std::pair<double, double>& a, const std::pair<double, double>& b) {
@@ -124,8 +142,9 @@ BundleUnion union_bundle_pose(const std::vector<TagPoseCandidates>& candidates) 
       out.alternative = T;
     }
   }
-  out.cost = best.first;
-  out.alternative_cost = alternative.first;
+  out.cost = choice == UnionChoice::kReprojection ? best.second : best.first;
+  out.alternative_cost =
+      choice == UnionChoice::kReprojection ? alternative.second : alternative.first;
   return out;
 }
 

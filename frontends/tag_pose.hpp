@@ -56,11 +56,16 @@ PlanarTagPose estimate_tag_pose(const TagObservation& observation, double tag_si
 Pose union_bundle_pose(const std::vector<Pose>& T_cam_bundle_measurements);
 
 // Eq. 18 over the planar ambiguity too: each tag offers its two IPPE
-// solutions as bundle-pose measurements; the union is taken over the choice
-// (one per tag) whose Eq. 18 cost is least, so the bundle's known layout
-// resolves tags that flipped; ties (a single tag: both choices cost 0) go to
-// the choice of smaller summed reprojection error. `alternative` is the best
-// union with the first tag's choice reversed (put the most reliable tag first).
+// solutions as bundle-pose measurements, and the union is taken over one
+// choice per tag. `kUnionCost` keeps the choice whose Eq. 18 cost is least,
+// ties (a single tag: both choices cost 0) going to the smaller summed
+// reprojection error. The coplanar tags of a far bundle flip alike, so the
+// all-flipped choice is about as self-consistent as the right one and wins
+// half the time; `kReprojection` keeps the choice whose union reprojects the
+// bundle's corners best (the bundle's 2.25x span separates the two tilts).
+// `alternative` is the best union with the first tag's choice reversed (put
+// the most reliable tag first).
+enum class UnionChoice { kUnionCost, kReprojection };
 struct BundleUnion {
   Pose T_cam_bundle, alternative;
   double cost = 0.0, alternative_cost = 0.0;
@@ -68,8 +73,13 @@ struct BundleUnion {
 struct TagPoseCandidates {
   std::array<Pose, 2> T_cam_bundle;  // from the tag's better and other IPPE solution
   std::array<double, 2> error;       // their reprojection errors
+  // For kReprojection: the tag's corners in the bundle frame and where they
+  // were seen (normalized image coordinates).
+  std::array<Eigen::Vector3d, 4> corners_in_bundle;
+  std::array<Eigen::Vector2d, 4> observed_normalized;
 };
-BundleUnion union_bundle_pose(const std::vector<TagPoseCandidates>& candidates);
+BundleUnion union_bundle_pose(const std::vector<TagPoseCandidates>& candidates,
+                              UnionChoice choice = UnionChoice::kUnionCost);
 
 // The Eq. 18 cost of a union against its measurements.
 double union_cost(const Pose& T_est, const std::vector<Pose>& measurements);

@@ -62,12 +62,22 @@ AtmCase read_atm_case(const ConfigNode& node) {
 AtmSettings read_atm_settings(const ConfigNode& n) {
   n.expect_keys({"detector", "estimator", "stereo_gate_m", "corner_sigma_px", "huber_px",
                  "max_iterations", "min_ambiguity_ratio", "max_position_sigma_m", "parallel",
-                 "photometric", "min_tag_views"});
+                 "photometric", "min_tag_views", "union_choice"});
   AtmSettings s;
   if (const auto d = n.find("detector")) s.detector = read_tag_detector_settings(*d);
   if (const auto e = n.find("estimator")) s.estimator = read_atm_case(*e);
   s.stereo_gate_m = n.get_or("stereo_gate_m", s.stereo_gate_m);
   if (!(s.stereo_gate_m > 0.0)) n["stereo_gate_m"].fail("must be positive");
+  if (const auto u = n.find("union_choice")) {
+    const std::string name = u->as<std::string>();
+    if (name == "union_cost") {
+      s.union_choice = UnionChoice::kUnionCost;
+    } else if (name == "reprojection") {
+      s.union_choice = UnionChoice::kReprojection;
+    } else {
+      u->fail("unknown choice '" + name + "' (valid: union_cost, reprojection)");
+    }
+  }
   s.joint.corner_sigma_px = n.get_or("corner_sigma_px", s.joint.corner_sigma_px);
   if (!(s.joint.corner_sigma_px > 0.0)) n["corner_sigma_px"].fail("must be positive");
   s.joint.huber_px = n.get_or("huber_px", s.joint.huber_px);
@@ -128,7 +138,8 @@ struct CameraBundlePose {
 
 std::optional<CameraBundlePose> bundle_pose_in_camera(const std::vector<TagObservation>& obs,
                                                       int camera, std::size_t bundle,
-                                                      const TagMap& map, bool largest_only) {
+                                                      const TagMap& map, bool largest_only,
+                                                      UnionChoice choice) {
   std::vector<const TagObservation*> members;
   for (const auto& o : obs) {
     if (o.camera == camera && o.bundle == bundle) members.push_back(&o);
@@ -142,16 +153,24 @@ std::optional<CameraBundlePose> bundle_pose_in_camera(const std::vector<TagObser
   for (const TagObservation* o : members) {
     const TagInBundle& tag = map.bundles[bundle].tags[o->tag];
     const PlanarTagPose pose = estimate_tag_pose(*o, tag.size_m);
-    candidates.push_back({{pose.T_cam_tag * tag.T_bundle_tag.inverse(),
-                           pose.T_cam_tag_alternative * tag.T_bundle_tag.inverse()},
-                          {pose.error, pose.alternative_error}});
+    TagPoseCandidates c;
+    c.T_cam_bundle = {pose.T_cam_tag * tag.T_bundle_tag.inverse(),
+                      pose.T_cam_tag_alternative * tag.T_bundle_tag.inverse()};
+    c.error = {pose.error, pose.alternative_error};
+    const double h = 0.5 * tag.size_m;
+    const Eigen::Vector3d in_tag[4] = {{-h, -h, 0}, {h, -h, 0}, {h, h, 0}, {-h, h, 0}};
+    for (std::size_t k = 0; k < 4; ++k) {
+      c.corners_in_bundle[k] = tag.T_bundle_tag * in_tag[k];
+      c.observed_normalized[k] = o->normalized[k];
+    }
+    candidates.push_back(c);
     out.worst_ambiguity = std::min(out.worst_ambiguity, pose.ambiguity_ratio());
   }
   if (largest_only) {  // Case 1: the better planar solution, as AprilTag 2 does
     out.T_cam_bundle = candidates[0].T_cam_bundle[0];
     out.T_cam_bundle_alternative = candidates[0].T_cam_bundle[1];
   } else {  // Eq. 18-19, the bundle's layout choosing each tag's planar solution
-    const BundleUnion u = union_bundle_pose(candidates);
+    const BundleUnion u = union_bundle_pose(candidates, choice);
     out.T_cam_bundle = u.T_cam_bundle;
     out.T_cam_bundle_alternative = u.alternative;
   }
@@ -255,7 +274,8 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
       const auto bundle = busiest_bundle(obs, 0);
       if (!bundle) return m;
       const auto pose =
-          bundle_pose_in_camera(obs, 0, *bundle, map_, settings_.estimator == AtmCase::kSingleTag);
+          bundle_pose_in_camera(obs, 0, *bundle, map_, settings_.estimator == AtmCase::kSingleTag,
+                                settings_.union_choice);
       finish_mono(*bundle, *pose);
       return m;
     }
@@ -263,8 +283,8 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
       const auto bundle = busiest_bundle(obs, -1);
       if (!bundle) return m;
       m.bundle = map_.bundles[*bundle].name;
-      const auto l = bundle_pose_in_camera(obs, 0, *bundle, map_, false);
-      const auto r = bundle_pose_in_camera(obs, 1, *bundle, map_, false);
+      const auto l = bundle_pose_in_camera(obs, 0, *bundle, map_, false, settings_.union_choice);
+      const auto r = bundle_pose_in_camera(obs, 1, *bundle, map_, false, settings_.union_choice);
       if (!l || !r) {
         m.verdict = AtmVerdict::kSingleCamera;
         m.tags_used = (l ? l->tags : 0) + (r ? r->tags : 0);
@@ -303,7 +323,8 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
         if (o.bundle == *bundle) ++(o.camera == 0 ? in_left : in_right);
       }
       if (in_right > in_left) camera = 1;
-      const auto start = bundle_pose_in_camera(obs, camera, *bundle, map_, false);
+      const auto start =
+          bundle_pose_in_camera(obs, camera, *bundle, map_, false, settings_.union_choice);
       // Other starts: the bundle's alternative and both planar solutions of
       // the largest tag in each camera (see estimate_joint_tag_pose).
       std::vector<Pose> alternatives = {

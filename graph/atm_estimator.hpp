@@ -47,6 +47,9 @@ struct AtmSettings {
   TagDetectorSettings detector;
   AtmCase estimator = AtmCase::kBundleStereo;
   double stereo_gate_m = 0.1;  // delta of Sec. 3.3
+  // Cases 2-3: how each tag's planar solution is chosen for Eq. 18
+  // (frontends/tag_pose.hpp).
+  UnionChoice union_choice = UnionChoice::kUnionCost;
   JointTagSettings joint;
   PhotometricTagSettings photometric;  // Case 4's refinement over the tags' pixels
   double min_ambiguity_ratio = 1.5;    // Case 4: below this the fix is ambiguous

@@ -37,6 +37,10 @@ fusion:
 atm:
   estimator: bundle_stereo    # the paper's Case 3; joint is our Case 4
   stereo_gate_m: 0.1          # delta of Sec. 3.3
+  # Which IPPE solution of each tag enters Eq. 18: union_cost (least Eq. 18
+  # cost) or reprojection (the union that reprojects the bundle's corners best;
+  # the lab uses it: the far bundle's tags flip alike, fooling Eq. 18).
+  union_choice: union_cost
   # min_white_black_diff 30 detects 2.5x faster but loses tags in sunny shadow
   # (frontends/tag_detector.hpp); libapriltag's 5 is kept. upsample: 2 detects
   # tags under 40 px again in a 2x upsampled crop (corners at 5 m 0.22 -> 0.13 px

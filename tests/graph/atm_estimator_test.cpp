@@ -221,6 +221,12 @@ TEST_F(Atm, BadInputIsAClearError) {
   const std::string views =
       test::error_of([] { read_atm_settings(ConfigNode::parse("min_tag_views: 0\n", "p.yaml")); });
   EXPECT_NE(views.find("p.yaml:1: min_tag_views: must be at least 1"), std::string::npos) << views;
+  const std::string choice = test::error_of(
+      [] { read_atm_settings(ConfigNode::parse("union_choice: best\n", "p.yaml")); });
+  EXPECT_NE(choice.find("p.yaml:1: union_choice: unknown choice 'best' (valid: union_cost, "
+                        "reprojection)"),
+            std::string::npos)
+      << choice;
   EXPECT_NE(photometric.find("p.yaml:2: photometric.huber_dn: must be positive"), std::string::npos)
       << photometric;
   StereoFrame small;
