@@ -3,7 +3,7 @@
 // rendered views of a pier bundle at 1.5-5 m; and with the two images in
 // parallel (as a run does). Prints figures; asserts nothing.
 //
-//   build/bin/atm_benchmark [FRAMES=60] [DECIMATE=2] [BLUR=0 (quad_sigma)]
+//   build/bin/atm_benchmark [FRAMES=60] [DECIMATE=2] [BLUR=0 (quad_sigma)] [UPSAMPLE=1]
 #include <chrono>
 #include <cstdio>
 #include <vector>
@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
     const int frames = argc > 1 ? std::atoi(argv[1]) : 60;
     const double decimate = argc > 2 ? std::atof(argv[2]) : 2.0;
     const double blur = argc > 3 ? std::atof(argv[3]) : 0.0;
+    const int upsample = argc > 4 ? std::atoi(argv[4]) : 1;  // small tags' re-detection
     const CameraChain chain =
         read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
     const BridgeWorld world = make_bridge_world(BridgeWorldConfig{});
@@ -43,8 +44,8 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "ATM on %d rendered 848x480 stereo pairs (bundle at 1.5-5 m, 0-43 deg), decimate %g, "
-        "blur %g:\n",
-        frames, decimate, blur);
+        "blur %g, upsample %d:\n",
+        frames, decimate, blur, upsample);
     for (const bool parallel : {false, true}) {
       // Case 4 twice: the corner solve alone, and with the photometric refinement.
       for (const auto& [c, photometric] :
@@ -57,6 +58,7 @@ int main(int argc, char** argv) {
         settings.parallel = parallel;
         settings.detector.decimate = decimate;
         settings.detector.blur = blur;
+        settings.detector.upsample = upsample;
         const AtmEstimator atm(settings, chain, world.true_tags);
         int accepted = 0;
         const auto start = std::chrono::steady_clock::now();
