@@ -120,25 +120,31 @@ bool TagDetector::Impl::refine_upsampled(const cv::Mat& mono8, TagDetection* det
   return false;
 }
 
+namespace {
+
+// A libapriltag detector for `family` with the settings' thresholds; the
+// upsampled crops get full resolution and one thread.
+apriltag_detector_t* make_detector(apriltag_family_t* family, const TagDetectorSettings& settings,
+                                   double decimate, int threads) {
+  apriltag_detector_t* td = apriltag_detector_create();
+  apriltag_detector_add_family_bits(td, family, settings.max_hamming);
+  td->quad_decimate = static_cast<float>(decimate);
+  td->quad_sigma = static_cast<float>(settings.blur);
+  td->refine_edges = settings.refine_edges ? 1 : 0;
+  td->nthreads = threads;
+  td->qtp.min_white_black_diff = settings.min_white_black_diff;
+  return td;
+}
+
+}  // namespace
+
 TagDetector::TagDetector(const TagDetectorSettings& settings) : impl_(std::make_unique<Impl>()) {
   impl_->family = tag36h11_create();
-  impl_->detector = apriltag_detector_create();
-  apriltag_detector_add_family_bits(impl_->detector, impl_->family, settings.max_hamming);
-  impl_->detector->quad_decimate = static_cast<float>(settings.decimate);
-  impl_->detector->quad_sigma = static_cast<float>(settings.blur);
-  impl_->detector->refine_edges = settings.refine_edges ? 1 : 0;
-  impl_->detector->nthreads = settings.threads;
-  impl_->detector->qtp.min_white_black_diff = settings.min_white_black_diff;
+  impl_->detector = make_detector(impl_->family, settings, settings.decimate, settings.threads);
   impl_->settings = settings;
   if (settings.upsample > 1) {
     impl_->refiner_family = tag36h11_create();
-    impl_->refiner = apriltag_detector_create();
-    apriltag_detector_add_family_bits(impl_->refiner, impl_->refiner_family, settings.max_hamming);
-    impl_->refiner->quad_decimate = 1.0f;
-    impl_->refiner->quad_sigma = static_cast<float>(settings.blur);
-    impl_->refiner->refine_edges = settings.refine_edges ? 1 : 0;
-    impl_->refiner->nthreads = 1;
-    impl_->refiner->qtp.min_white_black_diff = settings.min_white_black_diff;
+    impl_->refiner = make_detector(impl_->refiner_family, settings, 1.0, 1);
   }
 }
 

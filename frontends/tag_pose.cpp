@@ -38,6 +38,12 @@ Pose pose_from_rvec_tvec(const cv::Mat& rvec, const cv::Mat& tvec) {
   return Pose(t, q);
 }
 
+Eigen::Vector3d tag_corner(double size_m, std::size_t k) {
+  const double h = 0.5 * size_m;
+  const double x[4] = {-h, h, h, -h}, y[4] = {-h, -h, h, h};
+  return {x[k], y[k], 0.0};
+}
+
 PlanarTagPose estimate_tag_pose(const TagObservation& o, double tag_size_m) {
   // SOLVEPNP_IPPE_SQUARE wants the corners (-s/2, s/2), (s/2, s/2),
   // (s/2, -s/2), (-s/2, -s/2): ours are ordered (-,-), (+,-), (+,+), (-,+).

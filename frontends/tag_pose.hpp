@@ -43,6 +43,10 @@ std::vector<TagObservation> observe_tags(const std::vector<TagDetection>& detect
                                          const CameraModel& model, const TagMap& map,
                                          int* unknown_ids);
 
+// Corner k of a square tag in its own frame, in our detection order (see
+// frontends/tag_detector.hpp).
+Eigen::Vector3d tag_corner(double size_m, std::size_t k);
+
 // OpenCV's rotation vector and translation (CV_64F, 3x1) as a Pose.
 Pose pose_from_rvec_tvec(const cv::Mat& rvec, const cv::Mat& tvec);
 

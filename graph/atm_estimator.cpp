@@ -157,10 +157,8 @@ std::optional<CameraBundlePose> bundle_pose_in_camera(const std::vector<TagObser
     c.T_cam_bundle = {pose.T_cam_tag * tag.T_bundle_tag.inverse(),
                       pose.T_cam_tag_alternative * tag.T_bundle_tag.inverse()};
     c.error = {pose.error, pose.alternative_error};
-    const double h = 0.5 * tag.size_m;
-    const Eigen::Vector3d in_tag[4] = {{-h, -h, 0}, {h, -h, 0}, {h, h, 0}, {-h, h, 0}};
     for (std::size_t k = 0; k < 4; ++k) {
-      c.corners_in_bundle[k] = tag.T_bundle_tag * in_tag[k];
+      c.corners_in_bundle[k] = tag.T_bundle_tag * tag_corner(tag.size_m, k);
       c.observed_normalized[k] = o->normalized[k];
     }
     candidates.push_back(c);

@@ -18,13 +18,6 @@ struct Solution {
   bool usable = false;
 };
 
-// The tag-frame corners in our detection order (see frontends/tag_detector.hpp).
-Eigen::Vector3d tag_corner(double size_m, std::size_t k) {
-  const double h = 0.5 * size_m;
-  const double x[4] = {-h, h, h, -h}, y[4] = {-h, -h, h, h};
-  return {x[k], y[k], 0.0};
-}
-
 class JointProblem {
  public:
   JointProblem(const std::vector<TagObservation>& observations, const TagMap& map,
