@@ -1,7 +1,9 @@
 # The demo flight (scripts/demo): the paper's Zigzag (Sec. 4.2) cut to 24 m along the
 # bridge (four lateral passes, past pier 1 and its tag bundle), then home beside the
 # bridge at the same 4 m (the paper's flights climb to 10 m for the way home, where our
-# SVIO still fails: see experiments/table5): about two minutes of flight. Run: fmc-svil run configs/pipelines/fmc_svil.yaml --data THIS --out DIR
+# SVIO still fails: see experiments/table5): about two minutes of flight. Run:
+# scripts/demo, or fmc-svil run configs/pipelines/fmc_svil_joint.yaml --data THIS --out DIR
+# (the demo's pipeline; fmc_svil.yaml, the paper's, gives other figures: README.md)
 world:
   spans: 5                 # 25 m spans, about 125 m
   span_m: 25.0
