@@ -8,6 +8,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.hpp"
+#include "frontends/tag36h11_pattern.hpp"
+#include "frontends/tag_edge_refiner.hpp"
 
 namespace fmc {
 namespace {
@@ -18,7 +20,7 @@ constexpr int kCornerOrder[4] = {0, 1, 2, 3};  // ours[k] = libapriltag's p[kCor
 
 TagDetectorSettings read_tag_detector_settings(const ConfigNode& n) {
   n.expect_keys({"family", "decimate", "blur", "refine_edges", "threads", "max_hamming",
-                 "min_white_black_diff", "upsample", "upsample_below_px"});
+                 "min_white_black_diff", "upsample", "upsample_below_px", "subpixel_edges"});
   TagDetectorSettings s;
   s.family = n.get_or<std::string>("family", s.family);
   if (s.family != "tag36h11") n["family"].fail("only tag36h11 is supported");
@@ -38,6 +40,7 @@ TagDetectorSettings read_tag_detector_settings(const ConfigNode& n) {
   if (s.upsample < 1 || s.upsample > 8) n["upsample"].fail("expected 1 (off) to 8");
   s.upsample_below_px = n.get_or("upsample_below_px", s.upsample_below_px);
   if (!(s.upsample_below_px > 0.0)) n["upsample_below_px"].fail("must be positive (pixels)");
+  s.subpixel_edges = n.get_or("subpixel_edges", s.subpixel_edges);
   return s;
 }
 
@@ -54,6 +57,8 @@ struct TagDetector::Impl {
   std::vector<TagDetection> run(apriltag_detector_t* td, const cv::Mat& mono8) const;
   // `det` detected again in its neighbourhood upsampled; false when lost there.
   bool refine_upsampled(const cv::Mat& mono8, TagDetection* det) const;
+  // refine_upsampled on the tags under upsample_below_px.
+  void refine_small_tags(const cv::Mat& mono8, std::vector<TagDetection>* detections) const;
 };
 
 std::vector<TagDetection> TagDetector::Impl::run(apriltag_detector_t* td,
@@ -160,17 +165,28 @@ TagDetector::~TagDetector() {
 std::vector<TagDetection> TagDetector::detect(const cv::Mat& mono8) const {
   if (mono8.type() != CV_8UC1) throw Error("tag detection needs a mono8 image");
   std::vector<TagDetection> out = impl_->run(impl_->detector, mono8);
-  if (impl_->refiner == nullptr) return out;
-  for (TagDetection& det : out) {
+  if (impl_->refiner != nullptr) impl_->refine_small_tags(mono8, &out);
+  if (impl_->settings.subpixel_edges) {
+    // A tag whose edges do not fit keeps libapriltag's corners.
+    for (TagDetection& det : out) {
+      const TagPattern pattern = tag36h11_pattern(det.id);
+      refine_tag_edges(mono8, &det.corners, &pattern);
+    }
+  }
+  return out;
+}
+
+void TagDetector::Impl::refine_small_tags(const cv::Mat& mono8,
+                                          std::vector<TagDetection>* detections) const {
+  for (TagDetection& det : *detections) {
     double longest = 0.0;
     for (int k = 0; k < 4; ++k)
       longest = std::max(longest, (det.corners[static_cast<std::size_t>(k)] -
                                    det.corners[static_cast<std::size_t>((k + 1) % 4)])
                                       .norm());
     // A tag lost in its crop keeps its first corners.
-    if (longest < impl_->settings.upsample_below_px) impl_->refine_upsampled(mono8, &det);
+    if (longest < settings.upsample_below_px) refine_upsampled(mono8, &det);
   }
-  return out;
 }
 
 }  // namespace fmc

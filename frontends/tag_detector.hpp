@@ -37,6 +37,10 @@ struct TagDetectorSettings {
   // `upsample_below_px` keep their first corners.
   int upsample = 1;
   double upsample_below_px = 40.0;
+  // Every tag's edges fitted again with bilinear reads (frontends/
+  // tag_edge_refiner.hpp): libapriltag 3.3's whole-pixel reads put small
+  // tags' corners outwards. After the upsampled re-detection when both are on.
+  bool subpixel_edges = false;
 };
 
 TagDetectorSettings read_tag_detector_settings(const ConfigNode& node);

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -45,24 +46,26 @@ std::vector<Expected> read_expected(const std::string& path) {
 // The expected corners are those of full resolution without edge refinement
 // (2 corrected bits): with these settings Debian's 3.3 reproduces them to
 // 0.14 px at worst (with refinement they move by up to 0.7 px).
-TEST(TagDetector, UpstreamTestPhotosGiveTheExpectedCorners) {
-  if (!std::filesystem::exists(kPhotos)) GTEST_SKIP() << kPhotos << " is absent";
-  TagDetectorSettings settings;
-  settings.decimate = 1.0;
-  settings.refine_edges = false;
-  settings.max_hamming = 2;
+// The largest corner distance of each expected tag to its nearest detection
+// of the same id, per photo, with `settings`; fails the test when an expected
+// id is missing.
+std::vector<std::vector<double>> photo_corner_distances(const TagDetectorSettings& settings) {
   const TagDetector detector(settings);
+  std::vector<std::vector<double>> out;
   int photos = 0;
   for (const auto& entry : std::filesystem::directory_iterator(kPhotos)) {
     if (entry.path().extension() != ".jpg") continue;
     ++photos;
     const cv::Mat image = cv::imread(entry.path().string(), cv::IMREAD_GRAYSCALE);
-    ASSERT_FALSE(image.empty()) << entry.path();
+    if (image.empty()) {
+      ADD_FAILURE() << entry.path() << " does not load";
+      continue;
+    }
     const auto expected =
         read_expected(entry.path().string().substr(0, entry.path().string().size() - 4) + ".txt");
-    ASSERT_FALSE(expected.empty()) << entry.path();
+    EXPECT_FALSE(expected.empty()) << entry.path();
     const auto detections = detector.detect(image);
-    double worst = 0.0;
+    out.emplace_back();
     for (const auto& e : expected) {
       double best = 1e9;  // the detection of this id nearest to the expected corners
       for (const auto& d : detections) {
@@ -74,14 +77,29 @@ TEST(TagDetector, UpstreamTestPhotosGiveTheExpectedCorners) {
                                             .norm());
         best = std::min(best, distance);
       }
-      EXPECT_LT(best, 0.2) << entry.path().filename() << " id " << e.id << " at "
-                           << e.corners[0].transpose();
-      worst = std::max(worst, best);
+      EXPECT_LT(best, 1e9) << entry.path().filename() << ": id " << e.id << " not detected";
+      out.back().push_back(best);
     }
     std::printf("%s: %zu expected, %zu detected, worst corner %.3f px\n",
-                entry.path().filename().c_str(), expected.size(), detections.size(), worst);
+                entry.path().filename().c_str(), expected.size(), detections.size(),
+                *std::max_element(out.back().begin(), out.back().end()));
   }
   EXPECT_EQ(photos, 3);
+  return out;
+}
+
+TEST(TagDetector, UpstreamTestPhotosGiveTheExpectedCorners) {
+  if (!std::filesystem::exists(kPhotos)) GTEST_SKIP() << kPhotos << " is absent";
+  TagDetectorSettings settings;
+  settings.decimate = 1.0;
+  settings.refine_edges = false;
+  settings.max_hamming = 2;
+  // (The expected corners are libapriltag's unrefined ones: its own edge
+  // refinement moves them by up to 2.3 px on these photos, so they cannot
+  // judge a refinement.)
+  for (const auto& photo : photo_corner_distances(settings)) {
+    for (const double d : photo) EXPECT_LT(d, 0.2);
+  }
 }
 
 // Corner k of each detection is tag-frame corner k of the map's tag.
@@ -160,8 +178,14 @@ TEST(TagDetector, MinimumContrastDropsFaintQuads) {
 
 // Corner RMS against the projected truth of the lab bundle's 160 mm tags at
 // 5 m (14 px: 1.7 px cells), over `frames` noisy frames at each angle; every
-// tag must be found in every frame.
-double lab_corner_rms(const TagDetectorSettings& settings, int frames) {
+// tag must be found in every frame. Also the mean error along the outward
+// direction from the tag's centre (libapriltag 3.3's bias).
+struct CornerError {
+  double rms = 0.0;
+  double outward = 0.0;
+};
+
+CornerError lab_corner_error(const TagDetectorSettings& settings, int frames) {
   const CameraChain chain =
       read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
   const CameraModel camera(chain.cameras[0]);
@@ -173,7 +197,7 @@ double lab_corner_rms(const TagDetectorSettings& settings, int frames) {
   const BridgeRenderer renderer(world, render);
   const TagDetector detector(settings);
   const TagBundle& bundle = world.true_tags.bundles[0];
-  double sum_sq = 0.0;
+  double sum_sq = 0.0, sum_outward = 0.0;
   int corners = 0;
   for (const double angle_deg : {0.0, 40.0}) {
     const Pose T_world_cam =
@@ -194,16 +218,27 @@ double lab_corner_rms(const TagDetectorSettings& settings, int frames) {
         }
         const double h = 0.5 * tag->size_m;
         const Eigen::Vector3d in_tag[4] = {{-h, -h, 0}, {h, -h, 0}, {h, h, 0}, {-h, h, 0}};
+        std::array<Eigen::Vector2d, 4> truth;
+        Eigen::Vector2d centre = Eigen::Vector2d::Zero();
         for (std::size_t k = 0; k < 4; ++k) {
-          const Eigen::Vector2d truth = *camera.project(
-              T_world_cam.inverse() * (bundle.T_world_bundle * (tag->T_bundle_tag * in_tag[k])));
-          sum_sq += (d.corners[k] - truth).squaredNorm();
+          truth[k] = *camera.project(T_world_cam.inverse() *
+                                     (bundle.T_world_bundle * (tag->T_bundle_tag * in_tag[k])));
+          centre += 0.25 * truth[k];
+        }
+        for (std::size_t k = 0; k < 4; ++k) {
+          sum_sq += (d.corners[k] - truth[k]).squaredNorm();
+          sum_outward += (d.corners[k] - truth[k]).dot((truth[k] - centre).normalized());
           ++corners;
         }
       }
     }
   }
-  return std::sqrt(sum_sq / std::max(1, corners));
+  const double n = std::max(1, corners);
+  return {std::sqrt(sum_sq / n), sum_outward / n};
+}
+
+double lab_corner_rms(const TagDetectorSettings& settings, int frames) {
+  return lab_corner_error(settings, frames).rms;
 }
 
 // libapriltag's edge refinement steps by whole pixels over +-2 px, coarse on
@@ -223,6 +258,25 @@ TEST(TagDetector, UpsampledRedetectionBringsSmallTagCornersCloser) {
   // Tags at least upsample_below_px long keep libapriltag's corners exactly.
   upsampled.upsample_below_px = 10.0;
   EXPECT_EQ(lab_corner_rms(upsampled, 2), lab_corner_rms(plain, 2));
+}
+
+// The same 14 px tags with every edge fitted again (bilinear reads; the
+// gradient's centroid where the black runs two cells deep, the stripe's
+// centre where the border is one cell wide): measured over 30 frames at 0 /
+// 40 deg, RMS 0.222 / 0.217 -> 0.068 / 0.108 px, outward bias 0.135 / 0.113
+// -> -0.011 / -0.031 px. The bounds (0.7x, 0.5x) leave room for 8 frames' noise.
+TEST(TagDetector, SubpixelEdgesRemoveTheOutwardBiasOfSmallTags) {
+  TagDetectorSettings plain;
+  plain.decimate = 1.0;
+  TagDetectorSettings subpixel = plain;
+  subpixel.subpixel_edges = true;
+  const CornerError e_plain = lab_corner_error(plain, 8);
+  const CornerError e_subpixel = lab_corner_error(subpixel, 8);
+  std::printf("corners at 5 m: RMS %.3f -> %.3f px, outward %+.3f -> %+.3f px\n", e_plain.rms,
+              e_subpixel.rms, e_plain.outward, e_subpixel.outward);
+  EXPECT_GT(e_plain.outward, 0.08);  // the bias this is for
+  EXPECT_LT(e_subpixel.rms, 0.7 * e_plain.rms);
+  EXPECT_LT(std::abs(e_subpixel.outward), 0.5 * e_plain.outward);
 }
 
 TEST(TagDetector, SettingsOutOfRangeNameTheKey) {
