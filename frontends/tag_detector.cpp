@@ -57,8 +57,11 @@ struct TagDetector::Impl {
   std::vector<TagDetection> run(apriltag_detector_t* td, const cv::Mat& mono8) const;
   // `det` detected again in its neighbourhood upsampled; false when lost there.
   bool refine_upsampled(const cv::Mat& mono8, TagDetection* det) const;
-  // refine_upsampled on the tags under upsample_below_px.
-  void refine_small_tags(const cv::Mat& mono8, std::vector<TagDetection>* detections) const;
+  // Whether `det` is under upsample_below_px (and upsampling is on).
+  bool is_small(const TagDetection& det) const;
+  // refine_tag_edges with the tag's pattern; false (corners kept) when the
+  // edges do not fit.
+  bool refine_edges_subpixel(const cv::Mat& mono8, TagDetection* det) const;
 };
 
 std::vector<TagDetection> TagDetector::Impl::run(apriltag_detector_t* td,
@@ -110,8 +113,10 @@ bool TagDetector::Impl::refine_upsampled(const cv::Mat& mono8, TagDetection* det
   const auto to_source = [&](const Eigen::Vector2d& c) {
     return Eigen::Vector2d(x0 + (c.x() + 0.5) / k - 0.5, y0 + (c.y() + 0.5) / k - 0.5);
   };
-  for (const TagDetection& again : run(refiner, crop)) {
+  for (TagDetection again : run(refiner, crop)) {
     if (again.id != det->id) continue;
+    // Edges fitted in the crop, where the cells are k times wider.
+    if (settings.subpixel_edges) refine_edges_subpixel(crop, &again);
     TagDetection mapped = again;
     Eigen::Vector2d mapped_centre = Eigen::Vector2d::Zero();
     for (auto& c : mapped.corners) {
@@ -165,28 +170,27 @@ TagDetector::~TagDetector() {
 std::vector<TagDetection> TagDetector::detect(const cv::Mat& mono8) const {
   if (mono8.type() != CV_8UC1) throw Error("tag detection needs a mono8 image");
   std::vector<TagDetection> out = impl_->run(impl_->detector, mono8);
-  if (impl_->refiner != nullptr) impl_->refine_small_tags(mono8, &out);
-  if (impl_->settings.subpixel_edges) {
-    // A tag whose edges do not fit keeps libapriltag's corners.
-    for (TagDetection& det : out) {
-      const TagPattern pattern = tag36h11_pattern(det.id);
-      refine_tag_edges(mono8, &det.corners, &pattern);
-    }
+  for (TagDetection& det : out) {
+    // Edges fitted in the image first; a small tag whose edges do not fit
+    // there (cells under a pixel wide across an edge) is detected again
+    // upsampled (and fitted there); a tag lost in its crop keeps its corners.
+    if (impl_->settings.subpixel_edges && impl_->refine_edges_subpixel(mono8, &det)) continue;
+    if (impl_->is_small(det)) impl_->refine_upsampled(mono8, &det);
   }
   return out;
 }
 
-void TagDetector::Impl::refine_small_tags(const cv::Mat& mono8,
-                                          std::vector<TagDetection>* detections) const {
-  for (TagDetection& det : *detections) {
-    double longest = 0.0;
-    for (int k = 0; k < 4; ++k)
-      longest = std::max(longest, (det.corners[static_cast<std::size_t>(k)] -
-                                   det.corners[static_cast<std::size_t>((k + 1) % 4)])
-                                      .norm());
-    // A tag lost in its crop keeps its first corners.
-    if (longest < settings.upsample_below_px) refine_upsampled(mono8, &det);
-  }
+bool TagDetector::Impl::is_small(const TagDetection& det) const {
+  if (refiner == nullptr) return false;
+  double longest = 0.0;
+  for (std::size_t k = 0; k < 4; ++k)
+    longest = std::max(longest, (det.corners[k] - det.corners[(k + 1) % 4]).norm());
+  return longest < settings.upsample_below_px;
+}
+
+bool TagDetector::Impl::refine_edges_subpixel(const cv::Mat& mono8, TagDetection* det) const {
+  const TagPattern pattern = tag36h11_pattern(det->id);
+  return refine_tag_edges(mono8, &det->corners, &pattern);
 }
 
 }  // namespace fmc

@@ -39,7 +39,9 @@ struct TagDetectorSettings {
   double upsample_below_px = 40.0;
   // Every tag's edges fitted again with bilinear reads (frontends/
   // tag_edge_refiner.hpp): libapriltag 3.3's whole-pixel reads put small
-  // tags' corners outwards. After the upsampled re-detection when both are on.
+  // tags' corners outwards. With both on, a small tag goes to the upsampled
+  // crop only when its edges do not fit in the image (fitted in the crop then):
+  // at 5 m the image fit is the closer (0.07-0.11 px RMS against 0.10-0.18).
   bool subpixel_edges = false;
 };
 

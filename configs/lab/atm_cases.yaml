@@ -17,7 +17,9 @@ render:
   lighting: cloudy        # indoors: uniform light
   tag_samples: 12         # tag edges to 1/24 px (4: 1/8 px, a bias at 5 m)
 atm:
-  detector: {decimate: 1.0, refine_edges: true, upsample: 2}  # small tags re-detected 2x upsampled
+  # Edges fitted again (bilinear reads); small tags whose edges do not fit so
+  # (under a pixel per cell across an edge) are detected again 2x upsampled.
+  detector: {decimate: 1.0, refine_edges: true, subpixel_edges: true, upsample: 2}
   union_choice: reprojection  # Cases 2-3: tag solutions chosen by the bundle's reprojection
   stereo_gate_m: 0.1      # delta of Sec. 3.3
 seed: 1

@@ -42,10 +42,13 @@ atm:
   # the lab uses it: the far bundle's tags flip alike, fooling Eq. 18).
   union_choice: union_cost
   # min_white_black_diff 30 detects 2.5x faster but loses tags in sunny shadow
-  # (frontends/tag_detector.hpp); libapriltag's 5 is kept. upsample: 2 detects
-  # tags under 40 px again in a 2x upsampled crop (corners at 5 m 0.22 -> 0.13 px
-  # RMS; the lab uses it).
-  detector: {decimate: 2.0, refine_edges: true, min_white_black_diff: 5, upsample: 1}
+  # (frontends/tag_detector.hpp); libapriltag's 5 is kept. subpixel_edges fits
+  # every tag's edges again with bilinear reads (frontends/tag_edge_refiner.hpp;
+  # corners at 5 m 0.22 -> 0.07-0.11 px RMS, no outward bias; the paper's
+  # pipeline on the demo flight 0.494 -> 0.139 m). upsample: 2 detects tags
+  # under 40 px again in a 2x upsampled crop (0.22 -> 0.13 px; off).
+  detector: {decimate: 2.0, refine_edges: true, min_white_black_diff: 5, upsample: 1,
+             subpixel_edges: true}
 # Corners come from pyramid level 1 above each cell's noise floor
 # (detection_level: 1, noise_factor: 10; see frontends/stereo_klt_tracker.hpp).
 # stereo_matching: every_frame re-matches left to right on each frame; the

@@ -4,6 +4,7 @@
 // parallel (as a run does). Prints figures; asserts nothing.
 //
 //   build/bin/atm_benchmark [FRAMES=60] [DECIMATE=2] [BLUR=0 (quad_sigma)] [UPSAMPLE=1]
+//                          [SUBPIXEL_EDGES=0]
 #include <chrono>
 #include <cstdio>
 #include <vector>
@@ -17,7 +18,8 @@ int main(int argc, char** argv) {
     const int frames = argc > 1 ? std::atoi(argv[1]) : 60;
     const double decimate = argc > 2 ? std::atof(argv[2]) : 2.0;
     const double blur = argc > 3 ? std::atof(argv[3]) : 0.0;
-    const int upsample = argc > 4 ? std::atoi(argv[4]) : 1;  // small tags' re-detection
+    const int upsample = argc > 4 ? std::atoi(argv[4]) : 1;           // small tags' re-detection
+    const bool subpixel_edges = argc > 5 && std::atoi(argv[5]) != 0;  // edges fitted again
     const CameraChain chain =
         read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
     const BridgeWorld world = make_bridge_world(BridgeWorldConfig{});
@@ -44,8 +46,8 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "ATM on %d rendered 848x480 stereo pairs (bundle at 1.5-5 m, 0-43 deg), decimate %g, "
-        "blur %g, upsample %d:\n",
-        frames, decimate, blur, upsample);
+        "blur %g, upsample %d, subpixel edges %s:\n",
+        frames, decimate, blur, upsample, subpixel_edges ? "on" : "off");
     for (const bool parallel : {false, true}) {
       // Case 4 twice: the corner solve alone, and with the photometric refinement.
       for (const auto& [c, photometric] :
@@ -58,6 +60,7 @@ int main(int argc, char** argv) {
         settings.parallel = parallel;
         settings.detector.decimate = decimate;
         settings.detector.blur = blur;
+        settings.detector.subpixel_edges = subpixel_edges;
         settings.detector.upsample = upsample;
         const AtmEstimator atm(settings, chain, world.true_tags);
         int accepted = 0;

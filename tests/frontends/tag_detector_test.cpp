@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <vector>
 
 #include "core/calibration.hpp"
 #include "frontends/tag_pose.hpp"
@@ -185,7 +186,9 @@ struct CornerError {
   double outward = 0.0;
 };
 
-CornerError lab_corner_error(const TagDetectorSettings& settings, int frames) {
+CornerError lab_corner_error(const TagDetectorSettings& settings, int frames,
+                             const std::vector<double>& angles_deg = {0.0, 40.0},
+                             bool every_tag = true) {
   const CameraChain chain =
       read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
   const CameraModel camera(chain.cameras[0]);
@@ -199,14 +202,16 @@ CornerError lab_corner_error(const TagDetectorSettings& settings, int frames) {
   const TagBundle& bundle = world.true_tags.bundles[0];
   double sum_sq = 0.0, sum_outward = 0.0;
   int corners = 0;
-  for (const double angle_deg : {0.0, 40.0}) {
+  for (const double angle_deg : angles_deg) {
     const Pose T_world_cam =
         lab_station(scene, 5.0, angle_deg * M_PI / 180.0, Eigen::Vector3d::Zero()) *
         chain.cameras[0].T_cam_imu.inverse();
     const cv::Mat radiance = renderer.render_radiance(camera, T_world_cam, 0.0);
     for (int f = 0; f < frames; ++f) {
       const auto detections = detector.detect(renderer.expose(radiance, 100 + f));
-      EXPECT_EQ(detections.size(), 4u) << angle_deg << " deg, frame " << f;
+      if (every_tag) {
+        EXPECT_EQ(detections.size(), 4u) << angle_deg << " deg, frame " << f;
+      }
       for (const auto& d : detections) {
         const TagInBundle* tag = nullptr;
         for (const auto& t : bundle.tags) {
@@ -277,6 +282,26 @@ TEST(TagDetector, SubpixelEdgesRemoveTheOutwardBiasOfSmallTags) {
   EXPECT_GT(e_plain.outward, 0.08);  // the bias this is for
   EXPECT_LT(e_subpixel.rms, 0.7 * e_plain.rms);
   EXPECT_LT(std::abs(e_subpixel.outward), 0.5 * e_plain.outward);
+}
+
+// At 60 deg the 14 px tags' cells are 0.85 px wide across the vertical edges:
+// too thin to fit, the corners stay libapriltag's; with upsample on as well,
+// such a tag is detected again 2x upsampled and fitted there. Measured over 30
+// frames: 0.247 px plain (and subpixel alone), 0.129 px with both; over 8,
+// 0.241 and 0.156 px. (At 60 deg libapriltag misses a tag now and then; the
+// refinements never drop one, so all three see the same detections.)
+TEST(TagDetector, TagsTooThinToFitGoToTheUpsampledCrop) {
+  TagDetectorSettings plain;
+  plain.decimate = 1.0;
+  TagDetectorSettings subpixel = plain;
+  subpixel.subpixel_edges = true;
+  TagDetectorSettings both = subpixel;
+  both.upsample = 2;
+  const CornerError e_plain = lab_corner_error(plain, 8, {60.0}, false);
+  EXPECT_EQ(lab_corner_error(subpixel, 8, {60.0}, false).rms, e_plain.rms);
+  const CornerError e_both = lab_corner_error(both, 8, {60.0}, false);
+  std::printf("corners at 5 m, 60 deg: RMS %.3f -> %.3f px\n", e_plain.rms, e_both.rms);
+  EXPECT_LT(e_both.rms, 0.8 * e_plain.rms);
 }
 
 TEST(TagDetector, SettingsOutOfRangeNameTheKey) {
