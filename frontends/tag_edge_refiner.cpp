@@ -21,6 +21,9 @@ std::optional<double> bilinear(const cv::Mat& image, const Eigen::Vector2d& p) {
          ay * ((1.0 - ax) * r1[x] + ax * r1[x + 1]);
 }
 
+constexpr double kStep = 0.125;       // px between profile samples
+constexpr double kMinContrast = 8.0;  // grey levels across a profile
+
 struct Line {
   Eigen::Vector2d point;
   Eigen::Vector2d direction;  // unit
@@ -30,9 +33,7 @@ struct Line {
 // centroid of its black-to-white gradient, as an offset along n.
 std::optional<double> edge_offset(const cv::Mat& image, const Eigen::Vector2d& p,
                                   const Eigen::Vector2d& n, double window_px) {
-  constexpr double kStep = 0.125;       // px between profile samples
-  constexpr int kLag = 2;               // gradient over +-kLag samples (+-0.25 px)
-  constexpr double kMinContrast = 8.0;  // grey levels across the window
+  constexpr int kLag = 2;  // gradient over +-kLag samples (+-0.25 px)
   const int half = static_cast<int>(std::ceil(window_px / kStep));
   double offset = 0.0;
   std::vector<double> profile(static_cast<std::size_t>(2 * (half + kLag) + 1));
@@ -67,8 +68,6 @@ std::optional<double> edge_offset(const cv::Mat& image, const Eigen::Vector2d& p
 std::optional<double> stripe_edge_offset(const cv::Mat& image, const Eigen::Vector2d& p,
                                          const Eigen::Vector2d& n, double cell_px,
                                          double window_px) {
-  constexpr double kStep = 0.125;
-  constexpr double kMinContrast = 8.0;
   const int half = static_cast<int>(std::ceil(window_px / kStep));
   double centre = -0.5 * cell_px;
   std::vector<double> profile(static_cast<std::size_t>(2 * half + 1));
@@ -166,7 +165,8 @@ Eigen::Vector2d apply(const Eigen::Matrix3d& H, double x, double y) {
 // runs two cells deep, and the stripe's centre where a white data cell makes
 // the border a one-cell stripe.
 std::vector<Eigen::Vector2d> edge_points(const cv::Mat& mono8,
-                                         const std::array<Eigen::Vector2d, 4>& c, std::size_t e,
+                                         const std::array<Eigen::Vector2d, 4>& c,
+                                         const Eigen::Matrix3d& H, std::size_t e,
                                          const TagPattern* pattern,
                                          const TagEdgeRefinerSettings& settings) {
   const Eigen::Vector2d centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
@@ -187,7 +187,6 @@ std::vector<Eigen::Vector2d> edge_points(const cv::Mat& mono8,
   };
   const double narrow = clamp_window(settings.window_cells);
   const double wide = clamp_window(settings.deep_window_cells);
-  const Eigen::Matrix3d H = square_homography(c);
   const std::size_t f = (e + 1) % 4;
   std::vector<Eigen::Vector2d> points;
   for (double s = cell; s <= length - cell; s += settings.step_px) {
@@ -221,14 +220,15 @@ std::vector<Eigen::Vector2d> edge_points(const cv::Mat& mono8,
   return points;
 }
 
-// One pass of refine_tag_edges from `c`; nullopt when an edge does not fit.
+// The edges fitted from the quad `c`; nullopt when an edge does not fit.
 std::optional<std::array<Eigen::Vector2d, 4>> refine_once(const cv::Mat& mono8,
                                                           const std::array<Eigen::Vector2d, 4>& c,
                                                           const TagPattern* pattern,
                                                           const TagEdgeRefinerSettings& settings) {
+  const Eigen::Matrix3d H = square_homography(c);  // for the stripes' widths
   std::array<Line, 4> lines;
   for (std::size_t e = 0; e < 4; ++e) {  // edge e runs from corner e to corner e + 1
-    const std::vector<Eigen::Vector2d> points = edge_points(mono8, c, e, pattern, settings);
+    const std::vector<Eigen::Vector2d> points = edge_points(mono8, c, H, e, pattern, settings);
     if (points.size() < 4) return std::nullopt;
     const Line line = fit_line(points);
     // One pass without the points far off the first fit (a data bit's edge).
@@ -254,13 +254,11 @@ std::optional<std::array<Eigen::Vector2d, 4>> refine_once(const cv::Mat& mono8,
 bool refine_tag_edges(const cv::Mat& mono8, std::array<Eigen::Vector2d, 4>* corners,
                       const TagPattern* pattern, const TagEdgeRefinerSettings& settings) {
   const std::array<Eigen::Vector2d, 4>& start = *corners;
-  std::array<Eigen::Vector2d, 4> c = start;
-  // Each pass places the edge points and windows from the last corners.
-  for (int pass = 0; pass < settings.passes; ++pass) {
-    const auto refined = refine_once(mono8, c, pattern, settings);
-    if (!refined) return false;
-    c = *refined;
-  }
+  // One pass: a second one from the refined corners measured worse on
+  // rendered frames (5 m: 0.090 -> 0.099 px RMS).
+  const auto refined = refine_once(mono8, start, pattern, settings);
+  if (!refined) return false;
+  const std::array<Eigen::Vector2d, 4>& c = *refined;
   for (std::size_t k = 0; k < 4; ++k) {
     const double cell = (start[(k + 1) % 4] - start[k]).norm() / settings.cells;
     if ((c[k] - start[k]).norm() > settings.max_shift_cells * cell) return false;

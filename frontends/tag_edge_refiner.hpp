@@ -34,7 +34,6 @@ struct TagEdgeRefinerSettings {
   // Half-width of the window about a one-cell stripe's centre, in cells: it
   // holds both of the stripe's edges; wider, the next data cell leaks in.
   double stripe_window_cells = 0.6;
-  int passes = 1;                // each from the last pass's corners
   double max_shift_cells = 0.5;  // a corner moving farther keeps its first place
 };
 
