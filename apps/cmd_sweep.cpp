@@ -81,7 +81,9 @@ int run_sweep(int argc, const char* const* argv) {
   const std::vector<SweepRun> runs = spec.runs();
   const SweepLayout layout{args.get("out")};
   std::filesystem::create_directories(layout.out);
-  write_run_index(spec, runs, layout);
+  // A Slurm task (--run) finds the index its submitter wrote; its siblings run at once.
+  if (!args.find("run") || !std::filesystem::exists(layout.index_csv()))
+    write_run_index(spec, runs, layout);
 
   if (const auto id = args.find("run")) {
     for (const SweepRun& run : runs) {

@@ -77,8 +77,14 @@ std::string read_first_line(const std::string& path) {
   return line;
 }
 
+// A temporary name beside `path` no other process uses: Slurm tasks of one
+// sweep write the same folder at the same time, and the rename is atomic.
+std::string private_part(const std::string& path) {
+  return path + ".part" + std::to_string(::getpid());
+}
+
 void write_status(const std::string& dir, const std::string& text) {
-  const std::string part = dir + "/status.part";
+  const std::string part = private_part(dir + "/status");
   std::ofstream(part) << text << "\n";
   fs::rename(part, dir + "/status");  // whole or absent
 }
@@ -238,7 +244,7 @@ RunStatus read_run_status(const SweepLayout& layout, const std::string& id) {
 void write_run_index(const SweepSpec& spec, const std::vector<SweepRun>& runs,
                      const SweepLayout& layout) {
   fs::create_directories(layout.out);
-  const std::string part = layout.index_csv() + ".part";
+  const std::string part = private_part(layout.index_csv());
   {
     std::ofstream out(part);
     out << "run,flight,variant";
@@ -411,7 +417,7 @@ int collect_results(const SweepLayout& layout) {
   const std::vector<std::string> header = parse_csv_line(line);
   if (header.size() < 3 || header[0] != "run")
     throw InputError(layout.index_csv() + ":1: expected the header run,flight,variant,...");
-  const std::string part = layout.results_csv() + ".part";
+  const std::string part = private_part(layout.results_csv());
   std::ofstream out(part);
   for (std::size_t i = 0; i < header.size(); ++i) out << (i ? "," : "") << csv_field(header[i]);
   static const std::vector<std::string> kStatistics{"rmse", "mean", "median", "std", "min", "max"};
