@@ -1,6 +1,7 @@
 #include "factors/tag_photometric_factor.hpp"
 
 #include <Eigen/Geometry>
+#include <cmath>
 
 namespace fmc {
 
@@ -10,6 +11,76 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;
   m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
   return m;
+}
+
+// What every pixel of one tag in one camera shares at a body pose: the
+// camera centre (offset a_world from the body origin) in the tag frame, the
+// rotation taking a camera ray to the tag frame, and the quaternion's
+// tangent map.
+struct TagView {
+  Eigen::Matrix3d R_tag_world, R_world_cam, R_tag_cam;
+  Eigen::Vector3d a_world, o_tag;
+  Eigen::Matrix<double, 3, 4> two_Q_transposed;
+};
+
+TagView tag_view(const double* pose, const Pose& T_tag_world, const Pose& T_body_cam) {
+  const Eigen::Map<const Eigen::Vector3d> p_world_body(pose);
+  const Eigen::Quaterniond q_world_body(Eigen::Map<const Eigen::Vector4d>(pose + 3));
+  TagView v;
+  const Eigen::Matrix3d R_world_body = q_world_body.toRotationMatrix();
+  v.R_tag_world = T_tag_world.q.toRotationMatrix();
+  v.R_world_cam = R_world_body * T_body_cam.q.toRotationMatrix();
+  v.R_tag_cam = v.R_tag_world * v.R_world_cam;
+  v.a_world = R_world_body * T_body_cam.p;
+  v.o_tag = v.R_tag_world * (p_world_body + v.a_world) + T_tag_world.p;
+  // Ceres' quaternion tangent delta rotates by exp(delta) q with angle 2|delta|
+  // (theta = 2 delta); its PlusJacobian Q (4 x 3, orthonormal columns) gives the
+  // ambient row as (2 dr/dtheta) Q^T, since Q^T Q = I.
+  const Eigen::Vector3d q_vec = q_world_body.vec();
+  Eigen::Matrix<double, 4, 3> Q;
+  Q.topRows<3>() = q_world_body.w() * Eigen::Matrix3d::Identity() - skew(q_vec);
+  Q.row(3) = -q_vec.transpose();
+  v.two_Q_transposed = 2.0 * Q.transpose();
+  return v;
+}
+
+// One pixel's residual (I - (a + b W)) / sigma and, when asked, its rows
+// d/dpose (7, ambient) and d/dresponse (2); false when the ray misses the tag
+// plane.
+bool pixel_residual(const TagView& v, const TagPixelSample& sample, const TagPattern& pattern,
+                    double tag_size_m, const double* response, double sigma_dn, double* residual,
+                    double* d_pose, double* d_response) {
+  const Eigen::Vector3d d = v.R_tag_cam * sample.ray_cam;
+  const Eigen::Vector3d& o = v.o_tag;
+  if (!(d.z() * o.z() < 0.0)) return false;
+  const double s = -o.z() / d.z();
+  const Eigen::Vector3d X = o + s * d;
+  if (!X.allFinite()) return false;
+  Eigen::Vector2d gradient;
+  const double w = pattern.box_filtered(X.x(), X.y(), sample.half_footprint_x_m,
+                                        sample.half_footprint_y_m, tag_size_m, &gradient);
+  *residual = (sample.intensity_dn - response[0] - response[1] * w) / sigma_dn;
+  if (d_response != nullptr) {
+    d_response[0] = -1.0 / sigma_dn;
+    d_response[1] = -w / sigma_dn;
+  }
+  if (d_pose != nullptr) {
+    // The hit point moves with the ray's origin and direction, projected
+    // along the ray onto the plane: dX = P (do + s dd), P = I - d e_z^T / d_z.
+    // do = R_tw (dp + dtheta x a_w), dd = R_tw (dtheta x d_w), so
+    //   dX/dp = P R_tw,  dX/dtheta = -P R_tw [a_w + s d_w]x  (theta: world, left).
+    const Eigen::RowVector3d dr_dX =
+        (-response[1] / sigma_dn) * Eigen::RowVector3d(gradient.x(), gradient.y(), 0.0);
+    Eigen::RowVector3d dr_dX_P = dr_dX;
+    dr_dX_P.z() -= dr_dX.dot(d) / d.z();
+    const Eigen::RowVector3d dr_dp = dr_dX_P * v.R_tag_world;
+    const Eigen::Vector3d d_world = v.R_world_cam * sample.ray_cam;
+    const Eigen::RowVector3d dr_dtheta = -dr_dp * skew(v.a_world + s * d_world);
+    Eigen::Map<Eigen::Matrix<double, 1, 7>> J(d_pose);
+    J.head<3>() = dr_dp;
+    J.tail<4>() = dr_dtheta * v.two_Q_transposed;
+  }
+  return true;
 }
 
 }  // namespace
@@ -27,51 +98,53 @@ TagPhotometricCost::TagPhotometricCost(const TagPixelSample& sample,
 
 bool TagPhotometricCost::Evaluate(double const* const* parameters, double* residuals,
                                   double** jacobians) const {
-  const Eigen::Map<const Eigen::Vector3d> p_world_body(parameters[0]);
-  const Eigen::Quaterniond q_world_body(Eigen::Map<const Eigen::Vector4d>(parameters[0] + 3));
-  const double* response = parameters[1];
-  // The camera centre (offset a_world from the body origin) and the pixel's
-  // ray, in the world and in the tag frame.
-  const Eigen::Vector3d a_world = q_world_body * T_body_cam_.p;
-  const Eigen::Vector3d d_world = q_world_body * (T_body_cam_.q * sample_.ray_cam);
-  const Eigen::Matrix3d R_tag_world = T_tag_world_.q.toRotationMatrix();
-  const Eigen::Vector3d o = R_tag_world * (p_world_body + a_world) + T_tag_world_.p;
-  const Eigen::Vector3d d = R_tag_world * d_world;
-  if (!(d.z() * o.z() < 0.0)) return false;  // the ray does not meet the tag plane
-  const double s = -o.z() / d.z();
-  const Eigen::Vector3d X = o + s * d;
-  if (!X.allFinite()) return false;
-  Eigen::Vector2d gradient;
-  const double w = pattern_->box_filtered(X.x(), X.y(), sample_.half_footprint_x_m,
-                                          sample_.half_footprint_y_m, tag_size_m_, &gradient);
-  residuals[0] = (sample_.intensity_dn - response[0] - response[1] * w) / sigma_dn_;
-  if (jacobians == nullptr) return true;
-  if (jacobians[1] != nullptr) {
-    jacobians[1][0] = -1.0 / sigma_dn_;
-    jacobians[1][1] = -w / sigma_dn_;
-  }
-  if (jacobians[0] != nullptr) {
-    // The hit point moves with the ray's origin and direction, projected
-    // along the ray onto the plane: dX = P (do + s dd), P = I - d e_z^T / d_z.
-    // do = R_tw (dp + dtheta x a_w), dd = R_tw (dtheta x d_w), so
-    //   dX/dp = P R_tw,  dX/dtheta = -P R_tw [a_w + s d_w]x  (theta: world, left).
-    Eigen::Matrix3d P = Eigen::Matrix3d::Identity();
-    P.col(2) -= d / d.z();
-    const Eigen::RowVector3d dr_dX =
-        (-response[1] / sigma_dn_) * Eigen::RowVector3d(gradient.x(), gradient.y(), 0.0);
-    const Eigen::RowVector3d dr_dp = dr_dX * P * R_tag_world;
-    const Eigen::RowVector3d dr_dtheta = -dr_dp * skew(a_world + s * d_world);
-    // Ceres' quaternion tangent delta rotates by exp(delta) q with angle 2|delta|
-    // (theta = 2 delta); its PlusJacobian Q (4 x 3, orthonormal columns) gives the
-    // ambient row as (2 dr/dtheta) Q^T, since Q^T Q = I.
-    const Eigen::Vector3d v = q_world_body.vec();
-    const double qw = q_world_body.w();
-    Eigen::Matrix<double, 4, 3> Q;
-    Q.topRows<3>() = qw * Eigen::Matrix3d::Identity() - skew(v);
-    Q.row(3) = -v.transpose();
-    Eigen::Map<Eigen::Matrix<double, 1, 7>> J(jacobians[0]);
-    J.head<3>() = dr_dp;
-    J.tail<4>() = 2.0 * dr_dtheta * Q.transpose();
+  const TagView view = tag_view(parameters[0], T_tag_world_, T_body_cam_);
+  return pixel_residual(view, sample_, *pattern_, tag_size_m_, parameters[1], sigma_dn_, residuals,
+                        jacobians != nullptr ? jacobians[0] : nullptr,
+                        jacobians != nullptr ? jacobians[1] : nullptr);
+}
+
+TagPhotometricPatchCost::TagPhotometricPatchCost(std::vector<TagPixelSample> samples,
+                                                 std::shared_ptr<const TagPattern> pattern,
+                                                 double tag_size_m, const Pose& T_world_tag,
+                                                 const Pose& T_cam_body, double sigma_dn,
+                                                 double huber_threshold)
+    : samples_(std::move(samples)),
+      pattern_(std::move(pattern)),
+      tag_size_m_(tag_size_m),
+      T_tag_world_(T_world_tag.inverse()),
+      T_body_cam_(T_cam_body.inverse()),
+      sigma_dn_(sigma_dn),
+      huber_threshold_(huber_threshold) {
+  set_num_residuals(static_cast<int>(samples_.size()));
+  mutable_parameter_block_sizes()->assign({7, 2});
+}
+
+bool TagPhotometricPatchCost::Evaluate(double const* const* parameters, double* residuals,
+                                       double** jacobians) const {
+  const TagView view = tag_view(parameters[0], T_tag_world_, T_body_cam_);
+  const double k = huber_threshold_;
+  for (std::size_t i = 0; i < samples_.size(); ++i) {
+    double* d_pose =
+        jacobians != nullptr && jacobians[0] != nullptr ? jacobians[0] + 7 * i : nullptr;
+    double* d_response =
+        jacobians != nullptr && jacobians[1] != nullptr ? jacobians[1] + 2 * i : nullptr;
+    double r = 0.0;
+    if (!pixel_residual(view, samples_[i], *pattern_, tag_size_m_, parameters[1], sigma_dn_, &r,
+                        d_pose, d_response))
+      return false;
+    // Huber, rho(s) = s below k^2 and 2 k sqrt(s) - k^2 above: beyond k the
+    // residual is sign(r) sqrt(2 k |r| - k^2), of slope k / |that|.
+    if (k > 0.0 && std::abs(r) > k) {
+      const double robust = std::sqrt(2.0 * k * std::abs(r) - k * k);
+      const double slope = k / robust;
+      r = std::copysign(robust, r);
+      if (d_pose != nullptr)
+        for (int j = 0; j < 7; ++j) d_pose[j] *= slope;
+      if (d_response != nullptr)
+        for (int j = 0; j < 2; ++j) d_response[j] *= slope;
+    }
+    residuals[i] = r;
   }
   return true;
 }

@@ -13,10 +13,12 @@
 // [a, b] (2). Analytic Jacobians (a refinement solves thousands of these).
 #pragma once
 
+#include <ceres/cost_function.h>
 #include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
 #include <memory>
+#include <vector>
 
 #include "core/pose.hpp"
 #include "core/tag_pattern.hpp"
@@ -44,6 +46,32 @@ class TagPhotometricCost final : public ceres::SizedCostFunction<1, 7, 2> {
   double tag_size_m_;
   Pose T_tag_world_, T_body_cam_;
   double sigma_dn_;
+};
+
+// tag_photometric_patch: the pixels of one tag in one camera as one residual
+// block of the same residuals (the refinement's form). The tag's and camera's
+// part of the geometry is computed once per evaluation, not once per pixel,
+// and Ceres handles one block per tag instead of hundreds. Ceres applies a
+// loss to a block's whole squared norm, so the per-pixel Huber loss is applied
+// here: each residual r becomes sign(r) sqrt(rho(r^2)), whose squares sum to
+// the robust cost, with its Jacobian row scaled by d/dr of that
+// (huber_threshold <= 0: plain least squares).
+class TagPhotometricPatchCost final : public ceres::CostFunction {
+ public:
+  TagPhotometricPatchCost(std::vector<TagPixelSample> samples,
+                          std::shared_ptr<const TagPattern> pattern, double tag_size_m,
+                          const Pose& T_world_tag, const Pose& T_cam_body, double sigma_dn,
+                          double huber_threshold);
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  std::vector<TagPixelSample> samples_;
+  std::shared_ptr<const TagPattern> pattern_;
+  double tag_size_m_;
+  Pose T_tag_world_, T_body_cam_;
+  double sigma_dn_, huber_threshold_;
 };
 
 }  // namespace fmc

@@ -2,6 +2,8 @@
 
 #include <ceres/ceres.h>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/SparseCore>
 #include <cmath>
 #include <optional>
 
@@ -21,6 +23,31 @@ std::optional<Eigen::Vector2d> on_tag(const Pose& T_tag_cam, const Eigen::Vector
   if (!(d.z() * o.z() < 0.0)) return std::nullopt;
   const double s = -o.z() / d.z();
   return Eigen::Vector2d(o.x() + s * d.x(), o.y() + s * d.y());
+}
+
+// The first block's (the pose's) covariance in its tangent, (J^T J)^-1 of the
+// robustified tangent Jacobian at the solution over all `blocks`; nullopt when
+// J^T J is rank-deficient. With a few dozen unknowns and thousands of rows
+// this is cheaper than ceres::Covariance's dense SVD of J.
+std::optional<Matrix6d> pose_tangent_covariance(ceres::Problem& problem,
+                                                const std::vector<double*>& blocks) {
+  ceres::Problem::EvaluateOptions evaluate;
+  evaluate.parameter_blocks = blocks;
+  evaluate.apply_loss_function = true;
+  ceres::CRSMatrix crs;
+  if (!problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs)) return std::nullopt;
+  using RowMajor = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+  const Eigen::Map<const RowMajor> J(crs.num_rows, crs.num_cols,
+                                     static_cast<int>(crs.values.size()), crs.rows.data(),
+                                     crs.cols.data(), crs.values.data());
+  const Eigen::MatrixXd H = Eigen::MatrixXd(Eigen::SparseMatrix<double>(J.transpose() * J));
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(H);
+  if (eigen.info() != Eigen::Success) return std::nullopt;
+  const Eigen::VectorXd& lambda = eigen.eigenvalues();  // ascending
+  if (!(lambda[0] > 1e-12 * lambda[lambda.size() - 1])) return std::nullopt;
+  const Eigen::MatrixXd& V = eigen.eigenvectors();
+  const Eigen::MatrixXd V_pose = V.topRows<6>();
+  return Matrix6d(V_pose * lambda.cwiseInverse().asDiagonal() * V_pose.transpose());
 }
 
 struct TagSamples {
@@ -155,11 +182,10 @@ PhotometricTagEstimate PhotometricTagRefiner::refine(
   std::vector<std::array<double, 2>> responses(samples.size());
   ceres::Problem::Options problem_options;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   PoseManifold manifold;
-  ceres::HuberLoss loss(settings_.huber_dn / settings_.sigma_dn);
   ceres::Problem problem(problem_options);
   problem.AddParameterBlock(pose, kPoseParameterSize, &manifold);
+  std::vector<double*> blocks = {pose};  // the covariance's column order
   for (std::size_t k = 0; k < samples.size(); ++k) {
     const TagObservation& o = observations[samples[k].observation];
     const TagBundle& bundle = map_.bundles[o.bundle];
@@ -167,12 +193,14 @@ PhotometricTagEstimate PhotometricTagRefiner::refine(
     const Pose T_world_tag = bundle.T_world_bundle * tag.T_bundle_tag;
     const Pose& T_cam_body = cameras_.cameras[static_cast<std::size_t>(o.camera)].T_cam_imu;
     responses[k] = {samples[k].black_dn, samples[k].contrast_dn};
-    for (const TagPixelSample& s : samples[k].pixels) {
-      problem.AddResidualBlock(new TagPhotometricCost(s, patterns_[o.bundle][o.tag], tag.size_m,
-                                                      T_world_tag, T_cam_body, settings_.sigma_dn),
-                               &loss, pose, responses[k].data());
-    }
     out.pixels += static_cast<int>(samples[k].pixels.size());
+    // One block per tag and camera, the Huber loss per pixel inside it.
+    problem.AddResidualBlock(
+        new TagPhotometricPatchCost(std::move(samples[k].pixels), patterns_[o.bundle][o.tag],
+                                    tag.size_m, T_world_tag, T_cam_body, settings_.sigma_dn,
+                                    settings_.huber_dn / settings_.sigma_dn),
+        nullptr, pose, responses[k].data());
+    blocks.push_back(responses[k].data());
   }
   out.tags = static_cast<int>(samples.size());
   ceres::Solver::Options solver;
@@ -200,20 +228,11 @@ PhotometricTagEstimate PhotometricTagRefiner::refine(
   // a-posteriori variance factor (the fit's residual variance over sigma^2).
   const int parameters = 6 + 2 * out.tags;
   if (out.pixels > parameters) {
-    ceres::Covariance::Options options;
-    options.algorithm_type = ceres::DENSE_SVD;
-    options.null_space_rank = -1;
-    ceres::Covariance covariance(options);
-    const std::vector<std::pair<const double*, const double*>> blocks = {{pose, pose}};
-    if (covariance.Compute(blocks, &problem)) {
-      double c[36];
-      if (covariance.GetCovarianceMatrixInTangentSpace({pose}, c)) {
-        const double variance_factor = 2.0 * summary.final_cost / (out.pixels - parameters);
-        out.covariance = variance_factor *
-                         rotation_vector_covariance(
-                             Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(c));
-        out.has_covariance = out.covariance.allFinite();
-      }
+    const auto tangent = pose_tangent_covariance(problem, blocks);
+    if (tangent) {
+      const double variance_factor = 2.0 * summary.final_cost / (out.pixels - parameters);
+      out.covariance = variance_factor * rotation_vector_covariance(*tangent);
+      out.has_covariance = out.covariance.allFinite();
     }
   }
   return out;
