@@ -61,7 +61,14 @@ struct TagSamples {
 PhotometricTagRefiner::PhotometricTagRefiner(const TagMap& map, const CameraChain& cameras,
                                              PhotometricTagSettings settings)
     : map_(map), cameras_(cameras), settings_(settings) {
-  for (const auto& c : cameras_.cameras) models_.emplace_back(c);
+  for (const auto& c : cameras_.cameras) {
+    models_.emplace_back(c);
+    const CameraModel& model = models_.back();
+    std::vector<Eigen::Vector2d>& rays = pixel_rays_.emplace_back();
+    rays.reserve(static_cast<std::size_t>(std::max(0, c.width * c.height)));
+    for (int v = 0; v < c.height; ++v)
+      for (int u = 0; u < c.width; ++u) rays.push_back(model.undistort(model.from_pixel({u, v})));
+  }
   if (map_.family != "tag36h11")
     throw Error("photometric tag refinement: the pattern of family '" + map_.family +
                 "' is not known (tag36h11 only)");
@@ -118,6 +125,11 @@ PhotometricTagEstimate PhotometricTagRefiner::refine(
     // The pixel footprint on the tag, from the pixel nearest the tag's centre
     // (it varies by a few per cent across a tag: a symmetric blur error).
     const auto n_at = [&](double u, double v) { return model.undistort(model.from_pixel({u, v})); };
+    const std::vector<Eigen::Vector2d>& rays = pixel_rays_[static_cast<std::size_t>(o.camera)];
+    const bool calibrated_size = image->cols == camera.width && image->rows == camera.height;
+    const auto pixel_ray = [&](int u, int v) {
+      return calibrated_size ? rays[static_cast<std::size_t>(v * camera.width + u)] : n_at(u, v);
+    };
     const double uc = std::round(0.5 * (u0 + u1)), vc = std::round(0.5 * (v0 + v1));
     const auto l = on_tag(T_tag_cam, n_at(uc - 0.5, vc)), r = on_tag(T_tag_cam, n_at(uc + 0.5, vc));
     const auto t = on_tag(T_tag_cam, n_at(uc, vc - 0.5)), b = on_tag(T_tag_cam, n_at(uc, vc + 0.5));
@@ -140,7 +152,7 @@ PhotometricTagEstimate PhotometricTagRefiner::refine(
         if (u > ub) break;
         const double dn = image->at<unsigned char>(v, u);
         if (dn < 2.0 || dn > 253.0) continue;  // clipped: the affine model does not hold
-        const Eigen::Vector2d n = n_at(u, v);
+        const Eigen::Vector2d n = pixel_ray(u, v);
         const auto c = on_tag(T_tag_cam, n);
         if (!c) continue;
         TagPixelSample s;

@@ -65,6 +65,9 @@ class PhotometricTagRefiner {
   TagMap map_;
   CameraChain cameras_;
   std::vector<CameraModel> models_;
+  // [camera][v * width + u]: the undistorted normalized point of each pixel
+  // centre (undistortion is iterative; the refinement reads thousands).
+  std::vector<std::vector<Eigen::Vector2d>> pixel_rays_;
   std::vector<std::vector<std::shared_ptr<const TagPattern>>> patterns_;  // [bundle][tag]
   PhotometricTagSettings settings_;
 };
