@@ -50,10 +50,11 @@ struct KltTrackerSettings {
   //   min_eigen_ratio 0.05        0.861 1.555 0.854 0.800  (4.07)
   //   redistribute_quota          1.065 0.506 0.667 0.625  (2.86)
   //   both (0.02)                 0.559 1.522 0.833 0.840  (3.75)
-  // Edges help on sunny days (the deck's top against the sky, shadow borders)
-  // and hurt on cloudy ones, where the far field's soft patch borders are most
-  // of the corners at 10 m; each change redraws the return leg's yaw walk
-  // (1-4 deg), so no default moved on four flights.
+  // Rejecting edges helps on sunny days (the deck's top against the sky,
+  // shadow borders are edges KLT slides along) and hurts on cloudy ones, where
+  // the far field's soft patch borders are most of the corners at 10 m; each
+  // change redraws the return leg's yaw walk (1-4 deg), so no default moved on
+  // four flights.
   double min_eigen_ratio = 0.0;
   bool redistribute_quota = false;
   int window_px = 21;
