@@ -1,6 +1,8 @@
 #include "frontends/stereo_klt_tracker.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -14,7 +16,7 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
   n.expect_keys({"max_features", "min_features", "grid", "min_distance_px", "quality_level",
                  "window_px", "pyramid_levels", "forward_backward_px", "ransac_px",
                  "detection_level", "noise_factor", "min_eigen_ratio", "redistribute_quota",
-                 "stereo_matching", "keyframe"});
+                 "edge_noise_ratio", "stereo_matching", "keyframe"});
   KltTrackerSettings s;
   s.max_features = n.get_or("max_features", s.max_features);
   s.min_features = n.get_or("min_features", s.min_features);
@@ -36,6 +38,9 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
   if (!(s.noise_factor >= 0.0)) n["noise_factor"].fail("must not be negative");
   s.min_eigen_ratio = n.get_or("min_eigen_ratio", s.min_eigen_ratio);
   s.redistribute_quota = n.get_or("redistribute_quota", s.redistribute_quota);
+  s.edge_noise_ratio = n.get_or("edge_noise_ratio", s.edge_noise_ratio);
+  if (!(s.edge_noise_ratio >= 0.0 && s.edge_noise_ratio <= 1.0))
+    n["edge_noise_ratio"].fail("expected 0 to 1");
   if (!(s.min_eigen_ratio >= 0.0 && s.min_eigen_ratio <= 1.0))
     n["min_eigen_ratio"].fail("expected 0 to 1");
   s.window_px = n.get_or("window_px", s.window_px);
@@ -89,6 +94,35 @@ std::vector<cv::Point2f> ideal_pixels(const std::vector<cv::Point2f>& points,
 }
 
 }  // namespace
+
+Eigen::Matrix2d klt_noise_shape(const cv::Mat& mono8, const Eigen::Vector2d& p, int window_px,
+                                double edge_noise_ratio) {
+  constexpr double kMinRatio = 1e-4;  // at most 1/sqrt(kMinRatio / edge_noise_ratio) along an edge
+  const int half = window_px / 2;
+  const int cu = static_cast<int>(std::lround(p.x())), cv = static_cast<int>(std::lround(p.y()));
+  // G = sum over the window of grad I grad I^T (central differences).
+  double xx = 0.0, xy = 0.0, yy = 0.0;
+  for (int v = std::max(1, cv - half); v <= std::min(mono8.rows - 2, cv + half); ++v) {
+    const unsigned char* row = mono8.ptr<unsigned char>(v);
+    const unsigned char* up = mono8.ptr<unsigned char>(v - 1);
+    const unsigned char* down = mono8.ptr<unsigned char>(v + 1);
+    for (int u = std::max(1, cu - half); u <= std::min(mono8.cols - 2, cu + half); ++u) {
+      const double gx = 0.5 * (row[u + 1] - row[u - 1]), gy = 0.5 * (down[u] - up[u]);
+      xx += gx * gx;
+      xy += gx * gy;
+      yy += gy * gy;
+    }
+  }
+  const Eigen::Matrix2d G = (Eigen::Matrix2d() << xx, xy, xy, yy).finished();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(G);
+  const double weak = eigen.eigenvalues()[0], strong = eigen.eigenvalues()[1];  // ascending
+  if (!(strong > 0.0) || weak >= edge_noise_ratio * strong) return Eigen::Matrix2d::Identity();
+  const double r = std::max(kMinRatio, weak / strong);
+  Eigen::Matrix2d shape;
+  shape.row(0) = eigen.eigenvectors().col(1).transpose();  // across the edge: full weight
+  shape.row(1) = std::sqrt(r / edge_noise_ratio) * eigen.eigenvectors().col(0).transpose();
+  return shape;
+}
 
 StereoKltTracker::StreamLosses StereoKltTracker::track_stream(Stream* s, const cv::Mat& image,
                                                               const CameraModel& model) {
@@ -393,6 +427,9 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
     f.track_length = left_.lengths[i];
     f.left = Eigen::Vector2d(left_.points[i].x, left_.points[i].y);
     f.left_normalized = left_model_.undistort(left_model_.from_pixel(*f.left));
+    if (settings_.edge_noise_ratio > 0.0)
+      f.left_noise_shape =
+          klt_noise_shape(left_.image, *f.left, settings_.window_px, settings_.edge_noise_ratio);
   }
   for (std::size_t i = 0; i < right_.points.size(); ++i) {
     TrackedFeature& f = by_id[right_.ids[i]];
@@ -400,6 +437,9 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
     f.track_length = std::max(f.track_length, right_.lengths[i]);
     f.right = Eigen::Vector2d(right_.points[i].x, right_.points[i].y);
     f.right_normalized = right_model_.undistort(right_model_.from_pixel(*f.right));
+    if (settings_.edge_noise_ratio > 0.0)
+      f.right_noise_shape =
+          klt_noise_shape(right_.image, *f.right, settings_.window_px, settings_.edge_noise_ratio);
     if (f.left) ++out.stereo_matches;
   }
   for (auto& [id, f] : by_id) out.features.push_back(f);

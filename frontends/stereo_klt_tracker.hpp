@@ -57,6 +57,14 @@ struct KltTrackerSettings {
   // four flights.
   double min_eigen_ratio = 0.0;
   bool redistribute_quota = false;
+  // Edge-aware pixel noise (0: off). KLT's position error has covariance
+  // sigma_I^2 G^-1, G the tracking window's structure tensor: along a straight
+  // edge (small eigenvalue ratio r = l_min / l_max) the track slides. A point
+  // with r below this keeps full weight across the edge and gets sigma *
+  // sqrt(edge_noise_ratio / r) along it (r clipped at 1e-4), as
+  // TrackedFeature::*_noise_shape; the window whitens with it. Edges stay in
+  // (cloudy far fields need them) but their slide no longer turns the camera.
+  double edge_noise_ratio = 0.0;
   int window_px = 21;
   int pyramid_levels = 3;
   double forward_backward_px = 0.5;  // left-right check
@@ -79,7 +87,18 @@ struct TrackedFeature {
   int track_length = 1;  // frames this feature has been tracked (in its stream)
   std::optional<Eigen::Vector2d> left, right;                        // pixels
   std::optional<Eigen::Vector2d> left_normalized, right_normalized;  // undistorted
+  // Unitless square-root information of each point's position in its image
+  // (identity: isotropic pixel noise; see KltTrackerSettings::edge_noise_ratio).
+  Eigen::Matrix2d left_noise_shape = Eigen::Matrix2d::Identity();
+  Eigen::Matrix2d right_noise_shape = Eigen::Matrix2d::Identity();
 };
+
+// The square-root information shape of a KLT point at `p` in `mono8` with a
+// window of window_px: identity, or diag(1, sqrt(r / edge_noise_ratio)) in the
+// eigenbasis of the window's structure tensor (strong, weak) when its
+// eigenvalue ratio r is below edge_noise_ratio.
+Eigen::Matrix2d klt_noise_shape(const cv::Mat& mono8, const Eigen::Vector2d& p, int window_px,
+                                double edge_noise_ratio);
 
 struct FrameFeatures {
   TimeNs t = 0;

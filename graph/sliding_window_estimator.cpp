@@ -33,10 +33,9 @@ FactorRecord make_record(const WindowFactorSettings& family, TimeNs stamp,
   return record;
 }
 
-std::vector<double> scaled_identity(int n, double s) {
-  std::vector<double> out = identity_sqrt_information(n);
-  for (double& v : out) v *= s;
-  return out;
+// A record's sqrt-information (row-major) from a 2x2 matrix.
+std::vector<double> row_major(const Eigen::Matrix2d& m) {
+  return {m(0, 0), m(0, 1), m(1, 0), m(1, 1)};
 }
 
 WindowFactorSettings read_family(const ConfigNode& entry, WindowFactorSettings base) {
@@ -174,6 +173,12 @@ struct SlidingWindowEstimator::Frame {
 struct SlidingWindowEstimator::Landmark {
   struct Observation {
     std::optional<Eigen::Vector2d> left, right;  // undistorted normalized
+    // Unitless sqrt-information shapes (TrackedFeature::*_noise_shape).
+    Eigen::Matrix2d left_shape = Eigen::Matrix2d::Identity();
+    Eigen::Matrix2d right_shape = Eigen::Matrix2d::Identity();
+    const Eigen::Matrix2d& shape(bool in_right) const {
+      return in_right ? right_shape : left_shape;
+    }
   };
   long anchor = 0;  // frame id
   Eigen::Vector2d bearing = Eigen::Vector2d::Zero();
@@ -395,13 +400,14 @@ std::optional<SlidingWindowEstimator::Term> SlidingWindowEstimator::imu_term(Fra
 
 std::unique_ptr<ceres::CostFunction> SlidingWindowEstimator::visual_cost(
     const WindowFactorSettings& family, const Eigen::Vector2d& bearing,
-    const Eigen::Vector2d& observed, bool right, TimeNs stamp) const {
+    const Eigen::Vector2d& observed, const Eigen::Matrix2d& noise_shape, bool right,
+    TimeNs stamp) const {
   const double focal = right ? rig_.right_focal_px : rig_.left_focal_px;
   FactorRecord record =
       make_record(family, stamp,
                   stereo_reprojection_measurement(bearing, observed, rig_.T_left_imu,
                                                   right ? rig_.T_right_imu : rig_.T_left_imu),
-                  scaled_identity(2, focal / settings_.pixel_sigma));
+                  row_major((focal / settings_.pixel_sigma) * noise_shape));
   const FactorType& type = *registries_.factors.at(family.type).value;
   record.keys = std::vector<StateKey>(type.state_kinds().size(), 0);
   return type.create_cost(record);
@@ -433,7 +439,7 @@ std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::visual_terms(L
     if (f == nullptr) continue;
     if (id == l->anchor) {
       if (o.right && settings_.depth.enabled) {
-        Term t{visual_cost(settings_.depth, l->bearing, *o.right, true, f->t),
+        Term t{visual_cost(settings_.depth, l->bearing, *o.right, o.right_shape, true, f->t),
                depth_loss_.get(),
                {&l->inverse_depth}};
         if (evaluates_here(*t.cost, t.blocks))
@@ -447,7 +453,7 @@ std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::visual_terms(L
       const auto& z = right ? o.right : o.left;
       const WindowFactorSettings& family = right ? settings_.right : settings_.left;
       if (!z || !family.enabled) continue;
-      Term t{visual_cost(family, l->bearing, *z, right, f->t),
+      Term t{visual_cost(family, l->bearing, *z, o.shape(right), right, f->t),
              right ? right_loss_.get() : left_loss_.get(),
              {anchor->pose.data(), f->pose.data(), &l->inverse_depth}};
       if (!evaluates_here(*t.cost, t.blocks)) {
@@ -477,16 +483,20 @@ void SlidingWindowEstimator::add_observations(Frame* f, const FrameFeatures& fea
     Landmark::Observation& o = it->second.observations[f->id];
     o.left = feature.left_normalized;
     o.right = feature.right_normalized;
+    o.left_shape = feature.left_noise_shape;
+    o.right_shape = feature.right_noise_shape;
   }
 }
 
 double SlidingWindowEstimator::reprojection_error_px(const Eigen::Vector3d& p_IR, const Frame& f,
                                                      const Eigen::Vector2d& observed,
+                                                     const Eigen::Matrix2d& noise_shape,
                                                      bool right) const {
   const Eigen::Vector3d p_cam =
       (right ? rig_.T_right_imu : rig_.T_left_imu) * (f.T_IR_imu().inverse() * p_IR);
   const double focal = right ? rig_.right_focal_px : rig_.left_focal_px;
-  return p_cam.z() > 1e-3 ? focal * (p_cam.head<2>() / p_cam.z() - observed).norm() : 1e9;
+  return p_cam.z() > 1e-3 ? focal * (noise_shape * (p_cam.head<2>() / p_cam.z() - observed)).norm()
+                          : 1e9;
 }
 
 int SlidingWindowEstimator::outlier_views(const Landmark& l) const {
@@ -497,8 +507,9 @@ int SlidingWindowEstimator::outlier_views(const Landmark& l) const {
     if (f == nullptr) continue;
     // The anchor's left observation is the landmark's bearing: exact.
     if (o.left && id != l.anchor)
-      n += reprojection_error_px(p_IR, *f, *o.left, false) > settings_.outlier_px;
-    if (o.right) n += reprojection_error_px(p_IR, *f, *o.right, true) > settings_.outlier_px;
+      n += reprojection_error_px(p_IR, *f, *o.left, o.left_shape, false) > settings_.outlier_px;
+    if (o.right)
+      n += reprojection_error_px(p_IR, *f, *o.right, o.right_shape, true) > settings_.outlier_px;
   }
   return n;
 }
@@ -591,7 +602,9 @@ WindowFrameEstimate SlidingWindowEstimator::track(Frame* current, const FrameFea
       const auto& z = right ? feature.right_normalized : feature.left_normalized;
       const WindowFactorSettings& family = right ? settings_.right : settings_.left;
       if (!z || !family.enabled) continue;
-      Term t{visual_cost(family, l.bearing, *z, right, current->t),
+      Term t{visual_cost(family, l.bearing, *z,
+                         right ? feature.right_noise_shape : feature.left_noise_shape, right,
+                         current->t),
              right ? right_loss_.get() : left_loss_.get(),
              {anchor->pose.data(), current->pose.data(), &l.inverse_depth}};
       if (!evaluates_here(*t.cost, t.blocks)) {
@@ -744,7 +757,7 @@ void SlidingWindowEstimator::remove_outliers() {
       for (const bool right : {false, true}) {
         auto& z = right ? o.right : o.left;
         if (!z || (!right && id == l.anchor)) continue;
-        if (reprojection_error_px(p_IR, *f, *z, right) > settings_.outlier_px) {
+        if (reprojection_error_px(p_IR, *f, *z, o.shape(right), right) > settings_.outlier_px) {
           z.reset();
           ++statistics_.outliers_removed;
           ++l.outliers;

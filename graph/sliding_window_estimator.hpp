@@ -175,7 +175,8 @@ class SlidingWindowEstimator {
   std::optional<Term> imu_term(Frame* i, Frame* j) const;
   std::unique_ptr<ceres::CostFunction> visual_cost(const WindowFactorSettings& family,
                                                    const Eigen::Vector2d& bearing,
-                                                   const Eigen::Vector2d& observed, bool right,
+                                                   const Eigen::Vector2d& observed,
+                                                   const Eigen::Matrix2d& noise_shape, bool right,
                                                    TimeNs stamp) const;
   // The visual factors of a landmark over the window's observations.
   std::vector<Term> visual_terms(Landmark* landmark);
@@ -190,8 +191,10 @@ class SlidingWindowEstimator {
   bool diverged(const NavigationState& state) const;
   void restart(const NavigationState& state, const FrameFeatures& features);
   Eigen::Vector3d landmark_in_world(const Landmark& landmark) const;
+  // Whitened by the observation's noise shape: isotropic pixels, or across an edge.
   double reprojection_error_px(const Eigen::Vector3d& p_IR, const Frame& frame,
-                               const Eigen::Vector2d& observed, bool right) const;
+                               const Eigen::Vector2d& observed, const Eigen::Matrix2d& noise_shape,
+                               bool right) const;
   // The landmark's observations in the window beyond outlier_px at its depth.
   int outlier_views(const Landmark& landmark) const;
   Frame* frame(long id) const;  // null when not in the window

@@ -409,6 +409,38 @@ TEST_F(KltTracker, NoCornersOnStraightEdges) {
   EXPECT_GE(in_texture, in_texture_plain - 3);
 }
 
+// KLT's position along a straight edge is what its window cannot see: the
+// noise shape keeps full weight across the edge and (nearly) none along it,
+// and leaves a corner isotropic.
+TEST(KltNoiseShape, WeakAlongAnEdgeAndIsotropicAtACorner) {
+  const double angle = 0.3;  // the edge's normal, from the image x axis
+  const Eigen::Vector2d normal(std::cos(angle), std::sin(angle)), along(-normal.y(), normal.x());
+  cv::Mat edge(101, 101, CV_8UC1), corner(101, 101, CV_8UC1);
+  for (int v = 0; v < 101; ++v) {
+    for (int u = 0; u < 101; ++u) {
+      const Eigen::Vector2d x(u - 50.0, v - 50.0);
+      edge.at<unsigned char>(v, u) =
+          cv::saturate_cast<unsigned char>(128.0 + 100.0 * std::tanh(normal.dot(x) / 1.5));
+      corner.at<unsigned char>(v, u) = cv::saturate_cast<unsigned char>(
+          128.0 + 100.0 * std::tanh(x.x() / 1.5) * std::tanh(x.y() / 1.5));
+    }
+  }
+  const Eigen::Vector2d centre(50.0, 50.0);
+  const Eigen::Matrix2d shape = klt_noise_shape(edge, centre, 21, 0.05);
+  std::printf("edge: across %.4f, along %.4f\n", (shape * normal).norm(), (shape * along).norm());
+  // Across: the strong eigenvector is the edge's normal (to rounding of the
+  // 8-bit profile); along: the weak eigenvalue is that rounding's (measured
+  // ratio 5e-4, weight sqrt(5e-4 / 0.05) = 0.10); 0.2 is a ratio 25 times
+  // under the threshold.
+  EXPECT_NEAR((shape * normal).norm(), 1.0, 0.01);
+  EXPECT_LT((shape * along).norm(), 0.2);
+  EXPECT_TRUE(klt_noise_shape(corner, centre, 21, 0.05).isIdentity());
+  // Off (ratio 0) or in a flat image: isotropic.
+  EXPECT_TRUE(klt_noise_shape(edge, centre, 21, 0.0).isIdentity());
+  EXPECT_TRUE(
+      klt_noise_shape(cv::Mat(101, 101, CV_8UC1, cv::Scalar(90)), centre, 21, 0.05).isIdentity());
+}
+
 TEST_F(KltTracker, BadInputIsAClearError) {
   const CameraModel left(flight_->config().cameras.cameras[0]);
   StereoKltTracker tracker(KltTrackerSettings{}, left, left);

@@ -31,6 +31,14 @@ struct Scene {
   // keyframe interval (30 IMU samples, 0.15 s) the left observation is the next
   // landmark's.
   std::size_t jumping_every = 0;
+  // Every n-th landmark (0: none) lies on a straight 3D edge that KLT slides
+  // along: each view sees the point moved along the edge by up to
+  // edge_slide_m (so along the edge's image), its position across the edge
+  // exact. With edge_shapes the observations carry the tracker's noise shape
+  // (full weight across, sqrt(1e-4 / 0.05) along: a perfect edge).
+  std::size_t edge_every = 0;
+  double edge_slide_m = 0.05;
+  bool edge_shapes = false;
 };
 
 // The IMU is the body here (x forward, y left, z up); the cameras look along x.
@@ -91,11 +99,28 @@ FrameFeatures observe(const Scene& scene, std::size_t k, double pixel_sigma, std
     const Eigen::Vector3d p_imu = T_world_imu.inverse() * scene.landmarks[i];
     TrackedFeature f;
     f.id = static_cast<long>(i);
+    const bool on_edge = scene.edge_every > 0 && i % scene.edge_every == 0;
+    // The edge's direction, fixed per landmark, and this view's slide along it.
+    const Eigen::Vector3d edge_world =
+        Eigen::Vector3d(std::cos(0.7 * i), std::sin(0.7 * i), 0.5 * std::cos(1.3 * i)).normalized();
+    const double slide_m = scene.edge_slide_m * std::sin(4.0 * ns_to_seconds(frame.t) + i);
     for (const bool right : {false, true}) {
-      const Eigen::Vector3d p = (right ? scene.rig.T_right_imu : scene.rig.T_left_imu) * p_imu;
+      const Pose T_cam_imu = right ? scene.rig.T_right_imu : scene.rig.T_left_imu;
+      const Eigen::Vector3d p =
+          T_cam_imu *
+          (on_edge ? T_world_imu.inverse() * (scene.landmarks[i] + slide_m * edge_world) : p_imu);
       if (p.z() < 1.0 || p.z() > scene.max_visible_m) continue;
       const Eigen::Vector2d z = p.head<2>() / p.z();
       if (std::abs(z.x()) > 0.9 || std::abs(z.y()) > 0.55) continue;
+      if (on_edge && scene.edge_shapes) {
+        const Eigen::Vector3d q =
+            p + 1e-3 * (T_cam_imu.q * (T_world_imu.q.conjugate() * edge_world));
+        const Eigen::Vector2d along = (q.head<2>() / q.z() - z).normalized();
+        Eigen::Matrix2d shape;
+        shape.row(0) = Eigen::Vector2d(-along.y(), along.x()).transpose();
+        shape.row(1) = std::sqrt(1e-4 / 0.05) * along.transpose();
+        (right ? f.right_noise_shape : f.left_noise_shape) = shape;
+      }
       const Eigen::Vector2d noisy =
           pixel_sigma > 0 ? Eigen::Vector2d(z.x() + noise(*rng), z.y() + noise(*rng)) : z;
       (right ? f.right_normalized : f.left_normalized) = noisy;
@@ -266,6 +291,27 @@ TEST(SlidingWindowEstimator, NewLandmarksTheirOtherViewsContradictWait) {
   EXPECT_LT(validated.max_position_error, 0.005);
   EXPECT_LT(validated.max_rotation_error, 0.05 * M_PI / 180.0);
   EXPECT_GT(unvalidated.max_position_error, 2.0 * validated.max_position_error);
+}
+
+// A fifth of the landmarks on straight edges whose tracks slide along them by
+// up to 5 cm (2-4 px at 5-10 m): with isotropic pixel noise the slides
+// (under the 3 px outlier gate) pull the window; with the tracker's noise
+// shapes only the across-edge component counts, which is exact, and the
+// window keeps close to the exact-data accuracy.
+TEST(SlidingWindowEstimator, EdgeNoiseShapesIgnoreTheSlideAlongAnEdge) {
+  Scene scene = make_scene(false);
+  scene.edge_every = 5;
+  const RunResult isotropic = run(scene, SlidingWindowSettings{}, 0.0, 12.0);
+  scene.edge_shapes = true;
+  const RunResult shaped = run(scene, SlidingWindowSettings{}, 0.0, 12.0);
+  std::printf("edge slides: isotropic max error %.4f m %.4f deg; shaped %.4f m %.4f deg\n",
+              isotropic.max_position_error, isotropic.max_rotation_error * 180.0 / M_PI,
+              shaped.max_position_error, shaped.max_rotation_error * 180.0 / M_PI);
+  EXPECT_EQ(shaped.statistics.reinitializations, 0);
+  // Measured 1.3 mm against 20 mm: the exact-data bound of the tests above,
+  // and a fifth of the isotropic error at most.
+  EXPECT_LT(shaped.max_position_error, 0.005);
+  EXPECT_GT(isotropic.max_position_error, 5.0 * shaped.max_position_error);
 }
 
 // Half a second without a single feature (a dark patch, motion blur): the IMU
