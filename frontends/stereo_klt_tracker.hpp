@@ -63,7 +63,10 @@ struct KltTrackerSettings {
   // with r below this keeps full weight across the edge and gets sigma *
   // sqrt(edge_noise_ratio / r) along it (r clipped at 1e-4), as
   // TrackedFeature::*_noise_shape; the window whitens with it. Edges stay in
-  // (cloudy far fields need them) but their slide no longer turns the camera.
+  // (cloudy far fields need them) but their slide no longer counts. Sunny
+  // Zigzag, SVIO APE RMSE: 0.844 m off; 2.138 m with 0.05 and the outlier gates
+  // in the shapes too (svio.window.edge_noise_in_outlier_gate: true), which
+  // keeps occluding contours (tree crowns) that slide across as well.
   double edge_noise_ratio = 0.0;
   int window_px = 21;
   int pyramid_levels = 3;

@@ -56,11 +56,11 @@ WindowFactorSettings read_family(const ConfigNode& entry, WindowFactorSettings b
 
 SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
                                                    const Registries& registries) {
-  n.expect_keys({"keyframes", "pixel_sigma", "outlier_px", "max_landmark_outliers",
-                 "max_keyframe_interval_s", "max_iterations", "max_solver_time_s",
-                 "tracking_iterations", "factors", "max_speed_mps", "max_accel_bias",
-                 "max_gyro_bias", "start_prior", "far_point_disparity_px", "max_depth_m",
-                 "min_triangulation_angle_rad", "validate_new_landmarks"});
+  n.expect_keys(
+      {"keyframes", "pixel_sigma", "outlier_px", "max_landmark_outliers", "max_keyframe_interval_s",
+       "max_iterations", "max_solver_time_s", "tracking_iterations", "factors", "max_speed_mps",
+       "max_accel_bias", "max_gyro_bias", "start_prior", "far_point_disparity_px", "max_depth_m",
+       "min_triangulation_angle_rad", "validate_new_landmarks", "edge_noise_in_outlier_gate"});
   SlidingWindowSettings s;
   s.keyframes = n.get_or("keyframes", s.keyframes);
   if (s.keyframes < 2) n["keyframes"].fail("must be at least 2");
@@ -80,6 +80,8 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   if (!(s.min_triangulation_angle_rad > 0.0))
     n["min_triangulation_angle_rad"].fail("must be positive");
   s.validate_new_landmarks = n.get_or("validate_new_landmarks", s.validate_new_landmarks);
+  s.edge_noise_in_outlier_gate =
+      n.get_or("edge_noise_in_outlier_gate", s.edge_noise_in_outlier_gate);
   s.max_speed_mps = n.get_or("max_speed_mps", s.max_speed_mps);
   s.max_accel_bias = n.get_or("max_accel_bias", s.max_accel_bias);
   s.max_gyro_bias = n.get_or("max_gyro_bias", s.max_gyro_bias);
@@ -499,6 +501,11 @@ double SlidingWindowEstimator::reprojection_error_px(const Eigen::Vector3d& p_IR
                           : 1e9;
 }
 
+const Eigen::Matrix2d& SlidingWindowEstimator::gate_shape(const Eigen::Matrix2d& shape) const {
+  static const Eigen::Matrix2d kIdentity = Eigen::Matrix2d::Identity();
+  return settings_.edge_noise_in_outlier_gate ? shape : kIdentity;
+}
+
 int SlidingWindowEstimator::outlier_views(const Landmark& l) const {
   const Eigen::Vector3d p_IR = landmark_in_world(l);
   int n = 0;
@@ -507,9 +514,11 @@ int SlidingWindowEstimator::outlier_views(const Landmark& l) const {
     if (f == nullptr) continue;
     // The anchor's left observation is the landmark's bearing: exact.
     if (o.left && id != l.anchor)
-      n += reprojection_error_px(p_IR, *f, *o.left, o.left_shape, false) > settings_.outlier_px;
+      n += reprojection_error_px(p_IR, *f, *o.left, gate_shape(o.left_shape), false) >
+           settings_.outlier_px;
     if (o.right)
-      n += reprojection_error_px(p_IR, *f, *o.right, o.right_shape, true) > settings_.outlier_px;
+      n += reprojection_error_px(p_IR, *f, *o.right, gate_shape(o.right_shape), true) >
+           settings_.outlier_px;
   }
   return n;
 }
@@ -757,7 +766,8 @@ void SlidingWindowEstimator::remove_outliers() {
       for (const bool right : {false, true}) {
         auto& z = right ? o.right : o.left;
         if (!z || (!right && id == l.anchor)) continue;
-        if (reprojection_error_px(p_IR, *f, *z, o.shape(right), right) > settings_.outlier_px) {
+        if (reprojection_error_px(p_IR, *f, *z, gate_shape(o.shape(right)), right) >
+            settings_.outlier_px) {
           z.reset();
           ++statistics_.outliers_removed;
           ++l.outliers;

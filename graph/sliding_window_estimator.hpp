@@ -70,6 +70,10 @@ struct SlidingWindowSettings {
   // (as many beyond outlier_px as max_landmark_outliers) stays uninitialised
   // (Zigzag cloudy SVIO: 0.825 m without, 0.316 m with).
   bool validate_new_landmarks = true;
+  // With svio.frontend.edge_noise_ratio: whether the outlier gates measure
+  // the error in the observations' noise shapes (an edge track may slide
+  // along its edge) or in plain pixels (a slide beyond outlier_px is dropped).
+  bool edge_noise_in_outlier_gate = false;
   // A landmark whose right-camera ray is parallel to its left one within this
   // many pixels is beyond the stereo baseline's reach: it starts at the far
   // limit (triangulation.max_depth_m) and is kept for the rotation it
@@ -197,6 +201,8 @@ class SlidingWindowEstimator {
                                bool right) const;
   // The landmark's observations in the window beyond outlier_px at its depth.
   int outlier_views(const Landmark& landmark) const;
+  // The shape the outlier gates use for an observation of this noise shape.
+  const Eigen::Matrix2d& gate_shape(const Eigen::Matrix2d& shape) const;
   Frame* frame(long id) const;  // null when not in the window
 
   SlidingWindowSettings settings_;

@@ -294,24 +294,36 @@ TEST(SlidingWindowEstimator, NewLandmarksTheirOtherViewsContradictWait) {
 }
 
 // A fifth of the landmarks on straight edges whose tracks slide along them by
-// up to 5 cm (2-4 px at 5-10 m): with isotropic pixel noise the slides
-// (under the 3 px outlier gate) pull the window; with the tracker's noise
-// shapes only the across-edge component counts, which is exact, and the
-// window keeps close to the exact-data accuracy.
+// up to 5 cm (2-4 px at 5-10 m): with isotropic pixel noise the slides under
+// the 3 px outlier gate pull the window; with the tracker's noise shapes only
+// the across-edge component counts in the solve, which is exact, and the
+// window keeps the exact-data accuracy, whether the gates measure plain pixels
+// (the default: the larger slides are dropped) or the shaped error (they stay).
 TEST(SlidingWindowEstimator, EdgeNoiseShapesIgnoreTheSlideAlongAnEdge) {
   Scene scene = make_scene(false);
   scene.edge_every = 5;
-  const RunResult isotropic = run(scene, SlidingWindowSettings{}, 0.0, 12.0);
+  const RunResult isotropic = run(scene, SlidingWindowSettings{}, 0.0, 8.0);
   scene.edge_shapes = true;
-  const RunResult shaped = run(scene, SlidingWindowSettings{}, 0.0, 12.0);
-  std::printf("edge slides: isotropic max error %.4f m %.4f deg; shaped %.4f m %.4f deg\n",
-              isotropic.max_position_error, isotropic.max_rotation_error * 180.0 / M_PI,
-              shaped.max_position_error, shaped.max_rotation_error * 180.0 / M_PI);
+  const RunResult shaped = run(scene, SlidingWindowSettings{}, 0.0, 8.0);
+  SlidingWindowSettings shaped_gates;
+  shaped_gates.edge_noise_in_outlier_gate = true;
+  const RunResult kept = run(scene, shaped_gates, 0.0, 8.0);
+  std::printf(
+      "edge slides: isotropic max error %.4f m %.4f deg; shaped %.4f m %.4f deg (%ld outliers), "
+      "shaped gates %.4f m %.4f deg (%ld outliers)\n",
+      isotropic.max_position_error, isotropic.max_rotation_error * 180.0 / M_PI,
+      shaped.max_position_error, shaped.max_rotation_error * 180.0 / M_PI,
+      shaped.statistics.outliers_removed, kept.max_position_error,
+      kept.max_rotation_error * 180.0 / M_PI, kept.statistics.outliers_removed);
   EXPECT_EQ(shaped.statistics.reinitializations, 0);
-  // Measured 1.3 mm against 20 mm: the exact-data bound of the tests above,
-  // and a fifth of the isotropic error at most.
+  EXPECT_EQ(kept.statistics.reinitializations, 0);
+  // Measured 0.1 mm and 1.3 mm against 20 mm: the exact-data bound of the
+  // tests above, and a fifth of the isotropic error at most.
   EXPECT_LT(shaped.max_position_error, 0.005);
-  EXPECT_GT(isotropic.max_position_error, 5.0 * shaped.max_position_error);
+  EXPECT_LT(kept.max_position_error, 0.005);
+  EXPECT_GT(isotropic.max_position_error,
+            5.0 * std::max(shaped.max_position_error, kept.max_position_error));
+  EXPECT_LT(kept.statistics.outliers_removed, shaped.statistics.outliers_removed);
 }
 
 // Half a second without a single feature (a dark patch, motion blur): the IMU
