@@ -64,9 +64,11 @@ struct KltTrackerSettings {
   // sqrt(edge_noise_ratio / r) along it (r clipped at 1e-4), as
   // TrackedFeature::*_noise_shape; the window whitens with it. Edges stay in
   // (cloudy far fields need them) but their slide no longer counts. Sunny
-  // Zigzag, SVIO APE RMSE: 0.844 m off; 2.138 m with 0.05 and the outlier gates
-  // in the shapes too (svio.window.edge_noise_in_outlier_gate: true), which
-  // keeps occluding contours (tree crowns) that slide across as well.
+  // Zigzag (2026-12-18, whole flight), SVIO APE RMSE: 0.844 m off; 0.853 m
+  // with 0.05 (the outlier gates in plain pixels, the default); 2.138 m with
+  // the gates in the shapes too (svio.window.edge_noise_in_outlier_gate),
+  // which keeps tracks that slide by more than the gate. So the slide along
+  // edges is not what walks that flight's yaw; off by default.
   double edge_noise_ratio = 0.0;
   int window_px = 21;
   int pyramid_levels = 3;
