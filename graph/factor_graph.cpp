@@ -14,6 +14,7 @@
 
 #include "core/error.hpp"
 #include "core/pose_manifold.hpp"
+#include "graph/tangent_jacobian.hpp"
 
 namespace fmc {
 namespace {
@@ -57,15 +58,12 @@ std::map<std::string, double> group_redundancies(
     rows.emplace_back(begin, row);
   }
   evaluate.apply_loss_function = true;
-  ceres::CRSMatrix crs;
-  if (!problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs)) return out;
-  using RowMajor = Eigen::SparseMatrix<double, Eigen::RowMajor>;
-  const Eigen::Map<const RowMajor> J(crs.num_rows, crs.num_cols,
-                                     static_cast<int>(crs.values.size()), crs.rows.data(),
-                                     crs.cols.data(), crs.values.data());
+  const std::optional<RowMajorSparse> jacobian = tangent_jacobian(problem, evaluate);
+  if (!jacobian) return out;
+  const RowMajorSparse& J = *jacobian;
   const Eigen::SparseMatrix<double> N = Eigen::SparseMatrix<double>(J.transpose()) * J;
   std::vector<double> trace(groups.size(), 0.0);  // tr(H_gg)
-  if (crs.num_cols <= kExactRedundancyDimension) {
+  if (J.cols() <= kExactRedundancyDimension) {
     const Eigen::LDLT<Eigen::MatrixXd> ldlt{Eigen::MatrixXd(N)};
     if (ldlt.info() != Eigen::Success) return out;
     const Eigen::MatrixXd Jd(J);

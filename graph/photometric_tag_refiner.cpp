@@ -3,7 +3,6 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Eigenvalues>
-#include <Eigen/SparseCore>
 #include <cmath>
 #include <optional>
 
@@ -11,6 +10,7 @@
 #include "core/pose_manifold.hpp"
 #include "factors/tag_photometric_factor.hpp"
 #include "frontends/tag36h11_pattern.hpp"
+#include "graph/tangent_jacobian.hpp"
 
 namespace fmc {
 namespace {
@@ -34,13 +34,9 @@ std::optional<Matrix6d> pose_tangent_covariance(ceres::Problem& problem,
   ceres::Problem::EvaluateOptions evaluate;
   evaluate.parameter_blocks = blocks;
   evaluate.apply_loss_function = true;
-  ceres::CRSMatrix crs;
-  if (!problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs)) return std::nullopt;
-  using RowMajor = Eigen::SparseMatrix<double, Eigen::RowMajor>;
-  const Eigen::Map<const RowMajor> J(crs.num_rows, crs.num_cols,
-                                     static_cast<int>(crs.values.size()), crs.rows.data(),
-                                     crs.cols.data(), crs.values.data());
-  const Eigen::MatrixXd H = Eigen::MatrixXd(Eigen::SparseMatrix<double>(J.transpose() * J));
+  const std::optional<RowMajorSparse> J = tangent_jacobian(problem, evaluate);
+  if (!J) return std::nullopt;
+  const Eigen::MatrixXd H = Eigen::MatrixXd(Eigen::SparseMatrix<double>(J->transpose() * *J));
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(H);
   if (eigen.info() != Eigen::Success) return std::nullopt;
   const Eigen::VectorXd& lambda = eigen.eigenvalues();  // ascending

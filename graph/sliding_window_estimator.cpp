@@ -14,6 +14,7 @@
 #include "factors/stereo_reprojection_factor.hpp"
 #include "graph/gyro_bias_alignment.hpp"
 #include "graph/marginalization.hpp"
+#include "graph/tangent_jacobian.hpp"
 
 namespace fmc {
 
@@ -641,14 +642,9 @@ WindowFrameEstimate SlidingWindowEstimator::track(Frame* current, const FrameFea
     // Covariance of the pose given the window: (J^T J)^-1 over [pose, speed-bias].
     ceres::Problem::EvaluateOptions evaluate;
     evaluate.parameter_blocks = {current->pose.data(), current->speed_bias.data()};
-    ceres::CRSMatrix crs;
-    if (p.problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs) && crs.num_cols == 15) {
-      Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-      for (int r = 0; r < crs.num_rows; ++r) {
-        for (int k = crs.rows[static_cast<std::size_t>(r)];
-             k < crs.rows[static_cast<std::size_t>(r) + 1]; ++k)
-          J(r, crs.cols[static_cast<std::size_t>(k)]) = crs.values[static_cast<std::size_t>(k)];
-      }
+    const std::optional<RowMajorSparse> jacobian = tangent_jacobian(p.problem, evaluate);
+    if (jacobian && jacobian->cols() == 15) {
+      const Eigen::MatrixXd J(*jacobian);
       const Eigen::Matrix<double, 15, 15> H = J.transpose() * J;
       const Eigen::LDLT<Eigen::Matrix<double, 15, 15>> ldlt(H);
       if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
