@@ -81,6 +81,17 @@ int run_sweep(int argc, const char* const* argv) {
   const std::vector<SweepRun> runs = spec.runs();
   const SweepLayout layout{args.get("out")};
   std::filesystem::create_directories(layout.out);
+  // Resuming must not mix in runs made with other settings (a finished run is
+  // not redone, so they would stand in the results as this sweep's).
+  if (!args.find("run")) {
+    const std::vector<std::string> changed = changed_runs(spec, runs, layout);
+    if (!changed.empty()) {
+      throw Error(args.get("SWEEP") + ": " + std::to_string(changed.size()) + " finished run" +
+                  (changed.size() > 1 ? "s" : "") + " in " + layout.out +
+                  " had other settings than this sweep gives them, first " + changed.front() +
+                  "; use another --out, or delete those runs/<id> folders to redo them");
+    }
+  }
   // A Slurm task (--run) finds the index its submitter wrote; its siblings run at once.
   if (!args.find("run") || !std::filesystem::exists(layout.index_csv()))
     write_run_index(spec, runs, layout);

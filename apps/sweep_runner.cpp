@@ -103,6 +103,8 @@ pid_t spawn_run(const SweepSpec& spec, const SweepRun& run, const SweepLayout& l
     command << shell_quoted(program);
     for (const std::string& a : arguments) command << ' ' << shell_quoted(a);
     command << '\n';
+    std::ofstream exact(dir + "/arguments.txt");  // one per line, for the resume check
+    for (const std::string& a : arguments) exact << a << '\n';
   }
   std::vector<std::string> words{program};
   words.insert(words.end(), arguments.begin(), arguments.end());
@@ -239,6 +241,45 @@ RunStatus read_run_status(const SweepLayout& layout, const std::string& id) {
   if (line == "done") return RunStatus::kDone;
   if (line == "interrupted") return RunStatus::kInterrupted;
   return RunStatus::kFailed;
+}
+
+namespace {
+// A run's arguments without the value of --out (the same folder may be named
+// another way).
+std::vector<std::string> comparable(const std::vector<std::string>& arguments) {
+  std::vector<std::string> kept;
+  for (std::size_t i = 0; i < arguments.size(); ++i) {
+    if (arguments[i] == "--out") {
+      ++i;
+      continue;
+    }
+    kept.push_back(arguments[i]);
+  }
+  return kept;
+}
+}  // namespace
+
+std::vector<std::string> changed_runs(const SweepSpec& spec, const std::vector<SweepRun>& runs,
+                                      const SweepLayout& layout) {
+  std::vector<std::string> changed;
+  for (const SweepRun& run : runs) {
+    const std::string path = layout.run_dir(run.id) + "/arguments.txt";
+    if (read_run_status(layout, run.id) != RunStatus::kDone || !fs::exists(path)) continue;
+    std::vector<std::string> then;
+    std::ifstream in(path);
+    for (std::string line; std::getline(in, line);) then.push_back(line);
+    const std::vector<std::string> was = comparable(then);
+    const std::vector<std::string> now = comparable(run_arguments(spec, run, layout));
+    if (was == now) continue;
+    std::size_t i = 0;
+    while (i < was.size() && i < now.size() && was[i] == now[i]) ++i;
+    const auto word = [](const std::vector<std::string>& w, std::size_t k) {
+      return k < w.size() ? "'" + w[k] + "'" : std::string("nothing");
+    };
+    changed.push_back(run.id + " (ran with " + word(was, i) + " where this sweep gives " +
+                      word(now, i) + ")");
+  }
+  return changed;
 }
 
 void write_run_index(const SweepSpec& spec, const std::vector<SweepRun>& runs,

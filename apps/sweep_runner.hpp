@@ -30,6 +30,12 @@ std::vector<std::string> run_arguments(const SweepSpec& spec, const SweepRun& ru
 
 RunStatus read_run_status(const SweepLayout& layout, const std::string& id);
 
+// The finished runs in OUT whose recorded arguments (runs/<id>/arguments.txt)
+// differ from what this sweep gives them now, e.g. quick 60 s runs in the
+// folder of a full study: each "ID (ran with 'X' where this sweep gives 'Y')".
+std::vector<std::string> changed_runs(const SweepSpec& spec, const std::vector<SweepRun>& runs,
+                                      const SweepLayout& layout);
+
 // Writes OUT/runs.csv (id, flight, variant, each axis) so --collect needs only OUT.
 void write_run_index(const SweepSpec& spec, const std::vector<SweepRun>& runs,
                      const SweepLayout& layout);

@@ -1,5 +1,7 @@
 # Stage 1 on a laptop budget: the first 60 s of each flight, three seeds.
 #   fmc-svil sweep experiments/weights/stage1_quick.yaml --out results/weights/stage1 --jobs 2
+# (stage 2 reads that folder; the full stage 1 refuses a folder of quick runs:
+# move it away first.)
 pipeline: ../../configs/pipelines/fmc_svil_joint.yaml
 flights:
   - {name: zigzag, data: ../../configs/sim/zigzag_sunny.yaml, duration: 60}

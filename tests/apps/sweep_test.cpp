@@ -174,6 +174,20 @@ TEST(Sweep, AKilledSweepResumesWithOnlyTheMissingRuns) {
   fs::remove(out + "/results.csv");
   ASSERT_EQ(run_cli("sweep --collect " + out).exit_code, 0);
   EXPECT_EQ(read_text(out + "/results.csv"), table);
+
+  // The same folder with other settings (shorter flights) is refused: its
+  // finished runs would stand in the table as runs of these settings.
+  const CliResult changed = run_cli("sweep " + file + " --out " + out + " --duration 0.8");
+  EXPECT_EQ(changed.exit_code, 1) << changed.out;
+  EXPECT_EQ(test::count_lines(changed.out), 1) << changed.out;
+  EXPECT_NE(changed.out.find("3 finished runs in " + out + " had other settings"),
+            std::string::npos)
+      << changed.out;
+  EXPECT_NE(changed.out.find("demo_seed=1 (ran with '1.2' where this sweep gives '0.8')"),
+            std::string::npos)
+      << changed.out;
+  EXPECT_EQ(fs::last_write_time(first_status), first_time);
+  EXPECT_EQ(read_text(out + "/results.csv"), table);
 }
 
 }  // namespace
