@@ -734,7 +734,11 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
       if (glare) {
         const double c = std::max(0.0, pixel_ray(u, v).dot(settings_.sun_direction));
         const double c2 = c * c, c4 = c2 * c2;
-        radiance_here += settings_.glare * (0.6 * std::exp((c - 1.0) / 0.002) + 0.12 * c4 * c4);
+        // The halo beyond 28 degrees from the sun (under exp(-60)) is below
+        // half an ulp of the sum it joins: skipped, the same pixels (the
+        // benchmark's checksum).
+        const double halo = c > 0.88 ? 0.6 * std::exp((c - 1.0) / 0.002) : 0.0;
+        radiance_here += settings_.glare * (halo + 0.12 * c4 * c4);
       }
       row[u] = static_cast<float>(radiance_here);
     }
