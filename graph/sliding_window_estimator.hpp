@@ -77,8 +77,15 @@ struct SlidingWindowSettings {
   // A landmark whose right-camera ray is parallel to its left one within this
   // many pixels is beyond the stereo baseline's reach: it starts at the far
   // limit (triangulation.max_depth_m) and is kept for the rotation it
-  // constrains (0, the default: far points are dropped; S-shaped flight:
-  // 2 px made the return leg worse, 106 m against 7 m RMSE).
+  // constrains (0, the default: far points are dropped). SVIO APE RMSE (m),
+  // Zigzag sunny / cloudy, S-shaped sunny / cloudy, max_solver_time_s 1
+  // (2026-12-18): off 0.844 0.316 1.430 0.305 (sum 2.90); 1.2 px (the 35 m of
+  // max_depth_m) 0.707 0.318 1.556 0.241 (2.82). On the Zigzag's return leg
+  // at 10 m (half the image sky, most corners beyond 35 m) they hold the yaw
+  // (error under 0.8 deg, was 3.3 deg; final drift 0.75 -> 0.30 %); on the
+  // S-shaped one the yaw jumps 1.9 deg in 10 s instead. Nearer limits drop
+  // the far corners and the yaw walks more: max_depth_m 25, Zigzag sunny
+  // 2.141 m (yaw 7.7 deg at the end); 50 m, 1.027 m.
   double far_point_disparity_px = 0.0;
   // Divergence: beyond these the window restarts from the last good state.
   double max_speed_mps = 20.0, max_accel_bias = 1.0, max_gyro_bias = 0.3;
