@@ -39,13 +39,6 @@ std::string git_revision() {
 }
 
 // One line of a covariance sidecar: the stamp and the 36 values, row-major.
-void write_covariance_line(std::ofstream& out, TimeNs t, const Matrix6d& covariance) {
-  out << format_seconds(t);
-  for (int i = 0; i < 6; ++i)
-    for (int j = 0; j < 6; ++j) out << ' ' << covariance(i, j);
-  out << '\n';
-}
-
 void write_resolved_config(const std::string& path, const std::string& pipeline_file,
                            const RunInput& input, const std::string& command) {
   YAML::Emitter out;

@@ -89,10 +89,7 @@ int run_svio(int argc, const char* const* argv) {
     if (event->kind == SensorEvent::Kind::kStereo) ++frame;
     for (const SvioEstimate& e : odometry.process(*event)) {
       trajectory.write(e.t, e.state.T_IR_imu);
-      covariance << ns_to_seconds(e.t);
-      for (int i = 0; i < 6; ++i)
-        for (int j = 0; j < 6; ++j) covariance << ' ' << e.relative_covariance(i, j);
-      covariance << '\n';
+      write_covariance_line(covariance, e.t, e.relative_covariance);
       estimated.push_back({e.t, e.state.T_IR_imu});
       if (frame_log) {
         *frame_log << format_seconds(e.t) << ',' << e.keyframe << ',' << e.features << ','

@@ -126,6 +126,16 @@ CovarianceTable read_covariance_sidecar(const std::string& path) {
   return table;
 }
 
+void write_covariance_line(std::ostream& out, TimeNs t, const Matrix6d& covariance) {
+  out << format_seconds(t);
+  char buffer[32];
+  for (int i = 0; i < 36; ++i) {
+    std::snprintf(buffer, sizeof(buffer), " %.12g", covariance(i / 6, i % 6));
+    out << buffer;
+  }
+  out << '\n';
+}
+
 void write_covariance_sidecar(const std::string& path, const std::vector<TimeNs>& stamps,
                               const std::vector<Matrix6d>& covariances) {
   std::ofstream out(path);

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,10 @@ void write_T_world_IR(const std::string& path, const Pose& T_world_IR);
 // `t c11 .. c66` (36 values, row-major), order [position, rotation].
 using CovarianceTable = std::map<TimeNs, Matrix6d>;
 CovarianceTable read_covariance_sidecar(const std::string& path);
+// One line of a covariance sidecar, all 36 values ("t c00 c01 ... c55"), to
+// 12 significant digits: 6 (the stream default) can make a nearly singular
+// covariance indefinite, which the reader refuses.
+void write_covariance_line(std::ostream& out, TimeNs t, const Matrix6d& covariance);
 void write_covariance_sidecar(const std::string& path, const std::vector<TimeNs>& stamps,
                               const std::vector<Matrix6d>& covariances);
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "core/error.hpp"
@@ -98,6 +99,29 @@ TEST(TrajectoryIo, CovarianceSidecar) {
   const std::string out = test::temp_path("w.cov");
   write_covariance_sidecar(out, {42}, covs);
   EXPECT_LT((read_covariance_sidecar(out).at(42) - covs[0]).norm(), 1e-12);
+}
+
+// A joint tag fix's covariance spans seven decades (stage 1 of the weights
+// study: eigenvalues 1e-9 to 1.4e-2); written to the stream's 6 digits its
+// smallest eigenvalue came back negative and fuse refused the file.
+TEST(TrajectoryIo, NearlySingularCovarianceLinesReadBackPositiveDefinite) {
+  Eigen::Matrix<double, 6, 1> eigenvalues;
+  eigenvalues << 1.4e-2, 7e-3, 9.6e-5, 3.3e-6, 1.4e-9, 1.1e-9;
+  // An orthonormal basis that mixes every axis: each entry a sum of decades.
+  Matrix6d mixing;
+  for (int i = 0; i < 36; ++i) mixing(i / 6, i % 6) = std::sin(7.0 * i + 1.0);
+  const Eigen::HouseholderQR<Matrix6d> qr(mixing);
+  const Matrix6d Q = qr.householderQ();
+  const Matrix6d covariance = Q * eigenvalues.asDiagonal() * Q.transpose();
+  const std::string path = test::temp_path("singular.cov");
+  {
+    std::ofstream out(path);
+    write_covariance_line(out, 1'700'000'050'333'333'333LL, covariance);
+  }
+  const CovarianceTable table = read_covariance_sidecar(path);  // throws if not PD
+  ASSERT_EQ(table.count(1'700'000'050'333'333'333LL), 1u);
+  // 12 significant digits: each entry to 5e-13 of its size.
+  EXPECT_LT((table.at(1'700'000'050'333'333'333LL) - covariance).cwiseAbs().maxCoeff(), 1e-14);
 }
 
 TEST(TrajectoryIo, WriterFlushesEachLine) {
