@@ -38,7 +38,6 @@ std::string git_revision() {
   return out.empty() ? "unknown" : out;
 }
 
-// One line of a covariance sidecar: the stamp and the 36 values, row-major.
 void write_resolved_config(const std::string& path, const std::string& pipeline_file,
                            const RunInput& input, const std::string& command) {
   YAML::Emitter out;

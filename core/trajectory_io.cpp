@@ -141,17 +141,18 @@ void write_covariance_sidecar(const std::string& path, const std::vector<TimeNs>
   std::ofstream out(path);
   if (!out) throw InputError(path + ": cannot open for writing");
   out << "# t var_x var_y var_z var_rx var_ry var_rz  (or 36 values, row-major)\n";
-  char buffer[64];
+  char buffer[32];
   for (std::size_t i = 0; i < stamps.size(); ++i) {
-    out << format_seconds(stamps[i]);
     const Matrix6d& c = covariances[i];
     const bool diagonal = (c - Matrix6d(c.diagonal().asDiagonal())).cwiseAbs().maxCoeff() == 0.0;
+    if (!diagonal) {
+      write_covariance_line(out, stamps[i], c);
+      continue;
+    }
+    out << format_seconds(stamps[i]);
     for (int r = 0; r < 6; ++r) {
-      for (int col = 0; col < 6; ++col) {
-        if (diagonal && r != col) continue;
-        std::snprintf(buffer, sizeof(buffer), " %.12g", c(r, col));
-        out << buffer;
-      }
+      std::snprintf(buffer, sizeof(buffer), " %.12g", c(r, r));
+      out << buffer;
     }
     out << "\n";
   }
