@@ -153,7 +153,9 @@ unsigned long long splitmix64(unsigned long long x) {
 // A thin dark line of `width` at every multiple of `period` along s, with its
 // contrast reduced when the footprint is wider than the line.
 double line_pattern(double s, double period, double width, double footprint) {
-  const double d = std::abs(s / period - std::round(s / period)) * period;
+  // nearbyint: one SSE4.1 instruction where round is a libm call; the
+  // distance to the nearest integer is the same at ties (0.5 either way).
+  const double d = std::abs(s / period - std::nearbyint(s / period)) * period;
   const double blur = std::max(width, footprint);
   const double coverage = std::clamp(1.0 - (d - 0.5 * width) / blur, 0.0, 1.0);
   return coverage * std::min(1.0, width / blur);
@@ -210,6 +212,7 @@ struct BridgeRenderer::Scratch {
   std::vector<std::vector<int>> tiles;  // candidate primitives per tile
   std::vector<float> value, refined;    // radiance per pixel: centre sample, final
   std::vector<int> hit_id;              // primitive seen at each pixel centre
+  std::vector<double> sun_cosine;       // of each pixel centre's ray (sunny glare)
 };
 
 struct BridgeRenderer::Hit {
@@ -648,7 +651,14 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
     assign(index++, q.T_world_quad.p - extent, q.T_world_quad.p + extent);
   }
 
-  // Pass 1: one sample per pixel centre; remember what it hit.
+  // Glare (sunny, the sun not hidden by the deck from the camera): light
+  // scattered in the lens, a halo around the sun's direction and a veil that
+  // lowers contrast on the side of the image facing the sun.
+  const bool glare = sunny_ && settings_.glare > 0.0 && !in_shadow(origin);
+  // Pass 1: one sample per pixel centre; remember what it hit (and, for the
+  // glare, the angle of its ray to the sun).
+  std::vector<double>& sun_cosine = scratch.sun_cosine;
+  if (glare) sun_cosine.resize(static_cast<std::size_t>(W * H));
   std::vector<float>& value = scratch.value;
   std::vector<int>& hit_id = scratch.hit_id;
   value.resize(static_cast<std::size_t>(W * H));
@@ -659,9 +669,12 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
       for (int v = ty * kTile; v < std::min(H, (ty + 1) * kTile); ++v) {
         for (int u = tx * kTile; u < std::min(W, (tx + 1) * kTile); ++u) {
           int id = -1;
-          value[static_cast<std::size_t>(v * W + u)] = static_cast<float>(
-              radiance(origin, pixel_ray(u, v), footprint_per_m, t_s, candidates, &id));
-          hit_id[static_cast<std::size_t>(v * W + u)] = id;
+          const Eigen::Vector3d ray = pixel_ray(u, v);
+          const std::size_t i = static_cast<std::size_t>(v * W + u);
+          value[i] =
+              static_cast<float>(radiance(origin, ray, footprint_per_m, t_s, candidates, &id));
+          hit_id[i] = id;
+          if (glare) sun_cosine[i] = std::max(0.0, ray.dot(settings_.sun_direction));
         }
       }
     }
@@ -722,17 +735,13 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
       refined[static_cast<std::size_t>(v * W + u)] = static_cast<float>(sum / (grid * grid));
     }
   }
-  // Glare (sunny, the sun not hidden by the deck from the camera): light
-  // scattered in the lens, a halo around the sun's direction and a veil that
-  // lowers contrast on the side of the image facing the sun.
   cv::Mat radiance_image(H, W, CV_32FC1);
-  const bool glare = sunny_ && settings_.glare > 0.0 && !in_shadow(origin);
   for (int v = 0; v < H; ++v) {
     auto* row = radiance_image.ptr<float>(v);
     for (int u = 0; u < W; ++u) {
       double radiance_here = refined[static_cast<std::size_t>(v * W + u)];
       if (glare) {
-        const double c = std::max(0.0, pixel_ray(u, v).dot(settings_.sun_direction));
+        const double c = sun_cosine[static_cast<std::size_t>(v * W + u)];
         const double c2 = c * c, c4 = c2 * c2;
         // The halo beyond 28 degrees from the sun (under exp(-60)) is below
         // half an ulp of the sum it joins: skipped, the same pixels (the
