@@ -95,6 +95,15 @@ int run_check_config(int argc, const char* const* argv) {
       std::snprintf(line, sizeof(line), "svio window: %d keyframes, factors: %s\n", w.keyframes,
                     factors.c_str());
       report += line;
+      const SvioSettings::ImuNoiseScale& n = sv.imu_noise_scale;
+      if (n.gyro_noise != 1.0 || n.accel_noise != 1.0 || n.gyro_random_walk != 1.0 ||
+          n.accel_random_walk != 1.0) {
+        std::snprintf(line, sizeof(line),
+                      "svio IMU noise model: calibration x %g / %g (gyro / accel noise), x %g / "
+                      "%g (gyro / accel random walk)\n",
+                      n.gyro_noise, n.accel_noise, n.gyro_random_walk, n.accel_random_walk);
+        report += line;
+      }
     }
     std::printf("%s", report.c_str());
   } else {

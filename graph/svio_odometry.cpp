@@ -36,11 +36,20 @@ StereoRig make_rig(const CameraChain& cameras) {
   return rig;
 }
 
+ImuNoiseParameters scaled_noise(ImuNoiseParameters n, const SvioSettings::ImuNoiseScale& scale) {
+  n.gyro_noise_density *= scale.gyro_noise;
+  n.accel_noise_density *= scale.accel_noise;
+  n.gyro_random_walk *= scale.gyro_random_walk;
+  n.accel_random_walk *= scale.accel_random_walk;
+  return n;
+}
+
 }  // namespace
 
 SvioSettings read_svio_settings(const ConfigNode& n, const Registries& registries,
                                 unsigned long long seed) {
-  n.expect_keys({"frontend", "window", "initialization", "pnp_frames", "pnp_threshold_px"});
+  n.expect_keys({"frontend", "window", "initialization", "imu_noise_scale", "pnp_frames",
+                 "pnp_threshold_px"});
   SvioSettings s;
   s.seed = seed;
   if (const auto f = n.find("frontend")) s.frontend = read_klt_tracker_settings(*f);
@@ -53,6 +62,17 @@ SvioSettings read_svio_settings(const ConfigNode& n, const Registries& registrie
     s.initialization.gravity = i->get_or("gravity", s.initialization.gravity);
     s.initialization.gravity_tolerance =
         i->get_or("gravity_tolerance", s.initialization.gravity_tolerance);
+  }
+  if (const auto k = n.find("imu_noise_scale")) {
+    k->expect_keys({"gyro_noise", "accel_noise", "gyro_random_walk", "accel_random_walk"});
+    auto& scale = s.imu_noise_scale;
+    for (auto [key, value] :
+         {std::pair{"gyro_noise", &scale.gyro_noise}, std::pair{"accel_noise", &scale.accel_noise},
+          std::pair{"gyro_random_walk", &scale.gyro_random_walk},
+          std::pair{"accel_random_walk", &scale.accel_random_walk}}) {
+      *value = k->get_or(key, *value);
+      if (!(*value > 0.0)) (*k)[key].fail("must be positive");
+    }
   }
   s.pnp_frames = n.get_or("pnp_frames", s.pnp_frames);
   if (s.pnp_frames < 0) n["pnp_frames"].fail("must be 0 or more");
@@ -67,7 +87,8 @@ SvioOdometry::SvioOdometry(SvioSettings settings, const CameraChain& cameras,
       left_model_(cameras.cameras.at(0)),
       right_model_(cameras.cameras.size() > 1 ? cameras.cameras[1] : cameras.cameras.at(0)),
       rig_(make_rig(cameras)),
-      noise_(imu_noise_from_kalibr(imu, settings_.initialization.gravity)),
+      noise_(scaled_noise(imu_noise_from_kalibr(imu, settings_.initialization.gravity),
+                          settings_.imu_noise_scale)),
       timeshift_ns_(
           static_cast<TimeNs>(std::llround(cameras.cameras[0].timeshift_cam_imu_s * 1e9))),
       tracker_(settings_.frontend, left_model_, right_model_),

@@ -58,6 +58,9 @@ svio:
   frontend: {max_features: 200, min_features: 150, grid: [4, 6], min_distance_px: 20,
              stereo_matching: every_frame, keyframe: {parallax_px: 10, min_track_ratio: 0.5}}
   initialization: {window_s: 1.0}
+  # The window's IMU noise: the Kalibr calibration's densities and random
+  # walks times these (graph/svio_odometry.hpp has what 0.1x gyro walk did).
+  imu_noise_scale: {gyro_noise: 1.0, accel_noise: 1.0, gyro_random_walk: 1.0, accel_random_walk: 1.0}
   window:
     keyframes: 10
     # The frontend's accuracy (KLT: ~0.06 px median, 90th percentile 0.3 px,

@@ -184,6 +184,31 @@ TEST_F(Cli, CheckConfigValidatesAtmAndFrontend) {
       << e.out;
 }
 
+TEST_F(Cli, CheckConfigReportsAndValidatesTheImuNoiseScale) {
+  const std::string dir = temp_dir("check_imu_scale");
+  const std::string scaled =
+      write_file(dir + "/scaled.yaml", "svio:\n  imu_noise_scale: {gyro_random_walk: 0.1}\n");
+  const Result ok = run("check-config " + scaled + " --kind pipeline");
+  ASSERT_EQ(ok.exit_code, 0) << ok.out;
+  EXPECT_NE(ok.out.find("svio IMU noise model: calibration x 1 / 1 (gyro / accel noise), x 0.1 / "
+                        "1 (gyro / accel random walk)"),
+            std::string::npos)
+      << ok.out;
+  const std::string negative =
+      write_file(dir + "/negative.yaml", "svio:\n  imu_noise_scale:\n    accel_noise: -2\n");
+  const Result e = run("check-config " + negative + " --kind pipeline");
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_EQ(count_lines(e.out), 1) << e.out;
+  EXPECT_NE(e.out.find(negative + ":3: svio.imu_noise_scale.accel_noise: must be positive"),
+            std::string::npos)
+      << e.out;
+  const std::string typo =
+      write_file(dir + "/typo.yaml", "svio:\n  imu_noise_scale: {gyro_walk: 0.5}\n");
+  const Result t = run("check-config " + typo + " --kind pipeline");
+  EXPECT_EQ(t.exit_code, 1);
+  EXPECT_NE(t.out.find("unknown key 'gyro_walk'"), std::string::npos) << t.out;
+}
+
 // A tiny lab run: every case at two stations, results and summary written.
 TEST_F(Cli, LabWritesResultsAndSummary) {
   const std::string dir = temp_dir("lab");
