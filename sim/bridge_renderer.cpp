@@ -360,6 +360,20 @@ void BridgeRenderer::build_shadow_grid() {
         shadow_grid_[static_cast<std::size_t>(y * grid_nx_ + x)].push_back(static_cast<int>(k));
     }
   }
+  // Widest occluders first (the deck over girders over piers): a point in
+  // shadow is found so after fewer tests; the answer does not depend on order.
+  const auto cover = [&](int k) {
+    const std::size_t i = static_cast<std::size_t>(k);
+    if (i < world_.boxes.size()) {
+      const Eigen::Vector3d size = world_.boxes[i].max - world_.boxes[i].min;
+      return size.x() * size.y();
+    }
+    const double r = world_.spheres[i - world_.boxes.size()].radius;
+    return M_PI * r * r;
+  };
+  for (auto& cell : shadow_grid_) {
+    std::stable_sort(cell.begin(), cell.end(), [&](int a, int b) { return cover(a) > cover(b); });
+  }
 }
 
 bool BridgeRenderer::in_shadow(const Eigen::Vector3d& point) const {
