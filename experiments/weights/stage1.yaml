@@ -1,7 +1,8 @@
 # Weights study, stage 1: the measurement streams. FMC-SVIL with the joint
 # tag estimator (Case 4: fixes with a covariance) on both paper flights, ten
 # seeds each (simulator noise and pipeline seed), its window solves bounded by
-# 1 s (fmc_svil_joint_reproducible.yaml), so a seed gives the same streams at any load.
+# 1 s (fmc_svil_joint_reproducible.yaml), so a seed gives the same streams at
+# any load (to numerical noise).
 # Stage 2 (stage2*.yaml) re-fuses these streams through the fusion module under
 # each weight policy, so every policy sees the very same odometry and fixes.
 #   fmc-svil sweep experiments/weights/stage1.yaml --out results/weights/stage1 --jobs 2
