@@ -43,7 +43,7 @@ int run_sweep(int argc, const char* const* argv) {
       "a failed one is recorded and the sweep goes on. DIR/results.csv has one row per run:\n"
       "the varied values and the metrics. Plots: scripts/plot_sweep.py DIR.\n"
       "Also: 'fmc-svil sweep --collect DIR' rebuilds results.csv (e.g. after --slurm).");
-  args.positional("SWEEP", "sweep YAML (pipeline, flights, grid, variants, slurm)");
+  args.positional("SWEEP", "sweep YAML (pipeline, set, sim_set, flights, grid, variants, slurm)");
   args.option("out", "DIR", "output folder (created; rerun with the same to resume)", std::nullopt,
               true);
   args.option("jobs", "N", "runs at a time locally; with --slurm the array's limit (0: none)", "1");

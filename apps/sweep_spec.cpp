@@ -85,12 +85,15 @@ std::vector<std::string> expand_range(const std::string& text) {
 
 SweepSpec read_sweep_spec(const std::string& path) {
   const ConfigNode root = ConfigNode::load_file(path);
-  root.expect_keys({"pipeline", "flights", "grid", "variants", "slurm"});
+  root.expect_keys({"pipeline", "set", "sim_set", "flights", "grid", "variants", "slurm"});
   SweepSpec spec;
   spec.file = std::filesystem::absolute(path).lexically_normal().string();
   spec.pipeline = absolute(root.directory(), root.get<std::string>("pipeline"));
   if (!std::filesystem::is_regular_file(spec.pipeline))
     root["pipeline"].fail("no such file: " + spec.pipeline);
+
+  if (const auto set = root.find("set")) spec.pipeline_set = overrides_of(*set);
+  if (const auto set = root.find("sim_set")) spec.simulator_set = overrides_of(*set);
 
   std::set<std::string> flight_names;
   bool any_seed_path = false;
@@ -238,8 +241,14 @@ std::vector<SweepRun> SweepSpec::runs() const {
         SweepRun run;
         run.flight = flight;
         run.variant = variant.name;
-        run.pipeline_overrides = variant.pipeline;
-        if (flight.simulated) run.simulator_overrides = variant.simulator;
+        run.pipeline_overrides = pipeline_set;
+        run.pipeline_overrides.insert(run.pipeline_overrides.end(), variant.pipeline.begin(),
+                                      variant.pipeline.end());
+        if (flight.simulated) {
+          run.simulator_overrides = simulator_set;
+          run.simulator_overrides.insert(run.simulator_overrides.end(), variant.simulator.begin(),
+                                         variant.simulator.end());
+        }
         std::string id = flight.name + (variant.name.empty() ? "" : "_" + variant.name);
         for (std::size_t a = 0; a < axes.size(); ++a) {
           const SweepAxis& axis = axes[a];

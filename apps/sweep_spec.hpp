@@ -4,6 +4,8 @@
 // varies (zigzag_value=0.9_seed=3), so a rerun finds the runs already done.
 //
 //   pipeline: ../../configs/pipelines/fmc_svil.yaml
+//   set: {svio.window.max_solver_time_s: 1}   # every run (variants may set it again)
+//   sim_set: {render.glare: 0}                # every simulated flight
 //   flights:
 //     - {name: zigzag, data: ../../configs/sim/zigzag_sunny.yaml, duration: 60}
 //     - {name: recorded, data: /flights/pier3.bag}
@@ -69,6 +71,8 @@ struct SlurmSettings {
 struct SweepSpec {
   std::string file;      // the sweep YAML
   std::string pipeline;  // absolute
+  // Overrides of every run, before its variant's and the grid's.
+  std::vector<ConfigOverride> pipeline_set, simulator_set;
   std::vector<SweepFlight> flights;
   std::vector<SweepAxis> axes;
   std::vector<SweepVariant> variants;

@@ -77,6 +77,41 @@ TEST(SweepSpec, GridTimesVariantsOnEveryFlightWithReadableIds) {
   EXPECT_EQ(expand_range("a..b"), std::vector<std::string>{"a..b"});
 }
 
+// Sweep-wide overrides reach every run ahead of its variant's and the grid's
+// (a later one wins), simulator ones only the simulated flights; ids unchanged.
+TEST(SweepSpec, SweepWideOverridesComeFirstInEveryRun) {
+  const std::string dir = test::fresh_temp_dir("sweep_set");
+  const std::string file = write_sweep(
+      dir,
+      "set: {svio.window.max_solver_time_s: 1, svio.window.keyframes: 8}\n"
+      "sim_set: {render.glare: 0}\n"
+      "flights:\n  - {name: zz, data: " +
+          kSource + "/configs/sim/zigzag_sunny.yaml}\n" + "  - {name: logged, odom: " + kSource +
+          "/configs/sim/demo.yaml, fixes: " + kSource +
+          "/configs/sim/demo.yaml}\n"
+          "grid: {seed: 1..2}\n"
+          "variants:\n  - {name: base}\n  - {name: short, set: {svio.window.keyframes: 5}}\n");
+  const std::vector<SweepRun> runs = read_sweep_spec(file).runs();
+  ASSERT_EQ(runs.size(), 2u * 2u * 2u);
+  EXPECT_EQ(runs[2].id, "zz_short_seed=1");
+  const auto texts = [](const std::vector<ConfigOverride>& overrides) {
+    std::vector<std::string> out;
+    for (const ConfigOverride& o : overrides) out.push_back(o.text());
+    return out;
+  };
+  EXPECT_EQ(texts(runs[2].pipeline_overrides),
+            (std::vector<std::string>{"svio.window.max_solver_time_s=1", "svio.window.keyframes=8",
+                                      "svio.window.keyframes=5", "seed=1"}));
+  EXPECT_EQ(texts(runs[2].simulator_overrides),
+            (std::vector<std::string>{"render.glare=0", "seed=1"}));
+  const SweepRun& logged = runs[4];
+  EXPECT_EQ(logged.id, "logged_base_seed=1");
+  EXPECT_EQ(texts(logged.pipeline_overrides),
+            (std::vector<std::string>{"svio.window.max_solver_time_s=1", "svio.window.keyframes=8",
+                                      "seed=1"}));
+  EXPECT_TRUE(logged.simulator_overrides.empty());
+}
+
 TEST(SweepSpec, BadSweepsNameTheFileAndKey) {
   const std::string dir = test::fresh_temp_dir("sweep_bad");
   const std::string flight =
