@@ -210,7 +210,7 @@ bool hit_sphere(const SpherePrimitive& s, const Eigen::Vector3d& o, const Eigen:
 
 struct BridgeRenderer::Scratch {
   std::vector<std::vector<int>> tiles;  // candidate primitives per tile
-  std::vector<float> value, refined;    // radiance per pixel: centre sample, final
+  std::vector<float> value;             // radiance of each pixel's centre sample
   std::vector<int> hit_id;              // primitive seen at each pixel centre
   std::vector<double> sun_cosine;       // of each pixel centre's ray (sunny glare)
 };
@@ -693,67 +693,62 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
       }
     }
   }
-  // Pass 2: supersample pixels on an edge between primitives and on tags.
+  // Pass 2, row by row: supersample pixels on an edge between primitives and
+  // on tags, add the glare, write the image.
   const int n_quads_start = static_cast<int>(world_.boxes.size() + world_.spheres.size());
   const int n = settings_.edge_samples;
-  std::vector<float>& refined = scratch.refined;
-  refined = value;
-  for (int v = 0; v < H; ++v) {
-    for (int u = 0; u < W; ++u) {
-      const int id = hit_id[static_cast<std::size_t>(v * W + u)];
-      bool edge = id >= n_quads_start;
-      for (const auto& [du, dv] :
-           {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
-        const int uu = u + du, vv = v + dv;
-        if (uu >= 0 && vv >= 0 && uu < W && vv < H &&
-            hit_id[static_cast<std::size_t>(vv * W + uu)] != id)
-          edge = true;
-      }
-      if (!edge || n == 1) continue;
-      const auto& candidates = tiles[static_cast<std::size_t>((v / kTile) * tiles_x + u / kTile)];
-      // Samples are band-limited at the pixel's footprint, like pass 1: the
-      // supersampling resolves geometric edges and tag cells, not texture.
-      const auto sample = [&](int i, int j, int grid, int* hit) {
-        const double su = u - 0.5 + (i + 0.5) / grid, sv = v - 0.5 + (j + 0.5) / grid;
-        return radiance(origin, world_ray(su, sv), footprint_per_m, t_s, candidates, hit);
-      };
-      // A 2x2 look first: if the edge does not cross this pixel (all four hit
-      // the centre's primitive, not a tag), their mean is the pixel.
-      const auto is_tag = [&](int hit) {
-        return hit >= n_quads_start &&
-               world_.quads[static_cast<std::size_t>(hit - n_quads_start)].material ==
-                   Material::kTag;
-      };
-      double sum = 0.0;
-      bool uniform = id < n_quads_start, on_tag = is_tag(id);
-      for (int j = 0; j < 2; ++j) {
-        for (int i = 0; i < 2; ++i) {
-          int hit = -1;
-          sum += sample(i, j, 2, &hit);
-          uniform = uniform && hit == id;
-          on_tag = on_tag || is_tag(hit);
-        }
-      }
-      if (uniform) {
-        refined[static_cast<std::size_t>(v * W + u)] = static_cast<float>(sum / 4.0);
-        continue;
-      }
-      // Tag pixels get the finer grid: a grid of k point samples puts an edge
-      // to within 1/(2k) of a pixel, and the tags' pose is read from their edges.
-      const int grid = on_tag ? std::max(n, settings_.tag_samples) : n;
-      sum = 0.0;
-      int unused = 0;
-      for (int j = 0; j < grid; ++j) {
-        for (int i = 0; i < grid; ++i) sum += sample(i, j, grid, &unused);
-      }
-      refined[static_cast<std::size_t>(v * W + u)] = static_cast<float>(sum / (grid * grid));
+  const auto is_tag = [&](int hit) {
+    return hit >= n_quads_start &&
+           world_.quads[static_cast<std::size_t>(hit - n_quads_start)].material == Material::kTag;
+  };
+  // The pixel's radiance: its centre sample, or the mean of its supersamples.
+  const auto pixel_value = [&](int u, int v) -> float {
+    const float centre = value[static_cast<std::size_t>(v * W + u)];
+    const int id = hit_id[static_cast<std::size_t>(v * W + u)];
+    bool edge = id >= n_quads_start;
+    for (const auto& [du, dv] :
+         {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+      const int uu = u + du, vv = v + dv;
+      if (uu >= 0 && vv >= 0 && uu < W && vv < H &&
+          hit_id[static_cast<std::size_t>(vv * W + uu)] != id)
+        edge = true;
     }
-  }
+    if (!edge || n == 1) return centre;
+    const auto& candidates = tiles[static_cast<std::size_t>((v / kTile) * tiles_x + u / kTile)];
+    // Samples are band-limited at the pixel's footprint, like pass 1: the
+    // supersampling resolves geometric edges and tag cells, not texture.
+    const auto sample = [&](int i, int j, int grid, int* hit) {
+      const double su = u - 0.5 + (i + 0.5) / grid, sv = v - 0.5 + (j + 0.5) / grid;
+      return radiance(origin, world_ray(su, sv), footprint_per_m, t_s, candidates, hit);
+    };
+    // A 2x2 look first: if the edge does not cross this pixel (all four hit
+    // the centre's primitive, not a tag), their mean is the pixel.
+    double sum = 0.0;
+    bool uniform = id < n_quads_start, on_tag = is_tag(id);
+    for (int j = 0; j < 2; ++j) {
+      for (int i = 0; i < 2; ++i) {
+        int hit = -1;
+        sum += sample(i, j, 2, &hit);
+        uniform = uniform && hit == id;
+        on_tag = on_tag || is_tag(hit);
+      }
+    }
+    if (uniform) return static_cast<float>(sum / 4.0);
+    // Tag pixels get the finer grid: a grid of k point samples puts an edge
+    // to within 1/(2k) of a pixel, and the tags' pose is read from their edges.
+    const int grid = on_tag ? std::max(n, settings_.tag_samples) : n;
+    sum = 0.0;
+    int unused = 0;
+    for (int j = 0; j < grid; ++j) {
+      for (int i = 0; i < grid; ++i) sum += sample(i, j, grid, &unused);
+    }
+    return static_cast<float>(sum / (grid * grid));
+  };
   cv::Mat radiance_image(H, W, CV_32FC1);
   for (int v = 0; v < H; ++v) {
     auto* row = radiance_image.ptr<float>(v);
     for (int u = 0; u < W; ++u) {
-      double radiance_here = refined[static_cast<std::size_t>(v * W + u)];
+      double radiance_here = pixel_value(u, v);
       if (glare) {
         const double c = sun_cosine[static_cast<std::size_t>(v * W + u)];
         const double c2 = c * c, c4 = c2 * c2;
