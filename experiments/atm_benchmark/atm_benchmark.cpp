@@ -9,17 +9,27 @@
 #include <cstdio>
 #include <vector>
 
+#include "experiments/benchmark_arguments.hpp"
 #include "graph/atm_estimator.hpp"
 #include "sim/bridge_renderer.hpp"
 
 int main(int argc, char** argv) {
   using namespace fmc;
+  if (bench::help_requested(
+          argc, argv,
+          "usage: atm_benchmark [FRAMES=60] [DECIMATE=2] [BLUR=0 (quad_sigma)] [UPSAMPLE=1]\n"
+          "                     [SUBPIXEL_EDGES=0]\n"
+          "ATM time per 848x480 stereo pair on one core, per estimator, on rendered views\n"
+          "of a pier bundle at 1.5-5 m, and with the two images in parallel.\n"))
+    return 0;
   try {
-    const int frames = argc > 1 ? std::atoi(argv[1]) : 60;
-    const double decimate = argc > 2 ? std::atof(argv[2]) : 2.0;
-    const double blur = argc > 3 ? std::atof(argv[3]) : 0.0;
-    const int upsample = argc > 4 ? std::atoi(argv[4]) : 1;           // small tags' re-detection
-    const bool subpixel_edges = argc > 5 && std::atoi(argv[5]) != 0;  // edges fitted again
+    const int frames = bench::integer_argument(argc, argv, 1, "FRAMES", 60, 1, 1000000);
+    const double decimate = bench::number_argument(argc, argv, 2, "DECIMATE", 2.0, 1.0, 8.0);
+    const double blur = bench::number_argument(argc, argv, 3, "BLUR", 0.0, 0.0, 10.0);
+    // Small tags' re-detection; edges fitted again.
+    const int upsample = bench::integer_argument(argc, argv, 4, "UPSAMPLE", 1, 1, 4);
+    const bool subpixel_edges =
+        bench::integer_argument(argc, argv, 5, "SUBPIXEL_EDGES", 0, 0, 1) != 0;
     const CameraChain chain =
         read_camchain_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_camchain.yaml");
     const BridgeWorld world = make_bridge_world(BridgeWorldConfig{});

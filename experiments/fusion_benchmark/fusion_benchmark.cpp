@@ -10,11 +10,17 @@
 
 #include "core/config.hpp"
 #include "eval/trajectory_metrics.hpp"
+#include "experiments/benchmark_arguments.hpp"
 #include "graph/stream_fusion.hpp"
 #include "sim/drift_flight.hpp"
 
 int main(int argc, char** argv) {
   using namespace fmc;
+  if (bench::help_requested(argc, argv,
+                            "usage: fusion_benchmark [PIPELINE.yaml]\n"
+                            "Fusion time of a 10-minute flight at 30 Hz odometry with 40 tag\n"
+                            "fixes on one core (default: configs/pipelines/fmc_fusion.yaml).\n"))
+    return 0;
   try {
     const std::string pipeline =
         argc > 1 ? argv[1] : std::string(FMC_SOURCE_DIR) + "/configs/pipelines/fmc_fusion.yaml";

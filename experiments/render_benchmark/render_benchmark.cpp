@@ -12,12 +12,19 @@
 #include <opencv2/imgcodecs.hpp>
 #include <vector>
 
+#include "experiments/benchmark_arguments.hpp"
 #include "sim/flight_simulation.hpp"
 
 int main(int argc, char** argv) {
   using namespace fmc;
+  if (bench::help_requested(argc, argv,
+                            "usage: render_benchmark [FRAMES=60] [DOCS_DIR]\n"
+                            "Stereo frames per second of the bridge renderer (sunny and cloudy),\n"
+                            "a checksum of the pixels and the size of a flight on disk;\n"
+                            "with DOCS_DIR, one left image per lighting preset.\n"))
+    return 0;
   try {
-    const int frames = argc > 1 ? std::atoi(argv[1]) : 60;
+    const int frames = bench::integer_argument(argc, argv, 1, "FRAMES", 60, 1, 1000000);
     const std::string docs = argc > 2 ? argv[2] : "";
     for (const char* preset : {"zigzag_sunny", "zigzag_cloudy"}) {
       const SimulationConfig config = read_simulation_config(
