@@ -59,13 +59,30 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
     }
   }
   if (const auto k = n.find("keyframe")) {
-    k->expect_keys({"parallax_px", "min_track_ratio", "rotation_compensated"});
+    k->expect_keys({"parallax_px", "min_track_ratio", "rotation_compensated", "parallax"});
+    if (const auto statistic = k->find("parallax")) {
+      const std::string v = statistic->as<std::string>();
+      if (v != "mean" && v != "median") statistic->fail("expected mean or median, got '" + v + "'");
+      s.keyframe_median_parallax = v == "median";
+    }
     s.keyframe_rotation_compensated =
         k->get_or("rotation_compensated", s.keyframe_rotation_compensated);
     s.keyframe_parallax_px = k->get_or("parallax_px", s.keyframe_parallax_px);
     s.keyframe_min_track_ratio = k->get_or("min_track_ratio", s.keyframe_min_track_ratio);
   }
   return s;
+}
+
+double keyframe_parallax(std::vector<double> per_feature_px, const bool median) {
+  if (per_feature_px.empty()) return 0.0;
+  if (median) {
+    const auto middle = per_feature_px.begin() + per_feature_px.size() / 2;
+    std::nth_element(per_feature_px.begin(), middle, per_feature_px.end());
+    return *middle;
+  }
+  double sum = 0.0;
+  for (const double p : per_feature_px) sum += p;
+  return sum / static_cast<double>(per_feature_px.size());
 }
 
 StereoKltTracker::StereoKltTracker(KltTrackerSettings settings, const CameraModel& left,
@@ -383,8 +400,8 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
   {
     std::map<long, cv::Point2f> tracked;
     for (std::size_t i = 0; i < left_.points.size(); ++i) tracked[left_.ids[i]] = left_.points[i];
-    double parallax = 0.0;
-    int survived = 0;
+    std::vector<double> parallaxes;
+    parallaxes.reserve(keyframe_points_.size());
     for (const auto& [id, p] : keyframe_points_) {
       const auto it = tracked.find(id);
       if (it == tracked.end()) continue;
@@ -394,13 +411,13 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
         if (rotated)
           from = cv::Point2f(static_cast<float>(rotated->x()), static_cast<float>(rotated->y()));
       }
-      parallax += std::hypot(it->second.x - from.x, it->second.y - from.y);
-      ++survived;
+      parallaxes.push_back(std::hypot(it->second.x - from.x, it->second.y - from.y));
     }
-    out.mean_parallax_px = survived > 0 ? parallax / survived : 0.0;
+    const int survived = static_cast<int>(parallaxes.size());
+    out.parallax_px = keyframe_parallax(std::move(parallaxes), settings_.keyframe_median_parallax);
     out.track_ratio =
         keyframe_points_.empty() ? 0.0 : static_cast<double>(survived) / keyframe_points_.size();
-    out.keyframe = first_ || out.mean_parallax_px > settings_.keyframe_parallax_px ||
+    out.keyframe = first_ || out.parallax_px > settings_.keyframe_parallax_px ||
                    out.track_ratio < settings_.keyframe_min_track_ratio;
   }
 

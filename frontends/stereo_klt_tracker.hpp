@@ -83,9 +83,17 @@ struct KltTrackerSettings {
   // Parallax measured after removing the gyro's rotation (when the caller
   // gives it); false measures raw parallax, as the paper states it.
   bool keyframe_rotation_compensated = true;
+  // The parallax statistic over the keyframe's tracked features: the mean (as
+  // the paper states it) or the median, which a few tracks sliding along an
+  // edge (tens of pixels off the rotation in a turn) do not move.
+  bool keyframe_median_parallax = false;
 };
 
 KltTrackerSettings read_klt_tracker_settings(const ConfigNode& node);
+
+// The keyframe parallax of the features tracked since the last keyframe:
+// their mean or (`median`) their median; 0 without features.
+double keyframe_parallax(std::vector<double> per_feature_px, bool median);
 
 struct TrackedFeature {
   long id = 0;
@@ -109,9 +117,9 @@ struct FrameFeatures {
   TimeNs t = 0;
   std::vector<TrackedFeature> features;
   bool keyframe = false;
-  double mean_parallax_px = 0.0;  // since the last keyframe (left stream)
-  double track_ratio = 1.0;       // of the last keyframe's features still tracked
-  int stereo_matches = 0;         // features seen in both images
+  double parallax_px = 0.0;  // since the last keyframe (left stream), keyframe.parallax statistic
+  double track_ratio = 1.0;  // of the last keyframe's features still tracked
+  int stereo_matches = 0;    // features seen in both images
   // Where the left stream's features went this frame (diagnostics).
   int lost_in_tracking = 0;  // KLT failed or left the image
   int lost_to_ransac = 0;    // outliers of the fundamental-matrix test

@@ -124,7 +124,7 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
   out.lost_in_tracking = frame.features.lost_in_tracking;
   out.lost_to_ransac = frame.features.lost_to_ransac;
   out.new_features = frame.features.new_features;
-  out.parallax_px = frame.features.mean_parallax_px;
+  out.parallax_px = frame.features.parallax_px;
   out.track_ratio = frame.features.track_ratio;
   FrameFeatures features = frame.features;
   features.t = frame.t_imu;

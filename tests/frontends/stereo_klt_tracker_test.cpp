@@ -232,6 +232,21 @@ TEST_F(KltTracker, RotationCompensatedParallaxIgnoresTurningInPlace) {
   EXPECT_LE(keyframes[1], 3);
 }
 
+// In a turn beside the deck at 10 m (S-shaped sunny, seed 5, 162 s) six of
+// 60 tracks slide along the deck's top edge against the sky, 45-76 px off the
+// rotation after 11 degrees, while the rest follow it within a pixel: the six
+// lift the mean by 6 px (of the 10 px threshold), not the median.
+TEST(KltParallax, TheMedianIgnoresAFewSlidingTracks) {
+  std::vector<double> parallax(54, 0.8);
+  for (const double slide : {45.0, 51.0, 64.0, 65.0, 75.0, 76.0}) parallax.push_back(slide);
+  EXPECT_NEAR(keyframe_parallax(parallax, false), (54 * 0.8 + 376.0) / 60, 1e-12);
+  EXPECT_DOUBLE_EQ(keyframe_parallax(parallax, true), 0.8);
+  EXPECT_DOUBLE_EQ(keyframe_parallax({3.0, 1.0, 2.0}, true), 2.0);
+  EXPECT_DOUBLE_EQ(keyframe_parallax({3.0, 1.0, 2.0}, false), 2.0);
+  EXPECT_EQ(keyframe_parallax({}, true), 0.0);
+  EXPECT_EQ(keyframe_parallax({}, false), 0.0);
+}
+
 // The estimator has the last word on keyframes: the parallax reference
 // follows set_keyframe, both when it adds a keyframe the tracker did not ask
 // for (a maximum interval) and when it drops one the tracker asked for (a
@@ -260,23 +275,21 @@ TEST_F(KltTracker, ParallaxIsFromTheKeyframeTheEstimatorKept) {
     return frames;
   };
   const auto own = run(1e9, [](std::size_t, bool) { return std::optional<bool>(); });
-  ASSERT_GT(own.back().mean_parallax_px, 5.0) << "the test needs motion";
+  ASSERT_GT(own.back().parallax_px, 5.0) << "the test needs motion";
   // A keyframe added at frame 12: parallax starts again from it.
   const auto added = run(1e9, [](std::size_t i, bool) {
     return i == 12 ? std::optional<bool>(true) : std::optional<bool>();
   });
-  for (std::size_t i = 0; i <= 12; ++i)
-    EXPECT_DOUBLE_EQ(added[i].mean_parallax_px, own[i].mean_parallax_px);
-  EXPECT_LT(added[13].mean_parallax_px, 0.5 * own[13].mean_parallax_px);
+  for (std::size_t i = 0; i <= 12; ++i) EXPECT_DOUBLE_EQ(added[i].parallax_px, own[i].parallax_px);
+  EXPECT_LT(added[13].parallax_px, 0.5 * own[13].parallax_px);
   // Every keyframe the tracker asks for dropped: as if it had asked for none.
-  const auto dropped = run(0.5 * own[3].mean_parallax_px, [](std::size_t i, bool keyframe) {
+  const auto dropped = run(0.5 * own[3].parallax_px, [](std::size_t i, bool keyframe) {
     return i > 0 && keyframe ? std::optional<bool>(false) : std::optional<bool>();
   });
   int asked = 0;
   for (std::size_t i = 1; i < own.size(); ++i) {
     asked += dropped[i].keyframe;
-    EXPECT_NEAR(dropped[i].mean_parallax_px, own[i].mean_parallax_px,
-                1e-6 + 1e-6 * own[i].mean_parallax_px)
+    EXPECT_NEAR(dropped[i].parallax_px, own[i].parallax_px, 1e-6 + 1e-6 * own[i].parallax_px)
         << "frame " << i;
   }
   EXPECT_GT(asked, 5);
@@ -453,6 +466,16 @@ TEST_F(KltTracker, BadInputIsAClearError) {
   EXPECT_NE(config.find("svio.yaml:1: stereo_matching: expected bootstrap or every_frame"),
             std::string::npos)
       << config;
+  const std::string statistic = test::error_of([] {
+    read_klt_tracker_settings(ConfigNode::parse("keyframe:\n  parallax: mode\n", "svio.yaml"));
+  });
+  EXPECT_NE(statistic.find("svio.yaml:2: keyframe.parallax: expected mean or median, got 'mode'"),
+            std::string::npos)
+      << statistic;
+  EXPECT_TRUE(read_klt_tracker_settings(ConfigNode::parse("keyframe: {parallax: median}\n", "s"))
+                  .keyframe_median_parallax);
+  EXPECT_FALSE(read_klt_tracker_settings(ConfigNode::parse("keyframe: {parallax: mean}\n", "s"))
+                   .keyframe_median_parallax);
 }
 
 }  // namespace
