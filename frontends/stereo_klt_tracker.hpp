@@ -85,7 +85,16 @@ struct KltTrackerSettings {
   bool keyframe_rotation_compensated = true;
   // The parallax statistic over the keyframe's tracked features: the mean (as
   // the paper states it) or the median, which a few tracks sliding along an
-  // edge (tens of pixels off the rotation in a turn) do not move.
+  // edge (tens of pixels off the rotation in a turn) do not move. In the turns
+  // at 10 m beside the deck six such tracks of 60 make a keyframe every 2-4
+  // frames (mean 10.5 px, median under 1 px after 11 deg); the window then
+  // spans 1 s of rotation and its accelerometer bias swings by 0.1 m/s^2 from
+  // solve to solve. SVIO APE RMSE (m), max_solver_time_s 1, 2026-12-18,
+  // mean / median: Zigzag sunny 0.844 / 1.316, cloudy 0.316 / 0.993, S-shaped
+  // sunny 1.430 / 0.965, cloudy 0.305 / 0.271; the two failures of the
+  // weights study: Zigzag sunny seed 4 7.46 / 0.939, S-shaped sunny seed 5
+  // (first 200 s) 16.09 / 0.628. The median ends both failures but costs the
+  // Zigzags (fewer keyframes in forward flight), so the mean stays the default.
   bool keyframe_median_parallax = false;
 };
 

@@ -54,9 +54,12 @@ atm:
 # stereo_matching: every_frame re-matches left to right on each frame; the
 # paper's bootstrap (right tracked on its own after the first match) lets the
 # two streams drift apart and biases depth (Zigzag 40 s: 0.18 m vs 0.14 m APE).
+# keyframe.parallax: mean (the paper) or median, which ends the two return-leg
+# failures of the weights study but costs the Zigzags (frontends/stereo_klt_tracker.hpp).
 svio:
   frontend: {max_features: 200, min_features: 150, grid: [4, 6], min_distance_px: 20,
-             stereo_matching: every_frame, keyframe: {parallax_px: 10, min_track_ratio: 0.5}}
+             stereo_matching: every_frame,
+             keyframe: {parallax_px: 10, min_track_ratio: 0.5, parallax: mean}}
   initialization: {window_s: 1.0}
   # The window's IMU noise: the Kalibr calibration's densities and random
   # walks times these (graph/svio_odometry.hpp has what 0.1x gyro walk did).
