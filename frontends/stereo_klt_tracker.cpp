@@ -59,11 +59,25 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
     }
   }
   if (const auto k = n.find("keyframe")) {
-    k->expect_keys({"parallax_px", "min_track_ratio", "rotation_compensated", "parallax"});
+    k->expect_keys(
+        {"parallax_px", "min_track_ratio", "rotation_compensated", "parallax", "parallax_trim"});
     if (const auto statistic = k->find("parallax")) {
+      using Statistic = KltTrackerSettings::ParallaxStatistic;
       const std::string v = statistic->as<std::string>();
-      if (v != "mean" && v != "median") statistic->fail("expected mean or median, got '" + v + "'");
-      s.keyframe_median_parallax = v == "median";
+      if (v == "mean") {
+        s.keyframe_parallax_statistic = Statistic::kMean;
+      } else if (v == "median") {
+        s.keyframe_parallax_statistic = Statistic::kMedian;
+      } else if (v == "trimmed_mean") {
+        s.keyframe_parallax_statistic = Statistic::kTrimmedMean;
+      } else {
+        statistic->fail("expected mean, median or trimmed_mean, got '" + v + "'");
+      }
+    }
+    if (const auto trim = k->find("parallax_trim")) {
+      s.keyframe_parallax_trim = trim->as<double>();
+      if (!(s.keyframe_parallax_trim >= 0.0 && s.keyframe_parallax_trim < 0.5))
+        trim->fail("expected a fraction in [0, 0.5)");
     }
     s.keyframe_rotation_compensated =
         k->get_or("rotation_compensated", s.keyframe_rotation_compensated);
@@ -73,16 +87,26 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
   return s;
 }
 
-double keyframe_parallax(std::vector<double> per_feature_px, const bool median) {
+double keyframe_parallax(std::vector<double> per_feature_px,
+                         const KltTrackerSettings::ParallaxStatistic statistic, const double trim) {
+  using Statistic = KltTrackerSettings::ParallaxStatistic;
   if (per_feature_px.empty()) return 0.0;
-  if (median) {
+  if (statistic == Statistic::kMedian) {
     const auto middle = per_feature_px.begin() + per_feature_px.size() / 2;
     std::nth_element(per_feature_px.begin(), middle, per_feature_px.end());
     return *middle;
   }
+  auto first = per_feature_px.begin(), last = per_feature_px.end();
+  if (statistic == Statistic::kTrimmedMean) {
+    const auto dropped =
+        static_cast<std::ptrdiff_t>(trim * static_cast<double>(per_feature_px.size()));
+    std::sort(first, last);
+    first += dropped;
+    last -= dropped;
+  }
   double sum = 0.0;
-  for (const double p : per_feature_px) sum += p;
-  return sum / static_cast<double>(per_feature_px.size());
+  for (auto it = first; it != last; ++it) sum += *it;
+  return sum / static_cast<double>(last - first);
 }
 
 StereoKltTracker::StereoKltTracker(KltTrackerSettings settings, const CameraModel& left,
@@ -414,7 +438,9 @@ FrameFeatures StereoKltTracker::track(TimeNs t, const cv::Mat& left, const cv::M
       parallaxes.push_back(std::hypot(it->second.x - from.x, it->second.y - from.y));
     }
     const int survived = static_cast<int>(parallaxes.size());
-    out.parallax_px = keyframe_parallax(std::move(parallaxes), settings_.keyframe_median_parallax);
+    out.parallax_px =
+        keyframe_parallax(std::move(parallaxes), settings_.keyframe_parallax_statistic,
+                          settings_.keyframe_parallax_trim);
     out.track_ratio =
         keyframe_points_.empty() ? 0.0 : static_cast<double>(survived) / keyframe_points_.size();
     out.keyframe = first_ || out.parallax_px > settings_.keyframe_parallax_px ||

@@ -95,14 +95,20 @@ struct KltTrackerSettings {
   // weights study: Zigzag sunny seed 4 7.46 / 0.939, S-shaped sunny seed 5
   // (first 200 s) 16.09 / 0.628. The median ends both failures but costs the
   // Zigzags (fewer keyframes in forward flight), so the mean stays the default.
-  bool keyframe_median_parallax = false;
+  // `trimmed_mean` drops the largest and smallest `trim` fraction first: the
+  // sliding tracks go, the spread of depths in forward flight mostly stays.
+  enum class ParallaxStatistic { kMean, kMedian, kTrimmedMean };
+  ParallaxStatistic keyframe_parallax_statistic = ParallaxStatistic::kMean;
+  double keyframe_parallax_trim = 0.2;  // each end, for kTrimmedMean
 };
 
 KltTrackerSettings read_klt_tracker_settings(const ConfigNode& node);
 
 // The keyframe parallax of the features tracked since the last keyframe:
-// their mean or (`median`) their median; 0 without features.
-double keyframe_parallax(std::vector<double> per_feature_px, bool median);
+// their mean, median or trimmed mean (`trim` of them dropped at each end);
+// 0 without features.
+double keyframe_parallax(std::vector<double> per_feature_px,
+                         KltTrackerSettings::ParallaxStatistic statistic, double trim = 0.2);
 
 struct TrackedFeature {
   long id = 0;

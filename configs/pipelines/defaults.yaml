@@ -54,8 +54,9 @@ atm:
 # stereo_matching: every_frame re-matches left to right on each frame; the
 # paper's bootstrap (right tracked on its own after the first match) lets the
 # two streams drift apart and biases depth (Zigzag 40 s: 0.18 m vs 0.14 m APE).
-# keyframe.parallax: mean (the paper) or median, which ends the two return-leg
-# failures of the weights study but costs the Zigzags (frontends/stereo_klt_tracker.hpp).
+# keyframe.parallax: mean (the paper), median, which ends the two return-leg
+# failures of the weights study but costs the Zigzags, or trimmed_mean
+# (parallax_trim of the values dropped at each end; frontends/stereo_klt_tracker.hpp).
 svio:
   frontend: {max_features: 200, min_features: 150, grid: [4, 6], min_distance_px: 20,
              stereo_matching: every_frame,

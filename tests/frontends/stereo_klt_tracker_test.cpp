@@ -235,16 +235,31 @@ TEST_F(KltTracker, RotationCompensatedParallaxIgnoresTurningInPlace) {
 // In a turn beside the deck at 10 m (S-shaped sunny, seed 5, 162 s) six of
 // 60 tracks slide along the deck's top edge against the sky, 45-76 px off the
 // rotation after 11 degrees, while the rest follow it within a pixel: the six
-// lift the mean by 6 px (of the 10 px threshold), not the median.
-TEST(KltParallax, TheMedianIgnoresAFewSlidingTracks) {
+// lift the mean by 6 px (of the 10 px threshold), not the median or the
+// trimmed mean.
+TEST(KltParallax, TheMedianAndTrimmedMeanIgnoreAFewSlidingTracks) {
+  using Statistic = KltTrackerSettings::ParallaxStatistic;
   std::vector<double> parallax(54, 0.8);
   for (const double slide : {45.0, 51.0, 64.0, 65.0, 75.0, 76.0}) parallax.push_back(slide);
-  EXPECT_NEAR(keyframe_parallax(parallax, false), (54 * 0.8 + 376.0) / 60, 1e-12);
-  EXPECT_DOUBLE_EQ(keyframe_parallax(parallax, true), 0.8);
-  EXPECT_DOUBLE_EQ(keyframe_parallax({3.0, 1.0, 2.0}, true), 2.0);
-  EXPECT_DOUBLE_EQ(keyframe_parallax({3.0, 1.0, 2.0}, false), 2.0);
-  EXPECT_EQ(keyframe_parallax({}, true), 0.0);
-  EXPECT_EQ(keyframe_parallax({}, false), 0.0);
+  EXPECT_NEAR(keyframe_parallax(parallax, Statistic::kMean), (54 * 0.8 + 376.0) / 60, 1e-12);
+  EXPECT_DOUBLE_EQ(keyframe_parallax(parallax, Statistic::kMedian), 0.8);
+  // 20 % of 60 = 12 dropped at each end: all six slides go.
+  EXPECT_NEAR(keyframe_parallax(parallax, Statistic::kTrimmedMean, 0.2), 0.8, 1e-12);
+  // 5 % = 3 at each end: three slides stay in the 54 values kept.
+  EXPECT_NEAR(keyframe_parallax(parallax, Statistic::kTrimmedMean, 0.05),
+              (51 * 0.8 + 45.0 + 51.0 + 64.0) / 54, 1e-12);
+  // Forward flight: parallax spread by depth; the trimmed mean stays between
+  // the median and the mean of a skewed spread.
+  const std::vector<double> spread = {1, 2, 2, 3, 3, 3, 4, 4, 5, 6, 8, 12, 20, 30, 40};
+  const double trimmed = keyframe_parallax(spread, Statistic::kTrimmedMean, 0.2);
+  EXPECT_NEAR(trimmed, (3 + 3 + 3 + 4 + 4 + 5 + 6 + 8 + 12) / 9.0, 1e-12);
+  EXPECT_GT(trimmed, keyframe_parallax(spread, Statistic::kMedian));
+  EXPECT_LT(trimmed, keyframe_parallax(spread, Statistic::kMean));
+  EXPECT_DOUBLE_EQ(keyframe_parallax({3.0, 1.0, 2.0}, Statistic::kMedian), 2.0);
+  EXPECT_DOUBLE_EQ(keyframe_parallax({3.0, 1.0, 2.0}, Statistic::kMean), 2.0);
+  EXPECT_DOUBLE_EQ(keyframe_parallax({3.0, 1.0, 2.0}, Statistic::kTrimmedMean, 0.2), 2.0);
+  for (const auto statistic : {Statistic::kMean, Statistic::kMedian, Statistic::kTrimmedMean})
+    EXPECT_EQ(keyframe_parallax({}, statistic), 0.0);
 }
 
 // The estimator has the last word on keyframes: the parallax reference
@@ -469,13 +484,28 @@ TEST_F(KltTracker, BadInputIsAClearError) {
   const std::string statistic = test::error_of([] {
     read_klt_tracker_settings(ConfigNode::parse("keyframe:\n  parallax: mode\n", "svio.yaml"));
   });
-  EXPECT_NE(statistic.find("svio.yaml:2: keyframe.parallax: expected mean or median, got 'mode'"),
+  EXPECT_NE(statistic.find("svio.yaml:2: keyframe.parallax: expected mean, median or "
+                           "trimmed_mean, got 'mode'"),
             std::string::npos)
       << statistic;
-  EXPECT_TRUE(read_klt_tracker_settings(ConfigNode::parse("keyframe: {parallax: median}\n", "s"))
-                  .keyframe_median_parallax);
-  EXPECT_FALSE(read_klt_tracker_settings(ConfigNode::parse("keyframe: {parallax: mean}\n", "s"))
-                   .keyframe_median_parallax);
+  const std::string trim = test::error_of([] {
+    read_klt_tracker_settings(ConfigNode::parse(
+        "keyframe:\n  parallax: trimmed_mean\n  parallax_trim: 0.5\n", "svio.yaml"));
+  });
+  EXPECT_NE(trim.find("svio.yaml:3: keyframe.parallax_trim: expected a fraction in [0, 0.5)"),
+            std::string::npos)
+      << trim;
+  using Statistic = KltTrackerSettings::ParallaxStatistic;
+  const auto statistic_of = [](const char* yaml) {
+    return read_klt_tracker_settings(ConfigNode::parse(yaml, "s")).keyframe_parallax_statistic;
+  };
+  EXPECT_EQ(statistic_of("keyframe: {parallax: median}\n"), Statistic::kMedian);
+  EXPECT_EQ(statistic_of("keyframe: {parallax: mean}\n"), Statistic::kMean);
+  EXPECT_EQ(statistic_of("keyframe: {parallax: trimmed_mean}\n"), Statistic::kTrimmedMean);
+  EXPECT_DOUBLE_EQ(
+      read_klt_tracker_settings(ConfigNode::parse("keyframe: {parallax_trim: 0.1}\n", "s"))
+          .keyframe_parallax_trim,
+      0.1);
 }
 
 }  // namespace
