@@ -43,6 +43,9 @@ int run_svio(int argc, const char* const* argv) {
             "frontend and backend ms, velocity (IR), the accelerometer and gyro biases, and the "
             "frontend's account (stereo matches, features lost in tracking and to RANSAC, new "
             "ones, keyframe parallax and track ratio)");
+  args.flag("landmark-log",
+            "also write DIR/landmarks.csv: after each keyframe solve, every landmark of the window "
+            "(id, anchor frame, bearing, depth, position in IR, views, reprojection RMS in px)");
   args.option("threads", "N", "OpenCV threads for the frontend (1: the one-core benchmark)", "1");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
@@ -77,6 +80,12 @@ int run_svio(int argc, const char* const* argv) {
                   "vx,vy,vz,bax,bay,baz,bgx,bgy,bgz,stereo_matches,lost_in_tracking,lost_to_ransac,"
                   "new_features,parallax_px,track_ratio\n";
   }
+  std::optional<std::ofstream> landmark_log;
+  if (args.flag_set("landmark-log")) {
+    landmark_log.emplace(out + "/landmarks.csv");
+    *landmark_log << "t_s,id,anchor_t_s,bearing_x,bearing_y,depth_m,x,y,z,other_frames,"
+                     "right_views,rms_px\n";
+  }
   std::ofstream covariance(out + "/svio.cov");
   Trajectory estimated;
   const ProgressLine progress("svio", "frame", args.flag_set("quiet"));
@@ -100,6 +109,14 @@ int run_svio(int argc, const char* const* argv) {
         *frame_log << ',' << e.stereo_matches << ',' << e.lost_in_tracking << ','
                    << e.lost_to_ransac << ',' << e.new_features << ',' << e.parallax_px << ','
                    << e.track_ratio << '\n';
+      }
+      if (landmark_log && e.keyframe) {
+        for (const WindowLandmark& l : odometry.window().window_landmarks()) {
+          *landmark_log << format_seconds(e.t) << ',' << l.id << ',' << format_seconds(l.anchor_t)
+                        << ',' << l.bearing.x() << ',' << l.bearing.y() << ',' << l.depth_m << ','
+                        << l.p_IR.x() << ',' << l.p_IR.y() << ',' << l.p_IR.z() << ','
+                        << l.other_frames << ',' << l.right_views << ',' << l.rms_px << '\n';
+        }
       }
       frontend_s += e.frontend_s;
       backend_s += e.backend_s;

@@ -977,4 +977,37 @@ std::vector<std::pair<long, Eigen::Vector3d>> SlidingWindowEstimator::landmark_p
   return out;
 }
 
+std::vector<WindowLandmark> SlidingWindowEstimator::window_landmarks() const {
+  static const Eigen::Matrix2d kPlainPixels = Eigen::Matrix2d::Identity();
+  std::vector<WindowLandmark> out;
+  for (const auto& [id, l] : landmarks_) {
+    const Frame* anchor = frame(l.anchor);
+    if (!l.initialized || anchor == nullptr) continue;
+    WindowLandmark w;
+    w.id = id;
+    w.anchor_t = anchor->t;
+    w.bearing = l.bearing;
+    w.depth_m = 1.0 / l.inverse_depth;
+    w.p_IR = landmark_in_world(l);
+    double squares = 0.0;
+    int views = 0;
+    for (const auto& [frame_id, o] : l.observations) {
+      const Frame* f = frame(frame_id);
+      if (f == nullptr) continue;
+      w.other_frames += frame_id != l.anchor && (o.left || o.right);
+      for (const bool right : {false, true}) {
+        const auto& observed = right ? o.right : o.left;
+        if (!observed || (!right && frame_id == l.anchor)) continue;  // the bearing itself
+        const double e = reprojection_error_px(w.p_IR, *f, *observed, kPlainPixels, right);
+        squares += e * e;
+        ++views;
+        w.right_views += right;
+      }
+    }
+    w.rms_px = views > 0 ? std::sqrt(squares / views) : 0.0;
+    out.push_back(w);
+  }
+  return out;
+}
+
 }  // namespace fmc

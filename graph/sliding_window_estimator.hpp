@@ -138,6 +138,19 @@ struct SlidingWindowStatistics {
   long solver_iterations = 0;
 };
 
+// One initialised landmark of the window, for diagnostics (`fmc-svil svio
+// --landmark-log`): where it is, how it is seen and how well it fits.
+struct WindowLandmark {
+  long id = 0;
+  TimeNs anchor_t = 0;                                // the frame it is anchored in
+  Eigen::Vector2d bearing = Eigen::Vector2d::Zero();  // normalized, left camera at the anchor
+  double depth_m = 0.0;                               // along the anchor's optical axis
+  Eigen::Vector3d p_IR = Eigen::Vector3d::Zero();
+  int other_frames = 0;  // window frames observing it besides the anchor
+  int right_views = 0;
+  double rms_px = 0.0;  // reprojection RMS (plain pixels) over its window views
+};
+
 class SlidingWindowEstimator {
  public:
   SlidingWindowEstimator(SlidingWindowSettings settings, const Registries& registries,
@@ -167,6 +180,7 @@ class SlidingWindowEstimator {
   const NavigationState& last_keyframe_state() const;
   // The landmarks in IR (initialised ones), for PnP and plots.
   std::vector<std::pair<long, Eigen::Vector3d>> landmark_points() const;
+  std::vector<WindowLandmark> window_landmarks() const;
   std::size_t window_size() const { return frames_.size(); }
   const SlidingWindowStatistics& statistics() const { return statistics_; }
   const SlidingWindowSettings& settings() const { return settings_; }

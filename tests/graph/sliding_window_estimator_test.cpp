@@ -145,6 +145,7 @@ struct RunResult {
   double keyframe_time_s = 0.0, frame_time_s = 0.0;
   int keyframes = 0, frames = 0;
   SlidingWindowStatistics statistics;
+  std::vector<WindowLandmark> landmarks;  // the window's at the end
 };
 
 // Runs the window from the truth at 3 s (still) to `end_s`, frames at 40 Hz
@@ -201,6 +202,7 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
     }
   }
   result.statistics = window.statistics();
+  result.landmarks = window.window_landmarks();
   return result;
 }
 
@@ -232,6 +234,28 @@ TEST(SlidingWindowEstimator, FollowsTheTruthWithExactMeasurements) {
   // tolerances.
   EXPECT_LT(r.max_position_error, 0.005);
   EXPECT_LT(r.max_rotation_error, 0.05 * M_PI / 180.0);
+}
+
+// The landmark log's account of the window: with exact data every landmark
+// is where the scene put it (IR is the world here), at its depth along the
+// anchor's axis, and reprojects to its views within the solver's tolerance.
+TEST(SlidingWindowEstimator, ReportsItsLandmarks) {
+  const Scene scene = make_scene(false);
+  const RunResult r = run(scene, SlidingWindowSettings{}, 0.0, 8.0);
+  ASSERT_GT(r.landmarks.size(), 50u);
+  int seen_again = 0;
+  for (const WindowLandmark& l : r.landmarks) {
+    const Eigen::Vector3d truth = scene.landmarks[static_cast<std::size_t>(l.id)];
+    EXPECT_LT((l.p_IR - truth).norm(), 0.01 + 1e-3 * l.depth_m) << "landmark " << l.id;
+    const KinematicState anchor = scene.path.state(ns_to_seconds(l.anchor_t));
+    const Eigen::Vector3d p_left = scene.rig.T_left_imu * (anchor.T_world_body.inverse() * truth);
+    EXPECT_NEAR(l.depth_m, p_left.z(), 0.01 + 1e-3 * p_left.z()) << "landmark " << l.id;
+    EXPECT_LT((l.bearing - p_left.head<2>() / p_left.z()).norm(), 1e-6);
+    EXPECT_LT(l.rms_px, 0.05) << "landmark " << l.id;
+    seen_again += l.other_frames > 0;
+    EXPECT_GE(l.right_views, 1) << "exact stereo: every landmark has its right view";
+  }
+  EXPECT_GT(seen_again, static_cast<int>(r.landmarks.size()) / 2);
 }
 
 // The far wall moved to 400 m, beyond the stereo baseline's reach (0.1 px of
