@@ -16,7 +16,7 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
   n.expect_keys({"max_features", "min_features", "grid", "min_distance_px", "quality_level",
                  "window_px", "pyramid_levels", "forward_backward_px", "ransac_px",
                  "detection_level", "noise_factor", "min_eigen_ratio", "redistribute_quota",
-                 "edge_noise_ratio", "stereo_matching", "keyframe"});
+                 "edge_noise_ratio", "stereo_matching", "independent_back_check", "keyframe"});
   KltTrackerSettings s;
   s.max_features = n.get_or("max_features", s.max_features);
   s.min_features = n.get_or("min_features", s.min_features);
@@ -48,6 +48,7 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
   s.pyramid_levels = n.get_or("pyramid_levels", s.pyramid_levels);
   s.forward_backward_px = n.get_or("forward_backward_px", s.forward_backward_px);
   s.ransac_px = n.get_or("ransac_px", s.ransac_px);
+  s.independent_back_check = n.get_or("independent_back_check", s.independent_back_check);
   if (const auto m = n.find("stereo_matching")) {
     const std::string v = m->as<std::string>();
     if (v == "bootstrap") {
@@ -366,11 +367,14 @@ void StereoKltTracker::match_into_right(const std::vector<std::size_t>& indices)
                              window(settings_), levels, criteria,
                              seeded ? cv::OPTFLOW_USE_INITIAL_FLOW : 0);
     // Forward-backward check: back from the match; seeded ones start at
-    // where they came from (the check still fails a match whose patch differs).
-    std::vector<cv::Point2f> back = seeded ? from : to;
+    // where they came from (the check still fails a match whose patch
+    // differs), or, with independent_back_check, at the match itself through
+    // the pyramid, so a disparity kept from frame to frame is tested afresh.
+    const bool back_seeded = seeded && !settings_.independent_back_check;
+    std::vector<cv::Point2f> back = back_seeded ? from : to;
     cv::calcOpticalFlowPyrLK(right_.pyramid, left_.pyramid, to, back, status_back, error,
-                             window(settings_), levels, criteria,
-                             seeded ? cv::OPTFLOW_USE_INITIAL_FLOW : 0);
+                             window(settings_), back_seeded ? 0 : settings_.pyramid_levels,
+                             criteria, back_seeded ? cv::OPTFLOW_USE_INITIAL_FLOW : 0);
     for (std::size_t k = 0; k < group.size(); ++k) {
       if (!status[k] || !status_back[k] || !inside(to[k], right_.image)) continue;
       const cv::Point2f d = back[k] - from[k];

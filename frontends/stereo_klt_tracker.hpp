@@ -74,6 +74,11 @@ struct KltTrackerSettings {
   int pyramid_levels = 3;
   double forward_backward_px = 0.5;  // left-right check
   double ransac_px = 1.0;            // fundamental-matrix inlier threshold
+  // every_frame seeds each left-right match with the feature's last
+  // disparity; its check back from where it came from starts at the answer,
+  // so a wrong disparity, once matched, stays. True: the way back starts at
+  // the match through the pyramid (unseeded), testing the disparity afresh.
+  bool independent_back_check = false;
   enum class StereoMatching {
     kBootstrap,
     kEveryFrame

@@ -171,6 +171,66 @@ TEST_F(KltTracker, StereoMatchesHaveNoDisparityBias) {
   EXPECT_LT(std::abs(median(across)), 0.03);
 }
 
+// Stereo matches beyond 2 px of the true surface's disparity, per tracker,
+// over consecutive frames of `flight` (points inside a surface only).
+struct StereoAccount {
+  int matches = 0, gross = 0;
+};
+std::vector<StereoAccount> stereo_accounts(const SimulatedFlight& flight, std::size_t first,
+                                           std::size_t last,
+                                           const std::vector<KltTrackerSettings>& variants) {
+  const CameraModel left(flight.config().cameras.cameras[0]);
+  const CameraModel right(flight.config().cameras.cameras[1]);
+  const BridgeRenderer renderer(flight.world(), flight.config().render);
+  std::vector<StereoKltTracker> trackers;
+  for (const auto& v : variants) trackers.emplace_back(v, left, right);
+  std::vector<StereoAccount> out(variants.size());
+  for (std::size_t f = first; f < last; ++f) {
+    const auto [l, r] = flight.render_stereo(f);
+    const Pose T_wl = flight.camera_pose(f, 0), T_wr = flight.camera_pose(f, 1);
+    for (std::size_t k = 0; k < trackers.size(); ++k) {
+      const FrameFeatures frame = trackers[k].track(flight.frame_stamp(f), l, r);
+      for (const auto& feature : frame.features) {
+        if (!feature.left || !feature.right) continue;
+        const Eigen::Vector3d ray = T_wl.q * feature.left_normalized->homogeneous();
+        const auto distance = renderer.distance_along(T_wl.p, ray);
+        if (!distance) continue;
+        bool interior = true;
+        for (const auto& [dx, dy] : {std::pair{-3, 0}, {3, 0}, {0, -3}, {0, 3}}) {
+          const Eigen::Vector2d n = *feature.left_normalized + Eigen::Vector2d(dx, dy) / 430.0;
+          const auto d = renderer.distance_along(T_wl.p, T_wl.q * n.homogeneous());
+          interior &= d && std::abs(*d - *distance) < 0.05 * *distance;
+        }
+        if (!interior) continue;
+        const Eigen::Vector3d in_right = T_wr.inverse() * (T_wl.p + *distance * ray.normalized());
+        const double error = 430.0 * (feature.right_normalized->x() - in_right.x() / in_right.z());
+        ++out[k].matches;
+        out[k].gross += std::abs(error) > 2.0;
+      }
+    }
+  }
+  return out;
+}
+
+// In the turn at 10 m of the sunny Zigzag (200-203 s, up to 40 deg/s, the far
+// field in view) every-frame matching seeds each match with the last
+// disparity; checked back from where it came from, a wrong one stays.
+// Checked back independently (from the match, through the pyramid) it goes.
+TEST(KltStereoCheck, AnIndependentBackCheckDropsKeptMismatches) {
+  const SimulatedFlight flight(read_simulation_config(ConfigNode::load_file(
+                                   std::string(FMC_SOURCE_DIR) + "/configs/sim/zigzag_sunny.yaml")),
+                               204.0);
+  KltTrackerSettings seeded;
+  seeded.stereo_matching = KltTrackerSettings::StereoMatching::kEveryFrame;
+  KltTrackerSettings independent = seeded;
+  independent.independent_back_check = true;
+  const auto accounts = stereo_accounts(flight, 6000, 6090, {seeded, independent});
+  std::printf("stereo matches beyond 2 px: seeded back check %d of %d, independent %d of %d\n",
+              accounts[0].gross, accounts[0].matches, accounts[1].gross, accounts[1].matches);
+  ASSERT_GT(accounts[1].matches, 1000);
+  EXPECT_LT(accounts[1].gross * accounts[0].matches, accounts[0].gross * accounts[1].matches);
+}
+
 TEST_F(KltTracker, EveryFrameMatchingKeepsMoreStereoMatches) {
   const CameraModel left(flight_->config().cameras.cameras[0]);
   const CameraModel right(flight_->config().cameras.cameras[1]);
