@@ -41,6 +41,23 @@ double epipolar_px(const Eigen::Vector2d& a, const Pose& T_world_a, const Eigen:
   return 430.0 * std::abs(b.homogeneous().dot(line)) / line.head<2>().norm();
 }
 
+// The distance along a feature's left ray to a surface, when the point lies
+// inside it: at an occluding contour the two cameras see different points,
+// and no single depth is the truth (this also leaves out far ground at grazing
+// view, whose depth changes fast). Nothing for the sky and for contours.
+std::optional<double> interior_distance(const BridgeRenderer& renderer, const Pose& T_world_left,
+                                        const Eigen::Vector2d& left_normalized) {
+  const auto distance =
+      renderer.distance_along(T_world_left.p, T_world_left.q * left_normalized.homogeneous());
+  if (!distance) return std::nullopt;
+  for (const auto& [dx, dy] : {std::pair{-3, 0}, {3, 0}, {0, -3}, {0, 3}}) {
+    const Eigen::Vector2d n = left_normalized + Eigen::Vector2d(dx, dy) / 430.0;
+    const auto d = renderer.distance_along(T_world_left.p, T_world_left.q * n.homogeneous());
+    if (!d || std::abs(*d - *distance) >= 0.05 * *distance) return std::nullopt;
+  }
+  return distance;
+}
+
 // Tracks in time and stereo matches agree with the true geometry: each
 // feature lies on the epipolar line of its previous position (true motion)
 // and of its match in the other camera (true extrinsics). This checks the
@@ -124,18 +141,9 @@ TEST_F(KltTracker, StereoMatchesHaveNoDisparityBias) {
     for (const auto& feature : frame.features) {
       if (!feature.left || !feature.right) continue;
       const Eigen::Vector3d ray = T_wl.q * feature.left_normalized->homogeneous();
-      const auto distance = renderer.distance_along(T_wl.p, ray);
-      if (!distance) continue;
-      // Only points inside a surface: at an occluding contour the two cameras
-      // see different points, and no single depth is the truth (this also
-      // leaves out far ground at grazing view, whose depth changes fast).
-      bool interior = true;
-      for (const auto& [dx, dy] : {std::pair{-3, 0}, {3, 0}, {0, -3}, {0, 3}}) {
-        const Eigen::Vector2d n = *feature.left_normalized + Eigen::Vector2d(dx, dy) / 430.0;
-        const auto d = renderer.distance_along(T_wl.p, T_wl.q * n.homogeneous());
-        interior &= d && std::abs(*d - *distance) < 0.05 * *distance;
-      }
-      if (!interior) {
+      if (!renderer.distance_along(T_wl.p, ray)) continue;
+      const auto distance = interior_distance(renderer, T_wl, *feature.left_normalized);
+      if (!distance) {
         ++contours;
         continue;
       }
@@ -193,15 +201,8 @@ std::vector<StereoAccount> stereo_accounts(const SimulatedFlight& flight, std::s
       for (const auto& feature : frame.features) {
         if (!feature.left || !feature.right) continue;
         const Eigen::Vector3d ray = T_wl.q * feature.left_normalized->homogeneous();
-        const auto distance = renderer.distance_along(T_wl.p, ray);
+        const auto distance = interior_distance(renderer, T_wl, *feature.left_normalized);
         if (!distance) continue;
-        bool interior = true;
-        for (const auto& [dx, dy] : {std::pair{-3, 0}, {3, 0}, {0, -3}, {0, 3}}) {
-          const Eigen::Vector2d n = *feature.left_normalized + Eigen::Vector2d(dx, dy) / 430.0;
-          const auto d = renderer.distance_along(T_wl.p, T_wl.q * n.homogeneous());
-          interior &= d && std::abs(*d - *distance) < 0.05 * *distance;
-        }
-        if (!interior) continue;
         const Eigen::Vector3d in_right = T_wr.inverse() * (T_wl.p + *distance * ray.normalized());
         const double error = 430.0 * (feature.right_normalized->x() - in_right.x() / in_right.z());
         ++out[k].matches;
