@@ -16,7 +16,8 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
   n.expect_keys({"max_features", "min_features", "grid", "min_distance_px", "quality_level",
                  "window_px", "pyramid_levels", "forward_backward_px", "ransac_px",
                  "detection_level", "noise_factor", "min_eigen_ratio", "redistribute_quota",
-                 "edge_noise_ratio", "stereo_matching", "independent_back_check", "keyframe"});
+                 "edge_noise_ratio", "stereo_matching", "independent_back_check",
+                 "stereo_min_baseline_information", "keyframe"});
   KltTrackerSettings s;
   s.max_features = n.get_or("max_features", s.max_features);
   s.min_features = n.get_or("min_features", s.min_features);
@@ -49,6 +50,8 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
   s.forward_backward_px = n.get_or("forward_backward_px", s.forward_backward_px);
   s.ransac_px = n.get_or("ransac_px", s.ransac_px);
   s.independent_back_check = n.get_or("independent_back_check", s.independent_back_check);
+  s.stereo_min_baseline_information =
+      n.get_or("stereo_min_baseline_information", s.stereo_min_baseline_information);
   if (const auto m = n.find("stereo_matching")) {
     const std::string v = m->as<std::string>();
     if (v == "bootstrap") {
@@ -137,9 +140,8 @@ std::vector<cv::Point2f> ideal_pixels(const std::vector<cv::Point2f>& points,
 
 }  // namespace
 
-Eigen::Matrix2d klt_noise_shape(const cv::Mat& mono8, const Eigen::Vector2d& p, int window_px,
-                                double edge_noise_ratio) {
-  constexpr double kMinRatio = 1e-4;  // at most 1/sqrt(kMinRatio / edge_noise_ratio) along an edge
+Eigen::Matrix2d klt_structure_tensor(const cv::Mat& mono8, const Eigen::Vector2d& p,
+                                     int window_px) {
   const int half = window_px / 2;
   const int cu = static_cast<int>(std::lround(p.x())), cv = static_cast<int>(std::lround(p.y()));
   // G = sum over the window of grad I grad I^T (central differences).
@@ -155,7 +157,22 @@ Eigen::Matrix2d klt_noise_shape(const cv::Mat& mono8, const Eigen::Vector2d& p, 
       yy += gy * gy;
     }
   }
-  const Eigen::Matrix2d G = (Eigen::Matrix2d() << xx, xy, xy, yy).finished();
+  return (Eigen::Matrix2d() << xx, xy, xy, yy).finished();
+}
+
+double baseline_information_ratio(const Eigen::Matrix2d& G) {
+  // The information on a shift along x with y free is 1 / (G^-1)_xx =
+  // det G / G_yy; over the strongest eigenvalue: 1 at a corner or a vertical
+  // edge, the eigenvalue ratio at a horizontal edge.
+  const double strong = 0.5 * (G.trace() + std::hypot(G(0, 0) - G(1, 1), 2.0 * G(0, 1)));
+  if (!(strong > 0.0) || !(G(1, 1) > 0.0)) return G(0, 0) > 0.0 ? 1.0 : 0.0;
+  return std::clamp(G.determinant() / (strong * G(1, 1)), 0.0, 1.0);
+}
+
+Eigen::Matrix2d klt_noise_shape(const cv::Mat& mono8, const Eigen::Vector2d& p, int window_px,
+                                double edge_noise_ratio) {
+  constexpr double kMinRatio = 1e-4;  // at most 1/sqrt(kMinRatio / edge_noise_ratio) along an edge
+  const Eigen::Matrix2d G = klt_structure_tensor(mono8, p, window_px);
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(G);
   const double weak = eigen.eigenvalues()[0], strong = eigen.eigenvalues()[1];  // ascending
   if (!(strong > 0.0) || weak >= edge_noise_ratio * strong) return Eigen::Matrix2d::Identity();
@@ -379,6 +396,11 @@ void StereoKltTracker::match_into_right(const std::vector<std::size_t>& indices)
       if (!status[k] || !status_back[k] || !inside(to[k], right_.image)) continue;
       const cv::Point2f d = back[k] - from[k];
       if (std::hypot(d.x, d.y) > settings_.forward_backward_px) continue;
+      if (settings_.stereo_min_baseline_information > 0.0 &&
+          baseline_information_ratio(
+              klt_structure_tensor(left_.image, {from[k].x, from[k].y}, settings_.window_px)) <
+              settings_.stereo_min_baseline_information)
+        continue;
       const long id = left_.ids[group[k]];
       const auto it = in_right.find(id);
       if (it != in_right.end()) {

@@ -79,6 +79,13 @@ struct KltTrackerSettings {
   // so a wrong disparity, once matched, stays. True: the way back starts at
   // the match through the pyramid (unseeded), testing the disparity afresh.
   bool independent_back_check = false;
+  // A stereo match needs the window's information on a shift along the
+  // baseline (x), with y free, to be at least this fraction of its strongest
+  // (baseline_information_ratio; 0: off). Along a near-horizontal edge the
+  // disparity is not measured: in the sunny turn at 10 m the stereo matches
+  // more than 2 px off the true disparity all lie below 0.2 (and 38 % of the
+  // good ones).
+  double stereo_min_baseline_information = 0.0;
   enum class StereoMatching {
     kBootstrap,
     kEveryFrame
@@ -125,6 +132,13 @@ struct TrackedFeature {
   Eigen::Matrix2d left_noise_shape = Eigen::Matrix2d::Identity();
   Eigen::Matrix2d right_noise_shape = Eigen::Matrix2d::Identity();
 };
+
+// The structure tensor G = sum grad I grad I^T over a KLT window at `p`.
+Eigen::Matrix2d klt_structure_tensor(const cv::Mat& mono8, const Eigen::Vector2d& p, int window_px);
+// det G / (G_yy lambda_max(G)): the information on a shift along x (y free)
+// relative to the strongest direction; 1 at a corner or a vertical edge, the
+// eigenvalue ratio at a horizontal edge, 0 without texture.
+double baseline_information_ratio(const Eigen::Matrix2d& G);
 
 // The square-root information shape of a KLT point at `p` in `mono8` with a
 // window of window_px: identity, or diag(1, sqrt(r / edge_noise_ratio)) in the

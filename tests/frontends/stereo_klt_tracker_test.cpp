@@ -225,11 +225,48 @@ TEST(KltStereoCheck, AnIndependentBackCheckDropsKeptMismatches) {
   seeded.stereo_matching = KltTrackerSettings::StereoMatching::kEveryFrame;
   KltTrackerSettings independent = seeded;
   independent.independent_back_check = true;
-  const auto accounts = stereo_accounts(flight, 6000, 6090, {seeded, independent});
-  std::printf("stereo matches beyond 2 px: seeded back check %d of %d, independent %d of %d\n",
-              accounts[0].gross, accounts[0].matches, accounts[1].gross, accounts[1].matches);
+  KltTrackerSettings gated = independent;
+  gated.stereo_min_baseline_information = 0.2;
+  const auto accounts = stereo_accounts(flight, 6000, 6090, {seeded, independent, gated});
+  std::printf(
+      "stereo matches beyond 2 px: seeded back check %d of %d, independent %d of %d, "
+      "and no match along horizontal edges %d of %d\n",
+      accounts[0].gross, accounts[0].matches, accounts[1].gross, accounts[1].matches,
+      accounts[2].gross, accounts[2].matches);
   ASSERT_GT(accounts[1].matches, 1000);
+  ASSERT_GT(accounts[2].matches, 1000);
   EXPECT_LT(accounts[1].gross * accounts[0].matches, accounts[0].gross * accounts[1].matches);
+  EXPECT_LT(accounts[2].gross * accounts[1].matches, accounts[1].gross * accounts[2].matches);
+}
+
+// The baseline information of a window: full at a corner and along a
+// vertical edge (its x position is measured), the eigenvalue ratio along a
+// horizontal one, nothing on a flat patch.
+TEST(KltStereoCheck, BaselineInformationIsLowOnlyAlongHorizontalEdges) {
+  const double kLambda = 1e4, kEpsilon = 1e2;
+  EXPECT_NEAR(baseline_information_ratio(Eigen::Matrix2d::Identity() * kLambda), 1.0, 1e-12);
+  EXPECT_NEAR(baseline_information_ratio(Eigen::Vector2d(kLambda, kEpsilon).asDiagonal()), 1.0,
+              1e-12);
+  EXPECT_NEAR(baseline_information_ratio(Eigen::Vector2d(kEpsilon, kLambda).asDiagonal()),
+              kEpsilon / kLambda, 1e-12);
+  EXPECT_EQ(baseline_information_ratio(Eigen::Matrix2d::Zero()), 0.0);
+  // An edge at 45 degrees: x is half-measured.
+  const Eigen::Vector2d normal = Eigen::Vector2d(1.0, 1.0).normalized();
+  const Eigen::Matrix2d diagonal = kLambda * normal * normal.transpose() +
+                                   kEpsilon * Eigen::Vector2d(-normal.y(), normal.x()) *
+                                       Eigen::Vector2d(-normal.y(), normal.x()).transpose();
+  EXPECT_NEAR(baseline_information_ratio(diagonal), 2.0 * kEpsilon / (kLambda + kEpsilon), 1e-9);
+  // From an image: horizontal stripes (gradient along y) and vertical ones.
+  cv::Mat horizontal(64, 64, CV_8UC1), vertical(64, 64, CV_8UC1);
+  for (int v = 0; v < 64; ++v) {
+    for (int u = 0; u < 64; ++u) {
+      horizontal.at<unsigned char>(v, u) =
+          static_cast<unsigned char>(128 + 100 * std::sin(v * 0.7));
+      vertical.at<unsigned char>(v, u) = static_cast<unsigned char>(128 + 100 * std::sin(u * 0.7));
+    }
+  }
+  EXPECT_LT(baseline_information_ratio(klt_structure_tensor(horizontal, {32, 32}, 21)), 1e-6);
+  EXPECT_NEAR(baseline_information_ratio(klt_structure_tensor(vertical, {32, 32}, 21)), 1.0, 1e-9);
 }
 
 TEST_F(KltTracker, EveryFrameMatchingKeepsMoreStereoMatches) {
