@@ -1,3 +1,4 @@
 add_subdirectory(fusion_benchmark)
 add_subdirectory(render_benchmark)
 add_subdirectory(atm_benchmark)
+add_subdirectory(landmark_truth)

@@ -1,0 +1,2 @@
+add_executable(landmark_truth landmark_truth.cpp)
+target_link_libraries(landmark_truth PRIVATE fmc_sim)
