@@ -111,8 +111,9 @@ struct KltTrackerSettings {
   // sliding tracks go, the spread of depths in forward flight mostly stays.
   // Measured (2026-12-21, trim 0.2): Zigzag sunny 4.446 (the window held its
   // velocity at zero after the turn at 10 m: far points at near depths,
-  // experiments/table5/README.md), S-shaped sunny 0.726, Zigzag sunny seed 4
-  // 0.748, S-shaped sunny seed 5 (200 s) 0.629.
+  // experiments/table5/README.md), S-shaped sunny 0.726, Zigzag cloudy
+  // 1.533, S-shaped cloudy 0.613, Zigzag sunny seed 4 0.748, S-shaped sunny
+  // seed 5 (200 s) 0.629.
   enum class ParallaxStatistic { kMean, kMedian, kTrimmedMean };
   ParallaxStatistic keyframe_parallax_statistic = ParallaxStatistic::kMean;
   double keyframe_parallax_trim = 0.2;  // each end, for kTrimmedMean
