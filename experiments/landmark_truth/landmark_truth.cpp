@@ -84,8 +84,9 @@ int main(int argc, char** argv) try {
   const int seed = bench::integer_argument(n, args, 2, "SEED", 1, 0, 1 << 30);
   const double t0 = bench::number_argument(n, args, 4, "T0_S", 0.0, 0.0, 1e9);
   const double t1 = bench::number_argument(n, args, 5, "T1_S", 1e9, 0.0, 1e9);
-  SimulationConfig config = read_simulation_config(ConfigNode::load_file(args[1]));
-  config.seed = config.world.seed = config.imu.seed = static_cast<unsigned long long>(seed);
+  // The seed as the run's --sim-set seed=N set it: the same world and flight.
+  const SimulationConfig config = read_simulation_config(
+      ConfigNode::load_file(args[1], {ConfigOverride{"seed", std::to_string(seed)}}));
 
   const std::string file = args[3];
   std::ifstream in(file);
