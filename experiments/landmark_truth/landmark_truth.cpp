@@ -4,7 +4,9 @@
 // camera pose at the anchor frame) beside the estimated one. Prints the ratio
 // estimated / true by true depth, split by how the depth is measured (stereo
 // only, stereo and later views, two views without stereo), and with
-// --per-keyframe one line per keyframe solve.
+// --per-keyframe one line per keyframe solve. A landmark on a depth edge (a
+// silhouette: the true depth within a pixel of its ray spans more than 1.5x)
+// is counted apart, its truth being ambiguous at the tracker's accuracy.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -14,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/camera_model.hpp"
 #include "core/config.hpp"
 #include "experiments/benchmark_arguments.hpp"
 #include "sim/flight_simulation.hpp"
@@ -24,7 +27,8 @@ constexpr const char* kUsage =
     "usage: landmark_truth SIM_CONFIG SEED LANDMARKS_CSV [T0_S=0] [T1_S=1e9] [--per-keyframe]\n"
     "Estimated against true landmark depth of an SVIO landmark log (fmc-svil svio --sim\n"
     "SIM_CONFIG --sim-set seed=SEED --landmark-log), keyframes between T0_S and T1_S of\n"
-    "flight time: ratio estimated / true by true depth and by how the depth is measured.\n";
+    "flight time: ratio estimated / true by true depth and by how the depth is measured;\n"
+    "landmarks on a depth edge (true depth within 1 px spans over 1.5x) counted apart.\n";
 
 struct Row {
   double t_s = 0.0, anchor_s = 0.0, bearing_x = 0.0, bearing_y = 0.0, depth_m = 0.0;
@@ -111,11 +115,14 @@ int main(int argc, char** argv) try {
 
   const SimulatedFlight flight(config, std::min(t1, rows.back().t_s) + 1.0);
   const BridgeRenderer renderer(flight.world(), config.render);
+  const CameraModel left_camera(config.cameras.cameras[0]);
+  // One pixel in normalized coordinates at the image centre.
+  const double pixel_n = (left_camera.from_pixel({1, 0}) - left_camera.from_pixel({0, 0})).norm();
   constexpr std::array<double, 9> kEdges = {0, 5, 10, 15, 20, 30, 50, 100, 1e12};
   // [kind][bucket] ratios; kind: 0 stereo only, 1 stereo and later views, 2 two views.
   std::array<std::array<std::vector<double>, kEdges.size() - 1>, 3> ratios;
   std::vector<double> keyframe_ratios;
-  long sky = 0;
+  long sky = 0, on_edge = 0, on_edge_too_near = 0, too_near_total = 0;
   const auto flush_keyframe = [&](double t_s) {
     if (!per_keyframe || keyframe_ratios.empty()) return;
     const auto too_near = std::count_if(keyframe_ratios.begin(), keyframe_ratios.end(),
@@ -131,14 +138,32 @@ int main(int argc, char** argv) try {
     const auto f = static_cast<std::size_t>(std::lround(r.anchor_s * config.camera_rate_hz));
     if (f >= flight.frames()) throw std::runtime_error(file + ": anchor beyond the flight");
     const Pose T_world_left = flight.camera_pose(f, 0);
-    const Eigen::Vector3d ray(r.bearing_x, r.bearing_y, 1.0);
-    const auto distance =
-        renderer.distance_along(T_world_left.p, T_world_left.q * ray.normalized());
-    if (!distance) {
+    const auto depth_at = [&](double dx, double dy) {
+      const Eigen::Vector3d ray(r.bearing_x + dx, r.bearing_y + dy, 1.0);
+      const auto d = renderer.distance_along(T_world_left.p, T_world_left.q * ray.normalized());
+      return d ? *d / ray.norm() : 1e12;
+    };
+    const double true_depth = depth_at(0.0, 0.0);
+    if (true_depth >= 1e12) {
       ++sky;
     } else {
-      const double true_depth = *distance / ray.norm();
+      double nearest = true_depth, farthest = true_depth;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (dx == 0 && dy == 0) continue;
+          const double d = depth_at(dx * pixel_n, dy * pixel_n);
+          nearest = std::min(nearest, d);
+          farthest = std::max(farthest, d);
+        }
+      }
       const double ratio = r.depth_m / true_depth;
+      too_near_total += ratio < 0.67;
+      if (farthest > 1.5 * nearest) {
+        ++on_edge;
+        on_edge_too_near += ratio < 0.67;
+        if (i + 1 == rows.size() || rows[i + 1].t_s != r.t_s) flush_keyframe(r.t_s);
+        continue;
+      }
       const int kind = r.right_views == 0 ? 2 : (r.other_frames > 0 ? 1 : 0);
       const auto bucket =
           std::upper_bound(kEdges.begin(), kEdges.end(), true_depth) - kEdges.begin() - 1;
@@ -148,6 +173,10 @@ int main(int argc, char** argv) try {
     if (i + 1 == rows.size() || rows[i + 1].t_s != r.t_s) flush_keyframe(r.t_s);
   }
   std::printf("%zu landmark rows, %ld with no surface on their ray (sky)\n", rows.size(), sky);
+  std::printf(
+      "%ld on a depth edge (true depth within 1 px spans over 1.5x; not in the table), %ld of "
+      "the %ld under 0.67 of their depth\n",
+      on_edge, on_edge_too_near, too_near_total);
   std::printf("estimated / true depth: median (10th-90th percentile) [landmark rows]\n");
   std::printf("%-14s %-28s %-28s %-28s\n", "true depth", "stereo only", "stereo + later views",
               "two views, no stereo");

@@ -1,0 +1,2 @@
+add_executable(stereo_truth stereo_truth.cpp)
+target_link_libraries(stereo_truth PRIVATE fmc_sim fmc_frontends)
