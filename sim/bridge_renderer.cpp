@@ -12,6 +12,19 @@ namespace fmc {
 namespace {
 
 constexpr int kTile = 16;
+// Hard steps of the shading inside one surface alias as the primitives' edges
+// would, if sampled at pixel centres only. Aliased, a shadow border moved by up
+// to half a pixel between the two cameras: left-right matches at its corners
+// 0.5-1 px off, stereo depths of far points 2-50x too near (stereo_truth,
+// sunny Zigzag at 10 m). The grass/gravel border and the darker ambient under
+// the deck are blended over the ray footprint instead; a pixel on a shadow
+// border (kRegionLit differs from a neighbour's) is sampled for shadow on a
+// grid over its footprint on the surface.
+constexpr int kRegionLit = 1;
+
+// 0 below -half, 1 above +half, linear between: a step box-filtered over
+// a width of 2 half.
+double ramp(double x, double half) { return std::clamp(0.5 + 0.5 * x / half, 0.0, 1.0); }
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 // ---- band-limited value noise ---------------------------------------------
@@ -212,6 +225,7 @@ struct BridgeRenderer::Scratch {
   std::vector<std::vector<int>> tiles;  // candidate primitives per tile
   std::vector<float> value;             // radiance of each pixel's centre sample
   std::vector<int> hit_id;              // primitive seen at each pixel centre
+  std::vector<unsigned char> region;    // its shading region (kRegion* bits)
   std::vector<double> sun_cosine;       // of each pixel centre's ray (sunny glare)
 };
 
@@ -226,7 +240,7 @@ struct BridgeRenderer::Hit {
 
 RenderSettings read_render_settings(const ConfigNode& n) {
   n.expect_keys({"lighting", "sun_direction", "exposure", "gain_dn_per_electron", "read_noise_dn",
-                 "noise", "edge_samples", "tag_samples", "glare"});
+                 "noise", "edge_samples", "tag_samples", "glare", "antialias_shading"});
   RenderSettings s;
   s.lighting = n.get_or<std::string>("lighting", s.lighting);
   if (s.lighting != "sunny" && s.lighting != "cloudy")
@@ -243,6 +257,7 @@ RenderSettings read_render_settings(const ConfigNode& n) {
   s.edge_samples = n.get_or("edge_samples", s.edge_samples);
   s.tag_samples = n.get_or("tag_samples", s.tag_samples);
   s.glare = n.get_or("glare", s.glare);
+  s.antialias_shading = n.get_or("antialias_shading", s.antialias_shading);
   if (s.glare < 0.0) n["glare"].fail("must be zero or positive");
   if (s.edge_samples < 1 || s.edge_samples > 8) n["edge_samples"].fail("expected 1 to 8");
   if (s.tag_samples < 1 || s.tag_samples > 16) n["tag_samples"].fail("expected 1 to 16");
@@ -465,9 +480,12 @@ std::optional<double> BridgeRenderer::distance_along(const Eigen::Vector3d& orig
 
 double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
                                 double footprint_per_m, double t_s,
-                                const std::vector<int>& candidates, int* primitive) const {
+                                const std::vector<int>& candidates, int* primitive, int* region,
+                                LitSurface* surface) const {
+  if (surface != nullptr) *surface = LitSurface{};
   const Hit hit = first_hit(o, d, candidates);
   *primitive = hit.primitive;
+  *region = 0;
   const bool sunny = sunny_;
   if (hit.primitive == -1 || hit.t > kSkyBeyondM) {
     *primitive = -1;
@@ -501,10 +519,23 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
     }
     case Material::kGround: {
       const Eigen::Vector2f q = p.head<2>().cast<float>();
-      const double grass =
-          0.5 + fbm(q, 0.08, 2, footprint, seed + 31);  // patches of grass and gravel
+      // Patches of grass and gravel, their border blended over the footprint
+      // (the patch field's change across it from its gradient).
+      const auto patches = [&](const Eigen::Vector2f& at) {
+        return fbm(at, 0.08, 2, footprint, seed + 31);
+      };
+      const double grass = patches(q);
       const double detail = fbm(q, 4.0, 6, footprint, seed + 37);
-      albedo = grass > 0.5 ? 0.30 + 0.18 * detail : 0.45 + 0.25 * detail;
+      if (settings_.antialias_shading) {
+        const float h = static_cast<float>(std::max(footprint, 0.01));
+        const double change = std::hypot(patches(q + Eigen::Vector2f(h, 0.0f)) - grass,
+                                         patches(q + Eigen::Vector2f(0.0f, h)) - grass) *
+                              (footprint / h);
+        const double w = ramp(grass, std::max(0.5 * change, 1e-6));
+        albedo = w * (0.30 + 0.18 * detail) + (1.0 - w) * (0.45 + 0.25 * detail);
+      } else {
+        albedo = 0.5 + grass > 0.5 ? 0.30 + 0.18 * detail : 0.45 + 0.25 * detail;
+      }
       break;
     }
     case Material::kWater: {
@@ -535,14 +566,27 @@ double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d&
   // Under the deck the sky is hidden: less ambient light.
   const double half_deck = 0.5 * world_.config.deck_width_m + 0.5;
   const double length = world_.config.spans * world_.config.span_m;
-  const bool under_deck = p.x() > 0.0 && p.x() < length && std::abs(p.y()) < half_deck &&
-                          p.z() < world_.config.pier_height_m + 1.0;
-  const double ambient_scale = under_deck ? 0.55 : 1.0;
+  double ambient_scale;
+  if (settings_.antialias_shading) {
+    // Over a metre at the deck's edges (or the footprint, if wider).
+    const double inside = std::min({p.x(), length - p.x(), half_deck - std::abs(p.y()),
+                                    world_.config.pier_height_m + 1.0 - p.z()});
+    ambient_scale = 1.0 - 0.45 * ramp(inside, std::max(0.5, 0.5 * footprint));
+  } else {
+    const bool under_deck = p.x() > 0.0 && p.x() < length && std::abs(p.y()) < half_deck &&
+                            p.z() < world_.config.pier_height_m + 1.0;
+    ambient_scale = under_deck ? 0.55 : 1.0;
+  }
   double irradiance;
   if (sunny) {
     const double cosine = hit.normal.dot(settings_.sun_direction);
     const bool lit = cosine > 0.0 && !in_shadow(p + 1e-4 * hit.normal);
-    irradiance = 0.28 * ambient_scale * (0.7 + 0.3 * hit.normal.z()) + (lit ? 1.15 * cosine : 0.0);
+    if (lit && settings_.antialias_shading) *region |= kRegionLit;
+    const double ambient = 0.28 * ambient_scale * (0.7 + 0.3 * hit.normal.z());
+    if (surface != nullptr && cosine > 0.0) {
+      *surface = {p, hit.normal, albedo * ambient, albedo * (ambient + 1.15 * cosine)};
+    }
+    irradiance = ambient + (lit ? 1.15 * cosine : 0.0);
   } else {
     irradiance = ambient_scale * (0.62 + 0.2 * hit.normal.z());
   }
@@ -675,19 +719,22 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
   if (glare) sun_cosine.resize(static_cast<std::size_t>(W * H));
   std::vector<float>& value = scratch.value;
   std::vector<int>& hit_id = scratch.hit_id;
+  std::vector<unsigned char>& region = scratch.region;
   value.resize(static_cast<std::size_t>(W * H));
   hit_id.resize(static_cast<std::size_t>(W * H));
+  region.resize(static_cast<std::size_t>(W * H));
   for (int ty = 0; ty < tiles_y; ++ty) {
     for (int tx = 0; tx < tiles_x; ++tx) {
       const auto& candidates = tiles[static_cast<std::size_t>(ty * tiles_x + tx)];
       for (int v = ty * kTile; v < std::min(H, (ty + 1) * kTile); ++v) {
         for (int u = tx * kTile; u < std::min(W, (tx + 1) * kTile); ++u) {
-          int id = -1;
+          int id = -1, shading = 0;
           const Eigen::Vector3d ray = pixel_ray(u, v);
           const std::size_t i = static_cast<std::size_t>(v * W + u);
-          value[i] =
-              static_cast<float>(radiance(origin, ray, footprint_per_m, t_s, candidates, &id));
+          value[i] = static_cast<float>(
+              radiance(origin, ray, footprint_per_m, t_s, candidates, &id, &shading));
           hit_id[i] = id;
+          region[i] = static_cast<unsigned char>(shading);
           if (glare) sun_cosine[i] = std::max(0.0, ray.dot(settings_.sun_direction));
         }
       }
@@ -705,31 +752,57 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
   const auto pixel_value = [&](int u, int v) -> float {
     const float centre = value[static_cast<std::size_t>(v * W + u)];
     const int id = hit_id[static_cast<std::size_t>(v * W + u)];
-    bool edge = id >= n_quads_start;
+    const int shading = region[static_cast<std::size_t>(v * W + u)];
+    bool primitive_edge = id >= n_quads_start, edge = primitive_edge;
     for (const auto& [du, dv] :
          {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
       const int uu = u + du, vv = v + dv;
-      if (uu >= 0 && vv >= 0 && uu < W && vv < H &&
-          hit_id[static_cast<std::size_t>(vv * W + uu)] != id)
-        edge = true;
+      if (uu < 0 || vv < 0 || uu >= W || vv >= H) continue;
+      const std::size_t k = static_cast<std::size_t>(vv * W + uu);
+      primitive_edge = primitive_edge || hit_id[k] != id;
+      edge = edge || hit_id[k] != id || region[k] != shading;
     }
     if (!edge || n == 1) return centre;
     const auto& candidates = tiles[static_cast<std::size_t>((v / kTile) * tiles_x + u / kTile)];
+    if (!primitive_edge) {
+      // A shadow border across one surface: the fraction of the pixel's
+      // footprint in sunlight, from shadow tests where the n x n subpixel
+      // rays meet the surface's tangent plane (texture is band-limited
+      // already; only the sunlight steps).
+      int unused = 0, unused_region = 0;
+      LitSurface surface;
+      radiance(origin, pixel_ray(u, v), footprint_per_m, t_s, candidates, &unused, &unused_region,
+               &surface);
+      if (surface.lit > surface.unlit) {
+        int lit = 0;
+        for (int j = 0; j < n; ++j) {
+          for (int i = 0; i < n; ++i) {
+            const Eigen::Vector3d ray = world_ray(u - 0.5 + (i + 0.5) / n, v - 0.5 + (j + 0.5) / n);
+            const double along = surface.normal.dot(ray);
+            if (!(along < -1e-9)) continue;
+            const double t = surface.normal.dot(surface.point - origin) / along;
+            lit += !in_shadow(origin + t * ray + 1e-4 * surface.normal);
+          }
+        }
+        return static_cast<float>(surface.unlit +
+                                  (surface.lit - surface.unlit) * lit / static_cast<double>(n * n));
+      }
+    }
     // Samples are band-limited at the pixel's footprint, like pass 1: the
     // supersampling resolves geometric edges and tag cells, not texture.
-    const auto sample = [&](int i, int j, int grid, int* hit) {
+    const auto sample = [&](int i, int j, int grid, int* hit, int* hit_region) {
       const double su = u - 0.5 + (i + 0.5) / grid, sv = v - 0.5 + (j + 0.5) / grid;
-      return radiance(origin, world_ray(su, sv), footprint_per_m, t_s, candidates, hit);
+      return radiance(origin, world_ray(su, sv), footprint_per_m, t_s, candidates, hit, hit_region);
     };
     // A 2x2 look first: if the edge does not cross this pixel (all four hit
-    // the centre's primitive, not a tag), their mean is the pixel.
+    // the centre's primitive in its region, not a tag), their mean is the pixel.
     double sum = 0.0;
     bool uniform = id < n_quads_start, on_tag = is_tag(id);
     for (int j = 0; j < 2; ++j) {
       for (int i = 0; i < 2; ++i) {
-        int hit = -1;
-        sum += sample(i, j, 2, &hit);
-        uniform = uniform && hit == id;
+        int hit = -1, hit_region = 0;
+        sum += sample(i, j, 2, &hit, &hit_region);
+        uniform = uniform && hit == id && hit_region == shading;
         on_tag = on_tag || is_tag(hit);
       }
     }
@@ -738,9 +811,9 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
     // to within 1/(2k) of a pixel, and the tags' pose is read from their edges.
     const int grid = on_tag ? std::max(n, settings_.tag_samples) : n;
     sum = 0.0;
-    int unused = 0;
+    int unused = 0, unused_region = 0;
     for (int j = 0; j < grid; ++j) {
-      for (int i = 0; i < grid; ++i) sum += sample(i, j, grid, &unused);
+      for (int i = 0; i < grid; ++i) sum += sample(i, j, grid, &unused, &unused_region);
     }
     return static_cast<float>(sum / (grid * grid));
   };

@@ -2,9 +2,9 @@
 // distortion model: every pixel's ray comes from its undistorted coordinate.
 // Textures are procedural and band-limited by each ray's footprint; pixels on
 // object edges are supersampled (4x4) and tag pixels finer (12x12), so corners and tag edges
-// are sub-pixel exact. Lighting: `sunny` (sun with hard shadows of the deck,
-// high contrast, lens glare towards the sun) or `cloudy` (uniform diffuse). Sensor: exposure, gain,
-// shot and read noise, seeded per frame.
+// are sub-pixel exact (with antialias_shading, shadow borders too). Lighting: `sunny` (sun with
+// hard shadows of the deck, high contrast, lens glare towards the sun) or `cloudy` (uniform
+// diffuse). Sensor: exposure, gain, shot and read noise, seeded per frame.
 #pragma once
 
 #include <memory>
@@ -30,6 +30,14 @@ struct RenderSettings {
   int edge_samples = 4;  // per axis on edges between primitives
   int tag_samples = 4;   // per axis on tag pixels (the lab sets 12: tag edges to 1/24 px)
   double glare = 1.0;    // sunny only: strength of the lens glare (0 turns it off)
+  // Anti-alias the steps of the shading inside a surface as well as the edges
+  // between primitives: shadow borders are sampled for shadow over each
+  // pixel's footprint, the grass/gravel border and the ambient under the deck
+  // blend over it. Off (the default) keeps every image as rendered so far:
+  // pixel-centre samples put a shadow border up to half a pixel off, and
+  // differently in the two cameras (stereo_truth, sunny Zigzag at 10 m: left-
+  // right matches more than 1 px off 9.9 % -> 5.2 % on clear windows).
+  bool antialias_shading = false;
 };
 
 RenderSettings read_render_settings(const ConfigNode& node);
@@ -65,8 +73,16 @@ class BridgeRenderer {
   std::shared_ptr<const RayTable> ray_table(const CameraModel& camera) const;
   Hit first_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                 const std::vector<int>& candidates) const;
+  // A sun-facing surface point's radiance in sunlight and in shadow.
+  struct LitSurface {
+    Eigen::Vector3d point = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::UnitZ();
+    double unlit = 0.0, lit = 0.0;
+  };
+  // `region`: kRegionLit when the hit is sunlit (a shadow border is where it
+  // changes); `surface`, when given, is set for a sun-facing hit (else zero).
   double radiance(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double footprint,
-                  double t_s, const std::vector<int>& candidates, int* primitive) const;
+                  double t_s, const std::vector<int>& candidates, int* primitive, int* region,
+                  LitSurface* surface = nullptr) const;
   // Whether the ray from `point` towards the sun hits an occluder.
   bool in_shadow(const Eigen::Vector3d& point) const;
   void build_shadow_grid();

@@ -217,6 +217,63 @@ TEST_F(Render, TurnInPlaceRendersConsistently) {
   EXPECT_LT(fraction, 0.0075);
 }
 
+// Shadow borders anti-aliased: looking down at the sunlit ground with the
+// deck's shadow across it, a camera moved by 0.3 px renders the same ground
+// shifted by 0.3 px. Pixel-centre samples put the border's step on whole
+// pixels in each image (a border pixel flips fully from lit to shadow, or
+// not); antialias_shading grades it by the pixel's lit fraction, so the
+// bilinear warp of one image predicts the other.
+TEST_F(Render, ShadowBordersMoveBySubpixelSteps) {
+  const CameraModel camera(chain_.cameras[0]);
+  const auto difference = [&](bool antialias, double threshold_dn) {
+    RenderSettings settings;
+    settings.lighting = "sunny";
+    settings.noise = false;
+    settings.glare = 0.0;
+    settings.exposure = 0.6;
+    settings.antialias_shading = antialias;
+    const BridgeRenderer renderer(world_, settings);
+    Eigen::Matrix3d R;  // camera z down, x along the bridge
+    R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+    const double height = 3.0;
+    const Pose T_world_a(Eigen::Vector3d(60.0, -9.4, height), Eigen::Quaterniond(R));
+    const double shift_m = 0.3 * height / 430.0;  // 0.3 px on the ground
+    // Across the shadow border (along the image's y axis).
+    const Pose T_world_b(T_world_a.p + Eigen::Vector3d(0.0, shift_m, 0.0), T_world_a.q);
+    const cv::Mat a = renderer.render(camera, T_world_a, 0.0, 1);
+    const cv::Mat b = renderer.render(camera, T_world_b, 0.0, 1);
+    int off = 0, valid = 0;
+    for (int y = 0; y < b.rows; ++y) {
+      for (int x = 0; x < b.cols; ++x) {
+        // B's pixel on the ground, seen from A.
+        const Eigen::Vector3d ray = T_world_b.q * camera.ray({double(x), double(y)});
+        const Eigen::Vector3d ground = T_world_b.p - (T_world_b.p.z() / ray.z()) * ray;
+        const auto p = camera.project(T_world_a.inverse() * ground);
+        if (!p || p->x() < 0 || p->y() < 0 || p->x() > a.cols - 2 || p->y() > a.rows - 2) continue;
+        const int u = static_cast<int>(p->x()), v = static_cast<int>(p->y());
+        const double fx = p->x() - u, fy = p->y() - v;
+        const auto at = [&](int r, int c) { return double(a.at<unsigned char>(r, c)); };
+        const double warped = (1 - fy) * ((1 - fx) * at(v, u) + fx * at(v, u + 1)) +
+                              fy * ((1 - fx) * at(v + 1, u) + fx * at(v + 1, u + 1));
+        // The lit-shadow contrast here is ~26 DN.
+        off += std::abs(warped - b.at<unsigned char>(y, x)) > threshold_dn;
+        ++valid;
+      }
+    }
+    EXPECT_GT(valid, 300000);
+    return off;
+  };
+  // Off by half the contrast or more: a border pixel that flipped whole.
+  // Measured 211 aliased, 4 anti-aliased (8 DN: 515 / 82; a 4 x 4 grid
+  // grades the border in quarter pixels).
+  const int aliased = difference(false, 12.0), antialiased = difference(true, 12.0);
+  std::printf("ground shifted 0.3 px: %d pixels off the warp by > 12 DN aliased, %d anti-aliased\n",
+              aliased, antialiased);
+  // The border crosses the image (848 px): about a third of its pixels flip.
+  EXPECT_GT(aliased, 100);
+  EXPECT_LT(antialiased, aliased / 10);
+}
+
 // Sunny glare: a halo where the sun is in sight, nothing when the deck hides it.
 TEST_F(Render, GlareOnlyWhenTheSunIsInSight) {
   const CameraModel camera(chain_.cameras[0]);
