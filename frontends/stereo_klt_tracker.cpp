@@ -9,6 +9,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "core/error.hpp"
+#include "frontends/stereo_epipolar.hpp"
 
 namespace fmc {
 
@@ -17,7 +18,7 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
                  "window_px", "pyramid_levels", "forward_backward_px", "ransac_px",
                  "detection_level", "noise_factor", "min_eigen_ratio", "redistribute_quota",
                  "edge_noise_ratio", "stereo_matching", "independent_back_check",
-                 "stereo_min_baseline_information", "keyframe"});
+                 "stereo_min_baseline_information", "stereo_epipolar_snap", "keyframe"});
   KltTrackerSettings s;
   s.max_features = n.get_or("max_features", s.max_features);
   s.min_features = n.get_or("min_features", s.min_features);
@@ -52,6 +53,7 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& n) {
   s.independent_back_check = n.get_or("independent_back_check", s.independent_back_check);
   s.stereo_min_baseline_information =
       n.get_or("stereo_min_baseline_information", s.stereo_min_baseline_information);
+  s.stereo_epipolar_snap = n.get_or("stereo_epipolar_snap", s.stereo_epipolar_snap);
   if (const auto m = n.find("stereo_matching")) {
     const std::string v = m->as<std::string>();
     if (v == "bootstrap") {
@@ -114,8 +116,15 @@ double keyframe_parallax(std::vector<double> per_feature_px,
 }
 
 StereoKltTracker::StereoKltTracker(KltTrackerSettings settings, const CameraModel& left,
-                                   const CameraModel& right)
-    : settings_(std::move(settings)), left_model_(left), right_model_(right) {}
+                                   const CameraModel& right, std::optional<Pose> T_right_left)
+    : settings_(std::move(settings)),
+      left_model_(left),
+      right_model_(right),
+      T_right_left_(std::move(T_right_left)) {
+  if (settings_.stereo_epipolar_snap && !T_right_left_)
+    throw ConfigError(
+        "svio.frontend.stereo_epipolar_snap needs the rig's extrinsic (cam1 T_cn_cnm1)");
+}
 
 namespace {
 
@@ -401,6 +410,18 @@ void StereoKltTracker::match_into_right(const std::vector<std::size_t>& indices)
               klt_structure_tensor(left_.image, {from[k].x, from[k].y}, settings_.window_px)) <
               settings_.stereo_min_baseline_information)
         continue;
+      if (settings_.stereo_epipolar_snap) {
+        const Eigen::Vector2d left_px(from[k].x, from[k].y);
+        const auto snapped = snap_to_epipolar_curve(
+            left_model_, right_model_, *T_right_left_, left_px, {to[k].x, to[k].y},
+            klt_structure_tensor(left_.image, left_px, settings_.window_px));
+        if (!snapped || !inside(cv::Point2f(static_cast<float>(snapped->right_px.x()),
+                                            static_cast<float>(snapped->right_px.y())),
+                                right_.image))
+          continue;
+        to[k] = cv::Point2f(static_cast<float>(snapped->right_px.x()),
+                            static_cast<float>(snapped->right_px.y()));
+      }
       const long id = left_.ids[group[k]];
       const auto it = in_right.find(id);
       if (it != in_right.end()) {

@@ -19,6 +19,7 @@
 
 #include "core/camera_model.hpp"
 #include "core/config.hpp"
+#include "core/pose.hpp"
 #include "core/time.hpp"
 
 namespace fmc {
@@ -86,6 +87,13 @@ struct KltTrackerSettings {
   // more than 2 px off the true disparity all lie below 0.2 (and 38 % of the
   // good ones).
   double stereo_min_baseline_information = 0.0;
+  // Move each left-right match onto its epipolar curve (the rig's calibrated
+  // extrinsic; frontends/stereo_epipolar.hpp) in the metric of its window's
+  // structure tensor: a match that slid along an oblique edge comes back to
+  // where the edge meets the curve, one behind infinity is dropped. In the
+  // sunny turn at 10 m (stereo_truth), kept matches more than 1 px off the
+  // true disparity 16.1 % -> 11.6 %, new ones 42.3 % -> 28.1 %. Off by default.
+  bool stereo_epipolar_snap = false;
   enum class StereoMatching {
     kBootstrap,
     kEveryFrame
@@ -167,7 +175,9 @@ struct FrameFeatures {
 
 class StereoKltTracker {
  public:
-  StereoKltTracker(KltTrackerSettings settings, const CameraModel& left, const CameraModel& right);
+  // `T_right_left` (the rig's extrinsic) is needed by stereo_epipolar_snap.
+  StereoKltTracker(KltTrackerSettings settings, const CameraModel& left, const CameraModel& right,
+                   std::optional<Pose> T_right_left = std::nullopt);
   // `R_now_keyframe`, when given, rotates left-camera vectors of the last
   // keyframe into this frame's (from the gyro): the keyframe parallax is then
   // measured after removing rotation, which moves features without making
@@ -199,6 +209,7 @@ class StereoKltTracker {
   KltTrackerSettings settings_;
   const CameraModel& left_model_;
   const CameraModel& right_model_;
+  std::optional<Pose> T_right_left_;
   Stream left_, right_;
   long next_id_ = 0;
   // every_frame: right minus left of each feature matched in the last frame.

@@ -91,7 +91,11 @@ SvioOdometry::SvioOdometry(SvioSettings settings, const CameraChain& cameras,
                           settings_.imu_noise_scale)),
       timeshift_ns_(
           static_cast<TimeNs>(std::llround(cameras.cameras[0].timeshift_cam_imu_s * 1e9))),
-      tracker_(settings_.frontend, left_model_, right_model_),
+      tracker_(settings_.frontend, left_model_, right_model_,
+               cameras.cameras.size() > 1
+                   ? std::optional<Pose>(cameras.cameras[1].T_cam_imu *
+                                         cameras.cameras[0].T_cam_imu.inverse())
+                   : std::nullopt),
       initializer_(settings_.initialization, imu),
       window_(settings_.window, registries, rig_, noise_) {}
 

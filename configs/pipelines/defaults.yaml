@@ -57,9 +57,10 @@ atm:
 # keyframe.parallax: mean (the paper), median, which ends the two return-leg
 # failures of the weights study but costs the Zigzags, or trimmed_mean
 # (parallax_trim of the values dropped at each end; frontends/stereo_klt_tracker.hpp).
-# independent_back_check (checks every_frame's seeded stereo matches afresh) and
+# independent_back_check (checks every_frame's seeded stereo matches afresh),
 # stereo_min_baseline_information (no stereo match along near-horizontal edges)
-# are off: measured on one seed only so far (experiments/table5/README.md).
+# and stereo_epipolar_snap (each match moved onto its epipolar curve) are off:
+# measured on one seed only so far (experiments/table5/README.md).
 svio:
   frontend: {max_features: 200, min_features: 150, grid: [4, 6], min_distance_px: 20,
              stereo_matching: every_frame,

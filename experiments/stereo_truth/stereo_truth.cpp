@@ -115,9 +115,9 @@ int main(int argc, char** argv) try {
   const SimulatedFlight flight(config, t1 + 0.5);
   const BridgeRenderer renderer(flight.world(), config.render);
   const CameraModel left(config.cameras.cameras[0]), right(config.cameras.cameras[1]);
-  StereoKltTracker tracker(frontend, left, right);
   const Pose T_right_left =
       config.cameras.cameras[1].T_cam_imu * config.cameras.cameras[0].T_cam_imu.inverse();
+  StereoKltTracker tracker(frontend, left, right, T_right_left);
 
   std::ofstream rows;
   if (!rows_file.empty()) {

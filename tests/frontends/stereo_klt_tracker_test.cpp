@@ -190,8 +190,10 @@ std::vector<StereoAccount> stereo_accounts(const SimulatedFlight& flight, std::s
   const CameraModel left(flight.config().cameras.cameras[0]);
   const CameraModel right(flight.config().cameras.cameras[1]);
   const BridgeRenderer renderer(flight.world(), flight.config().render);
+  const Pose T_right_left = flight.config().cameras.cameras[1].T_cam_imu *
+                            flight.config().cameras.cameras[0].T_cam_imu.inverse();
   std::vector<StereoKltTracker> trackers;
-  for (const auto& v : variants) trackers.emplace_back(v, left, right);
+  for (const auto& v : variants) trackers.emplace_back(v, left, right, T_right_left);
   std::vector<StereoAccount> out(variants.size());
   for (std::size_t f = first; f < last; ++f) {
     const auto [l, r] = flight.render_stereo(f);
@@ -237,6 +239,28 @@ TEST(KltStereoCheck, AnIndependentBackCheckDropsKeptMismatches) {
   ASSERT_GT(accounts[2].matches, 1000);
   EXPECT_LT(accounts[1].gross * accounts[0].matches, accounts[0].gross * accounts[1].matches);
   EXPECT_LT(accounts[2].gross * accounts[1].matches, accounts[1].gross * accounts[2].matches);
+}
+
+// Matches moved onto their epipolar curves: a slide along an oblique edge no
+// longer shows as disparity (same turn).
+TEST(KltStereoCheck, SnappingToTheEpipolarCurveRemovesSlides) {
+  const SimulatedFlight flight(read_simulation_config(ConfigNode::load_file(
+                                   std::string(FMC_SOURCE_DIR) + "/configs/sim/zigzag_sunny.yaml")),
+                               204.0);
+  KltTrackerSettings seeded;
+  seeded.stereo_matching = KltTrackerSettings::StereoMatching::kEveryFrame;
+  KltTrackerSettings snapped = seeded;
+  snapped.stereo_epipolar_snap = true;
+  const auto accounts = stereo_accounts(flight, 6000, 6090, {seeded, snapped});
+  std::printf("stereo matches beyond 2 px: 2D matches %d of %d, on the epipolar curve %d of %d\n",
+              accounts[0].gross, accounts[0].matches, accounts[1].gross, accounts[1].matches);
+  ASSERT_GT(accounts[1].matches, 0.9 * accounts[0].matches);
+  // Fewer by at least a fifth (measured 6.0 % -> 3.5 %; stereo_truth over
+  // 198-212 s, kept matches: 5.1 % -> 3.2 %).
+  EXPECT_LT(accounts[1].gross * accounts[0].matches, 0.8 * accounts[0].gross * accounts[1].matches);
+  // Without the rig's extrinsic the option is a clear error.
+  const CameraModel camera(flight.config().cameras.cameras[0]);
+  EXPECT_THROW(StereoKltTracker(snapped, camera, camera), ConfigError);
 }
 
 // The baseline information of a window: full at a corner and along a
