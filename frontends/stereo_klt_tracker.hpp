@@ -92,7 +92,10 @@ struct KltTrackerSettings {
   // structure tensor: a match that slid along an oblique edge comes back to
   // where the edge meets the curve, one behind infinity is dropped. In the
   // sunny turn at 10 m (stereo_truth), kept matches more than 1 px off the
-  // true disparity 16.1 % -> 11.6 %, new ones 42.3 % -> 28.1 %. Off by default.
+  // true disparity 16.1 % -> 11.6 %, new ones 42.3 % -> 28.1 %. But SVIO APE
+  // RMSE (2026-12-21, seed 1, max_solver_time_s 1): sunny Zigzag 0.844 -> 20.6 m
+  // (the window kept 0.5 m/s through the hover turn at 10 m and diverged
+  // after it), sunny S-shaped 1.430 -> 1.876 m. Off by default.
   bool stereo_epipolar_snap = false;
   enum class StereoMatching {
     kBootstrap,
