@@ -225,7 +225,7 @@ struct BridgeRenderer::Scratch {
   std::vector<std::vector<int>> tiles;  // candidate primitives per tile
   std::vector<float> value;             // radiance of each pixel's centre sample
   std::vector<int> hit_id;              // primitive seen at each pixel centre
-  std::vector<unsigned char> region;    // its shading region (kRegion* bits)
+  std::vector<unsigned char> region;    // kRegionLit when it is sunlit
   std::vector<double> sun_cosine;       // of each pixel centre's ray (sunny glare)
 };
 

@@ -178,10 +178,10 @@ int main(int argc, char** argv) try {
         }
       }
       const bool edge = farthest > 1.5 * nearest;
+      const Eigen::Matrix2d G = klt_structure_tensor(image_left, *feature.left, frontend.window_px);
       // The match moved onto its epipolar curve (frontends/stereo_epipolar.hpp).
-      const auto snapped = snap_to_epipolar_curve(
-          left, right, T_right_left, *feature.left, *feature.right,
-          klt_structure_tensor(image_left, *feature.left, frontend.window_px));
+      const auto snapped =
+          snap_to_epipolar_curve(left, right, T_right_left, *feature.left, *feature.right, G);
       // Over the tracking window (a 5 x 5 grid of its pixels): a corner where
       // a near surface meets a far one matches both disparities at once.
       double window_near = depth, window_far = depth;
@@ -221,7 +221,6 @@ int main(int argc, char** argv) try {
       const double truth_residual = cv::mean(cv::abs(patch_left - patch_truth))[0];
       // KLT's predicted precision along x: noise of both windows through G^-1,
       // with the simulator's sensor noise at the window's brightness.
-      const Eigen::Matrix2d G = klt_structure_tensor(image_left, *feature.left, frontend.window_px);
       const double brightness = cv::mean(patch_left)[0];
       const double noise_variance = std::max(0.0, brightness) * config.render.gain_dn_per_electron +
                                     config.render.read_noise_dn * config.render.read_noise_dn;
