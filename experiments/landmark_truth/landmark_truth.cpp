@@ -25,13 +25,15 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: landmark_truth SIM_CONFIG SEED LANDMARKS_CSV [T0_S=0] [T1_S=1e9] [--per-keyframe]\n"
+    "                      [--rows CSV]\n"
     "Estimated against true landmark depth of an SVIO landmark log (fmc-svil svio --sim\n"
     "SIM_CONFIG --sim-set seed=SEED --landmark-log), keyframes between T0_S and T1_S of\n"
     "flight time: ratio estimated / true by true depth and by how the depth is measured;\n"
-    "landmarks on a depth edge (true depth within 1 px spans over 1.5x) counted apart.\n";
+    "landmarks on a depth edge (true depth within 1 px spans over 1.5x) counted apart.\n"
+    "--rows CSV writes each landmark row with its true depth, kind and edge flag.\n";
 
 struct Row {
-  double t_s = 0.0, anchor_s = 0.0, bearing_x = 0.0, bearing_y = 0.0, depth_m = 0.0;
+  double t_s = 0.0, anchor_s = 0.0, bearing_x = 0.0, bearing_y = 0.0, depth_m = 0.0, rms_px = 0.0;
   long id = 0;
   int other_frames = 0, right_views = 0;
 };
@@ -59,6 +61,7 @@ Row parse_row(const std::string& line, const std::string& file, long number) {
   r.depth_m = v[5];
   r.other_frames = static_cast<int>(v[9]);
   r.right_views = static_cast<int>(v[10]);
+  r.rms_px = v[11];
   return r;
 }
 
@@ -75,9 +78,12 @@ int main(int argc, char** argv) try {
   if (bench::help_requested(argc, argv, kUsage)) return 0;
   std::vector<char*> positional = {argv[0]};
   bool per_keyframe = false;
+  std::string rows_file;
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--per-keyframe") {
       per_keyframe = true;
+    } else if (std::string(argv[i]) == "--rows" && i + 1 < argc) {
+      rows_file = argv[++i];
     } else {
       positional.push_back(argv[i]);
     }
@@ -122,6 +128,19 @@ int main(int argc, char** argv) try {
   // [kind][bucket] ratios; kind: 0 stereo only, 1 stereo and later views, 2 two views.
   std::array<std::array<std::vector<double>, kEdges.size() - 1>, 3> ratios;
   std::vector<double> keyframe_ratios;
+  std::ofstream rows_out;
+  if (!rows_file.empty()) {
+    rows_out.open(rows_file);
+    if (!rows_out) throw std::runtime_error(rows_file + ": cannot be written");
+    rows_out << "t_s,id,anchor_t_s,depth_m,true_depth_m,other_frames,right_views,rms_px,kind,"
+                "depth_edge\n";
+  }
+  const auto write_row = [&](const Row& r, double true_depth, int kind, bool edge) {
+    if (!rows_out.is_open()) return;
+    rows_out << r.t_s << ',' << r.id << ',' << r.anchor_s << ',' << r.depth_m << ',' << true_depth
+             << ',' << r.other_frames << ',' << r.right_views << ',' << r.rms_px << ',' << kind
+             << ',' << edge << '\n';
+  };
   long sky = 0, on_edge = 0, on_edge_too_near = 0, too_near_total = 0;
   const auto flush_keyframe = [&](double t_s) {
     if (!per_keyframe || keyframe_ratios.empty()) return;
@@ -144,6 +163,7 @@ int main(int argc, char** argv) try {
       return d ? *d / ray.norm() : 1e12;
     };
     const double true_depth = depth_at(0.0, 0.0);
+    const int kind = r.right_views == 0 ? 2 : (r.other_frames > 0 ? 1 : 0);
     if (true_depth >= 1e12) {
       ++sky;
     } else {
@@ -158,13 +178,13 @@ int main(int argc, char** argv) try {
       }
       const double ratio = r.depth_m / true_depth;
       too_near_total += ratio < 0.67;
+      write_row(r, true_depth, kind, farthest > 1.5 * nearest);
       if (farthest > 1.5 * nearest) {
         ++on_edge;
         on_edge_too_near += ratio < 0.67;
         if (i + 1 == rows.size() || rows[i + 1].t_s != r.t_s) flush_keyframe(r.t_s);
         continue;
       }
-      const int kind = r.right_views == 0 ? 2 : (r.other_frames > 0 ? 1 : 0);
       const auto bucket =
           std::upper_bound(kEdges.begin(), kEdges.end(), true_depth) - kEdges.begin() - 1;
       ratios[static_cast<std::size_t>(kind)][static_cast<std::size_t>(bucket)].push_back(ratio);
