@@ -57,11 +57,12 @@ WindowFactorSettings read_family(const ConfigNode& entry, WindowFactorSettings b
 
 SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
                                                    const Registries& registries) {
-  n.expect_keys(
-      {"keyframes", "pixel_sigma", "outlier_px", "max_landmark_outliers", "max_keyframe_interval_s",
-       "max_iterations", "max_solver_time_s", "tracking_iterations", "factors", "max_speed_mps",
-       "max_accel_bias", "max_gyro_bias", "start_prior", "far_point_disparity_px", "max_depth_m",
-       "min_triangulation_angle_rad", "validate_new_landmarks", "edge_noise_in_outlier_gate"});
+  n.expect_keys({"keyframes", "pixel_sigma", "outlier_px", "max_landmark_outliers",
+                 "max_keyframe_interval_s", "max_iterations", "max_solver_time_s",
+                 "tracking_iterations", "factors", "max_speed_mps", "max_accel_bias",
+                 "max_gyro_bias", "start_prior", "far_point_disparity_px", "max_depth_m",
+                 "min_triangulation_angle_rad", "two_view_landmarks", "validate_new_landmarks",
+                 "edge_noise_in_outlier_gate"});
   SlidingWindowSettings s;
   s.keyframes = n.get_or("keyframes", s.keyframes);
   if (s.keyframes < 2) n["keyframes"].fail("must be at least 2");
@@ -80,6 +81,7 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
       n.get_or("min_triangulation_angle_rad", s.min_triangulation_angle_rad);
   if (!(s.min_triangulation_angle_rad > 0.0))
     n["min_triangulation_angle_rad"].fail("must be positive");
+  s.two_view_landmarks = n.get_or("two_view_landmarks", s.two_view_landmarks);
   s.validate_new_landmarks = n.get_or("validate_new_landmarks", s.validate_new_landmarks);
   s.edge_noise_in_outlier_gate =
       n.get_or("edge_noise_in_outlier_gate", s.edge_noise_in_outlier_gate);
@@ -557,7 +559,7 @@ void SlidingWindowEstimator::initialize_landmarks(const Frame& newest) {
         }
       }
     }
-    if (!p_left && newest.id != l.anchor) {
+    if (!p_left && settings_.two_view_landmarks && newest.id != l.anchor) {
       // Two views: the anchor's left camera and the newest keyframe's cameras.
       const auto it = l.observations.find(newest.id);
       if (it != l.observations.end()) {

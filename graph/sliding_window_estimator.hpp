@@ -66,6 +66,13 @@ struct SlidingWindowSettings {
   int tracking_iterations = 4;      // per motion-only solve
   StereoTriangulationLimits triangulation;
   double min_triangulation_angle_rad = 0.02;  // two-view initialisation of a landmark
+  // Whether a landmark without a stereo depth at its anchor may start from two
+  // views (the anchor's left camera and a later keyframe). In a turn in place
+  // the angle between them is rotation error and track noise, not baseline:
+  // far corners (true depth 50-150 m) started at 0.3-6 m, and when the drone
+  // moved off they turned the yaw (Zigzag sunny 203-208 s: 94 of the 110
+  // two-view landmark rows tying poses were under 0.67 of their depth).
+  bool two_view_landmarks = true;
   // A new landmark whose other views in the window disagree with its depth
   // (as many beyond outlier_px as max_landmark_outliers) stays uninitialised
   // (Zigzag cloudy SVIO: 0.825 m without, 0.316 m with).

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "core/so3.hpp"
@@ -37,6 +38,8 @@ struct Scene {
   // exact. With edge_shapes the observations carry the tracker's noise shape
   // (full weight across, sqrt(1e-4 / 0.05) along: a perfect edge).
   std::size_t edge_every = 0;
+  // Every n-th landmark (0: none) has no right view (its stereo match failed).
+  std::size_t mono_every = 0;
   double edge_slide_m = 0.05;
   bool edge_shapes = false;
 };
@@ -125,6 +128,7 @@ FrameFeatures observe(const Scene& scene, std::size_t k, double pixel_sigma, std
           pixel_sigma > 0 ? Eigen::Vector2d(z.x() + noise(*rng), z.y() + noise(*rng)) : z;
       (right ? f.right_normalized : f.left_normalized) = noisy;
     }
+    if (scene.mono_every > 0 && i % scene.mono_every == 0) f.right_normalized.reset();
     if (scene.jumping_every > 0 && i % scene.jumping_every == 0) {
       f.right_normalized.reset();
       if ((k / 30) % 2 == 1 && i + 1 < scene.landmarks.size()) {
@@ -315,6 +319,32 @@ TEST(SlidingWindowEstimator, NewLandmarksTheirOtherViewsContradictWait) {
   EXPECT_LT(validated.max_position_error, 0.005);
   EXPECT_LT(validated.max_rotation_error, 0.05 * M_PI / 180.0);
   EXPECT_GT(unvalidated.max_position_error, 2.0 * validated.max_position_error);
+}
+
+// A third of the landmarks without a right view: with two-view landmarks on
+// (the default) they start once the window has moved far enough and carry
+// their exact depth; off, none of them enters the window, and the stereo
+// landmarks alone keep the exact-data accuracy.
+TEST(SlidingWindowEstimator, TwoViewLandmarksCanBeSwitchedOff) {
+  Scene scene = make_scene(false);
+  scene.mono_every = 3;
+  const RunResult on = run(scene, SlidingWindowSettings{}, 0.0, 10.0);
+  SlidingWindowSettings settings;
+  settings.two_view_landmarks = false;
+  const RunResult off = run(scene, settings, 0.0, 10.0);
+  const auto without_right = [](const RunResult& r) {
+    return std::count_if(r.landmarks.begin(), r.landmarks.end(),
+                         [](const WindowLandmark& l) { return l.right_views == 0; });
+  };
+  std::printf("no right view: %ld landmarks in the window with two views on, %ld off\n",
+              static_cast<long>(without_right(on)), static_cast<long>(without_right(off)));
+  EXPECT_GT(without_right(on), 10);
+  EXPECT_EQ(without_right(off), 0);
+  for (const RunResult* r : {&on, &off}) {
+    EXPECT_EQ(r->statistics.reinitializations, 0);
+    EXPECT_LT(r->max_position_error, 0.005);
+    EXPECT_LT(r->max_rotation_error, 0.05 * M_PI / 180.0);
+  }
 }
 
 // A fifth of the landmarks on straight edges whose tracks slide along them by
