@@ -57,11 +57,25 @@ WindowFactorSettings read_family(const ConfigNode& entry, WindowFactorSettings b
 
 SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
                                                    const Registries& registries) {
-  n.expect_keys({"keyframes", "pixel_sigma", "outlier_px", "max_landmark_outliers",
-                 "max_keyframe_interval_s", "max_iterations", "max_solver_time_s",
-                 "tracking_iterations", "factors", "max_speed_mps", "max_accel_bias",
-                 "max_gyro_bias", "start_prior", "far_point_disparity_px", "max_depth_m",
-                 "min_triangulation_angle_rad", "two_view_landmarks", "validate_new_landmarks",
+  n.expect_keys({"keyframes",
+                 "pixel_sigma",
+                 "outlier_px",
+                 "max_landmark_outliers",
+                 "max_keyframe_interval_s",
+                 "max_iterations",
+                 "max_solver_time_s",
+                 "tracking_iterations",
+                 "factors",
+                 "max_speed_mps",
+                 "max_accel_bias",
+                 "max_gyro_bias",
+                 "start_prior",
+                 "far_point_disparity_px",
+                 "max_depth_m",
+                 "min_triangulation_angle_rad",
+                 "two_view_landmarks",
+                 "two_view_min_baseline_m",
+                 "validate_new_landmarks",
                  "edge_noise_in_outlier_gate"});
   SlidingWindowSettings s;
   s.keyframes = n.get_or("keyframes", s.keyframes);
@@ -82,6 +96,8 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   if (!(s.min_triangulation_angle_rad > 0.0))
     n["min_triangulation_angle_rad"].fail("must be positive");
   s.two_view_landmarks = n.get_or("two_view_landmarks", s.two_view_landmarks);
+  s.two_view_min_baseline_m = n.get_or("two_view_min_baseline_m", s.two_view_min_baseline_m);
+  if (s.two_view_min_baseline_m < 0.0) n["two_view_min_baseline_m"].fail("must not be negative");
   s.validate_new_landmarks = n.get_or("validate_new_landmarks", s.validate_new_landmarks);
   s.edge_noise_in_outlier_gate =
       n.get_or("edge_noise_in_outlier_gate", s.edge_noise_in_outlier_gate);
@@ -569,6 +585,8 @@ void SlidingWindowEstimator::initialize_landmarks(const Frame& newest) {
           if (!z || p_left) continue;
           const Pose T_IR_cam =
               newest.T_IR_imu() * (right ? rig_.T_right_imu : rig_.T_left_imu).inverse();
+          if ((T_IR_cam.p - T_IR_anchor_left.p).norm() < settings_.two_view_min_baseline_m)
+            continue;
           const Pose T_cam_anchor = T_IR_cam.inverse() * T_IR_anchor_left;
           const Eigen::Vector3d ray_anchor = T_cam_anchor.q * l.bearing.homogeneous();
           const double angle = std::acos(

@@ -73,6 +73,9 @@ struct SlidingWindowSettings {
   // moved off they turned the yaw (Zigzag sunny 203-208 s: 94 of the 110
   // two-view landmark rows tying poses were under 0.67 of their depth).
   bool two_view_landmarks = true;
+  // The least distance between the two camera centres of a two-view start (0:
+  // any): without baseline the depth is not observed, whatever the angle.
+  double two_view_min_baseline_m = 0.0;
   // A new landmark whose other views in the window disagree with its depth
   // (as many beyond outlier_px as max_landmark_outliers) stays uninitialised
   // (Zigzag cloudy SVIO: 0.825 m without, 0.316 m with).

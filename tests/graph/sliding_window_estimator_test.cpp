@@ -323,8 +323,9 @@ TEST(SlidingWindowEstimator, NewLandmarksTheirOtherViewsContradictWait) {
 
 // A third of the landmarks without a right view: with two-view landmarks on
 // (the default) they start once the window has moved far enough and carry
-// their exact depth; off, none of them enters the window, and the stereo
-// landmarks alone keep the exact-data accuracy.
+// their exact depth; off (or with a baseline floor the flight never reaches),
+// none of them enters the window, and the stereo landmarks alone keep the
+// exact-data accuracy.
 TEST(SlidingWindowEstimator, TwoViewLandmarksCanBeSwitchedOff) {
   Scene scene = make_scene(false);
   scene.mono_every = 3;
@@ -338,9 +339,21 @@ TEST(SlidingWindowEstimator, TwoViewLandmarksCanBeSwitchedOff) {
   };
   std::printf("no right view: %ld landmarks in the window with two views on, %ld off\n",
               static_cast<long>(without_right(on)), static_cast<long>(without_right(off)));
+  // A baseline floor longer than the flight has the same effect; one of
+  // 0.3 m (the window moves ~0.5 m/s) leaves some of them.
+  settings = SlidingWindowSettings{};
+  settings.two_view_min_baseline_m = 1e3;
+  const RunResult unreachable = run(scene, settings, 0.0, 10.0);
+  settings.two_view_min_baseline_m = 0.3;
+  const RunResult floor = run(scene, settings, 0.0, 10.0);
+  std::printf("  with a baseline floor of 1 km %ld, of 0.3 m %ld\n",
+              static_cast<long>(without_right(unreachable)),
+              static_cast<long>(without_right(floor)));
   EXPECT_GT(without_right(on), 10);
   EXPECT_EQ(without_right(off), 0);
-  for (const RunResult* r : {&on, &off}) {
+  EXPECT_EQ(without_right(unreachable), 0);
+  EXPECT_GT(without_right(floor), 0);
+  for (const RunResult* r : {&on, &off, &floor}) {
     EXPECT_EQ(r->statistics.reinitializations, 0);
     EXPECT_LT(r->max_position_error, 0.005);
     EXPECT_LT(r->max_rotation_error, 0.05 * M_PI / 180.0);
