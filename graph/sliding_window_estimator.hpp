@@ -71,10 +71,18 @@ struct SlidingWindowSettings {
   // the angle between them is rotation error and track noise, not baseline:
   // far corners (true depth 50-150 m) started at 0.3-6 m, and when the drone
   // moved off they turned the yaw (Zigzag sunny 203-208 s: 94 of the 110
-  // two-view landmark rows tying poses were under 0.67 of their depth).
+  // two-view landmark rows tying poses were under 0.67 of their depth). Off,
+  // SVIO APE RMSE (m, max_solver_time_s 1, 2026-12-21; defaults in brackets):
+  // Zigzag sunny seeds 1-4 0.615 0.592 0.867 4.215 (0.844 1.911 1.316 7.464),
+  // S-shaped sunny 1-3 0.638 0.584 7.240 (1.430 0.684 1.017), cloudy seed 1
+  // Zigzag 0.553 (0.316), S-shaped 0.299 (0.305): where the far field is
+  // dropped too (beyond max_depth_m), the turn at 10 m can be left with 6-10
+  // landmarks (S-shaped seed 3, 178-184 s) and the window diverges; with
+  // far_point_disparity_px 1.2 as well see configs/pipelines/defaults.yaml.
   bool two_view_landmarks = true;
   // The least distance between the two camera centres of a two-view start (0:
   // any): without baseline the depth is not observed, whatever the angle.
+  // 0.3 m: Zigzag sunny 0.547, cloudy 1.392 (seed 1; the turn at 10 m again).
   double two_view_min_baseline_m = 0.0;
   // A new landmark whose other views in the window disagree with its depth
   // (as many beyond outlier_px as max_landmark_outliers) stays uninitialised
