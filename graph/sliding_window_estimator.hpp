@@ -95,8 +95,8 @@ struct SlidingWindowSettings {
   // A landmark whose right-camera ray is parallel to its left one within this
   // many pixels is beyond the stereo baseline's reach: it starts at the far
   // limit (triangulation.max_depth_m) and is kept for the rotation it
-  // constrains (0, the default: far points are dropped; with two_view_landmarks
-  // off as well see configs/pipelines/defaults.yaml). SVIO APE RMSE (m),
+  // constrains (0 here: far points are dropped; configs/pipelines/defaults.yaml
+  // sets 1.2 with two_view_landmarks off, 2026-12-21). SVIO APE RMSE (m),
   // Zigzag sunny / cloudy, S-shaped sunny / cloudy, max_solver_time_s 1
   // (2026-12-18): off 0.844 0.316 1.430 0.305 (sum 2.90); 1.2 px (the 35 m of
   // max_depth_m) 0.707 0.318 1.556 0.241 (2.82). On the Zigzag's return leg

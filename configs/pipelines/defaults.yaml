@@ -75,8 +75,9 @@ svio:
     # a tail to ~1 px at occluding contours) sets the reprojection noise, and the outlier gate at
     # 3 sigma drops contour tracks, which slide along crowns and edges and
     # otherwise bias scale and the accelerometer bias. Landmarks beyond 35 m
-    # (stereo disparity under 1.2 px) are dropped: at tree crowns and the
-    # horizon the disparity is off by ~0.2 px, a fifth of it. SVIO APE RMSE,
+    # (stereo disparity under 1.2 px) get no stereo depth: at tree crowns and
+    # the horizon the disparity is off by ~0.2 px, a fifth of it (they are far
+    # points, below). SVIO APE RMSE,
     # Zigzag sunny (first 225 s) / S-shaped sunny: 0.81 / - m with 1 px, 3 px,
     # 60 m; 0.64 / 0.98 m with 35 m; 0.31 / 0.61 m with all three as here.
     pixel_sigma: 0.5
@@ -87,20 +88,21 @@ svio:
     # two-view angle, and such depths dragged the window off (SVIO APE RMSE,
     # Zigzag cloudy 0.825 -> 0.316 m, S-shaped sunny 2.391 -> 1.430 m).
     validate_new_landmarks: true
-    # The far field (off): far_point_disparity_px: 1.2 keeps a corner whose
-    # right ray is parallel to its left one within 1.2 px (beyond max_depth_m)
-    # as a far point (starts at 35 m, held at or beyond it) for the rotation it
-    # holds; two_view_landmarks: false starts no depth from two views (in the
-    # turn at 10 m, where nearly all corners are far, two-view angles are
-    # rotation error and track noise: points at 50-150 m started at 0.3-6 m).
-    # Both, SVIO APE RMSE (m), max_solver_time_s 1, 2026-12-21, against these
-    # defaults: seed 1 Zigzag sunny 0.682 (0.844), cloudy 0.385 (0.316),
-    # S-shaped sunny 0.946 (1.430), cloudy 0.240 (0.305); Zigzag sunny seed 2
-    # 1.370 (1.911); S-shaped sunny seeds 2 and 3 0.745 (0.684), 1.065 (1.017);
-    # the demo flight 0.260 (0.165). Four better, four worse: not the default
-    # (experiments/table5/README.md).
-    far_point_disparity_px: 0.0
-    two_view_landmarks: true
+    # The far field: a corner whose right ray is parallel to its left one
+    # within 1.2 px (beyond max_depth_m) is kept as a far point (starts at
+    # 35 m, held at or beyond it) for the rotation it holds, and a corner
+    # without a stereo match gets no two-view depth: in the turn at 10 m, where
+    # nearly all corners are far, two-view angles are rotation error and track
+    # noise (points at 50-150 m started at 0.3-6 m) and turned the yaw as the
+    # drone moved off. SVIO APE RMSE (m), max_solver_time_s 1, 2026-12-21, with
+    # (before: far points dropped, two-view depths): seed 1 Zigzag sunny 0.682
+    # (0.844), cloudy 0.385 (0.316), S-shaped sunny 0.946 (1.430), cloudy 0.240
+    # (0.305); Zigzag sunny seeds 2 and 4 1.370 (1.911), 0.672 (7.464);
+    # S-shaped sunny seeds 2 and 3 0.745 (0.684), 1.065 (1.017); the demo
+    # flight 0.260 (0.165). Five better, four worse by at most 0.1 m; sum 6.37
+    # against 14.14 m. Either alone fails somewhere (experiments/table5/README.md).
+    far_point_disparity_px: 1.2
+    two_view_landmarks: false
     max_iterations: 8
     max_solver_time_s: 0.05
     factors:
