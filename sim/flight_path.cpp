@@ -36,9 +36,15 @@ FlightPath::FlightPath(std::vector<PathSegment> segments, const Pose& T_world_ta
   R_world_takeoff_ = R;
   p_world_takeoff_ = T_world_takeoff.p;
   yaw_takeoff_ = std::atan2(R(1, 0), R(0, 0));
+  // The last leg that flies back; after it the drone is home and, with
+  // land_facing_takeoff, turns to its take-off heading (the bundle in front).
+  std::size_t last_back_leg = segments.size();
+  for (std::size_t i = 0; i < segments.size(); ++i)
+    if (segments[i].end.x() - segments[i].start.x() < -1.0) last_back_leg = i;
   double t = dynamics.still_start_s;
   double yaw = 0.0;
-  for (auto& path : segments) {
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const PathSegment& path = segments[i];
     TimedSegment s;
     s.path = path;
     s.t0 = t;
@@ -47,6 +53,11 @@ FlightPath::FlightPath(std::vector<PathSegment> segments, const Pose& T_world_ta
     const double advance = path.end.x() - path.start.x();
     if (advance > 1.0) yaw = 0.0;    // outbound: face along the bridge
     if (advance < -1.0) yaw = M_PI;  // flying back: face the way home
+    if (dynamics.land_facing_takeoff && last_back_leg < segments.size() && i > last_back_leg) {
+      // Home: back to the take-off heading, turning through the side that
+      // faces the bridge's centre line (y = 0), i.e. towards the structure.
+      yaw = path.start.y() < 0.0 ? 0.0 : 2.0 * M_PI;
+    }
     s.yaw1 = yaw;
     s.yaw_duration =
         std::min(s.duration, std::max(dynamics.min_segment_s, std::abs(s.yaw1 - s.yaw0) * 180.0 /

@@ -9,7 +9,8 @@
 // is x forward, y left, z up; its z axis follows the thrust direction
 // a + g e_z (a multicopter tilts to accelerate) and its yaw follows a policy:
 // face along the bridge (+x of the take-off frame) outbound, turn to face -x
-// on legs that fly back. A turn is made at the start of its leg (as PX4's
+// on legs that fly back, and back to the take-off heading once home
+// (land_facing_takeoff). A turn is made at the start of its leg (as PX4's
 // mission mode heads for the next waypoint), on its own minimum-snap law at a
 // mean rate of yaw_rate_dps, so the camera looks where the drone flies.
 #pragma once
@@ -27,6 +28,9 @@ struct FlightDynamics {
   double still_start_s = 3.0;  // at rest on the ground before take-off (IMU initialisation)
   double still_end_s = 2.0;
   double yaw_rate_dps = 20.0;  // mean yaw rate of a turn (peak = 2.19x)
+  // After the last leg that flies back, turn to the take-off heading so the
+  // landing sees the bundle in front of the take-off point, as the take-off did.
+  bool land_facing_takeoff = true;
   double gravity_mps2 = 9.81;
 };
 

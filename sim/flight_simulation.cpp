@@ -30,7 +30,7 @@ SimulationConfig read_simulation_config(const ConfigNode& root) {
   const ConfigNode flight = root["flight"];
   std::vector<std::string> keys = flight_pattern_keys();
   keys.insert(keys.end(), {"cruise_speed_mps", "min_segment_s", "still_start_s", "still_end_s",
-                           "yaw_rate_dps", "takeoff_yaw_deg"});
+                           "yaw_rate_dps", "takeoff_yaw_deg", "land_facing_takeoff"});
   flight.expect_keys(keys);
   c.pattern = read_flight_pattern(flight);
   c.dynamics.cruise_speed_mps = flight.get_or("cruise_speed_mps", c.dynamics.cruise_speed_mps);
@@ -39,6 +39,8 @@ SimulationConfig read_simulation_config(const ConfigNode& root) {
   c.dynamics.still_end_s = flight.get_or("still_end_s", c.dynamics.still_end_s);
   c.dynamics.yaw_rate_dps = flight.get_or("yaw_rate_dps", c.dynamics.yaw_rate_dps);
   if (!(c.dynamics.yaw_rate_dps > 0.0)) flight["yaw_rate_dps"].fail("must be positive");
+  c.dynamics.land_facing_takeoff =
+      flight.get_or("land_facing_takeoff", c.dynamics.land_facing_takeoff);
   c.takeoff_yaw_rad = flight.get_or("takeoff_yaw_deg", 0.0) * M_PI / 180.0;
   if (c.dynamics.still_start_s < 2.0)
     flight["still_start_s"].fail("needs at least 2 s at rest for initialisation");

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/calibration.hpp"
+#include "core/camera_model.hpp"
 #include "core/tag_map.hpp"
 #include "frontends/euroc_dataset.hpp"
 #include "frontends/sensor_stream.hpp"
@@ -148,6 +149,42 @@ TEST(FlightSimulation, ConfigErrorsNameTheKey) {
               std::string::npos)
         << e.what();
   }
+}
+
+// Sec. 4.2: the bundle in front of the take-off point gives the global
+// reference; landing where it took off, facing the way it took off, the drone
+// sees it again (the end fix the global graph smooths the return leg with).
+TEST(FlightSimulation, LandsFacingTheTakeoffBundle) {
+  const auto takeoff_corners_in_view = [](const SimulatedFlight& flight, std::size_t frame) {
+    const CameraModel camera(flight.config().cameras.cameras[0]);
+    const Pose T_cam_world = flight.camera_pose(frame, 0).inverse();
+    const TagBundle& bundle = flight.world().true_tags.bundles.front();
+    int in_view = 0, corners = 0;
+    for (const TagInBundle& tag : bundle.tags) {
+      for (const auto& [u, v] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
+        const Eigen::Vector3d p_tag(0.5 * u * tag.size_m, 0.5 * v * tag.size_m, 0.0);
+        const Eigen::Vector3d p_cam =
+            T_cam_world * (bundle.T_world_bundle * (tag.T_bundle_tag * p_tag));
+        const auto pixel = camera.project(p_cam);
+        ++corners;
+        if (pixel && pixel->x() >= 0 && pixel->y() >= 0 && pixel->x() < camera.width() - 1 &&
+            pixel->y() < camera.height() - 1)
+          ++in_view;
+      }
+    }
+    return std::pair{in_view, corners};
+  };
+  SimulationConfig config = preset();
+  const SimulatedFlight facing(config, 0.0);
+  ASSERT_EQ(facing.world().true_tags.bundles.front().name, "takeoff");
+  const auto [start_seen, corners] = takeoff_corners_in_view(facing, 0);
+  EXPECT_EQ(start_seen, corners) << "the take-off view";
+  const auto [end_seen, end_corners] = takeoff_corners_in_view(facing, facing.frames() - 1);
+  EXPECT_EQ(end_seen, end_corners) << "landed facing the take-off heading";
+  config.dynamics.land_facing_takeoff = false;
+  const SimulatedFlight away(config, 0.0);
+  EXPECT_EQ(takeoff_corners_in_view(away, away.frames() - 1).first, 0)
+      << "landed facing the way home, the bundle behind";
 }
 
 }  // namespace
