@@ -117,10 +117,11 @@ int run_fuse(int argc, const char* const* argv) {
                  s.odometry_duplicates);
   }
   std::printf(
-      "fused %d odometry poses and %d fixes (%d late, %d unassociated, %d unused, %d gated) in %d "
-      "solves, %.3f s solving\n",
+      "fused %d odometry poses and %d fixes (%d late, %d unassociated, %d unused, %d gated, %d of "
+      "them by tilt) in %d solves, %.3f s solving\n",
       s.odometry_nodes, s.measurements_attached, s.measurements_late, s.measurements_unassociated,
-      s.measurements_unused, s.measurements_gated, s.solves, s.solve_time_s);
+      s.measurements_unused, s.measurements_gated, s.measurements_tilt_gated, s.solves,
+      s.solve_time_s);
   std::printf("last solve: %s\n", s.last_solve.message.c_str());
   std::printf("wrote %s/trajectory.tum, %s/online.tum, %s/T_world_IR.txt\n", out.c_str(),
               out.c_str(), out.c_str());

@@ -279,9 +279,10 @@ int run_run(int argc, const char* const* argv) {
   if (pipeline.fusing()) {
     const FusionStats& s = pipeline.fusion()->stats();
     std::printf(
-        "  ATM: %ld frames, %ld fixes accepted; fusion: %d fixes attached, %d gated, %d solves\n",
+        "  ATM: %ld frames, %ld fixes accepted; fusion: %d fixes attached, %d gated (%d by tilt), "
+        "%d solves\n",
         pipeline.atm_frames(), pipeline.atm_accepted(), s.measurements_attached,
-        s.measurements_gated, s.solves);
+        s.measurements_gated, s.measurements_tilt_gated, s.solves);
   }
   std::printf(
       "  per frame: frontend %.2f ms, backend %.2f ms, ATM %.2f ms (beside the frontend), "

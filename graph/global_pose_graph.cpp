@@ -49,9 +49,12 @@ FusionSettings read_fusion_settings(const ConfigNode& fusion) {
   if (!(s.horizon_s > 0.0)) fusion["horizon_s"].fail("must be positive (seconds)");
   if (s.solve_every < 1) fusion["solve_every"].fail("must be at least 1");
   if (const auto gate = fusion.find("fix_gate")) {
-    gate->expect_keys({"position_m", "growth_per_m", "after_fixes", "reopen_after"});
+    gate->expect_keys({"position_m", "tilt_deg", "growth_per_m", "after_fixes", "reopen_after"});
     auto& g = s.fix_gate;
     g.position_m = gate->get_or<double>("position_m", g.position_m);
+    g.tilt_deg = gate->get_or<double>("tilt_deg", g.tilt_deg);
+    if (!(g.tilt_deg >= 0.0 && g.tilt_deg < 180.0))
+      (*gate)["tilt_deg"].fail("must be zero (off) or an angle under 180 degrees");
     g.growth_per_m = gate->get_or<double>("growth_per_m", g.growth_per_m);
     g.after_fixes = gate->get_or<int>("after_fixes", g.after_fixes);
     g.reopen_after = gate->get_or<int>("reopen_after", g.reopen_after);
@@ -217,7 +220,26 @@ void GlobalPoseGraph::add_relative_factors(const Node& from, const Node& to,
   }
 }
 
+bool GlobalPoseGraph::tilt_gated(const PendingMeasurement& m, StateKey key) const {
+  const double limit_deg = settings_.fix_gate.tilt_deg;
+  if (limit_deg <= 0.0 || !is_pose_fix(m)) return false;
+  const Node& node = nodes_.at(static_cast<std::size_t>(key - nodes_.front().key));
+  const Eigen::Quaterniond q_world_body =
+      Eigen::Quaterniond(Eigen::Vector4d(m.values[3], m.values[4], m.values[5], m.values[6]))
+          .normalized();
+  // Both z axes point up (against gravity), seen from the body.
+  const Eigen::Vector3d up_fix = q_world_body.conjugate() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up_odometry = node.T_IR_body.q.conjugate() * Eigen::Vector3d::UnitZ();
+  const double angle_deg =
+      std::atan2(up_fix.cross(up_odometry).norm(), up_fix.dot(up_odometry)) * 180.0 / M_PI;
+  return angle_deg > limit_deg;
+}
+
 bool GlobalPoseGraph::gated(const PendingMeasurement& m, StateKey key) {
+  if (tilt_gated(m, key)) {
+    ++stats_.measurements_tilt_gated;
+    return true;
+  }
   const auto& gate = settings_.fix_gate;
   if (gate.position_m <= 0.0 || !is_pose_fix(m) || !solved_once_) return false;
   if (fixes_accepted_ < gate.after_fixes) return false;

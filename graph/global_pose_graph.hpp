@@ -39,8 +39,15 @@ struct FusionSettings {
   // the last accepted fix) from the current online estimate is dropped (a
   // planar-ambiguity flip moves Case 3 fixes by metres); after `reopen_after`
   // drops in a row the next fix is taken whatever it says. position_m 0: off.
+  // tilt_deg: a pose fix whose body vertical (world z in the body frame) is
+  // more than this from the odometry's (IR z, gravity aligned) at its node is
+  // dropped, from the first fix on and never reopened: neither frame's tilt
+  // drifts, and a flip tilts a fix by tens of degrees (Case 3 on the sunny
+  // S-shaped flight: good fixes within 1.1 deg, a 4.6 m flip 35 deg). Needs a
+  // z-up world, as gravity_aligned does. 0: off.
   struct FixGate {
     double position_m = 0.0;
+    double tilt_deg = 0.0;
     double growth_per_m = 0.02;
     int after_fixes = 3;
     int reopen_after = 10;
@@ -58,7 +65,8 @@ struct FusionStats {
   int measurements_late = 0;          // attached to the nearest existing node
   int measurements_unassociated = 0;  // no odometry within the gap: dropped
   int measurements_unused = 0;        // no factor takes their source
-  int measurements_gated = 0;         // dropped by the fix gate
+  int measurements_gated = 0;         // dropped by the fix gate (either test)
+  int measurements_tilt_gated = 0;    // of them, by the tilt test
   int solves = 0;
   int iterations = 0;          // Ceres iterations over all solves (each counts its 0th)
   int unconverged_solves = 0;  // ended by max_iterations or the time limit
@@ -126,6 +134,7 @@ class GlobalPoseGraph {
   // A world pose [p, q_xyzw] (what the fix gate judges), not another unary measurement.
   static bool is_pose_fix(const PendingMeasurement& m) { return m.values.size() == 7; }
   bool gated(const PendingMeasurement& m, StateKey key);
+  bool tilt_gated(const PendingMeasurement& m, StateKey key) const;
   const Node* nearest_node(TimeNs t) const;
   void flush_pending(TimeNs t_new, const Pose& T_IR_new, const Eigen::MatrixXd* covariance,
                      std::vector<PendingMeasurement>* attach_to_new);

@@ -16,8 +16,10 @@ fusion:
   # Innovation gate on tag fixes (graph/global_pose_graph.hpp), off (0). At
   # position_m 0.5 it dropped the paper pipeline's flipped Case 3 fixes on
   # logged runs (demo 0.497 -> 0.347 m, sunny Zigzag 75 s 0.811 -> 0.191 m);
-  # with odometry drifting 2 % it drops good fixes too.
-  fix_gate: {position_m: 0, growth_per_m: 0.02, after_fixes: 3, reopen_after: 10}
+  # with odometry drifting 2 % it drops good fixes too. tilt_deg drops fixes
+  # whose roll and pitch disagree with SVIO's (gravity aligned) by more than
+  # that: a flip tilts a fix by tens of degrees; off (0).
+  fix_gate: {position_m: 0, tilt_deg: 0, growth_per_m: 0.02, after_fixes: 3, reopen_after: 10}
   max_association_gap_s: 0.1
   # Warm-started solves converge in 2-4 steps; a step under ~1e-6 of the
   # coordinates (0.1 mm at 100 m) ends them. The drift between two fixes is

@@ -223,6 +223,41 @@ TEST(GlobalPoseGraph, FixGateDropsOutlyingFixes) {
   EXPECT_LT(gated_ape, 0.8 * open_ape);
 }
 
+// One fix in ten flipped (2 m up and tilted 30 deg, as a planar ambiguity
+// does): the tilt gate drops exactly those, from the first on, and the online
+// error falls; the good fixes (0.5 deg noise) and the odometry's tilt drift
+// (0.01 deg/m, 1 deg over the flight) stay well inside 5 deg.
+TEST(GlobalPoseGraph, TiltGateDropsFlippedFixes) {
+  const DriftFlight flight = simulate_drift_flight(bridge_flight(7));
+  LoggedStreams streams = streams_of(flight, false);
+  ASSERT_GT(streams.fixes.size(), 30u);
+  const Eigen::Quaterniond flip(Eigen::AngleAxisd(30.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()));
+  int flipped = 0;
+  for (std::size_t i = 0; i < streams.fixes.size(); i += 10, ++flipped) {
+    streams.fixes[i].pose.q = flip * streams.fixes[i].pose.q;
+    streams.fixes[i].pose.p.z() += 2.0;
+  }
+  const auto registries = make_registries();
+  const auto fuse = [&](double tilt_deg) {
+    GlobalPoseGraph graph(fusion_config(paper_fusion_with(
+                              "  fix_gate: {tilt_deg: " + std::to_string(tilt_deg) + "}\n")),
+                          *registries);
+    fuse_streams(graph, streams);
+    const double ape = evaluate(flight.ground_truth, graph.online_trajectory(), {}).ape.rmse;
+    std::printf("tilt gate %.0f deg: %d attached, %d gated (%d by tilt), online APE %.3f m\n",
+                tilt_deg, graph.stats().measurements_attached, graph.stats().measurements_gated,
+                graph.stats().measurements_tilt_gated, ape);
+    return std::make_pair(graph.stats(), ape);
+  };
+  const auto [open, open_ape] = fuse(0.0);
+  const auto [gated, gated_ape] = fuse(5.0);
+  EXPECT_EQ(open.measurements_gated, 0);
+  EXPECT_EQ(gated.measurements_tilt_gated, flipped);
+  EXPECT_EQ(gated.measurements_gated, flipped);
+  EXPECT_EQ(gated.measurements_attached, open.measurements_attached - flipped);
+  EXPECT_LT(gated_ape, 0.8 * open_ape);
+}
+
 // Odometry far off (10 % scale error) makes every fix look like an outlier
 // once the first pass is over; after reopen_after drops in a row the gate
 // takes one: a third of the fixes and more still arrive.
@@ -397,6 +432,9 @@ TEST(GlobalPoseGraph, ConfigErrorsNameTheKey) {
             std::string::npos);
   EXPECT_NE(error_of("fusion:\n  fix_gate: {position_m: -1}\n  factors: []\n")
                 .find("fusion.yaml:2: fusion.fix_gate.position_m: must be zero (off) or positive"),
+            std::string::npos);
+  EXPECT_NE(error_of("fusion:\n  fix_gate: {tilt_deg: 180}\n  factors: []\n")
+                .find("fusion.yaml:2: fusion.fix_gate.tilt_deg: must be zero (off) or an angle"),
             std::string::npos);
   EXPECT_NE(error_of("fusion:\n  fix_gate: {reopen_aftr: 3}\n  factors: []\n")
                 .find("did you mean 'reopen_after'"),
