@@ -31,8 +31,8 @@ struct FusionSettings {
   // world: T_world_IR then has four degrees of freedom (yaw and position), and
   // the tags' roll and pitch noise (Case 3 at the take-off bundle: 0.6 deg
   // mean, 0.6 deg spread about the viewing direction's normal) stays out of
-  // it. Off by default: on logged runs it moved FMC-SVIL's online APE both ways
-  // (demo 0.497 -> 0.442 m, sunny Zigzag 75 s 0.157 -> 0.163 m).
+  // it. The shipped pipelines turn it on (configs/pipelines/defaults.yaml:
+  // the four Table 5 flights' online APE 2.10 -> 1.91 m summed).
   bool gravity_aligned = false;
   // Innovation gate on pose fixes: once `after_fixes` fixes are in, a fix whose
   // position is farther than position_m + growth_per_m * (odometry path since

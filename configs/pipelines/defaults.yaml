@@ -12,14 +12,20 @@ fusion:
   horizon_s: 120                 # older nodes are held fixed
   solve_every: 1                 # solve after every attached fix
   transform_time_constant_s: 10  # recency weighting of T_world_IR
-  gravity_aligned: false         # true: T_world_IR is yaw and position only (4 dof)
+  # T_world_IR as yaw and position only (4 dof; graph/global_pose_graph.hpp):
+  # the tags' roll and pitch noise stays out of it. Paper pipeline, seed 1,
+  # online APE (m) off -> on: Zigzag sunny 0.565 -> 0.375, cloudy 0.438 -> 0.443,
+  # S sunny 0.860 -> 0.828, cloudy 0.238 -> 0.263 (experiments/table5/README.md).
+  gravity_aligned: true
   # Innovation gate on tag fixes (graph/global_pose_graph.hpp), off (0). At
   # position_m 0.5 it dropped the paper pipeline's flipped Case 3 fixes on
   # logged runs (demo 0.497 -> 0.347 m, sunny Zigzag 75 s 0.811 -> 0.191 m);
-  # with odometry drifting 2 % it drops good fixes too. tilt_deg drops fixes
-  # whose roll and pitch disagree with SVIO's (gravity aligned) by more than
-  # that: a flip tilts a fix by tens of degrees; off (0).
-  fix_gate: {position_m: 0, tilt_deg: 0, growth_per_m: 0.02, after_fixes: 3, reopen_after: 10}
+  # with odometry drifting 2 % it drops good fixes too, so it is off (0).
+  # tilt_deg drops fixes whose roll and pitch disagree with SVIO's (gravity
+  # aligned) by more than that: a flip tilts a fix by tens of degrees, good
+  # Case 3 fixes stay within ~1 deg (S-shaped sunny: a 4.6 m flip at 35 deg
+  # dropped, smoothed APE 0.338 -> 0.266 m; the other three flights unchanged).
+  fix_gate: {position_m: 0, tilt_deg: 5, growth_per_m: 0.02, after_fixes: 3, reopen_after: 10}
   max_association_gap_s: 0.1
   # Warm-started solves converge in 2-4 steps; a step under ~1e-6 of the
   # coordinates (0.1 mm at 100 m) ends them. The drift between two fixes is
