@@ -1,5 +1,6 @@
-// IMU preintegration against the simulator's analytic flight, its bias
-// Jacobians against re-integration, its covariance against Monte Carlo.
+// IMU preintegration against a closed-form motion and the simulator's
+// analytic flight, its bias Jacobians against re-integration, its covariance
+// against Monte Carlo.
 #include "factors/imu_preintegration.hpp"
 
 #include <gtest/gtest.h>
@@ -31,6 +32,22 @@ Eigen::Matrix<double, 15, 1> raw_residual(const ImuPreintegrator& pre, const Pos
   Eigen::Matrix<double, 15, 1> r;
   residual(pi, si, pj, sj, r.data());
   return r;
+}
+
+// A motion midpoint integration represents exactly: a constant rate omega and
+// a constant specific force along the rotation axis (so R(t) f = f in the
+// start frame): Delta q = exp(omega T), Delta v = f T, Delta p = f T^2 / 2.
+// 200 steps meet it to rounding (each ~1e-16 relative).
+TEST(ImuPreintegration, MatchesAClosedFormMotionToMachinePrecision) {
+  const Eigen::Vector3d omega(0.3, -0.2, 0.5);
+  const Eigen::Vector3d force = 2.0 * omega.normalized();
+  ImuPreintegrator pre(d455_noise(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  for (int k = 0; k <= 200; ++k) pre.add({5'000'000LL * k, omega, force});
+  const double T = 1.0;
+  ASSERT_NEAR(pre.dt(), T, 1e-15);
+  EXPECT_LT(log_so3(exp_so3(omega * T).conjugate() * pre.delta_q()).norm(), 1e-13);
+  EXPECT_LT((pre.delta_v() - force * T).norm(), 1e-13);
+  EXPECT_LT((pre.delta_p() - 0.5 * force * T * T).norm(), 1e-13);
 }
 
 // Noise-free readings of the Zigzag flight (IMU frame), preintegrated
@@ -124,7 +141,7 @@ TEST(ImuPreintegration, CovarianceMatchesMonteCarlo) {
   std::normal_distribution<double> n(0.0, 1.0);
   const double sa = noise.accel_noise_density * std::sqrt(200.0);
   const double sg = noise.gyro_noise_density * std::sqrt(200.0);
-  constexpr int kRuns = 2000;
+  constexpr int kRuns = 6000;
   Eigen::Matrix<double, 9, 9> sample_cov = Eigen::Matrix<double, 9, 9>::Zero();
   for (int run = 0; run < kRuns; ++run) {
     ImuPreintegrator noisy(noise, ba, bg);
@@ -141,10 +158,14 @@ TEST(ImuPreintegration, CovarianceMatchesMonteCarlo) {
     sample_cov += e * e.transpose() / kRuns;
   }
   const Eigen::Matrix<double, 9, 9> predicted = clean.covariance().topLeftCorner<9, 9>();
+  std::printf("Monte Carlo / propagated variance:");
+  for (int i = 0; i < 9; ++i) std::printf(" %.3f", sample_cov(i, i) / predicted(i, i));
+  std::printf("\n");
   for (int i = 0; i < 9; ++i) {
-    // 2000 runs: a variance's sampling error is ~3 %; the midpoint scheme's
-    // correlated noise model is exact only to first order.
-    EXPECT_NEAR(sample_cov(i, i) / predicted(i, i), 1.0, 0.15)
+    // Issue 5: within 10 %. 6000 runs: a variance's sampling error is
+    // sqrt(2 / 6000) = 1.8 % (3 sigma 5.5 %); the midpoint scheme's correlated
+    // noise model is exact only to first order (2000 runs: 0.94-1.00).
+    EXPECT_NEAR(sample_cov(i, i) / predicted(i, i), 1.0, 0.10)
         << "state " << i << ": " << sample_cov(i, i) << " vs " << predicted(i, i);
   }
 }
