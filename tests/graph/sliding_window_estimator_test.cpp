@@ -158,6 +158,10 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
               double blackout_from_s = 0.0, double blackout_to_s = 0.0, double kick_at_s = -1.0) {
   auto registries = make_registries();
   const ImuNoiseParameters est_noise = imu_noise_from_kalibr(paper_imu_noise());
+  // Solves end by their iteration bound, not the clock: the same result on a
+  // loaded machine and under the sanitizers (5-10x slower), where 50 ms cut
+  // them short (CI 2026-12-22: 7.0 mm against 1.3 mm).
+  settings.max_solver_time_s = 60.0;
   SlidingWindowEstimator window(settings, *registries, scene.rig, est_noise);
   std::mt19937 rng(3);
   const std::size_t first = 600, step = 5;
