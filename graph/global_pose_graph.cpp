@@ -220,13 +220,16 @@ void GlobalPoseGraph::add_relative_factors(const Node& from, const Node& to,
   }
 }
 
+const GlobalPoseGraph::Node& GlobalPoseGraph::node_of(StateKey key) const {
+  // Nodes are keyed in the order they were added (add_node).
+  return nodes_.at(static_cast<std::size_t>(key - nodes_.front().key));
+}
+
 bool GlobalPoseGraph::tilt_gated(const PendingMeasurement& m, StateKey key) const {
   const double limit_deg = settings_.fix_gate.tilt_deg;
   if (limit_deg <= 0.0 || !is_pose_fix(m)) return false;
-  const Node& node = nodes_.at(static_cast<std::size_t>(key - nodes_.front().key));
-  const Eigen::Quaterniond q_world_body =
-      Eigen::Quaterniond(Eigen::Vector4d(m.values[3], m.values[4], m.values[5], m.values[6]))
-          .normalized();
+  const Node& node = node_of(key);
+  const Eigen::Quaterniond q_world_body = pose_from_parameters(m.values.data()).q.normalized();
   // Both z axes point up (against gravity), seen from the body.
   const Eigen::Vector3d up_fix = q_world_body.conjugate() * Eigen::Vector3d::UnitZ();
   const Eigen::Vector3d up_odometry = node.T_IR_body.q.conjugate() * Eigen::Vector3d::UnitZ();
@@ -243,8 +246,7 @@ bool GlobalPoseGraph::gated(const PendingMeasurement& m, StateKey key) {
   const auto& gate = settings_.fix_gate;
   if (gate.position_m <= 0.0 || !is_pose_fix(m) || !solved_once_) return false;
   if (fixes_accepted_ < gate.after_fixes) return false;
-  // Nodes are keyed in the order they were added (add_node).
-  const Node& node = nodes_.at(static_cast<std::size_t>(key - nodes_.front().key));
+  const Node& node = node_of(key);
   const Eigen::Vector3d predicted = T_world_IR_ * node.T_IR_body.p;
   const Eigen::Vector3d measured(m.values[0], m.values[1], m.values[2]);
   const double limit = gate.position_m + gate.growth_per_m * (path_m_ - path_at_last_fix_m_);

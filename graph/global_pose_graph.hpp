@@ -135,6 +135,7 @@ class GlobalPoseGraph {
   static bool is_pose_fix(const PendingMeasurement& m) { return m.values.size() == 7; }
   bool gated(const PendingMeasurement& m, StateKey key);
   bool tilt_gated(const PendingMeasurement& m, StateKey key) const;
+  const Node& node_of(StateKey key) const;
   const Node* nearest_node(TimeNs t) const;
   void flush_pending(TimeNs t_new, const Pose& T_IR_new, const Eigen::MatrixXd* covariance,
                      std::vector<PendingMeasurement>* attach_to_new);

@@ -15,17 +15,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// The IMU sample at time t, linear between two bracketing samples.
-ImuSample interpolate(const ImuSample& a, const ImuSample& b, TimeNs t) {
-  if (b.t <= a.t) return b;
-  const double s = static_cast<double>(t - a.t) / static_cast<double>(b.t - a.t);
-  ImuSample out;
-  out.t = t;
-  out.gyro = (1.0 - s) * a.gyro + s * b.gyro;
-  out.accel = (1.0 - s) * a.accel + s * b.accel;
-  return out;
-}
-
 StereoRig make_rig(const CameraChain& cameras) {
   if (cameras.cameras.size() < 2) throw ConfigError("SVIO needs a stereo camchain (cam0, cam1)");
   StereoRig rig;

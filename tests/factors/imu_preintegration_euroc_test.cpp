@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/so3.hpp"
+#include "eval/trajectory_metrics.hpp"
 #include "factors/imu_preintegration.hpp"
 #include "frontends/euroc_dataset.hpp"
 
@@ -21,23 +22,18 @@ namespace {
 
 const std::string kShared = FMC_SHARED_DIR;
 
-// The sample at time t, linear between its neighbours (t inside the data).
-ImuSample imu_at(const std::vector<ImuSample>& imu, TimeNs t) {
-  const auto after = std::lower_bound(imu.begin(), imu.end(), t,
-                                      [](const ImuSample& s, TimeNs v) { return s.t < v; });
-  if (after->t == t || after == imu.begin()) return *after;
-  const ImuSample& before = *(after - 1);
-  const double w = static_cast<double>(t - before.t) / static_cast<double>(after->t - before.t);
-  ImuSample s;
-  s.t = t;
-  s.gyro = (1.0 - w) * before.gyro + w * after->gyro;
-  s.accel = (1.0 - w) * before.accel + w * after->accel;
-  return s;
+using ImuIterator = std::vector<ImuSample>::const_iterator;
+
+// The first sample at or after t.
+ImuIterator first_at_or_after(const std::vector<ImuSample>& imu, TimeNs t) {
+  return std::lower_bound(imu.begin(), imu.end(), t,
+                          [](const ImuSample& s, TimeNs v) { return s.t < v; });
 }
 
-double median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
+// The sample at time t, linear between its neighbours (t strictly inside the data).
+ImuSample imu_at(const std::vector<ImuSample>& imu, TimeNs t) {
+  const ImuIterator after = first_at_or_after(imu, t);
+  return after->t == t ? *after : interpolate(*(after - 1), *after, t);
 }
 
 TEST(ImuPreintegration, PredictsTheRealEurocV102GroundTruthOneSecondAhead) {
@@ -75,9 +71,8 @@ TEST(ImuPreintegration, PredictsTheRealEurocV102GroundTruthOneSecondAhead) {
 
     ImuPreintegrator preintegration(noise, start.accel_bias, start.gyro_bias);
     preintegration.add(imu_at(imu, start.t));
-    for (const ImuSample& s : imu) {
-      if (s.t > start.t && s.t < end.t) preintegration.add(s);
-    }
+    for (auto s = first_at_or_after(imu, start.t + 1); s != imu.end() && s->t < end.t; ++s)
+      preintegration.add(*s);
     preintegration.add(imu_at(imu, end.t));
     const double dt = preintegration.dt();
     ASSERT_NEAR(dt, 1e-9 * static_cast<double>(end.t - start.t), 1e-12);
@@ -92,14 +87,12 @@ TEST(ImuPreintegration, PredictsTheRealEurocV102GroundTruthOneSecondAhead) {
                                   M_PI);
   }
   ASSERT_GE(position_errors.size(), 20u) << "windows spread across the sequence";
-  const double median_position = median(position_errors);
-  const double median_rotation = median(rotation_errors_deg);
+  const ErrorStatistics position = compute_statistics(position_errors);
+  const ErrorStatistics rotation_deg = compute_statistics(rotation_errors_deg);
   std::printf("V1_02: %zu windows of 1 s, median error %.4f m, %.4f deg (max %.4f m, %.4f deg)\n",
-              position_errors.size(), median_position, median_rotation,
-              *std::max_element(position_errors.begin(), position_errors.end()),
-              *std::max_element(rotation_errors_deg.begin(), rotation_errors_deg.end()));
-  EXPECT_LT(median_position, 0.04);
-  EXPECT_LT(median_rotation, 0.25);
+              position.count, position.median, rotation_deg.median, position.max, rotation_deg.max);
+  EXPECT_LT(position.median, 0.04);
+  EXPECT_LT(rotation_deg.median, 0.25);
 }
 
 }  // namespace
