@@ -60,3 +60,7 @@ add_test(NAME plot_sweep_summarises_results
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/apps/plot_sweep_test.py
           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_data)
 set_tests_properties(plot_sweep_summarises_results PROPERTIES TIMEOUT 120)
+add_test(NAME table5_bound_matches_closed_form
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/experiments/table5_bound_test.py
+          ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_data)
+set_tests_properties(table5_bound_matches_closed_form PROPERTIES TIMEOUT 60)
