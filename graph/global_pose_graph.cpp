@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <utility>
 
 #include "core/error.hpp"
 #include "core/pose_manifold.hpp"
@@ -42,6 +43,7 @@ FusionSettings read_fusion_settings(const ConfigNode& fusion) {
   s.transform_time_constant_s =
       fusion.get_or<double>("transform_time_constant_s", s.transform_time_constant_s);
   s.gravity_aligned = fusion.get_or<bool>("gravity_aligned", s.gravity_aligned);
+  s.transform_from_fixes = fusion.get_or<bool>("transform_from_fixes", s.transform_from_fixes);
   s.max_association_gap_s = fusion.get_or<double>("max_association_gap_s", s.max_association_gap_s);
   if (const auto t = fusion.find("initial_T_world_IR"))
     s.initial_T_world_IR = read_xyz_quaternion(*t);
@@ -71,8 +73,8 @@ FusionSettings read_fusion_settings(const ConfigNode& fusion) {
 GlobalPoseGraph::GlobalPoseGraph(const ConfigNode& fusion, const Registries& registries)
     : registries_(registries) {
   fusion.expect_keys({"odometry_source", "horizon_s", "solve_every", "transform_time_constant_s",
-                      "gravity_aligned", "fix_gate", "max_association_gap_s", "initial_T_world_IR",
-                      "solver", "factors"});
+                      "gravity_aligned", "transform_from_fixes", "fix_gate",
+                      "max_association_gap_s", "initial_T_world_IR", "solver", "factors"});
   settings_ = read_fusion_settings(fusion);
   T_world_IR_ = settings_.initial_T_world_IR;
 
@@ -225,6 +227,10 @@ const GlobalPoseGraph::Node& GlobalPoseGraph::node_of(StateKey key) const {
   return nodes_.at(static_cast<std::size_t>(key - nodes_.front().key));
 }
 
+GlobalPoseGraph::Node& GlobalPoseGraph::node_of(StateKey key) {
+  return const_cast<Node&>(std::as_const(*this).node_of(key));
+}
+
 bool GlobalPoseGraph::tilt_gated(const PendingMeasurement& m, StateKey key) const {
   const double limit_deg = settings_.fix_gate.tilt_deg;
   if (limit_deg <= 0.0 || !is_pose_fix(m)) return false;
@@ -284,6 +290,7 @@ void GlobalPoseGraph::attach(const PendingMeasurement& m, StateKey key) {
     used = true;
   }
   if (used) {
+    node_of(key).fixed_by_measurement = true;
     ++stats_.measurements_attached;
     ++attached_since_solve_;
     if (is_pose_fix(m)) {
@@ -453,8 +460,13 @@ void GlobalPoseGraph::estimate_T_world_IR() {
   std::vector<const Node*> used;
   const double tau = settings_.transform_time_constant_s;
   const TimeNs newest = nodes_.back().t;
+  bool any_fixed = false;
+  for (std::size_t i = first_free_node_; i < nodes_.size() && !any_fixed; ++i)
+    any_fixed = nodes_[i].fixed_by_measurement;
+  const bool only_fixed = settings_.transform_from_fixes && any_fixed;
   for (std::size_t i = first_free_node_; i < nodes_.size(); ++i) {
     const Node& n = nodes_[i];
+    if (only_fixed && !n.fixed_by_measurement) continue;
     const Pose T_world_k = pose_from_parameters(graph_.state(n.key).values.data());
     rotations.push_back(T_world_k.q * n.T_IR_body.q.conjugate());
     weights.push_back(tau > 0.0 ? std::exp(-ns_to_seconds(newest - n.t) / tau) : 1.0);

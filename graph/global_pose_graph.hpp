@@ -27,6 +27,13 @@ struct FusionSettings {
   double horizon_s = 120.0;                 // nodes older than this (behind the newest) are fixed
   int solve_every = 1;                      // solve after this many attached measurements
   double transform_time_constant_s = 10.0;  // recency weighting of T_world_IR (<= 0: uniform)
+  // T_world_IR from the free nodes that carry a fix only (all free nodes when
+  // none does). The nodes between fixes hold only what the weak odometry chain
+  // gives them: one bad fix at the start of a pass bends them (field bridge,
+  // sunny, 208 s: the nodes of the 10 s before it 0.24 m down, while the 32
+  // good fixes after it pin their own nodes), and the recency average of all
+  // nodes carried that bend down the next leg.
+  bool transform_from_fixes = false;
   // The odometry's IR frame is gravity aligned (Sec. 3.2.2) and so is a z-up
   // world: T_world_IR then has four degrees of freedom (yaw and position), and
   // the tags' roll and pitch noise (Case 3 at the take-off bundle: 0.6 deg
@@ -125,6 +132,7 @@ class GlobalPoseGraph {
     StateKey key;
     Pose T_IR_body;
     bool from_odometry;
+    bool fixed_by_measurement = false;  // a unary factor is attached to it
   };
 
   StateKey add_node(TimeNs t, const Pose& T_IR_body, bool from_odometry);
@@ -136,6 +144,7 @@ class GlobalPoseGraph {
   bool gated(const PendingMeasurement& m, StateKey key);
   bool tilt_gated(const PendingMeasurement& m, StateKey key) const;
   const Node& node_of(StateKey key) const;
+  Node& node_of(StateKey key);
   const Node* nearest_node(TimeNs t) const;
   void flush_pending(TimeNs t_new, const Pose& T_IR_new, const Eigen::MatrixXd* covariance,
                      std::vector<PendingMeasurement>* attach_to_new);

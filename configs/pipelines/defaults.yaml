@@ -12,6 +12,14 @@ fusion:
   horizon_s: 120                 # older nodes are held fixed
   solve_every: 1                 # solve after every attached fix
   transform_time_constant_s: 10  # recency weighting of T_world_IR
+  # T_world_IR from the nodes that carry a fix (graph/global_pose_graph.hpp):
+  # the fix-less nodes before a pass are bent by its first fix, and averaging
+  # them carried the bend down the next leg. Online APE (m) off -> on, `fmc-svil
+  # fuse` replays of seed-1 runs (experiments/table5/README.md): Zigzag sunny
+  # 0.378 -> 0.434, cloudy 0.434 -> 0.373, S sunny 0.825 -> 0.690, S cloudy
+  # 0.263 -> 0.248, field bridge sunny 0.894 -> 0.521, cloudy 0.329 -> 0.303,
+  # the demo (joint pipeline) 0.157 -> 0.147.
+  transform_from_fixes: true
   # T_world_IR as yaw and position only (4 dof; graph/global_pose_graph.hpp):
   # the tags' roll and pitch noise stays out of it. Paper pipeline, seed 1,
   # online APE (m) off -> on: Zigzag sunny 0.565 -> 0.375, cloudy 0.438 -> 0.443,

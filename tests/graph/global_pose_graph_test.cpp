@@ -258,6 +258,49 @@ TEST(GlobalPoseGraph, TiltGateDropsFlippedFixes) {
   EXPECT_LT(gated_ape, 0.8 * open_ape);
 }
 
+// One bad fix opens a pass by a bundle: the solve bends the fix-less nodes of
+// the 28 s before it towards that fix (0.5 m up), and the 20 good fixes after
+// it pin only their own nodes. The recency average over all free nodes then
+// carries the bend (~0.3 m) on down the next leg; taken from the nodes with a
+// fix it is the pass's mean, off by the bad fix's share (~0.5 m / 21).
+TEST(GlobalPoseGraph, TransformFromFixNodesIgnoresTheBentChainBeforeAPass) {
+  const auto registries = make_registries();
+  const auto online_height_error = [&](bool from_fixes) {
+    GlobalPoseGraph graph(fusion_config(std::string(R"(
+fusion:
+  horizon_s: 120
+  transform_time_constant_s: 10
+  transform_from_fixes: )") + (from_fixes ? "true" : "false") +
+                                        R"(
+  solver: {max_iterations: 20, initial_trust_region_radius: 1.0e8}
+  factors:
+    - {type: relative_pose, source: svio, weight: {policy: fixed, value: 0.1}}
+    - {type: absolute_pose, source: atm, weight: {policy: fixed, value: 0.9}}
+)"),
+                          *registries);
+    // Exact odometry along x at 1 m/s, 10 Hz; the IR frame is the world.
+    for (int k = 0; k <= 400; ++k) {
+      const double t = 0.1 * k;
+      const bool first_pass = k <= 20, second_pass = k >= 300 && k <= 320;
+      if (first_pass || second_pass) {
+        const double z = k == 300 ? 0.5 : 0.0;  // the second pass opens with a bad fix
+        graph.add_measurement("atm", 100'000'000LL * k - 20'000'000,
+                              {t - 0.02, 0.0, z, 0.0, 0.0, 0.0, 1.0});
+      }
+      graph.add_odometry(100'000'000LL * k,
+                         Pose(Eigen::Vector3d(t, 0.0, 0.0), Eigen::Quaterniond::Identity()));
+    }
+    graph.finish();
+    // The online output of the last leg (32-40 s, no fixes) is T_world_IR x odometry.
+    const double error = std::abs(graph.online_trajectory().back().pose.p.z());
+    std::printf("T_world_IR from %s: online height error on the last leg %.3f m\n",
+                from_fixes ? "the fix nodes" : "all free nodes", error);
+    return error;
+  };
+  EXPECT_GT(online_height_error(false), 0.15);
+  EXPECT_LT(online_height_error(true), 0.05);
+}
+
 // Odometry far off (10 % scale error) makes every fix look like an outlier
 // once the first pass is over; after reopen_after drops in a row the gate
 // takes one: a third of the fixes and more still arrive.
