@@ -290,7 +290,7 @@ void GlobalPoseGraph::attach(const PendingMeasurement& m, StateKey key) {
     used = true;
   }
   if (used) {
-    node_of(key).fixed_by_measurement = true;
+    node_of(key).has_fix = true;
     ++stats_.measurements_attached;
     ++attached_since_solve_;
     if (is_pose_fix(m)) {
@@ -460,13 +460,13 @@ void GlobalPoseGraph::estimate_T_world_IR() {
   std::vector<const Node*> used;
   const double tau = settings_.transform_time_constant_s;
   const TimeNs newest = nodes_.back().t;
-  bool any_fixed = false;
-  for (std::size_t i = first_free_node_; i < nodes_.size() && !any_fixed; ++i)
-    any_fixed = nodes_[i].fixed_by_measurement;
-  const bool only_fixed = settings_.transform_from_fixes && any_fixed;
+  const auto free_nodes = nodes_.begin() + static_cast<std::ptrdiff_t>(first_free_node_);
+  const bool only_fixed =
+      settings_.transform_from_fixes &&
+      std::any_of(free_nodes, nodes_.end(), [](const Node& n) { return n.has_fix; });
   for (std::size_t i = first_free_node_; i < nodes_.size(); ++i) {
     const Node& n = nodes_[i];
-    if (only_fixed && !n.fixed_by_measurement) continue;
+    if (only_fixed && !n.has_fix) continue;
     const Pose T_world_k = pose_from_parameters(graph_.state(n.key).values.data());
     rotations.push_back(T_world_k.q * n.T_IR_body.q.conjugate());
     weights.push_back(tau > 0.0 ? std::exp(-ns_to_seconds(newest - n.t) / tau) : 1.0);

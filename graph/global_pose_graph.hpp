@@ -132,7 +132,7 @@ class GlobalPoseGraph {
     StateKey key;
     Pose T_IR_body;
     bool from_odometry;
-    bool fixed_by_measurement = false;  // a unary factor is attached to it
+    bool has_fix = false;  // a unary factor is attached to it
   };
 
   StateKey add_node(TimeNs t, const Pose& T_IR_body, bool from_odometry);

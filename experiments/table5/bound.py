@@ -18,6 +18,9 @@ import sys
 
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
+from plot_run import quat_to_matrix  # noqa: E402
+
 
 def load_tum(path):
     try:
@@ -27,13 +30,6 @@ def load_tum(path):
     if data.shape[0] == 0 or data.shape[1] != 8:
         sys.exit(f"{path}: expected rows of 8 columns (t x y z qx qy qz qw)")
     return data
-
-
-def rotation(q):  # x y z w
-    x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def rmse(errors):
@@ -67,7 +63,7 @@ def bound(run):
     q_ir, q_gt = svio[ok, 4:8], gt[ig[ok], 4:8]
 
     def world_from_ir(k):
-        r = rotation(q_gt[k]) @ rotation(q_ir[k]).T
+        r = quat_to_matrix(q_gt[k]) @ quat_to_matrix(q_ir[k]).T
         return r, p_gt[k] - r @ p_ir[k]
 
     r0, p0 = world_from_ir(0)
