@@ -1,6 +1,7 @@
 #include "sim/bridge_renderer.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -179,14 +180,18 @@ constexpr double kSkyBeyondM = 400.0;
 
 // ---- intersections ----------------------------------------------------------
 
-[[gnu::always_inline]] inline bool hit_box(const BoxPrimitive& b, const Eigen::Vector3d& o,
-                                           const Eigen::Vector3d& inv_d, double t_max,
-                                           double* t_hit, Eigen::Vector3d* normal) {
+// Slab test of a ray against an axis-aligned box given relative to the ray's
+// origin (lo = min - o, hi = max - o): the entry distance and the axis and
+// sign of the face entered (none from inside the box).
+[[gnu::always_inline]] inline bool hit_relative_box(const double* lo, const double* hi,
+                                                    const Eigen::Vector3d& inv_d, double t_max,
+                                                    double* t_hit, int* face_axis,
+                                                    double* face_sign) {
   double t0 = 0.0, t1 = t_max;
   int axis = -1;
   double sign = 0.0;
   for (int i = 0; i < 3; ++i) {
-    double a = (b.min[i] - o[i]) * inv_d[i], c = (b.max[i] - o[i]) * inv_d[i];
+    double a = lo[i] * inv_d[i], c = hi[i] * inv_d[i];
     double s = -1.0;
     if (a > c) {
       std::swap(a, c);
@@ -202,9 +207,18 @@ constexpr double kSkyBeyondM = 400.0;
   }
   if (axis < 0) return false;  // inside the box
   *t_hit = t0;
-  *normal = Eigen::Vector3d::Zero();
-  (*normal)[axis] = sign;
+  *face_axis = axis;
+  *face_sign = sign;
   return true;
+}
+
+[[gnu::always_inline]] inline bool hit_box(const BoxPrimitive& b, const Eigen::Vector3d& o,
+                                           const Eigen::Vector3d& inv_d, double t_max) {
+  const double lo[3] = {b.min.x() - o.x(), b.min.y() - o.y(), b.min.z() - o.z()};
+  const double hi[3] = {b.max.x() - o.x(), b.max.y() - o.y(), b.max.z() - o.z()};
+  double t, sign;
+  int axis;
+  return hit_relative_box(lo, hi, inv_d, t_max, &t, &axis, &sign);
 }
 
 bool hit_sphere(const SpherePrimitive& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
@@ -221,12 +235,61 @@ bool hit_sphere(const SpherePrimitive& s, const Eigen::Vector3d& o, const Eigen:
 
 }  // namespace
 
+// The scene seen from one camera centre: what the ray tests need that does
+// not depend on the ray, formed once per image instead of once per ray (the
+// same doubles, so the same pixels).
+struct BridgeRenderer::FrameGeometry {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  std::vector<std::array<double, 6>> boxes;  // min - origin, max - origin
+  struct Sphere {
+    Eigen::Vector3d centre_to_origin;  // origin - centre
+    double c = 0.0;                    // |origin - centre|^2 - radius^2
+  };
+  std::vector<Sphere> spheres;
+  std::vector<double> quad_distances;  // normal . (centre - origin)
+
+  void build(const BridgeWorld& world, const std::vector<Eigen::Matrix3d>& quad_rotations,
+             const Eigen::Vector3d& o) {
+    origin = o;
+    boxes.clear();
+    for (const auto& b : world.boxes) {
+      boxes.push_back({b.min.x() - o.x(), b.min.y() - o.y(), b.min.z() - o.z(), b.max.x() - o.x(),
+                       b.max.y() - o.y(), b.max.z() - o.z()});
+    }
+    spheres.clear();
+    for (const auto& s : world.spheres) {
+      const Eigen::Vector3d oc = o - s.centre;
+      spheres.push_back({oc, oc.squaredNorm() - s.radius * s.radius});
+    }
+    quad_distances.clear();
+    for (std::size_t k = 0; k < world.quads.size(); ++k) {
+      const Eigen::Vector3d n = quad_rotations[k].col(2);
+      quad_distances.push_back(n.dot(world.quads[k].T_world_quad.p - o));
+    }
+  }
+};
+
+// A tile's candidate primitives (ascending, so boxes, then spheres, then quads).
+struct BridgeRenderer::Candidates {
+  const int *boxes_begin = nullptr, *spheres_begin = nullptr, *quads_begin = nullptr,
+            *end = nullptr;
+  Candidates() = default;
+  Candidates(const std::vector<int>& sorted, int n_boxes, int n_spheres) {
+    boxes_begin = sorted.data();
+    end = sorted.data() + sorted.size();
+    spheres_begin = std::lower_bound(boxes_begin, end, n_boxes);
+    quads_begin = std::lower_bound(spheres_begin, end, n_boxes + n_spheres);
+  }
+};
+
 struct BridgeRenderer::Scratch {
   std::vector<std::vector<int>> tiles;  // candidate primitives per tile
-  std::vector<float> value;             // radiance of each pixel's centre sample
-  std::vector<int> hit_id;              // primitive seen at each pixel centre
-  std::vector<unsigned char> region;    // kRegionLit when it is sunlit
-  std::vector<double> sun_cosine;       // of each pixel centre's ray (sunny glare)
+  std::vector<Candidates> tile_candidates;
+  FrameGeometry frame;
+  std::vector<float> value;           // radiance of each pixel's centre sample
+  std::vector<int> hit_id;            // primitive seen at each pixel centre
+  std::vector<unsigned char> region;  // kRegionLit when it is sunlit
+  std::vector<double> sun_cosine;     // of each pixel centre's ray (sunny glare)
 };
 
 struct BridgeRenderer::Hit {
@@ -400,12 +463,10 @@ bool BridgeRenderer::in_shadow(const Eigen::Vector3d& point) const {
   if (x < 0 || y < 0 || x >= grid_nx_ || y >= grid_ny_) return false;
   const Eigen::Vector3d& inv = inverse_sun_;
   double t;
-  Eigen::Vector3d n;
   const std::size_t n_boxes = world_.boxes.size();
   for (const int k : shadow_grid_[static_cast<std::size_t>(y * grid_nx_ + x)]) {
     if (static_cast<std::size_t>(k) < n_boxes) {
-      if (hit_box(world_.boxes[static_cast<std::size_t>(k)], point, inv, 500.0, &t, &n))
-        return true;
+      if (hit_box(world_.boxes[static_cast<std::size_t>(k)], point, inv, 500.0)) return true;
     } else if (hit_sphere(world_.spheres[static_cast<std::size_t>(k) - n_boxes], point, sun, 500.0,
                           &t)) {
       return true;
@@ -414,56 +475,74 @@ bool BridgeRenderer::in_shadow(const Eigen::Vector3d& point) const {
   return false;
 }
 
-BridgeRenderer::Hit BridgeRenderer::first_hit(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                                              const std::vector<int>& candidates) const {
+BridgeRenderer::Hit BridgeRenderer::first_hit(const FrameGeometry& frame, const Eigen::Vector3d& d,
+                                              const Candidates& candidates) const {
+  const Eigen::Vector3d& o = frame.origin;
   Hit hit;
   // Ground plane z = 0.
   if (d.z() < -1e-9) {
     hit.t = -o.z() / d.z();
-    hit.normal = Eigen::Vector3d::UnitZ();
-    hit.material = Material::kGround;
     hit.primitive = -2;
   }
   const Eigen::Vector3d inv(1.0 / d.x(), 1.0 / d.y(), 1.0 / d.z());
   const int n_boxes = static_cast<int>(world_.boxes.size());
   const int n_spheres = static_cast<int>(world_.spheres.size());
-  for (const int index : candidates) {
-    double t;
-    Eigen::Vector3d normal;
-    if (index < n_boxes) {
-      const auto& b = world_.boxes[static_cast<std::size_t>(index)];
-      if (hit_box(b, o, inv, hit.t, &t, &normal)) {
-        hit.t = t;
-        hit.normal = normal;
-        hit.material = b.material;
-        hit.primitive = index;
-      }
-    } else if (index < n_boxes + n_spheres) {
-      const auto& s = world_.spheres[static_cast<std::size_t>(index - n_boxes)];
-      if (hit_sphere(s, o, d, hit.t, &t)) {
-        hit.t = t;
-        hit.normal = (o + t * d - s.centre).normalized();
-        hit.material = s.material;
-        hit.primitive = index;
-      }
-    } else {
-      const std::size_t qi = static_cast<std::size_t>(index - n_boxes - n_spheres);
-      const auto& q = world_.quads[qi];
-      const Eigen::Matrix3d& R = quad_rotations_[qi];
-      const Eigen::Vector3d n = R.col(2);
-      const double denom = n.dot(d);
-      if (denom >= -1e-12) continue;  // seen from behind or edge-on
-      t = n.dot(q.T_world_quad.p - o) / denom;
-      if (t <= 1e-6 || t >= hit.t) continue;
-      const Eigen::Vector3d local = R.transpose() * (o + t * d - q.T_world_quad.p);
-      if (std::abs(local.x()) > q.half_x || std::abs(local.y()) > q.half_y) continue;
+  // The entered face of the nearest box so far (its normal is formed once, at the end).
+  int face_axis = 0;
+  double face_sign = 0.0;
+  double t;
+  for (const int* k = candidates.boxes_begin; k != candidates.spheres_begin; ++k) {
+    const auto& b = frame.boxes[static_cast<std::size_t>(*k)];
+    int axis;
+    double sign;
+    if (hit_relative_box(b.data(), b.data() + 3, inv, hit.t, &t, &axis, &sign)) {
       hit.t = t;
-      hit.normal = n;
-      hit.material = q.material;
-      hit.primitive = index;
-      hit.quad_xy = local.head<2>();
-      hit.bundle = q.bundle;
+      hit.primitive = *k;
+      face_axis = axis;
+      face_sign = sign;
     }
+  }
+  for (const int* k = candidates.spheres_begin; k != candidates.quads_begin; ++k) {
+    // hit_sphere with the origin's terms formed per frame.
+    const auto& s = frame.spheres[static_cast<std::size_t>(*k - n_boxes)];
+    const double b = s.centre_to_origin.dot(d);
+    const double disc = b * b - s.c;
+    if (disc < 0.0) continue;
+    t = -b - std::sqrt(disc);
+    if (t <= 1e-6 || t >= hit.t) continue;
+    hit.t = t;
+    hit.primitive = *k;
+  }
+  for (const int* k = candidates.quads_begin; k != candidates.end; ++k) {
+    const std::size_t qi = static_cast<std::size_t>(*k - n_boxes - n_spheres);
+    const auto& q = world_.quads[qi];
+    const Eigen::Matrix3d& R = quad_rotations_[qi];
+    const Eigen::Vector3d n = R.col(2);
+    const double denom = n.dot(d);
+    if (denom >= -1e-12) continue;  // seen from behind or edge-on
+    t = frame.quad_distances[qi] / denom;
+    if (t <= 1e-6 || t >= hit.t) continue;
+    const Eigen::Vector3d local = R.transpose() * (o + t * d - q.T_world_quad.p);
+    if (std::abs(local.x()) > q.half_x || std::abs(local.y()) > q.half_y) continue;
+    hit.t = t;
+    hit.primitive = *k;
+    hit.quad_xy = local.head<2>();
+    hit.bundle = q.bundle;
+  }
+  // The winner's normal and material.
+  if (hit.primitive < 0) return hit;  // sky or ground (the defaults)
+  if (hit.primitive < n_boxes) {
+    hit.normal = Eigen::Vector3d::Zero();
+    hit.normal[face_axis] = face_sign;
+    hit.material = world_.boxes[static_cast<std::size_t>(hit.primitive)].material;
+  } else if (hit.primitive < n_boxes + n_spheres) {
+    const auto& s = world_.spheres[static_cast<std::size_t>(hit.primitive - n_boxes)];
+    hit.normal = (o + hit.t * d - s.centre).normalized();
+    hit.material = s.material;
+  } else {
+    const std::size_t qi = static_cast<std::size_t>(hit.primitive - n_boxes - n_spheres);
+    hit.normal = quad_rotations_[qi].col(2);
+    hit.material = world_.quads[qi].material;
   }
   return hit;
 }
@@ -472,18 +551,22 @@ std::optional<double> BridgeRenderer::distance_along(const Eigen::Vector3d& orig
                                                      const Eigen::Vector3d& direction) const {
   std::vector<int> all(world_.boxes.size() + world_.spheres.size() + world_.quads.size());
   std::iota(all.begin(), all.end(), 0);
+  FrameGeometry frame;
+  frame.build(world_, quad_rotations_, origin);
   const Eigen::Vector3d d = direction.normalized();
-  const Hit hit = first_hit(origin, d, all);
+  const Hit hit = first_hit(frame, d,
+                            Candidates(all, static_cast<int>(world_.boxes.size()),
+                                       static_cast<int>(world_.spheres.size())));
   if (hit.primitive == -1 || !(hit.t <= kSkyBeyondM)) return std::nullopt;
   return hit.t;
 }
 
-double BridgeRenderer::radiance(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                                double footprint_per_m, double t_s,
-                                const std::vector<int>& candidates, int* primitive, int* region,
-                                LitSurface* surface) const {
+double BridgeRenderer::radiance(const FrameGeometry& frame, const Eigen::Vector3d& d,
+                                double footprint_per_m, double t_s, const Candidates& candidates,
+                                int* primitive, int* region, LitSurface* surface) const {
   if (surface != nullptr) *surface = LitSurface{};
-  const Hit hit = first_hit(o, d, candidates);
+  const Eigen::Vector3d& o = frame.origin;
+  const Hit hit = first_hit(frame, d, candidates);
   *primitive = hit.primitive;
   *region = 0;
   const bool sunny = sunny_;
@@ -708,6 +791,14 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
         (Rq.col(0) * q.half_x).cwiseAbs() + (Rq.col(1) * q.half_y).cwiseAbs();
     assign(index++, q.T_world_quad.p - extent, q.T_world_quad.p + extent);
   }
+  FrameGeometry& frame = scratch.frame;
+  frame.build(world_, quad_rotations_, origin);
+  std::vector<Candidates>& tile_candidates = scratch.tile_candidates;
+  tile_candidates.clear();
+  for (const auto& tile : tiles) {
+    tile_candidates.emplace_back(tile, static_cast<int>(world_.boxes.size()),
+                                 static_cast<int>(world_.spheres.size()));
+  }
 
   // Glare (sunny, the sun not hidden by the deck from the camera): light
   // scattered in the lens, a halo around the sun's direction and a veil that
@@ -725,14 +816,14 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
   region.resize(static_cast<std::size_t>(W * H));
   for (int ty = 0; ty < tiles_y; ++ty) {
     for (int tx = 0; tx < tiles_x; ++tx) {
-      const auto& candidates = tiles[static_cast<std::size_t>(ty * tiles_x + tx)];
+      const Candidates& candidates = tile_candidates[static_cast<std::size_t>(ty * tiles_x + tx)];
       for (int v = ty * kTile; v < std::min(H, (ty + 1) * kTile); ++v) {
         for (int u = tx * kTile; u < std::min(W, (tx + 1) * kTile); ++u) {
           int id = -1, shading = 0;
           const Eigen::Vector3d ray = pixel_ray(u, v);
           const std::size_t i = static_cast<std::size_t>(v * W + u);
           value[i] = static_cast<float>(
-              radiance(origin, ray, footprint_per_m, t_s, candidates, &id, &shading));
+              radiance(frame, ray, footprint_per_m, t_s, candidates, &id, &shading));
           hit_id[i] = id;
           region[i] = static_cast<unsigned char>(shading);
           if (glare) sun_cosine[i] = std::max(0.0, ray.dot(settings_.sun_direction));
@@ -763,7 +854,8 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
       edge = edge || hit_id[k] != id || region[k] != shading;
     }
     if (!edge || n == 1) return centre;
-    const auto& candidates = tiles[static_cast<std::size_t>((v / kTile) * tiles_x + u / kTile)];
+    const Candidates& candidates =
+        tile_candidates[static_cast<std::size_t>((v / kTile) * tiles_x + u / kTile)];
     if (!primitive_edge) {
       // A shadow border across one surface: the fraction of the pixel's
       // footprint in sunlight, from shadow tests where the n x n subpixel
@@ -771,7 +863,7 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
       // already; only the sunlight steps).
       int unused = 0, unused_region = 0;
       LitSurface surface;
-      radiance(origin, pixel_ray(u, v), footprint_per_m, t_s, candidates, &unused, &unused_region,
+      radiance(frame, pixel_ray(u, v), footprint_per_m, t_s, candidates, &unused, &unused_region,
                &surface);
       if (surface.lit > surface.unlit) {
         int lit = 0;
@@ -792,7 +884,7 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
     // supersampling resolves geometric edges and tag cells, not texture.
     const auto sample = [&](int i, int j, int grid, int* hit, int* hit_region) {
       const double su = u - 0.5 + (i + 0.5) / grid, sv = v - 0.5 + (j + 0.5) / grid;
-      return radiance(origin, world_ray(su, sv), footprint_per_m, t_s, candidates, hit, hit_region);
+      return radiance(frame, world_ray(su, sv), footprint_per_m, t_s, candidates, hit, hit_region);
     };
     // A 2x2 look first: if the edge does not cross this pixel (all four hit
     // the centre's primitive in its region, not a tag), their mean is the pixel.

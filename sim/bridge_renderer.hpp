@@ -69,13 +69,17 @@ class BridgeRenderer {
 
  private:
   struct Hit;
+  struct FrameGeometry;
+  struct Candidates;
   struct Scratch;
   struct RayTable;
   // Undistorted normalized coordinates at every integer pixel (and one beyond
   // each side) of a camera, computed once per camera model.
   std::shared_ptr<const RayTable> ray_table(const CameraModel& camera) const;
-  Hit first_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
-                const std::vector<int>& candidates) const;
+  // The nearest surface along `direction` from the frame's camera centre
+  // among a tile's candidate primitives and the ground.
+  Hit first_hit(const FrameGeometry& frame, const Eigen::Vector3d& direction,
+                const Candidates& candidates) const;
   // A sun-facing surface point's radiance in sunlight and in shadow.
   struct LitSurface {
     Eigen::Vector3d point = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::UnitZ();
@@ -83,8 +87,8 @@ class BridgeRenderer {
   };
   // `region`: kRegionLit when the hit is sunlit (a shadow border is where it
   // changes); `surface`, when given, is set for a sun-facing hit (else zero).
-  double radiance(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double footprint,
-                  double t_s, const std::vector<int>& candidates, int* primitive, int* region,
+  double radiance(const FrameGeometry& frame, const Eigen::Vector3d& dir, double footprint,
+                  double t_s, const Candidates& candidates, int* primitive, int* region,
                   LitSurface* surface = nullptr) const;
   // Whether the ray from `point` towards the sun hits an occluder.
   bool in_shadow(const Eigen::Vector3d& point) const;
