@@ -13,6 +13,7 @@ namespace fmc {
 namespace {
 
 constexpr int kTile = 16;
+constexpr int kMaxTagSamples = 16;  // per axis
 // Hard steps of the shading inside one surface alias as the primitives' edges
 // would, if sampled at pixel centres only. Aliased, a shadow border moved by up
 // to half a pixel between the two cameras: left-right matches at its corners
@@ -323,7 +324,8 @@ RenderSettings read_render_settings(const ConfigNode& n) {
   s.antialias_shading = n.get_or("antialias_shading", s.antialias_shading);
   if (s.glare < 0.0) n["glare"].fail("must be zero or positive");
   if (s.edge_samples < 1 || s.edge_samples > 8) n["edge_samples"].fail("expected 1 to 8");
-  if (s.tag_samples < 1 || s.tag_samples > 16) n["tag_samples"].fail("expected 1 to 16");
+  if (s.tag_samples < 1 || s.tag_samples > kMaxTagSamples)
+    n["tag_samples"].fail("expected 1 to " + std::to_string(kMaxTagSamples));
   return s;
 }
 
@@ -475,16 +477,17 @@ bool BridgeRenderer::in_shadow(const Eigen::Vector3d& point) const {
   return false;
 }
 
-BridgeRenderer::Hit BridgeRenderer::first_hit(const FrameGeometry& frame, const Eigen::Vector3d& d,
+BridgeRenderer::Hit BridgeRenderer::first_hit(const FrameGeometry& frame, const Ray& ray,
                                               const Candidates& candidates) const {
   const Eigen::Vector3d& o = frame.origin;
+  const Eigen::Vector3d& d = ray.direction;
+  const Eigen::Vector3d& inv = ray.inverse;
   Hit hit;
   // Ground plane z = 0.
   if (d.z() < -1e-9) {
     hit.t = -o.z() / d.z();
     hit.primitive = -2;
   }
-  const Eigen::Vector3d inv(1.0 / d.x(), 1.0 / d.y(), 1.0 / d.z());
   const int n_boxes = static_cast<int>(world_.boxes.size());
   const int n_spheres = static_cast<int>(world_.spheres.size());
   // The entered face of the nearest box so far (its normal is formed once, at the end).
@@ -553,20 +556,20 @@ std::optional<double> BridgeRenderer::distance_along(const Eigen::Vector3d& orig
   std::iota(all.begin(), all.end(), 0);
   FrameGeometry frame;
   frame.build(world_, quad_rotations_, origin);
-  const Eigen::Vector3d d = direction.normalized();
-  const Hit hit = first_hit(frame, d,
+  const Hit hit = first_hit(frame, Ray::along(direction.normalized()),
                             Candidates(all, static_cast<int>(world_.boxes.size()),
                                        static_cast<int>(world_.spheres.size())));
   if (hit.primitive == -1 || !(hit.t <= kSkyBeyondM)) return std::nullopt;
   return hit.t;
 }
 
-double BridgeRenderer::radiance(const FrameGeometry& frame, const Eigen::Vector3d& d,
-                                double footprint_per_m, double t_s, const Candidates& candidates,
-                                int* primitive, int* region, LitSurface* surface) const {
+double BridgeRenderer::radiance(const FrameGeometry& frame, const Ray& ray, double footprint_per_m,
+                                double t_s, const Candidates& candidates, int* primitive,
+                                int* region, LitSurface* surface) const {
   if (surface != nullptr) *surface = LitSurface{};
   const Eigen::Vector3d& o = frame.origin;
-  const Hit hit = first_hit(frame, d, candidates);
+  const Eigen::Vector3d& d = ray.direction;
+  const Hit hit = first_hit(frame, ray, candidates);
   *primitive = hit.primitive;
   *region = 0;
   const bool sunny = sunny_;
@@ -814,19 +817,30 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
   value.resize(static_cast<std::size_t>(W * H));
   hit_id.resize(static_cast<std::size_t>(W * H));
   region.resize(static_cast<std::size_t>(W * H));
+  // A row of rays formed together: a tile's row, or a row of subsamples.
+  std::array<Ray, std::max(kTile, kMaxTagSamples)> row_rays;
   for (int ty = 0; ty < tiles_y; ++ty) {
     for (int tx = 0; tx < tiles_x; ++tx) {
       const Candidates& candidates = tile_candidates[static_cast<std::size_t>(ty * tiles_x + tx)];
+      const int u0 = tx * kTile, u1 = std::min(W, (tx + 1) * kTile);
       for (int v = ty * kTile; v < std::min(H, (ty + 1) * kTile); ++v) {
-        for (int u = tx * kTile; u < std::min(W, (tx + 1) * kTile); ++u) {
+        // The row's rays first, in a loop of their own: their square roots
+        // and divisions overlap instead of heading each pixel's chain.
+        for (int u = u0; u < u1; ++u)
+          row_rays[static_cast<std::size_t>(u - u0)].direction = pixel_ray(u, v);
+        for (int u = u0; u < u1; ++u) {
+          Ray& ray = row_rays[static_cast<std::size_t>(u - u0)];
+          ray.inverse = Ray::along(ray.direction).inverse;
+        }
+        for (int u = u0; u < u1; ++u) {
           int id = -1, shading = 0;
-          const Eigen::Vector3d ray = pixel_ray(u, v);
+          const Ray& ray = row_rays[static_cast<std::size_t>(u - u0)];
           const std::size_t i = static_cast<std::size_t>(v * W + u);
           value[i] = static_cast<float>(
               radiance(frame, ray, footprint_per_m, t_s, candidates, &id, &shading));
           hit_id[i] = id;
           region[i] = static_cast<unsigned char>(shading);
-          if (glare) sun_cosine[i] = std::max(0.0, ray.dot(settings_.sun_direction));
+          if (glare) sun_cosine[i] = std::max(0.0, ray.direction.dot(settings_.sun_direction));
         }
       }
     }
@@ -863,8 +877,8 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
       // already; only the sunlight steps).
       int unused = 0, unused_region = 0;
       LitSurface surface;
-      radiance(frame, pixel_ray(u, v), footprint_per_m, t_s, candidates, &unused, &unused_region,
-               &surface);
+      radiance(frame, Ray::along(pixel_ray(u, v)), footprint_per_m, t_s, candidates, &unused,
+               &unused_region, &surface);
       if (surface.lit > surface.unlit) {
         int lit = 0;
         for (int j = 0; j < n; ++j) {
@@ -882,18 +896,30 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
     }
     // Samples are band-limited at the pixel's footprint, like pass 1: the
     // supersampling resolves geometric edges and tag cells, not texture.
-    const auto sample = [&](int i, int j, int grid, int* hit, int* hit_region) {
-      const double su = u - 0.5 + (i + 0.5) / grid, sv = v - 0.5 + (j + 0.5) / grid;
-      return radiance(frame, world_ray(su, sv), footprint_per_m, t_s, candidates, hit, hit_region);
+    // Row j of a grid x grid pattern of subsample rays, formed together (as in pass 1).
+    const auto subsample_rays = [&](int j, int grid) {
+      const double sv = v - 0.5 + (j + 0.5) / grid;
+      for (int i = 0; i < grid; ++i) {
+        row_rays[static_cast<std::size_t>(i)].direction = world_ray(u - 0.5 + (i + 0.5) / grid, sv);
+      }
+      for (int i = 0; i < grid; ++i) {
+        Ray& ray = row_rays[static_cast<std::size_t>(i)];
+        ray.inverse = Ray::along(ray.direction).inverse;
+      }
+    };
+    const auto sample = [&](int i, int* hit, int* hit_region) {
+      return radiance(frame, row_rays[static_cast<std::size_t>(i)], footprint_per_m, t_s,
+                      candidates, hit, hit_region);
     };
     // A 2x2 look first: if the edge does not cross this pixel (all four hit
     // the centre's primitive in its region, not a tag), their mean is the pixel.
     double sum = 0.0;
     bool uniform = id < n_quads_start, on_tag = is_tag(id);
     for (int j = 0; j < 2; ++j) {
+      subsample_rays(j, 2);
       for (int i = 0; i < 2; ++i) {
         int hit = -1, hit_region = 0;
-        sum += sample(i, j, 2, &hit, &hit_region);
+        sum += sample(i, &hit, &hit_region);
         uniform = uniform && hit == id && hit_region == shading;
         on_tag = on_tag || is_tag(hit);
       }
@@ -905,7 +931,8 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
     sum = 0.0;
     int unused = 0, unused_region = 0;
     for (int j = 0; j < grid; ++j) {
-      for (int i = 0; i < grid; ++i) sum += sample(i, j, grid, &unused, &unused_region);
+      subsample_rays(j, grid);
+      for (int i = 0; i < grid; ++i) sum += sample(i, &unused, &unused_region);
     }
     return static_cast<float>(sum / (grid * grid));
   };

@@ -69,6 +69,13 @@ class BridgeRenderer {
 
  private:
   struct Hit;
+  // A unit ray direction and its componentwise inverse (for slab tests).
+  struct Ray {
+    Eigen::Vector3d direction = Eigen::Vector3d::UnitZ(), inverse = Eigen::Vector3d::Zero();
+    static Ray along(const Eigen::Vector3d& d) {
+      return {d, Eigen::Vector3d(1.0 / d.x(), 1.0 / d.y(), 1.0 / d.z())};
+    }
+  };
   struct FrameGeometry;
   struct Candidates;
   struct Scratch;
@@ -78,8 +85,7 @@ class BridgeRenderer {
   std::shared_ptr<const RayTable> ray_table(const CameraModel& camera) const;
   // The nearest surface along `direction` from the frame's camera centre
   // among a tile's candidate primitives and the ground.
-  Hit first_hit(const FrameGeometry& frame, const Eigen::Vector3d& direction,
-                const Candidates& candidates) const;
+  Hit first_hit(const FrameGeometry& frame, const Ray& ray, const Candidates& candidates) const;
   // A sun-facing surface point's radiance in sunlight and in shadow.
   struct LitSurface {
     Eigen::Vector3d point = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::UnitZ();
@@ -87,8 +93,8 @@ class BridgeRenderer {
   };
   // `region`: kRegionLit when the hit is sunlit (a shadow border is where it
   // changes); `surface`, when given, is set for a sun-facing hit (else zero).
-  double radiance(const FrameGeometry& frame, const Eigen::Vector3d& dir, double footprint,
-                  double t_s, const Candidates& candidates, int* primitive, int* region,
+  double radiance(const FrameGeometry& frame, const Ray& ray, double footprint, double t_s,
+                  const Candidates& candidates, int* primitive, int* region,
                   LitSurface* surface = nullptr) const;
   // Whether the ray from `point` towards the sun hits an occluder.
   bool in_shadow(const Eigen::Vector3d& point) const;
