@@ -338,6 +338,8 @@ BridgeRenderer::BridgeRenderer(const BridgeWorld& world, RenderSettings settings
   for (int id = 0; id <= max_id; ++id) tag_patterns_.push_back(tag36h11_pattern(id));
   for (const auto& q : world_.quads) quad_rotations_.push_back(q.T_world_quad.q.toRotationMatrix());
   inverse_sun_ = settings_.sun_direction.cwiseInverse();
+  const Eigen::Vector3d& sun = settings_.sun_direction;
+  sun_shift_ = Eigen::Vector2d(sun.x() / sun.z(), sun.y() / sun.z());
   build_shadow_grid();
 }
 
@@ -396,9 +398,7 @@ double BridgeRenderer::tag_albedo(int bundle, double x, double y) const {
 }
 
 void BridgeRenderer::build_shadow_grid() {
-  const Eigen::Vector3d& sun = settings_.sun_direction;
-  const Eigen::Vector2d shift(sun.x() / sun.z(),
-                              sun.y() / sun.z());  // ground offset per metre of height
+  const Eigen::Vector2d& shift = sun_shift_;
   // Projection along the sun onto z = 0 of an AABB: its footprint swept by -shift * z.
   std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> regions;
   const auto region_of = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
@@ -424,17 +424,17 @@ void BridgeRenderer::build_shadow_grid() {
     hi = hi.cwiseMax(b);
   }
   grid_origin_ = lo;
-  grid_nx_ = std::max(1, static_cast<int>(std::ceil((hi.x() - lo.x()) / grid_cell_m_)) + 1);
-  grid_ny_ = std::max(1, static_cast<int>(std::ceil((hi.y() - lo.y()) / grid_cell_m_)) + 1);
+  grid_nx_ = std::max(1, static_cast<int>(std::ceil((hi.x() - lo.x()) / kShadowCellM)) + 1);
+  grid_ny_ = std::max(1, static_cast<int>(std::ceil((hi.y() - lo.y()) / kShadowCellM)) + 1);
   shadow_grid_.assign(static_cast<std::size_t>(grid_nx_ * grid_ny_), {});
   for (std::size_t k = 0; k < regions.size(); ++k) {
     if (k < world_.boxes.size() && world_.boxes[k].material == Material::kWater)
       continue;  // casts no shadow
     const auto& [a, b] = regions[k];
-    const int x0 = static_cast<int>((a.x() - lo.x()) / grid_cell_m_),
-              x1 = static_cast<int>((b.x() - lo.x()) / grid_cell_m_);
-    const int y0 = static_cast<int>((a.y() - lo.y()) / grid_cell_m_),
-              y1 = static_cast<int>((b.y() - lo.y()) / grid_cell_m_);
+    const int x0 = static_cast<int>((a.x() - lo.x()) / kShadowCellM),
+              x1 = static_cast<int>((b.x() - lo.x()) / kShadowCellM);
+    const int y0 = static_cast<int>((a.y() - lo.y()) / kShadowCellM),
+              y1 = static_cast<int>((b.y() - lo.y()) / kShadowCellM);
     for (int y = y0; y <= y1; ++y) {
       for (int x = x0; x <= x1; ++x)
         shadow_grid_[static_cast<std::size_t>(y * grid_nx_ + x)].push_back(static_cast<int>(k));
@@ -458,10 +458,9 @@ void BridgeRenderer::build_shadow_grid() {
 
 bool BridgeRenderer::in_shadow(const Eigen::Vector3d& point) const {
   const Eigen::Vector3d& sun = settings_.sun_direction;
-  const Eigen::Vector2d q =
-      point.head<2>() - point.z() * Eigen::Vector2d(sun.x() / sun.z(), sun.y() / sun.z());
-  const int x = static_cast<int>(std::floor((q.x() - grid_origin_.x()) / grid_cell_m_));
-  const int y = static_cast<int>(std::floor((q.y() - grid_origin_.y()) / grid_cell_m_));
+  const Eigen::Vector2d q = point.head<2>() - point.z() * sun_shift_;
+  const int x = static_cast<int>(std::floor((q.x() - grid_origin_.x()) / kShadowCellM));
+  const int y = static_cast<int>(std::floor((q.y() - grid_origin_.y()) / kShadowCellM));
   if (x < 0 || y < 0 || x >= grid_nx_ || y >= grid_ny_) return false;
   const Eigen::Vector3d& inv = inverse_sun_;
   double t;
@@ -566,10 +565,16 @@ std::optional<double> BridgeRenderer::distance_along(const Eigen::Vector3d& orig
 double BridgeRenderer::radiance(const FrameGeometry& frame, const Ray& ray, double footprint_per_m,
                                 double t_s, const Candidates& candidates, int* primitive,
                                 int* region, LitSurface* surface) const {
+  return shade(frame, ray, first_hit(frame, ray, candidates), footprint_per_m, t_s, primitive,
+               region, surface);
+}
+
+double BridgeRenderer::shade(const FrameGeometry& frame, const Ray& ray, const Hit& hit,
+                             double footprint_per_m, double t_s, int* primitive, int* region,
+                             LitSurface* surface) const {
   if (surface != nullptr) *surface = LitSurface{};
   const Eigen::Vector3d& o = frame.origin;
   const Eigen::Vector3d& d = ray.direction;
-  const Hit hit = first_hit(frame, ray, candidates);
   *primitive = hit.primitive;
   *region = 0;
   const bool sunny = sunny_;
@@ -819,6 +824,7 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
   region.resize(static_cast<std::size_t>(W * H));
   // A row of rays formed together: a tile's row, or a row of subsamples.
   std::array<Ray, std::max(kTile, kMaxTagSamples)> row_rays;
+  std::array<Hit, kTile> row_hits;  // what a tile row's rays hit, found before any is shaded
   for (int ty = 0; ty < tiles_y; ++ty) {
     for (int tx = 0; tx < tiles_x; ++tx) {
       const Candidates& candidates = tile_candidates[static_cast<std::size_t>(ty * tiles_x + tx)];
@@ -833,11 +839,16 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
           ray.inverse = Ray::along(ray.direction).inverse;
         }
         for (int u = u0; u < u1; ++u) {
+          const std::size_t k = static_cast<std::size_t>(u - u0);
+          row_hits[k] = first_hit(frame, row_rays[k], candidates);
+        }
+        for (int u = u0; u < u1; ++u) {
           int id = -1, shading = 0;
-          const Ray& ray = row_rays[static_cast<std::size_t>(u - u0)];
+          const std::size_t k = static_cast<std::size_t>(u - u0);
+          const Ray& ray = row_rays[k];
           const std::size_t i = static_cast<std::size_t>(v * W + u);
           value[i] = static_cast<float>(
-              radiance(frame, ray, footprint_per_m, t_s, candidates, &id, &shading));
+              shade(frame, ray, row_hits[k], footprint_per_m, t_s, &id, &shading));
           hit_id[i] = id;
           region[i] = static_cast<unsigned char>(shading);
           if (glare) sun_cosine[i] = std::max(0.0, ray.direction.dot(settings_.sun_direction));

@@ -96,6 +96,9 @@ class BridgeRenderer {
   double radiance(const FrameGeometry& frame, const Ray& ray, double footprint, double t_s,
                   const Candidates& candidates, int* primitive, int* region,
                   LitSurface* surface = nullptr) const;
+  // The second half of radiance(): the radiance of what the ray hit.
+  double shade(const FrameGeometry& frame, const Ray& ray, const Hit& hit, double footprint,
+               double t_s, int* primitive, int* region, LitSurface* surface = nullptr) const;
   // Whether the ray from `point` towards the sun hits an occluder.
   bool in_shadow(const Eigen::Vector3d& point) const;
   void build_shadow_grid();
@@ -111,7 +114,9 @@ class BridgeRenderer {
   std::vector<Eigen::Matrix3d> quad_rotations_;
   // Shadow grid: occluders by the cell of their projection along the sun
   // onto the ground (a ray towards the sun projects to a single point).
-  double grid_cell_m_ = 2.0;
+  // A power of two: dividing by it is exact as a multiplication (no divider).
+  static constexpr double kShadowCellM = 2.0;
+  Eigen::Vector2d sun_shift_;  // ground offset along the sun per metre of height
   Eigen::Vector2d grid_origin_ = Eigen::Vector2d::Zero();
   int grid_nx_ = 0, grid_ny_ = 0;
   std::vector<std::vector<int>> shadow_grid_;  // index < boxes: box, else sphere
