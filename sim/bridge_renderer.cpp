@@ -913,9 +913,11 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
     return hit >= n_quads_start &&
            world_.quads[static_cast<std::size_t>(hit - n_quads_start)].material == Material::kTag;
   };
-  // The pixel's radiance: its centre sample, or the mean of its supersamples.
-  const auto pixel_value = [&](int u, int v) -> float {
-    const float centre = value[static_cast<std::size_t>(v * W + u)];
+  // Whether a pixel is on an edge: kPrimitiveEdge where a 4-neighbour's
+  // centre saw another primitive (or the pixel is on a quad), kRegionEdge
+  // where only the lit region changes, else 0.
+  constexpr int kPrimitiveEdge = 1, kRegionEdge = 2;
+  const auto edge_kind = [&](int u, int v) {
     const int id = hit_id[static_cast<std::size_t>(v * W + u)];
     const int shading = region[static_cast<std::size_t>(v * W + u)];
     bool primitive_edge = id >= n_quads_start, edge = primitive_edge;
@@ -927,7 +929,12 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
       primitive_edge = primitive_edge || hit_id[k] != id;
       edge = edge || hit_id[k] != id || region[k] != shading;
     }
-    if (!edge || n == 1) return centre;
+    return primitive_edge ? kPrimitiveEdge : (edge ? kRegionEdge : 0);
+  };
+  // An edge pixel's radiance: the mean of its supersamples.
+  const auto supersampled_value = [&](int u, int v, bool primitive_edge) -> float {
+    const int id = hit_id[static_cast<std::size_t>(v * W + u)];
+    const int shading = region[static_cast<std::size_t>(v * W + u)];
     const Candidates& candidates =
         tile_candidates[static_cast<std::size_t>((v / kTile) * tiles_x + u / kTile)];
     if (!primitive_edge) {
@@ -1000,7 +1007,10 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
   for (int v = 0; v < H; ++v) {
     auto* row = radiance_image.ptr<float>(v);
     for (int u = 0; u < W; ++u) {
-      double radiance_here = pixel_value(u, v);
+      // The centre sample, or on an edge the mean of the supersamples.
+      const int edge = n == 1 ? 0 : edge_kind(u, v);
+      double radiance_here = edge == 0 ? value[static_cast<std::size_t>(v * W + u)]
+                                       : supersampled_value(u, v, edge == kPrimitiveEdge);
       if (glare) {
         const double c = sun_cosine[static_cast<std::size_t>(v * W + u)];
         const double c2 = c * c, c4 = c2 * c2;
