@@ -113,7 +113,8 @@ float seed_offset(unsigned long long seed) { return static_cast<float>(seed % 10
 // Fractal noise with octaves of frequency f0 * 2^k; an octave is faded out as
 // its wavelength approaches the ray footprint (no aliasing inside surfaces).
 template <typename Point>
-double fbm(const Point& p, double f0, int octaves, double footprint, unsigned long long seed) {
+[[gnu::always_inline]] inline double fbm(const Point& p, double f0, int octaves, double footprint,
+                                         unsigned long long seed) {
   float sum = 0.0f, amplitude = 0.5f, frequency = static_cast<float>(f0);
   const float fp = static_cast<float>(footprint);
   for (int k = 0; k < octaves; ++k) {
@@ -170,7 +171,8 @@ unsigned long long splitmix64(unsigned long long x) {
 
 // A thin dark line of `width` at every multiple of `period` along s, with its
 // contrast reduced when the footprint is wider than the line.
-double line_pattern(double s, double period, double width, double footprint) {
+[[gnu::always_inline]] inline double line_pattern(double s, double period, double width,
+                                                  double footprint) {
   // nearbyint: one SSE4.1 instruction where round is a libm call; the
   // distance to the nearest integer is the same at ties (0.5 either way).
   const double d = std::abs(s / period - std::nearbyint(s / period)) * period;
