@@ -341,6 +341,7 @@ struct BridgeRenderer::Scratch {
   std::vector<float> value;           // radiance of each pixel's centre sample
   std::vector<int> hit_id;            // primitive seen at each pixel centre
   std::vector<unsigned char> region;  // kRegionLit when it is sunlit
+  std::vector<unsigned char> edges;   // edge kinds of the row being finished (pass 2)
   std::vector<double> sun_cosine;     // of each pixel centre's ray (sunny glare)
 };
 
@@ -919,19 +920,30 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
   // centre saw another primitive (or the pixel is on a quad), kRegionEdge
   // where only the lit region changes, else 0.
   constexpr int kPrimitiveEdge = 1, kRegionEdge = 2;
-  const auto edge_kind = [&](int u, int v) {
-    const int id = hit_id[static_cast<std::size_t>(v * W + u)];
-    const int shading = region[static_cast<std::size_t>(v * W + u)];
-    bool primitive_edge = id >= n_quads_start, edge = primitive_edge;
-    for (const auto& [du, dv] :
-         {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
-      const int uu = u + du, vv = v + dv;
-      if (uu < 0 || vv < 0 || uu >= W || vv >= H) continue;
-      const std::size_t k = static_cast<std::size_t>(vv * W + uu);
-      primitive_edge = primitive_edge || hit_id[k] != id;
-      edge = edge || hit_id[k] != id || region[k] != shading;
+  // A row's edge kinds at once. Beyond the image border a pixel is compared
+  // with itself (no edge), so the loop has no branches.
+  std::vector<unsigned char>& edges = scratch.edges;
+  edges.resize(static_cast<std::size_t>(W));
+  const auto find_edges = [&](int v) {
+    const std::size_t row = static_cast<std::size_t>(v * W);
+    const std::size_t up = v > 0 ? row - static_cast<std::size_t>(W) : row;
+    const std::size_t down = v + 1 < H ? row + static_cast<std::size_t>(W) : row;
+    const int* ids = hit_id.data();
+    const unsigned char* regions = region.data();
+    for (int u = 0; u < W; ++u) {
+      const std::size_t k = row + static_cast<std::size_t>(u);
+      const std::size_t left = u > 0 ? k - 1 : k, right = u + 1 < W ? k + 1 : k;
+      const std::size_t above = up + static_cast<std::size_t>(u),
+                        below = down + static_cast<std::size_t>(u);
+      const int id = ids[k];
+      const bool primitive_edge = (id >= n_quads_start) | (ids[left] != id) | (ids[right] != id) |
+                                  (ids[above] != id) | (ids[below] != id);
+      const unsigned char r = regions[k];
+      const bool region_edge = (regions[left] != r) | (regions[right] != r) |
+                               (regions[above] != r) | (regions[below] != r);
+      edges[static_cast<std::size_t>(u)] = static_cast<unsigned char>(
+          primitive_edge ? kPrimitiveEdge : (region_edge ? kRegionEdge : 0));
     }
-    return primitive_edge ? kPrimitiveEdge : (edge ? kRegionEdge : 0);
   };
   // An edge pixel's radiance: the mean of its supersamples.
   const auto supersampled_value = [&](int u, int v, bool primitive_edge) -> float {
@@ -1008,9 +1020,10 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
   cv::Mat radiance_image(H, W, CV_32FC1);
   for (int v = 0; v < H; ++v) {
     auto* row = radiance_image.ptr<float>(v);
+    find_edges(v);
     for (int u = 0; u < W; ++u) {
       // The centre sample, or on an edge the mean of the supersamples.
-      const int edge = n == 1 ? 0 : edge_kind(u, v);
+      const int edge = n == 1 ? 0 : edges[static_cast<std::size_t>(u)];
       double radiance_here = edge == 0 ? value[static_cast<std::size_t>(v * W + u)]
                                        : supersampled_value(u, v, edge == kPrimitiveEdge);
       if (glare) {
