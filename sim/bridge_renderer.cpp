@@ -881,6 +881,7 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
     for (int tx = 0; tx < tiles_x; ++tx) {
       const Candidates& candidates = tile_candidates[static_cast<std::size_t>(ty * tiles_x + tx)];
       const int u0 = tx * kTile, u1 = std::min(W, (tx + 1) * kTile);
+      const bool no_primitives = candidates.boxes_begin == candidates.end;
       for (int v = ty * kTile; v < std::min(H, (ty + 1) * kTile); ++v) {
         // The row's rays first, in a loop of their own: their square roots
         // and divisions overlap instead of heading each pixel's chain.
@@ -892,7 +893,11 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
         }
         for (int u = u0; u < u1; ++u) {
           const std::size_t k = static_cast<std::size_t>(u - u0);
-          row_hits[k] = first_hit(frame, row_rays[k], candidates);
+          // In a tile of no primitives a ray that does not fall to the ground
+          // sees the sky (what first_hit would find, without the call).
+          row_hits[k] = no_primitives && row_rays[k].direction.z() >= -1e-9
+                            ? Hit{}
+                            : first_hit(frame, row_rays[k], candidates);
         }
         for (int u = u0; u < u1; ++u) {
           int id = -1, shading = 0;
