@@ -83,8 +83,8 @@ class BridgeRenderer {
   // Undistorted normalized coordinates at every integer pixel (and one beyond
   // each side) of a camera, computed once per camera model.
   std::shared_ptr<const RayTable> ray_table(const CameraModel& camera) const;
-  // The nearest surface along `direction` from the frame's camera centre
-  // among a tile's candidate primitives and the ground.
+  // The nearest surface along the ray from the frame's camera centre among a
+  // tile's candidate primitives and the ground.
   Hit first_hit(const FrameGeometry& frame, const Ray& ray, const Candidates& candidates) const;
   // A sun-facing surface point's radiance in sunlight and in shadow.
   struct LitSurface {
@@ -93,11 +93,11 @@ class BridgeRenderer {
   };
   // `region`: kRegionLit when the hit is sunlit (a shadow border is where it
   // changes); `surface`, when given, is set for a sun-facing hit (else zero).
-  double radiance(const FrameGeometry& frame, const Ray& ray, double footprint, double t_s,
+  double radiance(const FrameGeometry& frame, const Ray& ray, double footprint_per_m, double t_s,
                   const Candidates& candidates, int* primitive, int* region,
                   LitSurface* surface = nullptr) const;
   // The second half of radiance(): the radiance of what the ray hit.
-  double shade(const FrameGeometry& frame, const Ray& ray, const Hit& hit, double footprint,
+  double shade(const FrameGeometry& frame, const Ray& ray, const Hit& hit, double footprint_per_m,
                double t_s, int* primitive, int* region, LitSurface* surface = nullptr) const;
   // Whether the ray from `point` towards the sun hits an occluder.
   bool in_shadow(const Eigen::Vector3d& point) const;
