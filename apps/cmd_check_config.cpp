@@ -55,7 +55,10 @@ int run_check_config(int argc, const char* const* argv) {
     auto registries = make_registries();
     registries->load_plugins(config);
     // Everything is read before anything is printed: an error is the only line.
-    if (config.has("atm") != config.has("fusion")) {
+    // A fusion section alone is a pipeline for `fmc-svil fuse` and `replay`,
+    // which read logged odometry and fixes; beside svio, run needs an atm too.
+    const bool fusion_only = config.has("fusion") && !config.has("atm") && !config.has("svio");
+    if (config.has("atm") != config.has("fusion") && !fusion_only) {
       (config.has("atm") ? config["atm"] : config["fusion"])
           .fail("atm and fusion go together (the fusion uses the ATM's fixes)");
     }
@@ -63,7 +66,8 @@ int run_check_config(int argc, const char* const* argv) {
     std::string report;
     if (config.has("fusion")) {
       const GlobalPoseGraph graph(config["fusion"], *registries);
-      std::snprintf(line, sizeof(line), "pipeline: fusion horizon %.1f s, %zu factor groups\n",
+      std::snprintf(line, sizeof(line), "pipeline: %sfusion horizon %.1f s, %zu factor groups\n",
+                    fusion_only ? "fusion only (for fmc-svil fuse and replay), " : "",
                     graph.settings().horizon_s, graph.graph().groups().size());
       report = line;
     } else {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -181,6 +182,33 @@ TEST_F(Cli, CheckConfigValidatesAtmAndFrontend) {
   EXPECT_NE(e.out.find(bad + ":4: atm.stereo_gate: unknown key 'stereo_gate'; did you mean "
                              "'stereo_gate_m'?"),
             std::string::npos)
+      << e.out;
+}
+
+// Every shipped pipeline passes check-config; a fusion section alone is a
+// pipeline for fuse and replay, but beside svio the fusion needs an atm.
+TEST_F(Cli, CheckConfigAcceptsEveryShippedPipelineAndFusionAloneForFuse) {
+  const std::string pipelines = std::string(FMC_SOURCE_DIR) + "/configs/pipelines";
+  int checked = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(pipelines)) {
+    if (entry.path().extension() != ".yaml") continue;
+    const Result r = run("check-config " + entry.path().string());
+    EXPECT_EQ(r.exit_code, 0) << r.out;
+    ++checked;
+  }
+  EXPECT_GE(checked, 5);
+  const Result fusion_only = run("check-config " + pipelines + "/fmc_fusion_covariance.yaml");
+  EXPECT_NE(fusion_only.out.find("pipeline: fusion only (for fmc-svil fuse and replay)"),
+            std::string::npos)
+      << fusion_only.out;
+  const std::string dir = temp_dir("check_fusion_svio");
+  const std::string no_atm =
+      write_file(dir + "/p.yaml",
+                 "svio:\n  window: {keyframes: 8}\nfusion:\n  factors: [{type: relative_pose}]\n");
+  const Result e = run("check-config " + no_atm);
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_EQ(count_lines(e.out), 1) << e.out;
+  EXPECT_NE(e.out.find(no_atm + ":4: fusion: atm and fusion go together"), std::string::npos)
       << e.out;
 }
 
