@@ -43,7 +43,7 @@ add_test(NAME eval_matches_evo_reference
 set_tests_properties(eval_matches_evo_reference PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 fmc_add_test(sim_tests SOURCES sim/flight_imu_test.cpp DEPS fmc_sim)
 fmc_add_test(frontend_tests SOURCES frontends/euroc_dataset_test.cpp frontends/ros_bag_test.cpp frontends/tag_detector_test.cpp frontends/tag_pose_test.cpp frontends/tag_edge_refiner_test.cpp frontends/stereo_klt_tracker_test.cpp frontends/stationary_initializer_test.cpp frontends/pnp_test.cpp frontends/triangulation_test.cpp frontends/stereo_epipolar_test.cpp DEPS fmc_frontends fmc_sim)
-fmc_add_test(render_tests SOURCES sim/render_test.cpp DEPS fmc_sim)
+fmc_add_test(render_tests SOURCES sim/render_test.cpp sim/ray_box_test.cpp DEPS fmc_sim)
 fmc_add_test(simulation_tests SOURCES sim/flight_simulation_test.cpp DEPS fmc_sim fmc_frontends)
 add_test(NAME bag_lists_with_python_rosbag
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/frontends/bag_lists_with_python_rosbag.py
