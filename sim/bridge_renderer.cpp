@@ -193,16 +193,24 @@ constexpr double kSkyBeyondM = 400.0;
   return ray_enters_box(lo, hi, inv_d, t_max, &t, &axis, &sign);
 }
 
-bool hit_sphere(const SpherePrimitive& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                double t_max, double* t_hit) {
-  const Eigen::Vector3d oc = o - s.centre;
-  const double b = oc.dot(d), c = oc.squaredNorm() - s.radius * s.radius;
+// The ray's entry into a sphere from the origin's terms: oc = origin -
+// centre and c = |oc|^2 - radius^2 (the renderer forms them once per frame).
+[[gnu::always_inline]] inline bool ray_enters_sphere(const Eigen::Vector3d& oc, double c,
+                                                     const Eigen::Vector3d& d, double t_max,
+                                                     double* t_hit) {
+  const double b = oc.dot(d);
   const double disc = b * b - c;
   if (disc < 0.0) return false;
   const double t = -b - std::sqrt(disc);
   if (t <= 1e-6 || t >= t_max) return false;
   *t_hit = t;
   return true;
+}
+
+bool hit_sphere(const SpherePrimitive& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                double t_max, double* t_hit) {
+  const Eigen::Vector3d oc = o - s.centre;
+  return ray_enters_sphere(oc, oc.squaredNorm() - s.radius * s.radius, d, t_max, t_hit);
 }
 
 }  // namespace
@@ -477,13 +485,8 @@ BridgeRenderer::Hit BridgeRenderer::first_hit(const FrameGeometry& frame, const 
     }
   }
   for (const int* k = candidates.spheres_begin; k != candidates.quads_begin; ++k) {
-    // hit_sphere with the origin's terms formed per frame.
     const auto& s = frame.spheres[static_cast<std::size_t>(*k - n_boxes)];
-    const double b = s.centre_to_origin.dot(d);
-    const double disc = b * b - s.c;
-    if (disc < 0.0) continue;
-    t = -b - std::sqrt(disc);
-    if (t <= 1e-6 || t >= hit.t) continue;
+    if (!ray_enters_sphere(s.centre_to_origin, s.c, d, hit.t, &t)) continue;
     hit.t = t;
     hit.primitive = *k;
   }
@@ -801,23 +804,15 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
     for (int tx = 0; tx < tiles_x; ++tx) {
       const Candidates& candidates = tile_candidates[static_cast<std::size_t>(ty * tiles_x + tx)];
       const int u0 = tx * kTile, u1 = std::min(W, (tx + 1) * kTile);
-      const bool no_primitives = candidates.boxes_begin == candidates.end;
       for (int v = ty * kTile; v < std::min(H, (ty + 1) * kTile); ++v) {
         // The row's rays first, in a loop of their own: their square roots
         // and divisions overlap instead of heading each pixel's chain.
         for (int u = u0; u < u1; ++u)
           row_rays[static_cast<std::size_t>(u - u0)].direction = pixel_ray(u, v);
-        for (int u = u0; u < u1; ++u) {
-          Ray& ray = row_rays[static_cast<std::size_t>(u - u0)];
-          ray.inverse = Ray::along(ray.direction).inverse;
-        }
+        for (int u = u0; u < u1; ++u) row_rays[static_cast<std::size_t>(u - u0)].invert();
         for (int u = u0; u < u1; ++u) {
           const std::size_t k = static_cast<std::size_t>(u - u0);
-          // In a tile of no primitives a ray that does not fall to the ground
-          // sees the sky (what first_hit would find, without the call).
-          row_hits[k] = no_primitives && row_rays[k].direction.z() >= -1e-9
-                            ? Hit{}
-                            : first_hit(frame, row_rays[k], candidates);
+          row_hits[k] = first_hit(frame, row_rays[k], candidates);
         }
         for (int u = u0; u < u1; ++u) {
           int id = -1, shading = 0;
@@ -908,10 +903,7 @@ cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T
       for (int i = 0; i < grid; ++i) {
         row_rays[static_cast<std::size_t>(i)].direction = world_ray(u - 0.5 + (i + 0.5) / grid, sv);
       }
-      for (int i = 0; i < grid; ++i) {
-        Ray& ray = row_rays[static_cast<std::size_t>(i)];
-        ray.inverse = Ray::along(ray.direction).inverse;
-      }
+      for (int i = 0; i < grid; ++i) row_rays[static_cast<std::size_t>(i)].invert();
     };
     const auto sample = [&](int i, int* hit, int* hit_region) {
       return radiance(frame, row_rays[static_cast<std::size_t>(i)], footprint_per_m, t_s,

@@ -73,7 +73,12 @@ class BridgeRenderer {
   struct Ray {
     Eigen::Vector3d direction = Eigen::Vector3d::UnitZ(), inverse = Eigen::Vector3d::Zero();
     static Ray along(const Eigen::Vector3d& d) {
-      return {d, Eigen::Vector3d(1.0 / d.x(), 1.0 / d.y(), 1.0 / d.z())};
+      Ray ray{d};
+      ray.invert();
+      return ray;
+    }
+    void invert() {  // the inverse from the direction
+      inverse = Eigen::Vector3d(1.0 / direction.x(), 1.0 / direction.y(), 1.0 / direction.z());
     }
   };
   struct FrameGeometry;
