@@ -15,6 +15,7 @@
 #include "apps/progress.hpp"
 #include "apps/resource_monitor.hpp"
 #include "apps/run_input.hpp"
+#include "apps/svio_log.hpp"
 #include "core/error.hpp"
 #include "eval/trajectory_metrics.hpp"
 #include "graph/fmc_svil_pipeline.hpp"
@@ -116,7 +117,7 @@ RunEvaluation evaluate_run(const Trajectory& truth, const Trajectory& online,
 }
 
 void write_metrics(const std::string& path, const RunEvaluation& e, const RunTotals& r,
-                   double flight_s) {
+                   double flight_s, const SvioHealthTally& health) {
   std::string head = "{";
   if (e.online) {
     const std::string global = to_json(*e.online, e.none);
@@ -125,7 +126,11 @@ void write_metrics(const std::string& path, const RunEvaluation& e, const RunTot
   }
   std::ofstream out(path);
   out << head << "\"duration_s\": " << flight_s << ", \"frames\": " << r.frames;
-  if (e.svio) out << ", \"svio\": " << to_json(*e.svio, e.origin);
+  if (e.svio) {
+    const std::string svio = to_json(*e.svio, e.origin);
+    out << ", \"svio\": " << svio.substr(0, svio.size() - 1) << ", \"health\": " << health.json()
+        << ", \"restarts\": " << health.restarts() << "}";
+  }
   out << "}\n";
 }
 
@@ -150,6 +155,7 @@ int run_run(int argc, const char* const* argv) {
       "frontend) and the weighted global pose graph, online in timestamp order. --data is an\n"
       "EuRoC/ASL folder, a ROS1 bag or a simulator YAML (rendered on the fly). Writes, as it\n"
       "goes: DIR/trajectory.tum (global, world frame, each pose as output online),\n"
+      "DIR/frames.csv (SVIO per frame: features, state, health and its signals),\n"
       "DIR/svio.tum (+ .cov, local IR frame), DIR/atm.tum (accepted fixes, + .cov when the\n"
       "estimator gives one), DIR/atm.csv (every\n"
       "frame's verdict), DIR/resources.csv (CPU, memory); at the end DIR/trajectory_smoothed.tum,\n"
@@ -192,6 +198,8 @@ int run_run(int argc, const char* const* argv) {
   TumWriter atm_writer(out + "/atm.tum");
   std::ofstream svio_cov(out + "/svio.cov");
   std::ofstream atm_cov(out + "/atm.cov");  // fixes with a covariance (the joint estimator)
+  SvioFrameLog frame_log(out + "/frames.csv");
+  SvioHealthTally health(!args.flag_set("quiet"));
   std::ofstream atm_csv(out + "/atm.csv");
   atm_csv << "t_s,verdict,estimator,bundle,tags,corners,cameras,unknown_ids,stereo_difference_m,"
              "ambiguity_ratio,position_sigma_m\n";
@@ -227,6 +235,8 @@ int run_run(int argc, const char* const* argv) {
         svio_writer.write(e.t, e.state.T_IR_imu);
         svio.push_back({e.t, e.state.T_IR_imu});
         write_covariance_line(svio_cov, e.t, e.relative_covariance);
+        frame_log.write(e);
+        health.add(e);
       }
       for (const StampedPose& pose : result.world) {
         world_writer.write(pose.t, pose.pose);
@@ -267,7 +277,7 @@ int run_run(int argc, const char* const* argv) {
   std::optional<RunEvaluation> evaluation;
   if (!input.ground_truth.empty() && svio.size() >= 2) {
     evaluation = evaluate_run(input.ground_truth, online, smoothed, svio);
-    write_metrics(out + "/metrics.json", *evaluation, totals, flight_s);
+    write_metrics(out + "/metrics.json", *evaluation, totals, flight_s, health);
   }
   if (fault) throw Error(*fault + " (outputs so far are in " + out + ")");
 
@@ -276,6 +286,9 @@ int run_run(int argc, const char* const* argv) {
   std::printf("run on %s: %zu frames, %zu poses, %.1f s of flight%s\n",
               input.stream->name().c_str(), totals.frames, svio.size(), flight_s,
               g_interrupted ? " (interrupted)" : "");
+  std::printf("  SVIO health: ok %.1f s, degraded %.1f s, %ld restarts\n",
+              health.seconds(SvioHealth::kOk), health.seconds(SvioHealth::kDegraded),
+              health.restarts());
   if (pipeline.fusing()) {
     const FusionStats& s = pipeline.fusion()->stats();
     std::printf(

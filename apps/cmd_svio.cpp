@@ -13,6 +13,7 @@
 #include "apps/progress.hpp"
 #include "apps/resource_monitor.hpp"
 #include "apps/run_input.hpp"
+#include "apps/svio_log.hpp"
 #include "core/error.hpp"
 #include "core/trajectory_io.hpp"
 #include "eval/trajectory_metrics.hpp"
@@ -42,7 +43,8 @@ int run_svio(int argc, const char* const* argv) {
             "also write DIR/frames.csv: per frame keyframe, features tracked, landmarks used, "
             "frontend and backend ms, velocity (IR), the accelerometer and gyro biases, and the "
             "frontend's account (stereo matches, features lost in tracking and to RANSAC, new "
-            "ones, keyframe parallax and track ratio)");
+            "ones, keyframe parallax and track ratio), the window's health (ok, degraded, "
+            "diverged) and the signals it was judged from");
   args.flag("landmark-log",
             "also write DIR/landmarks.csv: after each keyframe solve, every landmark of the window "
             "(id, anchor frame, bearing, depth, position in IR, views, reprojection RMS in px)");
@@ -73,13 +75,9 @@ int run_svio(int argc, const char* const* argv) {
   TumWriter trajectory(out + "/svio.tum");
   std::optional<TumWriter> imu_rate;
   if (args.flag_set("imu-rate")) imu_rate.emplace(out + "/svio_imu.tum");
-  std::optional<std::ofstream> frame_log;
-  if (args.flag_set("frame-log")) {
-    frame_log.emplace(out + "/frames.csv");
-    *frame_log << "t_s,keyframe,features,landmarks_used,reinitialized,frontend_ms,backend_ms,"
-                  "vx,vy,vz,bax,bay,baz,bgx,bgy,bgz,stereo_matches,lost_in_tracking,lost_to_ransac,"
-                  "new_features,parallax_px,track_ratio\n";
-  }
+  std::optional<SvioFrameLog> frame_log;
+  if (args.flag_set("frame-log")) frame_log.emplace(out + "/frames.csv");
+  SvioHealthTally health(!args.flag_set("quiet"));
   std::optional<std::ofstream> landmark_log;
   if (args.flag_set("landmark-log")) {
     landmark_log.emplace(out + "/landmarks.csv");
@@ -100,16 +98,8 @@ int run_svio(int argc, const char* const* argv) {
       trajectory.write(e.t, e.state.T_IR_imu);
       write_covariance_line(covariance, e.t, e.relative_covariance);
       estimated.push_back({e.t, e.state.T_IR_imu});
-      if (frame_log) {
-        *frame_log << format_seconds(e.t) << ',' << e.keyframe << ',' << e.features << ','
-                   << e.landmarks_used << ',' << e.reinitialized << ',' << 1e3 * e.frontend_s << ','
-                   << 1e3 * e.backend_s;
-        for (const Eigen::Vector3d* v : {&e.state.v_IR, &e.state.accel_bias, &e.state.gyro_bias})
-          *frame_log << ',' << v->x() << ',' << v->y() << ',' << v->z();
-        *frame_log << ',' << e.stereo_matches << ',' << e.lost_in_tracking << ','
-                   << e.lost_to_ransac << ',' << e.new_features << ',' << e.parallax_px << ','
-                   << e.track_ratio << '\n';
-      }
+      if (frame_log) frame_log->write(e);
+      health.add(e);
       if (landmark_log && e.keyframe) {
         for (const WindowLandmark& l : odometry.window().window_landmarks()) {
           *landmark_log << format_seconds(e.t) << ',' << l.id << ',' << format_seconds(l.anchor_t)
@@ -149,6 +139,9 @@ int run_svio(int argc, const char* const* argv) {
   std::printf("  keyframes %ld, window solves %ld, marginalisations %ld, reinitialisations %ld\n",
               stats.keyframes, stats.window_solves, stats.marginalizations,
               stats.reinitializations);
+  std::printf("  health: ok %.1f s, degraded %.1f s, %ld restarts (%ld by the health monitor)\n",
+              health.seconds(SvioHealth::kOk), health.seconds(SvioHealth::kDegraded),
+              health.restarts(), stats.health_restarts);
   std::printf("  per frame: frontend %.2f ms, backend %.2f ms, worst %.1f ms\n",
               frontend_s * per_frame_ms, backend_s * per_frame_ms, 1e3 * worst_frame_s);
   std::printf("  real-time factor %.2f (SVIO work only, one thread), wall %.1f s\n",
@@ -165,7 +158,8 @@ int run_svio(int argc, const char* const* argv) {
            << ", \"wall_s\": " << wall_s
            << ", \"peak_resident_mib\": " << ResourceMonitor::peak_resident_mib()
            << ", \"keyframes\": " << stats.keyframes
-           << ", \"reinitializations\": " << stats.reinitializations << "}\n";
+           << ", \"reinitializations\": " << stats.reinitializations
+           << ", \"health\": " << health.json() << "}\n";
   }
   if (!input.ground_truth.empty()) {
     EvaluationOptions options;
@@ -181,7 +175,8 @@ int run_svio(int argc, const char* const* argv) {
     std::printf("  path %.1f m, final drift %.3f m = %.2f %% of distance\n", result.path_length_m,
                 final_drift, 100.0 * final_drift / std::max(result.path_length_m, 1e-9));
     std::ofstream metrics(out + "/metrics.json");
-    metrics << to_json(result, options) << "\n";
+    const std::string ape = to_json(result, options);
+    metrics << ape.substr(0, ape.size() - 1) << ", \"health\": " << health.json() << "}\n";
     std::ofstream drift(out + "/drift.json");
     drift << "{\"final_drift_m\": " << final_drift
           << ", \"path_length_m\": " << result.path_length_m << ", \"final_drift_percent\": "

@@ -308,7 +308,8 @@ SlidingWindowEstimator::SlidingWindowEstimator(SlidingWindowSettings settings,
       registries_(registries),
       rig_(rig),
       T_right_left_(rig.T_right_imu * rig.T_left_imu.inverse()),
-      noise_(noise) {
+      noise_(noise),
+      monitor_(settings_.health) {
   // Fail at construction, not at the first solve, on an unknown type or loss.
   for (const WindowFactorSettings* f :
        {&settings_.imu, &settings_.left, &settings_.right, &settings_.depth}) {
@@ -340,7 +341,10 @@ void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeat
   frames_.clear();
   landmarks_.clear();
   prior_.reset();
-  if (!restarting_) first_start_ = state;
+  if (!restarting_) {
+    first_start_ = state;
+    last_healthy_ = healthy_propagated_ = state;
+  }
   auto first = std::make_unique<Frame>();
   first->id = next_frame_id_++;
   first->set(state);
@@ -385,8 +389,11 @@ void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeat
 }
 
 NavigationState SlidingWindowEstimator::predict(const ImuPreintegrator& pre) const {
-  const Frame& k = *frames_.back();
-  const NavigationState s = k.state();
+  return propagate(frames_.back()->state(), pre);
+}
+
+NavigationState SlidingWindowEstimator::propagate(const NavigationState& s,
+                                                  const ImuPreintegrator& pre) const {
   const double dt = pre.dt();
   const Eigen::Vector3d g(0.0, 0.0, noise_.gravity);
   // First-order correction from the preintegration's biases to the keyframe's.
@@ -396,7 +403,7 @@ NavigationState SlidingWindowEstimator::predict(const ImuPreintegrator& pre) con
   const Eigen::Vector3d dv = pre.delta_v() + J.block<3, 3>(6, 9) * dba + J.block<3, 3>(6, 12) * dbg;
   const Eigen::Quaterniond dq = pre.delta_q() * exp_so3(J.block<3, 3>(3, 12) * dbg);
   NavigationState out = s;
-  out.t = k.t + static_cast<TimeNs>(std::llround(dt * 1e9));
+  out.t = s.t + static_cast<TimeNs>(std::llround(dt * 1e9));
   // Eq. 15 solved for state j.
   out.T_IR_imu.p = s.T_IR_imu.p + s.v_IR * dt - 0.5 * g * dt * dt + s.T_IR_imu.q * dp;
   out.v_IR = s.v_IR - g * dt + s.T_IR_imu.q * dv;
@@ -612,13 +619,16 @@ void SlidingWindowEstimator::initialize_landmarks(const Frame& newest) {
   }
 }
 
-WindowFrameEstimate SlidingWindowEstimator::track(Frame* current, const FrameFeatures& features) {
+WindowFrameEstimate SlidingWindowEstimator::track(Frame* current, const FrameFeatures& features,
+                                                  bool with_imu) {
   const auto t0 = std::chrono::steady_clock::now();
   Problem p;
   Frame* last = frames_.back().get();
   p.add_frame(last, true, true);
-  p.add_frame(current, false, false);
-  if (auto term = imu_term(last, current)) p.add(std::move(*term));
+  p.add_frame(current, false, !with_imu);
+  if (with_imu) {
+    if (auto term = imu_term(last, current)) p.add(std::move(*term));
+  }
   int used = 0;
   for (const TrackedFeature& feature : features.features) {
     const auto it = landmarks_.find(feature.id);
@@ -676,6 +686,21 @@ WindowFrameEstimate SlidingWindowEstimator::track(Frame* current, const FrameFea
     }
   }
   estimate.state = current->state();
+  // The frame's observations at its solved pose, through the outlier gate.
+  for (const TrackedFeature& feature : features.features) {
+    const auto it = landmarks_.find(feature.id);
+    if (it == landmarks_.end() || !it->second.initialized || frame(it->second.anchor) == nullptr)
+      continue;
+    const Eigen::Vector3d p_IR = landmark_in_world(it->second);
+    for (const bool right : {false, true}) {
+      const auto& z = right ? feature.right_normalized : feature.left_normalized;
+      if (!z) continue;
+      ++estimate.signals.frame_observations_checked;
+      estimate.signals.frame_observations_rejected +=
+          reprojection_error_px(p_IR, *current, *z, Eigen::Matrix2d::Identity(), right) >
+          settings_.outlier_px;
+    }
+  }
   estimate.solve_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return estimate;
@@ -691,6 +716,7 @@ void SlidingWindowEstimator::solve_window() {
     if (auto term = imu_term(frames_[k - 1].get(), frames_[k].get())) p.add(std::move(*term));
   }
   auto owned_ordering = std::make_unique<ceres::ParameterBlockOrdering>();
+  int near = 0;
   for (auto& [id, l] : landmarks_) {
     if (!l.initialized || l.other_frames() < 1) continue;
     std::vector<Term> terms = visual_terms(&l);
@@ -702,7 +728,12 @@ void SlidingWindowEstimator::solve_window() {
     p.problem.SetParameterLowerBound(&l.inverse_depth, 0, kMinInverseDepth);
     owned_ordering->AddElementToGroup(&l.inverse_depth, 0);
     ++p.landmarks;
+    near += 1.0 / l.inverse_depth < settings_.health.near_depth_m;
   }
+  solve_signals_ = {};
+  solve_signals_.solved = true;
+  solve_signals_.window_landmarks = p.landmarks;
+  solve_signals_.near_landmarks = near;
   if (prior_ && settings_.prior.enabled) {
     p.problem.AddResidualBlock(prior_.get(), prior_loss_.get(), prior_->kept());
   }
@@ -760,6 +791,7 @@ void SlidingWindowEstimator::hold_gauge(const Pose& oldest_before) {
 }
 
 void SlidingWindowEstimator::remove_outliers() {
+  double squares = 0.0;  // of the errors in pixels, for the chi-square signal
   for (auto it = landmarks_.begin(); it != landmarks_.end();) {
     Landmark& l = it->second;
     if (!l.initialized) {
@@ -782,8 +814,12 @@ void SlidingWindowEstimator::remove_outliers() {
       for (const bool right : {false, true}) {
         auto& z = right ? o.right : o.left;
         if (!z || (!right && id == l.anchor)) continue;
-        if (reprojection_error_px(p_IR, *f, *z, gate_shape(o.shape(right)), right) >
-            settings_.outlier_px) {
+        const double error_px =
+            reprojection_error_px(p_IR, *f, *z, gate_shape(o.shape(right)), right);
+        ++solve_signals_.observations_checked;
+        squares += std::min(error_px * error_px, 1e6);
+        if (error_px > settings_.outlier_px) {
+          ++solve_signals_.observations_rejected;
           z.reset();
           ++statistics_.outliers_removed;
           ++l.outliers;
@@ -801,6 +837,10 @@ void SlidingWindowEstimator::remove_outliers() {
     }
     ++it;
   }
+  if (solve_signals_.observations_checked > 0)
+    solve_signals_.reprojection_chi2 =
+        squares /
+        (2.0 * settings_.pixel_sigma * settings_.pixel_sigma * solve_signals_.observations_checked);
 }
 
 void SlidingWindowEstimator::marginalize_oldest() {
@@ -906,35 +946,156 @@ void SlidingWindowEstimator::restart(const NavigationState& state, const FrameFe
   ++statistics_.reinitializations;
   --statistics_.keyframes;  // start() counts the restart's keyframe again
   restarting_ = true;
+  // Landmarks were rejected against the state now found wrong, the near ones
+  // first (their errors grow fastest): their tracks are good again.
+  rejected_features_.clear();
   start(state, features);
   restarting_ = false;
+}
+
+bool SlidingWindowEstimator::camera_frozen(const FrameFeatures& features) const {
+  int same = 0;
+  for (const TrackedFeature& f : features.features) {
+    if (!f.left_normalized) continue;
+    const auto it = previous_left_.find(f.id);
+    if (it == previous_left_.end() || it->second != *f.left_normalized) return false;
+    ++same;
+  }
+  return same >= kFrozenMinFeatures;
+}
+
+void SlidingWindowEstimator::remember_frame(const FrameFeatures& features) {
+  previous_left_.clear();
+  for (const TrackedFeature& f : features.features)
+    if (f.left_normalized) previous_left_.emplace(f.id, *f.left_normalized);
+}
+
+namespace {
+
+// |b1 - b0| in units of the spread a bias step between two solves `dt` apart
+// may have: the random walk over dt and the start prior's spread (the bias
+// is never known better than the estimate moves by new information).
+double bias_step(const Eigen::Vector3d& b0, const Eigen::Vector3d& b1, double random_walk,
+                 double dt, double prior_sigma) {
+  return (b1 - b0).norm() / std::sqrt(random_walk * random_walk * dt + prior_sigma * prior_sigma);
+}
+
+}  // namespace
+
+NavigationState SlidingWindowEstimator::restart_state(const NavigationState& predicted,
+                                                      const ImuPreintegrator& since_keyframe,
+                                                      TimeNs t) const {
+  // IMU propagation through the gap: from the last healthy keyframe over the
+  // keyframes since, at its biases; its gravity direction and biases are the
+  // last the window held well. Without one, the last keyframe's prediction.
+  NavigationState s = predicted;
+  if (healthy_propagated_ && last_healthy_ &&
+      ns_to_seconds(t - last_healthy_->t) <= settings_.health.max_propagation_s) {
+    const NavigationState h = propagate(*healthy_propagated_, since_keyframe);
+    if (finite_state(h) && h.v_IR.norm() < settings_.max_speed_mps) s = h;
+  }
+  if (!finite_state(s) || s.v_IR.norm() >= settings_.max_speed_mps) {
+    // Carried forward at the last good velocity (or at rest).
+    s = last_good_;
+    const double since_good_s = ns_to_seconds(t - last_good_.t);
+    if (last_good_.v_IR.norm() < 0.5 * settings_.max_speed_mps) {
+      s.T_IR_imu.p += last_good_.v_IR * since_good_s;
+    } else {
+      s.v_IR.setZero();
+    }
+    if (predicted.T_IR_imu.q.coeffs().allFinite()) s.T_IR_imu.q = predicted.T_IR_imu.q;
+  }
+  s.t = t;
+  const NavigationState& biases = last_healthy_ ? *last_healthy_ : last_good_;
+  s.accel_bias = biases.accel_bias;
+  s.gyro_bias = biases.gyro_bias;
+  if (s.accel_bias.norm() > 0.5 * settings_.max_accel_bias ||
+      s.gyro_bias.norm() > 0.5 * settings_.max_gyro_bias) {
+    s.accel_bias = first_start_.accel_bias;
+    s.gyro_bias = first_start_.gyro_bias;
+  }
+  return s;
 }
 
 WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& features,
                                                       const ImuPreintegrator& since_keyframe,
                                                       const std::optional<Pose>& guess) {
   if (frames_.empty()) throw Error("sliding window: add_frame before start");
+  // A camera that stopped delivering new images repeats the last one: real
+  // images always differ by their sensor noise, so tracks that did not move
+  // by a single bit are no measurement (the frame goes on with the IMU alone).
+  const bool frozen = camera_frozen(features);
+  remember_frame(features);
+  FrameFeatures unfrozen;
+  if (frozen) unfrozen.t = features.t, unfrozen.keyframe = features.keyframe;
+  const FrameFeatures& seen = frozen ? unfrozen : features;
   auto current = std::make_unique<Frame>();
   current->preintegration = since_keyframe;
   NavigationState predicted = predict(since_keyframe);
   predicted.t = features.t;
   if (guess) predicted.T_IR_imu = *guess;
   current->set(predicted);
-  WindowFrameEstimate estimate = track(current.get(), features);
+  WindowFrameEstimate estimate = track(current.get(), seen);
   statistics_.tracking_s += estimate.solve_time_s;
+  WindowSignals& signals = estimate.signals;
+  signals.tracked_landmarks = estimate.landmarks_used;
+  signals.camera_frozen = frozen;
+  // With the IMU, most of the frame's observations off: whether vision alone
+  // agrees with itself says which sensor is wrong.
+  const auto mostly_off = [&](const WindowSignals& w) {
+    return w.frame_observations_checked >= settings_.health.min_checked_observations &&
+           w.frame_outlier_fraction() > settings_.health.max_outlier_fraction;
+  };
+  std::optional<NavigationState> vision_only;
+  if (settings_.health.enabled && mostly_off(signals)) {
+    auto vision = std::make_unique<Frame>();
+    vision->set(predicted);
+    const WindowFrameEstimate v = track(vision.get(), seen, false);
+    signals.vision_only_consistent =
+        v.landmarks_used >= settings_.health.min_tracked_landmarks && finite_state(v.state) &&
+        v.signals.frame_outlier_fraction() <= settings_.health.degraded_outlier_fraction;
+    if (signals.vision_only_consistent) vision_only = v.state;
+  }
+  // The velocity against the IMU's prediction: the preintegration's velocity
+  // spread (rotation-invariant trace) and the keyframe's own, taken as the
+  // start prior's.
+  signals.velocity_innovation_mps = (estimate.state.v_IR - predicted.v_IR).norm();
+  const double keyframe_v = settings_.start_prior.velocity_mps;
+  signals.velocity_innovation_sigma = std::sqrt(
+      since_keyframe.covariance().block<3, 3>(6, 6).trace() / 3.0 + keyframe_v * keyframe_v);
   const bool keyframe = features.keyframe || (features.t - frames_.back()->t) * kNsToS >
                                                  settings_.max_keyframe_interval_s;
   if (keyframe && !diverged(estimate.state)) {
     const auto t0 = std::chrono::steady_clock::now();
+    const NavigationState previous = frames_.back()->state();
     current->id = next_frame_id_++;
     frames_.push_back(std::move(current));
     ++statistics_.keyframes;
-    add_observations(frames_.back().get(), features);
+    add_observations(frames_.back().get(), seen);
     initialize_landmarks(*frames_.back());
     solve_window();
     remove_outliers();
     const auto t1 = std::chrono::steady_clock::now();
     statistics_.window_solve_s += std::chrono::duration<double>(t1 - t0).count();
+    // The biases' step against the previous keyframe's estimate.
+    const NavigationState solved = frames_.back()->state();
+    const double dt = ns_to_seconds(solved.t - previous.t);
+    solve_signals_.accel_bias_step =
+        bias_step(previous.accel_bias, solved.accel_bias, noise_.accel_random_walk, dt,
+                  settings_.start_prior.accel_bias);
+    solve_signals_.gyro_bias_step =
+        bias_step(previous.gyro_bias, solved.gyro_bias, noise_.gyro_random_walk, dt,
+                  settings_.start_prior.gyro_bias);
+    // The keyframe's signals: its own frame's (from tracking) and the window solve's.
+    const WindowSignals tracked = signals;
+    signals = solve_signals_;
+    signals.tracked_landmarks = tracked.tracked_landmarks;
+    signals.velocity_innovation_mps = tracked.velocity_innovation_mps;
+    signals.velocity_innovation_sigma = tracked.velocity_innovation_sigma;
+    signals.camera_frozen = tracked.camera_frozen;
+    signals.frame_observations_checked = tracked.frame_observations_checked;
+    signals.frame_observations_rejected = tracked.frame_observations_rejected;
+    signals.vision_only_consistent = tracked.vision_only_consistent;
     if (static_cast<int>(frames_.size()) > settings_.keyframes) marginalize_oldest();
     statistics_.marginalization_s +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
@@ -943,32 +1104,40 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
     estimate.solve_time_s +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
-  if (diverged(estimate.state)) {
-    // Restart at this frame from the last good state, carried forward at its
-    // velocity: the IR frame and the trajectory so far are kept. The gyro
-    // still gives the attitude; biases beyond half their plausible range go
-    // back to the first start's, and the restart's prior on velocity and
-    // biases is wide (the window re-estimates them).
-    NavigationState restart_state = last_good_;
-    restart_state.t = features.t;
-    const double since_good_s = ns_to_seconds(features.t - last_good_.t);
-    if (last_good_.v_IR.norm() < 0.5 * settings_.max_speed_mps) {
-      restart_state.T_IR_imu.p += last_good_.v_IR * since_good_s;
-    } else {
-      restart_state.v_IR.setZero();
+  const bool implausible = diverged(estimate.state);
+  estimate.verdict = implausible
+                         ? SvioHealthVerdict{SvioHealth::kDiverged, "state beyond its bounds"}
+                         : monitor_.judge(signals);
+  if (estimate.verdict.health == SvioHealth::kDiverged) {
+    // Restart at this frame (graph/svio_health.hpp): the IR frame and the
+    // trajectory so far are kept; the restart's prior on velocity and biases
+    // is wide (the new window re-estimates them).
+    NavigationState from = restart_state(predicted, since_keyframe, features.t);
+    if (estimate.verdict.imu_suspect && vision_only) {
+      // Vision agrees with itself but not with the IMU (a spike, a knock):
+      // the pose comes from the landmarks alone, the velocity from before
+      // the disagreement.
+      from.T_IR_imu = vision_only->T_IR_imu;
+      from.v_IR = last_good_.v_IR;
     }
-    if (predicted.T_IR_imu.q.coeffs().allFinite()) restart_state.T_IR_imu.q = predicted.T_IR_imu.q;
-    if (restart_state.accel_bias.norm() > 0.5 * settings_.max_accel_bias ||
-        restart_state.gyro_bias.norm() > 0.5 * settings_.max_gyro_bias) {
-      restart_state.accel_bias = first_start_.accel_bias;
-      restart_state.gyro_bias = first_start_.gyro_bias;
-    }
-    restart(restart_state, features);
-    estimate.state = restart_state;
+    statistics_.health_restarts += !implausible;
+    restart(from, seen);
+    monitor_.reset();
+    estimate.state = from;
     estimate.keyframe = true;
     estimate.reinitialized = true;
   }
-  if (estimate.keyframe) last_good_ = frames_.back()->state();
+  if (estimate.keyframe) {
+    last_good_ = frames_.back()->state();
+    if (estimate.verdict.health == SvioHealth::kOk || estimate.reinitialized) {
+      // A restart's state is the best there is; it is also where the next
+      // restart's propagation begins.
+      last_healthy_ = last_good_;
+      healthy_propagated_ = last_good_;
+    } else if (healthy_propagated_ && frames_.back()->preintegration) {
+      healthy_propagated_ = propagate(*healthy_propagated_, *frames_.back()->preintegration);
+    }
+  }
   return estimate;
 }
 

@@ -34,6 +34,7 @@
 #include "factors/registries.hpp"
 #include "frontends/stereo_klt_tracker.hpp"
 #include "frontends/triangulation.hpp"
+#include "graph/svio_health.hpp"
 
 namespace fmc {
 
@@ -114,6 +115,9 @@ struct SlidingWindowSettings {
   WindowFactorSettings right{true, "stereo_reprojection", "{type: huber, scale: 1.0}", 1.0};
   WindowFactorSettings depth{true, "stereo_depth", "{type: huber, scale: 1.0}", 1.0};
   WindowFactorSettings prior{true, "marginalization_prior", "", 1.0};
+  // The health monitor (`svio.health`): a `diverged` verdict restarts the
+  // window like the plausibility bounds above.
+  SvioHealthSettings health;
 };
 
 // Reads the `svio.window` section; factor types are checked in `registries`.
@@ -143,6 +147,8 @@ struct WindowFrameEstimate {
   bool reinitialized = false;  // the window restarted at this frame
   int landmarks_used = 0;      // observations of this frame in its solve
   double solve_time_s = 0.0;
+  WindowSignals signals;      // what the health verdict was judged from
+  SvioHealthVerdict verdict;  // of this frame (before a restart it caused)
 };
 
 struct SlidingWindowStatistics {
@@ -155,6 +161,7 @@ struct SlidingWindowStatistics {
   long initializations_refused = 0;  // new depths the landmark's other views contradicted
   double window_solve_s = 0.0, marginalization_s = 0.0, tracking_s = 0.0;  // summed
   long solver_iterations = 0;
+  long health_restarts = 0;  // restarts the health monitor asked for (in reinitializations)
 };
 
 // One initialised landmark of the window, for diagnostics (`fmc-svil svio
@@ -216,6 +223,12 @@ class SlidingWindowEstimator {
   };
 
   NavigationState predict(const ImuPreintegrator& since_keyframe) const;
+  // Eq. 15 solved for the state at the preintegration's end, from `from` at
+  // its biases (first-order bias correction).
+  NavigationState propagate(const NavigationState& from, const ImuPreintegrator& pre) const;
+  // The state a restart at `t` begins from (see add_frame).
+  NavigationState restart_state(const NavigationState& predicted,
+                                const ImuPreintegrator& since_keyframe, TimeNs t) const;
   std::optional<Term> imu_term(Frame* i, Frame* j) const;
   std::unique_ptr<ceres::CostFunction> visual_cost(const WindowFactorSettings& family,
                                                    const Eigen::Vector2d& bearing,
@@ -224,8 +237,14 @@ class SlidingWindowEstimator {
                                                    TimeNs stamp) const;
   // The visual factors of a landmark over the window's observations.
   std::vector<Term> visual_terms(Landmark* landmark);
-  // Motion-only solve of `current` against the fixed window.
-  WindowFrameEstimate track(Frame* current, const FrameFeatures& features);
+  // Motion-only solve of `current` against the fixed window (and the IMU
+  // factor from the last keyframe unless with_imu is false: vision alone).
+  WindowFrameEstimate track(Frame* current, const FrameFeatures& features, bool with_imu = true);
+  // Whether every tracked feature (kFrozenMinFeatures at least) sits where it
+  // was in the previous frame to the bit: a repeated image.
+  bool camera_frozen(const FrameFeatures& features) const;
+  void remember_frame(const FrameFeatures& features);
+  static constexpr int kFrozenMinFeatures = 8;
   void add_observations(Frame* frame, const FrameFeatures& features);
   void initialize_landmarks(const Frame& newest);
   void solve_window();
@@ -252,12 +271,20 @@ class SlidingWindowEstimator {
   ImuNoiseParameters noise_;
   std::deque<std::unique_ptr<Frame>> frames_;
   std::map<long, Landmark> landmarks_;
-  std::set<long> rejected_features_;  // feature ids whose landmark was rejected
+  std::set<long> rejected_features_;               // feature ids whose landmark was rejected
+  std::map<long, Eigen::Vector2d> previous_left_;  // the last frame's left observations
   std::unique_ptr<MarginalizationPrior> prior_;
   // Each family's configured loss scaled by its weight (null: squared loss).
   std::unique_ptr<ceres::LossFunction> imu_loss_, left_loss_, right_loss_, depth_loss_, prior_loss_;
   long next_frame_id_ = 0;
   NavigationState last_good_;
+  // The last keyframe judged ok: where a restart takes gravity and biases from.
+  std::optional<NavigationState> last_healthy_;
+  // The last healthy keyframe propagated by the IMU alone over the keyframes
+  // since (at its biases): the restart's attitude, position and velocity.
+  std::optional<NavigationState> healthy_propagated_;
+  SvioHealthMonitor monitor_;
+  WindowSignals solve_signals_;  // of the last window solve and outlier gate
   NavigationState first_start_;  // the state start() was first given
   bool restarting_ = false;
   SlidingWindowStatistics statistics_;

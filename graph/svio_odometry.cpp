@@ -38,11 +38,12 @@ ImuNoiseParameters scaled_noise(ImuNoiseParameters n, const SvioSettings::ImuNoi
 SvioSettings read_svio_settings(const ConfigNode& n, const Registries& registries,
                                 unsigned long long seed) {
   n.expect_keys({"frontend", "window", "initialization", "imu_noise_scale", "pnp_frames",
-                 "pnp_threshold_px"});
+                 "pnp_threshold_px", "health"});
   SvioSettings s;
   s.seed = seed;
   if (const auto f = n.find("frontend")) s.frontend = read_klt_tracker_settings(*f);
   if (const auto w = n.find("window")) s.window = read_sliding_window_settings(*w, registries);
+  if (const auto h = n.find("health")) s.window.health = read_svio_health_settings(*h);
   if (const auto i = n.find("initialization")) {
     i->expect_keys({"window_s", "spread_factor", "gravity", "gravity_tolerance"});
     s.initialization.window_s = i->get_or("window_s", s.initialization.window_s);
@@ -145,6 +146,8 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
     out.keyframe = e.keyframe;
     out.reinitialized = e.reinitialized;
     out.landmarks_used = e.landmarks_used;
+    out.health = e.verdict;
+    out.signals = e.signals;
     if (e.reinitialized) {
       frames_since_start_ = 0;
       pnp_keyframe_rotations_ = {e.state.T_IR_imu.q};

@@ -59,6 +59,10 @@ struct SvioEstimate {
   int stereo_matches = 0, lost_in_tracking = 0, lost_to_ransac = 0, new_features = 0;
   double parallax_px = 0.0, track_ratio = 1.0;
   double frontend_s = 0.0, backend_s = 0.0;
+  // The window's health at this frame and the signals it was judged from
+  // (graph/svio_health.hpp); a `diverged` frame is where the window restarted.
+  SvioHealthVerdict health;
+  WindowSignals signals;
 };
 
 class SvioOdometry {

@@ -82,6 +82,14 @@ svio:
              stereo_matching: every_frame,
              keyframe: {parallax_px: 10, min_track_ratio: 0.5, parallax: mean}}
   initialization: {window_s: 1.0}
+  # The window's health each frame (graph/svio_health.hpp): ok, degraded or
+  # diverged, in frames.csv, one log line per change, time in each state in
+  # metrics.json. Diverged (most observations reject the state, the velocity
+  # leaves the IMU's prediction, a bias jumps) restarts the window from the
+  # last ok keyframe propagated by the IMU (or, when the IMU is what vision
+  # contradicts, from the landmarks' pose).
+  health: {near_depth_m: 15.0, min_near_landmarks: 8, min_tracked_landmarks: 15,
+           max_outlier_fraction: 0.5, degraded_outlier_fraction: 0.25}
   # The window's IMU noise: the Kalibr calibration's densities and random
   # walks times these (graph/svio_odometry.hpp has what 0.1x gyro walk did).
   imu_noise_scale: {gyro_noise: 1.0, accel_noise: 1.0, gyro_random_walk: 1.0, accel_random_walk: 1.0}

@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <optional>
 #include <random>
 
 #include "core/so3.hpp"
@@ -143,8 +145,41 @@ FrameFeatures observe(const Scene& scene, std::size_t k, double pixel_sigma, std
   return frame;
 }
 
+// Sensor faults injected into a run (flight times in s; a window [from, to)).
+struct Faults {
+  // The camera freezes: every frame repeats the features of the first frozen one.
+  double frozen_from_s = 0.0, frozen_to_s = 0.0;
+  // The accelerometer reads `spike` more (m/s^2, body frame).
+  double spike_from_s = 0.0, spike_to_s = 0.0;
+  Eigen::Vector3d spike = Eigen::Vector3d::Zero();
+  // Every track is lost: no features, and afterwards every feature is new (new ids).
+  double lost_from_s = 0.0, lost_to_s = 0.0;
+};
+
+struct FrameHealth {
+  double t_s = 0.0;
+  SvioHealth health = SvioHealth::kOk;
+  double position_error_m = 0.0;
+  bool restart = false;
+  std::string reason;
+  WindowSignals signals;
+};
+
 struct RunResult {
   double max_position_error = 0.0, final_position_error = 0.0, max_rotation_error = 0.0;
+  std::vector<FrameHealth> frames_health;
+  // The largest position error from `t_s` on, and the frames of each health from and to.
+  double max_error_from(double t_s) const {
+    double e = 0.0;
+    for (const FrameHealth& f : frames_health)
+      if (f.t_s >= t_s) e = std::max(e, f.position_error_m);
+    return e;
+  }
+  int count(SvioHealth h, double from_s = 0.0, double to_s = 1e9) const {
+    return static_cast<int>(std::count_if(
+        frames_health.begin(), frames_health.end(),
+        [&](const FrameHealth& f) { return f.health == h && f.t_s >= from_s && f.t_s < to_s; }));
+  }
   double path_length = 0.0;
   double keyframe_time_s = 0.0, frame_time_s = 0.0;
   int keyframes = 0, frames = 0;
@@ -155,7 +190,8 @@ struct RunResult {
 // Runs the window from the truth at 3 s (still) to `end_s`, frames at 40 Hz
 // (every fifth IMU sample), a keyframe every sixth frame.
 RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_sigma, double end_s,
-              double blackout_from_s = 0.0, double blackout_to_s = 0.0, double kick_at_s = -1.0) {
+              double blackout_from_s = 0.0, double blackout_to_s = 0.0, double kick_at_s = -1.0,
+              const Faults& faults = {}) {
   auto registries = make_registries();
   const ImuNoiseParameters est_noise = imu_noise_from_kalibr(paper_imu_noise());
   // Solves end by their iteration bound, not the clock: the same result on a
@@ -179,16 +215,27 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
   pre.add(scene.imu.samples[first]);
   RunResult result;
   Eigen::Vector3d previous = s0.T_world_body.p;
+  std::optional<std::vector<TrackedFeature>> frozen;
   for (std::size_t k = first + 1, n = 1; ns_to_seconds(scene.imu.samples[k].t) < end_s; ++k) {
     ImuSample sample = scene.imu.samples[k];
     // A glitch: one sample with a 200 g spike (a knock, a corrupt reading).
     if (kick_at_s > 0.0 && std::abs(ns_to_seconds(sample.t) - kick_at_s) < 0.0025)
       sample.accel.x() += 2000.0;
+    const double sample_s = ns_to_seconds(sample.t);
+    if (sample_s >= faults.spike_from_s && sample_s < faults.spike_to_s)
+      sample.accel += faults.spike;
     pre.add(sample);
     if ((k - first) % step != 0) continue;
     FrameFeatures frame = observe(scene, k, pixel_sigma, &rng);
     const double t_s = ns_to_seconds(frame.t);
     if (t_s >= blackout_from_s && t_s < blackout_to_s) frame.features.clear();
+    if (t_s >= faults.frozen_from_s && t_s < faults.frozen_to_s) {
+      if (!frozen) frozen = frame.features;
+      frame.features = *frozen;
+    }
+    if (t_s >= faults.lost_from_s && t_s < faults.lost_to_s) frame.features.clear();
+    if (faults.lost_to_s > 0.0 && t_s >= faults.lost_to_s)
+      for (TrackedFeature& f : frame.features) f.id += 1000000;
     frame.keyframe = n++ % 6 == 0;
     const WindowFrameEstimate e = window.add_frame(frame, pre);
     (e.keyframe ? result.keyframe_time_s : result.frame_time_s) += e.solve_time_s;
@@ -197,6 +244,8 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
     const double error = (e.state.T_IR_imu.p - truth.T_world_body.p).norm();
     result.max_position_error = std::max(result.max_position_error, error);
     result.final_position_error = error;
+    result.frames_health.push_back(
+        {t_s, e.verdict.health, error, e.reinitialized, e.verdict.reason, e.signals});
     result.max_rotation_error =
         std::max(result.max_rotation_error,
                  log_so3(truth.T_world_body.q.conjugate() * e.state.T_IR_imu.q).norm());
@@ -423,6 +472,104 @@ TEST(SlidingWindowEstimator, RestartsAfterADivergence) {
   EXPECT_LE(r.statistics.reinitializations, 3);
   // The restart loses the window's knowledge but not the frame: decimetres.
   EXPECT_LT(r.final_position_error, 0.5);
+}
+
+// The health monitor (graph/svio_health.hpp) on the noisy flight, without
+// faults: never diverged, and ok nearly throughout (the scene keeps 100+
+// landmarks in view, most within 15 m).
+TEST(SvioHealth, ACleanFlightIsNeverFlaggedDiverged) {
+  const Scene scene = make_scene(true);
+  const RunResult r = run(scene, SlidingWindowSettings{}, 0.5, kEndS);
+  const int frames = static_cast<int>(r.frames_health.size());
+  std::printf("clean: %d frames, %d ok, %d degraded, %d diverged\n", frames,
+              r.count(SvioHealth::kOk), r.count(SvioHealth::kDegraded),
+              r.count(SvioHealth::kDiverged));
+  EXPECT_EQ(r.count(SvioHealth::kDiverged), 0);
+  EXPECT_EQ(r.statistics.reinitializations, 0);
+  EXPECT_GT(r.count(SvioHealth::kOk), frames * 95 / 100);
+}
+
+// Injected faults: each is flagged while it lasts (or within half a second),
+// the window is ok again for nine in ten frames from a second after it on,
+// and the error from the fault on stays under a bound from the math below.
+// FMC_DEBUG_HEALTH=1 prints every frame around the fault.
+struct FaultCase {
+  const char* name;
+  Faults faults;
+  double from_s, to_s;  // the fault
+};
+
+void expect_flagged_and_recovered(const FaultCase& c, double max_error_m, bool restart) {
+  const Scene scene = make_scene(true);
+  const RunResult r = run(scene, SlidingWindowSettings{}, 0.5, 20.0, 0, 0, -1, c.faults);
+  const int flagged = r.count(SvioHealth::kDegraded, c.from_s, c.to_s + 0.5) +
+                      r.count(SvioHealth::kDiverged, c.from_s, c.to_s + 0.5);
+  // Ok again within a second of the fault's end and from then on.
+  const int after = r.count(SvioHealth::kOk, c.to_s + 1.0) +
+                    r.count(SvioHealth::kDegraded, c.to_s + 1.0) +
+                    r.count(SvioHealth::kDiverged, c.to_s + 1.0);
+  const int ok_after = r.count(SvioHealth::kOk, c.to_s + 1.0);
+  std::printf(
+      "%s: %d frames flagged, %ld restarts, ok after it %d of %d, max error from it on "
+      "%.3f m (bound %.3f m)\n",
+      c.name, flagged, r.statistics.reinitializations, ok_after, after, r.max_error_from(c.from_s),
+      max_error_m);
+  if (std::getenv("FMC_DEBUG_HEALTH"))
+    for (const FrameHealth& f : r.frames_health)
+      if (f.t_s > c.from_s - 0.3 && f.t_s < c.to_s + 2.0)
+        std::printf("  %.3f %s %.3f%s %s [tracked %d, window %d, near %d, frame off %d/%d]\n",
+                    f.t_s, to_string(f.health).c_str(), f.position_error_m,
+                    f.restart ? " restart" : "", f.reason.c_str(), f.signals.tracked_landmarks,
+                    f.signals.window_landmarks, f.signals.near_landmarks,
+                    f.signals.frame_observations_rejected, f.signals.frame_observations_checked);
+  EXPECT_GT(flagged, 0) << c.name;
+  EXPECT_GT(ok_after, after * 9 / 10) << c.name;
+  EXPECT_EQ(r.statistics.reinitializations > 0, restart) << c.name;
+  EXPECT_LT(r.max_error_from(c.from_s), max_error_m) << c.name;
+}
+
+// Bounds: with the IMU alone for T seconds the error grows by the velocity's
+// spread (the start prior's 0.05 m/s) times T and half the accelerometer
+// bias's spread (0.05 m/s^2) times T^2, twice that to leave room for the
+// window's own error before the fault.
+double imu_only_bound_m(double T) { return 2.0 * (0.05 * T + 0.5 * 0.05 * T * T); }
+
+// The image repeats for 2 s (a stalled driver): no measurement, the IMU
+// carries the window, no restart.
+TEST(SvioHealth, AFrozenCameraIsFlaggedAndRecovered) {
+  FaultCase c{"frozen camera 2 s", {}, 8.0, 10.0};
+  c.faults.frozen_from_s = 8.0;
+  c.faults.frozen_to_s = 10.0;
+  expect_flagged_and_recovered(c, imu_only_bound_m(2.0), false);
+}
+
+// 5 g on the accelerometer for 1 s: vision contradicts it, each frame whose
+// observations it pushes off restarts from the landmarks' pose. Until a
+// frame is caught the spike moves the state by 0.5 * 49 m/s^2 * t^2: 1 m in
+// 0.2 s (8 frames at 40 Hz), the bound.
+TEST(SvioHealth, AnImuSpikeIsFlaggedAndRecovered) {
+  FaultCase c{"IMU spike 5 g for 1 s", {}, 8.0, 9.0};
+  c.faults.spike_from_s = 8.0;
+  c.faults.spike_to_s = 9.0;
+  c.faults.spike = Eigen::Vector3d(5.0 * 9.81, 0.0, 0.0);
+  expect_flagged_and_recovered(c, 0.5 * 5.0 * 9.81 * 0.2 * 0.2, true);
+}
+
+// Every track lost for 1 s, all features new afterwards: the IMU carries the
+// window and new landmarks start from stereo, no restart.
+TEST(SvioHealth, EveryTrackLostIsFlaggedAndRecovered) {
+  FaultCase c{"every track lost for 1 s", {}, 8.0, 9.0};
+  c.faults.lost_from_s = 8.0;
+  c.faults.lost_to_s = 9.0;
+  expect_flagged_and_recovered(c, imu_only_bound_m(1.0), false);
+}
+
+// 3 s without a corner (a blank wall, the sky): as above, three times longer.
+TEST(SvioHealth, ATexturelessStretchIsFlaggedAndRecovered) {
+  FaultCase c{"textureless for 3 s", {}, 8.0, 11.0};
+  c.faults.lost_from_s = 8.0;
+  c.faults.lost_to_s = 11.0;
+  expect_flagged_and_recovered(c, imu_only_bound_m(3.0), false);
 }
 
 // The window's factors are named in YAML; the role of each follows from its

@@ -1,0 +1,64 @@
+#include "apps/svio_log.hpp"
+
+#include <cstdio>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/time.hpp"
+
+namespace fmc {
+
+SvioFrameLog::SvioFrameLog(const std::string& path) : path_(path), out_(path) {
+  if (!out_) throw Error("cannot write " + path);
+  out_ << "t_s,keyframe,features,landmarks_used,reinitialized,frontend_ms,backend_ms,"
+          "vx,vy,vz,bax,bay,baz,bgx,bgy,bgz,stereo_matches,lost_in_tracking,lost_to_ransac,"
+          "new_features,parallax_px,track_ratio,health,health_reason,velocity_innovation_mps,"
+          "velocity_innovation_sigma,window_landmarks,near_landmarks,observations_checked,"
+          "observations_rejected,reprojection_chi2,accel_bias_step,gyro_bias_step\n";
+}
+
+void SvioFrameLog::write(const SvioEstimate& e) {
+  out_ << format_seconds(e.t) << ',' << e.keyframe << ',' << e.features << ',' << e.landmarks_used
+       << ',' << e.reinitialized << ',' << 1e3 * e.frontend_s << ',' << 1e3 * e.backend_s;
+  for (const Eigen::Vector3d* v : {&e.state.v_IR, &e.state.accel_bias, &e.state.gyro_bias})
+    out_ << ',' << v->x() << ',' << v->y() << ',' << v->z();
+  const WindowSignals& s = e.signals;
+  out_ << ',' << e.stereo_matches << ',' << e.lost_in_tracking << ',' << e.lost_to_ransac << ','
+       << e.new_features << ',' << e.parallax_px << ',' << e.track_ratio << ','
+       << to_string(e.health.health) << ",\"" << e.health.reason << "\","
+       << s.velocity_innovation_mps << ',' << s.velocity_innovation_sigma << ','
+       << s.window_landmarks << ',' << s.near_landmarks << ',' << s.observations_checked << ','
+       << s.observations_rejected << ',' << s.reprojection_chi2 << ',' << s.accel_bias_step << ','
+       << s.gyro_bias_step << '\n';
+}
+
+void SvioFrameLog::flush() {
+  out_.flush();
+  if (!out_) throw Error("writing " + path_ + " failed");
+}
+
+void SvioHealthTally::add(const SvioEstimate& e) {
+  const SvioHealth h = e.health.health;
+  if (last_t_) seconds_[static_cast<int>(h)] += ns_to_seconds(e.t - *last_t_);
+  restarts_ += e.reinitialized;
+  if (h != last_) {
+    ++changes_;
+    if (log_) {
+      std::fprintf(stderr, "svio: %s s: %s -> %s%s%s\n", format_seconds(e.t).c_str(),
+                   to_string(last_).c_str(), to_string(h).c_str(),
+                   e.health.reason.empty() ? "" : ": ", e.health.reason.c_str());
+    }
+  }
+  last_ = h;
+  last_t_ = e.t;
+}
+
+std::string SvioHealthTally::json() const {
+  std::ostringstream o;
+  o << "{\"ok_s\": " << seconds_[0] << ", \"degraded_s\": " << seconds_[1]
+    << ", \"diverged_s\": " << seconds_[2] << ", \"restarts\": " << restarts_
+    << ", \"changes\": " << changes_ << "}";
+  return o.str();
+}
+
+}  // namespace fmc

@@ -1,0 +1,102 @@
+#include "graph/svio_health.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace fmc {
+
+std::string to_string(SvioHealth health) {
+  switch (health) {
+    case SvioHealth::kOk:
+      return "ok";
+    case SvioHealth::kDegraded:
+      return "degraded";
+    case SvioHealth::kDiverged:
+      return "diverged";
+  }
+  return "?";
+}
+
+SvioHealthSettings read_svio_health_settings(const ConfigNode& n) {
+  n.expect_keys({"enabled", "min_tracked_landmarks", "near_depth_m", "min_near_landmarks",
+                 "lost_tracked_landmarks", "max_outlier_fraction", "degraded_outlier_fraction",
+                 "min_checked_observations", "max_velocity_innovation_sigma", "degraded_bias_step",
+                 "max_bias_step", "max_propagation_s"});
+  SvioHealthSettings s;
+  s.enabled = n.get_or("enabled", s.enabled);
+  auto count = [&](const char* key, int* value, int least) {
+    *value = n.get_or(key, *value);
+    if (*value < least) n[key].fail("must be at least " + std::to_string(least));
+  };
+  auto positive = [&](const char* key, double* value) {
+    *value = n.get_or(key, *value);
+    if (!(*value > 0.0) || !std::isfinite(*value)) n[key].fail("must be positive and finite");
+  };
+  auto fraction = [&](const char* key, double* value) {
+    *value = n.get_or(key, *value);
+    if (!(*value > 0.0 && *value <= 1.0)) n[key].fail("expected a fraction in (0, 1]");
+  };
+  count("min_tracked_landmarks", &s.min_tracked_landmarks, 0);
+  positive("near_depth_m", &s.near_depth_m);
+  count("min_near_landmarks", &s.min_near_landmarks, 0);
+  count("lost_tracked_landmarks", &s.lost_tracked_landmarks, 0);
+  fraction("max_outlier_fraction", &s.max_outlier_fraction);
+  fraction("degraded_outlier_fraction", &s.degraded_outlier_fraction);
+  if (s.degraded_outlier_fraction > s.max_outlier_fraction)
+    n["degraded_outlier_fraction"].fail("must not exceed max_outlier_fraction");
+  count("min_checked_observations", &s.min_checked_observations, 1);
+  positive("max_velocity_innovation_sigma", &s.max_velocity_innovation_sigma);
+  positive("degraded_bias_step", &s.degraded_bias_step);
+  positive("max_bias_step", &s.max_bias_step);
+  if (s.degraded_bias_step > s.max_bias_step)
+    n["degraded_bias_step"].fail("must not exceed max_bias_step");
+  positive("max_propagation_s", &s.max_propagation_s);
+  return s;
+}
+
+void SvioHealthMonitor::reset() { keyframe_verdict_ = {}; }
+
+SvioHealthVerdict SvioHealthMonitor::judge(const WindowSignals& s) {
+  if (!settings_.enabled) return {};
+  const SvioHealthSettings& c = settings_;
+  // Diverged: the state is wrong (the majority of observations reject it, its
+  // velocity left the IMU's prediction, a bias jumped).
+  if (s.camera_frozen) return {SvioHealth::kDegraded, "camera frozen (identical frames; IMU only)"};
+  if (s.frame_observations_checked >= c.min_checked_observations &&
+      s.frame_outlier_fraction() > c.max_outlier_fraction)
+    return {SvioHealth::kDiverged,
+            s.vision_only_consistent ? "the IMU contradicts vision (frame observations off)"
+                                     : "most of the frame's observations reject its pose",
+            s.vision_only_consistent};
+  if (s.velocity_innovation_sigma > 0.0 &&
+      s.velocity_innovation_mps > c.max_velocity_innovation_sigma * s.velocity_innovation_sigma)
+    return {SvioHealth::kDiverged, "the IMU contradicts vision (velocity innovation)",
+            s.vision_only_consistent};
+  if (s.solved) {
+    keyframe_verdict_ = {};
+    const bool enough = s.observations_checked >= c.min_checked_observations;
+    if (enough && s.outlier_fraction() > c.max_outlier_fraction) {
+      keyframe_verdict_ = {SvioHealth::kDiverged, "most observations reject the window's state"};
+    } else if (std::max(s.accel_bias_step, s.gyro_bias_step) > c.max_bias_step) {
+      keyframe_verdict_ = {SvioHealth::kDiverged, "bias jump"};
+    } else if (enough && s.outlier_fraction() > c.degraded_outlier_fraction) {
+      keyframe_verdict_ = {SvioHealth::kDegraded, "many observations off"};
+    } else if (std::max(s.accel_bias_step, s.gyro_bias_step) > c.degraded_bias_step) {
+      keyframe_verdict_ = {SvioHealth::kDegraded, "bias step"};
+    } else if (s.near_landmarks < c.min_near_landmarks) {
+      keyframe_verdict_ = {SvioHealth::kDegraded, "few near landmarks (velocity weakly held)"};
+    }
+    if (keyframe_verdict_.health == SvioHealth::kDiverged) {
+      const SvioHealthVerdict v = keyframe_verdict_;
+      keyframe_verdict_ = {};  // the restart begins afresh
+      return v;
+    }
+  }
+  if (s.tracked_landmarks <= c.lost_tracked_landmarks)
+    return {SvioHealth::kDegraded, "vision lost (IMU only)"};
+  if (s.tracked_landmarks < c.min_tracked_landmarks)
+    return {SvioHealth::kDegraded, "few landmarks tracked"};
+  return keyframe_verdict_;
+}
+
+}  // namespace fmc

@@ -1,0 +1,120 @@
+// The SVIO window's health, judged every frame from signals that need no
+// ground truth (experiments/robustness/README.md has the failures they were
+// drawn from):
+//   ok        the window is constrained by vision as designed;
+//   degraded  vision holds the state weakly (few landmarks, few near ones,
+//             many observations off): the estimate goes on, flagged;
+//   diverged  the state is wrong (vision and the IMU contradict it); the window
+//             restarts (SlidingWindowEstimator) and the fusion does not
+//             trust the motion across it.
+#pragma once
+
+#include <string>
+
+#include "core/config.hpp"
+
+namespace fmc {
+
+enum class SvioHealth { kOk, kDegraded, kDiverged };
+std::string to_string(SvioHealth health);
+
+// What the window reports of one frame. Keyframe-only fields are those of
+// the frame's window solve and stay at their defaults (solved = false)
+// elsewhere.
+struct WindowSignals {
+  int tracked_landmarks = 0;   // landmarks in the frame's motion-only solve
+  bool camera_frozen = false;  // the frame repeats the last one (its features unused)
+  // The frame's own observations at its solved pose through the outlier gate.
+  int frame_observations_checked = 0, frame_observations_rejected = 0;
+  double frame_outlier_fraction() const {
+    return frame_observations_checked > 0
+               ? static_cast<double>(frame_observations_rejected) / frame_observations_checked
+               : 0.0;
+  }
+  // With most of them off: whether a solve on vision alone (no IMU factor)
+  // fits them, i.e. the IMU is what disagrees.
+  bool vision_only_consistent = false;
+  // |v - v_imu|: the frame's velocity against the IMU's prediction from the
+  // last keyframe, and that prediction's standard deviation (the
+  // preintegration's velocity block plus the keyframe's own spread).
+  double velocity_innovation_mps = 0.0;
+  double velocity_innovation_sigma = 0.0;
+  bool solved = false;           // a window solve ran for this frame
+  int window_landmarks = 0;      // landmarks tying two or more window frames
+  int near_landmarks = 0;        // ... of them within health.near_depth_m
+  int observations_checked = 0;  // visual observations the outlier gate measured
+  int observations_rejected = 0;
+  // The rejected share of the checked observations (0 without any).
+  double outlier_fraction() const {
+    return observations_checked > 0
+               ? static_cast<double>(observations_rejected) / observations_checked
+               : 0.0;
+  }
+  // Mean squared whitened visual residual after the solve (1 when the
+  // residuals are at pixel_sigma).
+  double reprojection_chi2 = 0.0;
+  // Change of the newest keyframe's biases against the previous keyframe's
+  // estimate, in units of the random walk expected over the interval plus
+  // the start prior's spread (see SvioHealthMonitor).
+  double accel_bias_step = 0.0, gyro_bias_step = 0.0;
+};
+
+struct SvioHealthSettings {
+  bool enabled = true;
+  // Landmarks in a frame's own solve below which its pose rests on too few
+  // points (a pose needs 3; RANSAC and the robust loss need redundancy).
+  int min_tracked_landmarks = 15;
+  // Landmarks of the window solve that are near enough to observe the
+  // translation (and so the velocity): below near_depth_m, fewer than
+  // min_near_landmarks is degraded.
+  double near_depth_m = 15.0;
+  int min_near_landmarks = 8;
+  // Tracked landmarks at or below which the frame has lost vision: the IMU
+  // alone carries the window (degraded; no restart, which would only lose the
+  // velocity and biases the window still holds).
+  int lost_tracked_landmarks = 5;
+  // The outlier gate measures every observation at the solved state; with
+  // a consistent state a 3 sigma gate rejects a few per cent (contour tracks,
+  // the tail of KLT). When more than this share fails, the state, not the
+  // observations, is wrong: diverged. Above degraded_outlier_fraction: degraded.
+  double max_outlier_fraction = 0.5;
+  double degraded_outlier_fraction = 0.25;
+  int min_checked_observations = 30;
+  // The velocity innovation, in its standard deviations, beyond which the
+  // frame's solve has left the IMU's prediction (a frozen image, an IMU spike).
+  double max_velocity_innovation_sigma = 6.0;
+  // Bias steps between solves (in the units of WindowSignals) beyond which
+  // the window is degraded (degraded_bias_step) or diverged (max_bias_step).
+  double degraded_bias_step = 3.0, max_bias_step = 10.0;
+  // A restart propagates the last ok keyframe by the IMU when it is at most
+  // this old: at the start prior's accelerometer-bias spread (0.05 m/s^2) the
+  // position error grows as 0.5 b t^2, 0.6 m in 5 s; older, the last
+  // keyframe's own IMU prediction is nearer.
+  double max_propagation_s = 5.0;
+};
+
+SvioHealthSettings read_svio_health_settings(const ConfigNode& node);
+
+struct SvioHealthVerdict {
+  SvioHealth health = SvioHealth::kOk;
+  std::string reason;  // the first signal that set it (empty when ok)
+  // Diverged because the IMU contradicts well-supported vision: the restart
+  // takes its pose from vision, not from the IMU's propagation.
+  bool imu_suspect = false;
+};
+
+// Turns each frame's signals into a verdict. A keyframe's verdict from its
+// window solve holds for the frames up to the next keyframe.
+class SvioHealthMonitor {
+ public:
+  explicit SvioHealthMonitor(SvioHealthSettings settings) : settings_(settings) {}
+  SvioHealthVerdict judge(const WindowSignals& signals);
+  void reset();  // after a restart
+  const SvioHealthSettings& settings() const { return settings_; }
+
+ private:
+  SvioHealthSettings settings_;
+  SvioHealthVerdict keyframe_verdict_;
+};
+
+}  // namespace fmc

@@ -1,0 +1,112 @@
+// The health monitor's rules on hand-made signals, and its YAML section.
+#include "graph/svio_health.hpp"
+
+#include <gtest/gtest.h>
+
+#include "tests/support/error_message.hpp"
+
+namespace fmc {
+namespace {
+
+// A keyframe of a well-held window: 120 landmarks, 40 near, 2 % off.
+WindowSignals healthy_keyframe() {
+  WindowSignals s;
+  s.tracked_landmarks = 120;
+  s.velocity_innovation_mps = 0.01;
+  s.velocity_innovation_sigma = 0.05;
+  s.solved = true;
+  s.window_landmarks = 120;
+  s.near_landmarks = 40;
+  s.observations_checked = 1000;
+  s.observations_rejected = 20;
+  s.frame_observations_checked = 240;
+  s.frame_observations_rejected = 4;
+  return s;
+}
+
+TEST(SvioHealthMonitor, AWellHeldWindowIsOk) {
+  SvioHealthMonitor monitor{SvioHealthSettings{}};
+  const SvioHealthVerdict v = monitor.judge(healthy_keyframe());
+  EXPECT_EQ(v.health, SvioHealth::kOk);
+  EXPECT_TRUE(v.reason.empty());
+}
+
+TEST(SvioHealthMonitor, MostObservationsOffIsDivergedAndSaysWhichSensor) {
+  SvioHealthMonitor monitor{SvioHealthSettings{}};
+  WindowSignals s = healthy_keyframe();
+  s.frame_observations_rejected = 200;  // of 240
+  EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDiverged);
+  EXPECT_FALSE(monitor.judge(s).imu_suspect);
+  s.vision_only_consistent = true;  // vision alone fits them: the IMU is wrong
+  EXPECT_TRUE(monitor.judge(s).imu_suspect);
+  // Too few observations to tell: not a verdict on the state.
+  s.frame_observations_checked = 20;
+  s.frame_observations_rejected = 18;
+  EXPECT_NE(monitor.judge(s).health, SvioHealth::kDiverged);
+}
+
+TEST(SvioHealthMonitor, TheWindowSolveSetsTheVerdictUntilTheNextKeyframe) {
+  SvioHealthMonitor monitor{SvioHealthSettings{}};
+  WindowSignals s = healthy_keyframe();
+  s.near_landmarks = 3;
+  EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDegraded);
+  WindowSignals frame = healthy_keyframe();
+  frame.solved = false;  // a frame between keyframes keeps the keyframe's verdict
+  EXPECT_EQ(monitor.judge(frame).health, SvioHealth::kDegraded);
+  EXPECT_EQ(monitor.judge(healthy_keyframe()).health, SvioHealth::kOk);
+  // Half the window's observations off: degraded at a quarter, diverged past half.
+  s = healthy_keyframe();
+  s.observations_rejected = 300;
+  EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDegraded);
+  s.observations_rejected = 600;
+  EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDiverged);
+}
+
+TEST(SvioHealthMonitor, VisionLostAndAFrozenCameraAreDegradedNotDiverged) {
+  SvioHealthMonitor monitor{SvioHealthSettings{}};
+  WindowSignals s;
+  s.tracked_landmarks = 0;
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDegraded);
+  s = healthy_keyframe();
+  s.camera_frozen = true;
+  EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDegraded);
+  EXPECT_NE(monitor.judge(s).reason.find("frozen"), std::string::npos);
+}
+
+TEST(SvioHealthMonitor, VelocityInnovationAndBiasJumps) {
+  SvioHealthMonitor monitor{SvioHealthSettings{}};
+  WindowSignals s = healthy_keyframe();
+  s.velocity_innovation_mps = 0.5;  // 10 sigma
+  EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDiverged);
+  s = healthy_keyframe();
+  s.accel_bias_step = 5.0;
+  EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDegraded);
+  s.accel_bias_step = 20.0;
+  EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDiverged);
+  // Off: always ok.
+  SvioHealthSettings off;
+  off.enabled = false;
+  EXPECT_EQ(SvioHealthMonitor(off).judge(s).health, SvioHealth::kOk);
+}
+
+TEST(SvioHealthSettings, ReadsItsSectionAndNamesABadKey) {
+  const SvioHealthSettings s = read_svio_health_settings(
+      ConfigNode::parse("{min_near_landmarks: 4, max_outlier_fraction: 0.6}", "health.yaml"));
+  EXPECT_EQ(s.min_near_landmarks, 4);
+  EXPECT_DOUBLE_EQ(s.max_outlier_fraction, 0.6);
+  const std::string unknown = test::error_of(
+      [] { read_svio_health_settings(ConfigNode::parse("{near_depth: 4}", "health.yaml")); });
+  EXPECT_NE(unknown.find("near_depth"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("health.yaml"), std::string::npos) << unknown;
+  const std::string order = test::error_of([] {
+    read_svio_health_settings(ConfigNode::parse(
+        "{max_outlier_fraction: 0.2, degraded_outlier_fraction: 0.3}", "health.yaml"));
+  });
+  EXPECT_NE(order.find("degraded_outlier_fraction"), std::string::npos) << order;
+  const std::string range = test::error_of(
+      [] { read_svio_health_settings(ConfigNode::parse("{near_depth_m: -1}", "health.yaml")); });
+  EXPECT_NE(range.find("near_depth_m"), std::string::npos) << range;
+}
+
+}  // namespace
+}  // namespace fmc
