@@ -14,7 +14,9 @@ SvioFrameLog::SvioFrameLog(const std::string& path) : path_(path), out_(path) {
           "vx,vy,vz,bax,bay,baz,bgx,bgy,bgz,stereo_matches,lost_in_tracking,lost_to_ransac,"
           "new_features,parallax_px,track_ratio,health,health_reason,velocity_innovation_mps,"
           "velocity_innovation_sigma,window_landmarks,near_landmarks,observations_checked,"
-          "observations_rejected,reprojection_chi2,accel_bias_step,gyro_bias_step\n";
+          "observations_rejected,reprojection_chi2,accel_bias_step,gyro_bias_step,"
+          "frame_observations_checked,frame_observations_rejected,vision_only_consistent,"
+          "camera_frozen,vision_disagreement_m,restart_explains_m\n";
 }
 
 void SvioFrameLog::write(const SvioEstimate& e) {
@@ -29,7 +31,9 @@ void SvioFrameLog::write(const SvioEstimate& e) {
        << s.velocity_innovation_mps << ',' << s.velocity_innovation_sigma << ','
        << s.window_landmarks << ',' << s.near_landmarks << ',' << s.observations_checked << ','
        << s.observations_rejected << ',' << s.reprojection_chi2 << ',' << s.accel_bias_step << ','
-       << s.gyro_bias_step << '\n';
+       << s.gyro_bias_step << ',' << s.frame_observations_checked << ','
+       << s.frame_observations_rejected << ',' << s.vision_only_consistent << ',' << s.camera_frozen
+       << ',' << s.vision_disagreement_m << ',' << s.restart_explains_m << '\n';
 }
 
 void SvioFrameLog::flush() {

@@ -90,7 +90,7 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
     if (!fusion_) continue;
     const auto start = std::chrono::steady_clock::now();
     const Eigen::MatrixXd covariance = e.relative_covariance;
-    fusion_->add_odometry(e.t, e.state.T_IR_imu, &covariance);
+    fusion_->add_odometry(e.t, e.state.T_IR_imu, &covariance, e.reinitialized);
     // No world pose before the first fix has placed IR in the world.
     if (fusion_->stats().solves > 0) out.world.push_back(fusion_->online_trajectory().back());
     timing_.fusion_s += seconds_since(start);

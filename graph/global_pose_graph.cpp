@@ -67,6 +67,10 @@ FusionSettings read_fusion_settings(const ConfigNode& fusion) {
   }
   if (!(s.max_association_gap_s > 0.0))
     fusion["max_association_gap_s"].fail("must be positive (seconds)");
+  s.restart_information_scale =
+      fusion.get_or<double>("restart_information_scale", s.restart_information_scale);
+  if (!(s.restart_information_scale > 0.0 && s.restart_information_scale <= 1.0))
+    fusion["restart_information_scale"].fail("expected a share in (0, 1]");
   return s;
 }
 
@@ -74,7 +78,8 @@ GlobalPoseGraph::GlobalPoseGraph(const ConfigNode& fusion, const Registries& reg
     : registries_(registries) {
   fusion.expect_keys({"odometry_source", "horizon_s", "solve_every", "transform_time_constant_s",
                       "gravity_aligned", "transform_from_fixes", "fix_gate",
-                      "max_association_gap_s", "initial_T_world_IR", "solver", "factors"});
+                      "max_association_gap_s", "initial_T_world_IR", "solver", "factors",
+                      "restart_information_scale"});
   settings_ = read_fusion_settings(fusion);
   T_world_IR_ = settings_.initial_T_world_IR;
 
@@ -218,6 +223,9 @@ void GlobalPoseGraph::add_relative_factors(const Node& from, const Node& to,
     // A motion split by an interpolated node keeps its share of the covariance.
     r.sqrt_information =
         sqrt_information(*spec, covariance, fraction, "odometry at " + format_seconds(to.t) + " s");
+    if (relative_information_scale_ != 1.0) {
+      for (double& v : r.sqrt_information) v *= std::sqrt(relative_information_scale_);
+    }
     graph_.add_record(std::move(r));
   }
 }
@@ -385,7 +393,7 @@ void GlobalPoseGraph::flush_pending(TimeNs t_new, const Pose& T_IR_new,
 }
 
 void GlobalPoseGraph::add_odometry(TimeNs t, const Pose& T_IR_body,
-                                   const Eigen::MatrixXd* covariance) {
+                                   const Eigen::MatrixXd* covariance, bool after_restart) {
   if (!T_IR_body.p.allFinite() || !T_IR_body.q.coeffs().allFinite()) {
     throw Error("odometry at " + format_seconds(t) + " s has a non-finite pose");
   }
@@ -396,6 +404,7 @@ void GlobalPoseGraph::add_odometry(TimeNs t, const Pose& T_IR_body,
   path_m_ += nodes_.empty() ? 0.0 : (T_IR_body.p - nodes_.back().T_IR_body.p).norm();
   std::vector<PendingMeasurement> attach_to_new;
   const TimeNs previous_t = nodes_.empty() ? t : nodes_.back().t;
+  relative_information_scale_ = after_restart ? settings_.restart_information_scale : 1.0;
   flush_pending(t, T_IR_body, covariance, &attach_to_new);
   const bool had_previous = !nodes_.empty();
   const StateKey key = add_node(t, T_IR_body, true);
@@ -406,6 +415,7 @@ void GlobalPoseGraph::add_odometry(TimeNs t, const Pose& T_IR_body,
                        : 1.0;
     add_relative_factors(from, nodes_.back(), covariance, fraction);
   }
+  relative_information_scale_ = 1.0;
   for (const auto& m : attach_to_new) attach(m, key);
   maybe_solve(false);
   online_.push_back({t, T_world_IR_ * T_IR_body});

@@ -60,7 +60,15 @@ struct FusionSettings {
     int reopen_after = 10;
   } fix_gate;
   double max_association_gap_s = 0.1;  // farthest a measurement may be from odometry
-  Pose initial_T_world_IR;             // used until the first solve
+  // The share of their information the odometry's relative factors keep
+  // across a restart of SVIO's window (add_odometry's `after_restart`). The
+  // restart's step carries what the window got wrong while it degraded
+  // (metres); a chain bends so softly (its slowest mode ~ w (pi/N)^2 for N
+  // nodes) that even 1/400 of the information pulled the 10 s before a 2 m
+  // step by 1.5 m (test TheChainIsNotTrustedAcrossAnOdometryRestart). The
+  // default is a break in the chain that the next fix closes; 1 trusts it.
+  double restart_information_scale = 1e-6;
+  Pose initial_T_world_IR;  // used until the first solve
   SolverSettings solver;
 };
 
@@ -89,7 +97,10 @@ class GlobalPoseGraph {
 
   // Odometry pose T_IR_body at t (strictly increasing). `covariance`, when
   // given, is that of the motion since the previous odometry pose.
-  void add_odometry(TimeNs t, const Pose& T_IR_body, const Eigen::MatrixXd* covariance = nullptr);
+  // `after_restart`: the odometry restarted between the previous pose and
+  // this one (FusionSettings::restart_information_scale).
+  void add_odometry(TimeNs t, const Pose& T_IR_body, const Eigen::MatrixXd* covariance = nullptr,
+                    bool after_restart = false);
 
   // A measurement of a unary factor source (e.g. "atm": [p, q_xyzw]).
   void add_measurement(const std::string& source, TimeNs t, const std::vector<double>& values,
@@ -136,6 +147,7 @@ class GlobalPoseGraph {
   };
 
   StateKey add_node(TimeNs t, const Pose& T_IR_body, bool from_odometry);
+  double relative_information_scale_ = 1.0;  // of the segment being added
   void add_relative_factors(const Node& from, const Node& to, const Eigen::MatrixXd* covariance,
                             double fraction);
   void attach(const PendingMeasurement& m, StateKey key);

@@ -362,7 +362,7 @@ void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeat
     StartPriorSettings sp = settings_.start_prior;
     if (restarting_) {
       // After a divergence velocity and biases are not known this well.
-      sp.velocity_mps = std::max(sp.velocity_mps, 1.0);
+      sp.velocity_mps = std::max(sp.velocity_mps, kRestartVelocitySigma);
       sp.accel_bias = std::max(sp.accel_bias, 0.2);
       sp.gyro_bias = std::max(sp.gyro_bias, 0.01);
       sp.tilt_rad = std::max(sp.tilt_rad, 0.03);
@@ -1054,7 +1054,17 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
     signals.vision_only_consistent =
         v.landmarks_used >= settings_.health.min_tracked_landmarks && finite_state(v.state) &&
         v.signals.frame_outlier_fraction() <= settings_.health.degraded_outlier_fraction;
-    if (signals.vision_only_consistent) vision_only = v.state;
+    if (signals.vision_only_consistent) {
+      vision_only = v.state;
+      // How far vision puts the frame from the IMU's state, against what the
+      // last restart's velocity spread can account for since then (three
+      // sigma): beyond it the IMU, not the restarted velocity, is wrong.
+      signals.vision_disagreement_m = (v.state.T_IR_imu.p - estimate.state.T_IR_imu.p).norm();
+      signals.restart_explains_m =
+          last_restart_t_
+              ? 3.0 * kRestartVelocitySigma * ns_to_seconds(features.t - *last_restart_t_)
+              : 0.0;
+    }
   }
   // The velocity against the IMU's prediction: the preintegration's velocity
   // spread (rotation-invariant trace) and the keyframe's own, taken as the
@@ -1096,6 +1106,8 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
     signals.frame_observations_checked = tracked.frame_observations_checked;
     signals.frame_observations_rejected = tracked.frame_observations_rejected;
     signals.vision_only_consistent = tracked.vision_only_consistent;
+    signals.vision_disagreement_m = tracked.vision_disagreement_m;
+    signals.restart_explains_m = tracked.restart_explains_m;
     if (static_cast<int>(frames_.size()) > settings_.keyframes) marginalize_oldest();
     statistics_.marginalization_s +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
@@ -1123,6 +1135,7 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
     statistics_.health_restarts += !implausible;
     restart(from, seen);
     monitor_.reset();
+    last_restart_t_ = features.t;
     estimate.state = from;
     estimate.keyframe = true;
     estimate.reinitialized = true;

@@ -245,6 +245,8 @@ class SlidingWindowEstimator {
   bool camera_frozen(const FrameFeatures& features) const;
   void remember_frame(const FrameFeatures& features);
   static constexpr int kFrozenMinFeatures = 8;
+  // A restart's prior on velocity (m/s): it is not known better after a divergence.
+  static constexpr double kRestartVelocitySigma = 1.0;
   void add_observations(Frame* frame, const FrameFeatures& features);
   void initialize_landmarks(const Frame& newest);
   void solve_window();
@@ -283,6 +285,7 @@ class SlidingWindowEstimator {
   // The last healthy keyframe propagated by the IMU alone over the keyframes
   // since (at its biases): the restart's attitude, position and velocity.
   std::optional<NavigationState> healthy_propagated_;
+  std::optional<TimeNs> last_restart_t_;
   SvioHealthMonitor monitor_;
   WindowSignals solve_signals_;  // of the last window solve and outlier gate
   NavigationState first_start_;  // the state start() was first given

@@ -51,13 +51,31 @@ SvioHealthSettings read_svio_health_settings(const ConfigNode& n) {
   if (s.degraded_bias_step > s.max_bias_step)
     n["degraded_bias_step"].fail("must not exceed max_bias_step");
   positive("max_propagation_s", &s.max_propagation_s);
+  count("restart_grace_keyframes", &s.restart_grace_keyframes, 0);
   return s;
 }
 
-void SvioHealthMonitor::reset() { keyframe_verdict_ = {}; }
+void SvioHealthMonitor::reset() {
+  keyframe_verdict_ = {};
+  grace_keyframes_ = settings_.restart_grace_keyframes;
+}
 
 SvioHealthVerdict SvioHealthMonitor::judge(const WindowSignals& s) {
   if (!settings_.enabled) return {};
+  SvioHealthVerdict v = judge_signals(s);
+  if (s.solved && grace_keyframes_ > 0) --grace_keyframes_;
+  // In the grace period only an IMU that vision contradicts by more than the
+  // restarted velocity can explain restarts again (a spike lasting on).
+  const bool imu_beyond_restart = v.imu_suspect && s.vision_disagreement_m > s.restart_explains_m;
+  if (v.health == SvioHealth::kDiverged && grace_keyframes_ > 0 && !imu_beyond_restart) {
+    v.health = SvioHealth::kDegraded;
+    v.reason = "settling after a restart (" + v.reason + ")";
+    v.imu_suspect = false;
+  }
+  return v;
+}
+
+SvioHealthVerdict SvioHealthMonitor::judge_signals(const WindowSignals& s) {
   const SvioHealthSettings& c = settings_;
   // Diverged: the state is wrong (the majority of observations reject it, its
   // velocity left the IMU's prediction, a bias jumped).

@@ -34,6 +34,9 @@ struct WindowSignals {
   // With most of them off: whether a solve on vision alone (no IMU factor)
   // fits them, i.e. the IMU is what disagrees.
   bool vision_only_consistent = false;
+  // Then: how far vision puts the frame from the state with the IMU, and how
+  // far the last restart's velocity spread reaches since it (0: no restart).
+  double vision_disagreement_m = 0.0, restart_explains_m = 0.0;
   // |v - v_imu|: the frame's velocity against the IMU's prediction from the
   // last keyframe, and that prediction's standard deviation (the
   // preintegration's velocity block plus the keyframe's own spread).
@@ -91,6 +94,11 @@ struct SvioHealthSettings {
   // position error grows as 0.5 b t^2, 0.6 m in 5 s; older, the last
   // keyframe's own IMU prediction is nearer.
   double max_propagation_s = 5.0;
+  // Keyframes after a restart during which a disagreement of vision and the
+  // state is degraded, not diverged: the new window's velocity starts from a
+  // wide prior and needs keyframes to be observed again (a window's worth);
+  // restarting again in between would never let it.
+  int restart_grace_keyframes = 10;
 };
 
 SvioHealthSettings read_svio_health_settings(const ConfigNode& node);
@@ -109,12 +117,15 @@ class SvioHealthMonitor {
  public:
   explicit SvioHealthMonitor(SvioHealthSettings settings) : settings_(settings) {}
   SvioHealthVerdict judge(const WindowSignals& signals);
-  void reset();  // after a restart
+  void reset();  // after a restart: its grace period begins
   const SvioHealthSettings& settings() const { return settings_; }
 
  private:
+  SvioHealthVerdict judge_signals(const WindowSignals& signals);
+
   SvioHealthSettings settings_;
   SvioHealthVerdict keyframe_verdict_;
+  int grace_keyframes_ = 0;  // left of the grace period after a restart
 };
 
 }  // namespace fmc

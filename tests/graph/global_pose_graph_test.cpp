@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include "core/so3.hpp"
 #include "eval/trajectory_metrics.hpp"
@@ -299,6 +300,50 @@ fusion:
   };
   EXPECT_GT(online_height_error(false), 0.15);
   EXPECT_LT(online_height_error(true), 0.05);
+}
+
+// SVIO restarts at 20 s and its IR position comes back 2 m off sideways;
+// tags at the start and at 30-32 s. With the motion across the restart cut
+// (the default) the 2 m step stays at the restart and the 10 s before it are
+// not bent towards it; trusted like any other odometry (scale 1) the step is
+// spread along the chain on both sides.
+TEST(GlobalPoseGraph, TheChainIsNotTrustedAcrossAnOdometryRestart) {
+  const auto registries = make_registries();
+  const auto worst_before_restart = [&](const char* scale) {
+    GlobalPoseGraph graph(fusion_config(std::string(R"(
+fusion:
+  horizon_s: 120
+  restart_information_scale: )") + scale +
+                                        R"(
+  solver: {max_iterations: 20, initial_trust_region_radius: 1.0e8}
+  factors:
+    - {type: relative_pose, source: svio, weight: {policy: fixed, value: 0.1}}
+    - {type: absolute_pose, source: atm, weight: {policy: fixed, value: 0.9}}
+)"),
+                          *registries);
+    for (int k = 0; k <= 350; ++k) {
+      const double t = 0.1 * k;
+      if (k <= 20 || (k >= 300 && k <= 320))
+        graph.add_measurement("atm", 100'000'000LL * k - 20'000'000,
+                              {t - 0.02, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0});
+      const double y = k >= 200 ? 2.0 : 0.0;  // the restart's offset
+      graph.add_odometry(100'000'000LL * k,
+                         Pose(Eigen::Vector3d(t, y, 0.0), Eigen::Quaterniond::Identity()), nullptr,
+                         k == 200);
+    }
+    graph.finish();
+    double worst = 0.0;
+    for (const StampedPose& p : graph.trajectory())
+      if (p.t >= 10'000'000'000LL && p.t < 20'000'000'000LL)
+        worst = std::max(worst, std::abs(p.pose.p.y()));
+    std::printf("restart_information_scale %s: worst sideways error in the 10 s before it %.3f m\n",
+                scale, worst);
+    return worst;
+  };
+  // Measured 0.038 m (the default, a break) against 1.44 m (trusted); 1/400
+  // of the information still gave 1.52 m: the chain's bending is that soft.
+  EXPECT_LT(worst_before_restart("1.0e-6"), 0.1);
+  EXPECT_GT(worst_before_restart("1.0"), 1.0);
 }
 
 // Odometry far off (10 % scale error) makes every fix look like an outlier
