@@ -361,11 +361,15 @@ void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeat
     // every marginalisation.
     StartPriorSettings sp = settings_.start_prior;
     if (restarting_) {
-      // After a divergence velocity and biases are not known this well.
+      // After a divergence velocity is not known this well; after a state
+      // beyond its bounds the biases and the tilt are not either. A health
+      // restart takes them from the last ok keyframe, which knew them.
       sp.velocity_mps = std::max(sp.velocity_mps, kRestartVelocitySigma);
-      sp.accel_bias = std::max(sp.accel_bias, 0.2);
-      sp.gyro_bias = std::max(sp.gyro_bias, 0.01);
-      sp.tilt_rad = std::max(sp.tilt_rad, 0.03);
+      if (restart_implausible_) {
+        sp.accel_bias = std::max(sp.accel_bias, 0.2);
+        sp.gyro_bias = std::max(sp.gyro_bias, 0.01);
+        sp.tilt_rad = std::max(sp.tilt_rad, 0.03);
+      }
     }
     Frame& f = *frames_.back();
     auto pose_cost = std::make_unique<ceres::AutoDiffCostFunction<PosePriorResidual, 6, 7>>(
@@ -942,10 +946,12 @@ bool SlidingWindowEstimator::diverged(const NavigationState& s) const {
          s.gyro_bias.norm() > settings_.max_gyro_bias;
 }
 
-void SlidingWindowEstimator::restart(const NavigationState& state, const FrameFeatures& features) {
+void SlidingWindowEstimator::restart(const NavigationState& state, const FrameFeatures& features,
+                                     bool implausible) {
   ++statistics_.reinitializations;
   --statistics_.keyframes;  // start() counts the restart's keyframe again
   restarting_ = true;
+  restart_implausible_ = implausible;
   // Landmarks were rejected against the state now found wrong, the near ones
   // first (their errors grow fastest): their tracks are good again.
   rejected_features_.clear();
@@ -1133,7 +1139,7 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
       from.v_IR = last_good_.v_IR;
     }
     statistics_.health_restarts += !implausible;
-    restart(from, seen);
+    restart(from, seen, implausible);
     monitor_.reset();
     last_restart_t_ = features.t;
     estimate.state = from;

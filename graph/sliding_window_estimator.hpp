@@ -254,7 +254,8 @@ class SlidingWindowEstimator {
   void remove_outliers();
   void marginalize_oldest();
   bool diverged(const NavigationState& state) const;
-  void restart(const NavigationState& state, const FrameFeatures& features);
+  // `implausible`: the state left its bounds (biases and tilt unknown too).
+  void restart(const NavigationState& state, const FrameFeatures& features, bool implausible);
   Eigen::Vector3d landmark_in_world(const Landmark& landmark) const;
   // Whitened by the observation's noise shape: isotropic pixels, or across an edge.
   double reprojection_error_px(const Eigen::Vector3d& p_IR, const Frame& frame,
@@ -290,6 +291,7 @@ class SlidingWindowEstimator {
   WindowSignals solve_signals_;  // of the last window solve and outlier gate
   NavigationState first_start_;  // the state start() was first given
   bool restarting_ = false;
+  bool restart_implausible_ = false;
   SlidingWindowStatistics statistics_;
 };
 

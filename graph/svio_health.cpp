@@ -52,11 +52,13 @@ SvioHealthSettings read_svio_health_settings(const ConfigNode& n) {
     n["degraded_bias_step"].fail("must not exceed max_bias_step");
   positive("max_propagation_s", &s.max_propagation_s);
   count("restart_grace_keyframes", &s.restart_grace_keyframes, 0);
+  count("keyframes_off_to_diverge", &s.keyframes_off_to_diverge, 1);
   return s;
 }
 
 void SvioHealthMonitor::reset() {
   keyframe_verdict_ = {};
+  keyframes_off_ = 0;
   grace_keyframes_ = settings_.restart_grace_keyframes;
 }
 
@@ -80,12 +82,17 @@ SvioHealthVerdict SvioHealthMonitor::judge_signals(const WindowSignals& s) {
   // Diverged: the state is wrong (the majority of observations reject it, its
   // velocity left the IMU's prediction, a bias jumped).
   if (s.camera_frozen) return {SvioHealth::kDegraded, "camera frozen (identical frames; IMU only)"};
-  if (s.frame_observations_checked >= c.min_checked_observations &&
-      s.frame_outlier_fraction() > c.max_outlier_fraction)
-    return {SvioHealth::kDiverged,
-            s.vision_only_consistent ? "the IMU contradicts vision (frame observations off)"
-                                     : "most of the frame's observations reject its pose",
-            s.vision_only_consistent};
+  const bool frame_off = s.frame_observations_checked >= c.min_checked_observations &&
+                         s.frame_outlier_fraction() > c.max_outlier_fraction;
+  if (frame_off && s.vision_only_consistent)
+    return {SvioHealth::kDiverged, "the IMU contradicts vision (frame observations off)", true};
+  // Otherwise the landmarks disagree with the frame as well: the window's
+  // solve may set it right; when it has not by the next keyframe either
+  // (keyframes_off_to_diverge in a row), the window is wrong.
+  if (s.solved) keyframes_off_ = frame_off ? keyframes_off_ + 1 : 0;
+  if (frame_off && keyframes_off_ >= c.keyframes_off_to_diverge)
+    return {SvioHealth::kDiverged, "most of the frame's observations reject its pose (" +
+                                       std::to_string(keyframes_off_) + " keyframes)"};
   if (s.velocity_innovation_sigma > 0.0 &&
       s.velocity_innovation_mps > c.max_velocity_innovation_sigma * s.velocity_innovation_sigma)
     return {SvioHealth::kDiverged, "the IMU contradicts vision (velocity innovation)",
@@ -110,6 +117,7 @@ SvioHealthVerdict SvioHealthMonitor::judge_signals(const WindowSignals& s) {
       return v;
     }
   }
+  if (frame_off) return {SvioHealth::kDegraded, "most of the frame's observations off"};
   if (s.tracked_landmarks <= c.lost_tracked_landmarks)
     return {SvioHealth::kDegraded, "vision lost (IMU only)"};
   if (s.tracked_landmarks < c.min_tracked_landmarks)

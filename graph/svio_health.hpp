@@ -99,6 +99,10 @@ struct SvioHealthSettings {
   // wide prior and needs keyframes to be observed again (a window's worth);
   // restarting again in between would never let it.
   int restart_grace_keyframes = 10;
+  // Keyframes in a row whose own observations are mostly off (and not
+  // because of the IMU) before the window is judged wrong: one is a frame
+  // the window solve may still set right.
+  int keyframes_off_to_diverge = 2;
 };
 
 SvioHealthSettings read_svio_health_settings(const ConfigNode& node);
@@ -126,6 +130,7 @@ class SvioHealthMonitor {
   SvioHealthSettings settings_;
   SvioHealthVerdict keyframe_verdict_;
   int grace_keyframes_ = 0;  // left of the grace period after a restart
+  int keyframes_off_ = 0;    // keyframes in a row with their observations mostly off
 };
 
 }  // namespace fmc

@@ -35,10 +35,24 @@ TEST(SvioHealthMonitor, MostObservationsOffIsDivergedAndSaysWhichSensor) {
   SvioHealthMonitor monitor{SvioHealthSettings{}};
   WindowSignals s = healthy_keyframe();
   s.frame_observations_rejected = 200;  // of 240
-  EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDiverged);
-  EXPECT_FALSE(monitor.judge(s).imu_suspect);
-  s.vision_only_consistent = true;  // vision alone fits them: the IMU is wrong
-  EXPECT_TRUE(monitor.judge(s).imu_suspect);
+  // The landmarks disagree too: degraded at the first keyframe (its window
+  // solve may set it right), diverged when the next one is off as well.
+  EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDegraded);
+  const SvioHealthVerdict second = monitor.judge(s);
+  EXPECT_EQ(second.health, SvioHealth::kDiverged);
+  EXPECT_FALSE(second.imu_suspect);
+  SvioHealthMonitor fresh{SvioHealthSettings{}};
+  s.vision_only_consistent = true;  // vision alone fits them: the IMU is wrong, at once
+  EXPECT_EQ(fresh.judge(s).health, SvioHealth::kDiverged);
+  EXPECT_TRUE(fresh.judge(s).imu_suspect);
+  // After a restart (its grace period) only when vision puts the frame
+  // beyond the restarted velocity's reach.
+  fresh.reset();
+  s.vision_disagreement_m = 0.05;
+  s.restart_explains_m = 0.1;
+  EXPECT_EQ(fresh.judge(s).health, SvioHealth::kDegraded);
+  s.vision_disagreement_m = 0.3;
+  EXPECT_EQ(fresh.judge(s).health, SvioHealth::kDiverged);
   // Too few observations to tell: not a verdict on the state.
   s.frame_observations_checked = 20;
   s.frame_observations_rejected = 18;
