@@ -129,7 +129,8 @@ void write_metrics(const std::string& path, const RunEvaluation& e, const RunTot
   if (e.svio) {
     const std::string svio = to_json(*e.svio, e.origin);
     out << ", \"svio\": " << svio.substr(0, svio.size() - 1) << ", \"health\": " << health.json()
-        << ", \"restarts\": " << health.restarts() << "}";
+        << ", \"restarts\": " << health.restarts() << ", \"rebuilds\": " << health.rebuilds()
+        << "}";
   }
   out << "}\n";
 }
@@ -286,9 +287,9 @@ int run_run(int argc, const char* const* argv) {
   std::printf("run on %s: %zu frames, %zu poses, %.1f s of flight%s\n",
               input.stream->name().c_str(), totals.frames, svio.size(), flight_s,
               g_interrupted ? " (interrupted)" : "");
-  std::printf("  SVIO health: ok %.1f s, degraded %.1f s, %ld restarts\n",
+  std::printf("  SVIO health: ok %.1f s, degraded %.1f s, %ld restarts, %ld rebuilds\n",
               health.seconds(SvioHealth::kOk), health.seconds(SvioHealth::kDegraded),
-              health.restarts());
+              health.restarts(), health.rebuilds());
   if (pipeline.fusing()) {
     const FusionStats& s = pipeline.fusion()->stats();
     std::printf(

@@ -139,9 +139,11 @@ int run_svio(int argc, const char* const* argv) {
   std::printf("  keyframes %ld, window solves %ld, marginalisations %ld, reinitialisations %ld\n",
               stats.keyframes, stats.window_solves, stats.marginalizations,
               stats.reinitializations);
-  std::printf("  health: ok %.1f s, degraded %.1f s, %ld restarts (%ld by the health monitor)\n",
-              health.seconds(SvioHealth::kOk), health.seconds(SvioHealth::kDegraded),
-              health.restarts(), stats.health_restarts);
+  std::printf(
+      "  health: ok %.1f s, degraded %.1f s, %ld restarts (%ld by the health monitor), %ld "
+      "rebuilds\n",
+      health.seconds(SvioHealth::kOk), health.seconds(SvioHealth::kDegraded), health.restarts(),
+      stats.health_restarts, health.rebuilds());
   std::printf("  per frame: frontend %.2f ms, backend %.2f ms, worst %.1f ms\n",
               frontend_s * per_frame_ms, backend_s * per_frame_ms, 1e3 * worst_frame_s);
   std::printf("  real-time factor %.2f (SVIO work only, one thread), wall %.1f s\n",

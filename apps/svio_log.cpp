@@ -16,7 +16,8 @@ SvioFrameLog::SvioFrameLog(const std::string& path) : path_(path), out_(path) {
           "velocity_innovation_sigma,window_landmarks,near_landmarks,observations_checked,"
           "observations_rejected,reprojection_chi2,accel_bias_step,gyro_bias_step,"
           "frame_observations_checked,frame_observations_rejected,vision_only_consistent,"
-          "camera_frozen,vision_disagreement_m,restart_explains_m\n";
+          "camera_frozen,vision_disagreement_m,restart_explains_m,newest_observations_checked,"
+          "newest_observations_rejected,rebuilt\n";
 }
 
 void SvioFrameLog::write(const SvioEstimate& e) {
@@ -33,7 +34,9 @@ void SvioFrameLog::write(const SvioEstimate& e) {
        << s.observations_rejected << ',' << s.reprojection_chi2 << ',' << s.accel_bias_step << ','
        << s.gyro_bias_step << ',' << s.frame_observations_checked << ','
        << s.frame_observations_rejected << ',' << s.vision_only_consistent << ',' << s.camera_frozen
-       << ',' << s.vision_disagreement_m << ',' << s.restart_explains_m << '\n';
+       << ',' << s.vision_disagreement_m << ',' << s.restart_explains_m << ','
+       << s.newest_observations_checked << ',' << s.newest_observations_rejected << ',' << e.rebuilt
+       << '\n';
 }
 
 void SvioFrameLog::flush() {
@@ -44,7 +47,8 @@ void SvioFrameLog::flush() {
 void SvioHealthTally::add(const SvioEstimate& e) {
   const SvioHealth h = e.health.health;
   if (last_t_) seconds_[static_cast<int>(h)] += ns_to_seconds(e.t - *last_t_);
-  restarts_ += e.reinitialized;
+  restarts_ += e.reinitialized && !e.rebuilt;
+  rebuilds_ += e.rebuilt;
   if (h != last_) {
     ++changes_;
     if (log_) {
@@ -61,7 +65,7 @@ std::string SvioHealthTally::json() const {
   std::ostringstream o;
   o << "{\"ok_s\": " << seconds_[0] << ", \"degraded_s\": " << seconds_[1]
     << ", \"diverged_s\": " << seconds_[2] << ", \"restarts\": " << restarts_
-    << ", \"changes\": " << changes_ << "}";
+    << ", \"rebuilds\": " << rebuilds_ << ", \"changes\": " << changes_ << "}";
   return o.str();
 }
 

@@ -31,8 +31,9 @@ class SvioHealthTally {
   void add(const SvioEstimate& e);
   double seconds(SvioHealth health) const { return seconds_[static_cast<int>(health)]; }
   long restarts() const { return restarts_; }
+  long rebuilds() const { return rebuilds_; }
   long changes() const { return changes_; }
-  // {"ok_s": .., "degraded_s": .., "diverged_s": .., "restarts": .., "changes": ..}
+  // {"ok_s", "degraded_s", "diverged_s", "restarts", "rebuilds", "changes"}
   std::string json() const;
 
  private:
@@ -40,7 +41,7 @@ class SvioHealthTally {
   std::optional<TimeNs> last_t_;
   SvioHealth last_ = SvioHealth::kOk;
   double seconds_[3] = {0.0, 0.0, 0.0};
-  long restarts_ = 0, changes_ = 0;
+  long restarts_ = 0, rebuilds_ = 0, changes_ = 0;
 };
 
 }  // namespace fmc

@@ -466,7 +466,9 @@ int collect_results(const SweepLayout& layout) {
   for (const std::string& s : kStatistics) out << ",ape_" << s;
   out << ",smoothed_ape_rmse";
   for (const std::string& s : kStatistics) out << ",svio_ape_" << s;
-  out << ",path_length_m,duration_s,frames,real_time_factor,peak_resident_mib,error\n";
+  out << ",svio_restarts,svio_rebuilds,svio_degraded_s,path_length_m,duration_s,frames,real_time_"
+         "factor,"
+         "peak_resident_mib,error\n";
   int rows = 0, line_number = 1;
   while (std::getline(index, line)) {
     ++line_number;
@@ -491,6 +493,10 @@ int collect_results(const SweepLayout& layout) {
     out << ',' << number_text(metric(metrics, with(smoothed, "rmse")));
     for (const std::string& s : kStatistics)
       out << ',' << number_text(metric(metrics, with(local, s)));
+    // The SVIO window's health (`run`'s metrics.json; absent from `fuse`'s).
+    out << ',' << number_text(metric(metrics, {"svio", "restarts"})) << ','
+        << number_text(metric(metrics, {"svio", "rebuilds"})) << ','
+        << number_text(metric(metrics, {"svio", "health", "degraded_s"}));
     auto path_length = metric(metrics, {"path_length_m"});
     if (!path_length) path_length = metric(metrics, {"svio", "path_length_m"});
     out << ',' << number_text(path_length) << ',' << number_text(metric(metrics, {"duration_s"}))

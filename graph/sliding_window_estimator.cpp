@@ -821,9 +821,12 @@ void SlidingWindowEstimator::remove_outliers() {
         const double error_px =
             reprojection_error_px(p_IR, *f, *z, gate_shape(o.shape(right)), right);
         ++solve_signals_.observations_checked;
+        const bool newest = f == frames_.back().get();
+        solve_signals_.newest_observations_checked += newest;
         squares += std::min(error_px * error_px, 1e6);
         if (error_px > settings_.outlier_px) {
           ++solve_signals_.observations_rejected;
+          solve_signals_.newest_observations_rejected += newest;
           z.reset();
           ++statistics_.outliers_removed;
           ++l.outliers;
@@ -1126,7 +1129,7 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
   estimate.verdict = implausible
                          ? SvioHealthVerdict{SvioHealth::kDiverged, "state beyond its bounds"}
                          : monitor_.judge(signals);
-  if (estimate.verdict.health == SvioHealth::kDiverged) {
+  if (estimate.verdict.health == SvioHealth::kDiverged || estimate.verdict.rebuild) {
     // Restart at this frame (graph/svio_health.hpp): the IR frame and the
     // trajectory so far are kept; the restart's prior on velocity and biases
     // is wide (the new window re-estimates them).
@@ -1138,17 +1141,19 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
       from.T_IR_imu = vision_only->T_IR_imu;
       from.v_IR = last_good_.v_IR;
     }
-    statistics_.health_restarts += !implausible;
+    statistics_.health_restarts += !implausible && !estimate.verdict.rebuild;
+    statistics_.rebuilds += estimate.verdict.rebuild;
     restart(from, seen, implausible);
     monitor_.reset();
     last_restart_t_ = features.t;
     estimate.state = from;
     estimate.keyframe = true;
-    estimate.reinitialized = true;
+    estimate.reinitialized = !estimate.verdict.rebuild;
+    estimate.rebuilt = estimate.verdict.rebuild;
   }
   if (estimate.keyframe) {
     last_good_ = frames_.back()->state();
-    if (estimate.verdict.health == SvioHealth::kOk || estimate.reinitialized) {
+    if (estimate.verdict.health == SvioHealth::kOk || estimate.reinitialized || estimate.rebuilt) {
       // A restart's state is the best there is; it is also where the next
       // restart's propagation begins.
       last_healthy_ = last_good_;

@@ -144,7 +144,8 @@ struct WindowFrameEstimate {
   // rotation perturbation) given the window, from the motion-only problem.
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
   bool keyframe = false;
-  bool reinitialized = false;  // the window restarted at this frame
+  bool reinitialized = false;  // the window restarted at this frame (diverged)
+  bool rebuilt = false;        // ... was rebuilt (degraded: its landmarks no longer fit)
   int landmarks_used = 0;      // observations of this frame in its solve
   double solve_time_s = 0.0;
   WindowSignals signals;      // what the health verdict was judged from
@@ -162,6 +163,7 @@ struct SlidingWindowStatistics {
   double window_solve_s = 0.0, marginalization_s = 0.0, tracking_s = 0.0;  // summed
   long solver_iterations = 0;
   long health_restarts = 0;  // restarts the health monitor asked for (in reinitializations)
+  long rebuilds = 0;         // window rebuilds (in reinitializations)
 };
 
 // One initialised landmark of the window, for diagnostics (`fmc-svil svio

@@ -58,7 +58,7 @@ SvioHealthSettings read_svio_health_settings(const ConfigNode& n) {
 
 void SvioHealthMonitor::reset() {
   keyframe_verdict_ = {};
-  keyframes_off_ = 0;
+  keyframes_off_ = keyframes_unfit_ = 0;
   grace_keyframes_ = settings_.restart_grace_keyframes;
 }
 
@@ -82,17 +82,38 @@ SvioHealthVerdict SvioHealthMonitor::judge_signals(const WindowSignals& s) {
   // Diverged: the state is wrong (the majority of observations reject it, its
   // velocity left the IMU's prediction, a bias jumped).
   if (s.camera_frozen) return {SvioHealth::kDegraded, "camera frozen (identical frames; IMU only)"};
+  // A frame's own observations against the window's landmarks (before any
+  // solve of its own): the landmarks' depth errors show there too, 10-40 %
+  // beyond the gate in ordinary flight, so most of them off says little
+  // unless vision alone fits them, when it is the IMU that is wrong.
   const bool frame_off = s.frame_observations_checked >= c.min_checked_observations &&
                          s.frame_outlier_fraction() > c.max_outlier_fraction;
   if (frame_off && s.vision_only_consistent)
     return {SvioHealth::kDiverged, "the IMU contradicts vision (frame observations off)", true};
-  // Otherwise the landmarks disagree with the frame as well: the window's
-  // solve may set it right; when it has not by the next keyframe either
-  // (keyframes_off_to_diverge in a row), the window is wrong.
-  if (s.solved) keyframes_off_ = frame_off ? keyframes_off_ + 1 : 0;
-  if (frame_off && keyframes_off_ >= c.keyframes_off_to_diverge)
-    return {SvioHealth::kDiverged, "most of the frame's observations reject its pose (" +
-                                       std::to_string(keyframes_off_) + " keyframes)"};
+  // Neither the state nor any pose fits them: the landmarks are what is off.
+  // One such keyframe its window solve may set right; two in a row and the
+  // window's map no longer explains the images: rebuild it. (In the
+  // low-texture approach of Zigzag sunny seed 11 at 240 s this is what
+  // precedes the tilt and velocity running off; experiments/robustness/.)
+  if (s.solved) keyframes_unfit_ = frame_off ? keyframes_unfit_ + 1 : 0;
+  if (frame_off && keyframes_unfit_ >= c.keyframes_off_to_diverge) {
+    SvioHealthVerdict v{SvioHealth::kDegraded, "window rebuilt: its landmarks miss " +
+                                                   std::to_string(keyframes_unfit_) +
+                                                   " keyframes in a row"};
+    v.rebuild = true;
+    keyframes_unfit_ = 0;
+    return v;
+  }
+  // After the window solve, the newest keyframe's observations mostly off:
+  // the window cannot fit what the camera sees; twice in a row, it is wrong.
+  if (s.solved) {
+    const bool newest_off = s.newest_observations_checked >= c.min_checked_observations &&
+                            s.newest_outlier_fraction() > c.max_outlier_fraction;
+    keyframes_off_ = newest_off ? keyframes_off_ + 1 : 0;
+    if (keyframes_off_ >= c.keyframes_off_to_diverge)
+      return {SvioHealth::kDiverged, "the window cannot fit its newest keyframes (" +
+                                         std::to_string(keyframes_off_) + " in a row)"};
+  }
   if (s.velocity_innovation_sigma > 0.0 &&
       s.velocity_innovation_mps > c.max_velocity_innovation_sigma * s.velocity_innovation_sigma)
     return {SvioHealth::kDiverged, "the IMU contradicts vision (velocity innovation)",

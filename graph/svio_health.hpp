@@ -47,6 +47,15 @@ struct WindowSignals {
   int near_landmarks = 0;        // ... of them within health.near_depth_m
   int observations_checked = 0;  // visual observations the outlier gate measured
   int observations_rejected = 0;
+  // Of them, the newest keyframe's: after the solve the landmarks and the
+  // poses fit each other, so most of these off means the window cannot
+  // reconcile what the camera sees now with what it holds.
+  int newest_observations_checked = 0, newest_observations_rejected = 0;
+  double newest_outlier_fraction() const {
+    return newest_observations_checked > 0
+               ? static_cast<double>(newest_observations_rejected) / newest_observations_checked
+               : 0.0;
+  }
   // The rejected share of the checked observations (0 without any).
   double outlier_fraction() const {
     return observations_checked > 0
@@ -99,9 +108,10 @@ struct SvioHealthSettings {
   // wide prior and needs keyframes to be observed again (a window's worth);
   // restarting again in between would never let it.
   int restart_grace_keyframes = 10;
-  // Keyframes in a row whose own observations are mostly off (and not
-  // because of the IMU) before the window is judged wrong: one is a frame
-  // the window solve may still set right.
+  // Keyframes in a row whose own observations are mostly off after the
+  // window solve before the window is judged wrong (diverged), or, before
+  // their solve and with vision alone not fitting them either, before the
+  // window is rebuilt.
   int keyframes_off_to_diverge = 2;
 };
 
@@ -113,6 +123,11 @@ struct SvioHealthVerdict {
   // Diverged because the IMU contradicts well-supported vision: the restart
   // takes its pose from vision, not from the IMU's propagation.
   bool imu_suspect = false;
+  // Degraded because the window's landmarks no longer explain what the
+  // camera sees: the window is rebuilt from the current tracks at the last
+  // ok keyframe's state propagated by the IMU (as a restart, but the state
+  // is not known wrong, so the fusion keeps the chain).
+  bool rebuild = false;
 };
 
 // Turns each frame's signals into a verdict. A keyframe's verdict from its
@@ -130,7 +145,8 @@ class SvioHealthMonitor {
   SvioHealthSettings settings_;
   SvioHealthVerdict keyframe_verdict_;
   int grace_keyframes_ = 0;  // left of the grace period after a restart
-  int keyframes_off_ = 0;    // keyframes in a row with their observations mostly off
+  int keyframes_off_ = 0;    // keyframes in a row mostly off after their solve
+  int keyframes_unfit_ = 0;  // ... before their solve, vision alone not fitting either
 };
 
 }  // namespace fmc

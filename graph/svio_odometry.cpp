@@ -145,10 +145,11 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
     out.covariance = e.covariance;
     out.keyframe = e.keyframe;
     out.reinitialized = e.reinitialized;
+    out.rebuilt = e.rebuilt;
     out.landmarks_used = e.landmarks_used;
     out.health = e.verdict;
     out.signals = e.signals;
-    if (e.reinitialized) {
+    if (e.reinitialized || e.rebuilt) {
       frames_since_start_ = 0;
       pnp_keyframe_rotations_ = {e.state.T_IR_imu.q};
     } else if (pnp_phase && e.keyframe) {

@@ -52,9 +52,10 @@ struct SvioEstimate {
   // relative to the same window). What adaptive fusion weights use.
   Eigen::Matrix<double, 6, 6> relative_covariance = Eigen::Matrix<double, 6, 6>::Identity();
   bool keyframe = false;
-  bool reinitialized = false;
-  int features = 0;        // tracked in the left image
-  int landmarks_used = 0;  // in the frame's own solve
+  bool reinitialized = false;  // the window restarted (diverged): the fusion cuts the chain
+  bool rebuilt = false;        // the window was rebuilt at this frame (degraded)
+  int features = 0;            // tracked in the left image
+  int landmarks_used = 0;      // in the frame's own solve
   // The frontend's account of the frame (FrameFeatures).
   int stereo_matches = 0, lost_in_tracking = 0, lost_to_ransac = 0, new_features = 0;
   double parallax_px = 0.0, track_ratio = 1.0;

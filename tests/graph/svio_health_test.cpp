@@ -36,11 +36,22 @@ TEST(SvioHealthMonitor, MostObservationsOffIsDivergedAndSaysWhichSensor) {
   WindowSignals s = healthy_keyframe();
   s.frame_observations_rejected = 200;  // of 240
   // The landmarks disagree too: degraded at the first keyframe (its window
-  // solve may set it right), diverged when the next one is off as well.
-  EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDegraded);
+  // solve may set it right); when the next one is off as well the window is
+  // rebuilt (degraded: the state is not known wrong).
+  const SvioHealthVerdict first = monitor.judge(s);
+  EXPECT_EQ(first.health, SvioHealth::kDegraded);
+  EXPECT_FALSE(first.rebuild);
   const SvioHealthVerdict second = monitor.judge(s);
-  EXPECT_EQ(second.health, SvioHealth::kDiverged);
+  EXPECT_EQ(second.health, SvioHealth::kDegraded);
+  EXPECT_TRUE(second.rebuild);
   EXPECT_FALSE(second.imu_suspect);
+  // After its solve the newest keyframe still mostly off, twice: diverged.
+  SvioHealthMonitor unfit{SvioHealthSettings{}};
+  WindowSignals solved = healthy_keyframe();
+  solved.newest_observations_checked = 100;
+  solved.newest_observations_rejected = 70;
+  EXPECT_EQ(unfit.judge(solved).health, SvioHealth::kOk);
+  EXPECT_EQ(unfit.judge(solved).health, SvioHealth::kDiverged);
   SvioHealthMonitor fresh{SvioHealthSettings{}};
   s.vision_only_consistent = true;  // vision alone fits them: the IMU is wrong, at once
   EXPECT_EQ(fresh.judge(s).health, SvioHealth::kDiverged);
