@@ -21,7 +21,8 @@ SvioHealthSettings read_svio_health_settings(const ConfigNode& n) {
   n.expect_keys({"enabled", "min_tracked_landmarks", "near_depth_m", "min_near_landmarks",
                  "lost_tracked_landmarks", "max_outlier_fraction", "degraded_outlier_fraction",
                  "min_checked_observations", "max_velocity_innovation_sigma", "degraded_bias_step",
-                 "max_bias_step", "max_propagation_s"});
+                 "max_bias_step", "max_propagation_s", "restart_grace_keyframes",
+                 "keyframes_off_to_diverge"});
   SvioHealthSettings s;
   s.enabled = n.get_or("enabled", s.enabled);
   auto count = [&](const char* key, int* value, int least) {

@@ -119,6 +119,16 @@ TEST(SvioHealthSettings, ReadsItsSectionAndNamesABadKey) {
       ConfigNode::parse("{min_near_landmarks: 4, max_outlier_fraction: 0.6}", "health.yaml"));
   EXPECT_EQ(s.min_near_landmarks, 4);
   EXPECT_DOUBLE_EQ(s.max_outlier_fraction, 0.6);
+  // Every key it documents is accepted.
+  const SvioHealthSettings all = read_svio_health_settings(ConfigNode::parse(
+      "{enabled: true, min_tracked_landmarks: 15, near_depth_m: 15, min_near_landmarks: 8, "
+      "lost_tracked_landmarks: 5, max_outlier_fraction: 0.5, degraded_outlier_fraction: 0.25, "
+      "min_checked_observations: 30, max_velocity_innovation_sigma: 6, degraded_bias_step: 3, "
+      "max_bias_step: 10, max_propagation_s: 5, restart_grace_keyframes: 7, "
+      "keyframes_off_to_diverge: 3}",
+      "health.yaml"));
+  EXPECT_EQ(all.restart_grace_keyframes, 7);
+  EXPECT_EQ(all.keyframes_off_to_diverge, 3);
   const std::string unknown = test::error_of(
       [] { read_svio_health_settings(ConfigNode::parse("{near_depth: 4}", "health.yaml")); });
   EXPECT_NE(unknown.find("near_depth"), std::string::npos) << unknown;
