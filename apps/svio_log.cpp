@@ -25,18 +25,18 @@ void SvioFrameLog::write(const SvioEstimate& e) {
        << ',' << e.reinitialized << ',' << 1e3 * e.frontend_s << ',' << 1e3 * e.backend_s;
   for (const Eigen::Vector3d* v : {&e.state.v_IR, &e.state.accel_bias, &e.state.gyro_bias})
     out_ << ',' << v->x() << ',' << v->y() << ',' << v->z();
-  const WindowSignals& s = e.signals;
+  const FrameSignals& f = e.signals.frame;
+  const SolveSignals w = e.signals.solve.value_or(SolveSignals{});
   out_ << ',' << e.stereo_matches << ',' << e.lost_in_tracking << ',' << e.lost_to_ransac << ','
        << e.new_features << ',' << e.parallax_px << ',' << e.track_ratio << ','
        << to_string(e.health.health) << ",\"" << e.health.reason << "\","
-       << s.velocity_innovation_mps << ',' << s.velocity_innovation_sigma << ','
-       << s.window_landmarks << ',' << s.near_landmarks << ',' << s.observations_checked << ','
-       << s.observations_rejected << ',' << s.reprojection_chi2 << ',' << s.accel_bias_step << ','
-       << s.gyro_bias_step << ',' << s.frame_observations_checked << ','
-       << s.frame_observations_rejected << ',' << s.vision_only_consistent << ',' << s.camera_frozen
-       << ',' << s.vision_disagreement_m << ',' << s.restart_explains_m << ','
-       << s.newest_observations_checked << ',' << s.newest_observations_rejected << ',' << e.rebuilt
-       << '\n';
+       << f.velocity_innovation_mps << ',' << f.velocity_innovation_sigma << ','
+       << w.window_landmarks << ',' << w.near_landmarks << ',' << w.observations.checked << ','
+       << w.observations.rejected << ',' << w.reprojection_chi2 << ',' << w.accel_bias_step << ','
+       << w.gyro_bias_step << ',' << f.observations.checked << ',' << f.observations.rejected << ','
+       << f.vision_only_consistent << ',' << f.camera_frozen << ',' << f.vision_disagreement_m
+       << ',' << f.restart_explains_m << ',' << w.newest_observations.checked << ','
+       << w.newest_observations.rejected << ',' << e.rebuilt << '\n';
 }
 
 void SvioFrameLog::flush() {

@@ -699,8 +699,8 @@ WindowFrameEstimate SlidingWindowEstimator::track(Frame* current, const FrameFea
     for (const bool right : {false, true}) {
       const auto& z = right ? feature.right_normalized : feature.left_normalized;
       if (!z) continue;
-      ++estimate.signals.frame_observations_checked;
-      estimate.signals.frame_observations_rejected +=
+      ++estimate.signals.frame.observations.checked;
+      estimate.signals.frame.observations.rejected +=
           reprojection_error_px(p_IR, *current, *z, Eigen::Matrix2d::Identity(), right) >
           settings_.outlier_px;
     }
@@ -735,7 +735,6 @@ void SlidingWindowEstimator::solve_window() {
     near += 1.0 / l.inverse_depth < settings_.health.near_depth_m;
   }
   solve_signals_ = {};
-  solve_signals_.solved = true;
   solve_signals_.window_landmarks = p.landmarks;
   solve_signals_.near_landmarks = near;
   if (prior_ && settings_.prior.enabled) {
@@ -820,13 +819,13 @@ void SlidingWindowEstimator::remove_outliers() {
         if (!z || (!right && id == l.anchor)) continue;
         const double error_px =
             reprojection_error_px(p_IR, *f, *z, gate_shape(o.shape(right)), right);
-        ++solve_signals_.observations_checked;
+        ++solve_signals_.observations.checked;
         const bool newest = f == frames_.back().get();
-        solve_signals_.newest_observations_checked += newest;
+        solve_signals_.newest_observations.checked += newest;
         squares += std::min(error_px * error_px, 1e6);
         if (error_px > settings_.outlier_px) {
-          ++solve_signals_.observations_rejected;
-          solve_signals_.newest_observations_rejected += newest;
+          ++solve_signals_.observations.rejected;
+          solve_signals_.newest_observations.rejected += newest;
           z.reset();
           ++statistics_.outliers_removed;
           ++l.outliers;
@@ -844,10 +843,10 @@ void SlidingWindowEstimator::remove_outliers() {
     }
     ++it;
   }
-  if (solve_signals_.observations_checked > 0)
+  if (solve_signals_.observations.checked > 0)
     solve_signals_.reprojection_chi2 =
         squares /
-        (2.0 * settings_.pixel_sigma * settings_.pixel_sigma * solve_signals_.observations_checked);
+        (2.0 * settings_.pixel_sigma * settings_.pixel_sigma * solve_signals_.observations.checked);
 }
 
 void SlidingWindowEstimator::marginalize_oldest() {
@@ -1046,23 +1045,22 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
   current->set(predicted);
   WindowFrameEstimate estimate = track(current.get(), seen);
   statistics_.tracking_s += estimate.solve_time_s;
-  WindowSignals& signals = estimate.signals;
+  FrameSignals& signals = estimate.signals.frame;
   signals.tracked_landmarks = estimate.landmarks_used;
   signals.camera_frozen = frozen;
   // With the IMU, most of the frame's observations off: whether vision alone
   // agrees with itself says which sensor is wrong.
-  const auto mostly_off = [&](const WindowSignals& w) {
-    return w.frame_observations_checked >= settings_.health.min_checked_observations &&
-           w.frame_outlier_fraction() > settings_.health.max_outlier_fraction;
-  };
+  const bool mostly_off =
+      signals.observations.checked >= settings_.health.min_checked_observations &&
+      signals.observations.fraction() > settings_.health.max_outlier_fraction;
   std::optional<NavigationState> vision_only;
-  if (settings_.health.enabled && mostly_off(signals)) {
+  if (settings_.health.enabled && mostly_off) {
     auto vision = std::make_unique<Frame>();
     vision->set(predicted);
     const WindowFrameEstimate v = track(vision.get(), seen, false);
     signals.vision_only_consistent =
         v.landmarks_used >= settings_.health.min_tracked_landmarks && finite_state(v.state) &&
-        v.signals.frame_outlier_fraction() <= settings_.health.degraded_outlier_fraction;
+        v.signals.frame.observations.fraction() <= settings_.health.degraded_outlier_fraction;
     if (signals.vision_only_consistent) {
       vision_only = v.state;
       // How far vision puts the frame from the IMU's state, against what the
@@ -1105,18 +1103,7 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
     solve_signals_.gyro_bias_step =
         bias_step(previous.gyro_bias, solved.gyro_bias, noise_.gyro_random_walk, dt,
                   settings_.start_prior.gyro_bias);
-    // The keyframe's signals: its own frame's (from tracking) and the window solve's.
-    const WindowSignals tracked = signals;
-    signals = solve_signals_;
-    signals.tracked_landmarks = tracked.tracked_landmarks;
-    signals.velocity_innovation_mps = tracked.velocity_innovation_mps;
-    signals.velocity_innovation_sigma = tracked.velocity_innovation_sigma;
-    signals.camera_frozen = tracked.camera_frozen;
-    signals.frame_observations_checked = tracked.frame_observations_checked;
-    signals.frame_observations_rejected = tracked.frame_observations_rejected;
-    signals.vision_only_consistent = tracked.vision_only_consistent;
-    signals.vision_disagreement_m = tracked.vision_disagreement_m;
-    signals.restart_explains_m = tracked.restart_explains_m;
+    estimate.signals.solve = solve_signals_;
     if (static_cast<int>(frames_.size()) > settings_.keyframes) marginalize_oldest();
     statistics_.marginalization_s +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
@@ -1128,11 +1115,12 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
   const bool implausible = diverged(estimate.state);
   estimate.verdict = implausible
                          ? SvioHealthVerdict{SvioHealth::kDiverged, "state beyond its bounds"}
-                         : monitor_.judge(signals);
+                         : monitor_.judge(estimate.signals);
   if (estimate.verdict.health == SvioHealth::kDiverged || estimate.verdict.rebuild) {
-    // Restart at this frame (graph/svio_health.hpp): the IR frame and the
-    // trajectory so far are kept; the restart's prior on velocity and biases
-    // is wide (the new window re-estimates them).
+    // Restart (or rebuild) at this frame (graph/svio_health.hpp): the IR
+    // frame and the trajectory so far are kept; the new window's prior on
+    // velocity is wide (it re-estimates it), on tilt and biases too when the
+    // state had left its bounds.
     NavigationState from = restart_state(predicted, since_keyframe, features.t);
     if (estimate.verdict.imu_suspect && vision_only) {
       // Vision agrees with itself but not with the IMU (a spike, a knock):

@@ -290,7 +290,7 @@ class SlidingWindowEstimator {
   std::optional<NavigationState> healthy_propagated_;
   std::optional<TimeNs> last_restart_t_;
   SvioHealthMonitor monitor_;
-  WindowSignals solve_signals_;  // of the last window solve and outlier gate
+  SolveSignals solve_signals_;   // of the last window solve and outlier gate
   NavigationState first_start_;  // the state start() was first given
   bool restarting_ = false;
   bool restart_implausible_ = false;

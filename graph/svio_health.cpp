@@ -66,10 +66,11 @@ void SvioHealthMonitor::reset() {
 SvioHealthVerdict SvioHealthMonitor::judge(const WindowSignals& s) {
   if (!settings_.enabled) return {};
   SvioHealthVerdict v = judge_signals(s);
-  if (s.solved && grace_keyframes_ > 0) --grace_keyframes_;
+  if (s.solve && grace_keyframes_ > 0) --grace_keyframes_;
   // In the grace period only an IMU that vision contradicts by more than the
   // restarted velocity can explain restarts again (a spike lasting on).
-  const bool imu_beyond_restart = v.imu_suspect && s.vision_disagreement_m > s.restart_explains_m;
+  const bool imu_beyond_restart =
+      v.imu_suspect && s.frame.vision_disagreement_m > s.frame.restart_explains_m;
   if (v.health == SvioHealth::kDiverged && grace_keyframes_ > 0 && !imu_beyond_restart) {
     v.health = SvioHealth::kDegraded;
     v.reason = "settling after a restart (" + v.reason + ")";
@@ -79,24 +80,26 @@ SvioHealthVerdict SvioHealthMonitor::judge(const WindowSignals& s) {
 }
 
 SvioHealthVerdict SvioHealthMonitor::judge_signals(const WindowSignals& s) {
+  const FrameSignals& f = s.frame;
   const SvioHealthSettings& c = settings_;
   // Diverged: the state is wrong (the majority of observations reject it, its
-  // velocity left the IMU's prediction, a bias jumped).
-  if (s.camera_frozen) return {SvioHealth::kDegraded, "camera frozen (identical frames; IMU only)"};
+  // velocity left the IMU's prediction, a bias jumped); degraded: vision holds
+  // it weakly or not at all.
+  if (f.camera_frozen) return {SvioHealth::kDegraded, "camera frozen (identical frames; IMU only)"};
   // A frame's own observations against the window's landmarks (before any
   // solve of its own): the landmarks' depth errors show there too, 10-40 %
   // beyond the gate in ordinary flight, so most of them off says little
   // unless vision alone fits them, when it is the IMU that is wrong.
-  const bool frame_off = s.frame_observations_checked >= c.min_checked_observations &&
-                         s.frame_outlier_fraction() > c.max_outlier_fraction;
-  if (frame_off && s.vision_only_consistent)
+  const bool frame_off = f.observations.checked >= c.min_checked_observations &&
+                         f.observations.fraction() > c.max_outlier_fraction;
+  if (frame_off && f.vision_only_consistent)
     return {SvioHealth::kDiverged, "the IMU contradicts vision (frame observations off)", true};
   // Neither the state nor any pose fits them: the landmarks are what is off.
   // One such keyframe its window solve may set right; two in a row and the
   // window's map no longer explains the images: rebuild it. (In the
   // low-texture approach of Zigzag sunny seed 11 at 240 s this is what
   // precedes the tilt and velocity running off; experiments/robustness/.)
-  if (s.solved) keyframes_unfit_ = frame_off ? keyframes_unfit_ + 1 : 0;
+  if (s.solve) keyframes_unfit_ = frame_off ? keyframes_unfit_ + 1 : 0;
   if (frame_off && keyframes_unfit_ >= c.keyframes_off_to_diverge) {
     SvioHealthVerdict v{SvioHealth::kDegraded, "window rebuilt: its landmarks miss " +
                                                    std::to_string(keyframes_unfit_) +
@@ -107,30 +110,31 @@ SvioHealthVerdict SvioHealthMonitor::judge_signals(const WindowSignals& s) {
   }
   // After the window solve, the newest keyframe's observations mostly off:
   // the window cannot fit what the camera sees; twice in a row, it is wrong.
-  if (s.solved) {
-    const bool newest_off = s.newest_observations_checked >= c.min_checked_observations &&
-                            s.newest_outlier_fraction() > c.max_outlier_fraction;
+  if (const auto& w = s.solve) {
+    const bool newest_off = w->newest_observations.checked >= c.min_checked_observations &&
+                            w->newest_observations.fraction() > c.max_outlier_fraction;
     keyframes_off_ = newest_off ? keyframes_off_ + 1 : 0;
     if (keyframes_off_ >= c.keyframes_off_to_diverge)
       return {SvioHealth::kDiverged, "the window cannot fit its newest keyframes (" +
                                          std::to_string(keyframes_off_) + " in a row)"};
   }
-  if (s.velocity_innovation_sigma > 0.0 &&
-      s.velocity_innovation_mps > c.max_velocity_innovation_sigma * s.velocity_innovation_sigma)
+  if (f.velocity_innovation_sigma > 0.0 &&
+      f.velocity_innovation_mps > c.max_velocity_innovation_sigma * f.velocity_innovation_sigma)
     return {SvioHealth::kDiverged, "the IMU contradicts vision (velocity innovation)",
-            s.vision_only_consistent};
-  if (s.solved) {
+            f.vision_only_consistent};
+  if (const auto& w = s.solve) {
     keyframe_verdict_ = {};
-    const bool enough = s.observations_checked >= c.min_checked_observations;
-    if (enough && s.outlier_fraction() > c.max_outlier_fraction) {
+    const bool enough = w->observations.checked >= c.min_checked_observations;
+    const double bias_step = std::max(w->accel_bias_step, w->gyro_bias_step);
+    if (enough && w->observations.fraction() > c.max_outlier_fraction) {
       keyframe_verdict_ = {SvioHealth::kDiverged, "most observations reject the window's state"};
-    } else if (std::max(s.accel_bias_step, s.gyro_bias_step) > c.max_bias_step) {
+    } else if (bias_step > c.max_bias_step) {
       keyframe_verdict_ = {SvioHealth::kDiverged, "bias jump"};
-    } else if (enough && s.outlier_fraction() > c.degraded_outlier_fraction) {
+    } else if (enough && w->observations.fraction() > c.degraded_outlier_fraction) {
       keyframe_verdict_ = {SvioHealth::kDegraded, "many observations off"};
-    } else if (std::max(s.accel_bias_step, s.gyro_bias_step) > c.degraded_bias_step) {
+    } else if (bias_step > c.degraded_bias_step) {
       keyframe_verdict_ = {SvioHealth::kDegraded, "bias step"};
-    } else if (s.near_landmarks < c.min_near_landmarks) {
+    } else if (w->near_landmarks < c.min_near_landmarks) {
       keyframe_verdict_ = {SvioHealth::kDegraded, "few near landmarks (velocity weakly held)"};
     }
     if (keyframe_verdict_.health == SvioHealth::kDiverged) {
@@ -140,9 +144,9 @@ SvioHealthVerdict SvioHealthMonitor::judge_signals(const WindowSignals& s) {
     }
   }
   if (frame_off) return {SvioHealth::kDegraded, "most of the frame's observations off"};
-  if (s.tracked_landmarks <= c.lost_tracked_landmarks)
+  if (f.tracked_landmarks <= c.lost_tracked_landmarks)
     return {SvioHealth::kDegraded, "vision lost (IMU only)"};
-  if (s.tracked_landmarks < c.min_tracked_landmarks)
+  if (f.tracked_landmarks < c.min_tracked_landmarks)
     return {SvioHealth::kDegraded, "few landmarks tracked"};
   return keyframe_verdict_;
 }

@@ -9,6 +9,7 @@
 //             trust the motion across it.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "core/config.hpp"
@@ -18,57 +19,51 @@ namespace fmc {
 enum class SvioHealth { kOk, kDegraded, kDiverged };
 std::string to_string(SvioHealth health);
 
-// What the window reports of one frame. Keyframe-only fields are those of
-// the frame's window solve and stay at their defaults (solved = false)
-// elsewhere.
-struct WindowSignals {
-  int tracked_landmarks = 0;   // landmarks in the frame's motion-only solve
+// Observations through the outlier gate: how many were measured, how many missed.
+struct GateCount {
+  int checked = 0, rejected = 0;
+  // The rejected share (0 without any).
+  double fraction() const { return checked > 0 ? static_cast<double>(rejected) / checked : 0.0; }
+};
+
+// What the window reports of every frame, from the frame's motion-only solve.
+struct FrameSignals {
+  int tracked_landmarks = 0;   // landmarks in the frame's solve
   bool camera_frozen = false;  // the frame repeats the last one (its features unused)
-  // The frame's own observations at its solved pose through the outlier gate.
-  int frame_observations_checked = 0, frame_observations_rejected = 0;
-  double frame_outlier_fraction() const {
-    return frame_observations_checked > 0
-               ? static_cast<double>(frame_observations_rejected) / frame_observations_checked
-               : 0.0;
-  }
+  GateCount observations;      // the frame's own, at its solved pose
   // With most of them off: whether a solve on vision alone (no IMU factor)
-  // fits them, i.e. the IMU is what disagrees.
+  // fits them, i.e. the IMU is what disagrees; then how far vision puts the
+  // frame from the state with the IMU, and how far the last restart's
+  // velocity spread reaches since it (0: no restart).
   bool vision_only_consistent = false;
-  // Then: how far vision puts the frame from the state with the IMU, and how
-  // far the last restart's velocity spread reaches since it (0: no restart).
   double vision_disagreement_m = 0.0, restart_explains_m = 0.0;
   // |v - v_imu|: the frame's velocity against the IMU's prediction from the
   // last keyframe, and that prediction's standard deviation (the
   // preintegration's velocity block plus the keyframe's own spread).
-  double velocity_innovation_mps = 0.0;
-  double velocity_innovation_sigma = 0.0;
-  bool solved = false;           // a window solve ran for this frame
-  int window_landmarks = 0;      // landmarks tying two or more window frames
-  int near_landmarks = 0;        // ... of them within health.near_depth_m
-  int observations_checked = 0;  // visual observations the outlier gate measured
-  int observations_rejected = 0;
+  double velocity_innovation_mps = 0.0, velocity_innovation_sigma = 0.0;
+};
+
+// What a keyframe's window solve adds.
+struct SolveSignals {
+  int window_landmarks = 0;  // landmarks tying two or more window frames
+  int near_landmarks = 0;    // ... of them within health.near_depth_m
+  GateCount observations;    // every window observation after the solve
   // Of them, the newest keyframe's: after the solve the landmarks and the
   // poses fit each other, so most of these off means the window cannot
   // reconcile what the camera sees now with what it holds.
-  int newest_observations_checked = 0, newest_observations_rejected = 0;
-  double newest_outlier_fraction() const {
-    return newest_observations_checked > 0
-               ? static_cast<double>(newest_observations_rejected) / newest_observations_checked
-               : 0.0;
-  }
-  // The rejected share of the checked observations (0 without any).
-  double outlier_fraction() const {
-    return observations_checked > 0
-               ? static_cast<double>(observations_rejected) / observations_checked
-               : 0.0;
-  }
+  GateCount newest_observations;
   // Mean squared whitened visual residual after the solve (1 when the
   // residuals are at pixel_sigma).
   double reprojection_chi2 = 0.0;
   // Change of the newest keyframe's biases against the previous keyframe's
   // estimate, in units of the random walk expected over the interval plus
-  // the start prior's spread (see SvioHealthMonitor).
+  // the start prior's spread (see SlidingWindowEstimator::add_frame).
   double accel_bias_step = 0.0, gyro_bias_step = 0.0;
+};
+
+struct WindowSignals {
+  FrameSignals frame;
+  std::optional<SolveSignals> solve;  // keyframes only
 };
 
 struct SvioHealthSettings {

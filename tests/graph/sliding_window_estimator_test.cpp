@@ -519,9 +519,11 @@ void expect_flagged_and_recovered(const FaultCase& c, double max_error_m, bool r
       if (f.t_s > c.from_s - 0.3 && f.t_s < c.to_s + 2.0)
         std::printf("  %.3f %s %.3f%s %s [tracked %d, window %d, near %d, frame off %d/%d]\n",
                     f.t_s, to_string(f.health).c_str(), f.position_error_m,
-                    f.restart ? " restart" : "", f.reason.c_str(), f.signals.tracked_landmarks,
-                    f.signals.window_landmarks, f.signals.near_landmarks,
-                    f.signals.frame_observations_rejected, f.signals.frame_observations_checked);
+                    f.restart ? " restart" : "", f.reason.c_str(),
+                    f.signals.frame.tracked_landmarks,
+                    f.signals.solve ? f.signals.solve->window_landmarks : 0,
+                    f.signals.solve ? f.signals.solve->near_landmarks : 0,
+                    f.signals.frame.observations.rejected, f.signals.frame.observations.checked);
   EXPECT_GT(flagged, 0) << c.name;
   EXPECT_GT(ok_after, after * 9 / 10) << c.name;
   EXPECT_EQ(r.statistics.reinitializations > 0, restart) << c.name;

@@ -11,16 +11,16 @@ namespace {
 // A keyframe of a well-held window: 120 landmarks, 40 near, 2 % off.
 WindowSignals healthy_keyframe() {
   WindowSignals s;
-  s.tracked_landmarks = 120;
-  s.velocity_innovation_mps = 0.01;
-  s.velocity_innovation_sigma = 0.05;
-  s.solved = true;
-  s.window_landmarks = 120;
-  s.near_landmarks = 40;
-  s.observations_checked = 1000;
-  s.observations_rejected = 20;
-  s.frame_observations_checked = 240;
-  s.frame_observations_rejected = 4;
+  s.frame.tracked_landmarks = 120;
+  s.frame.velocity_innovation_mps = 0.01;
+  s.frame.velocity_innovation_sigma = 0.05;
+  s.frame.observations = {240, 4};
+  SolveSignals w;
+  w.window_landmarks = 120;
+  w.near_landmarks = 40;
+  w.observations = {1000, 20};
+  w.newest_observations = {100, 2};
+  s.solve = w;
   return s;
 }
 
@@ -34,7 +34,7 @@ TEST(SvioHealthMonitor, AWellHeldWindowIsOk) {
 TEST(SvioHealthMonitor, MostObservationsOffIsDivergedAndSaysWhichSensor) {
   SvioHealthMonitor monitor{SvioHealthSettings{}};
   WindowSignals s = healthy_keyframe();
-  s.frame_observations_rejected = 200;  // of 240
+  s.frame.observations.rejected = 200;  // of 240
   // The landmarks disagree too: degraded at the first keyframe (its window
   // solve may set it right); when the next one is off as well the window is
   // rebuilt (degraded: the state is not known wrong).
@@ -48,52 +48,50 @@ TEST(SvioHealthMonitor, MostObservationsOffIsDivergedAndSaysWhichSensor) {
   // After its solve the newest keyframe still mostly off, twice: diverged.
   SvioHealthMonitor unfit{SvioHealthSettings{}};
   WindowSignals solved = healthy_keyframe();
-  solved.newest_observations_checked = 100;
-  solved.newest_observations_rejected = 70;
+  solved.solve->newest_observations = {100, 70};
   EXPECT_EQ(unfit.judge(solved).health, SvioHealth::kOk);
   EXPECT_EQ(unfit.judge(solved).health, SvioHealth::kDiverged);
   SvioHealthMonitor fresh{SvioHealthSettings{}};
-  s.vision_only_consistent = true;  // vision alone fits them: the IMU is wrong, at once
+  s.frame.vision_only_consistent = true;  // vision alone fits them: the IMU is wrong, at once
   EXPECT_EQ(fresh.judge(s).health, SvioHealth::kDiverged);
   EXPECT_TRUE(fresh.judge(s).imu_suspect);
   // After a restart (its grace period) only when vision puts the frame
   // beyond the restarted velocity's reach.
   fresh.reset();
-  s.vision_disagreement_m = 0.05;
-  s.restart_explains_m = 0.1;
+  s.frame.vision_disagreement_m = 0.05;
+  s.frame.restart_explains_m = 0.1;
   EXPECT_EQ(fresh.judge(s).health, SvioHealth::kDegraded);
-  s.vision_disagreement_m = 0.3;
+  s.frame.vision_disagreement_m = 0.3;
   EXPECT_EQ(fresh.judge(s).health, SvioHealth::kDiverged);
   // Too few observations to tell: not a verdict on the state.
-  s.frame_observations_checked = 20;
-  s.frame_observations_rejected = 18;
+  s.frame.observations = {20, 18};
   EXPECT_NE(monitor.judge(s).health, SvioHealth::kDiverged);
 }
 
 TEST(SvioHealthMonitor, TheWindowSolveSetsTheVerdictUntilTheNextKeyframe) {
   SvioHealthMonitor monitor{SvioHealthSettings{}};
   WindowSignals s = healthy_keyframe();
-  s.near_landmarks = 3;
+  s.solve->near_landmarks = 3;
   EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDegraded);
   WindowSignals frame = healthy_keyframe();
-  frame.solved = false;  // a frame between keyframes keeps the keyframe's verdict
+  frame.solve.reset();  // a frame between keyframes keeps the keyframe's verdict
   EXPECT_EQ(monitor.judge(frame).health, SvioHealth::kDegraded);
   EXPECT_EQ(monitor.judge(healthy_keyframe()).health, SvioHealth::kOk);
   // Half the window's observations off: degraded at a quarter, diverged past half.
   s = healthy_keyframe();
-  s.observations_rejected = 300;
+  s.solve->observations.rejected = 300;
   EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDegraded);
-  s.observations_rejected = 600;
+  s.solve->observations.rejected = 600;
   EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDiverged);
 }
 
 TEST(SvioHealthMonitor, VisionLostAndAFrozenCameraAreDegradedNotDiverged) {
   SvioHealthMonitor monitor{SvioHealthSettings{}};
   WindowSignals s;
-  s.tracked_landmarks = 0;
+  s.frame.tracked_landmarks = 0;
   for (int i = 0; i < 100; ++i) EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDegraded);
   s = healthy_keyframe();
-  s.camera_frozen = true;
+  s.frame.camera_frozen = true;
   EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDegraded);
   EXPECT_NE(monitor.judge(s).reason.find("frozen"), std::string::npos);
 }
@@ -101,12 +99,12 @@ TEST(SvioHealthMonitor, VisionLostAndAFrozenCameraAreDegradedNotDiverged) {
 TEST(SvioHealthMonitor, VelocityInnovationAndBiasJumps) {
   SvioHealthMonitor monitor{SvioHealthSettings{}};
   WindowSignals s = healthy_keyframe();
-  s.velocity_innovation_mps = 0.5;  // 10 sigma
+  s.frame.velocity_innovation_mps = 0.5;  // 10 sigma
   EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDiverged);
   s = healthy_keyframe();
-  s.accel_bias_step = 5.0;
+  s.solve->accel_bias_step = 5.0;
   EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDegraded);
-  s.accel_bias_step = 20.0;
+  s.solve->accel_bias_step = 20.0;
   EXPECT_EQ(monitor.judge(s).health, SvioHealth::kDiverged);
   // Off: always ok.
   SvioHealthSettings off;
