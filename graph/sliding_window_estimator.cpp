@@ -364,7 +364,7 @@ void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeat
       // After a divergence velocity is not known this well; after a state
       // beyond its bounds the biases and the tilt are not either. A health
       // restart takes them from the last ok keyframe, which knew them.
-      sp.velocity_mps = std::max(sp.velocity_mps, kRestartVelocitySigma);
+      sp.velocity_mps = std::max(sp.velocity_mps, restart_velocity_sigma_);
       if (restart_implausible_) {
         sp.accel_bias = std::max(sp.accel_bias, 0.2);
         sp.gyro_bias = std::max(sp.gyro_bias, 0.01);
@@ -1128,6 +1128,16 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
       // the disagreement.
       from.T_IR_imu = vision_only->T_IR_imu;
       from.v_IR = last_good_.v_IR;
+    }
+    // A restart's velocity is not known better than kRestartVelocitySigma; a
+    // rebuild's (the state is not known wrong) is the last ok keyframe's
+    // spread grown by the accelerometer-bias spread over the time since.
+    restart_velocity_sigma_ = kRestartVelocitySigma;
+    if (estimate.verdict.rebuild && last_healthy_) {
+      const StartPriorSettings& sp = settings_.start_prior;
+      restart_velocity_sigma_ =
+          std::min(kRestartVelocitySigma,
+                   sp.velocity_mps + sp.accel_bias * ns_to_seconds(features.t - last_healthy_->t));
     }
     statistics_.health_restarts += !implausible && !estimate.verdict.rebuild;
     statistics_.rebuilds += estimate.verdict.rebuild;

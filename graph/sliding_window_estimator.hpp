@@ -289,6 +289,7 @@ class SlidingWindowEstimator {
   // since (at its biases): the restart's attitude, position and velocity.
   std::optional<NavigationState> healthy_propagated_;
   std::optional<TimeNs> last_restart_t_;
+  double restart_velocity_sigma_ = kRestartVelocitySigma;  // the next restart's prior
   SvioHealthMonitor monitor_;
   SolveSignals solve_signals_;   // of the last window solve and outlier gate
   NavigationState first_start_;  // the state start() was first given

@@ -22,7 +22,7 @@ SvioHealthSettings read_svio_health_settings(const ConfigNode& n) {
                  "lost_tracked_landmarks", "max_outlier_fraction", "degraded_outlier_fraction",
                  "min_checked_observations", "max_velocity_innovation_sigma", "degraded_bias_step",
                  "max_bias_step", "max_propagation_s", "restart_grace_keyframes",
-                 "keyframes_off_to_diverge"});
+                 "keyframes_off_to_diverge", "rebuild"});
   SvioHealthSettings s;
   s.enabled = n.get_or("enabled", s.enabled);
   auto count = [&](const char* key, int* value, int least) {
@@ -54,6 +54,7 @@ SvioHealthSettings read_svio_health_settings(const ConfigNode& n) {
   positive("max_propagation_s", &s.max_propagation_s);
   count("restart_grace_keyframes", &s.restart_grace_keyframes, 0);
   count("keyframes_off_to_diverge", &s.keyframes_off_to_diverge, 1);
+  s.rebuild = n.get_or("rebuild", s.rebuild);
   return s;
 }
 
@@ -100,11 +101,13 @@ SvioHealthVerdict SvioHealthMonitor::judge_signals(const WindowSignals& s) {
   // low-texture approach of Zigzag sunny seed 11 at 240 s this is what
   // precedes the tilt and velocity running off; experiments/robustness/.)
   if (s.solve) keyframes_unfit_ = frame_off ? keyframes_unfit_ + 1 : 0;
-  if (frame_off && keyframes_unfit_ >= c.keyframes_off_to_diverge) {
+  if (s.solve && frame_off && keyframes_unfit_ >= c.keyframes_off_to_diverge) {
     SvioHealthVerdict v{SvioHealth::kDegraded, "window rebuilt: its landmarks miss " +
                                                    std::to_string(keyframes_unfit_) +
                                                    " keyframes in a row"};
-    v.rebuild = true;
+    v.rebuild = c.rebuild;
+    if (!v.rebuild)
+      v.reason = "its landmarks miss " + std::to_string(keyframes_unfit_) + " keyframes in a row";
     keyframes_unfit_ = 0;
     return v;
   }
