@@ -3,10 +3,11 @@
 // drawn from):
 //   ok        the window is constrained by vision as designed;
 //   degraded  vision holds the state weakly (few landmarks, few near ones,
-//             many observations off): the estimate goes on, flagged;
-//   diverged  the state is wrong (vision and the IMU contradict it); the window
-//             restarts (SlidingWindowEstimator) and the fusion does not
-//             trust the motion across it.
+//             many observations off): the estimate goes on, flagged; when the
+//             window's landmarks stop explaining the images it is rebuilt;
+//   diverged  the state is wrong (vision and the IMU contradict it, it left
+//             its bounds); the window restarts (SlidingWindowEstimator) and
+//             the fusion does not trust the motion across it.
 #pragma once
 
 #include <optional>
@@ -90,7 +91,7 @@ struct SvioHealthSettings {
   // The velocity innovation, in its standard deviations, beyond which the
   // frame's solve has left the IMU's prediction (a frozen image, an IMU spike).
   double max_velocity_innovation_sigma = 6.0;
-  // Bias steps between solves (in the units of WindowSignals) beyond which
+  // Bias steps between solves (in the units of SolveSignals) beyond which
   // the window is degraded (degraded_bias_step) or diverged (max_bias_step).
   double degraded_bias_step = 3.0, max_bias_step = 10.0;
   // A restart propagates the last ok keyframe by the IMU when it is at most
