@@ -72,6 +72,12 @@ SvioHealthVerdict SvioHealthMonitor::judge(const WindowSignals& s) {
   // restarted velocity can explain restarts again (a spike lasting on).
   const bool imu_beyond_restart =
       v.imu_suspect && s.frame.vision_disagreement_m > s.frame.restart_explains_m;
+  if (v.rebuild && grace_keyframes_ > 0) {
+    // A new window needs its keyframes before it can fit the images again.
+    v.rebuild = false;
+    v.reason = "settling after a restart (" + v.reason + ")";
+  }
+  if (v.rebuild) v.reason = "window rebuilt: " + v.reason;
   if (v.health == SvioHealth::kDiverged && grace_keyframes_ > 0 && !imu_beyond_restart) {
     v.health = SvioHealth::kDegraded;
     v.reason = "settling after a restart (" + v.reason + ")";
@@ -102,12 +108,10 @@ SvioHealthVerdict SvioHealthMonitor::judge_signals(const WindowSignals& s) {
   // precedes the tilt and velocity running off; experiments/robustness/.)
   if (s.solve) keyframes_unfit_ = frame_off ? keyframes_unfit_ + 1 : 0;
   if (s.solve && frame_off && keyframes_unfit_ >= c.keyframes_off_to_diverge) {
-    SvioHealthVerdict v{SvioHealth::kDegraded, "window rebuilt: its landmarks miss " +
-                                                   std::to_string(keyframes_unfit_) +
-                                                   " keyframes in a row"};
+    SvioHealthVerdict v{
+        SvioHealth::kDegraded,
+        "its landmarks miss " + std::to_string(keyframes_unfit_) + " keyframes in a row"};
     v.rebuild = c.rebuild;
-    if (!v.rebuild)
-      v.reason = "its landmarks miss " + std::to_string(keyframes_unfit_) + " keyframes in a row";
     keyframes_unfit_ = 0;
     return v;
   }

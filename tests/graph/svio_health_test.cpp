@@ -45,6 +45,13 @@ TEST(SvioHealthMonitor, MostObservationsOffIsDivergedAndSaysWhichSensor) {
   EXPECT_EQ(second.health, SvioHealth::kDegraded);
   EXPECT_TRUE(second.rebuild);
   EXPECT_FALSE(second.imu_suspect);
+  // Not again within the grace period of a restart or rebuild: the new
+  // window needs its keyframes first.
+  monitor.reset();
+  EXPECT_FALSE(monitor.judge(s).rebuild);
+  const SvioHealthVerdict settling = monitor.judge(s);
+  EXPECT_FALSE(settling.rebuild);
+  EXPECT_NE(settling.reason.find("settling"), std::string::npos) << settling.reason;
   // After its solve the newest keyframe still mostly off, twice: diverged.
   SvioHealthMonitor unfit{SvioHealthSettings{}};
   WindowSignals solved = healthy_keyframe();
