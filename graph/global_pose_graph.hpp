@@ -62,11 +62,11 @@ struct FusionSettings {
   double max_association_gap_s = 0.1;  // farthest a measurement may be from odometry
   // The share of their information the odometry's relative factors keep
   // across a restart of SVIO's window (add_odometry's `after_restart`). The
-  // restart's step carries what the window got wrong while it degraded
-  // (metres); a chain bends so softly (its slowest mode ~ w (pi/N)^2 for N
-  // nodes) that even 1/400 of the information pulled the 10 s before a 2 m
-  // step by 1.5 m (test TheChainIsNotTrustedAcrossAnOdometryRestart). The
-  // default is a break in the chain that the next fix closes; 1 trusts it.
+  // restart's step carries what the window got wrong while it degraded, and
+  // a chain bends so softly (its slowest mode ~ w (pi/N)^2 for N nodes) that
+  // any share of information that still ties it spreads the step along it
+  // (test TheChainIsNotTrustedAcrossAnOdometryRestart). The default is a
+  // break in the chain that the next fix closes; 1 trusts it.
   double restart_information_scale = 1e-6;
   Pose initial_T_world_IR;  // used until the first solve
   SolverSettings solver;

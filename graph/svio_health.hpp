@@ -109,10 +109,8 @@ struct SvioHealthSettings {
   // their solve and with vision alone not fitting them either, before the
   // window is rebuilt.
   int keyframes_off_to_diverge = 2;
-  // Whether such a window is rebuilt (false: only flagged). Renewing the
-  // landmarks alone, the states, IMU factors and prior kept, did not do: on
-  // Zigzag sunny seed 11 it gave 16.9 m and 16 restarts where the rebuilt
-  // window gives 0.86 m (experiments/robustness/README.md).
+  // Whether such a window is rebuilt (false: only flagged). The whole window
+  // is renewed, not its landmarks alone (experiments/robustness/README.md).
   bool rebuild = true;
 };
 
