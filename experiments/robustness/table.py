@@ -23,7 +23,14 @@ COLUMNS = ["svio_rmse", "svio_max", "drift_pct", "restarts", "rebuilds", "degrad
 
 
 def run_row(run_dir):
-    """The table's figures of one finished run, or None."""
+    """The table's figures of one finished run, or None (an interrupted or
+    failed run writes its metrics too: only a run the sweep marked done counts)."""
+    try:
+        with open(os.path.join(run_dir, "status")) as f:
+            if f.read().strip() != "done":
+                return None
+    except OSError:
+        pass
     try:
         with open(os.path.join(run_dir, "metrics.json")) as f:
             metrics = json.load(f)
