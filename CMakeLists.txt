@@ -31,6 +31,13 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(apriltag REQUIRED)
+# ROS 2 bags are read and written by our own code: MCAP chunks compressed
+# with Debian's libzstd and liblz4, sqlite3 bags through Debian's libsqlite3.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+find_package(ZLIB REQUIRED)  # CRC-32 of MCAP records
 
 # ROS1 bag I/O through Debian's rosbag storage libraries (no ROS master). Its
 # headers pull in Debian's pluginlib/class_loader (ROS 2 layout): their include

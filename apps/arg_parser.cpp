@@ -1,7 +1,9 @@
 #include "apps/arg_parser.hpp"
 
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
+#include <sstream>
 
 namespace fmc {
 
@@ -123,8 +125,13 @@ int ArgParser::get_int(const std::string& name) const {
 }
 
 std::string ArgParser::help() const {
-  // The command's name (its positionals, if spelled in command_, come next).
-  std::string out = "usage: fmc-svil " + command_.substr(0, command_.find(' '));
+  // The command's name: its leading lower-case words ("bag convert"); its
+  // positionals and required options, if spelled in command_, come next.
+  std::string name;
+  std::istringstream words(command_);
+  for (std::string w; words >> w && !w.empty() && std::islower(static_cast<unsigned char>(w[0]));)
+    name += (name.empty() ? "" : " ") + w;
+  std::string out = "usage: fmc-svil " + name;
   for (const auto& p : positionals_) out += " " + p.name;
   for (const auto& o : options_) {
     if (o.required) out += " --" + o.name + " " + o.value_name;

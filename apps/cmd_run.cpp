@@ -164,8 +164,10 @@ int run_run(int argc, const char* const* argv) {
       "DIR/metrics.json and DIR/groundtruth.tum. Plots: scripts/plot_run.py DIR. Ctrl-C stops "
       "early and still writes all of them.");
   args.positional("PIPELINE", "pipeline YAML (configs/pipelines/fmc_svil.yaml)");
-  args.option("data", "PATH", "EuRoC/ASL folder, ROS1 .bag, or simulator .yaml", std::nullopt,
-              true);
+  args.option("data", "PATH",
+              "EuRoC/ASL folder, ROS1 .bag, ROS 2 bag (rosbag2 directory, .db3 or .mcap), or "
+              "simulator .yaml",
+              std::nullopt, true);
   args.option("out", "DIR", "output directory (created)", std::nullopt, true);
   args.option("tag-map", "FILE", "tag map (default: beside the data, else tag_map:)");
   add_run_input_arguments(args);

@@ -3,6 +3,7 @@
 #include "apps/arg_parser.hpp"
 #include "apps/commands.hpp"
 #include "apps/progress.hpp"
+#include "core/error.hpp"
 #include "sim/flight_simulation.hpp"
 
 namespace fmc {
@@ -21,6 +22,9 @@ int run_simulate(int argc, const char* const* argv) {
   args.flag(
       "bag",
       "also write DIR/flight.bag (ROS1: /cam0/image_raw, /cam1/image_raw, /imu0, /groundtruth)");
+  args.option("ros2", "STORAGE",
+              "also write the ROS 2 bag DIR/flight_ros2/ (rosbag2 directory, mcap or sqlite3; "
+              "the same topics)");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
   if (!args.parse(argc, argv)) return 0;
@@ -31,19 +35,31 @@ int run_simulate(int argc, const char* const* argv) {
     config.world.seed = config.imu.seed = config.seed;
   }
   const double duration = args.find("duration") ? args.get_double("duration") : 0.0;
+  SimulationBags bags;
+  if (args.flag_set("bag")) bags.ros1_bag = args.get("out") + "/flight.bag";
+  if (args.find("ros2")) {
+    bags.ros2_storage = args.get("ros2");
+    if (bags.ros2_storage == "db3") bags.ros2_storage = "sqlite3";
+    if (bags.ros2_storage != "mcap" && bags.ros2_storage != "sqlite3")
+      throw ConfigError("--ros2 " + args.get("ros2") + ": expected mcap or sqlite3 (db3)");
+    bags.ros2_directory = args.get("out") + "/flight_ros2";
+  }
   const ProgressLine progress("simulate", "frame", args.flag_set("quiet"));
   const SimulationSummary s = write_simulated_flight(
       config, args.get("out"), duration, !args.flag_set("no-images"),
       [&](std::size_t f, std::size_t n) {
         if (f % 5 == 0 || f + 1 == n) progress.update(f + 1, n);
       },
-      args.flag_set("bag") ? args.get("out") + "/flight.bag" : "");
+      bags);
   std::printf("simulated %.1f s (%.1f m path): %zu IMU samples, %zu stereo frames", s.duration_s,
               s.path_length_m, s.imu_samples, s.stereo_frames);
   if (s.stereo_frames > 0)
     std::printf(", %.1f stereo frames/s rendered", s.stereo_frames / s.render_seconds);
-  std::printf("\nwrote %s (EuRoC/ASL), camchain.yaml, imu.yaml, tag_map.yaml\n",
-              args.get("out").c_str());
+  std::printf("\nwrote %s (EuRoC/ASL), camchain.yaml, imu.yaml, tag_map.yaml%s%s\n",
+              args.get("out").c_str(), bags.ros1_bag.empty() ? "" : ", flight.bag",
+              bags.ros2_directory.empty()
+                  ? ""
+                  : (", flight_ros2/ (ROS 2, " + bags.ros2_storage + ")").c_str());
   return 0;
 }
 

@@ -35,7 +35,9 @@ int run_svio(int argc, const char* const* argv) {
       "aligned at the first pose only).");
   args.positional("PIPELINE", "pipeline YAML with an svio: section (configs/pipelines/)");
   args.option("sim", "CONFIG", "simulator YAML (configs/sim/); streamed, no images on disk");
-  args.option("data", "PATH", "EuRoC/ASL folder (mav0/cam0, cam1, imu0) or ROS1 .bag");
+  args.option("data", "PATH",
+              "EuRoC/ASL folder (mav0/cam0, cam1, imu0), ROS1 .bag or ROS 2 bag (rosbag2 "
+              "directory, .db3, .mcap)");
   add_run_input_arguments(args);
   args.option("out", "DIR", "output directory (created)", std::nullopt, true);
   args.flag("imu-rate", "also write DIR/svio_imu.tum at the IMU rate");

@@ -15,5 +15,6 @@ int run_simulate(int argc, const char* const* argv);
 int run_lab(int argc, const char* const* argv);
 int run_svio(int argc, const char* const* argv);
 int run_sweep(int argc, const char* const* argv);
+int run_bag(int argc, const char* const* argv);
 
 }  // namespace fmc

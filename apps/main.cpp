@@ -16,7 +16,7 @@ struct Command {
 };
 
 constexpr Command kCommands[] = {
-    {"run", "FMC-SVIL end to end on a recorded (EuRoC, ROS1 bag) or simulated flight",
+    {"run", "FMC-SVIL end to end on a recorded (EuRoC, ROS1 or ROS 2 bag) or simulated flight",
      fmc::run_run},
     {"fuse", "fuse logged odometry and tag fixes in the weighted global pose graph (Eq. 23-25)",
      fmc::run_fuse},
@@ -35,6 +35,8 @@ constexpr Command kCommands[] = {
      fmc::run_sweep},
     {"lab", "the laboratory experiment of Sec. 4.1: ATM Cases 1-4 against distance and angle",
      fmc::run_lab},
+    {"bag", "a ROS1 or ROS 2 bag: info, export to EuRoC/ASL, convert between ROS1, MCAP, sqlite3",
+     fmc::run_bag},
     {"check-config", "load a config (pipeline, camchain, imu, tag map, flight) and report it",
      fmc::run_check_config},
 };

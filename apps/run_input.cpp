@@ -4,7 +4,9 @@
 
 #include "apps/arg_parser.hpp"
 #include "core/error.hpp"
+#include "frontends/ros2_bag_stream.hpp"
 #include "frontends/ros_bag.hpp"
+#include "frontends/rosbag2.hpp"
 #include "sim/simulated_stream.hpp"
 
 namespace fmc {
@@ -71,6 +73,22 @@ BagTopics bag_topics(const RunInput& in, const ConfigNode* pipeline) {
 RunInput open_run_input(const RunInputOptions& o) {
   RunInput in;
   const std::string& data = o.data;
+  if (is_ros2_bag(data)) {
+    in.kind = "ros2";
+    // The calibration beside the bag: in its directory, else one up (the
+    // simulator writes DIR/flight_ros2/ beside DIR/camchain.yaml).
+    namespace fs = std::filesystem;
+    fs::path dir = fs::is_directory(data) ? fs::path(data) : fs::path(data).parent_path();
+    if (dir.empty()) dir = ".";
+    if (!file_exists((dir / "camchain.yaml").string()) &&
+        file_exists((dir.parent_path() / "camchain.yaml").string()))
+      dir = dir.parent_path();
+    load_calibration(in, o, dir.string());
+    const auto& cam = in.cameras.cameras[0];
+    in.stream = open_ros2_bag_stream(data, bag_topics(in, o.pipeline), cam.width, cam.height);
+    in.ground_truth = read_ros2_bag_poses(data, "/groundtruth");
+    return in;
+  }
   if (std::filesystem::is_directory(data)) {
     in.kind = "euroc";
     load_calibration(in, o, data);
@@ -113,7 +131,9 @@ RunInput open_run_input(const RunInputOptions& o) {
     in.stream = std::make_unique<SimulatedFlightStream>(flight, "sim:" + data);
     return in;
   }
-  throw InputError(data + ": not a directory (EuRoC/ASL), a .bag or a simulator .yaml");
+  throw InputError(data +
+                   ": not a directory (EuRoC/ASL or rosbag2), a .bag, .db3, .mcap or a "
+                   "simulator .yaml");
 }
 
 namespace {

@@ -1,5 +1,6 @@
 add_subdirectory(fusion_benchmark)
 add_subdirectory(render_benchmark)
 add_subdirectory(atm_benchmark)
+add_subdirectory(bag_read_benchmark)
 add_subdirectory(landmark_truth)
 add_subdirectory(stereo_truth)

@@ -3,12 +3,14 @@
 #include <geometry_msgs/PoseStamped.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
 
 #include <map>
 
 #include "core/error.hpp"
+#include "frontends/ros2_messages.hpp"
 
 namespace fmc {
 namespace {
@@ -114,19 +116,22 @@ void RosBagWriter::write_pose(const std::string& topic, TimeNs t, const Pose& po
   impl_->bag.write(topic, msg.header.stamp, msg);
 }
 
+// A sensor_msgs/Imu as a sample; non-finite values are an error naming `where`.
+ImuSample imu_sample(const sensor_msgs::Imu& m, const std::string& where) {
+  ImuSample s;
+  s.t = from_ros(m.header.stamp);
+  s.gyro = Eigen::Vector3d(m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z);
+  s.accel =
+      Eigen::Vector3d(m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z);
+  if (!s.gyro.allFinite() || !s.accel.allFinite())
+    throw InputError(where + ": non-finite IMU values at " + format_seconds(s.t) + " s");
+  return s;
+}
+
 std::vector<ImuSample> read_bag_imu(const std::string& path, const std::string& topic) {
   std::vector<ImuSample> out;
   for_each_message<sensor_msgs::Imu>(path, topic, [&](const sensor_msgs::Imu& m) {
-    ImuSample s;
-    s.t = from_ros(m.header.stamp);
-    s.gyro = Eigen::Vector3d(m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z);
-    s.accel =
-        Eigen::Vector3d(m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z);
-    if (!s.gyro.allFinite() || !s.accel.allFinite()) {
-      throw InputError(path + ": topic '" + topic + "': non-finite IMU values at " +
-                       format_seconds(s.t) + " s");
-    }
-    out.push_back(s);
+    out.push_back(imu_sample(m, path + ": topic '" + topic + "'"));
   });
   return out;
 }
@@ -177,6 +182,64 @@ std::vector<std::string> list_bag_topics(const std::string& path) {
   for (const auto& [topic, info] : topics)
     out.push_back(topic + " " + info.first + " " + std::to_string(info.second));
   return out;
+}
+
+std::vector<BagTopicSummary> summarize_bag_topics(const std::string& path) {
+  std::vector<BagTopicSummary> out;
+  try {
+    rosbag::Bag bag(path, rosbag::bagmode::Read);
+    rosbag::View view(bag);
+    std::map<std::string, std::string> types;
+    for (const rosbag::ConnectionInfo* c : view.getConnections()) types[c->topic] = c->datatype;
+    for (const auto& [topic, type] : types) {
+      rosbag::View one(bag, rosbag::TopicQuery(topic));
+      BagTopicSummary t{topic, type, one.size(), 0, 0};
+      if (t.count > 0) {
+        t.first = from_ros(one.getBeginTime());
+        t.last = from_ros(one.getEndTime());
+      }
+      out.push_back(t);
+    }
+  } catch (const rosbag::BagException& e) {
+    throw InputError(path + ": " + e.what());
+  }
+  return out;
+}
+
+SkippedMessages copy_bag_sensor_messages(const std::string& path, SensorBagWriter& out) {
+  SkippedMessages skipped;
+  try {
+    rosbag::Bag bag(path, rosbag::bagmode::Read);
+    for (const rosbag::MessageInstance& m : rosbag::View(bag)) {
+      const std::string where = path + ": topic '" + m.getTopic() + "'";
+      if (const auto image = m.instantiate<sensor_msgs::Image>()) {
+        const TimeNs t = from_ros(image->header.stamp);
+        out.write_image(m.getTopic(), t,
+                        raw_image_to_mono8(image->encoding, image->height, image->width,
+                                           image->step, image->is_bigendian != 0,
+                                           image->data.data(), image->data.size(), where),
+                        image->header.frame_id);
+      } else if (const auto packed = m.instantiate<sensor_msgs::CompressedImage>()) {
+        out.write_image(m.getTopic(), from_ros(packed->header.stamp),
+                        compressed_image_to_mono8(packed->data.data(), packed->data.size(),
+                                                  packed->format, where),
+                        packed->header.frame_id);
+      } else if (const auto imu = m.instantiate<sensor_msgs::Imu>()) {
+        out.write_imu(m.getTopic(), imu_sample(*imu, where), imu->header.frame_id);
+      } else if (const auto pose = m.instantiate<geometry_msgs::PoseStamped>()) {
+        const auto& p = pose->pose.position;
+        const auto& q = pose->pose.orientation;
+        out.write_pose(m.getTopic(), from_ros(pose->header.stamp),
+                       Pose(Eigen::Vector3d(p.x, p.y, p.z), Eigen::Quaterniond(q.w, q.x, q.y, q.z)),
+                       pose->header.frame_id);
+      } else {
+        ++skipped[m.getDataType()];
+      }
+    }
+  } catch (const rosbag::BagException& e) {
+    throw InputError(path + ": " + e.what() + " (truncated or corrupt bag?)");
+  }
+  return skipped;
 }
 
 }  // namespace fmc

@@ -10,23 +10,25 @@
 
 #include "core/euroc_layout.hpp"
 #include "core/imu_sample.hpp"
+#include "frontends/bag_stream.hpp"
 #include "frontends/sensor_stream.hpp"
 
 namespace fmc {
 
-class RosBagWriter {
+class RosBagWriter final : public SensorBagWriter {
  public:
   explicit RosBagWriter(const std::string& path);  // creates/overwrites
-  ~RosBagWriter();
+  ~RosBagWriter() override;
   RosBagWriter(const RosBagWriter&) = delete;
   RosBagWriter& operator=(const RosBagWriter&) = delete;
 
   void write_image(const std::string& topic, TimeNs t, const cv::Mat& mono8,
-                   const std::string& frame_id);
-  void write_imu(const std::string& topic, const ImuSample& sample, const std::string& frame_id);
+                   const std::string& frame_id) override;
+  void write_imu(const std::string& topic, const ImuSample& sample,
+                 const std::string& frame_id) override;
   void write_pose(const std::string& topic, TimeNs t, const Pose& pose,
-                  const std::string& frame_id);
-  void close();
+                  const std::string& frame_id) override;
+  void close() override;
 
  private:
   struct Impl;
@@ -46,14 +48,23 @@ std::vector<BagImage> read_bag_images(const std::string& path, const std::string
 // Every topic with its message type and count, as "topic type count" lines.
 std::vector<std::string> list_bag_topics(const std::string& path);
 
+struct BagTopicSummary {
+  std::string name, type;
+  std::uint64_t count = 0;
+  TimeNs first = 0, last = 0;  // record times
+};
+std::vector<BagTopicSummary> summarize_bag_topics(const std::string& path);
+
+// Every sensor_msgs/Image (as mono8), CompressedImage (decoded to mono8),
+// Imu and geometry_msgs/PoseStamped of the bag into `out`, in the bag's
+// order at their header stamps; other types are counted in the result.
+SkippedMessages copy_bag_sensor_messages(const std::string& path, SensorBagWriter& out);
+
 // A bag as a SensorStream: the IMU read up front, images decoded one stereo
 // frame at a time (sensor_msgs/Image mono8, rgb8, bgr8 or
 // sensor_msgs/CompressedImage), cam0 and cam1 paired by equal header stamps.
 // A missing topic, a truncated bag, an undecodable image or one that is not
 // width x height (when given) is an error naming the bag, topic and stamp.
-struct BagTopics {
-  std::string cam0, cam1, imu;
-};
 std::unique_ptr<SensorStream> open_bag_stream(const std::string& path, const BagTopics& topics,
                                               int width = 0, int height = 0);
 

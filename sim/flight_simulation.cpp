@@ -9,6 +9,7 @@
 
 #include "core/error.hpp"
 #include "frontends/ros_bag.hpp"
+#include "frontends/rosbag2_writer.hpp"
 #include "sim/euroc_writer.hpp"
 
 namespace fmc {
@@ -137,7 +138,7 @@ std::pair<cv::Mat, cv::Mat> SimulatedFlight::render_stereo(std::size_t f) const 
 SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::string& directory,
                                          double duration_s, bool images,
                                          const SimulationProgress& progress,
-                                         const std::string& bag_path) {
+                                         const SimulationBags& bags) {
   const SimulatedFlight flight(c, duration_s);
   SimulationSummary summary;
   summary.duration_s = flight.duration_s();
@@ -147,12 +148,22 @@ SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::s
   const auto& samples = flight.imu();
   const auto& states = flight.ground_truth();
   std::unique_ptr<RosBagWriter> bag;
-  if (!bag_path.empty()) {
-    bag = std::make_unique<RosBagWriter>(bag_path);
-    for (const auto& sample : samples) bag->write_imu("/imu0", sample, "imu0");
+  std::unique_ptr<Ros2BagWriter> bag2;
+  if (!bags.ros1_bag.empty()) bag = std::make_unique<RosBagWriter>(bags.ros1_bag);
+  if (!bags.ros2_directory.empty())
+    bag2 = std::make_unique<Ros2BagWriter>(bags.ros2_directory, bags.ros2_storage);
+  // The same messages into each bag.
+  std::vector<SensorBagWriter*> writers;
+  if (bag) writers.push_back(bag.get());
+  if (bag2) writers.push_back(bag2.get());
+  const auto each_bag = [&](const auto& write) {
+    for (SensorBagWriter* w : writers) write(*w);
+  };
+  each_bag([&](SensorBagWriter& b) {
+    for (const auto& sample : samples) b.write_imu("/imu0", sample, "imu0");
     for (std::size_t k = 0; k < states.size(); k += 2)
-      bag->write_pose("/groundtruth", states[k].t, states[k].T_world_body, "world");
-  }
+      b.write_pose("/groundtruth", states[k].t, states[k].T_world_body, "world");
+  });
   write_euroc_imu(layout.imu_csv(), samples);
   write_euroc_groundtruth(layout.groundtruth_csv(), states);
   summary.imu_samples = samples.size();
@@ -184,10 +195,10 @@ SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::s
         const std::string file = layout.camera_dir(i++) + "/data/" + name;
         if (!cv::imwrite(file, *image)) throw InputError(file + ": cannot write image");
       }
-      if (bag) {
-        bag->write_image("/cam0/image_raw", stamp, left, "cam0");
-        bag->write_image("/cam1/image_raw", stamp, right, "cam1");
-      }
+      each_bag([&](SensorBagWriter& b) {
+        b.write_image("/cam0/image_raw", stamp, left, "cam0");
+        b.write_image("/cam1/image_raw", stamp, right, "cam1");
+      });
     }
     if (progress) progress(f, frames);
   }
@@ -197,6 +208,8 @@ SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::s
     for (int i = 0; i < 2; ++i) write_euroc_image_list(layout.camera_csv(i), entries[i]);
     summary.stereo_frames = frames;
   }
+  if (bag) bag->close();
+  if (bag2) bag2->close();
   return summary;
 }
 

@@ -90,12 +90,18 @@ class SimulatedFlight {
 // Writes DIR/mav0/{cam0,cam1,imu0,state_groundtruth_estimate0}, DIR/camchain.yaml,
 // DIR/imu.yaml and DIR/tag_map.yaml. `duration_s` <= 0 simulates the whole
 // flight; `images` false skips rendering (IMU and ground truth only).
-// With `bag_path` set, the same flight also goes into a ROS1 bag: /cam0/image_raw,
-// /cam1/image_raw (sensor_msgs/Image mono8), /imu0 (sensor_msgs/Imu) and
-// /groundtruth (geometry_msgs/PoseStamped, the IMU frame's pose, at 100 Hz).
+// The same flight can also go into a ROS1 bag (`ros1_bag`, a .bag path) and
+// a ROS 2 bag (`ros2_directory`, a rosbag2 directory of `ros2_storage` mcap
+// or sqlite3): /cam0/image_raw, /cam1/image_raw (sensor_msgs Image mono8),
+// /imu0 (Imu) and /groundtruth (geometry_msgs PoseStamped, the IMU frame's
+// pose, at 100 Hz).
+struct SimulationBags {
+  std::string ros1_bag;
+  std::string ros2_directory, ros2_storage = "mcap";
+};
 SimulationSummary write_simulated_flight(const SimulationConfig& config,
                                          const std::string& directory, double duration_s,
                                          bool images, const SimulationProgress& progress = {},
-                                         const std::string& bag_path = "");
+                                         const SimulationBags& bags = {});
 
 }  // namespace fmc

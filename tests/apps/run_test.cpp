@@ -1,5 +1,6 @@
 // fmc-svil run end to end on a short rendered flight: the same trajectory from
-// the EuRoC folder, the ROS1 bag and the live simulator; the outputs a user
+// the EuRoC folder, the ROS1 bag, the ROS 2 bags (MCAP, sqlite3) and the live
+// simulator; the outputs a user
 // relies on; bad input answered by one line and a non-zero exit; Ctrl-C
 // leaves valid files.
 #include <fcntl.h>
@@ -16,6 +17,7 @@
 
 #include "core/trajectory_io.hpp"
 #include "tests/support/cli_runner.hpp"
+#include "tests/support/read_file.hpp"
 
 namespace fmc {
 namespace {
@@ -28,13 +30,6 @@ const std::string kFlightConfig = kSource + "/configs/sim/demo.yaml";
 // Three seconds at rest (initialisation, the take-off bundle in view), then
 // the climb: enough for the whole chain, short enough for a unit test.
 constexpr double kSeconds = 4.5;
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 class Run : public ::testing::Test {
  protected:
@@ -56,9 +51,14 @@ class Run : public ::testing::Test {
     if (!fs::is_directory(*flight_)) {
       const std::string aside = *flight_ + ".part" + std::to_string(::getpid());
       fs::create_directories(fs::path(aside).parent_path());
-      const CliResult r = run_cli("simulate " + kFlightConfig + " --duration " +
-                                  std::to_string(kSeconds) + " --bag --quiet --out " + aside);
+      const CliResult r =
+          run_cli("simulate " + kFlightConfig + " --duration " + std::to_string(kSeconds) +
+                  " --bag --ros2 mcap --quiet --out " + aside);
       ASSERT_EQ(r.exit_code, 0) << r.out;
+      // The same bag in sqlite3, by the converter (a copy of every message).
+      const CliResult c = run_cli("bag convert " + aside + "/flight_ros2 " + aside +
+                                  "/flight_db3 --storage sqlite3");
+      ASSERT_EQ(c.exit_code, 0) << c.out;
       std::error_code ignored;
       fs::rename(aside, *flight_, ignored);  // another process may have won
       fs::remove_all(aside, ignored);
@@ -89,7 +89,7 @@ double max_position_difference(const Trajectory& a, const Trajectory& b) {
   return worst;
 }
 
-TEST_F(Run, EurocFolderBagAndLiveSimulatorGiveTheSameTrajectory) {
+TEST_F(Run, EveryFormatAndTheLiveSimulatorGiveTheSameTrajectory) {
 #ifdef FMC_SANITIZED
   // Three runs and a live render take over ctest's 300 s under ASan; the
   // Release build runs this test, the sanitizers see run() in the others.
@@ -100,6 +100,10 @@ TEST_F(Run, EurocFolderBagAndLiveSimulatorGiveTheSameTrajectory) {
   ASSERT_EQ(euroc.exit_code, 0) << euroc.out;
   const CliResult bag = run(flight() + "/flight.bag", out + "/bag");
   ASSERT_EQ(bag.exit_code, 0) << bag.out;
+  const CliResult mcap = run(flight() + "/flight_ros2", out + "/mcap");
+  ASSERT_EQ(mcap.exit_code, 0) << mcap.out;
+  const CliResult db3 = run(flight() + "/flight_db3", out + "/db3");
+  ASSERT_EQ(db3.exit_code, 0) << db3.out;
   const CliResult live =
       run(kFlightConfig, out + "/live", "--duration " + std::to_string(kSeconds));
   ASSERT_EQ(live.exit_code, 0) << live.out;
@@ -109,12 +113,13 @@ TEST_F(Run, EurocFolderBagAndLiveSimulatorGiveTheSameTrajectory) {
     ASSERT_GT(e.size(), 30u) << file;  // over a second of output
     // The same images and IMU samples (PNG and mono8 are lossless) through a
     // deterministic pipeline: equal up to float formatting.
-    EXPECT_LT(max_position_difference(e, read_trajectory(out + "/bag" + file)), 1e-6) << file;
-    EXPECT_LT(max_position_difference(e, read_trajectory(out + "/live" + file)), 1e-6) << file;
+    for (const char* other : {"/bag", "/mcap", "/db3", "/live"})
+      EXPECT_LT(max_position_difference(e, read_trajectory(out + other + file)), 1e-6)
+          << other << file;
   }
   // At rest in front of the take-off bundle, the global pose is right from
   // the first output on: within the ATM's few centimetres (Sec. 4.1).
-  const std::string metrics = read_text(out + "/euroc/metrics.json");
+  const std::string metrics = test::read_file(out + "/euroc/metrics.json");
   EXPECT_NE(metrics.find("\"svio\""), std::string::npos) << metrics;
   const auto rmse_at = metrics.find("\"rmse\": ");
   ASSERT_NE(rmse_at, std::string::npos) << metrics;
@@ -131,7 +136,7 @@ TEST_F(Run, WritesEveryOutputAndTheValuesUsed) {
     EXPECT_TRUE(std::filesystem::is_regular_file(out + "/" + file)) << file;
   }
   EXPECT_FALSE(read_trajectory(out + "/atm.tum").empty());
-  const std::string resolved = read_text(out + "/config.resolved.yaml");
+  const std::string resolved = test::read_file(out + "/config.resolved.yaml");
   EXPECT_NE(resolved.find("git_revision:"), std::string::npos) << resolved;
   // A value from the file (the extends chain) and a default nobody wrote.
   EXPECT_NE(resolved.find("stereo_gate_m: 0.1"), std::string::npos) << resolved;
@@ -139,11 +144,11 @@ TEST_F(Run, WritesEveryOutputAndTheValuesUsed) {
   // A command-line override, and the command that reproduces the run.
   EXPECT_NE(resolved.find("max_features: 190"), std::string::npos) << resolved;
   EXPECT_NE(resolved.find("--set svio.frontend.max_features=190"), std::string::npos) << resolved;
-  const std::string timing = read_text(out + "/timing.json");
+  const std::string timing = test::read_file(out + "/timing.json");
   for (const char* key : {"\"svio_frontend\"", "\"atm\"", "\"fusion\"", "\"real_time_factor\"",
                           "\"peak_resident_mib\""})
     EXPECT_NE(timing.find(key), std::string::npos) << key << " in " << timing;
-  const std::string metrics = read_text(out + "/metrics.json");
+  const std::string metrics = test::read_file(out + "/metrics.json");
   for (const char* key : {"\"ape\"", "\"median\"", "\"path_length_m\"", "\"duration_s\"",
                           "\"frames\"", "\"alignment\": \"none\"", "\"alignment\": \"origin\""})
     EXPECT_NE(metrics.find(key), std::string::npos) << key << " in " << metrics;
@@ -156,7 +161,7 @@ TEST_F(Run, SvioOnlyPipelineHasNoWorldFrame) {
                               flight() + " --out " + out + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_FALSE(read_trajectory(out + "/svio.tum").empty());
-  EXPECT_TRUE(read_text(out + "/trajectory.tum").empty());
+  EXPECT_TRUE(test::read_file(out + "/trajectory.tum").empty());
   EXPECT_FALSE(std::filesystem::exists(out + "/T_world_IR.txt"));
 }
 
@@ -208,7 +213,7 @@ TEST_F(Run, FolderWithoutImuNamesTheFile) {
 
 TEST_F(Run, ImagesOfTheWrongSizeNameTheFile) {
   const std::string data = copy_flight(flight(), *dir_ + "/wrong_size");
-  std::string camchain = read_text(data + "/camchain.yaml");
+  std::string camchain = test::read_file(data + "/camchain.yaml");
   for (std::size_t at = camchain.find("[848, 480]"); at != std::string::npos;
        at = camchain.find("[848, 480]"))
     camchain.replace(at, 10, "[640, 480]");
@@ -220,7 +225,7 @@ TEST_F(Run, ImagesOfTheWrongSizeNameTheFile) {
 std::string edit_imu(const std::string& data, int line,
                      const std::function<std::string(const std::string&)>& edit) {
   const std::string path = data + "/mav0/imu0/data.csv";
-  std::istringstream in(read_text(path));
+  std::istringstream in(test::read_file(path));
   std::string text, row;
   for (int n = 0; std::getline(in, row); ++n) text += (n == line ? edit(row) : row) + "\n";
   test::write_text_file(path, text);
@@ -246,7 +251,7 @@ TEST_F(Run, NanImuSampleNamesTheLine) {
 
 TEST_F(Run, TagMapListingAnIdTwiceIsAnError) {
   const std::string data = copy_flight(flight(), *dir_ + "/twice");
-  std::string map = read_text(data + "/tag_map.yaml");
+  std::string map = test::read_file(data + "/tag_map.yaml");
   const auto first = map.find("{id: 1,");
   ASSERT_NE(first, std::string::npos) << map.substr(0, 400);
   map.replace(first, 7, "{id: 0,");
@@ -270,19 +275,19 @@ TEST_F(Run, InterruptLeavesValidTrajectories) {
           out.c_str(), "--quiet", static_cast<char*>(nullptr));
     _exit(127);
   }
-  const auto lines = [&] { return test::count_lines(read_text(out + "/svio.tum")); };
+  const auto lines = [&] { return test::count_lines(test::read_file(out + "/svio.tum")); };
   for (int waited = 0; lines() < 20 && waited < 3000; ++waited) usleep(100000);  // <= 300 s
   const int written_before = lines();
   kill(child, SIGINT);
   int status = 0;
   ASSERT_EQ(waitpid(child, &status, 0), child);
-  ASSERT_TRUE(WIFEXITED(status)) << read_text(log);
-  EXPECT_EQ(WEXITSTATUS(status), 130) << read_text(log);
-  EXPECT_GE(written_before, 20) << read_text(log);
+  ASSERT_TRUE(WIFEXITED(status)) << test::read_file(log);
+  EXPECT_EQ(WEXITSTATUS(status), 130) << test::read_file(log);
+  EXPECT_GE(written_before, 20) << test::read_file(log);
   const Trajectory svio = read_trajectory(out + "/svio.tum");  // parses: every line complete
   EXPECT_GE(static_cast<int>(svio.size()), written_before);
   EXPECT_TRUE(std::filesystem::is_regular_file(out + "/timing.json"));
-  EXPECT_NE(read_text(log).find("(interrupted)"), std::string::npos) << read_text(log);
+  EXPECT_NE(test::read_file(log).find("(interrupted)"), std::string::npos) << test::read_file(log);
 }
 
 }  // namespace

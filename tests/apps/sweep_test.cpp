@@ -17,6 +17,7 @@
 #include "apps/sweep_spec.hpp"
 #include "tests/support/cli_runner.hpp"
 #include "tests/support/error_message.hpp"
+#include "tests/support/read_file.hpp"
 
 namespace fmc {
 namespace {
@@ -26,13 +27,6 @@ using test::CliResult;
 using test::run_cli;
 
 const std::string kSource = FMC_SOURCE_DIR;
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> out;
@@ -158,16 +152,16 @@ TEST(Sweep, RecordsAFailedRunAndFinishesTheOthers) {
                "variants:\n  - {name: good}\n  - {name: typo, set: {svio.window.keyframse: 5}}\n");
   const CliResult r = run_cli("sweep " + file + " --out " + dir + "/out --jobs 2");
   EXPECT_EQ(r.exit_code, 1) << r.out;
-  const std::vector<std::string> rows = lines_of(read_text(dir + "/out/results.csv"));
+  const std::vector<std::string> rows = lines_of(test::read_file(dir + "/out/results.csv"));
   ASSERT_EQ(rows.size(), 3u) << r.out;
   EXPECT_EQ(rows[0].rfind("run,flight,variant,status,ape_rmse", 0), 0u) << rows[0];
   EXPECT_EQ(rows[1].rfind("demo_good,demo,good,done,0.", 0), 0u) << rows[1];
   EXPECT_EQ(rows[2].rfind("demo_typo,demo,typo,failed,", 0), 0u) << rows[2];
   EXPECT_NE(rows[2].find("did you mean 'keyframes'"), std::string::npos) << rows[2];
   // Each run keeps the command that reproduces it.
-  EXPECT_NE(
-      read_text(dir + "/out/runs/demo_typo/command.txt").find("--set svio.window.keyframse=5"),
-      std::string::npos);
+  EXPECT_NE(test::read_file(dir + "/out/runs/demo_typo/command.txt")
+                .find("--set svio.window.keyframse=5"),
+            std::string::npos);
 }
 
 TEST(Sweep, AKilledSweepResumesWithOnlyTheMissingRuns) {
@@ -192,23 +186,23 @@ TEST(Sweep, AKilledSweepResumesWithOnlyTheMissingRuns) {
   waitpid(pid, &status, 0);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);
-  EXPECT_EQ(read_text(first_status), "done\n");
-  EXPECT_NE(read_text(out + "/runs/demo_seed=3/status"), "done\n");  // not reached yet
+  EXPECT_EQ(test::read_file(first_status), "done\n");
+  EXPECT_NE(test::read_file(out + "/runs/demo_seed=3/status"), "done\n");  // not reached yet
   const auto first_time = fs::last_write_time(first_status);
 
   const CliResult rerun = run_cli("sweep " + file + " --out " + out + " --jobs 1");
   ASSERT_EQ(rerun.exit_code, 0) << rerun.out;
   EXPECT_NE(rerun.out.find("1 already done, 2 to run"), std::string::npos) << rerun.out;
   EXPECT_EQ(fs::last_write_time(first_status), first_time);  // not redone
-  const std::vector<std::string> rows = lines_of(read_text(out + "/results.csv"));
+  const std::vector<std::string> rows = lines_of(test::read_file(out + "/results.csv"));
   ASSERT_EQ(rows.size(), 4u);
   for (std::size_t i = 1; i < rows.size(); ++i)
     EXPECT_NE(rows[i].find(",done,"), std::string::npos) << rows[i];
   // --collect rebuilds the same table from the folder alone.
-  const std::string table = read_text(out + "/results.csv");
+  const std::string table = test::read_file(out + "/results.csv");
   fs::remove(out + "/results.csv");
   ASSERT_EQ(run_cli("sweep --collect " + out).exit_code, 0);
-  EXPECT_EQ(read_text(out + "/results.csv"), table);
+  EXPECT_EQ(test::read_file(out + "/results.csv"), table);
 
   // The same folder with other settings (shorter flights) is refused: its
   // finished runs would stand in the table as runs of these settings.
@@ -222,7 +216,7 @@ TEST(Sweep, AKilledSweepResumesWithOnlyTheMissingRuns) {
             std::string::npos)
       << changed.out;
   EXPECT_EQ(fs::last_write_time(first_status), first_time);
-  EXPECT_EQ(read_text(out + "/results.csv"), table);
+  EXPECT_EQ(test::read_file(out + "/results.csv"), table);
 }
 
 }  // namespace

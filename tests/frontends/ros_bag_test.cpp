@@ -22,7 +22,7 @@ TEST(RosBag, SimulatedBagHoldsWhatTheEurocFolderHolds) {
       ConfigNode::load_file(std::string(FMC_SOURCE_DIR) + "/configs/sim/s_shape_sunny.yaml"));
   const std::string dir = test::temp_path("bag_flight");
   std::filesystem::remove_all(dir);
-  write_simulated_flight(config, dir, 0.2, true, {}, dir + "/flight.bag");
+  write_simulated_flight(config, dir, 0.2, true, {}, {dir + "/flight.bag", "", "mcap"});
   const EurocLayout layout(dir);
   const auto imu_csv = read_euroc_imu(layout.imu_csv());
   const auto imu_bag = read_bag_imu(dir + "/flight.bag", "/imu0");
@@ -73,7 +73,7 @@ TEST(RosBag, TruncatedBagIsAClearError) {
       ConfigNode::load_file(std::string(FMC_SOURCE_DIR) + "/configs/sim/zigzag_sunny.yaml"));
   const std::string dir = test::temp_path("bag_truncated");
   std::filesystem::remove_all(dir);
-  write_simulated_flight(config, dir, 0.1, false, {}, dir + "/flight.bag");
+  write_simulated_flight(config, dir, 0.1, false, {}, {dir + "/flight.bag", "", "mcap"});
   const std::string truncated = dir + "/truncated.bag";
   std::filesystem::copy_file(dir + "/flight.bag", truncated);
   std::filesystem::resize_file(truncated, std::filesystem::file_size(truncated) / 2);

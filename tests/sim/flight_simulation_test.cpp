@@ -14,6 +14,7 @@
 #include "frontends/sensor_stream.hpp"
 #include "sim/simulated_stream.hpp"
 #include "tests/support/error_message.hpp"
+#include "tests/support/read_file.hpp"
 #include "tests/support/temp_path.hpp"
 
 namespace fmc {
@@ -22,12 +23,6 @@ namespace {
 SimulationConfig preset() {
   return read_simulation_config(
       ConfigNode::load_file(std::string(FMC_SOURCE_DIR) + "/configs/sim/zigzag_cloudy.yaml"));
-}
-
-std::string slurp(const std::string& path) {
-  std::stringstream s;
-  s << std::ifstream(path, std::ios::binary).rdbuf();
-  return s.str();
 }
 
 std::vector<SensorEvent> drain(SensorStream& stream) {
@@ -130,14 +125,15 @@ TEST(FlightSimulation, SameSeedSameBytesDifferentSeedDifferentData) {
   const std::string imu = "/mav0/imu0/data.csv";
   const std::string image =
       "/mav0/cam1/data/" + read_euroc_image_list(a + "/mav0/cam1/data.csv")[2].filename;
-  EXPECT_EQ(slurp(a + imu), slurp(b + imu));
-  EXPECT_EQ(slurp(a + image), slurp(b + image));
-  EXPECT_NE(slurp(a + imu), slurp(c + imu));
-  EXPECT_NE(slurp(a + image), slurp(c + image));
+  EXPECT_EQ(test::read_file(a + imu), test::read_file(b + imu));
+  EXPECT_EQ(test::read_file(a + image), test::read_file(b + image));
+  EXPECT_NE(test::read_file(a + imu), test::read_file(c + imu));
+  EXPECT_NE(test::read_file(a + image), test::read_file(c + image));
 }
 
 TEST(FlightSimulation, ConfigErrorsNameTheKey) {
-  const std::string text = slurp(std::string(FMC_SOURCE_DIR) + "/configs/sim/zigzag_cloudy.yaml");
+  const std::string text =
+      test::read_file(std::string(FMC_SOURCE_DIR) + "/configs/sim/zigzag_cloudy.yaml");
   std::string bad = text;
   bad.replace(bad.find("still_start_s: 3.0"), 18, "still_start_s: 1.0");
   try {

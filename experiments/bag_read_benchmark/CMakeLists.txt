@@ -1,0 +1,2 @@
+add_executable(bag_read_benchmark bag_read_benchmark.cpp)
+target_link_libraries(bag_read_benchmark PRIVATE fmc_frontends)
