@@ -563,20 +563,6 @@ void SlidingWindowEstimator::initialize_landmarks(const Frame& newest) {
   const Pose T_imu_left = rig_.T_left_imu.inverse();
   for (auto& [id, l] : landmarks_) {
     if (l.initialized) continue;
-    if (!l.observations.at(l.anchor).right) {
-      // The anchor's right image missed the point (a failed left-right
-      // match); the first later keyframe that holds it in both images anchors
-      // it instead, so its stereo depth need not wait for the anchor's
-      // marginalisation. The earlier views stay as ordinary observations
-      // (experiments/robustness/README.md, the return leg at 10 m).
-      for (const auto& [frame_id, o] : l.observations) {
-        if (frame_id > l.anchor && o.left && o.right && frame(frame_id) != nullptr) {
-          l.anchor = frame_id;
-          l.bearing = *o.left;
-          break;
-        }
-      }
-    }
     const Frame* anchor = frame(l.anchor);
     if (anchor == nullptr) continue;
     const Landmark::Observation& at_anchor = l.observations.at(l.anchor);

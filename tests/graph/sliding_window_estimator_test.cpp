@@ -42,10 +42,6 @@ struct Scene {
   std::size_t edge_every = 0;
   // Every n-th landmark (0: none) has no right view (its stereo match failed).
   std::size_t mono_every = 0;
-  // Every n-th landmark (0: none) has its right view only in every other
-  // keyframe interval (30 IMU samples): half of them enter the view at a
-  // keyframe whose left-right match failed.
-  std::size_t late_stereo_every = 0;
   double edge_slide_m = 0.05;
   bool edge_shapes = false;
 };
@@ -135,8 +131,6 @@ FrameFeatures observe(const Scene& scene, std::size_t k, double pixel_sigma, std
       (right ? f.right_normalized : f.left_normalized) = noisy;
     }
     if (scene.mono_every > 0 && i % scene.mono_every == 0) f.right_normalized.reset();
-    if (scene.late_stereo_every > 0 && i % scene.late_stereo_every == 0 && (k / 30) % 2 == 0)
-      f.right_normalized.reset();
     if (scene.jumping_every > 0 && i % scene.jumping_every == 0) {
       f.right_normalized.reset();
       if ((k / 30) % 2 == 1 && i + 1 < scene.landmarks.size()) {
@@ -417,37 +411,6 @@ TEST(SlidingWindowEstimator, TwoViewLandmarksCanBeSwitchedOff) {
     EXPECT_LT(r->max_position_error, 0.005);
     EXPECT_LT(r->max_rotation_error, 0.05 * M_PI / 180.0);
   }
-}
-
-// A landmark whose first keyframe missed its stereo match starts from the
-// first later keyframe that has one (it is anchored there), not only after
-// its first keyframe left the window: with a third of the landmarks matched
-// in every other keyframe only (not in the start frame), the window holds
-// nearly as many of them as when every match succeeds, and the exact-data
-// accuracy stays.
-TEST(SlidingWindowEstimator, ALandmarkStartsAtItsFirstStereoKeyframe) {
-  Scene scene = make_scene(false);
-  SlidingWindowSettings settings;
-  settings.two_view_landmarks = false;  // stereo depths only
-  // 1.2 s from the start (8 keyframes): nothing marginalised yet.
-  const RunResult every = run(scene, settings, 0.0, 4.2);
-  scene.late_stereo_every = 3;
-  const RunResult early = run(scene, settings, 0.0, 4.2);
-  const RunResult late = run(scene, settings, 0.0, 10.0);
-  const auto of_those = [](const RunResult& r) {
-    return std::count_if(r.landmarks.begin(), r.landmarks.end(),
-                         [](const WindowLandmark& l) { return l.id % 3 == 0; });
-  };
-  std::printf(
-      "window landmarks of every third id after 1.2 s: %ld with every match, %ld "
-      "matched late\n",
-      static_cast<long>(of_those(every)), static_cast<long>(of_those(early)));
-  // Waiting for the anchor's marginalisation (10 keyframes, 1.5 s) would
-  // leave those the start frame did not match out of the window.
-  EXPECT_GT(of_those(early), 0.8 * of_those(every));
-  EXPECT_EQ(late.statistics.reinitializations, 0);
-  EXPECT_LT(late.max_position_error, 0.005);
-  EXPECT_LT(late.max_rotation_error, 0.05 * M_PI / 180.0);
 }
 
 // A fifth of the landmarks on straight edges whose tracks slide along them by
