@@ -4,6 +4,7 @@
 
 #include "apps/arg_parser.hpp"
 #include "core/error.hpp"
+#include "core/euroc_calibration.hpp"
 #include "frontends/ros2_bag_stream.hpp"
 #include "frontends/ros_bag.hpp"
 #include "frontends/rosbag2.hpp"
@@ -40,13 +41,32 @@ std::string required(const std::optional<std::string>& path, const std::string& 
 }
 
 void load_calibration(RunInput& in, const RunInputOptions& o, const std::string& dir) {
-  const auto camchain =
-      choose(o.camchain, dir + "/camchain.yaml", o.pipeline, "sensors", "camchain");
-  const auto imu = choose(o.imu, dir + "/imu.yaml", o.pipeline, "sensors", "imu");
-  in.camchain_source = required(camchain, "camchain", o.data);
-  in.imu_source = required(imu, "imu", o.data);
-  in.cameras = read_camchain_file(in.camchain_source);
-  in.imu = read_imu_calibration_file(in.imu_source);
+  // Kalibr files given or beside the data win; then an EuRoC/ASL folder's own
+  // sensor.yaml files; then the pipeline's sensors: section.
+  const bool own = file_exists(dir + "/mav0/cam0/sensor.yaml");
+  const ConfigNode* fallback = own ? nullptr : o.pipeline;
+  const auto camchain = choose(o.camchain, dir + "/camchain.yaml", fallback, "sensors", "camchain");
+  const auto imu = choose(o.imu, dir + "/imu.yaml", fallback, "sensors", "imu");
+  std::optional<EurocCalibration> euroc;
+  if (own && (!camchain || !imu)) euroc = read_euroc_calibration(dir);
+  if (camchain) {
+    in.camchain_source = *camchain;
+    in.cameras = read_camchain_file(in.camchain_source);
+  } else if (euroc) {
+    in.camchain_source = euroc->source;
+    in.cameras = euroc->cameras;
+  } else {
+    required(camchain, "camchain", o.data);
+  }
+  if (imu) {
+    in.imu_source = *imu;
+    in.imu = read_imu_calibration_file(in.imu_source);
+  } else if (euroc) {
+    in.imu_source = euroc->source;
+    in.imu = euroc->imu;
+  } else {
+    required(imu, "imu", o.data);
+  }
   if (in.cameras.cameras.size() < 2)
     throw InputError(in.camchain_source + ": two cameras (cam0, cam1) are needed");
   if (const auto map = choose(o.tag_map, dir + "/tag_map.yaml", o.pipeline, "tag_map", "")) {

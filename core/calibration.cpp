@@ -16,8 +16,9 @@ const char* to_string(DistortionModel model) {
   return "?";
 }
 
-Pose read_transform(const ConfigNode& node) {
-  const Eigen::Matrix4d T = node.as_matrix(4, 4);
+Pose read_transform(const ConfigNode& node) { return rigid_transform(node.as_matrix(4, 4), node); }
+
+Pose rigid_transform(const Eigen::Matrix4d& T, const ConfigNode& node) {
   const Eigen::Matrix3d R = T.block<3, 3>(0, 0);
   if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4 ||
       R.determinant() < 0.0) {

@@ -57,6 +57,8 @@ ImuCalibration read_imu_calibration_file(const std::string& path);
 // A 4x4 homogeneous transform; fails unless the rotation is orthonormal and
 // the last row is [0 0 0 1].
 Pose read_transform(const ConfigNode& node);
+// The same checks on a matrix read otherwise; failures name `node`.
+Pose rigid_transform(const Eigen::Matrix4d& T, const ConfigNode& node);
 
 }  // namespace fmc
 
