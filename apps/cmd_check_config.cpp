@@ -3,6 +3,8 @@
 #include "apps/arg_parser.hpp"
 #include "apps/commands.hpp"
 #include "core/calibration.hpp"
+#include "core/error.hpp"
+#include "core/euroc_calibration.hpp"
 #include "core/tag_map.hpp"
 #include "graph/atm_estimator.hpp"
 #include "graph/fmc_svil_pipeline.hpp"
@@ -18,26 +20,39 @@ int run_check_config(int argc, const char* const* argv) {
                  "a one-line error (file, line, key) when it is malformed. With --verbose every\n"
                  "value read is echoed.");
   args.positional("FILE", "the YAML file");
-  args.option("kind", "KIND", "pipeline | camchain | imu | tag_map | flight", "pipeline");
+  args.option("kind", "KIND",
+              "pipeline | camchain | imu | euroc (FILE: an EuRoC/ASL folder's mav0/*/sensor.yaml) "
+              "| tag_map | "
+              "flight",
+              "pipeline");
   args.flag("verbose", "echo every value read");
   if (!args.parse(argc, argv)) return 0;
   set_config_echo(args.flag_set("verbose"));
   const std::string kind = args.get("kind");
   const std::string file = args.get("FILE");
-  if (kind == "camchain") {
-    const CameraChain chain = read_camchain_file(file);
+  const auto print_cameras = [](const CameraChain& chain) {
     for (const auto& cam : chain.cameras) {
       std::printf("%s: %dx%d pinhole fx %.3f fy %.3f cx %.3f cy %.3f, %s, |t_cam_imu| %.4f m\n",
                   cam.name.c_str(), cam.width, cam.height, cam.intrinsics[0], cam.intrinsics[1],
                   cam.intrinsics[2], cam.intrinsics[3], to_string(cam.distortion),
                   cam.T_cam_imu.p.norm());
     }
-  } else if (kind == "imu") {
-    const ImuCalibration imu = read_imu_calibration_file(file);
+  };
+  const auto print_imu = [](const ImuCalibration& imu) {
     std::printf(
         "imu: %.1f Hz, gyro %.3g rad/s/sqrt(Hz) rw %.3g, accel %.3g m/s^2/sqrt(Hz) rw %.3g\n",
         imu.update_rate_hz, imu.gyroscope_noise_density, imu.gyroscope_random_walk,
         imu.accelerometer_noise_density, imu.accelerometer_random_walk);
+  };
+  if (kind == "camchain") {
+    print_cameras(read_camchain_file(file));
+  } else if (kind == "imu") {
+    print_imu(read_imu_calibration_file(file));
+  } else if (kind == "euroc") {
+    const std::optional<EurocCalibration> euroc = read_euroc_calibration(file);
+    if (!euroc) throw InputError(file + ": no mav0/cam0/sensor.yaml (not an EuRoC/ASL folder)");
+    print_cameras(euroc->cameras);
+    print_imu(euroc->imu);
   } else if (kind == "tag_map") {
     const TagMap map = read_tag_map_file(file);
     for (const auto& b : map.bundles) {
@@ -112,7 +127,7 @@ int run_check_config(int argc, const char* const* argv) {
     std::printf("%s", report.c_str());
   } else {
     throw UsageError("--kind: unknown kind '" + kind +
-                     "' (valid: pipeline, camchain, imu, tag_map, flight)");
+                     "' (valid: pipeline, camchain, imu, euroc, tag_map, flight)");
   }
   std::printf("%s: ok\n", file.c_str());
   return 0;

@@ -186,6 +186,7 @@ int run_run(int argc, const char* const* argv) {
   RunInputOptions input_options = run_input_options(args, &pipeline_config);
   input_options.data = args.get("data");
   RunInput input = open_run_input(input_options);
+  if (!args.flag_set("quiet")) std::fprintf(stderr, "%s\n", calibration_line(input).c_str());
   FmcSvilPipeline pipeline(pipeline_config, input.cameras, input.imu, input.tag_map, *registries);
 
   const std::string out = args.get("out");

@@ -70,6 +70,7 @@ int run_svio(int argc, const char* const* argv) {
   RunInputOptions input_options = run_input_options(args, &pipeline);
   input_options.data = args.find("sim") ? args.get("sim") : args.get("data");
   RunInput input = open_run_input(input_options);
+  if (!args.flag_set("quiet")) std::fprintf(stderr, "%s\n", calibration_line(input).c_str());
   SvioOdometry odometry(settings, input.cameras, input.imu, *registries);
 
   const std::string out = args.get("out");

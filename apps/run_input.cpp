@@ -90,6 +90,13 @@ BagTopics bag_topics(const RunInput& in, const ConfigNode* pipeline) {
 
 }  // namespace
 
+std::string calibration_line(const RunInput& input) {
+  return input.camchain_source == input.imu_source
+             ? "calibration: cameras and IMU from " + input.camchain_source
+             : "calibration: cameras from " + input.camchain_source + ", IMU from " +
+                   input.imu_source;
+}
+
 RunInput open_run_input(const RunInputOptions& o) {
   RunInput in;
   const std::string& data = o.data;

@@ -43,6 +43,8 @@ struct RunInput {
 };
 
 RunInput open_run_input(const RunInputOptions& options);
+// "calibration: cameras from X, IMU from Y": what a run prints before it starts.
+std::string calibration_line(const RunInput& input);
 
 class ArgParser;
 // The options shared by the commands that read a flight: --camchain, --imu,

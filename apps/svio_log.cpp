@@ -49,6 +49,8 @@ void SvioHealthTally::add(const SvioEstimate& e) {
   if (last_t_) seconds_[static_cast<int>(h)] += ns_to_seconds(e.t - *last_t_);
   restarts_ += e.reinitialized && !e.rebuilt;
   rebuilds_ += e.rebuilt;
+  if (log_ && !e.started.empty())
+    std::fprintf(stderr, "svio: %s s: %s\n", format_seconds(e.t).c_str(), e.started.c_str());
   if (h != last_) {
     ++changes_;
     if (log_) {

@@ -25,7 +25,8 @@ class SvioFrameLog {
 
 class SvioHealthTally {
  public:
-  // `log` prints each change of health as one line on stderr.
+  // `log` prints how SVIO started and each change of health as one line on
+  // stderr.
   explicit SvioHealthTally(bool log = true) : log_(log) {}
   // Each frame's interval since the previous one counts to its health.
   void add(const SvioEstimate& e);

@@ -44,15 +44,7 @@ SvioSettings read_svio_settings(const ConfigNode& n, const Registries& registrie
   if (const auto f = n.find("frontend")) s.frontend = read_klt_tracker_settings(*f);
   if (const auto w = n.find("window")) s.window = read_sliding_window_settings(*w, registries);
   if (const auto h = n.find("health")) s.window.health = read_svio_health_settings(*h);
-  if (const auto i = n.find("initialization")) {
-    i->expect_keys({"window_s", "spread_factor", "gravity", "gravity_tolerance"});
-    s.initialization.window_s = i->get_or("window_s", s.initialization.window_s);
-    if (!(s.initialization.window_s > 0.0)) (*i)["window_s"].fail("must be positive");
-    s.initialization.spread_factor = i->get_or("spread_factor", s.initialization.spread_factor);
-    s.initialization.gravity = i->get_or("gravity", s.initialization.gravity);
-    s.initialization.gravity_tolerance =
-        i->get_or("gravity_tolerance", s.initialization.gravity_tolerance);
-  }
+  if (const auto i = n.find("initialization")) s.initialization = read_stationary_init_settings(*i);
   if (const auto k = n.find("imu_noise_scale")) {
     k->expect_keys({"gyro_noise", "accel_noise", "gyro_random_walk", "accel_random_walk"});
     auto& scale = s.imu_noise_scale;
@@ -86,7 +78,7 @@ SvioOdometry::SvioOdometry(SvioSettings settings, const CameraChain& cameras,
                    ? std::optional<Pose>(cameras.cameras[1].T_cam_imu *
                                          cameras.cameras[0].T_cam_imu.inverse())
                    : std::nullopt),
-      initializer_(settings_.initialization, imu),
+      initializer_(settings_.initialization),
       window_(settings_.window, registries, rig_, noise_) {}
 
 std::optional<Pose> SvioOdometry::pnp_guess(const FrameFeatures& features) const {
@@ -135,6 +127,7 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
     pnp_keyframes_complete_ = true;
     out.state = start;
     out.keyframe = true;
+    out.started = describe(*init_);
   } else {
     if (since_keyframe_->end() < at_frame.t) since_keyframe_->add(at_frame);
     ++frames_since_start_;
@@ -218,7 +211,14 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
     frame.features = tracker_.track(event.stereo.t, event.stereo.left, event.stereo.right,
                                     R_now_keyframe ? &*R_now_keyframe : nullptr);
     frame.frontend_s = seconds_since(t0);
-    // Frames before the stationary initialisation keep the tracker going only.
+    // Frames before the stationary initialisation keep the tracker going and
+    // show the initialiser whether the view stands still.
+    if (!init_) {
+      std::map<long, Eigen::Vector2d> left_tracks;
+      for (const TrackedFeature& f : frame.features.features)
+        if (f.left) left_tracks.emplace(f.id, *f.left);
+      initializer_.add_frame(frame.t_imu, left_tracks);
+    }
     if (!init_ || frame.t_imu <= init_->t) {
       ++dropped_;
       return out;

@@ -54,6 +54,7 @@ struct SvioEstimate {
   bool keyframe = false;
   bool reinitialized = false;  // the window restarted (diverged): the fusion cuts the chain
   bool rebuilt = false;        // the window was rebuilt at this frame (degraded)
+  std::string started;         // at the window's first frame: how SVIO started (one line)
   int features = 0;            // tracked in the left image
   int landmarks_used = 0;      // in the frame's own solve
   // The frontend's account of the frame (FrameFeatures).

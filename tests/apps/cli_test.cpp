@@ -237,6 +237,32 @@ TEST_F(Cli, CheckConfigReportsAndValidatesTheImuNoiseScale) {
   EXPECT_NE(t.out.find("unknown key 'gyro_walk'"), std::string::npos) << t.out;
 }
 
+// An EuRoC/ASL folder's own calibration (mav0/*/sensor.yaml) checked like a
+// Kalibr file; the stationary start's settings like any other section.
+TEST_F(Cli, CheckConfigReadsAnEurocFolderAndTheInitialization) {
+  const std::string micro = std::string(FMC_SHARED_DIR) + "/data/real/euroc_v101_micro";
+  if (std::filesystem::exists(micro + "/mav0/cam0/sensor.yaml")) {
+    const Result r = run("check-config " + micro + " --kind euroc");
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    EXPECT_NE(r.out.find("cam0: 752x480 pinhole fx 458.654 fy 457.296"), std::string::npos)
+        << r.out;
+    EXPECT_NE(r.out.find("imu: 200.0 Hz, gyro 0.00017"), std::string::npos) << r.out;
+  }
+  const std::string dir = temp_dir("check_euroc");
+  const Result none = run("check-config " + dir + " --kind euroc");
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_EQ(count_lines(none.out), 1) << none.out;
+  EXPECT_NE(none.out.find(dir + ": no mav0/cam0/sensor.yaml"), std::string::npos) << none.out;
+  const std::string old_key =
+      write_file(dir + "/p.yaml", "svio:\n  initialization: {window_s: 1, spread_factor: 3}\n");
+  const Result e = run("check-config " + old_key);
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_EQ(count_lines(e.out), 1) << e.out;
+  EXPECT_NE(e.out.find(old_key + ":2: svio.initialization.spread_factor: unknown key"),
+            std::string::npos)
+      << e.out;
+}
+
 // A tiny lab run: every case at two stations, results and summary written.
 TEST_F(Cli, LabWritesResultsAndSummary) {
   const std::string dir = temp_dir("lab");

@@ -1,4 +1,4 @@
-// Preintegration on real data: the EuRoC V1_02 IMU (ADIS16448, 200 Hz)
+// Preintegration on real data: the EuRoC V1_02 and V1_01 IMU (ADIS16448, 200 Hz)
 // integrated from the ground-truth state with the ground-truth biases
 // predicts the ground-truth pose one second later (Eq. 6-8 composed with the
 // start state). The errors are the sensor's noise and the ground truth's own
@@ -36,12 +36,10 @@ ImuSample imu_at(const std::vector<ImuSample>& imu, TimeNs t) {
   return after->t == t ? *after : interpolate(*(after - 1), *after, t);
 }
 
-TEST(ImuPreintegration, PredictsTheRealEurocV102GroundTruthOneSecondAhead) {
-  const std::string imu_path = kShared + "/data/real/euroc/V102_imu0.csv";
-  const std::string gt_path = kShared + "/data/real/evo/V102_groundtruth.csv";
-  if (!std::filesystem::exists(imu_path) || !std::filesystem::exists(gt_path)) {
-    GTEST_SKIP() << "real EuRoC files absent (" << imu_path << ", " << gt_path << ")";
-  }
+// Windows of 1 s every 2 s over the sequence: the median position and
+// rotation errors of the prediction against the ground truth.
+void expect_one_second_predictions(const std::string& name, const std::string& imu_path,
+                                   const std::string& gt_path) {
   const std::vector<ImuSample> imu = read_euroc_imu(imu_path);
   const std::vector<GroundTruthState> gt = read_euroc_groundtruth(gt_path);
   ASSERT_GT(gt.size(), 1000u);
@@ -89,10 +87,29 @@ TEST(ImuPreintegration, PredictsTheRealEurocV102GroundTruthOneSecondAhead) {
   ASSERT_GE(position_errors.size(), 20u) << "windows spread across the sequence";
   const ErrorStatistics position = compute_statistics(position_errors);
   const ErrorStatistics rotation_deg = compute_statistics(rotation_errors_deg);
-  std::printf("V1_02: %zu windows of 1 s, median error %.4f m, %.4f deg (max %.4f m, %.4f deg)\n",
-              position.count, position.median, rotation_deg.median, position.max, rotation_deg.max);
+  std::printf("%s: %zu windows of 1 s, median error %.4f m, %.4f deg (max %.4f m, %.4f deg)\n",
+              name.c_str(), position.count, position.median, rotation_deg.median, position.max,
+              rotation_deg.max);
   EXPECT_LT(position.median, 0.04);
   EXPECT_LT(rotation_deg.median, 0.25);
+}
+
+TEST(ImuPreintegration, PredictsTheRealEurocV102GroundTruthOneSecondAhead) {
+  const std::string imu_path = kShared + "/data/real/euroc/V102_imu0.csv";
+  const std::string gt_path = kShared + "/data/real/evo/V102_groundtruth.csv";
+  if (!std::filesystem::exists(imu_path) || !std::filesystem::exists(gt_path))
+    GTEST_SKIP() << "real EuRoC files absent (" << imu_path << ", " << gt_path << ")";
+  expect_one_second_predictions("V1_02", imu_path, gt_path);
+}
+
+// V1_01 whole (145 s of IMU, the vicon2gt ground truth with its biases).
+TEST(ImuPreintegration, PredictsTheRealEurocV101GroundTruthOneSecondAhead) {
+  const std::string dir = kShared + "/data/real/euroc_v101_micro/mav0";
+  const std::string imu_path = dir + "/imu0/data.csv";
+  const std::string gt_path = dir + "/state_groundtruth_estimate0/data.csv";
+  if (!std::filesystem::exists(imu_path) || !std::filesystem::exists(gt_path))
+    GTEST_SKIP() << "real EuRoC files absent (" << imu_path << ", " << gt_path << ")";
+  expect_one_second_predictions("V1_01", imu_path, gt_path);
 }
 
 }  // namespace
