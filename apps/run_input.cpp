@@ -97,7 +97,8 @@ std::string calibration_line(const RunInput& input) {
                    input.imu_source;
 }
 
-RunInput open_run_input(const RunInputOptions& o) {
+namespace {
+RunInput open_whole_run_input(const RunInputOptions& o) {
   RunInput in;
   const std::string& data = o.data;
   if (is_ros2_bag(data)) {
@@ -155,12 +156,20 @@ RunInput open_run_input(const RunInputOptions& o) {
     }
     for (const GroundTruthState& s : flight->ground_truth())
       in.ground_truth.push_back({s.t, s.T_world_body});
-    in.stream = std::make_unique<SimulatedFlightStream>(flight, "sim:" + data);
+    in.stream = std::make_unique<SimulatedFlightStream>(flight, "sim:" + data, o.start_s);
     return in;
   }
   throw InputError(data +
                    ": not a directory (EuRoC/ASL or rosbag2), a .bag, .db3, .mcap or a "
                    "simulator .yaml");
+}
+}  // namespace
+
+RunInput open_run_input(const RunInputOptions& o) {
+  RunInput in = open_whole_run_input(o);
+  // The simulator starts late itself (no frames rendered for nothing).
+  if (o.start_s > 0.0 && in.kind != "sim") in.stream = skip_start(std::move(in.stream), o.start_s);
+  return in;
 }
 
 namespace {
@@ -181,6 +190,9 @@ void add_run_input_arguments(ArgParser& args) {
   args.option("camchain", "FILE", "Kalibr camchain (default: beside the data, else sensors:)");
   args.option("imu", "FILE", "Kalibr imu.yaml (default: beside the data, else sensors:)");
   args.option("duration", "S", "simulator only: the first S seconds of the flight");
+  args.option("start", "S",
+              "skip the input's first S seconds, as a recording cut mid-flight (the simulator "
+              "renders from S on; SVIO then starts dynamic, svio.initialization.mode)");
   add_pipeline_override_argument(args);
   args.repeated_option("sim-set", "KEY=VALUE",
                        "simulator only: override a simulator value, e.g. render.lighting=cloudy");
@@ -193,6 +205,10 @@ RunInputOptions run_input_options(const ArgParser& args, const ConfigNode* pipel
   if (args.find("tag-map")) o.tag_map = args.get("tag-map");
   o.duration_s = args.find("duration") ? args.get_double("duration") : 0.0;
   if (o.duration_s < 0.0) throw UsageError("--duration must not be negative");
+  o.start_s = args.find("start") ? args.get_double("start") : 0.0;
+  if (!(o.start_s >= 0.0)) throw UsageError("--start must not be negative");
+  if (o.duration_s > 0.0 && o.start_s >= o.duration_s)
+    throw UsageError("--start must be before the end of --duration");
   o.simulator_overrides = parsed_overrides(args, "sim-set");
   o.pipeline = pipeline;
   return o;

@@ -36,6 +36,10 @@ class SensorStream {
   virtual std::string name() const = 0;
 };
 
+// `stream` without its first `seconds` (from its first event): a recording
+// cut mid-flight. The events before are read and dropped here, at once.
+std::unique_ptr<SensorStream> skip_start(std::unique_ptr<SensorStream> stream, double seconds);
+
 // An EuRoC/ASL folder (mav0/imu0, mav0/cam0, mav0/cam1). Stereo frames are
 // pairs of cam0/cam1 entries with equal stamps; an image that is missing,
 // unreadable or not width x height (when given) is an error naming the file.

@@ -19,10 +19,20 @@ std::string format(const char* fmt, double a, double b = 0.0) {
 
 }  // namespace
 
+Eigen::Quaterniond ir_attitude_from_up(const Eigen::Vector3d& up_in_imu) {
+  // Rotate up onto +z, then take out the yaw of the IMU's z axis.
+  const Eigen::Quaterniond tilt =
+      Eigen::Quaterniond::FromTwoVectors(up_in_imu, Eigen::Vector3d::UnitZ());
+  const Eigen::Vector3d forward = tilt * Eigen::Vector3d::UnitZ();
+  const double yaw = std::atan2(forward.y(), forward.x());
+  return (Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()) * tilt).normalized();
+}
+
 StationaryInitSettings read_stationary_init_settings(const ConfigNode& n) {
-  n.expect_keys({"window_s", "gravity", "gravity_tolerance", "max_rate", "segment_s",
-                 "segment_rate_tolerance", "segment_accel_tolerance", "max_track_motion_px",
-                 "min_tracks"});
+  // `mode` and `dynamic` are SVIO's choice of start (graph/svio_odometry.hpp).
+  n.expect_keys({"mode", "dynamic", "window_s", "gravity", "gravity_tolerance", "max_rate",
+                 "segment_s", "segment_rate_tolerance", "segment_accel_tolerance",
+                 "max_track_motion_px", "min_tracks"});
   StationaryInitSettings s;
   const auto positive = [&](const char* key, double* value) {
     *value = n.get_or(key, *value);
@@ -148,13 +158,8 @@ std::optional<StationaryInit> StationaryInitializer::add(const ImuSample& sample
     out.tracks = image->tracks;
     out.track_motion_px = image->motion_px;
   }
-  // At rest the accelerometer reads R^T g e_z: rotate its mean onto +z, then
-  // take out the yaw (unobservable; IR's yaw is the IMU's at take-off).
-  const Eigen::Quaterniond tilt =
-      Eigen::Quaterniond::FromTwoVectors(out.mean_specific_force, Eigen::Vector3d::UnitZ());
-  const Eigen::Vector3d forward = tilt * Eigen::Vector3d::UnitZ();  // IMU z (the cameras' axis)
-  const double yaw = std::atan2(forward.y(), forward.x());
-  out.q_IR_imu = (Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()) * tilt).normalized();
+  // At rest the accelerometer reads R^T g e_z: its mean is up in the IMU frame.
+  out.q_IR_imu = ir_attitude_from_up(out.mean_specific_force);
   return out;
 }
 

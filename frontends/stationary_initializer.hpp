@@ -63,6 +63,11 @@ struct StationaryInit {
   double track_motion_px = 0.0;
 };
 
+// IR's attitude of the IMU given the up direction in the IMU frame: z up,
+// the yaw taken out (unobservable; IR's yaw is that of the IMU's z axis, the
+// cameras' axis, at the start).
+Eigen::Quaterniond ir_attitude_from_up(const Eigen::Vector3d& up_in_imu);
+
 // One line for the log: the rest it started from and what it found.
 std::string describe(const StationaryInit& init);
 

@@ -337,7 +337,8 @@ const NavigationState& SlidingWindowEstimator::last_keyframe_state() const {
   return last_good_;
 }
 
-void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeatures& features) {
+void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeatures& features,
+                                   const std::optional<StartPriorSettings>& prior) {
   frames_.clear();
   landmarks_.clear();
   prior_.reset();
@@ -359,7 +360,7 @@ void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeat
     // when the attitude changes, so without this a steady flight lets them
     // wander together. The prior carries the start's knowledge on through
     // every marginalisation.
-    StartPriorSettings sp = settings_.start_prior;
+    StartPriorSettings sp = prior.value_or(settings_.start_prior);
     if (restarting_) {
       // After a divergence velocity is not known this well; after a state
       // beyond its bounds the biases and the tilt are not either. A health

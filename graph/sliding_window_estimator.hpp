@@ -190,7 +190,9 @@ class SlidingWindowEstimator {
   // Starts the window at `state` with the first frame's features (stereo
   // triangulated at true scale). The first keyframe's pose is held fixed until
   // the first marginalisation, which fixes the gauge.
-  void start(const NavigationState& state, const FrameFeatures& features);
+  // `prior`, when given, replaces the settings' start prior.
+  void start(const NavigationState& state, const FrameFeatures& features,
+             const std::optional<StartPriorSettings>& prior = std::nullopt);
   bool started() const { return !frames_.empty(); }
 
   // The next frame: `since_keyframe` preintegrates the IMU from the last

@@ -44,7 +44,20 @@ SvioSettings read_svio_settings(const ConfigNode& n, const Registries& registrie
   if (const auto f = n.find("frontend")) s.frontend = read_klt_tracker_settings(*f);
   if (const auto w = n.find("window")) s.window = read_sliding_window_settings(*w, registries);
   if (const auto h = n.find("health")) s.window.health = read_svio_health_settings(*h);
-  if (const auto i = n.find("initialization")) s.initialization = read_stationary_init_settings(*i);
+  if (const auto i = n.find("initialization")) {
+    s.initialization = read_stationary_init_settings(*i);
+    if (const auto d = i->find("dynamic"))
+      s.dynamic_initialization = read_dynamic_init_settings(*d);
+    const std::string mode = i->get_or<std::string>("mode", "auto");
+    if (mode == "stationary")
+      s.start_mode = SvioSettings::StartMode::kStationary;
+    else if (mode == "dynamic")
+      s.start_mode = SvioSettings::StartMode::kDynamic;
+    else if (mode == "auto")
+      s.start_mode = SvioSettings::StartMode::kAuto;
+    else
+      (*i)["mode"].fail("must be stationary, dynamic or auto, not '" + mode + "'");
+  }
   if (const auto k = n.find("imu_noise_scale")) {
     k->expect_keys({"gyro_noise", "accel_noise", "gyro_random_walk", "accel_random_walk"});
     auto& scale = s.imu_noise_scale;
@@ -79,6 +92,9 @@ SvioOdometry::SvioOdometry(SvioSettings settings, const CameraChain& cameras,
                                          cameras.cameras[0].T_cam_imu.inverse())
                    : std::nullopt),
       initializer_(settings_.initialization),
+      dynamic_initializer_(settings_.dynamic_initialization, rig_,
+                           cameras.cameras[1].T_cam_imu * cameras.cameras[0].T_cam_imu.inverse(),
+                           settings_.window.triangulation, noise_, settings_.seed),
       window_(settings_.window, registries, rig_, noise_) {}
 
 std::optional<Pose> SvioOdometry::pnp_guess(const FrameFeatures& features) const {
@@ -115,19 +131,17 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
   FrameFeatures features = frame.features;
   features.t = frame.t_imu;
   if (!window_.started()) {
-    // The first frame after the stationary initialisation: IR is the IMU's
-    // gravity-aligned pose at take-off (origin at the IMU).
-    NavigationState start;
+    // The first frame after the start: IR is the IMU's gravity-aligned pose
+    // here (origin at the IMU).
+    NavigationState start = start_->state;
     start.t = frame.t_imu;
-    start.T_IR_imu = Pose(Eigen::Vector3d::Zero(), init_->q_IR_imu);
-    start.gyro_bias = init_->gyro_bias;
-    window_.start(start, features);
+    window_.start(start, features, start_->prior);
     frames_since_start_ = 0;
     pnp_keyframe_rotations_ = {start.T_IR_imu.q};
     pnp_keyframes_complete_ = true;
     out.state = start;
     out.keyframe = true;
-    out.started = describe(*init_);
+    out.started = start_->description;
   } else {
     if (since_keyframe_->end() < at_frame.t) since_keyframe_->add(at_frame);
     ++frames_since_start_;
@@ -172,6 +186,41 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
   return out;
 }
 
+void SvioOdometry::complete(const PendingFrame& frame, const ImuSample& at_frame,
+                            std::vector<SvioEstimate>* out) {
+  if (!start_) {
+    // Auto: the dynamic start once the stationary check has seen motion
+    // (keyframes are collected before, so that it can start at once).
+    const bool may_start =
+        settings_.start_mode == SvioSettings::StartMode::kDynamic || motion_seen_;
+    std::optional<DynamicInit> init =
+        dynamic_initializer_.add_frame(frame.t_imu, frame.features, may_start);
+    if (!init) {
+      ++dropped_;
+      return;
+    }
+    dynamic_ = *init;
+    Start s;
+    s.t = init->t;
+    s.state.T_IR_imu = Pose(Eigen::Vector3d::Zero(), init->q_IR_imu);
+    s.state.v_IR = init->v_IR;
+    s.state.gyro_bias = init->gyro_bias;
+    // The start prior widened to what the alignment knows (2 sigma of its
+    // least-squares spread; the gyro bias unobserved without rotation).
+    StartPriorSettings prior = settings_.window.start_prior;
+    prior.velocity_mps = std::max(prior.velocity_mps, 2.0 * init->velocity_sigma_mps);
+    prior.tilt_rad = std::max(prior.tilt_rad, 2.0 * init->gravity_direction_sigma_rad);
+    if (!init->gyro_bias_observable) prior.gyro_bias = std::max(prior.gyro_bias, 0.05);
+    s.prior = prior;
+    s.description = describe(*init);
+    start_ = std::move(s);
+  } else if (frame.t_imu <= start_->t && !window_.started()) {
+    ++dropped_;  // before the stationary start's last sample
+    return;
+  }
+  out->push_back(estimate_frame(frame, at_frame));
+}
+
 namespace {
 
 // One midpoint step of the navigation state between two IMU samples at the
@@ -203,7 +252,7 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
     // The gyro's rotation since the last keyframe, in the left camera, takes
     // rotation out of the keyframe parallax.
     std::optional<Eigen::Matrix3d> R_now_keyframe;
-    if (since_keyframe_ && init_) {
+    if (since_keyframe_ && start_) {
       const Eigen::Matrix3d R_cam_imu = rig_.T_left_imu.q.toRotationMatrix();
       R_now_keyframe = R_cam_imu * since_keyframe_->delta_q().toRotationMatrix().transpose() *
                        R_cam_imu.transpose();
@@ -211,15 +260,20 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
     frame.features = tracker_.track(event.stereo.t, event.stereo.left, event.stereo.right,
                                     R_now_keyframe ? &*R_now_keyframe : nullptr);
     frame.frontend_s = seconds_since(t0);
-    // Frames before the stationary initialisation keep the tracker going and
-    // show the initialiser whether the view stands still.
-    if (!init_) {
+    const bool dynamic_allowed = settings_.start_mode != SvioSettings::StartMode::kStationary;
+    if (!start_) {
+      // Frames before the start keep the tracker going and show the
+      // stationary check whether the view stands still; the dynamic start
+      // takes them once the IMU has reached them.
       std::map<long, Eigen::Vector2d> left_tracks;
       for (const TrackedFeature& f : frame.features.features)
         if (f.left) left_tracks.emplace(f.id, *f.left);
       initializer_.add_frame(frame.t_imu, left_tracks);
-    }
-    if (!init_ || frame.t_imu <= init_->t) {
+      if (!dynamic_allowed) {
+        ++dropped_;
+        return out;
+      }
+    } else if (frame.t_imu <= start_->t && !window_.started()) {
       ++dropped_;
       return out;
     }
@@ -227,7 +281,7 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
     // A frame at (or, with a time shift, before) the last IMU sample is
     // complete now; the IMU's own stamp stands in for it.
     while (!pending_.empty() && last_imu_ && pending_.front().t_imu <= last_imu_->t) {
-      out.push_back(estimate_frame(pending_.front(), *last_imu_));
+      complete(pending_.front(), *last_imu_, &out);
       pending_.pop_front();
     }
     return out;
@@ -239,14 +293,26 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
     throw InputError("IMU sample at " + std::to_string(sample.t) +
                      " ns does not follow the previous one (" + std::to_string(last_imu_->t) +
                      " ns)");
-  if (!init_) {
-    if (auto init = initializer_.add(sample)) init_ = *init;
+  if (!start_) {
+    if (settings_.start_mode != SvioSettings::StartMode::kDynamic) {
+      if (auto init = initializer_.add(sample)) {
+        stationary_ = *init;
+        Start s;
+        s.t = init->t;
+        s.state.T_IR_imu = Pose(Eigen::Vector3d::Zero(), init->q_IR_imu);
+        s.state.gyro_bias = init->gyro_bias;
+        s.description = describe(*init);
+        start_ = std::move(s);
+      }
+      motion_seen_ |= initializer_.moving();
+    }
+    dynamic_initializer_.add_imu(sample);
   }
   // Frames whose time the IMU has now reached.
   while (!pending_.empty() && pending_.front().t_imu <= sample.t) {
     const ImuSample at_frame =
         last_imu_ ? interpolate(*last_imu_, sample, pending_.front().t_imu) : sample;
-    out.push_back(estimate_frame(pending_.front(), at_frame));
+    complete(pending_.front(), at_frame, &out);
     pending_.pop_front();
   }
   if (since_keyframe_ && since_keyframe_->end() < sample.t) since_keyframe_->add(sample);

@@ -16,11 +16,17 @@
 #include "frontends/stationary_initializer.hpp"
 #include "frontends/stereo_klt_tracker.hpp"
 #include "graph/sliding_window_estimator.hpp"
+#include "graph/visual_inertial_initializer.hpp"
 
 namespace fmc {
 
 struct SvioSettings {
+  // How SVIO starts (`svio.initialization.mode`): stationary (the paper's,
+  // Sec. 3.2.2), dynamic (visual-inertial, in flight) or auto (stationary
+  // first; dynamic once the stationary check has seen the drone move).
+  enum class StartMode { kStationary, kDynamic, kAuto } start_mode = StartMode::kAuto;
   StationaryInitSettings initialization;
+  DynamicInitSettings dynamic_initialization;
   KltTrackerSettings frontend;
   SlidingWindowSettings window;
   // The estimator's IMU noise model: the calibration's (Kalibr) densities and
@@ -76,8 +82,11 @@ class SvioOdometry {
   // Throws fmc::Error on a non-finite or non-monotonic IMU sample.
   std::vector<SvioEstimate> process(const SensorEvent& event);
 
-  bool initialized() const { return init_.has_value(); }
-  const std::optional<StationaryInit>& initialization() const { return init_; }
+  bool initialized() const { return start_.has_value(); }
+  // The stationary start's findings, when SVIO started that way.
+  const std::optional<StationaryInit>& initialization() const { return stationary_; }
+  // The dynamic start's, when it started that way.
+  const std::optional<DynamicInit>& dynamic_initialization() const { return dynamic_; }
   const SlidingWindowEstimator& window() const { return window_; }
   long frames_dropped_before_init() const { return dropped_; }
   bool gyro_bias_refined() const { return gyro_refined_; }
@@ -91,6 +100,17 @@ class SvioOdometry {
     FrameFeatures features;
     double frontend_s = 0.0;
   };
+  // The state the window starts from and when: frames after t (stationary)
+  // or from t on (dynamic) are estimated.
+  struct Start {
+    TimeNs t = 0;
+    NavigationState state;
+    std::optional<StartPriorSettings> prior;  // the window's default when empty
+    std::string description;
+  };
+  // A frame the IMU has reached: estimated, offered to the dynamic start, or dropped.
+  void complete(const PendingFrame& frame, const ImuSample& at_frame,
+                std::vector<SvioEstimate>* out);
   SvioEstimate estimate_frame(const PendingFrame& frame, const ImuSample& at_frame);
   std::optional<Pose> pnp_guess(const FrameFeatures& features) const;
 
@@ -101,8 +121,12 @@ class SvioOdometry {
   TimeNs timeshift_ns_ = 0;
   StereoKltTracker tracker_;
   StationaryInitializer initializer_;
+  VisualInertialInitializer dynamic_initializer_;
   SlidingWindowEstimator window_;
-  std::optional<StationaryInit> init_;
+  std::optional<StationaryInit> stationary_;
+  std::optional<DynamicInit> dynamic_;
+  std::optional<Start> start_;
+  bool motion_seen_ = false;  // the stationary check saw the drone move (auto)
   std::optional<ImuSample> last_imu_;
   std::optional<ImuPreintegrator> since_keyframe_;
   std::deque<PendingFrame> pending_;

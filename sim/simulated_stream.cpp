@@ -1,11 +1,21 @@
 #include "sim/simulated_stream.hpp"
 
+#include <cmath>
+
 namespace fmc {
 
 SimulatedFlightStream::SimulatedFlightStream(std::shared_ptr<const SimulatedFlight> flight,
-                                             std::string name)
+                                             std::string name, double start_s)
     : flight_(std::move(flight)), name_(std::move(name)) {
-  prefetch(0);
+  const auto& imu = flight_->imu();
+  if (start_s > 0.0 && !imu.empty()) {
+    const TimeNs start = imu.front().t + static_cast<TimeNs>(std::llround(start_s * 1e9));
+    while (next_imu_ < imu.size() && imu[next_imu_].t < start) ++next_imu_;
+    while (next_frame_ < flight_->frames() && flight_->frame_stamp(next_frame_) < start)
+      ++next_frame_;
+    first_frame_ = next_frame_;
+  }
+  prefetch(next_frame_);
 }
 
 SimulatedFlightStream::~SimulatedFlightStream() {

@@ -81,7 +81,9 @@ svio:
   frontend: {max_features: 200, min_features: 150, grid: [4, 6], min_distance_px: 20,
              stereo_matching: every_frame,
              keyframe: {parallax_px: 10, min_track_ratio: 0.5, parallax: mean}}
-  initialization: {window_s: 1.0}
+  # The start (frontends/stationary_initializer.hpp, graph/visual_inertial_initializer.hpp):
+  # auto is stationary at rest, dynamic once the drone is seen moving.
+  initialization: {mode: auto, window_s: 1.0}
   # The window's health each frame (graph/svio_health.hpp): ok, degraded or
   # diverged, in frames.csv, one log line per change, time in each state in
   # metrics.json. Diverged (most observations reject the state, the velocity

@@ -58,6 +58,15 @@ TEST_F(Cli, UsageErrorsExitTwo) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("missing required option '--est EST'"), std::string::npos) << r.out;
   EXPECT_EQ(run("eval --gt a --est b --align sideways").exit_code, 2);
+  const std::string demo = std::string(FMC_SOURCE_DIR) + "/configs/sim/demo.yaml";
+  const Result start = run("svio " + kPipeline + " --sim " + demo + " --out unused --start -1");
+  EXPECT_EQ(start.exit_code, 2);
+  EXPECT_NE(start.out.find("--start must not be negative"), std::string::npos) << start.out;
+  const Result late =
+      run("svio " + kPipeline + " --sim " + demo + " --out unused --start 5 --duration 4");
+  EXPECT_EQ(late.exit_code, 2);
+  EXPECT_NE(late.out.find("--start must be before the end of --duration"), std::string::npos)
+      << late.out;
 }
 
 TEST_F(Cli, MalformedYamlIsOneLineNamingTheFile) {

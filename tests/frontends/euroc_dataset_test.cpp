@@ -7,6 +7,7 @@
 
 #include "core/error.hpp"
 #include "core/so3.hpp"
+#include "frontends/sensor_stream.hpp"
 #include "sim/euroc_writer.hpp"
 #include "sim/flight_path.hpp"
 #include "sim/imu_simulator.hpp"
@@ -48,6 +49,27 @@ TEST(EurocDataset, ReadsRealEurocImuAndGroundTruth) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (std::size_t k = 0; k < 200; ++k) mean += imu[k].accel;
   EXPECT_NEAR((mean / 200.0).norm(), 9.81, 0.3);
+}
+
+// A recording cut mid-flight: the real V1_01 folder without its first 2 s
+// starts at the first event 2 s after the first one and counts the frames
+// left (20 Hz: 95 - 40).
+TEST(EurocDataset, SkippingTheStartDropsItsEventsAndFrames) {
+  const std::string dir = kShared + "/data/real/euroc_v101_micro";
+  if (!std::filesystem::exists(dir + "/mav0/cam0/data.csv"))
+    GTEST_SKIP() << "real EuRoC folder absent (" << dir << ")";
+  const auto whole = open_euroc_stream(dir);
+  const TimeNs t0 = whole->next()->t();
+  const auto cut = skip_start(open_euroc_stream(dir), 2.0);
+  EXPECT_EQ(cut->stereo_frames(), 95u - 40u);
+  const std::optional<SensorEvent> first = cut->next();
+  ASSERT_TRUE(first.has_value());
+  EXPECT_GE(first->t() - t0, 2'000'000'000LL);
+  EXPECT_LT(first->t() - t0, 2'000'000'000LL + 5'000'001LL);  // the next IMU sample (200 Hz)
+  std::size_t frames = 0;
+  for (auto e = first; e; e = cut->next()) frames += e->kind == SensorEvent::Kind::kStereo;
+  EXPECT_EQ(frames, 95u - 40u);
+  EXPECT_EQ(skip_start(open_euroc_stream(dir), 0.0)->stereo_frames(), 95u) << "0 s: all of it";
 }
 
 TEST(EurocDataset, BadLinesNameFileAndLine) {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 #include "core/error.hpp"
 #include "frontends/euroc_dataset.hpp"
@@ -66,6 +67,54 @@ TEST(RosBag, ReadsTheRealExampleBag) {
       std::string::npos);
   EXPECT_NE(error_of([&] { read_bag_poses(bag, "/nope"); }).find("no messages on topic '/nope'"),
             std::string::npos);
+}
+
+// Real IMU bags (imu_tools' samples: an AR.Drone, a Phidgets and a SparkFun
+// Razor IMU; bz2-compressed chunks and uncompressed): every sensor_msgs/Imu
+// message read, as many as the bag's index counts, in time order, with the
+// specific force of a hand-turned device (the median |f| within 10 % of g:
+// the unit and the decoding are right).
+TEST(RosBag, ReadsTheRealImuBagsToTheEnd) {
+  const std::string dir = std::string(FMC_SHARED_DIR) + "/data/real/ros1_imu";
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << dir << " absent";
+  struct Case {
+    const char* file;
+    const char* topic;
+  };
+  int bags = 0;
+  for (const Case c : {Case{"ardrone_imu.bag", "/ardrone/imu"},
+                       Case{"ardrone_imu_uncompressed_indigo_branch.bag", "/ardrone/imu"},
+                       Case{"phidgets_imu_upside_down.bag", "/imu/data_raw"},
+                       Case{"sparkfun_razor.bag", "/imu/data_raw"}}) {
+    const std::string bag = dir + "/" + c.file;
+    std::size_t indexed = 0;
+    for (const std::string& line : list_bag_topics(bag)) {
+      std::istringstream in(line);
+      std::string topic, type;
+      std::size_t count = 0;
+      in >> topic >> type >> count;
+      if (topic == c.topic) {
+        EXPECT_EQ(type, "sensor_msgs/Imu") << c.file;
+        indexed = count;
+      }
+    }
+    const std::vector<ImuSample> imu = read_bag_imu(bag, c.topic);
+    ASSERT_GT(indexed, 1000u) << c.file;
+    EXPECT_EQ(imu.size(), indexed) << c.file;
+    std::vector<double> magnitude;
+    for (std::size_t k = 0; k < imu.size(); ++k) {
+      if (k > 0) EXPECT_GE(imu[k].t, imu[k - 1].t) << c.file << " message " << k;
+      EXPECT_TRUE(imu[k].accel.allFinite() && imu[k].gyro.allFinite()) << c.file;
+      magnitude.push_back(imu[k].accel.norm());
+    }
+    std::nth_element(magnitude.begin(), magnitude.begin() + magnitude.size() / 2, magnitude.end());
+    const double g = magnitude[magnitude.size() / 2];
+    std::printf("%s: %zu messages over %.1f s, median |specific force| %.3f\n", c.file, imu.size(),
+                ns_to_seconds(imu.back().t - imu.front().t), g);
+    EXPECT_NEAR(g, 9.81, 0.981) << c.file;
+    ++bags;
+  }
+  EXPECT_EQ(bags, 4);
 }
 
 TEST(RosBag, TruncatedBagIsAClearError) {

@@ -113,6 +113,38 @@ TEST_F(SvioOnRealEuroc, StartsAtRestAndStaysThere) {
   EXPECT_LT(fastest, 0.05);
 }
 
+// The dynamic start on the same rest (svio.initialization.mode: dynamic): the
+// visual-inertial alignment finds the drone still and gravity and the gyro
+// bias as the stationary start does.
+TEST_F(SvioOnRealEuroc, ADynamicStartFindsTheRestToo) {
+  settings_.start_mode = SvioSettings::StartMode::kDynamic;
+  SvioOdometry odometry(settings_, calibration_.cameras, calibration_.imu, *registries_);
+  const auto stream = open_euroc_stream(kMicro);
+  std::optional<TimeNs> first_image;
+  while (auto event = stream->next()) {
+    if (event->kind == SensorEvent::Kind::kStereo && !first_image) first_image = event->stereo.t;
+    odometry.process(*event);
+  }
+  ASSERT_TRUE(odometry.dynamic_initialization().has_value()) << "no dynamic start";
+  EXPECT_FALSE(odometry.initialization().has_value());
+  const DynamicInit& init = *odometry.dynamic_initialization();
+  std::printf("%s\n", describe(init).c_str());
+  // One span of keyframes (1.5 s) after the first image, and its keyframe interval.
+  EXPECT_LT(ns_to_seconds(init.t - *first_image),
+            settings_.dynamic_initialization.span_s +
+                settings_.dynamic_initialization.keyframe_interval_s);
+  const GroundTruthState& truth = truth_at(init.t);
+  const Eigen::Vector3d up_true = truth.T_world_body.q.conjugate() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up_estimated = init.q_IR_imu.conjugate() * Eigen::Vector3d::UnitZ();
+  // The accelerometer bias is left to the window: 0.44 deg of the 1 deg.
+  EXPECT_LT(angle_deg(up_true, up_estimated), 1.0);
+  // Still: the ground truth moves under 0.016 m/s; 3 sigma of the solve beside it.
+  EXPECT_LT(init.v_IR.norm(), 0.016 + 3.0 * std::sqrt(3.0) * init.velocity_sigma_mps);
+  // The gyro bias from 1.5 s of rotations that are vibration only: within
+  // the stationary start's bound (3 x 0.0058 rad/s on the worst axis).
+  EXPECT_LT((init.gyro_bias - truth.gyro_bias).cwiseAbs().maxCoeff(), 0.0174);
+}
+
 // The left-right matches on the real images against EuRoC's calibration: the
 // distance of each right point from its left point's epipolar line. A wrong
 // extrinsic (0.1 deg is 0.8 px at 460 px) or a wrong distortion shows here.

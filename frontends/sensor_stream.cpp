@@ -1,0 +1,42 @@
+#include "frontends/sensor_stream.hpp"
+
+#include <cmath>
+
+namespace fmc {
+namespace {
+
+class SkippedStartStream final : public SensorStream {
+ public:
+  SkippedStartStream(std::unique_ptr<SensorStream> inner, double seconds)
+      : inner_(std::move(inner)) {
+    std::optional<TimeNs> t0;
+    std::size_t skipped = 0;
+    while ((first_ = inner_->next())) {
+      if (!t0) t0 = first_->t();
+      if (first_->t() - *t0 >= static_cast<TimeNs>(std::llround(seconds * 1e9))) break;
+      skipped += first_->kind == SensorEvent::Kind::kStereo;
+    }
+    const std::size_t total = inner_->stereo_frames();
+    frames_ = total > skipped ? total - skipped : 0;
+  }
+  std::optional<SensorEvent> next() override {
+    if (first_) return std::exchange(first_, std::nullopt);
+    return inner_->next();
+  }
+  std::size_t stereo_frames() const override { return frames_; }
+  std::string name() const override { return inner_->name(); }
+
+ private:
+  std::unique_ptr<SensorStream> inner_;
+  std::optional<SensorEvent> first_;  // the first event kept
+  std::size_t frames_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<SensorStream> skip_start(std::unique_ptr<SensorStream> stream, double seconds) {
+  if (!(seconds > 0.0)) return stream;
+  return std::make_unique<SkippedStartStream>(std::move(stream), seconds);
+}
+
+}  // namespace fmc
