@@ -43,7 +43,8 @@ struct StationaryInitSettings {
   // The view's displacement over the window (the median over the tracks): it
   // catches a slow drift the IMU cannot see. Rocking on the landing gear as
   // the rotors spin up moves it up to 1.0 px (EuRoC V1_01); 2 px at a 460 px
-  // focal length is 0.25 deg of turn, or 2 cm of travel at 5 m.
+  // focal length is 0.25 deg of turn, or 2 cm of travel at 5 m
+  // (experiments/real_data/README.md).
   double max_track_motion_px = 2.0;
   int min_tracks = 20;  // tracks through the window for image evidence
 };

@@ -92,9 +92,8 @@ SvioOdometry::SvioOdometry(SvioSettings settings, const CameraChain& cameras,
                                          cameras.cameras[0].T_cam_imu.inverse())
                    : std::nullopt),
       initializer_(settings_.initialization),
-      dynamic_initializer_(settings_.dynamic_initialization, rig_,
-                           cameras.cameras[1].T_cam_imu * cameras.cameras[0].T_cam_imu.inverse(),
-                           settings_.window.triangulation, noise_, settings_.seed),
+      dynamic_initializer_(settings_.dynamic_initialization, rig_, settings_.window.triangulation,
+                           noise_, settings_.seed),
       window_(settings_.window, registries, rig_, noise_) {}
 
 std::optional<Pose> SvioOdometry::pnp_guess(const FrameFeatures& features) const {

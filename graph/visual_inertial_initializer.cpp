@@ -45,13 +45,13 @@ std::string describe(const DynamicInit& init) {
 }
 
 VisualInertialInitializer::VisualInertialInitializer(DynamicInitSettings settings,
-                                                     const StereoRig& rig, const Pose& T_right_left,
+                                                     const StereoRig& rig,
                                                      const StereoTriangulationLimits& limits,
                                                      const ImuNoiseParameters& noise,
                                                      unsigned long long seed)
     : settings_(settings),
       rig_(rig),
-      T_right_left_(T_right_left),
+      T_right_left_(rig.T_right_imu * rig.T_left_imu.inverse()),
       limits_(limits),
       noise_(noise),
       seed_(seed) {}

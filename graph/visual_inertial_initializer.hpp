@@ -66,13 +66,14 @@ std::string describe(const DynamicInit& init);
 class VisualInertialInitializer {
  public:
   VisualInertialInitializer(DynamicInitSettings settings, const StereoRig& rig,
-                            const Pose& T_right_left, const StereoTriangulationLimits& limits,
+                            const StereoTriangulationLimits& limits,
                             const ImuNoiseParameters& noise, unsigned long long seed);
   void add_imu(const ImuSample& sample);
   // A frame at IMU time t, once the IMU has reached t. Returns the start
   // state at this frame when the span before it gives one (with `attempt`
   // false the frame is only collected).
-  std::optional<DynamicInit> add_frame(TimeNs t, const FrameFeatures& features, bool attempt = true);
+  std::optional<DynamicInit> add_frame(TimeNs t, const FrameFeatures& features,
+                                       bool attempt = true);
   // Why the last attempt failed (empty before the first attempt).
   const std::string& why_not() const { return why_not_; }
 
