@@ -91,8 +91,13 @@ void write_timing(const std::string& path, const FmcSvilPipeline& pipeline, cons
       << ", \"fusion\": " << t.fusion_s * per_frame
       << ", \"frame_stage\": " << t.frame_stage_s * per_frame << "}"
       << ", \"total_s\": {\"work\": " << work_s << ", \"wall\": " << r.wall_s << "}"
-      << ", \"flight_s\": " << flight_s
-      << ", \"real_time_factor\": " << flight_s / std::max(work_s, 1e-9)
+      << ", \"flight_s\": " << flight_s;
+  if (const TagSearchPlanner* search = pipeline.tag_search()) {
+    out << ", \"tag_search_frames\": {\"full\": " << search->full_frames()
+        << ", \"regions\": " << search->region_frames()
+        << ", \"skipped\": " << search->skipped_frames() << "}";
+  }
+  out << ", \"real_time_factor\": " << flight_s / std::max(work_s, 1e-9)
       << ", \"real_time_factor_wall\": " << flight_s / std::max(r.wall_s, 1e-9)
       << ", \"peak_resident_mib\": " << ResourceMonitor::peak_resident_mib() << "}\n";
 }
@@ -153,13 +158,15 @@ int run_run(int argc, const char* const* argv) {
   ArgParser args(
       "run PIPELINE",
       "FMC-SVIL end to end (paper Fig. 2): SVIO, the ATM on every stereo frame (beside the\n"
-      "frontend) and the weighted global pose graph, online in timestamp order. --data is an\n"
+      "frontend; where the tag map and the last pose say a tag can be, atm.search) and the\n"
+      "weighted global pose graph, online in timestamp order. --data is an\n"
       "EuRoC/ASL folder, a ROS1 bag or a simulator YAML (rendered on the fly). Writes, as it\n"
       "goes: DIR/trajectory.tum (global, world frame, each pose as output online),\n"
       "DIR/frames.csv (SVIO per frame: features, state, health and its signals),\n"
       "DIR/svio.tum (+ .cov, local IR frame), DIR/atm.tum (accepted fixes, + .cov when the\n"
       "estimator gives one), DIR/atm.csv (every\n"
-      "frame's verdict), DIR/resources.csv (CPU, memory); at the end DIR/trajectory_smoothed.tum,\n"
+      "frame's verdict, search and time), DIR/resources.csv (CPU, memory); at the end "
+      "DIR/trajectory_smoothed.tum,\n"
       "DIR/T_world_IR.txt, DIR/config.resolved.yaml, DIR/timing.json and, with ground truth,\n"
       "DIR/metrics.json and DIR/groundtruth.tum. Plots: scripts/plot_run.py DIR. Ctrl-C stops "
       "early and still writes all of them.");
@@ -206,7 +213,7 @@ int run_run(int argc, const char* const* argv) {
   SvioHealthTally health(!args.flag_set("quiet"));
   std::ofstream atm_csv(out + "/atm.csv");
   atm_csv << "t_s,verdict,estimator,bundle,tags,corners,cameras,unknown_ids,stereo_difference_m,"
-             "ambiguity_ratio,position_sigma_m\n";
+             "ambiguity_ratio,position_sigma_m,search,atm_ms,frame_ms\n";
 
   Trajectory online, svio;
   RunTotals totals;
@@ -233,6 +240,7 @@ int run_run(int argc, const char* const* argv) {
                 << to_string(m.estimator) << ',' << m.bundle << ',' << m.tags_used << ','
                 << m.corners_used << ',' << m.cameras_used << ',' << m.unknown_ids << ','
                 << m.stereo_difference_m << ',' << m.ambiguity_ratio << ',' << m.position_sigma_m
+                << ',' << result.atm_search << ',' << result.atm_ms << ',' << result.event_ms
                 << '\n';
       }
       for (const SvioEstimate& e : result.odometry) {
@@ -300,6 +308,10 @@ int run_run(int argc, const char* const* argv) {
         "%d solves\n",
         pipeline.atm_frames(), pipeline.atm_accepted(), s.measurements_attached,
         s.measurements_gated, s.measurements_tilt_gated, s.solves);
+    if (const TagSearchPlanner* search = pipeline.tag_search()) {
+      std::printf("  tag search: %ld frames in full, %ld in predicted regions, %ld skipped\n",
+                  search->full_frames(), search->region_frames(), search->skipped_frames());
+    }
   }
   std::printf(
       "  per frame: frontend %.2f ms, backend %.2f ms, ATM %.2f ms (beside the frontend), "

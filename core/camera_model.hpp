@@ -17,6 +17,7 @@ class CameraModel {
 
   int width() const { return width_; }
   int height() const { return height_; }
+  double focal_x() const { return fx_; }
 
   // Normalized undistorted (x/z, y/z) -> distorted normalized coordinates.
   Eigen::Vector2d distort(const Eigen::Vector2d& undistorted) const;

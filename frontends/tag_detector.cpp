@@ -57,6 +57,9 @@ struct TagDetector::Impl {
   std::vector<TagDetection> run(apriltag_detector_t* td, const cv::Mat& mono8) const;
   // `det` detected again in its neighbourhood upsampled; false when lost there.
   bool refine_upsampled(const cv::Mat& mono8, TagDetection* det) const;
+  // Every detection's corners refined in the whole image (subpixel edges,
+  // upsampled crops) as the settings ask.
+  void refine(const cv::Mat& mono8, std::vector<TagDetection>* detections) const;
   // Whether `det` is under upsample_below_px (and upsampling is on).
   bool is_small(const TagDetection& det) const;
   // refine_tag_edges with the tag's pattern; false (corners kept) when the
@@ -170,14 +173,69 @@ TagDetector::~TagDetector() {
 std::vector<TagDetection> TagDetector::detect(const cv::Mat& mono8) const {
   if (mono8.type() != CV_8UC1) throw Error("tag detection needs a mono8 image");
   std::vector<TagDetection> out = impl_->run(impl_->detector, mono8);
-  for (TagDetection& det : out) {
+  impl_->refine(mono8, &out);
+  return out;
+}
+
+namespace {
+
+// libapriltag thresholds the decimated image in 4-pixel tiles: crops on a
+// 16-pixel grid (decimation 1, 2 or 4) see the tiles the whole image has.
+constexpr int kCropGrid = 16;
+
+// `r` grown outwards to the crop grid and clipped to the image.
+cv::Rect aligned_in_image(const cv::Rect& r, const cv::Size& image) {
+  const int g = kCropGrid;
+  const int x0 = std::max(0, r.x / g * g), y0 = std::max(0, r.y / g * g);
+  const int x1 = std::min(image.width, (r.x + r.width + g - 1) / g * g);
+  const int y1 = std::min(image.height, (r.y + r.height + g - 1) / g * g);
+  return {x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0)};
+}
+
+// Unions of the rectangles that overlap, until none do.
+std::vector<cv::Rect> merged(std::vector<cv::Rect> rects) {
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (std::size_t i = 0; i < rects.size() && !changed; ++i) {
+      for (std::size_t j = i + 1; j < rects.size(); ++j) {
+        if ((rects[i] & rects[j]).area() == 0) continue;
+        rects[i] |= rects[j];
+        rects.erase(rects.begin() + static_cast<std::ptrdiff_t>(j));
+        changed = true;
+        break;
+      }
+    }
+  }
+  return rects;
+}
+
+}  // namespace
+
+std::vector<TagDetection> TagDetector::detect(const cv::Mat& mono8,
+                                              std::vector<cv::Rect> regions) const {
+  if (mono8.type() != CV_8UC1) throw Error("tag detection needs a mono8 image");
+  for (cv::Rect& r : regions) r = aligned_in_image(r, mono8.size());
+  std::vector<TagDetection> out;
+  for (const cv::Rect& r : merged(std::move(regions))) {
+    // A quad needs a few pixels around it; smaller crops hold no tag.
+    if (r.width < 8 || r.height < 8) continue;
+    for (TagDetection det : impl_->run(impl_->detector, mono8(r))) {
+      for (auto& c : det.corners) c += Eigen::Vector2d(r.x, r.y);
+      out.push_back(det);
+    }
+  }
+  impl_->refine(mono8, &out);
+  return out;
+}
+
+void TagDetector::Impl::refine(const cv::Mat& mono8, std::vector<TagDetection>* detections) const {
+  for (TagDetection& det : *detections) {
     // Edges fitted in the image first; a small tag whose edges do not fit
     // there (cells under a pixel wide across an edge) is detected again
     // upsampled (and fitted there); a tag lost in its crop keeps its corners.
-    if (impl_->settings.subpixel_edges && impl_->refine_edges_subpixel(mono8, &det)) continue;
-    if (impl_->is_small(det)) impl_->refine_upsampled(mono8, &det);
+    if (settings.subpixel_edges && refine_edges_subpixel(mono8, &det)) continue;
+    if (is_small(det)) refine_upsampled(mono8, &det);
   }
-  return out;
 }
 
 bool TagDetector::Impl::is_small(const TagDetection& det) const {

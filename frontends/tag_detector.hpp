@@ -63,6 +63,11 @@ class TagDetector {
 
   // Detections in a mono8 image.
   std::vector<TagDetection> detect(const cv::Mat& mono8) const;
+  // Detections inside `regions` of the image only (each searched as a crop
+  // whose origin is aligned to 16 pixels, so that the decimated quad search
+  // thresholds the tiles it would in the whole image; overlapping regions are
+  // searched once, as their union); corners in the whole image's pixels.
+  std::vector<TagDetection> detect(const cv::Mat& mono8, std::vector<cv::Rect> regions) const;
 
  private:
   struct Impl;

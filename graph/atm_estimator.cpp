@@ -62,7 +62,7 @@ AtmCase read_atm_case(const ConfigNode& node) {
 AtmSettings read_atm_settings(const ConfigNode& n) {
   n.expect_keys({"detector", "estimator", "stereo_gate_m", "corner_sigma_px", "huber_px",
                  "max_iterations", "min_ambiguity_ratio", "max_position_sigma_m", "parallel",
-                 "photometric", "min_tag_views", "union_choice"});
+                 "photometric", "min_tag_views", "union_choice", "search"});
   AtmSettings s;
   if (const auto d = n.find("detector")) s.detector = read_tag_detector_settings(*d);
   if (const auto e = n.find("estimator")) s.estimator = read_atm_case(*e);
@@ -90,6 +90,7 @@ AtmSettings read_atm_settings(const ConfigNode& n) {
   s.min_tag_views = n.get_or("min_tag_views", s.min_tag_views);
   if (s.min_tag_views < 1) n["min_tag_views"].fail("must be at least 1");
   s.parallel = n.get_or("parallel", s.parallel);
+  if (const auto search = n.find("search")) s.search = read_tag_search_settings(*search);
   if (const auto p = n.find("photometric")) {
     p->expect_keys({"enabled", "max_pixels_per_tag", "sigma_dn", "huber_dn", "max_iterations",
                     "max_correction_m", "max_correction_rad", "max_correction_sigmas"});
@@ -220,7 +221,7 @@ AtmEstimator::AtmEstimator(AtmSettings settings, CameraChain cameras, TagMap map
 
 AtmEstimator::~AtmEstimator() = default;
 
-AtmMeasurement AtmEstimator::process(const StereoFrame& frame) const {
+AtmMeasurement AtmEstimator::process(const StereoFrame& frame, const TagSearch* search) const {
   for (int i = 0; i < 2; ++i) {
     const cv::Mat& image = i == 0 ? frame.left : frame.right;
     const CameraModel& m = models_[static_cast<std::size_t>(i)];
@@ -230,13 +231,26 @@ AtmMeasurement AtmEstimator::process(const StereoFrame& frame) const {
                        std::to_string(image.rows) + ", the calibration says " +
                        std::to_string(m.width()) + "x" + std::to_string(m.height()));
   }
-  if (settings_.parallel) {
-    auto right = std::async(std::launch::async, [&] { return detectors_[1]->detect(frame.right); });
-    const auto left = detectors_[0]->detect(frame.left);
+  const auto detect = [&](std::size_t camera) {
+    const cv::Mat& image = camera == 0 ? frame.left : frame.right;
+    if (search == nullptr || search->full_frame) return detectors_[camera]->detect(image);
+    if (search->regions[camera].empty()) return std::vector<TagDetection>{};
+    return detectors_[camera]->detect(image, search->regions[camera]);
+  };
+  if (search != nullptr && search->empty()) return estimate(frame.t, {}, {});
+  // Case 1 and 2 use the left camera only.
+  const bool uses_right =
+      settings_.estimator == AtmCase::kBundleStereo || settings_.estimator == AtmCase::kJoint;
+  const bool both = search == nullptr || search->full_frame ||
+                    (!search->regions[0].empty() && !search->regions[1].empty());
+  if (settings_.parallel && both && uses_right) {
+    auto right = std::async(std::launch::async, [&] { return detect(1); });
+    const auto left = detect(0);
     return estimate(frame.t, left, right.get(), &frame.left, &frame.right);
   }
-  return estimate(frame.t, detectors_[0]->detect(frame.left), detectors_[1]->detect(frame.right),
-                  &frame.left, &frame.right);
+  const auto left = detect(0);
+  return estimate(frame.t, left, uses_right ? detect(1) : std::vector<TagDetection>{}, &frame.left,
+                  &frame.right);
 }
 
 AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>& left,

@@ -22,6 +22,7 @@
 #include "frontends/tag_detector.hpp"
 #include "graph/joint_tag_estimator.hpp"
 #include "graph/photometric_tag_refiner.hpp"
+#include "graph/tag_search.hpp"
 
 namespace fmc {
 
@@ -60,7 +61,8 @@ struct AtmSettings {
   // decimetres: on the cloudy Zigzag six such fixes were off by 3-6 m with a
   // position sigma of 0.11-0.18 m and passed every other check.
   int min_tag_views = 2;
-  bool parallel = true;  // left and right detection in two threads
+  bool parallel = true;      // left and right detection in two threads
+  TagSearchSettings search;  // where in the images the pipeline looks for tags
 };
 
 AtmSettings read_atm_settings(const ConfigNode& node);
@@ -100,8 +102,9 @@ class AtmEstimator {
   AtmEstimator(const AtmEstimator&) = delete;
   AtmEstimator& operator=(const AtmEstimator&) = delete;
 
-  // Detects in both images (in parallel) and estimates.
-  AtmMeasurement process(const StereoFrame& frame) const;
+  // Detects in both images (in parallel) and estimates; with `search`, only
+  // where it says (graph/tag_search.hpp; an empty search detects nothing).
+  AtmMeasurement process(const StereoFrame& frame, const TagSearch* search = nullptr) const;
   // The estimate from detections already made (left, right); Case 4 refines
   // photometrically when it is given the images they were made in.
   AtmMeasurement estimate(TimeNs t, const std::vector<TagDetection>& left,

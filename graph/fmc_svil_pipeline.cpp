@@ -43,8 +43,9 @@ FmcSvilPipeline::FmcSvilPipeline(const ConfigNode& pipeline, const CameraChain& 
   if (!has_atm) return;
   if (!tag_map)
     pipeline["atm"].fail("no tag map: give one (--tag-map, or tag_map: in the pipeline)");
-  atm_ = std::make_unique<AtmEstimator>(read_atm_settings(pipeline["atm"]), cameras,
-                                        std::move(*tag_map));
+  const AtmSettings atm = read_atm_settings(pipeline["atm"]);
+  tag_search_ = std::make_unique<TagSearchPlanner>(atm.search, cameras, *tag_map);
+  atm_ = std::make_unique<AtmEstimator>(atm, cameras, std::move(*tag_map));
   fusion_ = std::make_unique<GlobalPoseGraph>(pipeline["fusion"], registries);
   if (!fusion_->consumes("atm"))
     pipeline["fusion"]["factors"].fail("no factor takes source 'atm' (the ATM's fixes)");
@@ -56,13 +57,22 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
   PipelineOutput out;
   const auto t0 = std::chrono::steady_clock::now();
   std::future<AtmMeasurement> atm;
+  TagSearch search;
   if (atm_ && event.kind == SensorEvent::Kind::kStereo) {
+    // Predicted from the last frame's world pose, a frame period ago.
+    const double dt_s =
+        last_stereo_t_ ? 1e-9 * static_cast<double>(event.stereo.t - *last_stereo_t_) : 0.0;
+    last_stereo_t_ = event.stereo.t;
+    search = tag_search_->next(dt_s);
     // The detectors only read the frame, which outlives the future.
-    atm = std::async(std::launch::async, [this, &event] {
+    out.atm_search = search.full_frame ? "full" : search.empty() ? "none" : "regions";
+    atm = std::async(std::launch::async, [this, &event, &search, &out] {
       const auto start = std::chrono::steady_clock::now();
-      AtmMeasurement m = atm_->process(event.stereo);
+      AtmMeasurement m = atm_->process(event.stereo, &search);
       m.t = event.stereo.t + timeshift_ns_;
-      timing_.atm_s += seconds_since(start);
+      const double seconds = seconds_since(start);
+      timing_.atm_s += seconds;
+      out.atm_ms = 1e3 * seconds;
       return m;
     });
   }
@@ -73,6 +83,7 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
     timing_.frame_stage_s += seconds_since(t0);
     if (out.atm->accepted()) {
       ++atm_accepted_;
+      tag_search_->on_fix();
       const auto start = std::chrono::steady_clock::now();
       const std::vector<double> values = atm_fix_values(*out.atm);
       if (out.atm->has_covariance) {
@@ -91,10 +102,15 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
     const auto start = std::chrono::steady_clock::now();
     const Eigen::MatrixXd covariance = e.relative_covariance;
     fusion_->add_odometry(e.t, e.state.T_IR_imu, &covariance, e.reinitialized);
+    if (e.reinitialized) tag_search_->on_restart();
     // No world pose before the first fix has placed IR in the world.
-    if (fusion_->stats().solves > 0) out.world.push_back(fusion_->online_trajectory().back());
+    if (fusion_->stats().solves > 0) {
+      out.world.push_back(fusion_->online_trajectory().back());
+      tag_search_->observe_pose(out.world.back().pose, e.state.v_IR.norm());
+    }
     timing_.fusion_s += seconds_since(start);
   }
+  out.event_ms = 1e3 * seconds_since(t0);
   return out;
 }
 

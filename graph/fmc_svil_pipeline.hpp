@@ -20,6 +20,7 @@
 #include "graph/atm_estimator.hpp"
 #include "graph/global_pose_graph.hpp"
 #include "graph/svio_odometry.hpp"
+#include "graph/tag_search.hpp"
 
 namespace fmc {
 
@@ -30,6 +31,9 @@ struct PipelineOutput {
   // it, where IR sits in the world is unknown).
   std::vector<StampedPose> world;
   std::optional<AtmMeasurement> atm;  // this event's frame, any verdict (IMU time)
+  const char* atm_search = "";        // ... searched in "full", "regions" or "none"
+  double atm_ms = 0.0;                // ... and its detection and estimate, wall time
+  double event_ms = 0.0;              // the whole event, wall time
 };
 
 struct PipelineTiming {
@@ -57,6 +61,8 @@ class FmcSvilPipeline {
   const GlobalPoseGraph* fusion() const { return fusion_.get(); }
   const AtmEstimator* atm() const { return atm_.get(); }
   const PipelineTiming& timing() const { return timing_; }
+  // Where the ATM looked (graph/tag_search.hpp); null without an ATM.
+  const TagSearchPlanner* tag_search() const { return tag_search_.get(); }
   long atm_frames() const { return atm_frames_; }
   long atm_accepted() const { return atm_accepted_; }
 
@@ -64,6 +70,8 @@ class FmcSvilPipeline {
   std::unique_ptr<SvioOdometry> svio_;
   std::unique_ptr<AtmEstimator> atm_;
   std::unique_ptr<GlobalPoseGraph> fusion_;
+  std::unique_ptr<TagSearchPlanner> tag_search_;
+  std::optional<TimeNs> last_stereo_t_;
   TimeNs timeshift_ns_ = 0;  // camera stamp + this = IMU time
   PipelineTiming timing_;
   long atm_frames_ = 0, atm_accepted_ = 0;
