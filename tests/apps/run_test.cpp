@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <optional>
 #include <sstream>
 
@@ -124,6 +125,66 @@ TEST_F(Run, EveryFormatAndTheLiveSimulatorGiveTheSameTrajectory) {
   const auto rmse_at = metrics.find("\"rmse\": ");
   ASSERT_NE(rmse_at, std::string::npos) << metrics;
   EXPECT_LT(std::stod(metrics.substr(rmse_at + 8)), 0.15) << metrics;
+}
+
+// The fixes of each frame (atm.csv: verdict, search) and their poses.
+struct AtmLog {
+  std::map<std::string, int> searches;  // frames per search kind
+  std::vector<std::string> verdicts;
+  Trajectory fixes;
+};
+
+AtmLog read_atm_log(const std::string& dir) {
+  AtmLog log;
+  std::istringstream in(test::read_file(dir + "/atm.csv"));
+  std::string line;
+  std::getline(in, line);
+  EXPECT_NE(line.find(",search,atm_ms,frame_ms"), std::string::npos) << line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    if (cells.size() < 14) {
+      ADD_FAILURE() << dir << "/atm.csv: " << line;
+      continue;
+    }
+    log.verdicts.push_back(cells[1]);
+    ++log.searches[cells[11]];
+  }
+  log.fixes = read_trajectory(dir + "/atm.tum");
+  return log;
+}
+
+// The predicted tag search (graph/tag_search.hpp) against every frame in
+// full: the same fixes where both have one, the whole frame searched every
+// 30 frames, the rest in regions.
+TEST_F(Run, PredictedTagSearchGivesTheFullSearchsFixes) {
+  const std::string out = *dir_ + "/search";
+  const CliResult predicted = run(flight(), out + "/predicted");
+  ASSERT_EQ(predicted.exit_code, 0) << predicted.out;
+  EXPECT_NE(predicted.out.find("tag search: "), std::string::npos) << predicted.out;
+  const CliResult full = run(flight(), out + "/full", "--set atm.search.predicted=false");
+  ASSERT_EQ(full.exit_code, 0) << full.out;
+  const AtmLog p = read_atm_log(out + "/predicted"), f = read_atm_log(out + "/full");
+  ASSERT_EQ(p.searches.count("regions") * p.searches.count("full"), 1u);
+  ASSERT_EQ(p.verdicts.size(), f.verdicts.size());
+  EXPECT_EQ(f.searches.size(), 1u);
+  EXPECT_EQ(f.searches.count("full"), 1u);
+  // Before the first fix every frame is searched in full, then one in 30.
+  EXPECT_GT(p.searches.at("regions"), p.searches.at("full"));
+  // The take-off bundle in view throughout: a fix wherever the full search
+  // has one (the 2 %), each within 1 cm of it (the corners agree to
+  // 0.05 px, TagSearchTest; 1 cm is the stereo gate's tenth).
+  ASSERT_GT(f.fixes.size(), 30u);
+  EXPECT_GE(static_cast<double>(p.fixes.size()), 0.98 * static_cast<double>(f.fixes.size()));
+  std::size_t j = 0, matched = 0;
+  for (const StampedPose& fix : p.fixes) {
+    while (j < f.fixes.size() && f.fixes[j].t < fix.t) ++j;
+    if (j == f.fixes.size() || f.fixes[j].t != fix.t) continue;
+    ++matched;
+    EXPECT_LT((fix.pose.p - f.fixes[j].pose.p).norm(), 0.01) << fix.t;
+  }
+  EXPECT_GE(static_cast<double>(matched), 0.98 * static_cast<double>(f.fixes.size()));
 }
 
 TEST_F(Run, WritesEveryOutputAndTheValuesUsed) {
