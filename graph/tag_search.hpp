@@ -26,7 +26,7 @@
 namespace fmc {
 
 struct TagSearchSettings {
-  bool predicted = true;        // false: every frame searched in full (the reference)
+  bool predicted = false;       // false: every frame searched in full (the reference)
   int full_frame_every = 30;    // frames; a full search at least this often
   double sigma_scale = 3.0;     // regions cover this many sigmas of the pose
   double margin_px = 16.0;      // around each tag beyond its quiet zone
@@ -40,10 +40,12 @@ struct TagSearchSettings {
   double max_position_sigma_m = 5.0;
   // Tags that cannot be detected are not searched for: seen at more than this
   // angle from their normal (or from behind), or smaller than min_tag_px
-  // across at their nearest possible distance (libapriltag at decimate 2
-  // needs about 2 px per cell, 20 px for tag36h11's 10 cells).
+  // across at their nearest possible distance. tag36h11's black square is 8
+  // cells: under 8 px a cell is under a pixel and the code cannot be read
+  // (libapriltag at decimate 2 still finds 9 px tags in the demo flight's sun);
+  // 6 px leaves room for the projection's error.
   double max_view_angle_deg = 80.0;
-  double min_tag_px = 10.0;
+  double min_tag_px = 6.0;
 };
 
 TagSearchSettings read_tag_search_settings(const ConfigNode& node);

@@ -160,7 +160,7 @@ AtmLog read_atm_log(const std::string& dir) {
 // 30 frames, the rest in regions.
 TEST_F(Run, PredictedTagSearchGivesTheFullSearchsFixes) {
   const std::string out = *dir_ + "/search";
-  const CliResult predicted = run(flight(), out + "/predicted");
+  const CliResult predicted = run(flight(), out + "/predicted", "--set atm.search.predicted=true");
   ASSERT_EQ(predicted.exit_code, 0) << predicted.out;
   EXPECT_NE(predicted.out.find("tag search: "), std::string::npos) << predicted.out;
   const CliResult full = run(flight(), out + "/full", "--set atm.search.predicted=false");

@@ -150,8 +150,8 @@ TEST_F(TagSearchTest, TagsThatCannotBeDetectedAreNotSearched) {
   EXPECT_TRUE(regions(behind, 1).empty());
   // At 85 deg from their normal.
   EXPECT_TRUE(regions(camera_facing_bundle(3.0, 85.0 * M_PI / 180.0), 1).empty());
-  // Too far: 16 cm at 10 m is 7 px across (min_tag_px 10).
-  EXPECT_TRUE(regions(camera_facing_bundle(10.0), 1).empty());
+  // Too far: 16 cm at 14 m is 4.8 px across (min_tag_px 6).
+  EXPECT_TRUE(regions(camera_facing_bundle(14.0), 1).empty());
   // Looking away.
   EXPECT_TRUE(regions(camera_facing_bundle(3.0) *
                           Pose(Eigen::Vector3d::Zero(), Eigen::Quaterniond(Eigen::AngleAxisd(
@@ -173,6 +173,7 @@ TEST_F(TagSearchTest, TagsThatCannotBeDetectedAreNotSearched) {
 
 TEST_F(TagSearchTest, ThePlannerSearchesInFullWhereThePredictionIsUnsure) {
   TagSearchSettings settings;
+  settings.predicted = true;
   settings.full_frame_every = 5;
   TagSearchPlanner planner(settings, chain_, world_.true_tags);
   const double dt = 1.0 / 30;
@@ -235,8 +236,8 @@ TEST(TagSearchSettings, BadValuesNameTheKey) {
             std::string::npos)
       << error_of("search: {predict: true}\n");
   const TagSearchSettings s = read_tag_search_settings(
-      ConfigNode::parse("search: {predicted: false, margin_px: 8}\n", "atm.yaml")["search"]);
-  EXPECT_FALSE(s.predicted);
+      ConfigNode::parse("search: {predicted: true, margin_px: 8}\n", "atm.yaml")["search"]);
+  EXPECT_TRUE(s.predicted);
   EXPECT_EQ(s.margin_px, 8.0);
 }
 
