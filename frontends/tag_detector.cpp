@@ -52,6 +52,7 @@ struct TagDetector::Impl {
   apriltag_family_t* refiner_family = nullptr;
   apriltag_detector_t* refiner = nullptr;
   TagDetectorSettings settings;
+  cv::Mat masked;  // detect(image, regions)'s scratch image
 
   // libapriltag's detections in an image, corners in our convention.
   std::vector<TagDetection> run(apriltag_detector_t* td, const cv::Mat& mono8) const;
@@ -179,34 +180,17 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& mono8) const {
 
 namespace {
 
-// libapriltag thresholds the decimated image in 4-pixel tiles: crops on a
-// 16-pixel grid (decimation 1, 2 or 4) see the tiles the whole image has.
-constexpr int kCropGrid = 16;
+// libapriltag thresholds the decimated image in 4-pixel tiles: regions on a
+// 16-pixel grid (decimation 1, 2 or 4) cover whole tiles.
+constexpr int kRegionGrid = 16;
 
-// `r` grown outwards to the crop grid and clipped to the image.
+// `r` grown outwards to the region grid and clipped to the image.
 cv::Rect aligned_in_image(const cv::Rect& r, const cv::Size& image) {
-  const int g = kCropGrid;
+  const int g = kRegionGrid;
   const int x0 = std::max(0, r.x / g * g), y0 = std::max(0, r.y / g * g);
   const int x1 = std::min(image.width, (r.x + r.width + g - 1) / g * g);
   const int y1 = std::min(image.height, (r.y + r.height + g - 1) / g * g);
   return {x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0)};
-}
-
-// Unions of the rectangles that overlap, until none do.
-std::vector<cv::Rect> merged(std::vector<cv::Rect> rects) {
-  for (bool changed = true; changed;) {
-    changed = false;
-    for (std::size_t i = 0; i < rects.size() && !changed; ++i) {
-      for (std::size_t j = i + 1; j < rects.size(); ++j) {
-        if ((rects[i] & rects[j]).area() == 0) continue;
-        rects[i] |= rects[j];
-        rects.erase(rects.begin() + static_cast<std::ptrdiff_t>(j));
-        changed = true;
-        break;
-      }
-    }
-  }
-  return rects;
 }
 
 }  // namespace
@@ -214,16 +198,25 @@ std::vector<cv::Rect> merged(std::vector<cv::Rect> rects) {
 std::vector<TagDetection> TagDetector::detect(const cv::Mat& mono8,
                                               std::vector<cv::Rect> regions) const {
   if (mono8.type() != CV_8UC1) throw Error("tag detection needs a mono8 image");
-  for (cv::Rect& r : regions) r = aligned_in_image(r, mono8.size());
-  std::vector<TagDetection> out;
-  for (const cv::Rect& r : merged(std::move(regions))) {
-    // A quad needs a few pixels around it; smaller crops hold no tag.
-    if (r.width < 8 || r.height < 8) continue;
-    for (TagDetection det : impl_->run(impl_->detector, mono8(r))) {
-      for (auto& c : det.corners) c += Eigen::Vector2d(r.x, r.y);
-      out.push_back(det);
-    }
+  // The regions in an image of the whole frame's size, the rest one grey
+  // level: libapriltag leaves flat tiles out of its segmentation (their
+  // contrast is under min_white_black_diff), so the cost follows the regions'
+  // area, and a tag keeps its pixel coordinates. Its quad fit depends on them
+  // (ties in its sort of edge points): crops moved marginal tags' corners by up
+  // to 0.16 px and let them pass or fail, in place they come out as in the
+  // whole frame.
+  cv::Mat& masked = impl_->masked;
+  masked.create(mono8.size(), CV_8UC1);
+  masked.setTo(cv::Scalar(128));
+  bool any = false;
+  for (const cv::Rect& region : regions) {
+    const cv::Rect r = aligned_in_image(region, mono8.size());
+    if (r.area() == 0) continue;
+    mono8(r).copyTo(masked(r));
+    any = true;
   }
+  if (!any) return {};
+  std::vector<TagDetection> out = impl_->run(impl_->detector, masked);
   impl_->refine(mono8, &out);
   return out;
 }

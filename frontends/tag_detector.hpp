@@ -63,10 +63,8 @@ class TagDetector {
 
   // Detections in a mono8 image.
   std::vector<TagDetection> detect(const cv::Mat& mono8) const;
-  // Detections inside `regions` of the image only (each searched as a crop
-  // whose origin is aligned to 16 pixels, so that the decimated quad search
-  // thresholds the tiles it would in the whole image; overlapping regions are
-  // searched once, as their union); corners in the whole image's pixels.
+  // Detections inside `regions` of the image only (grown to a 16-pixel grid):
+  // the image outside them is made flat, where libapriltag looks for nothing.
   std::vector<TagDetection> detect(const cv::Mat& mono8, std::vector<cv::Rect> regions) const;
 
  private:

@@ -26,7 +26,7 @@
 namespace fmc {
 
 struct TagSearchSettings {
-  bool predicted = false;       // false: every frame searched in full (the reference)
+  bool predicted = true;        // false: every frame searched in full (the reference)
   int full_frame_every = 30;    // frames; a full search at least this often
   double sigma_scale = 3.0;     // regions cover this many sigmas of the pose
   double margin_px = 16.0;      // around each tag beyond its quiet zone

@@ -65,14 +65,12 @@ atm:
   # under 40 px again in a 2x upsampled crop (0.22 -> 0.13 px; off).
   detector: {decimate: 2.0, refine_edges: true, min_white_black_diff: 5, upsample: 1,
              subpixel_edges: true}
-  # Where tags are looked for (graph/tag_search.hpp). predicted: true searches
-  # the regions the tag map and the last world pose predict (grown by the
-  # pose's uncertainty), in full every full_frame_every frames and where the
-  # prediction is unsure: ATM 8.8 -> 1.9 ms per frame, but libapriltag's quads
-  # depend on where a crop starts, so marginal tags come and go and the demo
-  # flight's online APE moved 0.147 -> 0.164 m (experiments/pipeline_benchmark).
-  # Off until detection in a region gives the whole frame's answer.
-  search: {predicted: false, full_frame_every: 30, drift_per_m: 0.02, margin_px: 16}
+  # Where tags are looked for (graph/tag_search.hpp): in the regions the tag
+  # map and the last world pose predict (grown by the pose's uncertainty; the
+  # rest of the image flat, so the fixes are the whole frame's), in full every
+  # full_frame_every frames and where the prediction is unsure; predicted:
+  # false searches every frame in full (experiments/pipeline_benchmark).
+  search: {predicted: true, full_frame_every: 30, drift_per_m: 0.02, margin_px: 16}
 # Corners come from pyramid level 1 above each cell's noise floor
 # (detection_level: 1, noise_factor: 10; see frontends/stereo_klt_tracker.hpp).
 # stereo_matching: every_frame re-matches left to right on each frame; the

@@ -156,8 +156,9 @@ AtmLog read_atm_log(const std::string& dir) {
 }
 
 // The predicted tag search (graph/tag_search.hpp) against every frame in
-// full: the same fixes where both have one, the whole frame searched every
-// 30 frames, the rest in regions.
+// full: the whole frame searched before the first fix and one frame in 30,
+// the rest in regions, and the same fixes (the regions are searched in place,
+// TagSearchTest).
 TEST_F(Run, PredictedTagSearchGivesTheFullSearchsFixes) {
   const std::string out = *dir_ + "/search";
   const CliResult predicted = run(flight(), out + "/predicted", "--set atm.search.predicted=true");
@@ -166,25 +167,18 @@ TEST_F(Run, PredictedTagSearchGivesTheFullSearchsFixes) {
   const CliResult full = run(flight(), out + "/full", "--set atm.search.predicted=false");
   ASSERT_EQ(full.exit_code, 0) << full.out;
   const AtmLog p = read_atm_log(out + "/predicted"), f = read_atm_log(out + "/full");
-  ASSERT_EQ(p.searches.count("regions") * p.searches.count("full"), 1u);
   ASSERT_EQ(p.verdicts.size(), f.verdicts.size());
   EXPECT_EQ(f.searches.size(), 1u);
   EXPECT_EQ(f.searches.count("full"), 1u);
-  // Before the first fix every frame is searched in full, then one in 30.
+  ASSERT_EQ(p.searches.count("regions") * p.searches.count("full"), 1u);
   EXPECT_GT(p.searches.at("regions"), p.searches.at("full"));
-  // The take-off bundle in view throughout: a fix wherever the full search
-  // has one (the 2 %), each within 1 cm of it (the corners agree to
-  // 0.05 px, TagSearchTest; 1 cm is the stereo gate's tenth).
+  EXPECT_EQ(p.verdicts, f.verdicts);
   ASSERT_GT(f.fixes.size(), 30u);
-  EXPECT_GE(static_cast<double>(p.fixes.size()), 0.98 * static_cast<double>(f.fixes.size()));
-  std::size_t j = 0, matched = 0;
-  for (const StampedPose& fix : p.fixes) {
-    while (j < f.fixes.size() && f.fixes[j].t < fix.t) ++j;
-    if (j == f.fixes.size() || f.fixes[j].t != fix.t) continue;
-    ++matched;
-    EXPECT_LT((fix.pose.p - f.fixes[j].pose.p).norm(), 0.01) << fix.t;
+  ASSERT_EQ(p.fixes.size(), f.fixes.size());
+  for (std::size_t i = 0; i < f.fixes.size(); ++i) {
+    EXPECT_EQ(p.fixes[i].t, f.fixes[i].t) << i;
+    EXPECT_EQ(p.fixes[i].pose.p, f.fixes[i].pose.p) << i;
   }
-  EXPECT_GE(static_cast<double>(matched), 0.98 * static_cast<double>(f.fixes.size()));
 }
 
 TEST_F(Run, WritesEveryOutputAndTheValuesUsed) {

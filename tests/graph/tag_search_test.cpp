@@ -104,33 +104,34 @@ TEST_F(TagSearchTest, DetectionInTheRegionsFindsWhatTheWholeImageGives) {
   RenderSettings render;
   render.noise = false;
   const BridgeRenderer renderer(world_, render);
-  // The pipelines' detector: libapriltag's own quad fit depends on where the
-  // image starts (a crop 16 px in from each side moves corners by 0.07-0.16 px:
-  // ties in its sort of the edge points), the subpixel edge fit puts both on
-  // the tag's edges again.
-  TagDetectorSettings detector_settings;
-  detector_settings.subpixel_edges = true;
-  const TagDetector detector{detector_settings};
-  for (const double yaw : {0.0, 0.6}) {
-    const Pose T_world_cam = camera_facing_bundle(2.5, yaw, 0.8);
-    const cv::Mat image = renderer.render(camera, T_world_cam, 0.0, 1);
-    const auto full = detector.detect(image);
-    ASSERT_EQ(full.size(), 4u);
-    const auto regions = predicted_tag_regions(world_.true_tags, camera, T_world_cam, 0.05, 0.005,
-                                               TagSearchSettings{});
-    const auto cropped = detector.detect(image, regions);
-    ASSERT_EQ(cropped.size(), full.size());
-    for (const TagDetection& a : full) {
-      const TagDetection* b = nullptr;
-      for (const TagDetection& c : cropped) b = c.id == a.id ? &c : b;
-      ASSERT_NE(b, nullptr) << a.id;
-      // Within half the corners' own noise at 5 m (0.07-0.11 px RMS,
-      // configs/pipelines/defaults.yaml); 0.02 px measured.
-      for (std::size_t k = 0; k < 4; ++k)
-        EXPECT_LT((a.corners[k] - b->corners[k]).norm(), 0.05) << a.id << " corner " << k;
+  // libapriltag alone and with the pipelines' subpixel edge fit: its quad fit
+  // depends on the pixels' coordinates (a crop 16 px in from each side moved
+  // corners by 0.07-0.16 px), so the regions are searched in place.
+  for (const bool subpixel_edges : {false, true}) {
+    TagDetectorSettings detector_settings;
+    detector_settings.subpixel_edges = subpixel_edges;
+    const TagDetector detector{detector_settings};
+    for (const double yaw : {0.0, 0.6}) {
+      const Pose T_world_cam = camera_facing_bundle(2.5, yaw, 0.8);
+      const cv::Mat image = renderer.render(camera, T_world_cam, 0.0, 1);
+      const auto full = detector.detect(image);
+      ASSERT_EQ(full.size(), 4u);
+      const auto regions = predicted_tag_regions(world_.true_tags, camera, T_world_cam, 0.05, 0.005,
+                                                 TagSearchSettings{});
+      const auto found = detector.detect(image, regions);
+      ASSERT_EQ(found.size(), full.size());
+      for (const TagDetection& a : full) {
+        const TagDetection* b = nullptr;
+        for (const TagDetection& c : found) b = c.id == a.id ? &c : b;
+        ASSERT_NE(b, nullptr) << a.id;
+        for (std::size_t k = 0; k < 4; ++k)  // the same arithmetic on the same pixels
+          EXPECT_EQ(a.corners[k], b->corners[k]) << a.id << " corner " << k;
+        EXPECT_EQ(a.decision_margin, b->decision_margin) << a.id;
+      }
+      // A region away from the tags finds none; no region, nothing.
+      EXPECT_TRUE(detector.detect(image, {cv::Rect(0, 0, 64, 64)}).empty());
+      EXPECT_TRUE(detector.detect(image, std::vector<cv::Rect>{}).empty());
     }
-    // A region away from the tags finds none.
-    EXPECT_TRUE(detector.detect(image, {cv::Rect(0, 0, 64, 64)}).empty());
   }
 }
 
@@ -236,8 +237,8 @@ TEST(TagSearchSettings, BadValuesNameTheKey) {
             std::string::npos)
       << error_of("search: {predict: true}\n");
   const TagSearchSettings s = read_tag_search_settings(
-      ConfigNode::parse("search: {predicted: true, margin_px: 8}\n", "atm.yaml")["search"]);
-  EXPECT_TRUE(s.predicted);
+      ConfigNode::parse("search: {predicted: false, margin_px: 8}\n", "atm.yaml")["search"]);
+  EXPECT_FALSE(s.predicted);
   EXPECT_EQ(s.margin_px, 8.0);
 }
 
