@@ -7,30 +7,26 @@
 namespace fmc {
 namespace {
 
-// The undistorted normalized extent of an image: the box its border's rays
-// span (sampled every 8 pixels).
-struct NormalizedBox {
-  Eigen::Vector2d lo, hi;
-};
+cv::Rect whole(const CameraModel& model) { return {0, 0, model.width(), model.height()}; }
 
-NormalizedBox normalized_extent(const CameraModel& model) {
-  NormalizedBox box{Eigen::Vector2d::Constant(1e9), Eigen::Vector2d::Constant(-1e9)};
+}  // namespace
+
+TagSearchCamera::TagSearchCamera(CameraModel camera)
+    : model(std::move(camera)),
+      normalized_lo(Eigen::Vector2d::Constant(1e9)),
+      normalized_hi(Eigen::Vector2d::Constant(-1e9)) {
   const auto take = [&](double u, double v) {
     const Eigen::Vector3d r = model.ray(Eigen::Vector2d(u, v));
     const Eigen::Vector2d n = r.head<2>() / r.z();
-    box.lo = box.lo.cwiseMin(n);
-    box.hi = box.hi.cwiseMax(n);
+    normalized_lo = normalized_lo.cwiseMin(n);
+    normalized_hi = normalized_hi.cwiseMax(n);
   };
+  // The border sampled every 8 pixels.
   const double w = model.width() - 1, h = model.height() - 1;
   for (double u = 0; u <= w; u += 8) take(u, 0), take(u, h);
   for (double v = 0; v <= h; v += 8) take(0, v), take(w, v);
   take(w, h);
-  return box;
 }
-
-cv::Rect whole(const CameraModel& model) { return {0, 0, model.width(), model.height()}; }
-
-}  // namespace
 
 TagSearchSettings read_tag_search_settings(const ConfigNode& n) {
   n.expect_keys({"predicted", "full_frame_every", "sigma_scale", "margin_px", "fix_sigma_m",
@@ -59,11 +55,11 @@ TagSearchSettings read_tag_search_settings(const ConfigNode& n) {
   return s;
 }
 
-std::vector<cv::Rect> predicted_tag_regions(const TagMap& map, const CameraModel& model,
+std::vector<cv::Rect> predicted_tag_regions(const TagMap& map, const TagSearchCamera& camera,
                                             const Pose& T_world_cam, double position_sigma_m,
                                             double rotation_sigma_rad,
                                             const TagSearchSettings& settings) {
-  const NormalizedBox image = normalized_extent(model);
+  const CameraModel& model = camera.model;
   const Pose T_cam_world = T_world_cam.inverse();
   const double k = settings.sigma_scale;
   // Closer than this a tag reaches around the camera: search it all.
@@ -86,7 +82,8 @@ std::vector<cv::Rect> predicted_tag_regions(const TagMap& map, const CameraModel
       // The black square and its one-cell white quiet zone (tag36h11: 8 cells
       // across the black square, so 10/8 of its edge).
       const double half = 0.5 * tag.size_m * 10.0 / 8.0;
-      NormalizedBox box{Eigen::Vector2d::Constant(1e9), Eigen::Vector2d::Constant(-1e9)};
+      Eigen::Vector2d box_lo = Eigen::Vector2d::Constant(1e9);
+      Eigen::Vector2d box_hi = Eigen::Vector2d::Constant(-1e9);
       int behind = 0;
       double min_depth = 1e9;
       for (const double sx : {-1.0, 1.0}) {
@@ -98,8 +95,8 @@ std::vector<cv::Rect> predicted_tag_regions(const TagMap& map, const CameraModel
           }
           min_depth = std::min(min_depth, p.z());
           const Eigen::Vector2d n = p.head<2>() / p.z();
-          box.lo = box.lo.cwiseMin(n);
-          box.hi = box.hi.cwiseMax(n);
+          box_lo = box_lo.cwiseMin(n);
+          box_hi = box_hi.cwiseMax(n);
         }
       }
       if (behind == 4) continue;
@@ -108,9 +105,10 @@ std::vector<cv::Rect> predicted_tag_regions(const TagMap& map, const CameraModel
       // error turns it by itself (tan is near the angle within the field).
       const double grow = k * (position_sigma_m / min_depth + rotation_sigma_rad) +
                           settings.margin_px / model.focal_x();
-      box.lo -= Eigen::Vector2d::Constant(grow);
-      box.hi += Eigen::Vector2d::Constant(grow);
-      const Eigen::Vector2d lo = box.lo.cwiseMax(image.lo), hi = box.hi.cwiseMin(image.hi);
+      const Eigen::Vector2d lo =
+          (box_lo - Eigen::Vector2d::Constant(grow)).cwiseMax(camera.normalized_lo);
+      const Eigen::Vector2d hi =
+          (box_hi + Eigen::Vector2d::Constant(grow)).cwiseMin(camera.normalized_hi);
       if ((lo.array() >= hi.array()).any()) continue;
       // The clipped box's outline in pixels (the distortion bends its edges).
       Eigen::Vector2d plo = Eigen::Vector2d::Constant(1e9), phi = Eigen::Vector2d::Constant(-1e9);
@@ -141,14 +139,13 @@ TagSearchPlanner::TagSearchPlanner(TagSearchSettings settings, const CameraChain
                                    TagMap map)
     : settings_(settings), map_(std::move(map)) {
   for (std::size_t i = 0; i < 2 && i < cameras.cameras.size(); ++i) {
-    models_.emplace_back(cameras.cameras[i]);
+    cameras_.emplace_back(CameraModel(cameras.cameras[i]));
     T_imu_cam_.push_back(cameras.cameras[i].T_cam_imu.inverse());
   }
 }
 
 void TagSearchPlanner::observe_pose(const Pose& T_world_body, double speed_m_s) {
-  if (last_position_) path_since_fix_m_ += (T_world_body.p - *last_position_).norm();
-  last_position_ = T_world_body.p;
+  if (T_world_body_) path_since_fix_m_ += (T_world_body.p - T_world_body_->p).norm();
   T_world_body_ = T_world_body;
   speed_m_s_ = speed_m_s;
 }
@@ -167,14 +164,14 @@ TagSearch TagSearchPlanner::next(double dt_s) {
   const double rotation_sigma = settings_.fix_sigma_rad + settings_.max_rate_rad_s * dt_s;
   const bool unsure = !T_world_body_ || !fixed_ || position_sigma > settings_.max_position_sigma_m;
   if (!settings_.predicted || unsure || ++frames_since_full_ >= settings_.full_frame_every ||
-      models_.size() < 2) {
+      cameras_.size() < 2) {
     frames_since_full_ = 0;
     ++full_frames_;
     return search;
   }
   search.full_frame = false;
   for (std::size_t i = 0; i < 2; ++i) {
-    search.regions[i] = predicted_tag_regions(map_, models_[i], *T_world_body_ * T_imu_cam_[i],
+    search.regions[i] = predicted_tag_regions(map_, cameras_[i], *T_world_body_ * T_imu_cam_[i],
                                               position_sigma, rotation_sigma, settings_);
   }
   if (search.empty())

@@ -41,9 +41,8 @@ struct TagSearchSettings {
   // Tags that cannot be detected are not searched for: seen at more than this
   // angle from their normal (or from behind), or smaller than min_tag_px
   // across at their nearest possible distance. tag36h11's black square is 8
-  // cells: under 8 px a cell is under a pixel and the code cannot be read
-  // (libapriltag at decimate 2 still finds 9 px tags in the demo flight's sun);
-  // 6 px leaves room for the projection's error.
+  // cells: under 8 px a cell is under a pixel and the code cannot be read;
+  // 6 px leaves room for the projection's error (experiments/pipeline_benchmark).
   double max_view_angle_deg = 80.0;
   double min_tag_px = 6.0;
 };
@@ -57,12 +56,20 @@ struct TagSearch {
   bool empty() const { return !full_frame && regions[0].empty() && regions[1].empty(); }
 };
 
+// A camera and the box of undistorted normalized coordinates its image spans
+// (its border's rays), computed once.
+struct TagSearchCamera {
+  explicit TagSearchCamera(CameraModel camera);
+  CameraModel model;
+  Eigen::Vector2d normalized_lo, normalized_hi;
+};
+
 // The image regions (one per tag in front of the camera whose grown outline
 // meets the image) where the map's tags fall for a camera at T_world_cam,
-// each grown by `angle_sigma_rad` (times the settings' sigma_scale) plus the
-// tag's quiet zone and margin_px. A tag reaching behind the camera gives the
-// whole image.
-std::vector<cv::Rect> predicted_tag_regions(const TagMap& map, const CameraModel& model,
+// each grown by sigma_scale times the view angle's uncertainty
+// (position_sigma_m / depth + rotation_sigma_rad) plus the tag's quiet zone
+// and margin_px. A tag reaching behind the camera gives the whole image.
+std::vector<cv::Rect> predicted_tag_regions(const TagMap& map, const TagSearchCamera& camera,
                                             const Pose& T_world_cam, double position_sigma_m,
                                             double rotation_sigma_rad,
                                             const TagSearchSettings& settings);
@@ -88,11 +95,10 @@ class TagSearchPlanner {
 
  private:
   TagSearchSettings settings_;
-  std::vector<CameraModel> models_;
+  std::vector<TagSearchCamera> cameras_;
   std::vector<Pose> T_imu_cam_;
   TagMap map_;
   std::optional<Pose> T_world_body_;
-  std::optional<Eigen::Vector3d> last_position_;
   double speed_m_s_ = 0.0;
   double path_since_fix_m_ = 0.0;
   bool fixed_ = false;  // a fix since the start or the last restart

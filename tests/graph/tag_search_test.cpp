@@ -67,8 +67,8 @@ TEST_F(TagSearchTest, RegionsHoldTheTagsInViewAndLittleElse) {
   for (const double yaw : {0.0, 0.6}) {
     for (const double side : {0.0, 1.2}) {
       const Pose T_world_cam = camera_facing_bundle(3.0, yaw, side);
-      const auto regions =
-          predicted_tag_regions(world_.true_tags, camera, T_world_cam, 0.0, 0.0, settings);
+      const auto regions = predicted_tag_regions(world_.true_tags, TagSearchCamera(camera),
+                                                 T_world_cam, 0.0, 0.0, settings);
       ASSERT_FALSE(regions.empty()) << yaw << " " << side;
       int area = 0;
       for (const cv::Rect& r : regions) area += r.area();
@@ -86,8 +86,9 @@ TEST_F(TagSearchTest, RegionsGrowWithThePoseUncertaintyAsTheProjectionSays) {
   settings.margin_px = 0.0;
   const Pose T_world_cam = camera_facing_bundle(4.0);
   const auto width = [&](double position_sigma, double rotation_sigma) {
-    const auto regions = predicted_tag_regions(world_.true_tags, camera, T_world_cam,
-                                               position_sigma, rotation_sigma, settings);
+    const auto regions =
+        predicted_tag_regions(world_.true_tags, TagSearchCamera(camera), T_world_cam,
+                              position_sigma, rotation_sigma, settings);
     EXPECT_EQ(regions.size(), 4u);
     return regions.empty() ? 0 : regions[0].width;
   };
@@ -116,8 +117,8 @@ TEST_F(TagSearchTest, DetectionInTheRegionsFindsWhatTheWholeImageGives) {
       const cv::Mat image = renderer.render(camera, T_world_cam, 0.0, 1);
       const auto full = detector.detect(image);
       ASSERT_EQ(full.size(), 4u);
-      const auto regions = predicted_tag_regions(world_.true_tags, camera, T_world_cam, 0.05, 0.005,
-                                                 TagSearchSettings{});
+      const auto regions = predicted_tag_regions(world_.true_tags, TagSearchCamera(camera),
+                                                 T_world_cam, 0.05, 0.005, TagSearchSettings{});
       const auto found = detector.detect(image, regions);
       ASSERT_EQ(found.size(), full.size());
       for (const TagDetection& a : full) {
@@ -141,7 +142,7 @@ TEST_F(TagSearchTest, TagsThatCannotBeDetectedAreNotSearched) {
   const auto regions = [&](const Pose& T_world_cam, std::size_t bundle) {
     TagMap one = world_.true_tags;
     one.bundles = {world_.true_tags.bundles[bundle]};
-    return predicted_tag_regions(one, camera, T_world_cam, 0.0, 0.0, settings);
+    return predicted_tag_regions(one, TagSearchCamera(camera), T_world_cam, 0.0, 0.0, settings);
   };
   ASSERT_EQ(regions(camera_facing_bundle(3.0), 1).size(), 4u);
   // From behind: the camera the far side of the tags' plane, looking at them.
@@ -188,7 +189,9 @@ TEST_F(TagSearchTest, ThePlannerSearchesInFullWhereThePredictionIsUnsure) {
   for (int i = 0; i < 10; ++i) {
     const TagSearch s = planner.next(dt);
     full += s.full_frame;
-    if (!s.full_frame) EXPECT_FALSE(s.regions[0].empty());
+    if (!s.full_frame) {
+      EXPECT_FALSE(s.regions[0].empty());
+    }
   }
   EXPECT_EQ(full, 2);  // every 5th frame
   planner.on_restart();
