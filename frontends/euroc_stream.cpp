@@ -1,10 +1,10 @@
 // EuRoC/ASL folder as a SensorStream: the IMU and image lists are read up
 // front (small), the images one stereo frame at a time.
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
 
 #include "core/error.hpp"
 #include "frontends/euroc_dataset.hpp"
+#include "frontends/image_decoder.hpp"
 #include "frontends/sensor_stream.hpp"
 
 namespace fmc {
@@ -55,8 +55,7 @@ class EurocStream final : public SensorStream {
     const std::string file = layout_.camera_dir(camera) + "/data/" + entry.filename;
     // Checked first: OpenCV would print its own warning for a missing file.
     if (!std::filesystem::is_regular_file(file)) throw InputError(file + ": missing image");
-    cv::Mat image = cv::imread(file, cv::IMREAD_GRAYSCALE);
-    if (image.empty()) throw InputError(file + ": unreadable image");
+    cv::Mat image = read_gray_image(file);
     if ((width_ > 0 && image.cols != width_) || (height_ > 0 && image.rows != height_)) {
       throw InputError(file + ": image is " + std::to_string(image.cols) + "x" +
                        std::to_string(image.rows) + ", the calibration says " +

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cstring>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <tuple>
 
 #include "core/error.hpp"
+#include "frontends/image_decoder.hpp"
 
 namespace fmc {
 
@@ -295,11 +295,7 @@ cv::Mat ros2_image_to_mono8(const Ros2Image& image, const std::string& where) {
 
 cv::Mat compressed_image_to_mono8(const std::uint8_t* data, std::size_t size,
                                   const std::string& format, const std::string& where) {
-  const cv::Mat bytes(1, static_cast<int>(size), CV_8UC1, const_cast<std::uint8_t*>(data));
-  cv::Mat gray = size > 0 ? cv::imdecode(bytes, cv::IMREAD_GRAYSCALE) : cv::Mat();
-  if (gray.empty())
-    throw InputError(where + ": undecodable compressed image (format '" + format + "')");
-  return gray;
+  return decode_gray_image(data, size, where + " (compressed image, format '" + format + "')");
 }
 
 cv::Mat ros2_compressed_image_to_mono8(const Ros2CompressedImage& image, const std::string& where) {

@@ -1,0 +1,26 @@
+// Camera image files (EuRoC/ASL PNGs, ROS CompressedImage payloads) decoded to
+// 8-bit grey. 8-bit grey, non-interlaced PNGs, what the simulator, EuRoC and
+// most camera drivers write, are decoded here: libdeflate inflates the whole
+// image data at once, where libpng streams it row by row through zlib (a third
+// of the time, experiments/pipeline_benchmark/README.md).
+// Every other format (JPEG, 16-bit, colour, palette, interlaced, transparency)
+// goes to OpenCV; the pixels are the same either way.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <opencv2/core/mat.hpp>
+#include <string>
+
+namespace fmc {
+
+// Decodes `size` bytes of an image file to CV_8UC1 (16-bit images scaled by
+// 1/256, colour converted to grey). Throws InputError naming `origin` and what
+// is wrong (the chunk and byte offset of a corrupt or truncated PNG).
+cv::Mat decode_gray_image(const std::uint8_t* data, std::size_t size, const std::string& origin);
+
+// Reads and decodes an image file; throws InputError naming it if it is
+// missing, unreadable or undecodable.
+cv::Mat read_gray_image(const std::string& file);
+
+}  // namespace fmc
