@@ -43,6 +43,8 @@ std::uint8_t paeth(int a, int b, int c) {  // left, up, up-left (Sec. 9.4)
 }
 
 // Reverses the row filters of 8-bit grey (one byte per pixel) into `image`.
+// The pixel to the left is carried in a register: read back from `out`, every
+// byte would wait for the store before it.
 void unfilter(const std::uint8_t* filtered, cv::Mat& image, const std::string& origin) {
   const int width = image.cols;
   const std::vector<std::uint8_t> zeros(static_cast<std::size_t>(width), 0);
@@ -51,26 +53,27 @@ void unfilter(const std::uint8_t* filtered, cv::Mat& image, const std::string& o
     const std::uint8_t filter = filtered[0];
     const std::uint8_t* in = filtered + 1;
     std::uint8_t* out = image.ptr<std::uint8_t>(y);
+    std::uint8_t left = 0, up_left = 0;
     switch (filter) {
       case 0:
         std::memcpy(out, in, static_cast<std::size_t>(width));
         break;
       case 1:
-        out[0] = in[0];
-        for (int x = 1; x < width; ++x) out[x] = static_cast<std::uint8_t>(in[x] + out[x - 1]);
+        for (int x = 0; x < width; ++x) out[x] = left = static_cast<std::uint8_t>(in[x] + left);
         break;
       case 2:
         for (int x = 0; x < width; ++x) out[x] = static_cast<std::uint8_t>(in[x] + up[x]);
         break;
       case 3:
-        out[0] = static_cast<std::uint8_t>(in[0] + (up[0] >> 1));
-        for (int x = 1; x < width; ++x)
-          out[x] = static_cast<std::uint8_t>(in[x] + ((out[x - 1] + up[x]) >> 1));
+        for (int x = 0; x < width; ++x)
+          out[x] = left = static_cast<std::uint8_t>(in[x] + ((left + up[x]) >> 1));
         break;
       case 4:
-        out[0] = static_cast<std::uint8_t>(in[0] + up[0]);
-        for (int x = 1; x < width; ++x)
-          out[x] = static_cast<std::uint8_t>(in[x] + paeth(out[x - 1], up[x], up[x - 1]));
+        for (int x = 0; x < width; ++x) {
+          const std::uint8_t above = up[x];
+          out[x] = left = static_cast<std::uint8_t>(in[x] + paeth(left, above, up_left));
+          up_left = above;
+        }
         break;
       default:
         throw InputError(origin + ": corrupt PNG (row " + std::to_string(y) + " has filter type " +
@@ -86,7 +89,9 @@ void unfilter(const std::uint8_t* filtered, cv::Mat& image, const std::string& o
 std::optional<cv::Mat> decode_gray8_png(const std::uint8_t* data, std::size_t size,
                                         const std::string& origin) {
   if (size < 8 || std::memcmp(data, kPngSignature, 8) != 0) return std::nullopt;
-  std::vector<std::uint8_t> zlib_stream;
+  // Per-thread scratch, reused frame after frame (no allocation per image).
+  thread_local std::vector<std::uint8_t> zlib_stream, filtered;
+  zlib_stream.clear();
   std::uint32_t width = 0, height = 0;
   bool ended = false;
   std::size_t offset = 8;
@@ -124,7 +129,7 @@ std::optional<cv::Mat> decode_gray8_png(const std::uint8_t* data, std::size_t si
     offset += 12 + length;
   }
   const std::size_t row_bytes = std::size_t{width} + 1;
-  std::vector<std::uint8_t> filtered(row_bytes * height);
+  filtered.resize(row_bytes * height);
   std::size_t inflated = 0;
   const libdeflate_result result =
       libdeflate_zlib_decompress(&thread_decompressor(), zlib_stream.data(), zlib_stream.size(),
@@ -161,7 +166,8 @@ cv::Mat read_gray_image(const std::string& file) {
   if (!in) throw InputError(file + ": missing or unreadable image");
   const std::streamsize size = in.tellg();
   if (size < 0) throw InputError(file + ": unreadable image");
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
+  thread_local std::vector<std::uint8_t> bytes;
+  bytes.resize(static_cast<std::size_t>(size));
   in.seekg(0);
   if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), size))
     throw InputError(file + ": read error after " + std::to_string(in.gcount()) + " of " +
