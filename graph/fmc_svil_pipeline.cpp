@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <future>
 
 #include "core/error.hpp"
@@ -59,11 +60,19 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
   std::future<AtmMeasurement> atm;
   TagSearch search;
   if (atm_ && event.kind == SensorEvent::Kind::kStereo) {
-    // Predicted from the last frame's world pose, a frame period ago.
+    // Predicted from the last frame's world pose, a frame period ago, carried
+    // to this frame by SVIO's IMU propagation (up to its last IMU sample).
     const double dt_s =
         last_stereo_t_ ? 1e-9 * static_cast<double>(event.stereo.t - *last_stereo_t_) : 0.0;
     last_stereo_t_ = event.stereo.t;
-    search = tag_search_->next(dt_s);
+    const std::optional<NavigationState>& now = svio_->imu_rate_state();
+    if (now && T_IR_at_world_pose_) {
+      const TimeNs t_imu = event.stereo.t + timeshift_ns_;
+      search = tag_search_->next(dt_s, T_IR_at_world_pose_->inverse() * now->T_IR_imu,
+                                 1e-9 * static_cast<double>(std::llabs(t_imu - now->t)));
+    } else {
+      search = tag_search_->next(dt_s);
+    }
     // The detectors only read the frame, which outlives the future.
     out.atm_search = search.full_frame ? "full" : search.empty() ? "none" : "regions";
     atm = std::async(std::launch::async, [this, &event, &search, &out] {
@@ -107,6 +116,7 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
     if (fusion_->stats().solves > 0) {
       out.world.push_back(fusion_->online_trajectory().back());
       tag_search_->observe_pose(out.world.back().pose, e.state.v_IR.norm());
+      T_IR_at_world_pose_ = e.state.T_IR_imu;
     }
     timing_.fusion_s += seconds_since(start);
   }

@@ -72,7 +72,8 @@ class FmcSvilPipeline {
   std::unique_ptr<GlobalPoseGraph> fusion_;
   std::unique_ptr<TagSearchPlanner> tag_search_;
   std::optional<TimeNs> last_stereo_t_;
-  TimeNs timeshift_ns_ = 0;  // camera stamp + this = IMU time
+  std::optional<Pose> T_IR_at_world_pose_;  // SVIO's pose of the tag search's last world pose
+  TimeNs timeshift_ns_ = 0;                 // camera stamp + this = IMU time
   PipelineTiming timing_;
   long atm_frames_ = 0, atm_accepted_ = 0;
 };

@@ -157,11 +157,13 @@ void TagSearchPlanner::on_fix() {
 
 void TagSearchPlanner::on_restart() { fixed_ = false; }
 
-TagSearch TagSearchPlanner::next(double dt_s) {
+TagSearch TagSearchPlanner::next(double dt_s, const std::optional<Pose>& T_pose_now,
+                                 double unpropagated_s) {
   TagSearch search;
+  const double unknown_s = T_pose_now ? std::max(0.0, unpropagated_s) : dt_s;
   const double position_sigma =
-      settings_.fix_sigma_m + settings_.drift_per_m * path_since_fix_m_ + speed_m_s_ * dt_s;
-  const double rotation_sigma = settings_.fix_sigma_rad + settings_.max_rate_rad_s * dt_s;
+      settings_.fix_sigma_m + settings_.drift_per_m * path_since_fix_m_ + speed_m_s_ * unknown_s;
+  const double rotation_sigma = settings_.fix_sigma_rad + settings_.max_rate_rad_s * unknown_s;
   const bool unsure = !T_world_body_ || !fixed_ || position_sigma > settings_.max_position_sigma_m;
   if (!settings_.predicted || unsure || ++frames_since_full_ >= settings_.full_frame_every ||
       cameras_.size() < 2) {
@@ -170,8 +172,9 @@ TagSearch TagSearchPlanner::next(double dt_s) {
     return search;
   }
   search.full_frame = false;
+  const Pose T_world_now = T_pose_now ? *T_world_body_ * *T_pose_now : *T_world_body_;
   for (std::size_t i = 0; i < 2; ++i) {
-    search.regions[i] = predicted_tag_regions(map_, cameras_[i], *T_world_body_ * T_imu_cam_[i],
+    search.regions[i] = predicted_tag_regions(map_, cameras_[i], T_world_now * T_imu_cam_[i],
                                               position_sigma, rotation_sigma, settings_);
   }
   if (search.empty())

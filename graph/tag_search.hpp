@@ -8,7 +8,8 @@
 // The uncertainty is the last fix's (`fix_sigma_*`) grown by SVIO's drift over
 // the path flown since (`drift_per_m` of it, a bound on the odometry's drift:
 // experiments/robustness) and by the motion between the pose used (the
-// previous frame's) and the frame searched.
+// previous frame's, carried to the frame by the IMU where it can be) and the
+// frame searched.
 #pragma once
 
 #include <array>
@@ -78,8 +79,13 @@ class TagSearchPlanner {
  public:
   TagSearchPlanner(TagSearchSettings settings, const CameraChain& cameras, TagMap map);
 
-  // The search for the next frame, `dt_s` after the last pose given.
-  TagSearch next(double dt_s);
+  // The search for the next frame, `dt_s` after the last pose given. With
+  // `T_pose_now`, the body's motion since that pose as the IMU propagates it
+  // up to `unpropagated_s` before the frame, the prediction starts there and
+  // only that gap's motion is unknown (max_rate_rad_s and the speed over it);
+  // without, over all of dt_s.
+  TagSearch next(double dt_s, const std::optional<Pose>& T_pose_now = std::nullopt,
+                 double unpropagated_s = 0.0);
   // The world pose of the latest frame (the fusion's online output) and the
   // odometry's speed there.
   void observe_pose(const Pose& T_world_body, double speed_m_s);

@@ -221,6 +221,39 @@ TEST_F(TagSearchTest, ThePlannerSearchesInFullWhereThePredictionIsUnsure) {
   for (int i = 0; i < 3; ++i) EXPECT_TRUE(reference.next(dt).full_frame);
 }
 
+// With the IMU's motion since the last world pose, the regions are where the
+// propagated pose puts the tags, and only the gap the IMU has not reached
+// grows them: turning 0.2 rad in a frame period, the tags stay inside and the
+// regions are smaller than the ones grown by max_rate_rad_s over the period.
+TEST_F(TagSearchTest, TheImuCarriesThePredictionToTheFrame) {
+  const TagSearchSettings settings;
+  TagSearchPlanner planner(settings, chain_, world_.true_tags);
+  const Pose T_imu_cam = chain_.cameras[0].T_cam_imu.inverse();
+  const Pose T_world_body_then = camera_facing_bundle(3.0) * T_imu_cam.inverse();
+  const Pose T_world_body_now = camera_facing_bundle(3.0, 0.2) * T_imu_cam.inverse();
+  planner.observe_pose(T_world_body_then, 0.5);
+  planner.on_fix();
+  const double dt = 1.0 / 30;
+  const TagSearch carried = planner.next(dt, T_world_body_then.inverse() * T_world_body_now, 0.0);
+  const TagSearch held = planner.next(dt);
+  ASSERT_FALSE(carried.full_frame);
+  ASSERT_FALSE(held.full_frame);
+  const CameraModel camera(chain_.cameras[0]);
+  const auto expected =
+      predicted_tag_regions(world_.true_tags, TagSearchCamera(camera), T_world_body_now * T_imu_cam,
+                            settings.fix_sigma_m, settings.fix_sigma_rad, settings);
+  EXPECT_EQ(carried.regions[0], expected);
+  for (const Eigen::Vector2d& c : tag_corners(camera, T_world_body_now * T_imu_cam, 1))
+    EXPECT_TRUE(inside(carried.regions[0], c)) << c.transpose();
+  const auto area = [](const std::vector<cv::Rect>& regions) {
+    int sum = 0;
+    for (const cv::Rect& r : regions) sum += r.area();
+    return sum;
+  };
+  // Grown by 3 (0.01 + 1.5 / 30) rad against 3 x 0.01 rad: several times the area.
+  EXPECT_LT(2 * area(carried.regions[0]), area(held.regions[0]));
+}
+
 TEST(TagSearchSettings, BadValuesNameTheKey) {
   const auto error_of = [](const std::string& yaml) {
     try {
