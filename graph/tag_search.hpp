@@ -34,7 +34,7 @@ struct TagSearchSettings {
   double fix_sigma_m = 0.1;     // a fix's position uncertainty
   double fix_sigma_rad = 0.01;  // ... and its rotation's
   double drift_per_m = 0.02;    // position sigma gained per metre flown since a fix
-  double max_rate_rad_s = 1.5;  // rotation rate bound between the pose used and the frame
+  double max_rate_rad_s = 1.5;  // rotation rate bound over what the pose used leaves out
   // Beyond this the prediction means nothing (3 sigma: 15 m): the full frame.
   // Below it the regions grow with the uncertainty (over the whole image where
   // a tag can be).

@@ -66,10 +66,11 @@ atm:
   detector: {decimate: 2.0, refine_edges: true, min_white_black_diff: 5, upsample: 1,
              subpixel_edges: true}
   # Where tags are looked for (graph/tag_search.hpp): in the regions the tag
-  # map and the last world pose predict (grown by the pose's uncertainty; the
-  # rest of the image flat, so the fixes are the whole frame's), in full every
-  # full_frame_every frames and where the prediction is unsure; predicted:
-  # false searches every frame in full (experiments/pipeline_benchmark).
+  # map and the last world pose, carried to the frame by the IMU, predict
+  # (grown by the pose's uncertainty; the rest of the image flat, so the fixes
+  # are the whole frame's), in full every full_frame_every frames and where
+  # the prediction is unsure; predicted: false searches every frame in full
+  # (experiments/pipeline_benchmark).
   search: {predicted: true, full_frame_every: 30, drift_per_m: 0.02, margin_px: 16}
 # Corners come from pyramid level 1 above each cell's noise floor
 # (detection_level: 1, noise_factor: 10; see frontends/stereo_klt_tracker.hpp).
