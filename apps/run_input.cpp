@@ -101,6 +101,15 @@ namespace {
 RunInput open_whole_run_input(const RunInputOptions& o) {
   RunInput in;
   const std::string& data = o.data;
+  {
+    // Read by name, not opened first: a named pipe would block its reader.
+    std::error_code error;
+    const auto type = std::filesystem::status(data, error).type();
+    if (!error && type != std::filesystem::file_type::regular &&
+        type != std::filesystem::file_type::directory)
+      throw InputError(data + ": not a file or directory (a pipe, socket or device: the input " +
+                       "is read more than once, give a file)");
+  }
   if (is_ros2_bag(data)) {
     in.kind = "ros2";
     // The calibration beside the bag: in its directory, else one up (the

@@ -89,10 +89,21 @@ void write_status(const std::string& dir, const std::string& text) {
   fs::rename(part, dir + "/status");  // whole or absent
 }
 
+// A run's folder is removed before the run starts again: only one this sweep
+// wrote (with its command.txt), or an empty one; anything else is the user's.
+void check_run_folder_is_ours(const std::string& dir) {
+  std::error_code ignored;
+  if (fs::exists(dir, ignored) && !fs::is_empty(dir, ignored) &&
+      !fs::is_regular_file(dir + "/command.txt", ignored))
+    throw Error(dir + ": exists and is no sweep run's folder (no command.txt); move it away or " +
+                "give another --out");
+}
+
 // Starts `fmc-svil run ...` for `run` with its output in run.log, in its own
 // process group (signals reach it through us, once).
 pid_t spawn_run(const SweepSpec& spec, const SweepRun& run, const SweepLayout& layout) {
   const std::string dir = layout.run_dir(run.id);
+  check_run_folder_is_ours(dir);
   std::error_code ignored;
   fs::remove_all(dir, ignored);  // a failed or interrupted attempt starts afresh
   fs::create_directories(dir);
@@ -317,6 +328,7 @@ LocalSweepResult run_sweep_locally(const SweepSpec& spec, const std::vector<Swee
     if (read_run_status(layout, run.id) == RunStatus::kDone) {
       ++result.skipped;
     } else {
+      check_run_folder_is_ours(layout.run_dir(run.id));  // before any run starts
       pending.push_back(&run);
     }
   }

@@ -40,6 +40,14 @@ std::string sanitized(const std::string& text) {
   return out.empty() ? "-" : out;
 }
 
+// A name that is a plain folder name of its own: not ".", "..", hidden or
+// with a path in it (a run's folder is removed and rewritten when it reruns).
+bool is_plain_name(const std::string& name) {
+  return !name.empty() && sanitized(name) == name && name.front() != '.';
+}
+constexpr const char* kPlainNameRule =
+    "use letters, digits and . + - _ only, not starting with '.' (it names a folder)";
+
 // The last plain name of a key path: fusion.factors[absolute_pose].weight.value -> value.
 std::string last_name(const std::string& key) {
   std::string name, current;
@@ -101,8 +109,7 @@ SweepSpec read_sweep_spec(const std::string& path) {
     f.expect_keys({"name", "data", "duration", "odom", "fixes", "gt", "odom_cov", "fixes_cov"});
     SweepFlight flight;
     flight.name = f.get<std::string>("name");
-    if (sanitized(flight.name) != flight.name)
-      f["name"].fail("use letters, digits and . + - _ only");
+    if (!is_plain_name(flight.name)) f["name"].fail(kPlainNameRule);
     if (!flight_names.insert(flight.name).second)
       f["name"].fail("two flights named " + flight.name);
     if (f.has("data") == f.has("odom"))
@@ -185,8 +192,7 @@ SweepSpec read_sweep_spec(const std::string& path) {
       v.expect_keys({"name", "set", "sim_set"});
       SweepVariant variant;
       variant.name = v.get<std::string>("name");
-      if (sanitized(variant.name) != variant.name)
-        v["name"].fail("use letters, digits and . + - _ only");
+      if (!is_plain_name(variant.name)) v["name"].fail(kPlainNameRule);
       if (!names.insert(variant.name).second) v["name"].fail("two variants named " + variant.name);
       if (const auto set = v.find("set")) variant.pipeline = overrides_of(*set);
       if (const auto set = v.find("sim_set")) variant.simulator = overrides_of(*set);

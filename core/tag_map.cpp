@@ -59,7 +59,10 @@ TagMap read_tag_map(const ConfigNode& root) {
       tag.id = tag_node.get<int>("id");
       tag.size_m = tag_node.get<double>("size");
       if (tag.id < 0) tag_node["id"].fail("tag id must not be negative");
-      if (tag.size_m <= 0.0) tag_node["size"].fail("tag size must be positive (metres)");
+      // The black square's side in metres: 1 mm to 100 m (a size in another
+      // unit is caught here; IPPE finds no pose for a tag of 1e-9 m).
+      if (!(tag.size_m >= 1e-3 && tag.size_m <= 100.0))
+        tag_node["size"].fail("tag size must be between 0.001 and 100 (metres)");
       if (!ids.insert(tag.id).second) {
         tag_node["id"].fail("tag id " + std::to_string(tag.id) + " appears twice in the map");
       }

@@ -3,6 +3,7 @@
 #include <limits>
 #include <opencv2/calib3d.hpp>
 
+#include "core/error.hpp"
 #include "core/so3.hpp"
 
 namespace fmc {
@@ -56,6 +57,9 @@ PlanarTagPose estimate_tag_pose(const TagObservation& o, double tag_size_m) {
   cv::Mat errors;
   cv::solvePnPGeneric(object, image, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvecs, tvecs, false,
                       cv::SOLVEPNP_IPPE_SQUARE, cv::noArray(), cv::noArray(), errors);
+  if (rvecs.empty() || errors.empty())
+    throw Error("tag pose: the planar pose solver found no pose for a tag of " +
+                std::to_string(tag_size_m) + " m (degenerate corners or size)");
   PlanarTagPose out;
   out.T_cam_tag = pose_from_rvec_tvec(rvecs[0], tvecs[0]);
   out.error = errors.at<double>(0);

@@ -1,8 +1,12 @@
 #include "apps/run_input.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <filesystem>
+
+#include "tests/support/error_message.hpp"
+#include "tests/support/temp_path.hpp"
 
 namespace fmc {
 namespace {
@@ -28,6 +32,19 @@ TEST(RunInput, AnEurocFolderBringsItsOwnCalibration) {
   EXPECT_EQ(given.camchain_source, *options.camchain);
   EXPECT_EQ(given.cameras.cameras[0].width, 848);
   EXPECT_NE(given.imu_source.find("sensor.yaml"), std::string::npos) << given.imu_source;
+}
+
+// A named pipe as the input (the readers open their file more than once, the
+// first open would block for ever) is refused by name, at once.
+TEST(RunInput, APipeIsRefusedWithoutBlocking) {
+  const std::string fifo = test::temp_path("input.bag");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  RunInputOptions options;
+  options.data = fifo;
+  EXPECT_EQ(test::error_of([&] { open_run_input(options); }),
+            fifo +
+                ": not a file or directory (a pipe, socket or device: the input is read more "
+                "than once, give a file)");
 }
 
 }  // namespace

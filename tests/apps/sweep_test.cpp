@@ -126,6 +126,19 @@ TEST(SweepSpec, BadSweepsNameTheFileAndKey) {
   EXPECT_NE(recorded.find("'rec' is recorded"), std::string::npos) << recorded;
   EXPECT_NE(error_for(flight + "variants:\n  - {name: a}\n  - {name: a}\n").find("two variants"),
             std::string::npos);
+  // Names are folder names of their own: "." or ".." would make a run's
+  // folder the runs folder or --out itself, removed when the run starts.
+  for (const std::string name : {".", "..", ".hidden", "a/b", ""}) {
+    const std::string flight_error =
+        error_for("flights:\n  - {name: '" + name + "', data: " + kSource +
+                  "/configs/sim/zigzag_sunny.yaml}\n");
+    EXPECT_NE(flight_error.find("flights[0].name"), std::string::npos)
+        << name << ": " << flight_error;
+    EXPECT_NE(flight_error.find("not starting with '.'"), std::string::npos) << flight_error;
+    const std::string variant_error = error_for(flight + "variants:\n  - {name: '" + name + "'}\n");
+    EXPECT_NE(variant_error.find("variants[0].name"), std::string::npos)
+        << name << ": " << variant_error;
+  }
 }
 
 TEST(SweepSpec, EveryShippedStudyParses) {
@@ -144,6 +157,21 @@ TEST(SweepSpec, EveryShippedStudyParses) {
 // keep each run to a few seconds.
 const std::string kTinyFlights =
     "flights:\n  - {name: demo, data: " + kSource + "/configs/sim/demo.yaml, duration: 1.2}\n";
+
+// A folder where a run's would go that the sweep did not write is the
+// user's: the sweep stops before starting anything and leaves it as it was.
+TEST(Sweep, NeverRemovesAFolderItDidNotWrite) {
+  const std::string dir = test::fresh_temp_dir("sweep_theirs");
+  const std::string file = write_sweep(dir, kTinyFlights);
+  fs::create_directories(dir + "/out/runs/demo");
+  const std::string notes = test::write_text_file(dir + "/out/runs/demo/notes.txt", "mine\n");
+  const CliResult r = run_cli("sweep " + file + " --out " + dir + "/out --jobs 1");
+  EXPECT_NE(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find(dir + "/out/runs/demo: exists and is no sweep run's folder"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(test::read_file(notes), "mine\n");
+}
 
 TEST(Sweep, RecordsAFailedRunAndFinishesTheOthers) {
   const std::string dir = test::fresh_temp_dir("sweep_fail");

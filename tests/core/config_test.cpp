@@ -157,6 +157,15 @@ TEST(TagMap, RejectsDuplicateIdsAndBadQuaternions) {
               read_tag_map(ConfigNode::parse(bad_q, "m.yaml"));
             }).find("must have unit norm"),
             std::string::npos);
+  // A size the planar pose solver cannot take (1e-9 m crashed it), or none.
+  for (const std::string size : {"1e-9", "0", "-0.16", "1e308"}) {
+    std::string bad_size = dup;
+    bad_size.replace(bad_size.find("size: 0.16"), 10, "size: " + size);
+    EXPECT_EQ(error_of([&] { read_tag_map(ConfigNode::parse(bad_size, "m.yaml")); }),
+              "m.yaml:5: tag_bundles[0].layout[0].size: tag size must be between 0.001 and 100 "
+              "(metres)")
+        << size;
+  }
 }
 
 TEST(Config, VerboseEchoesEachValueOnce) {

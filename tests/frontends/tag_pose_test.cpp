@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <random>
 
+#include "core/error.hpp"
 #include "core/so3.hpp"
 
 namespace fmc {
@@ -179,6 +180,17 @@ TEST(TagPose, RealRotationPhotosFollowTheNamedTurn) {
   EXPECT_LT(std::abs(whole), 3.0 * std::hypot(turn_sigma.front(), turn_sigma.back()) + 2.0);
   std::printf("turning axis at %.3f m from the camera, the tag's centre %.4f m off it\n",
               x.head<3>().norm(), x.tail<3>().norm());
+}
+
+// A tag the planar pose solver finds no pose for (a 1e-9 m tag: the
+// solver's own tolerances) is an error, not a read past its empty result.
+TEST(TagPose, NoSolutionIsAnErrorNotACrash) {
+  TagObservation o;
+  const double h = 0.05;
+  o.normalized = {Eigen::Vector2d(-h, -h), Eigen::Vector2d(h, -h), Eigen::Vector2d(h, h),
+                  Eigen::Vector2d(-h, h)};
+  EXPECT_NO_THROW(estimate_tag_pose(o, 0.16));
+  EXPECT_THROW(estimate_tag_pose(o, 1e-9), Error);
 }
 
 }  // namespace
