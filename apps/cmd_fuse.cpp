@@ -7,6 +7,7 @@
 #include "apps/arg_parser.hpp"
 #include "apps/commands.hpp"
 #include "apps/run_input.hpp"
+#include "core/output_file.hpp"
 #include "core/trajectory_io.hpp"
 #include "eval/trajectory_metrics.hpp"
 #include "graph/stream_fusion.hpp"
@@ -135,11 +136,11 @@ int run_fuse(int argc, const char* const* argv) {
     EvaluationOptions origin = options;
     origin.alignment = Alignment::kOrigin;
     const EvaluationResult odometry = evaluate(*ground_truth, streams.odometry, origin);
-    std::ofstream metrics(out + "/metrics.json");
     std::string fused_json = to_json(fused, options);
     fused_json.pop_back();  // extend the eval object with the online and odometry figures
-    metrics << fused_json << ", \"online\": " << to_json(online_result, options)
-            << ", \"odometry\": " << to_json(odometry, origin) << "}\n";
+    write_output_file(out + "/metrics.json",
+                      fused_json + ", \"online\": " + to_json(online_result, options) +
+                          ", \"odometry\": " + to_json(odometry, origin) + "}\n");
     std::printf(
         "\nAPE against %s (world frame; odometry aligned at its first pose):\n%s\n%s\n%s\n%s\n",
         args.get("gt").c_str(), statistics_header().c_str(),

@@ -17,6 +17,7 @@
 #include "apps/run_input.hpp"
 #include "apps/svio_log.hpp"
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 #include "eval/trajectory_metrics.hpp"
 #include "graph/fmc_svil_pipeline.hpp"
 
@@ -67,9 +68,10 @@ void write_resolved_config(const std::string& path, const std::string& pipeline_
   }
   out << YAML::EndMap;
   out << YAML::EndMap;
-  std::ofstream file(path);
-  file << "# Every value this run used (defaults included); rerun with the same revision.\n"
-       << out.c_str() << "\n";
+  write_output_file(path,
+                    "# Every value this run used (defaults included); rerun with the same "
+                    "revision.\n" +
+                        std::string(out.c_str()) + "\n");
 }
 
 struct RunTotals {
@@ -84,7 +86,7 @@ void write_timing(const std::string& path, const FmcSvilPipeline& pipeline, cons
   // The online cost: frame stage (ATM beside the frontend) + backend + fusion.
   const double work_s =
       (pipeline.atm() ? t.frame_stage_s : t.frontend_s) + t.backend_s + t.fusion_s;
-  std::ofstream out(path);
+  std::ofstream out = open_output(path);
   out << "{\"frames\": " << r.frames
       << ", \"ms_per_frame\": {\"svio_frontend\": " << t.frontend_s * per_frame
       << ", \"svio_backend\": " << t.backend_s * per_frame << ", \"atm\": " << t.atm_s * per_frame
@@ -100,6 +102,7 @@ void write_timing(const std::string& path, const FmcSvilPipeline& pipeline, cons
   out << ", \"real_time_factor\": " << flight_s / std::max(work_s, 1e-9)
       << ", \"real_time_factor_wall\": " << flight_s / std::max(r.wall_s, 1e-9)
       << ", \"peak_resident_mib\": " << ResourceMonitor::peak_resident_mib() << "}\n";
+  check_output(out, path);
 }
 
 // The run against ground truth: the global trajectory in the world frame
@@ -129,7 +132,7 @@ void write_metrics(const std::string& path, const RunEvaluation& e, const RunTot
     head = global.substr(0, global.size() - 1) + ", ";  // extend the object
     if (e.smoothed) head += "\"smoothed\": " + to_json(*e.smoothed, e.none) + ", ";
   }
-  std::ofstream out(path);
+  std::ofstream out = open_output(path);
   out << head << "\"duration_s\": " << flight_s << ", \"frames\": " << r.frames;
   if (e.svio) {
     const std::string svio = to_json(*e.svio, e.origin);
@@ -138,6 +141,7 @@ void write_metrics(const std::string& path, const RunEvaluation& e, const RunTot
         << "}";
   }
   out << "}\n";
+  check_output(out, path);
 }
 
 void print_table(const RunEvaluation& e) {
@@ -207,11 +211,11 @@ int run_run(int argc, const char* const* argv) {
   TumWriter world_writer(out + "/trajectory.tum");
   TumWriter svio_writer(out + "/svio.tum");
   TumWriter atm_writer(out + "/atm.tum");
-  std::ofstream svio_cov(out + "/svio.cov");
-  std::ofstream atm_cov(out + "/atm.cov");  // fixes with a covariance (the joint estimator)
+  std::ofstream svio_cov = open_output(out + "/svio.cov");
+  std::ofstream atm_cov = open_output(out + "/atm.cov");  // fixes with a covariance (joint)
   SvioFrameLog frame_log(out + "/frames.csv");
   SvioHealthTally health(!args.flag_set("quiet"));
-  std::ofstream atm_csv(out + "/atm.csv");
+  std::ofstream atm_csv = open_output(out + "/atm.csv");
   atm_csv << "t_s,verdict,estimator,bundle,tags,corners,cameras,unknown_ids,stereo_difference_m,"
              "ambiguity_ratio,position_sigma_m,search,atm_ms,frame_ms\n";
 
@@ -292,6 +296,11 @@ int run_run(int argc, const char* const* argv) {
     write_metrics(out + "/metrics.json", *evaluation, totals, flight_s, health);
   }
   if (fault) throw Error(*fault + " (outputs so far are in " + out + ")");
+  check_output(svio_cov, out + "/svio.cov");
+  check_output(atm_cov, out + "/atm.cov");
+  check_output(atm_csv, out + "/atm.csv");
+  frame_log.flush();
+  resources.check();
 
   const PipelineTiming& t = pipeline.timing();
   const double per_frame = 1e3 / static_cast<double>(std::max<std::size_t>(1, totals.frames));

@@ -15,6 +15,7 @@
 #include "apps/run_input.hpp"
 #include "apps/svio_log.hpp"
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 #include "core/trajectory_io.hpp"
 #include "eval/trajectory_metrics.hpp"
 #include "graph/svio_odometry.hpp"
@@ -83,11 +84,11 @@ int run_svio(int argc, const char* const* argv) {
   SvioHealthTally health(!args.flag_set("quiet"));
   std::optional<std::ofstream> landmark_log;
   if (args.flag_set("landmark-log")) {
-    landmark_log.emplace(out + "/landmarks.csv");
+    landmark_log.emplace(open_output(out + "/landmarks.csv"));
     *landmark_log << "t_s,id,anchor_t_s,bearing_x,bearing_y,depth_m,x,y,z,other_frames,"
                      "right_views,rms_px\n";
   }
-  std::ofstream covariance(out + "/svio.cov");
+  std::ofstream covariance = open_output(out + "/svio.cov");
   Trajectory estimated;
   const ProgressLine progress("svio", "frame", args.flag_set("quiet"));
   const std::size_t frames = input.stream->stereo_frames();
@@ -130,6 +131,9 @@ int run_svio(int argc, const char* const* argv) {
   }
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  check_output(covariance, out + "/svio.cov");
+  if (landmark_log) check_output(*landmark_log, out + "/landmarks.csv");
+  if (frame_log) frame_log->flush();
   if (estimated.size() < 2)
     throw Error("svio: fewer than two frames estimated (no stationary start?)");
   const double flight_s = ns_to_seconds(estimated.back().t - estimated.front().t);
@@ -154,7 +158,7 @@ int run_svio(int argc, const char* const* argv) {
   std::printf("  peak resident %.1f MiB (includes the input)\n",
               ResourceMonitor::peak_resident_mib());
   {
-    std::ofstream timing(out + "/timing.json");
+    std::ofstream timing = open_output(out + "/timing.json");
     timing << "{\"frames\": " << estimated.size()
            << ", \"frontend_ms_per_frame\": " << frontend_s * per_frame_ms
            << ", \"backend_ms_per_frame\": " << backend_s * per_frame_ms
@@ -165,6 +169,7 @@ int run_svio(int argc, const char* const* argv) {
            << ", \"keyframes\": " << stats.keyframes
            << ", \"reinitializations\": " << stats.reinitializations
            << ", \"health\": " << health.json() << "}\n";
+    check_output(timing, out + "/timing.json");
   }
   if (!input.ground_truth.empty()) {
     EvaluationOptions options;
@@ -179,13 +184,14 @@ int run_svio(int argc, const char* const* argv) {
     std::printf("  %s\n", format_statistics_row("svio", result.ape).c_str());
     std::printf("  path %.1f m, final drift %.3f m = %.2f %% of distance\n", result.path_length_m,
                 final_drift, 100.0 * final_drift / std::max(result.path_length_m, 1e-9));
-    std::ofstream metrics(out + "/metrics.json");
     const std::string ape = to_json(result, options);
-    metrics << ape.substr(0, ape.size() - 1) << ", \"health\": " << health.json() << "}\n";
-    std::ofstream drift(out + "/drift.json");
+    write_output_file(out + "/metrics.json",
+                      ape.substr(0, ape.size() - 1) + ", \"health\": " + health.json() + "}\n");
+    std::ofstream drift = open_output(out + "/drift.json");
     drift << "{\"final_drift_m\": " << final_drift
           << ", \"path_length_m\": " << result.path_length_m << ", \"final_drift_percent\": "
           << 100.0 * final_drift / std::max(result.path_length_m, 1e-9) << "}\n";
+    check_output(drift, out + "/drift.json");
   }
   return 0;
 }

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 
 namespace fmc {
 
@@ -34,7 +35,7 @@ double ResourceMonitor::cpu_seconds() {
 }
 
 ResourceMonitor::ResourceMonitor(const std::string& csv_path, double period_s)
-    : file_(std::fopen(csv_path.c_str(), "w")), period_s_(period_s) {
+    : path_(csv_path), file_(std::fopen(csv_path.c_str(), "w")), period_s_(period_s) {
   if (!file_) throw InputError(csv_path + ": cannot write");
   std::fprintf(file_.get(), "wall_s,cpu_percent,rss_mib\n");
   thread_ = std::thread([this] { run(); });
@@ -47,6 +48,11 @@ ResourceMonitor::~ResourceMonitor() {
   }
   wake_.notify_all();
   thread_.join();
+}
+
+void ResourceMonitor::check() {
+  const std::lock_guard<std::mutex> lock(mutex_);  // the sampler writes under it
+  check_output(file_.get(), path_);
 }
 
 void ResourceMonitor::run() {

@@ -25,12 +25,15 @@ class ResourceMonitor {
   static double peak_resident_mib();
   // User + system CPU time of this process, seconds.
   static double cpu_seconds();
+  // An Error naming the CSV when a sample could not be written.
+  void check();
 
  private:
   void run();
   struct FileCloser {
     void operator()(std::FILE* f) const { std::fclose(f); }
   };
+  std::string path_;
   std::unique_ptr<std::FILE, FileCloser> file_;
   double period_s_;
   std::mutex mutex_;

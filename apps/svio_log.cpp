@@ -4,12 +4,12 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 #include "core/time.hpp"
 
 namespace fmc {
 
-SvioFrameLog::SvioFrameLog(const std::string& path) : path_(path), out_(path) {
-  if (!out_) throw Error("cannot write " + path);
+SvioFrameLog::SvioFrameLog(const std::string& path) : path_(path), out_(open_output(path)) {
   out_ << "t_s,keyframe,features,landmarks_used,reinitialized,frontend_ms,backend_ms,"
           "vx,vy,vz,bax,bay,baz,bgx,bgy,bgz,stereo_matches,lost_in_tracking,lost_to_ransac,"
           "new_features,parallax_px,track_ratio,health,health_reason,velocity_innovation_mps,"
@@ -39,10 +39,7 @@ void SvioFrameLog::write(const SvioEstimate& e) {
        << w.newest_observations.rejected << ',' << e.rebuilt << '\n';
 }
 
-void SvioFrameLog::flush() {
-  out_.flush();
-  if (!out_) throw Error("writing " + path_ + " failed");
-}
+void SvioFrameLog::flush() { check_output(out_, path_); }
 
 void SvioHealthTally::add(const SvioEstimate& e) {
   const SvioHealth h = e.health.health;

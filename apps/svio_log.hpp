@@ -16,7 +16,7 @@ class SvioFrameLog {
  public:
   explicit SvioFrameLog(const std::string& path);  // writes the header; throws when it cannot
   void write(const SvioEstimate& e);
-  void flush();  // throws IoError when a write failed
+  void flush();  // an Error naming the file when a write failed
 
  private:
   std::string path_;

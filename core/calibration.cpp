@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "core/output_file.hpp"
+
 namespace fmc {
 
 const char* to_string(DistortionModel model) {
@@ -165,6 +167,7 @@ void write_camchain_file(const std::string& path, const CameraChain& chain) {
     if (i > 0)
       write_matrix(f.get(), "T_cn_cnm1", c.T_cam_imu * chain.cameras[i - 1].T_cam_imu.inverse());
   }
+  check_output(f.get(), path);
 }
 
 void write_imu_calibration_file(const std::string& path, const ImuCalibration& imu) {
@@ -177,6 +180,7 @@ void write_imu_calibration_file(const std::string& path, const ImuCalibration& i
       imu.accelerometer_noise_density, imu.accelerometer_random_walk, imu.gyroscope_noise_density,
       imu.gyroscope_random_walk, imu.update_rate_hz, imu.time_offset_s);
   if (!imu.rostopic.empty()) std::fprintf(f.get(), "  rostopic: %s\n", imu.rostopic.c_str());
+  check_output(f.get(), path);
 }
 
 }  // namespace fmc

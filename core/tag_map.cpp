@@ -3,6 +3,8 @@
 #include <cmath>
 #include <set>
 
+#include "core/output_file.hpp"
+
 namespace fmc {
 
 bool TagMap::find(int tag_id, std::size_t* bundle_index, std::size_t* tag_index) const {
@@ -111,6 +113,7 @@ void write_tag_map_file(const std::string& path, const TagMap& map) {
                    pose(t.T_bundle_tag).c_str());
     }
   }
+  check_output(f.get(), path);
 }
 
 }  // namespace fmc

@@ -1,11 +1,14 @@
 #include "core/trajectory_io.hpp"
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
 #include "core/delimited_file.hpp"
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 
 namespace fmc {
 namespace {
@@ -76,14 +79,14 @@ Trajectory read_trajectory(const std::string& path) {
 }
 
 TumWriter::TumWriter(const std::string& path) : path_(path), file_(std::fopen(path.c_str(), "w")) {
-  if (!file_) throw InputError(path + ": cannot open for writing");
+  if (!file_) throw InputError(path + ": cannot open for writing (" + std::strerror(errno) + ")");
 }
 
 void TumWriter::write(TimeNs t, const Pose& pose) {
   const Eigen::Quaterniond q = pose.q.normalized();
   std::fprintf(file_.get(), "%s %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", format_seconds(t).c_str(),
                pose.p.x(), pose.p.y(), pose.p.z(), q.x(), q.y(), q.z(), q.w());
-  std::fflush(file_.get());
+  check_output(file_.get(), path_);  // flushed: a run that stops keeps every pose so far
 }
 
 void TumWriter::write(const Trajectory& trajectory) {
@@ -93,7 +96,7 @@ void TumWriter::write(const Trajectory& trajectory) {
                  format_seconds(s.t).c_str(), s.pose.p.x(), s.pose.p.y(), s.pose.p.z(), q.x(),
                  q.y(), q.z(), q.w());
   }
-  std::fflush(file_.get());
+  check_output(file_.get(), path_);
 }
 
 void write_tum(const std::string& path, const Trajectory& trajectory) {
@@ -138,8 +141,7 @@ void write_covariance_line(std::ostream& out, TimeNs t, const Matrix6d& covarian
 
 void write_covariance_sidecar(const std::string& path, const std::vector<TimeNs>& stamps,
                               const std::vector<Matrix6d>& covariances) {
-  std::ofstream out(path);
-  if (!out) throw InputError(path + ": cannot open for writing");
+  std::ofstream out = open_output(path);
   out << "# t var_x var_y var_z var_rx var_ry var_rz  (or 36 values, row-major)\n";
   char buffer[32];
   for (std::size_t i = 0; i < stamps.size(); ++i) {
@@ -156,14 +158,15 @@ void write_covariance_sidecar(const std::string& path, const std::vector<TimeNs>
     }
     out << "\n";
   }
+  check_output(out, path);
 }
 
 void write_T_world_IR(const std::string& path, const Pose& T_world_IR) {
-  std::ofstream out(path);
-  if (!out) throw InputError(path + ": cannot open for writing");
+  std::ofstream out = open_output(path);
   out.precision(12);
   out << "# T_world_IR: maps points of the initial reference frame IR into the world frame\n"
       << T_world_IR.matrix() << "\n";
+  check_output(out, path);
 }
 
 }  // namespace fmc

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 
 namespace fmc {
 namespace {
@@ -33,6 +34,7 @@ void write_euroc_imu(const std::string& csv_path, const std::vector<ImuSample>& 
     std::fprintf(f.get(), "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", static_cast<long long>(s.t),
                  s.gyro.x(), s.gyro.y(), s.gyro.z(), s.accel.x(), s.accel.y(), s.accel.z());
   }
+  check_output(f.get(), csv_path);
 }
 
 void write_euroc_groundtruth(const std::string& csv_path,
@@ -67,6 +69,7 @@ void write_euroc_groundtruth(const std::string& csv_path,
     for (const double v : values) std::fprintf(f.get(), ",%.17g", v);
     std::fprintf(f.get(), "\n");
   }
+  check_output(f.get(), csv_path);
 }
 
 void write_euroc_image_list(const std::string& csv_path, const std::vector<ImageEntry>& entries) {
@@ -74,6 +77,7 @@ void write_euroc_image_list(const std::string& csv_path, const std::vector<Image
   std::fprintf(f.get(), "#timestamp [ns],filename\n");
   for (const auto& e : entries)
     std::fprintf(f.get(), "%lld,%s\n", static_cast<long long>(e.t), e.filename.c_str());
+  check_output(f.get(), csv_path);
 }
 
 }  // namespace fmc

@@ -345,5 +345,21 @@ TEST_F(Run, InterruptLeavesValidTrajectories) {
   EXPECT_NE(test::read_file(log).find("(interrupted)"), std::string::npos) << test::read_file(log);
 }
 
+// A full disk: the first pose that cannot be written stops the run with the
+// file and the reason, and nothing claims it was written.
+TEST_F(Run, AFullDiskIsAnErrorNeverWrote) {
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const std::string out = *dir_ + "/disk_full";
+  std::filesystem::create_directories(out);
+  std::filesystem::create_symlink("/dev/full", out + "/trajectory.tum");
+  const CliResult r = run(flight(), out);
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find(out + "/trajectory.tum: write failed (No space left on device)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("wrote"), std::string::npos) << r.out;
+  EXPECT_FALSE(read_trajectory(out + "/svio.tum").empty()) << "the other outputs are kept";
+}
+
 }  // namespace
 }  // namespace fmc

@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 #include "core/so3.hpp"
 #include "tests/support/error_message.hpp"
 #include "tests/support/temp_path.hpp"
@@ -130,6 +132,29 @@ TEST(TrajectoryIo, WriterFlushesEachLine) {
   writer.write(1'000'000'000, Pose());
   // Readable before the writer is closed: a run stopped here keeps its poses.
   EXPECT_EQ(read_tum(path).size(), 1u);
+}
+
+// Every output is checked: a write to a full disk is an Error naming the
+// file, whether by a C++ stream, a C stream or a TUM writer.
+TEST(OutputFile, AFailedWriteNamesTheFile) {
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  std::ofstream out = open_output("/dev/full");
+  out << "0 1 2 3\n";
+  EXPECT_EQ(test::error_of([&] { check_output(out, "/dev/full"); }),
+            "/dev/full: write failed (No space left on device)");
+  EXPECT_THROW(write_output_file("/dev/full", "{}\n"), Error);
+  TumWriter tum("/dev/full");
+  EXPECT_EQ(test::error_of([&] { tum.write(1, Pose()); }),
+            "/dev/full: write failed (No space left on device)");
+  EXPECT_NE(test::error_of([] {
+              open_output("/nonexistent/dir/x.csv");
+            }).find("/nonexistent/dir/x.csv: cannot open for writing"),
+            std::string::npos);
+  const std::string fine = test::temp_path("fine.txt");
+  write_output_file(fine, "ok\n");
+  std::ifstream back(fine);
+  std::string line;
+  EXPECT_TRUE(std::getline(back, line) && line == "ok");
 }
 
 }  // namespace
