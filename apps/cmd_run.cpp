@@ -24,8 +24,10 @@
 namespace fmc {
 namespace {
 
+// The signal that stopped the run (SIGINT, SIGTERM), 0 while it goes on: the
+// outputs are finished either way and the exit status is 128 + the signal.
 volatile std::sig_atomic_t g_interrupted = 0;
-void on_interrupt(int) { g_interrupted = 1; }
+void on_interrupt(int signal) { g_interrupted = signal; }
 
 std::string git_revision() {
   const std::string command = std::string("git -C '") + FMC_SOURCE_DIR +
@@ -225,7 +227,8 @@ int run_run(int argc, const char* const* argv) {
   const std::size_t frames = input.stream->stereo_frames();
   const auto wall0 = std::chrono::steady_clock::now();
   g_interrupted = 0;
-  const auto previous_handler = std::signal(SIGINT, on_interrupt);
+  const auto previous_sigint = std::signal(SIGINT, on_interrupt);
+  const auto previous_sigterm = std::signal(SIGTERM, on_interrupt);
   std::optional<std::string> fault;
   try {
     while (!g_interrupted) {
@@ -279,7 +282,8 @@ int run_run(int argc, const char* const* argv) {
   } catch (const std::exception& e) {
     fault = e.what();  // finish the outputs first: they hold everything so far
   }
-  std::signal(SIGINT, previous_handler);
+  std::signal(SIGINT, previous_sigint);
+  std::signal(SIGTERM, previous_sigterm);
   totals.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const double flight_s = svio.size() >= 2 ? ns_to_seconds(svio.back().t - svio.front().t) : 0.0;
 
@@ -332,7 +336,7 @@ int run_run(int argc, const char* const* argv) {
   if (evaluation) print_table(*evaluation);
   std::printf("wrote %s/ (trajectory.tum, svio.tum, atm.tum, timing.json%s)\n", out.c_str(),
               evaluation ? ", metrics.json" : "");
-  return g_interrupted ? 130 : 0;
+  return g_interrupted ? 128 + g_interrupted : 0;
 }
 
 }  // namespace fmc

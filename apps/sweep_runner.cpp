@@ -149,8 +149,9 @@ RunStatus record_exit(const SweepLayout& layout, const std::string& id, int wait
     write_status(dir, "done");
     return RunStatus::kDone;
   }
-  if (code == 130 || (WIFSIGNALED(wait_status) &&
-                      (WTERMSIG(wait_status) == SIGINT || WTERMSIG(wait_status) == SIGTERM))) {
+  if (code == 130 || code == 143 ||
+      (WIFSIGNALED(wait_status) &&
+       (WTERMSIG(wait_status) == SIGINT || WTERMSIG(wait_status) == SIGTERM))) {
     write_status(dir, "interrupted");
     return RunStatus::kInterrupted;
   }

@@ -342,6 +342,9 @@ ConfigOverride ConfigOverride::parse(const std::string& assignment) {
     if (c == '=' && depth == 0) {
       ConfigOverride o{trimmed(assignment.substr(0, i)), trimmed(assignment.substr(i + 1))};
       if (o.key.empty()) break;
+      if (o.value.empty())
+        throw ConfigError("--set '" + assignment +
+                          "': no value after '=' (KEY=VALUE; null for an empty value)");
       return o;
     }
   }
@@ -406,9 +409,7 @@ void ConfigNode::fail(const std::string& message) const {
   throw ConfigError(location() + ": " + message);
 }
 
-std::string ConfigNode::child_path(const std::string& key) const {
-  return joined_path(path_, key);
-}
+std::string ConfigNode::child_path(const std::string& key) const { return joined_path(path_, key); }
 
 void ConfigNode::expect_map() const {
   if (!node_.IsMap()) fail("expected a map of keys");

@@ -9,6 +9,17 @@
 #include "factors/stereo_reprojection_factor.hpp"
 
 namespace fmc {
+namespace {
+
+// A fixed group weight, 0 (the group off, an ablation) to 1e6: beyond, the
+// information overflows what the solver's scaling can take.
+double fixed_weight(const ConfigNode& value) {
+  const double w = value.as<double>();
+  if (!(w >= 0.0 && w <= 1e6)) value.fail("weight must be in [0, 1e6]");
+  return w;
+}
+
+}  // namespace
 
 PluginLibrary::PluginLibrary(const std::string& path) : path_(path) {
   handle_ = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
@@ -67,11 +78,8 @@ std::unique_ptr<ceres::LossFunction> Registries::create_loss(const ConfigNode& n
 }
 
 std::unique_ptr<WeightPolicy> Registries::create_weight_policy(const ConfigNode& node) const {
-  if (node.is_scalar()) {  // `weight: 0.9` is short for {policy: fixed, value: 0.9}
-    const double value = node.as<double>();
-    if (value < 0.0) node.fail("weight must be >= 0");
-    return std::make_unique<FixedWeightPolicy>(value);
-  }
+  if (node.is_scalar())  // `weight: 0.9` is short for {policy: fixed, value: 0.9}
+    return std::make_unique<FixedWeightPolicy>(fixed_weight(node));
   node.expect_map();
   const ConfigNode policy = node["policy"];
   const auto& entry = weight_policies.at(policy.as<std::string>(), &policy);
@@ -149,11 +157,9 @@ void register_builtins(Registries& r) {
 
   r.weight_policies.add({"fixed",
                          "constant group weight omega (the paper: 0.1 SVIO, 0.9 ATM)",
-                         {{"value", "the weight, >= 0"}},
+                         {{"value", "the weight, 0 (the group off) to 1e6"}},
                          [](const ConfigNode& node) -> std::unique_ptr<WeightPolicy> {
-                           const double value = node.get<double>("value");
-                           if (value < 0.0) node["value"].fail("weight must be >= 0");
-                           return std::make_unique<FixedWeightPolicy>(value);
+                           return std::make_unique<FixedWeightPolicy>(fixed_weight(node["value"]));
                          }});
   r.weight_policies.add(
       {"covariance",

@@ -81,7 +81,8 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   s.keyframes = n.get_or("keyframes", s.keyframes);
   if (s.keyframes < 2) n["keyframes"].fail("must be at least 2");
   s.pixel_sigma = n.get_or("pixel_sigma", s.pixel_sigma);
-  if (!(s.pixel_sigma > 0.0)) n["pixel_sigma"].fail("must be positive");
+  if (!(s.pixel_sigma > 0.0 && s.pixel_sigma <= 100.0))
+    n["pixel_sigma"].fail("must be in (0, 100] (pixels)");
   s.outlier_px = n.get_or("outlier_px", s.outlier_px);
   if (!(s.outlier_px > 0.0)) n["outlier_px"].fail("must be positive");
   s.max_landmark_outliers = n.get_or("max_landmark_outliers", s.max_landmark_outliers);
@@ -90,6 +91,8 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   s.max_iterations = n.get_or("max_iterations", s.max_iterations);
   if (s.max_iterations < 1) n["max_iterations"].fail("must be at least 1");
   s.max_solver_time_s = n.get_or("max_solver_time_s", s.max_solver_time_s);
+  if (!(s.max_solver_time_s > 0.0))
+    n["max_solver_time_s"].fail("must be positive (seconds; 0 never solves the window)");
   s.tracking_iterations = n.get_or("tracking_iterations", s.tracking_iterations);
   s.min_triangulation_angle_rad =
       n.get_or("min_triangulation_angle_rad", s.min_triangulation_angle_rad);

@@ -314,35 +314,41 @@ TEST_F(Run, TagMapListingAnIdTwiceIsAnError) {
   expect_one_line_error(run(data, *dir_ + "/twice_out"), "appears twice");
 }
 
+// Ctrl-C or a SIGTERM (a job scheduler's) midway: every output is finished,
+// the smoothed trajectory and the metrics included, with 128 + the signal.
 TEST_F(Run, InterruptLeavesValidTrajectories) {
-  const std::string out = *dir_ + "/interrupted";
-  const std::string log = *dir_ + "/interrupted.log";
-  // The whole two-minute demo flight, rendered live: SIGINT comes once some
-  // poses are out (however slow the machine), long before the end.
-  const pid_t child = fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, 1);
-    dup2(fd, 2);
-    const std::string pipeline_path = pipeline();
-    execl(FMC_CLI, FMC_CLI, "run", pipeline_path.c_str(), "--data", kFlightConfig.c_str(), "--out",
-          out.c_str(), "--quiet", static_cast<char*>(nullptr));
-    _exit(127);
+  for (const int signal : {SIGINT, SIGTERM}) {
+    const std::string out = *dir_ + "/interrupted_" + std::to_string(signal);
+    const std::string log = out + ".log";
+    // The whole two-minute demo flight, rendered live: the signal comes once
+    // some poses are out (however slow the machine), long before the end.
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      dup2(fd, 1);
+      dup2(fd, 2);
+      const std::string pipeline_path = pipeline();
+      execl(FMC_CLI, FMC_CLI, "run", pipeline_path.c_str(), "--data", kFlightConfig.c_str(),
+            "--out", out.c_str(), "--quiet", static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    const auto lines = [&] { return test::count_lines(test::read_file(out + "/svio.tum")); };
+    for (int waited = 0; lines() < 20 && waited < 3000; ++waited) usleep(100000);  // <= 300 s
+    const int written_before = lines();
+    kill(child, signal);
+    int status = 0;
+    ASSERT_EQ(waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFEXITED(status)) << test::read_file(log);
+    EXPECT_EQ(WEXITSTATUS(status), 128 + signal) << test::read_file(log);
+    EXPECT_GE(written_before, 20) << test::read_file(log);
+    const Trajectory svio = read_trajectory(out + "/svio.tum");  // parses: every line complete
+    EXPECT_GE(static_cast<int>(svio.size()), written_before);
+    for (const char* file : {"timing.json", "metrics.json", "trajectory_smoothed.tum"})
+      EXPECT_TRUE(std::filesystem::is_regular_file(out + "/" + file)) << file << ", " << signal;
+    EXPECT_NE(test::read_file(log).find("(interrupted)"), std::string::npos)
+        << test::read_file(log);
   }
-  const auto lines = [&] { return test::count_lines(test::read_file(out + "/svio.tum")); };
-  for (int waited = 0; lines() < 20 && waited < 3000; ++waited) usleep(100000);  // <= 300 s
-  const int written_before = lines();
-  kill(child, SIGINT);
-  int status = 0;
-  ASSERT_EQ(waitpid(child, &status, 0), child);
-  ASSERT_TRUE(WIFEXITED(status)) << test::read_file(log);
-  EXPECT_EQ(WEXITSTATUS(status), 130) << test::read_file(log);
-  EXPECT_GE(written_before, 20) << test::read_file(log);
-  const Trajectory svio = read_trajectory(out + "/svio.tum");  // parses: every line complete
-  EXPECT_GE(static_cast<int>(svio.size()), written_before);
-  EXPECT_TRUE(std::filesystem::is_regular_file(out + "/timing.json"));
-  EXPECT_NE(test::read_file(log).find("(interrupted)"), std::string::npos) << test::read_file(log);
 }
 
 // A full disk: the first pose that cannot be written stops the run with the

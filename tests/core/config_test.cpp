@@ -307,6 +307,9 @@ TEST(Config, OverridesReplaceValuesSelectedByPathTypeOrIndex) {
   EXPECT_NE(error_of([] { ConfigOverride::parse("no_equals_sign"); }).find("KEY=VALUE"),
             std::string::npos);
   EXPECT_EQ(ConfigOverride::parse("a[k=v].b=c=d").value, "c=d");  // first '=' outside [..]
+  EXPECT_EQ(error_of([] { ConfigOverride::parse("svio.window.keyframes= "); }),
+            "--set 'svio.window.keyframes= ': no value after '=' (KEY=VALUE; null for an empty "
+            "value)");
 }
 
 }  // namespace

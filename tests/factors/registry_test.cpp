@@ -63,7 +63,11 @@ TEST(Registries, WeightPolicies) {
   EXPECT_TRUE(cov->uses_measurement_covariance());
   EXPECT_NE(error_of([&] {
               r->create_weight_policy(ConfigNode::parse("{policy: fixed, value: -1}", "w.yaml"));
-            }).find("w.yaml:1: value: weight must be >= 0"),
+            }).find("w.yaml:1: value: weight must be in [0, 1e6]"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] {
+              r->create_weight_policy(ConfigNode::parse("1e308", "w.yaml"));
+            }).find("weight must be in [0, 1e6]"),
             std::string::npos);
   const auto shorthand = r->create_weight_policy(ConfigNode::parse("0.7", "w.yaml"));
   EXPECT_DOUBLE_EQ(shorthand->weight(), 0.7);

@@ -604,6 +604,13 @@ TEST(SlidingWindowEstimator, FactorsComeFromTheConfig) {
             std::string::npos);
   EXPECT_NE(error_of("{keyframes: 1}").find("keyframes"), std::string::npos);
   EXPECT_NE(error_of("{keyframe: 10}").find("did you mean 'keyframes'"), std::string::npos);
+  // Values that would leave the window unsolved or without vision.
+  for (const char* bound : {"0", "-1"})
+    EXPECT_EQ(error_of(std::string("{max_solver_time_s: ") + bound + "}"),
+              "window.yaml:1: max_solver_time_s: must be positive (seconds; 0 never solves the "
+              "window)");
+  EXPECT_EQ(error_of("{pixel_sigma: 1e308}"),
+            "window.yaml:1: pixel_sigma: must be in (0, 100] (pixels)");
 }
 
 // The marginalisation prior can be switched off (an ablation): the oldest
