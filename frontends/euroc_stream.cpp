@@ -1,5 +1,6 @@
 // EuRoC/ASL folder as a SensorStream: the IMU and image lists are read up
 // front (small), the images one stereo frame at a time.
+#include <cstdio>
 #include <filesystem>
 
 #include "core/error.hpp"
@@ -15,18 +16,31 @@ class EurocStream final : public SensorStream {
   EurocStream(const std::string& directory, int width, int height)
       : layout_(directory), width_(width), height_(height) {
     imu_ = read_euroc_imu(layout_.imu_csv());
+    if (imu_.empty())
+      throw InputError(layout_.imu_csv() + ": no IMU samples (empty or header only)");
     const std::vector<ImageEntry> left = read_euroc_image_list(layout_.camera_csv(0));
     const std::vector<ImageEntry> right = read_euroc_image_list(layout_.camera_csv(1));
+    for (const int camera : {0, 1})
+      if ((camera == 0 ? left : right).empty())
+        throw InputError(layout_.camera_csv(camera) + ": no images (empty or header only)");
     // Pair cam0 and cam1 by equal stamps (both lists increase).
     std::size_t j = 0;
     for (const auto& l : left) {
       while (j < right.size() && right[j].t < l.t) ++j;
       if (j < right.size() && right[j].t == l.t) pairs_.push_back({l, right[j]});
     }
-    if (pairs_.empty() && !left.empty()) {
+    if (pairs_.empty()) {
       throw InputError(layout_.camera_csv(1) + ": no image stamp matches one of " +
                        layout_.camera_csv(0) + "; stereo frames need equal stamps");
     }
+    // A frame of one camera without the other's is left out, and said so.
+    const std::size_t unpaired = left.size() + right.size() - 2 * pairs_.size();
+    if (unpaired > 0)
+      std::fprintf(stderr,
+                   "%s: warning: %zu of %zu cam0 and %zu of %zu cam1 images have no image of the "
+                   "other camera at their stamp; skipped\n",
+                   layout_.root().c_str(), left.size() - pairs_.size(), left.size(),
+                   right.size() - pairs_.size(), right.size());
   }
 
   std::optional<SensorEvent> next() override {

@@ -89,6 +89,33 @@ TEST(EurocDataset, BadLinesNameFileAndLine) {
             std::string::npos);
 }
 
+// A folder with no IMU samples or no images is an error naming the list; a
+// frame of one camera without the other's is skipped and counted.
+TEST(EurocDataset, EmptyListsAreErrorsAndUnpairedFramesAreCounted) {
+  const EurocLayout layout(test::temp_path("euroc_lists"));
+  const std::vector<ImuSample> samples = {{1, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.8)},
+                                          {2, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.8)}};
+  const std::vector<ImageEntry> three = {{1, "1.png"}, {2, "2.png"}, {3, "3.png"}};
+  write_euroc_imu(layout.imu_csv(), {});
+  write_euroc_image_list(layout.camera_csv(0), three);
+  write_euroc_image_list(layout.camera_csv(1), three);
+  EXPECT_EQ(error_of([&] { open_euroc_stream(layout.root()); }),
+            layout.imu_csv() + ": no IMU samples (empty or header only)");
+  write_euroc_imu(layout.imu_csv(), samples);
+  write_euroc_image_list(layout.camera_csv(0), {});
+  EXPECT_EQ(error_of([&] { open_euroc_stream(layout.root()); }),
+            layout.camera_csv(0) + ": no images (empty or header only)");
+  write_euroc_image_list(layout.camera_csv(0), three);
+  write_euroc_image_list(layout.camera_csv(1), {three[0], three[2]});
+  ::testing::internal::CaptureStderr();
+  const auto stream = open_euroc_stream(layout.root());
+  const std::string warning = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(stream->stereo_frames(), 2u);
+  EXPECT_NE(warning.find("1 of 3 cam0 and 0 of 2 cam1 images have no image of the other camera"),
+            std::string::npos)
+      << warning;
+}
+
 TEST(EurocDataset, SimulatedFlightRoundTripsExactly) {
   FlightPattern pattern;
   const FlightPath path(flight_segments(pattern), Pose(), FlightDynamics{});
