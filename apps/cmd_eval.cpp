@@ -28,7 +28,6 @@ int run_eval(int argc, const char* const* argv) {
   }
   options.t_max_diff_s = args.get_double("t-max-diff");
   options.rpe_delta = args.get_int("rpe-delta");
-  if (!(options.t_max_diff_s >= 0.0)) throw UsageError("--t-max-diff must be >= 0");
   if (options.rpe_delta < 1) throw UsageError("--rpe-delta must be >= 1");
 
   const Trajectory reference = read_trajectory(args.get("gt"));

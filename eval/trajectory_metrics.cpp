@@ -84,6 +84,11 @@ Similarity umeyama(const std::vector<Eigen::Vector3d>& source,
   if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) S(2, 2) = -1.0;
   Similarity sim;
   sim.R = svd.matrixU() * S * svd.matrixV().transpose();
+  // Positions that do not spread (a hover, a stuck estimator) have no scale.
+  if (with_scale && !(sigma_x > 1e-18))
+    throw Error(
+        "sim3 alignment: the estimated positions do not spread (all within 1e-9 m of "
+        "their mean), so they have no scale; align with se3, origin or none");
   sim.scale = with_scale ? (svd.singularValues().asDiagonal() * S).trace() / sigma_x : 1.0;
   sim.t = mean_y - sim.scale * sim.R * mean_x;
   return sim;
@@ -114,6 +119,10 @@ ErrorStatistics compute_statistics(std::vector<double> errors) {
 
 EvaluationResult evaluate(const Trajectory& reference, const Trajectory& estimate,
                           const EvaluationOptions& options) {
+  // Stamps are nanoseconds in 64 bits: a gap past 1e9 s would overflow.
+  if (!(options.t_max_diff_s >= 0.0 && options.t_max_diff_s <= 1e9))
+    throw Error("t_max_diff " + std::to_string(options.t_max_diff_s) +
+                " s: must be in [0, 1e9] seconds");
   const auto pairs = associate(reference, estimate, options.t_max_diff_s);
   const bool umeyama_alignment =
       options.alignment == Alignment::kSe3 || options.alignment == Alignment::kSim3;
@@ -167,6 +176,7 @@ EvaluationResult evaluate(const Trajectory& reference, const Trajectory& estimat
 namespace {
 
 std::string stats_json(const ErrorStatistics& s) {
+  if (s.count == 0) return "null";  // no pairs (RPE over fewer poses than its delta)
   char buffer[512];
   std::snprintf(
       buffer, sizeof(buffer),
@@ -199,6 +209,10 @@ std::string statistics_header() {
 
 std::string format_statistics_row(const std::string& label, const ErrorStatistics& s) {
   char buffer[200];
+  if (s.count == 0) {
+    std::snprintf(buffer, sizeof(buffer), "%-22s %9s", label.c_str(), "no pairs");
+    return buffer;
+  }
   std::snprintf(buffer, sizeof(buffer), "%-22s %9.3f %9.3f %9.3f %9.3f %9.3f %9.3f", label.c_str(),
                 s.rmse, s.mean, s.median, s.std, s.min, s.max);
   return buffer;

@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "core/so3.hpp"
 #include "core/trajectory_io.hpp"
+#include "tests/support/error_message.hpp"
 
 namespace fmc {
 namespace {
@@ -91,6 +92,30 @@ TEST(Evaluate, TooFewPairsIsAnError) {
   const Trajectory ref = line(5, 0, 100'000'000);
   const Trajectory est = line(5, 50'000'000'000, 100'000'000);
   EXPECT_THROW(evaluate(ref, est, EvaluationOptions{}), Error);
+}
+
+// What has no answer says so: a sim3 alignment of positions that do not
+// spread (no scale), an association gap past what 64-bit nanoseconds hold,
+// an RPE over fewer poses than its delta (no pairs: null, not 0).
+TEST(Evaluate, UndefinedFiguresAreErrorsOrNull) {
+  Trajectory still = line(5, 0, 100'000'000);
+  for (StampedPose& s : still) s.pose.p.setZero();
+  EvaluationOptions sim3;
+  sim3.alignment = Alignment::kSim3;
+  EXPECT_NE(test::error_of([&] { evaluate(still, still, sim3); }).find("do not spread"),
+            std::string::npos);
+  EvaluationOptions wide;
+  wide.t_max_diff_s = 1e10;
+  EXPECT_EQ(test::error_of([&] { evaluate(still, still, wide); }),
+            "t_max_diff 10000000000.000000 s: must be in [0, 1e9] seconds");
+  EvaluationOptions sparse;
+  sparse.rpe_delta = 100;
+  const EvaluationResult r = evaluate(line(5, 0, 100'000'000), line(5, 0, 100'000'000), sparse);
+  EXPECT_EQ(r.rpe.count, 0u);
+  const std::string json = to_json(r, sparse);
+  EXPECT_NE(json.find("\"rpe\": null"), std::string::npos) << json;
+  EXPECT_EQ(json.find("nan"), std::string::npos) << json;
+  EXPECT_NE(format_statistics_row("RPE", r.rpe).find("no pairs"), std::string::npos);
 }
 
 }  // namespace
