@@ -21,7 +21,18 @@ const std::vector<std::string> kPipelineKeys = {"sensors", "tag_map", "svio", "a
 std::optional<CovarianceTable> sidecar(const ArgParser& args, const std::string& option,
                                        const std::string& stream, bool auto_detect) {
   if (const auto path = args.find(option)) return read_covariance_sidecar(*path);
-  if (auto_detect && file_exists(stream + ".cov")) return read_covariance_sidecar(stream + ".cov");
+  if (!auto_detect) return std::nullopt;
+  // Beside the stream: svio.cov for svio.tum (as run and svio write them), or svio.tum.cov.
+  for (const std::string& candidate :
+       {std::filesystem::path(stream).replace_extension(".cov").string(), stream + ".cov"}) {
+    if (!file_exists(candidate)) continue;
+    CovarianceTable table = read_covariance_sidecar(candidate);
+    // run writes atm.cov empty where its estimator gives no covariances.
+    if (table.empty()) continue;
+    if (!args.flag_set("quiet"))
+      std::fprintf(stderr, "fuse: covariances of %s from %s\n", stream.c_str(), candidate.c_str());
+    return table;
+  }
   return std::nullopt;
 }
 
@@ -51,7 +62,8 @@ int run_fuse(int argc, const char* const* argv) {
       "the weighted global pose graph of the pipeline's `fusion:` section, in timestamp\n"
       "order as online. Writes DIR/trajectory.tum (the smoothed solution), DIR/online.tum\n"
       "(each pose as output at its time), DIR/T_world_IR.txt and, with --gt,\n"
-      "DIR/metrics.json. Covariances come from sidecars (FILE.cov when present).");
+      "DIR/metrics.json. Covariances come from sidecars beside the inputs when present (svio.cov\n"
+      "beside svio.tum, as run writes them, or svio.tum.cov), or --odom-cov/--fixes-cov.");
   args.positional("CONFIG", "pipeline YAML (its fusion: and plugins: sections are used)");
   args.option("odom", "FILE", "odometry trajectory, TUM or EuRoC CSV", std::nullopt, true);
   args.option("fixes", "FILE", "tag fixes (source 'atm'), TUM or EuRoC CSV", std::nullopt, true);
@@ -60,7 +72,7 @@ int run_fuse(int argc, const char* const* argv) {
   args.option("odom-cov", "FILE", "odometry covariance sidecar");
   args.option("fixes-cov", "FILE", "fix covariance sidecar");
   args.option("t-max-diff", "S", "evaluation association gap, seconds", "0.01");
-  args.flag("no-sidecars", "ignore FILE.cov sidecars found beside the inputs");
+  args.flag("no-sidecars", "ignore the .cov sidecars found beside the inputs");
   args.flag("save-graph",
             "write DIR/graph.txt, the factor graph as the last solve saw it (fmc-svil replay)");
   add_pipeline_override_argument(args);

@@ -208,6 +208,13 @@ TEST_F(Run, WritesEveryOutputAndTheValuesUsed) {
                           "\"frames\"", "\"alignment\": \"none\"", "\"alignment\": \"origin\""})
     EXPECT_NE(metrics.find(key), std::string::npos) << key << " in " << metrics;
   EXPECT_NE(r.out.find("FMC-SVIL (online)"), std::string::npos) << r.out;
+  // fuse on the run's logs finds their covariances beside them.
+  const CliResult fused = run_cli("fuse " + pipeline() + " --odom " + out + "/svio.tum --fixes " +
+                                  out + "/atm.tum --out " + out + "/fused");
+  ASSERT_EQ(fused.exit_code, 0) << fused.out;
+  EXPECT_NE(fused.out.find("covariances of " + out + "/svio.tum from " + out + "/svio.cov"),
+            std::string::npos)
+      << fused.out;
 }
 
 TEST_F(Run, SvioOnlyPipelineHasNoWorldFrame) {
