@@ -91,7 +91,6 @@ SimulatedFlight::SimulatedFlight(SimulationConfig config, double duration_s)
       path_(flight_segments(config_.pattern), takeoff_pose(config_), config_.dynamics) {
   const SimulationConfig& c = config_;
   end_s_ = duration_s > 0.0 ? std::min(duration_s, path_.duration_s()) : path_.duration_s();
-  for (const auto& s : flight_segments(c.pattern)) path_length_m_ += s.length();
   const SimulatedImu imu = simulate_imu(path_, c.imu);
   const Pose T_body_imu(Eigen::Vector3d::Zero(), Eigen::Quaterniond(c.imu.R_body_imu));
   for (std::size_t k = 0;
@@ -100,6 +99,8 @@ SimulatedFlight::SimulatedFlight(SimulationConfig config, double duration_s)
     ImuSample sample = imu.samples[k];
     sample.t += c.epoch_ns;
     imu_.push_back(sample);
+    if (!states_.empty())
+      path_length_m_ += (s.T_world_body.p - states_.back().T_world_body.p).norm();
     states_.push_back({sample.t, s.T_world_body * T_body_imu, s.v_world, imu.biases[k].gyro_bias,
                        imu.biases[k].accel_bias});
   }

@@ -63,7 +63,7 @@ class SimulatedFlight {
   const BridgeWorld& world() const { return world_; }
   const FlightPath& path() const { return path_; }
   double duration_s() const { return end_s_; }
-  double path_length_m() const { return path_length_m_; }
+  double path_length_m() const { return path_length_m_; }  // flown up to duration_s()
   const std::vector<ImuSample>& imu() const { return imu_; }
   const std::vector<GroundTruthState>& ground_truth() const { return states_; }
   std::size_t frames() const { return frames_; }

@@ -183,6 +183,20 @@ TEST(FlightSimulation, LandsFacingTheTakeoffBundle) {
       << "landed facing the way home, the bundle behind";
 }
 
+// The path length is what the simulated stretch flies: a part of the flight
+// (--duration) reports its own, and the whole flight the planned segments'.
+TEST(FlightSimulation, PathLengthIsTheStretchFlown) {
+  const SimulationConfig config = preset();
+  const SimulatedFlight whole(config, 0.0);
+  double planned = 0.0;
+  for (const auto& segment : flight_segments(config.pattern)) planned += segment.length();
+  // Sampled at the IMU's 200 Hz, the polyline cuts the turns' arcs a little.
+  EXPECT_NEAR(whole.path_length_m(), planned, 0.01 * planned);
+  const SimulatedFlight start(config, 20.0);
+  EXPECT_GT(start.path_length_m(), 0.0);
+  EXPECT_LT(start.path_length_m(), 0.2 * whole.path_length_m());
+}
+
 }  // namespace
 }  // namespace fmc
 
