@@ -110,6 +110,12 @@ ImuCalibration read_imu_calibration(const ConfigNode& root) {
   imu.update_rate_hz = node.get<double>("update_rate");
   imu.rostopic = node.get_or<std::string>("rostopic", "");
   imu.time_offset_s = node.get_or<double>("time_offset", 0.0);
+  // The camera-IMU offset is the camchain's timeshift_cam_imu (Kalibr's); a
+  // second one here would be ignored without a word.
+  if (imu.time_offset_s != 0.0)
+    node["time_offset"].fail(
+        "a non-zero IMU time offset is not applied: give the camera-IMU offset as the "
+        "camchain's timeshift_cam_imu");
   for (const char* key : {"accelerometer_noise_density", "accelerometer_random_walk",
                           "gyroscope_noise_density", "gyroscope_random_walk", "update_rate"}) {
     if (node.get<double>(key) <= 0.0) node[key].fail("expected a positive number");

@@ -136,6 +136,26 @@ std::string joined_path(const std::string& parent, const std::string& key) {
   return parent.empty() ? key : parent + "." + key;
 }
 
+// YAML keeps both of two equal keys in a map and a lookup finds the first:
+// the value the user wrote last would be ignored without a word.
+void reject_duplicate_keys(const YAML::Node& node, const std::string& name,
+                           const std::string& path) {
+  if (node.IsMap()) {
+    std::set<std::string> seen;
+    for (const auto& item : node) {
+      if (!item.first.IsScalar()) continue;
+      const std::string key = item.first.Scalar();
+      if (!seen.insert(key).second)
+        throw ConfigError(name + ":" + std::to_string(item.first.Mark().line + 1) + ": " +
+                          joined_path(path, key) + ": key given twice in the same map");
+      reject_duplicate_keys(item.second, name, joined_path(path, key));
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i)
+      reject_duplicate_keys(node[i], name, path + "[" + std::to_string(i) + "]");
+  }
+}
+
 }  // namespace
 
 struct ConfigOrigins {
@@ -369,7 +389,9 @@ ConfigNode ConfigNode::load_file(const std::string& path,
 
 ConfigNode ConfigNode::parse(const std::string& text, const std::string& name) {
   try {
-    return ConfigNode(YAML::Load(text), std::make_shared<const std::string>(name), "");
+    const YAML::Node root = YAML::Load(text);
+    reject_duplicate_keys(root, name, "");
+    return ConfigNode(root, std::make_shared<const std::string>(name), "");
   } catch (const YAML::Exception& e) {
     throw ConfigError(name + ":" + std::to_string(e.mark.line + 1) + ":" +
                       std::to_string(e.mark.column + 1) + ": malformed YAML: " + e.msg);

@@ -38,6 +38,9 @@ TagMap read_tag_map(const ConfigNode& root) {
   root.expect_keys({"tag_family", "tag_bundles"});
   TagMap map;
   map.family = root.get_or<std::string>("tag_family", "tag36h11");
+  // The detector and the tags' patterns (frontends/tag36h11_pattern.hpp) are tag36h11's.
+  if (map.family != "tag36h11")
+    root["tag_family"].fail("'" + map.family + "' is not supported (only tag36h11)");
   std::set<int> ids;
   std::set<std::string> names;
   for (const auto& bundle_node : root["tag_bundles"].elements()) {

@@ -123,6 +123,26 @@ TEST(Calibration, ReadsKalibrImuYamlFlatOrNested) {
               read_imu_calibration(missing);
             }).find("missing required key 'accelerometer_random_walk'"),
             std::string::npos);
+  // An IMU time offset the pipeline would not apply is refused, not ignored.
+  const ConfigNode offset = ConfigNode::parse(
+      "accelerometer_noise_density: 0.1\naccelerometer_random_walk: 0.01\ngyroscope_noise_density: "
+      "0.001\ngyroscope_random_walk: 0.0001\nupdate_rate: 100\ntime_offset: 0.005\n",
+      "imu.yaml");
+  EXPECT_NE(error_of([&] {
+              read_imu_calibration(offset);
+            }).find("imu.yaml:6: time_offset: a non-zero IMU time offset is not applied"),
+            std::string::npos);
+}
+
+// A key given twice in one map (YAML keeps both, a lookup finds the first)
+// is an error naming the file, the line of the second and the key's path.
+TEST(Config, AKeyGivenTwiceIsAnError) {
+  EXPECT_EQ(error_of([] { ConfigNode::parse("a: 1\nb: {c: 1, d: 2}\na: 2\n", "dup.yaml"); }),
+            "dup.yaml:3: a: key given twice in the same map");
+  EXPECT_EQ(error_of([] {
+              ConfigNode::parse("svio:\n  factors:\n    - {type: x, loss: 1, loss: 2}\n", "d.yaml");
+            }),
+            "d.yaml:3: svio.factors[0].loss: key given twice in the same map");
 }
 
 TEST(TagMap, ReadsTheBridgeMap) {
@@ -141,6 +161,15 @@ TEST(TagMap, ReadsTheBridgeMap) {
   EXPECT_EQ(b, 1u);
   EXPECT_EQ(t, 1u);
   EXPECT_FALSE(map.find(999, &b, &t));
+}
+
+TEST(TagMap, OnlyTag36h11IsRead) {
+  const std::string map =
+      "tag_family: tag25h9\ntag_bundles:\n  - name: a\n    world_pose: {x: 0, y: 0, z: 0, qw: 1, "
+      "qx: 0, qy: 0, qz: 0}\n    layout:\n      - {id: 1, size: 0.16, x: 0, y: 0, z: 0, qw: 1, qx: "
+      "0, qy: 0, qz: 0}\n";
+  EXPECT_EQ(error_of([&] { read_tag_map(ConfigNode::parse(map, "m.yaml")); }),
+            "m.yaml:1: tag_family: 'tag25h9' is not supported (only tag36h11)");
 }
 
 TEST(TagMap, RejectsDuplicateIdsAndBadQuaternions) {
