@@ -10,13 +10,11 @@
 #include "core/output_file.hpp"
 #include "core/trajectory_io.hpp"
 #include "eval/trajectory_metrics.hpp"
+#include "graph/fmc_svil_pipeline.hpp"
 #include "graph/stream_fusion.hpp"
 
 namespace fmc {
 namespace {
-
-const std::vector<std::string> kPipelineKeys = {"sensors", "tag_map", "svio", "atm",
-                                                "fusion",  "plugins", "seed"};
 
 std::optional<CovarianceTable> sidecar(const ArgParser& args, const std::string& option,
                                        const std::string& stream, bool auto_detect) {
@@ -82,7 +80,7 @@ int run_fuse(int argc, const char* const* argv) {
   set_config_echo(args.flag_set("verbose"));
 
   const ConfigNode config = ConfigNode::load_file(args.get("CONFIG"), pipeline_overrides(args));
-  config.expect_keys(kPipelineKeys);
+  config.expect_keys(pipeline_sections());
   auto registries = make_registries();
   registries->load_plugins(config);
   GlobalPoseGraph graph(config["fusion"], *registries);

@@ -1,6 +1,7 @@
 #include "core/calibration.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/output_file.hpp"
 
@@ -68,6 +69,11 @@ CameraChain read_camchain(const ConfigNode& root) {
     if (cam.distortion != DistortionModel::kNone) {
       const auto d = (*node)["distortion_coeffs"].as_numbers(4);
       cam.distortion_coeffs = Eigen::Vector4d(d[0], d[1], d[2], d[3]);
+      // Real lenses stay far inside this (|k1| < 2 for radtan, |k| < 1
+      // equidistant): beyond it the model folds over inside the image.
+      if (cam.distortion_coeffs.cwiseAbs().maxCoeff() > 10.0)
+        (*node)["distortion_coeffs"].fail(
+            "a coefficient beyond +-10: check the distortion model and the values");
     }
     const auto resolution = (*node)["resolution"].as_numbers(2);
     cam.width = static_cast<int>(resolution[0]);
@@ -75,6 +81,9 @@ CameraChain read_camchain(const ConfigNode& root) {
     if (cam.width <= 0 || cam.height <= 0)
       (*node)["resolution"].fail("width and height must be positive");
     cam.timeshift_cam_imu_s = node->get_or<double>("timeshift_cam_imu", 0.0);
+    if (!(std::abs(cam.timeshift_cam_imu_s) <= 1.0))
+      (*node)["timeshift_cam_imu"].fail(
+          "must be within +-1 s (seconds, Kalibr's t_imu = t_cam + shift)");
     cam.rostopic = node->get_or<std::string>("rostopic", "");
     if (const auto t = node->find("T_cn_cnm1")) {
       cam.has_T_cn_cnm1 = true;
@@ -87,6 +96,8 @@ CameraChain read_camchain(const ConfigNode& root) {
     } else {
       node->fail("missing required key 'T_cam_imu' (or 'T_cn_cnm1' for cam1 and later)");
     }
+    if (index > 0 && (cam.T_cam_imu * chain.cameras.front().T_cam_imu.inverse()).p.norm() < 1e-3)
+      node->fail("sits within 1 mm of cam0: a stereo pair needs a baseline (T_cam_imu, T_cn_cnm1)");
     chain.cameras.push_back(cam);
   }
   if (chain.cameras.empty()) root.fail("no cameras: expected keys cam0, cam1, ...");

@@ -358,6 +358,16 @@ TEST_F(Run, InterruptLeavesValidTrajectories) {
   }
 }
 
+// `svio:` with nothing under it would run on hidden defaults: refused.
+TEST_F(Run, AnEmptySectionIsAnError) {
+  const std::string config =
+      test::write_text_file(*dir_ + "/null_svio.yaml", "extends: " + pipeline() + "\nsvio:\n");
+  const CliResult r =
+      run_cli("run " + config + " --data " + flight() + " --out " + *dir_ + "/null_svio --quiet");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("section 'svio' is empty (null)"), std::string::npos) << r.out;
+}
+
 // A full disk: the first pose that cannot be written stops the run with the
 // file and the reason, and nothing claims it was written.
 TEST_F(Run, AFullDiskIsAnErrorNeverWrote) {

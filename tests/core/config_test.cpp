@@ -106,6 +106,36 @@ TEST(Calibration, RejectsANonRigidTransformAndUnknownModels) {
             std::string::npos);
 }
 
+// Values no real rig has, which used to run to 0 poses or wrong ones: a
+// coefficient of 50, a timeshift of 1e308 s, two cameras at one place.
+TEST(Calibration, RejectsValuesNoRigHas) {
+  const std::string cam0 =
+      "cam0:\n  camera_model: pinhole\n  intrinsics: [400, 400, 320, 240]\n  distortion_model: "
+      "radtan\n  distortion_coeffs: [0.1, 0, 0, 0]\n  resolution: [640, 480]\n"
+      "  T_cam_imu: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n";
+  const std::string cam1 =
+      "cam1:\n  camera_model: pinhole\n  intrinsics: [400, 400, 320, 240]\n  distortion_model: "
+      "radtan\n  distortion_coeffs: [0.1, 0, 0, 0]\n  resolution: [640, 480]\n"
+      "  T_cam_imu: [[1, 0, 0, -0.05], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n";
+  EXPECT_EQ(read_camchain(ConfigNode::parse(cam0 + cam1, "c.yaml")).cameras.size(), 2u);
+  std::string k1 = cam0 + cam1;
+  k1.replace(k1.find("[0.1, 0, 0, 0]"), 14, "[50, 0, 0, 0]");
+  EXPECT_EQ(error_of([&] { read_camchain(ConfigNode::parse(k1, "c.yaml")); }),
+            "c.yaml:5: cam0.distortion_coeffs: a coefficient beyond +-10: check the distortion "
+            "model and the values");
+  const std::string shift = cam0 + "  timeshift_cam_imu: 1e308\n" + cam1;
+  EXPECT_NE(error_of([&] {
+              read_camchain(ConfigNode::parse(shift, "c.yaml"));
+            }).find("c.yaml:8: cam0.timeshift_cam_imu: must be within +-1 s"),
+            std::string::npos);
+  std::string same = cam0 + cam1;
+  same.replace(same.find("-0.05"), 5, "0");
+  EXPECT_NE(error_of([&] {
+              read_camchain(ConfigNode::parse(same, "c.yaml"));
+            }).find("cam1: sits within 1 mm of cam0"),
+            std::string::npos);
+}
+
 TEST(Calibration, ReadsKalibrImuYamlFlatOrNested) {
   const ImuCalibration imu =
       read_imu_calibration_file(std::string(FMC_SOURCE_DIR) + "/configs/sensors/d455_imu.yaml");
