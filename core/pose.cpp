@@ -31,6 +31,13 @@ Vector6d boxminus(const Pose& a, const Pose& b) {
   return d;
 }
 
+std::string recorded_pose_problem(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  if (!p.allFinite() || !q.coeffs().allFinite()) return "non-finite position or orientation";
+  const double norm = q.norm();
+  if (norm < 0.5 || norm > 1.5) return "quaternion norm " + std::to_string(norm) + " is far from 1";
+  return "";
+}
+
 Pose boxplus(const Pose& b, const Vector6d& delta) {
   return Pose(b.p + delta.head<3>(), boxplus(b.q, Eigen::Vector3d(delta.tail<3>())));
 }

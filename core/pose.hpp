@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
 #include <vector>
 
 #include "core/time.hpp"
@@ -34,6 +35,11 @@ Vector6d boxminus(const Pose& a, const Pose& b);
 
 // Inverse of boxminus: b [+] d.
 Pose boxplus(const Pose& b, const Vector6d& delta);
+
+// What is wrong with a recorded pose (a file's line, a bag's message), or ""
+// when it is usable: a non-finite value, or a quaternion whose norm is far
+// from 1 (a zero quaternion is no orientation; normalising it gives NaN).
+std::string recorded_pose_problem(const Eigen::Vector3d& p, const Eigen::Quaterniond& q);
 
 // Position linearly, orientation by SLERP; t = 0 gives a, t = 1 gives b.
 Pose interpolate(const Pose& a, const Pose& b, double t);

@@ -25,10 +25,9 @@ void check_not_decreasing(const DelimitedFile& file, const Trajectory& trajector
 Pose make_pose(const DelimitedFile& file, const double* xyz, double qw, double qx, double qy,
                double qz) {
   const Eigen::Quaterniond q(qw, qx, qy, qz);
-  const double norm = q.norm();
-  if (norm < 0.5 || norm > 1.5)
-    file.fail("quaternion norm " + std::to_string(norm) + " is far from 1");
-  return Pose(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]), q.normalized());
+  const Eigen::Vector3d p(xyz[0], xyz[1], xyz[2]);
+  if (const std::string problem = recorded_pose_problem(p, q); !problem.empty()) file.fail(problem);
+  return Pose(p, q);
 }
 
 }  // namespace

@@ -193,7 +193,11 @@ Ros2PoseStamped decode_ros2_pose_stamped(const std::uint8_t* payload, std::size_
   m.header = r.header();
   const auto p = r.doubles<3>("pose.position");
   const auto q = r.doubles<4>("pose.orientation");
-  m.pose = Pose(Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Quaterniond(q[3], q[0], q[1], q[2]));
+  const Eigen::Vector3d position(p[0], p[1], p[2]);
+  const Eigen::Quaterniond orientation(q[3], q[0], q[1], q[2]);
+  if (const std::string problem = recorded_pose_problem(position, orientation); !problem.empty())
+    throw InputError(where + ": " + problem);
+  m.pose = Pose(position, orientation);
   if (consumed) *consumed = r.consumed();
   return m;
 }

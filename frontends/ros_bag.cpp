@@ -142,8 +142,14 @@ Trajectory read_bag_poses(const std::string& path, const std::string& topic) {
       path, topic, [&](const geometry_msgs::PoseStamped& m) {
         const auto& p = m.pose.position;
         const auto& q = m.pose.orientation;
-        out.push_back({from_ros(m.header.stamp), Pose(Eigen::Vector3d(p.x, p.y, p.z),
-                                                      Eigen::Quaterniond(q.w, q.x, q.y, q.z))});
+        const Eigen::Vector3d position(p.x, p.y, p.z);
+        const Eigen::Quaterniond orientation(q.w, q.x, q.y, q.z);
+        const TimeNs t = from_ros(m.header.stamp);
+        if (const std::string problem = recorded_pose_problem(position, orientation);
+            !problem.empty())
+          throw InputError(path + ": topic '" + topic + "' at " + format_seconds(t) +
+                           " s: " + problem);
+        out.push_back({t, Pose(position, orientation)});
       });
   return out;
 }

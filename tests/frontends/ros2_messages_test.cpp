@@ -14,6 +14,7 @@
 #include "core/crc32.hpp"
 #include "core/error.hpp"
 #include "frontends/rosbag2.hpp"
+#include "tests/support/error_message.hpp"
 #include "tests/support/json.hpp"
 #include "tests/support/read_file.hpp"
 
@@ -172,6 +173,21 @@ TEST(Ros2Messages, EncodedMessagesDecodeBack) {
       EXPECT_EQ(what.rfind("bag.db3: topic '/imu': CDR payload", 0), 0u) << what;
     }
   }
+}
+
+// A ground-truth pose with a zero quaternion (no orientation) is an error
+// naming where it came from, not a NaN pose in groundtruth.tum.
+TEST(Ros2Messages, AZeroQuaternionPoseIsAnError) {
+  const Ros2Header header = Ros2Header::at(1'700'000'001'250'000'000LL, "world");
+  Pose pose(Eigen::Vector3d(1, 2, 3), Eigen::Quaterniond::Identity());
+  const auto fine = encode_ros2_pose_stamped(header, pose);
+  EXPECT_EQ(decode_ros2_pose_stamped(fine.data(), fine.size(), "gt").pose.p, pose.p);
+  pose.q.coeffs().setZero();  // written as recorded, not normalised
+  const auto zero = encode_ros2_pose_stamped(header, pose);
+  EXPECT_EQ(test::error_of([&] {
+              decode_ros2_pose_stamped(zero.data(), zero.size(), "bag: topic '/groundtruth'");
+            }),
+            "bag: topic '/groundtruth': quaternion norm 0.000000 is far from 1");
 }
 
 // The same Imu in big-endian CDR (encapsulation 0x0000): fields in network
