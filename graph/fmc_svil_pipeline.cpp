@@ -26,13 +26,13 @@ FmcSvilPipeline::FmcSvilPipeline(const ConfigNode& pipeline, const CameraChain& 
                                  const ImuCalibration& imu, std::optional<TagMap> tag_map,
                                  const Registries& registries) {
   pipeline.expect_keys(pipeline_sections());
-  // `svio:` with nothing under it (an indentation slip) would run on hidden
-  // defaults, which config.resolved.yaml cannot show.
-  for (const char* section : {"sensors", "svio", "atm", "fusion"}) {
-    if (pipeline.yaml()[section] && pipeline.yaml()[section].IsNull())
-      pipeline.fail(std::string("section '") + section +
-                    "' is empty (null): remove it, or give its keys");
-  }
+  // `svio:` with nothing under it (an indentation slip, or `svio: null` as
+  // `atm: null` switches the ATM off) would run SVIO on built-in defaults
+  // that config.resolved.yaml cannot show.
+  if (pipeline.yaml()["svio"] && pipeline.yaml()["svio"].IsNull())
+    pipeline.fail(
+        "section 'svio' is empty (null): SVIO cannot be switched off; remove the key to keep "
+        "the extended file's, or give its keys");
   if (cameras.cameras.size() < 2)
     throw InputError("the camchain must hold two cameras (cam0 left, cam1 right)");
   const auto seed = static_cast<unsigned long long>(pipeline.get_or("seed", 1));

@@ -323,10 +323,13 @@ TEST_F(Run, TagMapListingAnIdTwiceIsAnError) {
 
 // Ctrl-C or a SIGTERM (a job scheduler's) midway: every output is finished,
 // the smoothed trajectory and the metrics included, with 128 + the signal.
+// The two runs go side by side (the wait for their first poses is the cost).
 TEST_F(Run, InterruptLeavesValidTrajectories) {
-  for (const int signal : {SIGINT, SIGTERM}) {
-    const std::string out = *dir_ + "/interrupted_" + std::to_string(signal);
-    const std::string log = out + ".log";
+  const std::vector<int> signals = {SIGINT, SIGTERM};
+  std::vector<pid_t> children;
+  const auto out_for = [&](int signal) { return *dir_ + "/interrupted_" + std::to_string(signal); };
+  for (const int signal : signals) {
+    const std::string out = out_for(signal), log = out + ".log";
     // The whole two-minute demo flight, rendered live: the signal comes once
     // some poses are out (however slow the machine), long before the end.
     const pid_t child = fork();
@@ -340,19 +343,23 @@ TEST_F(Run, InterruptLeavesValidTrajectories) {
             "--out", out.c_str(), "--quiet", static_cast<char*>(nullptr));
       _exit(127);
     }
+    children.push_back(child);
+  }
+  for (std::size_t k = 0; k < signals.size(); ++k) {
+    const std::string out = out_for(signals[k]), log = out + ".log";
     const auto lines = [&] { return test::count_lines(test::read_file(out + "/svio.tum")); };
     for (int waited = 0; lines() < 20 && waited < 3000; ++waited) usleep(100000);  // <= 300 s
     const int written_before = lines();
-    kill(child, signal);
+    kill(children[k], signals[k]);
     int status = 0;
-    ASSERT_EQ(waitpid(child, &status, 0), child);
+    ASSERT_EQ(waitpid(children[k], &status, 0), children[k]);
     ASSERT_TRUE(WIFEXITED(status)) << test::read_file(log);
-    EXPECT_EQ(WEXITSTATUS(status), 128 + signal) << test::read_file(log);
+    EXPECT_EQ(WEXITSTATUS(status), 128 + signals[k]) << test::read_file(log);
     EXPECT_GE(written_before, 20) << test::read_file(log);
     const Trajectory svio = read_trajectory(out + "/svio.tum");  // parses: every line complete
     EXPECT_GE(static_cast<int>(svio.size()), written_before);
     for (const char* file : {"timing.json", "metrics.json", "trajectory_smoothed.tum"})
-      EXPECT_TRUE(std::filesystem::is_regular_file(out + "/" + file)) << file << ", " << signal;
+      EXPECT_TRUE(std::filesystem::is_regular_file(out + "/" + file)) << file << ", " << signals[k];
     EXPECT_NE(test::read_file(log).find("(interrupted)"), std::string::npos)
         << test::read_file(log);
   }
