@@ -1,7 +1,9 @@
 #include <cstdio>
+#include <utility>
 
 #include "apps/arg_parser.hpp"
 #include "apps/commands.hpp"
+#include "core/error.hpp"
 #include "core/trajectory_io.hpp"
 #include "eval/trajectory_metrics.hpp"
 
@@ -32,6 +34,9 @@ int run_eval(int argc, const char* const* argv) {
 
   const Trajectory reference = read_trajectory(args.get("gt"));
   const Trajectory estimate = read_trajectory(args.get("est"));
+  for (const auto& [file, trajectory] :
+       {std::pair{args.get("gt"), &reference}, std::pair{args.get("est"), &estimate}})
+    if (trajectory->empty()) throw InputError(file + ": no poses (empty or comments only)");
   const EvaluationResult result = evaluate(reference, estimate, options);
   if (args.flag_set("json")) {
     std::printf("%s\n", to_json(result, options).c_str());

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -11,6 +12,9 @@ namespace fmc {
 DelimitedFile::DelimitedFile(const std::string& path, char separator)
     : path_(path), separator_(separator), in_(path) {
   if (!in_) throw InputError(path + ": cannot open file");
+  std::error_code ignored;
+  if (std::filesystem::is_directory(path, ignored))
+    throw InputError(path + ": is a directory, not a file");
 }
 
 bool DelimitedFile::next() {

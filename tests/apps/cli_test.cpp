@@ -122,6 +122,15 @@ TEST_F(Cli, BadTumLineNamesFileAndLine) {
   const Result e = run("eval --gt " + odom + " --est " + *flight_ + "/odom.tum");
   EXPECT_EQ(e.exit_code, 1);
   EXPECT_NE(e.out.find(odom + ":3:"), std::string::npos) << e.out;
+  // An empty file or a directory is named, not "0 pose pairs".
+  const std::string empty = write_file(dir + "/empty.tum", "# t x y z qx qy qz qw\n");
+  const Result none = run("eval --gt " + empty + " --est " + *flight_ + "/odom.tum");
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_NE(none.out.find(empty + ": no poses (empty or comments only)"), std::string::npos)
+      << none.out;
+  const Result folder = run("eval --gt " + dir + " --est " + *flight_ + "/odom.tum");
+  EXPECT_EQ(folder.exit_code, 1);
+  EXPECT_NE(folder.out.find(dir + ": is a directory, not a file"), std::string::npos) << folder.out;
 }
 
 TEST_F(Cli, FuseWritesTrajectoriesAndMetrics) {
