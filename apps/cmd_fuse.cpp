@@ -17,8 +17,12 @@ namespace fmc {
 namespace {
 
 std::optional<CovarianceTable> sidecar(const ArgParser& args, const std::string& option,
-                                       const std::string& stream, bool auto_detect) {
-  if (const auto path = args.find(option)) return read_covariance_sidecar(*path);
+                                       const std::string& stream, bool auto_detect,
+                                       std::string* file) {
+  if (const auto path = args.find(option)) {
+    *file = *path;
+    return read_covariance_sidecar(*path);
+  }
   if (!auto_detect) return std::nullopt;
   // Beside the stream: svio.cov for svio.tum (as run and svio write them), or svio.tum.cov.
   for (const std::string& candidate :
@@ -29,6 +33,7 @@ std::optional<CovarianceTable> sidecar(const ArgParser& args, const std::string&
     if (table.empty()) continue;
     if (!args.flag_set("quiet"))
       std::fprintf(stderr, "fuse: covariances of %s from %s\n", stream.c_str(), candidate.c_str());
+    *file = candidate;
     return table;
   }
   return std::nullopt;
@@ -89,8 +94,10 @@ int run_fuse(int argc, const char* const* argv) {
   const bool auto_detect = !args.flag_set("no-sidecars");
   streams.odometry = read_trajectory(args.get("odom"));
   streams.fixes = read_trajectory(args.get("fixes"));
-  streams.odometry_covariance = sidecar(args, "odom-cov", args.get("odom"), auto_detect);
-  streams.fix_covariance = sidecar(args, "fixes-cov", args.get("fixes"), auto_detect);
+  streams.odometry_covariance =
+      sidecar(args, "odom-cov", args.get("odom"), auto_detect, &streams.odometry_covariance_file);
+  streams.fix_covariance =
+      sidecar(args, "fixes-cov", args.get("fixes"), auto_detect, &streams.fix_covariance_file);
   std::optional<Trajectory> ground_truth;
   if (const auto gt = args.find("gt")) ground_truth = read_trajectory(*gt);
   if (streams.odometry.empty()) throw InputError(args.get("odom") + ": no poses");

@@ -6,12 +6,14 @@
 namespace fmc {
 namespace {
 
-const Matrix6d* lookup(const std::optional<CovarianceTable>& table, TimeNs t, const char* stream) {
+const Matrix6d* lookup(const std::optional<CovarianceTable>& table, TimeNs t, const char* stream,
+                       const std::string& file) {
   if (!table) return nullptr;
   const auto it = table->find(t);
   if (it == table->end()) {
-    throw InputError(std::string(stream) + " covariance sidecar has no line for stamp " +
-                     format_seconds(t) + " s");
+    throw InputError((file.empty() ? std::string() : file + ": ") + stream +
+                     " covariance sidecar has no line for stamp " + format_seconds(t) +
+                     " s (a sidecar needs one per pose)");
   }
   return &it->second;
 }
@@ -28,7 +30,8 @@ void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams,
     while (next_fix < streams.fixes.size() && streams.fixes[next_fix].t <= odom.t) {
       const StampedPose& fix = streams.fixes[next_fix++];
       pose_to_parameters(fix.pose, values.data());
-      const Matrix6d* cov = lookup(streams.fix_covariance, fix.t, "fixes");
+      const Matrix6d* cov =
+          lookup(streams.fix_covariance, fix.t, "fixes", streams.fix_covariance_file);
       if (cov != nullptr) covariance = *cov;
       graph.add_measurement(streams.fixes_source, fix.t, values,
                             cov != nullptr ? &covariance : nullptr);
@@ -37,7 +40,8 @@ void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams,
       graph.note_duplicate_odometry();  // a repeated stamp carries no motion
       continue;
     }
-    const Matrix6d* cov = lookup(streams.odometry_covariance, odom.t, "odometry");
+    const Matrix6d* cov =
+        lookup(streams.odometry_covariance, odom.t, "odometry", streams.odometry_covariance_file);
     if (cov != nullptr) covariance = *cov;
     graph.add_odometry(odom.t, odom.pose, cov != nullptr ? &covariance : nullptr);
     if (progress) progress(k, streams.odometry.size(), graph.online_trajectory().back());
@@ -45,7 +49,8 @@ void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams,
   for (; next_fix < streams.fixes.size(); ++next_fix) {
     const StampedPose& fix = streams.fixes[next_fix];
     pose_to_parameters(fix.pose, values.data());
-    const Matrix6d* cov = lookup(streams.fix_covariance, fix.t, "fixes");
+    const Matrix6d* cov =
+        lookup(streams.fix_covariance, fix.t, "fixes", streams.fix_covariance_file);
     if (cov != nullptr) covariance = *cov;
     graph.add_measurement(streams.fixes_source, fix.t, values,
                           cov != nullptr ? &covariance : nullptr);

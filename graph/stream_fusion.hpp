@@ -15,6 +15,7 @@ struct LoggedStreams {
   std::optional<CovarianceTable> odometry_covariance;  // motion since the previous pose
   Trajectory fixes;                                    // world frame, source "atm"
   std::optional<CovarianceTable> fix_covariance;
+  std::string odometry_covariance_file, fix_covariance_file;  // named in errors
   std::string fixes_source = "atm";
 };
 

@@ -366,7 +366,8 @@ TEST_F(Cli, AFaultMidwayKeepsTheTrajectorySoFar) {
   const Result r = run("fuse " + config + " --odom " + *flight_ + "/odom.tum --fixes " + *flight_ +
                        "/atm.tum --odom-cov " + dir + "/odom.cov --out " + dir + " --quiet");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.out.find("odometry covariance sidecar has no line for stamp"), std::string::npos)
+  EXPECT_NE(r.out.find(dir + "/odom.cov: odometry covariance sidecar has no line for stamp"),
+            std::string::npos)
       << r.out;
   const std::size_t kept = read_tum(dir + "/trajectory.tum").size();
   EXPECT_GT(kept, 2900u);
