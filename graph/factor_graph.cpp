@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 #include "core/pose_manifold.hpp"
 #include "graph/tangent_jacobian.hpp"
 
@@ -273,10 +274,11 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
 }
 
 void FactorGraph::save(const std::string& path) const {
-  std::ofstream out(path);
-  if (!out) throw InputError(path + ": cannot open for writing");
+  std::ofstream out = open_output(path);
   out.precision(17);
-  out << "# fmc-svil factor graph v1\n";
+  // v2 ends with `end GROUPS STATES RECORDS`, so a cut file is told from a
+  // small one.
+  out << "# fmc-svil factor graph v2\n";
   for (const auto& [name, g] : groups_)
     out << "group " << name << " " << g.weight << " " << g.loss_yaml << "\n";
   for (const auto& [key, s] : states_) {
@@ -295,6 +297,8 @@ void FactorGraph::save(const std::string& path) const {
     for (const double v : r.sqrt_information) out << " " << v;
     out << "\n";
   }
+  out << "end " << groups_.size() << " " << states_.size() << " " << records_.size() << "\n";
+  check_output(out, path);
 }
 
 FactorGraph FactorGraph::load(const std::string& path) {
@@ -302,8 +306,13 @@ FactorGraph FactorGraph::load(const std::string& path) {
   if (!in) throw InputError(path + ": cannot open file");
   FactorGraph graph;
   std::string text;
-  for (int line = 1; std::getline(in, text); ++line) {
+  bool versioned = false, ended = false;
+  int line = 1;
+  for (; std::getline(in, text); ++line) {
+    if (text.rfind("# fmc-svil factor graph v", 0) == 0 && line == 1)
+      versioned = text != "# fmc-svil factor graph v1";  // v1 has no end line
     if (text.empty() || text[0] == '#') continue;
+    if (ended) throw InputError(path + ":" + std::to_string(line) + ": a line after 'end'");
     const std::string where = path + ":" + std::to_string(line);
     std::istringstream fields(text);
     std::string tag;
@@ -352,6 +361,15 @@ FactorGraph FactorGraph::load(const std::string& path) {
         read_vector(&r.measurement);
         read_vector(&r.sqrt_information);
         graph.add_record(r);
+      } else if (tag == "end") {
+        std::size_t groups = 0, states = 0, records = 0;
+        if (!(fields >> groups >> states >> records))
+          throw InputError(where + ": expected 'end GROUPS STATES RECORDS'");
+        if (groups != graph.groups_.size() || states != graph.states_.size() ||
+            records != graph.records_.size())
+          throw InputError(where + ": the end line counts " + std::to_string(records) +
+                           " records, the file holds " + std::to_string(graph.records_.size()));
+        ended = true;
       } else {
         throw InputError(where + ": unknown line type '" + tag + "'");
       }
@@ -361,6 +379,9 @@ FactorGraph FactorGraph::load(const std::string& path) {
       throw InputError(where + ": " + e.what());
     }
   }
+  if (versioned && !ended)
+    throw InputError(path + ": truncated graph (no 'end' line after line " +
+                     std::to_string(line - 1) + ")");
   return graph;
 }
 

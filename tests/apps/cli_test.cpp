@@ -11,6 +11,7 @@
 
 #include "core/trajectory_io.hpp"
 #include "tests/support/cli_runner.hpp"
+#include "tests/support/read_file.hpp"
 
 namespace fmc {
 namespace {
@@ -175,6 +176,14 @@ TEST_F(Cli, ReplayOfASavedGraphReproducesTheFusedTrajectory) {
     ASSERT_EQ(replayed[j].t, pose.t);
     EXPECT_LT((replayed[j].pose.p - pose.pose.p).norm(), 1e-9);  // both printed with 9 decimals
   }
+  // The graph cut at a line boundary (a copy stopped midway) is named as cut.
+  const std::string graph = test::read_file(dir + "/graph.txt");
+  const std::string cut =
+      write_file(dir + "/cut.txt", graph.substr(0, graph.rfind('\n', graph.size() / 2) + 1));
+  const Result truncated = run("replay " + cut + " --out " + dir + "/cut.tum");
+  EXPECT_EQ(truncated.exit_code, 1) << truncated.out;
+  EXPECT_NE(truncated.out.find(cut + ": truncated graph (no 'end' line"), std::string::npos)
+      << truncated.out;
 }
 
 TEST_F(Cli, CheckConfigValidatesAtmAndFrontend) {
