@@ -129,6 +129,13 @@ std::optional<cv::Mat> decode_gray8_png(const std::uint8_t* data, std::size_t si
     offset += 12 + length;
   }
   const std::size_t row_bytes = std::size_t{width} + 1;
+  // Deflate expands at most 1032-fold (a 258-byte match in two 1-bit codes):
+  // a header asking for more than that of the data is corrupt, and is not
+  // allocated.
+  if (row_bytes * height > 1032 * (zlib_stream.size() + 1))
+    throw InputError(origin + ": corrupt PNG (" + std::to_string(zlib_stream.size()) +
+                     " bytes of image data cannot hold " + std::to_string(width) + "x" +
+                     std::to_string(height) + " pixels)");
   filtered.resize(row_bytes * height);
   std::size_t inflated = 0;
   const libdeflate_result result =

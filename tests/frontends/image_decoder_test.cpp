@@ -169,6 +169,23 @@ TEST(ImageDecoder, TruncatedOrCorruptPngNamesFileAndPlace) {
             "f.png: corrupt PNG (row 2 has filter type 5, expected 0-4)");
   EXPECT_EQ(test::error_of([&] { decode_gray_image(png.data(), 0, "empty.png"); }),
             "empty.png: empty image file");
+  // A header asking for 65536 x 65536 pixels from a few bytes is refused
+  // before anything is allocated; a flat image (deflate's best case) is not.
+  Bytes huge(crafted.begin(), crafted.begin() + 8);
+  Bytes header;
+  put_u32(header, 65536);
+  put_u32(header, 65536);
+  header.insert(header.end(), {8, 0, 0, 0, 0});
+  put_chunk(huge, "IHDR", header);
+  put_chunk(huge, "IDAT", packed);
+  put_chunk(huge, "IEND", {});
+  EXPECT_EQ(test::error_of([&] { decode_gray_image(huge.data(), huge.size(), "h.png"); }),
+            "h.png: corrupt PNG (" + std::to_string(packed.size()) +
+                " bytes of image data cannot hold 65536x65536 pixels)");
+  const cv::Mat flat(1000, 1000, CV_8UC1, cv::Scalar(7));
+  const Bytes flat_png = encode_gray8_png(
+      flat, [](int) { return 0; }, 1 << 20);
+  EXPECT_TRUE(identical(decode_gray_image(flat_png.data(), flat_png.size(), "f.png"), flat));
   EXPECT_EQ(test::error_of([] { read_gray_image("/nonexistent/x.png"); }),
             "/nonexistent/x.png: missing or unreadable image");
 }
