@@ -103,7 +103,9 @@ TEST(RosBag, ReadsTheRealImuBagsToTheEnd) {
     EXPECT_EQ(imu.size(), indexed) << c.file;
     std::vector<double> magnitude;
     for (std::size_t k = 0; k < imu.size(); ++k) {
-      if (k > 0) EXPECT_GE(imu[k].t, imu[k - 1].t) << c.file << " message " << k;
+      if (k > 0) {
+        EXPECT_GE(imu[k].t, imu[k - 1].t) << c.file << " message " << k;
+      }
       EXPECT_TRUE(imu[k].accel.allFinite() && imu[k].gyro.allFinite()) << c.file;
       magnitude.push_back(imu[k].accel.norm());
     }

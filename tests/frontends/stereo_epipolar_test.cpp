@@ -35,7 +35,7 @@ Eigen::Matrix2d edge_tensor(const Eigen::Vector2d& normal, double weak = 0.0) {
 
 TEST(EpipolarCurve, ExactMatchesStayAndGiveTheirDepth) {
   const Rig rig;
-  for (const Eigen::Vector2d left_px :
+  for (const Eigen::Vector2d& left_px :
        {Eigen::Vector2d(424, 240), Eigen::Vector2d(40, 30), Eigen::Vector2d(800, 450)}) {
     for (const double depth : {0.8, 5.0, 40.0, 300.0}) {
       const Eigen::Vector2d right_px = rig.right_pixel(left_px, depth);

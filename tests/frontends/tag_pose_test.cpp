@@ -171,7 +171,9 @@ TEST(TagPose, RealRotationPhotosFollowTheNamedTurn) {
       const Eigen::Vector3d axis = log_so3(T_first.q.conjugate() * poses[k].q).normalized();
       EXPECT_GT(std::abs(axis.y()), std::cos(5.0 * M_PI / 180.0)) << named_deg[k] << " deg";
     }
-    if (k > 0) EXPECT_GT(turn_deg(poses[k]), turn_deg(poses[k - 1])) << "monotonic";
+    if (k > 0) {
+      EXPECT_GT(turn_deg(poses[k]), turn_deg(poses[k - 1])) << "monotonic";
+    }
   }
   // The whole turn, between the two end photos (unambiguous, sigma 0.12 deg each).
   const double whole = turn_deg(poses.back()) - (named_deg.back() - named_deg.front());
