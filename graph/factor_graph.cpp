@@ -367,8 +367,11 @@ FactorGraph FactorGraph::load(const std::string& path) {
           throw InputError(where + ": expected 'end GROUPS STATES RECORDS'");
         if (groups != graph.groups_.size() || states != graph.states_.size() ||
             records != graph.records_.size())
-          throw InputError(where + ": the end line counts " + std::to_string(records) +
-                           " records, the file holds " + std::to_string(graph.records_.size()));
+          throw InputError(where + ": the end line counts " + std::to_string(groups) + " groups, " +
+                           std::to_string(states) + " states and " + std::to_string(records) +
+                           " records, the file holds " + std::to_string(graph.groups_.size()) +
+                           ", " + std::to_string(graph.states_.size()) + " and " +
+                           std::to_string(graph.records_.size()));
         ended = true;
       } else {
         throw InputError(where + ": unknown line type '" + tag + "'");
