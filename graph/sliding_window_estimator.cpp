@@ -806,7 +806,7 @@ void SlidingWindowEstimator::remove_outliers() {
       continue;
     }
     const double depth = 1.0 / l.inverse_depth;
-    // Far points stay (kept at or beyond the far limit by a bound in the solve).
+    // Far points stay (the solve bounds every depth at 1 km, kMinInverseDepth).
     const bool too_far =
         settings_.far_point_disparity_px <= 0.0 && depth > settings_.triangulation.max_depth_m;
     if (!(l.inverse_depth > 0.0) || depth < settings_.triangulation.min_depth_m || too_far) {

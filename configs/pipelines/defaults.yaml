@@ -123,7 +123,7 @@ svio:
     validate_new_landmarks: true
     # The far field: a corner whose right ray is parallel to its left one
     # within 1.2 px (beyond max_depth_m) is kept as a far point (starts at
-    # 35 m, held at or beyond it) for the rotation it holds, and a corner
+    # 35 m; the motion then sets its depth) for the rotation it holds, and a corner
     # without a stereo match gets no two-view depth: in the turn at 10 m, where
     # nearly all corners are far, two-view angles are rotation error and track
     # noise (points at 50-150 m started at 0.3-6 m) and turned the yaw as the
