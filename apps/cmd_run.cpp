@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <opencv2/core.hpp>
 #include <sstream>
 
@@ -79,6 +80,7 @@ void write_resolved_config(const std::string& path, const std::string& pipeline_
 struct RunTotals {
   std::size_t frames = 0;
   double wall_s = 0.0;
+  std::map<std::string, long> atm_verdicts;  // ATM measurements by verdict
 };
 
 void write_timing(const std::string& path, const FmcSvilPipeline& pipeline, const RunTotals& r,
@@ -136,6 +138,15 @@ void write_metrics(const std::string& path, const RunEvaluation& e, const RunTot
   }
   std::ofstream out = open_output(path);
   out << head << "\"duration_s\": " << flight_s << ", \"frames\": " << r.frames;
+  if (!r.atm_verdicts.empty()) {
+    out << ", \"atm\": {";
+    const char* separator = "";
+    for (const auto& [verdict, count] : r.atm_verdicts) {
+      out << separator << '"' << verdict << "\": " << count;
+      separator = ", ";
+    }
+    out << '}';
+  }
   if (e.svio) {
     const std::string svio = to_json(*e.svio, e.origin);
     out << ", \"svio\": " << svio.substr(0, svio.size() - 1) << ", \"health\": " << health.json()
@@ -174,7 +185,8 @@ int run_run(int argc, const char* const* argv) {
       "frame's verdict, search and time), DIR/resources.csv (CPU, memory); at the end "
       "DIR/trajectory_smoothed.tum,\n"
       "DIR/T_world_IR.txt, DIR/config.resolved.yaml, DIR/timing.json and, with ground truth,\n"
-      "DIR/metrics.json and DIR/groundtruth.tum. Plots: scripts/plot_run.py DIR. Ctrl-C stops "
+      "DIR/metrics.json (APE, SVIO health, ATM verdict counts) and DIR/groundtruth.tum. Plots: "
+      "scripts/plot_run.py DIR. Ctrl-C stops "
       "early and still writes all of them.");
   args.positional("PIPELINE", "pipeline YAML (configs/pipelines/fmc_svil.yaml)");
   args.option("data", "PATH",
@@ -219,7 +231,7 @@ int run_run(int argc, const char* const* argv) {
   SvioHealthTally health(!args.flag_set("quiet"));
   std::ofstream atm_csv = open_output(out + "/atm.csv");
   atm_csv << "t_s,verdict,estimator,bundle,tags,corners,cameras,unknown_ids,stereo_difference_m,"
-             "ambiguity_ratio,position_sigma_m,search,atm_ms,frame_ms\n";
+             "stereo_scale,ambiguity_ratio,position_sigma_m,search,atm_ms,frame_ms\n";
 
   Trajectory online, svio;
   RunTotals totals;
@@ -239,6 +251,14 @@ int run_run(int argc, const char* const* argv) {
       const PipelineOutput result = pipeline.process(*event);
       if (result.atm) {
         const AtmMeasurement& m = *result.atm;
+        if (m.verdict == AtmVerdict::kScaleMismatch && totals.atm_verdicts["scale_mismatch"] == 0)
+          std::fprintf(
+              stderr,
+              "fmc-svil run: warning: %s: the stereo pair measures bundle %s's tags at %.2f "
+              "times their size in the tag map (a size in the wrong unit?); such fixes "
+              "are refused (atm.stereo_scale_gate)\n",
+              input.tag_map_source.c_str(), m.bundle.c_str(), m.stereo_scale);
+        ++totals.atm_verdicts[to_string(m.verdict)];
         if (m.accepted()) {
           atm_writer.write(m.t, m.T_world_body);
           if (m.has_covariance) write_covariance_line(atm_cov, m.t, atm_fix_covariance(m));
@@ -246,9 +266,9 @@ int run_run(int argc, const char* const* argv) {
         atm_csv << format_seconds(m.t) << ',' << to_string(m.verdict) << ','
                 << to_string(m.estimator) << ',' << m.bundle << ',' << m.tags_used << ','
                 << m.corners_used << ',' << m.cameras_used << ',' << m.unknown_ids << ','
-                << m.stereo_difference_m << ',' << m.ambiguity_ratio << ',' << m.position_sigma_m
-                << ',' << result.atm_search << ',' << result.atm_ms << ',' << result.event_ms
-                << '\n';
+                << m.stereo_difference_m << ',' << m.stereo_scale << ',' << m.ambiguity_ratio << ','
+                << m.position_sigma_m << ',' << result.atm_search << ',' << result.atm_ms << ','
+                << result.event_ms << '\n';
       }
       for (const SvioEstimate& e : result.odometry) {
         svio_writer.write(e.t, e.state.T_IR_imu);

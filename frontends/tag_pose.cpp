@@ -1,10 +1,12 @@
 #include "frontends/tag_pose.hpp"
 
+#include <algorithm>
 #include <limits>
 #include <opencv2/calib3d.hpp>
 
 #include "core/error.hpp"
 #include "core/so3.hpp"
+#include "frontends/triangulation.hpp"
 
 namespace fmc {
 
@@ -165,6 +167,45 @@ Pose body_pose_from_camera(const Pose& T_world_bundle, const Pose& T_cam_bundle,
 
 Pose average_stereo_poses(const Pose& from_left, const Pose& from_right) {
   return Pose(0.5 * (from_left.p + from_right.p), slerp(from_left.q, from_right.q, 0.5));
+}
+
+std::optional<StereoTagScale> stereo_tag_scale(const std::vector<TagObservation>& observations,
+                                               std::size_t bundle, const TagMap& map,
+                                               const Pose& T_right_left, double focal_px,
+                                               double min_disparity_px) {
+  // Depth at which the baseline gives min_disparity_px: nearer corners count.
+  const double baseline_m = T_right_left.p.norm();
+  if (!(baseline_m > 0.0) || !(focal_px > 0.0) || !(min_disparity_px > 0.0)) return std::nullopt;
+  StereoTriangulationLimits limits;
+  limits.min_depth_m = 1e-3;
+  limits.max_depth_m = focal_px * baseline_m / min_disparity_px;
+  std::vector<double> ratios;
+  for (const TagObservation& l : observations) {
+    if (l.camera != 0 || l.bundle != bundle) continue;
+    const auto r = std::find_if(observations.begin(), observations.end(), [&](const auto& o) {
+      return o.camera == 1 && o.bundle == l.bundle && o.tag == l.tag;
+    });
+    if (r == observations.end()) continue;
+    // The mean depth of the corners by stereo against the mean depth the
+    // mapped size gives: a monocular depth scales with the size. (Edge
+    // lengths between triangulated corners would not do: the depth noise
+    // along each ray dwarfs a small far tag's edge.)
+    const double size_m = map.bundles[bundle].tags[l.tag].size_m;
+    const PlanarTagPose planar = estimate_tag_pose(l, size_m);
+    double stereo_depth = 0.0, mapped_depth = 0.0;
+    bool all = true;
+    for (std::size_t k = 0; k < 4 && all; ++k) {
+      const auto p = triangulate_stereo(l.normalized[k], r->normalized[k], T_right_left, limits);
+      all = p.has_value();
+      if (!all) break;
+      stereo_depth += p->z();
+      mapped_depth += (planar.T_cam_tag * tag_corner(size_m, k)).z();
+    }
+    if (all && mapped_depth > 0.0) ratios.push_back(stereo_depth / mapped_depth);
+  }
+  if (ratios.empty()) return std::nullopt;
+  std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+  return StereoTagScale{ratios[ratios.size() / 2], static_cast<int>(ratios.size())};
 }
 
 }  // namespace fmc

@@ -95,4 +95,23 @@ Pose body_pose_from_camera(const Pose& T_world_bundle, const Pose& T_cam_bundle,
 // Eq. 22: mean position, SLERP(q1, q2, 0.5).
 Pose average_stereo_poses(const Pose& from_left, const Pose& from_right);
 
+// The size of a bundle's tags as the stereo pair measures it, against the
+// map's: for each tag of `bundle` seen in both cameras, the mean depth of its
+// corners triangulated (no size involved) over the mean depth of its planar
+// pose with the mapped size; `ratio` is the median over such tags. A
+// monocular pose scales with the size it is given, so a size in the wrong
+// unit (0.016 for 0.16 m) moves every fix along the rays while the left and
+// right poses still agree within the baseline; the stereo depth does not
+// scale. Only tags whose corners have at least `min_disparity_px` of
+// disparity count (at 4 px and ~0.3 px of corner noise the mean depth of four
+// corners is within ~10 %). nullopt: no such tag.
+struct StereoTagScale {
+  double ratio = 1.0;
+  int tags = 0;
+};
+std::optional<StereoTagScale> stereo_tag_scale(const std::vector<TagObservation>& observations,
+                                               std::size_t bundle, const TagMap& map,
+                                               const Pose& T_right_left, double focal_px,
+                                               double min_disparity_px);
+
 }  // namespace fmc

@@ -40,6 +40,8 @@ const char* to_string(AtmVerdict v) {
       return "not_converged";
     case AtmVerdict::kTooFewTags:
       return "too_few_tags";
+    case AtmVerdict::kScaleMismatch:
+      return "scale_mismatch";
   }
   return "?";
 }
@@ -62,12 +64,20 @@ AtmCase read_atm_case(const ConfigNode& node) {
 AtmSettings read_atm_settings(const ConfigNode& n) {
   n.expect_keys({"detector", "estimator", "stereo_gate_m", "corner_sigma_px", "huber_px",
                  "max_iterations", "min_ambiguity_ratio", "max_position_sigma_m", "parallel",
-                 "photometric", "min_tag_views", "union_choice", "search"});
+                 "photometric", "min_tag_views", "union_choice", "search", "stereo_scale_gate",
+                 "stereo_scale_min_disparity_px"});
   AtmSettings s;
   if (const auto d = n.find("detector")) s.detector = read_tag_detector_settings(*d);
   if (const auto e = n.find("estimator")) s.estimator = read_atm_case(*e);
   s.stereo_gate_m = n.get_or("stereo_gate_m", s.stereo_gate_m);
   if (!(s.stereo_gate_m > 0.0)) n["stereo_gate_m"].fail("must be positive");
+  s.stereo_scale_gate = n.get_or("stereo_scale_gate", s.stereo_scale_gate);
+  if (!(s.stereo_scale_gate > 1.0))
+    n["stereo_scale_gate"].fail("must exceed 1 (a factor between stereo and mapped tag size)");
+  s.stereo_scale_min_disparity_px =
+      n.get_or("stereo_scale_min_disparity_px", s.stereo_scale_min_disparity_px);
+  if (!(s.stereo_scale_min_disparity_px > 0.0))
+    n["stereo_scale_min_disparity_px"].fail("must be positive");
   if (const auto u = n.find("union_choice")) {
     const std::string name = u->as<std::string>();
     if (name == "union_cost") {
@@ -270,6 +280,23 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
     return body_pose_from_camera(map_.bundles[bundle].T_world_bundle, T_cam_bundle,
                                  cameras_.cameras[static_cast<std::size_t>(camera)].T_cam_imu);
   };
+  // The tags' size as the stereo pair measures it: outside the gate the map's
+  // sizes are wrong (a unit) and every monocular pose with them is off.
+  const auto scale_refused = [&](std::size_t bundle) {
+    const Pose T_right_left =
+        cameras_.cameras[1].T_cam_imu * cameras_.cameras[0].T_cam_imu.inverse();
+    const auto scale =
+        stereo_tag_scale(obs, bundle, map_, T_right_left, cameras_.cameras[0].intrinsics[0],
+                         settings_.stereo_scale_min_disparity_px);
+    if (!scale) return false;
+    m.stereo_scale = scale->ratio;
+    if (scale->ratio <= settings_.stereo_scale_gate &&
+        scale->ratio >= 1.0 / settings_.stereo_scale_gate)
+      return false;
+    m.bundle = map_.bundles[bundle].name;
+    m.verdict = AtmVerdict::kScaleMismatch;
+    return true;
+  };
   const auto finish_mono = [&](std::size_t bundle, const CameraBundlePose& pose) {
     m.T_world_body = body_from(0, bundle, pose.T_cam_bundle);
     m.tags_used = pose.tags;
@@ -293,7 +320,7 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
     }
     case AtmCase::kBundleStereo: {
       const auto bundle = busiest_bundle(obs, -1);
-      if (!bundle) return m;
+      if (!bundle || scale_refused(*bundle)) return m;
       m.bundle = map_.bundles[*bundle].name;
       const auto l = bundle_pose_in_camera(obs, 0, *bundle, map_, false, settings_.union_choice);
       const auto r = bundle_pose_in_camera(obs, 1, *bundle, map_, false, settings_.union_choice);
@@ -318,7 +345,7 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
     case AtmCase::kJoint: {
       // Start from Case 2 in the camera that sees the busiest bundle best.
       const auto bundle = busiest_bundle(obs, -1);
-      if (!bundle) return m;
+      if (!bundle || scale_refused(*bundle)) return m;
       m.bundle = "all";
       m.tags_used = static_cast<int>(obs.size());
       bool seen[2] = {false, false};

@@ -34,13 +34,14 @@ AtmCase read_atm_case(const ConfigNode& node);
 
 enum class AtmVerdict {
   kAccepted,
-  kNoTags,        // no mapped tag in view
-  kSingleCamera,  // Case 3 needs the bundle in both images
-  kGateRejected,  // Case 3: left and right disagree by more than the gate
-  kAmbiguous,     // Case 4: the other planar solution fits nearly as well
-  kUncertain,     // Case 4: the covariance's position sigma is over the limit
-  kNotConverged,  // Case 4: the solve failed
-  kTooFewTags,    // Case 4: fewer tag views (tags x cameras) than min_tag_views
+  kNoTags,         // no mapped tag in view
+  kSingleCamera,   // Case 3 needs the bundle in both images
+  kGateRejected,   // Case 3: left and right disagree by more than the gate
+  kAmbiguous,      // Case 4: the other planar solution fits nearly as well
+  kUncertain,      // Case 4: the covariance's position sigma is over the limit
+  kNotConverged,   // Case 4: the solve failed
+  kTooFewTags,     // Case 4: fewer tag views (tags x cameras) than min_tag_views
+  kScaleMismatch,  // Cases 3-4: the stereo pair measures the tags at another size than the map
 };
 const char* to_string(AtmVerdict v);
 
@@ -48,6 +49,13 @@ struct AtmSettings {
   TagDetectorSettings detector;
   AtmCase estimator = AtmCase::kBundleStereo;
   double stereo_gate_m = 0.1;  // delta of Sec. 3.3
+  // Cases 3-4: a bundle whose tags the stereo pair measures at more than this
+  // factor from their mapped size gives no fix (a size in the wrong unit;
+  // frontends/tag_pose.hpp stereo_tag_scale), counted as scale_mismatch. On
+  // the demo flight every measured frame lies within 0.95-1.12 (accepted
+  // fixes 0.98-1.02), a unit slip is 10x or more.
+  double stereo_scale_gate = 1.5;
+  double stereo_scale_min_disparity_px = 4.0;
   // Cases 2-3: how each tag's planar solution is chosen for Eq. 18
   // (frontends/tag_pose.hpp).
   UnionChoice union_choice = UnionChoice::kUnionCost;
@@ -78,6 +86,7 @@ struct AtmMeasurement {
   int unknown_ids = 0;             // detections whose id is not in the map
   std::string bundle;              // the bundle used (Cases 1-3), or "all"
   double stereo_difference_m = 0;  // Case 3: |p_left - p_right|
+  double stereo_scale = 0;         // Cases 3-4: stereo / mapped tag size (0: not measured)
   double ambiguity_ratio = 0;      // per-tag IPPE (Cases 1-3, worst tag) or joint (Case 4)
   double rms_px = 0;               // Case 4: corner reprojection RMS
   bool photometric = false;        // Case 4: the pose is the photometric refinement's

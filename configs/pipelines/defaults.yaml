@@ -53,6 +53,12 @@ fusion:
 atm:
   estimator: bundle_stereo    # the paper's Case 3; joint is our Case 4
   stereo_gate_m: 0.1          # delta of Sec. 3.3
+  # A bundle whose tags the stereo pair measures (corners triangulated, at
+  # least 4 px of disparity) at more than 1.5x or under 1/1.5 of their mapped
+  # size gives no fix (scale_mismatch, counted in metrics.json): a size in the
+  # wrong unit moves every fix along its rays and passes the gate above.
+  stereo_scale_gate: 1.5
+  stereo_scale_min_disparity_px: 4.0
   # Which IPPE solution of each tag enters Eq. 18: union_cost (least Eq. 18
   # cost) or reprojection (the union that reprojects the bundle's corners best;
   # the lab uses it: the far bundle's tags flip alike, fooling Eq. 18).

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -138,18 +139,28 @@ AtmLog read_atm_log(const std::string& dir) {
   AtmLog log;
   std::istringstream in(test::read_file(dir + "/atm.csv"));
   std::string line;
-  std::getline(in, line);
-  EXPECT_NE(line.find(",search,atm_ms,frame_ms"), std::string::npos) << line;
-  while (std::getline(in, line)) {
+  const auto split = [](const std::string& text) {
     std::vector<std::string> cells;
-    std::istringstream row(line);
+    std::istringstream row(text);
     for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
-    if (cells.size() < 14) {
+    return cells;
+  };
+  std::getline(in, line);
+  const std::vector<std::string> header = split(line);
+  const auto column = [&](const char* name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(it, header.end()) << name << " in " << line;
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const std::size_t verdict = column("verdict"), search = column("search");
+  while (std::getline(in, line)) {
+    const std::vector<std::string> cells = split(line);
+    if (cells.size() != header.size()) {
       ADD_FAILURE() << dir << "/atm.csv: " << line;
       continue;
     }
-    log.verdicts.push_back(cells[1]);
-    ++log.searches[cells[11]];
+    log.verdicts.push_back(cells[verdict]);
+    ++log.searches[cells[search]];
   }
   log.fixes = read_trajectory(dir + "/atm.tum");
   return log;
@@ -319,6 +330,33 @@ TEST_F(Run, TagMapListingAnIdTwiceIsAnError) {
   map.replace(first, 7, "{id: 0,");
   test::write_text_file(data + "/tag_map.yaml", map);
   expect_one_line_error(run(data, *dir_ + "/twice_out"), "appears twice");
+}
+
+// Every tag size in the wrong unit (0.016 for 0.16 m): each monocular pose is
+// ten times too near and left and right still agree within the baseline, so
+// only the stereo pair's own measure of the tags (frontends/tag_pose.hpp)
+// tells; the fixes are refused and counted, and one line says why.
+TEST_F(Run, TagSizesInTheWrongUnitAreRefusedAndSaidOnce) {
+  const std::string data = copy_flight(flight(), *dir_ + "/wrong_unit");
+  std::string map = test::read_file(data + "/tag_map.yaml");
+  int replaced = 0;
+  for (auto at = map.find("size: 0.16,"); at != std::string::npos; at = map.find("size: 0.16,")) {
+    map.replace(at, 11, "size: 0.016,");
+    ++replaced;
+  }
+  ASSERT_GT(replaced, 4) << map.substr(0, 400);
+  test::write_text_file(data + "/tag_map.yaml", map);
+  const std::string out = *dir_ + "/wrong_unit_out";
+  const CliResult r = run(data, out);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const std::string said = "times their size in the tag map";
+  const auto first = r.out.find(said);
+  ASSERT_NE(first, std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find(said, first + 1), std::string::npos) << "said more than once:\n" << r.out;
+  const std::string metrics = test::read_file(out + "/metrics.json");
+  EXPECT_NE(metrics.find("\"scale_mismatch\": "), std::string::npos) << metrics;
+  EXPECT_EQ(metrics.find("\"accepted\": "), std::string::npos) << metrics;
+  EXPECT_EQ(test::read_file(out + "/atm.tum").find_first_of("0123456789"), std::string::npos);
 }
 
 // Ctrl-C or a SIGTERM (a job scheduler's) midway: every output is finished,

@@ -180,6 +180,37 @@ TEST_F(Atm, StereoGateRejectsDisagreeingCameras) {
   EXPECT_NEAR(m.stereo_difference_m, 0.2, 0.05);
 }
 
+// A tag size in the wrong unit (0.016 for 0.16 m) scales every monocular pose
+// along its rays while left and right still agree within the 9.5 cm baseline;
+// the stereo pair measures the tags' edges without the size: 10x the map's.
+TEST_F(Atm, TagSizesInTheWrongUnitAreRefusedByTheStereoScale) {
+  TagMap wrong_unit = world_.true_tags;
+  for (auto& bundle : wrong_unit.bundles)
+    for (auto& tag : bundle.tags) tag.size_m *= 0.1;
+  for (const double distance : {2.0, 3.0}) {
+    const StereoFrame frame = render(body_facing_bundle(distance, 0.3), 11);
+    for (const AtmCase c : {AtmCase::kBundleStereo, AtmCase::kJoint}) {
+      const AtmMeasurement right = estimator(c).process(frame);
+      EXPECT_EQ(right.verdict, AtmVerdict::kAccepted) << to_string(c) << " at " << distance;
+      // Edge length from stereo depth: 20 px of disparity at 2 m, 13 px at 3 m,
+      // ~0.2 px of corner noise: within 2-3 %.
+      EXPECT_NEAR(right.stereo_scale, 1.0, 0.1) << to_string(c) << " at " << distance;
+      const AtmMeasurement m = estimator(c, &wrong_unit).process(frame);
+      EXPECT_EQ(m.verdict, AtmVerdict::kScaleMismatch) << to_string(c) << " at " << distance;
+      EXPECT_NEAR(m.stereo_scale, 10.0, 1.0) << to_string(c) << " at " << distance;
+      EXPECT_FALSE(m.accepted());
+    }
+  }
+  // Beyond the baseline's reach (20 px at 2 m, under the 30 px asked) there is
+  // no stereo size, so no verdict from it.
+  AtmSettings s;
+  s.stereo_scale_min_disparity_px = 30.0;
+  const AtmMeasurement far =
+      AtmEstimator(s, chain_, wrong_unit).process(render(body_facing_bundle(2.0, 0.3), 11));
+  EXPECT_NE(far.verdict, AtmVerdict::kScaleMismatch);
+  EXPECT_EQ(far.stereo_scale, 0.0);
+}
+
 // Face-on at 5 m one tag's two planar solutions fit almost equally (Sec. 3.3)
 // and its 14 px leave metres of uncertainty: one tag in one camera is refused
 // (too_few_tags) by default; with min_tag_views 1, whatever comes out is
