@@ -1167,6 +1167,44 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
   return estimate;
 }
 
+WindowFrameEstimate SlidingWindowEstimator::restart_after_imu_gap(const FrameFeatures& features,
+                                                                  double gap_s) {
+  if (frames_.empty()) throw Error("sliding window: restart_after_imu_gap before start");
+  remember_frame(features);
+  NavigationState guess = frames_.back()->state();
+  guess.t = features.t;
+  auto vision = std::make_unique<Frame>();
+  vision->set(guess);
+  WindowFrameEstimate estimate = track(vision.get(), features, false);
+  statistics_.tracking_s += estimate.solve_time_s;
+  const bool placed =
+      estimate.landmarks_used >= settings_.health.min_tracked_landmarks &&
+      finite_state(estimate.state) &&
+      estimate.signals.frame.observations.fraction() <= settings_.health.degraded_outlier_fraction;
+  NavigationState from = last_healthy_.value_or(last_good_);
+  from.t = features.t;
+  from.T_IR_imu = placed ? estimate.state.T_IR_imu : guess.T_IR_imu;
+  from.v_IR = last_good_.v_IR;
+  restart_velocity_sigma_ = kRestartVelocitySigma;
+  ++statistics_.health_restarts;
+  // Unplaced, the attitude is the last keyframe's: tilt and biases get the
+  // wide priors of a state beyond its bounds.
+  restart(from, features, !placed);
+  monitor_.reset();
+  last_restart_t_ = features.t;
+  char reason[96];
+  std::snprintf(reason, sizeof reason, "IMU gap of %.2f s%s", gap_s,
+                placed ? "" : " (vision lost too: pose held)");
+  estimate.verdict = SvioHealthVerdict{SvioHealth::kDiverged, reason};
+  estimate.state = from;
+  estimate.keyframe = true;
+  estimate.reinitialized = true;
+  estimate.rebuilt = false;
+  last_good_ = frames_.back()->state();
+  last_healthy_ = healthy_propagated_ = last_good_;
+  return estimate;
+}
+
 bool SlidingWindowEstimator::refine_gyro_bias(const std::vector<Eigen::Quaterniond>& q_vision) {
   if (frames_.size() < 3 || q_vision.size() + 1 != frames_.size()) return false;
   std::vector<ImuPreintegrator> preintegrations;

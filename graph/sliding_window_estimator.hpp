@@ -202,6 +202,14 @@ class SlidingWindowEstimator {
                                 const ImuPreintegrator& since_keyframe,
                                 const std::optional<Pose>& guess = std::nullopt);
 
+  // The first frame after an IMU gap of `gap_s` (svio.health.max_imu_gap_s):
+  // no preintegration spans the gap, so the window restarts here (diverged)
+  // at the pose the window's landmarks give this frame alone (the last
+  // keyframe's when vision cannot place it), the last ok keyframe's gravity
+  // direction and biases, and the velocity of before the gap under the
+  // restart's wide prior.
+  WindowFrameEstimate restart_after_imu_gap(const FrameFeatures& features, double gap_s);
+
   // Eq. 10 on the window: the keyframes' relative rotations `q_vision` (one
   // per consecutive pair, oldest first) refine the gyroscope bias; applied
   // when observable. Returns whether it was applied.

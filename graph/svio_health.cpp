@@ -21,7 +21,7 @@ SvioHealthSettings read_svio_health_settings(const ConfigNode& n) {
   n.expect_keys({"enabled", "min_tracked_landmarks", "near_depth_m", "min_near_landmarks",
                  "lost_tracked_landmarks", "max_outlier_fraction", "degraded_outlier_fraction",
                  "min_checked_observations", "max_velocity_innovation_sigma", "degraded_bias_step",
-                 "max_bias_step", "max_propagation_s", "restart_grace_keyframes",
+                 "max_bias_step", "max_propagation_s", "restart_grace_keyframes", "max_imu_gap_s",
                  "keyframes_off_to_diverge", "rebuild"});
   SvioHealthSettings s;
   s.enabled = n.get_or("enabled", s.enabled);
@@ -52,6 +52,7 @@ SvioHealthSettings read_svio_health_settings(const ConfigNode& n) {
   if (s.degraded_bias_step > s.max_bias_step)
     n["degraded_bias_step"].fail("must not exceed max_bias_step");
   positive("max_propagation_s", &s.max_propagation_s);
+  positive("max_imu_gap_s", &s.max_imu_gap_s);
   count("restart_grace_keyframes", &s.restart_grace_keyframes, 0);
   count("keyframes_off_to_diverge", &s.keyframes_off_to_diverge, 1);
   s.rebuild = n.get_or("rebuild", s.rebuild);

@@ -104,6 +104,12 @@ struct SvioHealthSettings {
   // wide prior and needs keyframes to be observed again (a window's worth);
   // restarting again in between would never let it.
   int restart_grace_keyframes = 10;
+  // IMU samples further apart than this are a gap: nothing measured the
+  // motion in between, so no preintegration may span it. The frames inside
+  // are dropped and the first after it restarts the window from vision
+  // (diverged, "IMU gap"); the fusion cuts the chain there. 0.1 s is 20
+  // samples lost at 200 Hz, ten times a USB IMU's worst jitter.
+  double max_imu_gap_s = 0.1;
   // Keyframes in a row whose own observations are mostly off after the
   // window solve before the window is judged wrong (diverged), or, before
   // their solve and with vision alone not fitting them either, before the

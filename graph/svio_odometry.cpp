@@ -146,7 +146,9 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
     ++frames_since_start_;
     const bool pnp_phase = frames_since_start_ <= settings_.pnp_frames;
     const std::optional<Pose> guess = pnp_phase ? pnp_guess(features) : std::nullopt;
-    const WindowFrameEstimate e = window_.add_frame(features, *since_keyframe_, guess);
+    const WindowFrameEstimate e = imu_gap_s_ ? window_.restart_after_imu_gap(features, *imu_gap_s_)
+                                             : window_.add_frame(features, *since_keyframe_, guess);
+    imu_gap_s_.reset();
     out.state = e.state;
     out.covariance = e.covariance;
     out.keyframe = e.keyframe;
@@ -306,6 +308,22 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
       motion_seen_ |= initializer_.moving();
     }
     dynamic_initializer_.add_imu(sample);
+  }
+  if (last_imu_ && window_.started() &&
+      ns_to_seconds(sample.t - last_imu_->t) > settings_.window.health.max_imu_gap_s) {
+    // Nothing measured the motion since the last sample: the frames inside
+    // the gap are dropped, integration starts again here and the next frame
+    // restarts the window (SlidingWindowEstimator::restart_after_imu_gap).
+    imu_gap_s_ = ns_to_seconds(sample.t - last_imu_->t);
+    ++imu_gaps_;
+    while (!pending_.empty() && pending_.front().t_imu < sample.t) {
+      pending_.pop_front();
+      ++imu_gap_frames_;
+    }
+    const NavigationState& k = window_.last_keyframe_state();
+    since_keyframe_.emplace(noise_, k.accel_bias, k.gyro_bias);
+    imu_rate_state_.reset();
+    last_imu_.reset();
   }
   // Frames whose time the IMU has now reached.
   while (!pending_.empty() && pending_.front().t_imu <= sample.t) {

@@ -89,6 +89,9 @@ class SvioOdometry {
   const std::optional<DynamicInit>& dynamic_initialization() const { return dynamic_; }
   const SlidingWindowEstimator& window() const { return window_; }
   long frames_dropped_before_init() const { return dropped_; }
+  // IMU gaps (svio.health.max_imu_gap_s) and the frames inside them, dropped.
+  long imu_gaps() const { return imu_gaps_; }
+  long frames_dropped_in_imu_gaps() const { return imu_gap_frames_; }
   bool gyro_bias_refined() const { return gyro_refined_; }
   // The state at the last IMU sample, propagated from the last frame's
   // estimate (IMU-rate output); empty before the first estimate.
@@ -128,10 +131,13 @@ class SvioOdometry {
   std::optional<Start> start_;
   bool motion_seen_ = false;  // the stationary check saw the drone move (auto)
   std::optional<ImuSample> last_imu_;
+  // The IMU gap (s) the next estimated frame restarts the window after.
+  std::optional<double> imu_gap_s_;
   std::optional<ImuPreintegrator> since_keyframe_;
   std::deque<PendingFrame> pending_;
   long frames_since_start_ = 0;
   long dropped_ = 0;
+  long imu_gaps_ = 0, imu_gap_frames_ = 0;
   bool gyro_refined_ = false;
   std::vector<Eigen::Quaterniond> pnp_keyframe_rotations_;  // PnP phase, oldest first
   bool pnp_keyframes_complete_ = true;

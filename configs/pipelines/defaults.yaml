@@ -103,8 +103,10 @@ svio:
   # leaves the IMU's prediction, a bias jumps) restarts the window from the
   # last ok keyframe propagated by the IMU (or, when the IMU is what vision
   # contradicts, from the landmarks' pose).
+  # IMU samples more than max_imu_gap_s apart are a gap: the frames inside are
+  # dropped and the next one restarts the window from vision ("IMU gap").
   health: {near_depth_m: 15.0, min_near_landmarks: 8, min_tracked_landmarks: 15,
-           max_outlier_fraction: 0.5, degraded_outlier_fraction: 0.25}
+           max_outlier_fraction: 0.5, degraded_outlier_fraction: 0.25, max_imu_gap_s: 0.1}
   # The window's IMU noise: the Kalibr calibration's densities and random
   # walks times these (graph/svio_odometry.hpp has what 0.1x gyro walk did).
   imu_noise_scale: {gyro_noise: 1.0, accel_noise: 1.0, gyro_random_walk: 1.0, accel_random_walk: 1.0}

@@ -314,6 +314,45 @@ TEST_F(Run, NonMonotonicImuStampsNameTheLine) {
   expect_one_line_error(run(data, *dir_ + "/backwards_out"), "data.csv:11");
 }
 
+// Half a second without IMU samples in flight (a USB reset): the frames inside
+// are dropped, the first after it restarts the window (diverged, "IMU gap",
+// in frames.csv and metrics.json) and the poses go on after it.
+TEST_F(Run, AnImuGapRestartsTheWindowAndThePosesGoOn) {
+  const std::string data = copy_flight(flight(), *dir_ + "/imu_gap");
+  const std::string path = data + "/mav0/imu0/data.csv";
+  std::istringstream in(test::read_file(path));
+  std::string text, row;
+  long long first = -1;
+  int removed = 0;
+  for (int n = 0; std::getline(in, row); ++n) {
+    if (n > 0) {
+      const long long t = std::stoll(row.substr(0, row.find(',')));
+      if (first < 0) first = t;
+      if (t >= first + 3'600'000'000LL && t < first + 4'100'000'000LL) {
+        ++removed;
+        continue;
+      }
+    }
+    text += row + "\n";
+  }
+  ASSERT_GT(removed, 90);
+  test::write_text_file(path, text);
+  const std::string out = *dir_ + "/imu_gap_out";
+  const CliResult r = run(data, out);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(test::read_file(out + "/frames.csv").find("IMU gap of 0.5"), std::string::npos);
+  const std::string metrics = test::read_file(out + "/metrics.json");
+  EXPECT_NE(metrics.find("\"restarts\": 1"), std::string::npos) << metrics;
+  const Trajectory svio = read_trajectory(out + "/svio.tum");
+  ASSERT_FALSE(svio.empty());
+  EXPECT_GT(svio.back().t, first + 4'300'000'000LL);
+  for (const StampedPose& p : svio) {
+    EXPECT_TRUE(p.pose.p.allFinite());
+    // No frame inside the gap has a pose.
+    EXPECT_FALSE(p.t > first + 3'605'000'000LL && p.t < first + 4'100'000'000LL) << p.t;
+  }
+}
+
 TEST_F(Run, NanImuSampleNamesTheLine) {
   const std::string data = copy_flight(flight(), *dir_ + "/nan");
   edit_imu(data, 20, [](const std::string& row) {

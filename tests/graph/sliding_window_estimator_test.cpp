@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <optional>
 #include <random>
+#include <utility>
 
 #include "core/so3.hpp"
 #include "sim/flight_path.hpp"
@@ -154,6 +155,9 @@ struct Faults {
   Eigen::Vector3d spike = Eigen::Vector3d::Zero();
   // Every track is lost: no features, and afterwards every feature is new (new ids).
   double lost_from_s = 0.0, lost_to_s = 0.0;
+  // No IMU sample (and so no frame: SVIO completes a frame when the IMU
+  // reaches it); the first frame after restarts the window as SvioOdometry does.
+  double imu_gap_from_s = 0.0, imu_gap_to_s = 0.0;
 };
 
 struct FrameHealth {
@@ -216,6 +220,7 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
   RunResult result;
   Eigen::Vector3d previous = s0.T_world_body.p;
   std::optional<std::vector<TrackedFeature>> frozen;
+  bool gap_restarted = false;
   for (std::size_t k = first + 1, n = 1; ns_to_seconds(scene.imu.samples[k].t) < end_s; ++k) {
     ImuSample sample = scene.imu.samples[k];
     // A glitch: one sample with a 200 g spike (a knock, a corrupt reading).
@@ -224,6 +229,8 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
     const double sample_s = ns_to_seconds(sample.t);
     if (sample_s >= faults.spike_from_s && sample_s < faults.spike_to_s)
       sample.accel += faults.spike;
+    const bool in_gap = sample_s >= faults.imu_gap_from_s && sample_s < faults.imu_gap_to_s;
+    if (in_gap) continue;
     pre.add(sample);
     if ((k - first) % step != 0) continue;
     FrameFeatures frame = observe(scene, k, pixel_sigma, &rng);
@@ -237,7 +244,11 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
     if (faults.lost_to_s > 0.0 && t_s >= faults.lost_to_s)
       for (TrackedFeature& f : frame.features) f.id += 1000000;
     frame.keyframe = n++ % 6 == 0;
-    const WindowFrameEstimate e = window.add_frame(frame, pre);
+    const bool after_gap = faults.imu_gap_to_s > 0.0 && t_s >= faults.imu_gap_to_s &&
+                           !std::exchange(gap_restarted, true);
+    const WindowFrameEstimate e =
+        after_gap ? window.restart_after_imu_gap(frame, faults.imu_gap_to_s - faults.imu_gap_from_s)
+                  : window.add_frame(frame, pre);
     (e.keyframe ? result.keyframe_time_s : result.frame_time_s) += e.solve_time_s;
     (e.keyframe ? result.keyframes : result.frames) += 1;
     const KinematicState truth = scene.path.state(ns_to_seconds(frame.t));
@@ -572,6 +583,30 @@ TEST(SvioHealth, ATexturelessStretchIsFlaggedAndRecovered) {
   c.faults.lost_from_s = 8.0;
   c.faults.lost_to_s = 11.0;
   expect_flagged_and_recovered(c, imu_only_bound_m(3.0), false);
+}
+
+// 1 s without the IMU (a USB reset): no preintegration spans it, so the first
+// frame after restarts the window from the landmarks' pose (diverged, "IMU
+// gap"); from there vision places every frame as before the fault. The
+// velocity restarts at its pre-gap value under the restart's 1 m/s prior:
+// until the window observes it again (a window's worth, 10 keyframes at
+// 6.7 Hz, 1.5 s) a velocity error of at most the path's change over the gap
+// (~0.5 m/s here) moves the pose by what vision lets through; bound: the IMU-only
+// growth over the gap and that window, imu_only_bound_m(2.5).
+TEST(SvioHealth, AnImuGapRestartsTheWindowFromVision) {
+  FaultCase c{"IMU gap of 1 s", {}, 8.0, 9.0};
+  c.faults.imu_gap_from_s = 8.0;
+  c.faults.imu_gap_to_s = 9.0;
+  expect_flagged_and_recovered(c, imu_only_bound_m(2.5), true);
+  const Scene scene = make_scene(true);
+  const RunResult r = run(scene, SlidingWindowSettings{}, 0.5, 12.0, 0, 0, -1, c.faults);
+  const auto restart = std::find_if(r.frames_health.begin(), r.frames_health.end(),
+                                    [](const FrameHealth& f) { return f.restart; });
+  ASSERT_NE(restart, r.frames_health.end());
+  EXPECT_GE(restart->t_s, 9.0);
+  EXPECT_LT(restart->t_s, 9.05);
+  EXPECT_EQ(restart->health, SvioHealth::kDiverged);
+  EXPECT_NE(restart->reason.find("IMU gap of 1.00 s"), std::string::npos) << restart->reason;
 }
 
 // The window's factors are named in YAML; the role of each follows from its
