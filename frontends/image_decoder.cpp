@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <vector>
@@ -162,9 +163,26 @@ cv::Mat decode_gray_image(const std::uint8_t* data, std::size_t size, const std:
   if (std::optional<cv::Mat> png = decode_gray8_png(data, size, origin)) return std::move(*png);
   if (size == 0) throw InputError(origin + ": empty image file");
   const cv::Mat bytes(1, static_cast<int>(size), CV_8UC1, const_cast<std::uint8_t*>(data));
-  cv::Mat gray = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+  cv::Mat gray = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
   if (gray.empty())
     throw InputError(origin + ": undecodable image (not a PNG or JPEG OpenCV reads)");
+  if (gray.depth() == CV_16U) {
+    // The PNG convention scales a 12-bit sensor's samples to the 16-bit
+    // range (the top byte is then the 8-bit image), but many camera drivers
+    // write them unscaled: every sample below 4096. Such an image is taken
+    // as 12-bit (its top 8 of 12 bits), where the top byte would leave 0-15.
+    double max = 0.0;
+    cv::minMaxLoc(gray, nullptr, &max);
+    const int shift = max < 4096.0 ? 4 : 8;
+    cv::Mat eight(gray.size(), CV_8UC1);
+    for (int r = 0; r < gray.rows; ++r) {
+      const std::uint16_t* in = gray.ptr<std::uint16_t>(r);
+      std::uint8_t* out = eight.ptr<std::uint8_t>(r);
+      for (int c = 0; c < gray.cols; ++c) out[c] = static_cast<std::uint8_t>(in[c] >> shift);
+    }
+    return eight;
+  }
+  if (gray.depth() != CV_8U) return cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
   return gray;
 }
 

@@ -14,9 +14,10 @@
 
 namespace fmc {
 
-// Decodes `size` bytes of an image file to CV_8UC1 (16-bit images scaled by
-// 1/256, colour converted to grey). Throws InputError naming `origin` and what
-// is wrong (the chunk and byte offset of a corrupt or truncated PNG).
+// Decodes `size` bytes of an image file to CV_8UC1 (16-bit images by their
+// top byte, or their top 8 of 12 bits when every sample is below 4096: a
+// 12-bit sensor's values written unscaled; colour converted to grey). Throws InputError naming
+// `origin` and what is wrong (the chunk and byte offset of a corrupt or truncated PNG).
 cv::Mat decode_gray_image(const std::uint8_t* data, std::size_t size, const std::string& origin);
 
 // Reads and decodes an image file; throws InputError naming it if it is

@@ -135,6 +135,25 @@ TEST(ImageDecoder, OtherFormatsDecodeAsOpenCvDoes) {
                         reference(transparent)));
 }
 
+// A 12-bit sensor's samples in a 16-bit PNG: scaled to the 16-bit range (the
+// PNG convention) the top byte is the image; unscaled (every sample below
+// 4096, as many drivers write them) its top 8 of 12 bits are, where the top
+// byte would be 0-15 and the tags and corners lost.
+TEST(ImageDecoder, TwelveBitSamplesInSixteenBitPngsKeepTheirRange) {
+  const cv::Mat gray = noisy_gradient(24, 32, 5);
+  cv::Mat unscaled, scaled;
+  gray.convertTo(unscaled, CV_16UC1, 16.0, 7.0);  // 12 bits: 7..4087
+  gray.convertTo(scaled, CV_16UC1, 256.0, 100.0);
+  for (const auto& [name, image] :
+       std::vector<std::pair<std::string, cv::Mat>>{{"unscaled", unscaled}, {"scaled", scaled}}) {
+    std::vector<std::uint8_t> bytes;
+    ASSERT_TRUE(cv::imencode(".png", image, bytes));
+    const cv::Mat decoded = decode_gray_image(bytes.data(), bytes.size(), name + ".png");
+    ASSERT_EQ(decoded.type(), CV_8UC1) << name;
+    EXPECT_TRUE(identical(decoded, gray)) << name;
+  }
+}
+
 // A cut or damaged file is an InputError naming it and what is wrong, at
 // every length, never a crash or a silently partial image.
 TEST(ImageDecoder, TruncatedOrCorruptPngNamesFileAndPlace) {
