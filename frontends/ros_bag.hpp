@@ -35,6 +35,11 @@ class RosBagWriter final : public SensorBagWriter {
   std::unique_ptr<Impl> impl_;
 };
 
+// The one-line error for a bag rosbag could not read: the bag named, and
+// whether it is no bag, cut off before its index (the byte where the index
+// should start and where the file ends), unindexed or corrupt, with the fix.
+std::string ros_bag_error(const std::string& path, const std::string& rosbag_message);
+
 struct BagImage {
   TimeNs t = 0;
   cv::Mat image;  // mono8

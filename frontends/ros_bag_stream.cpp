@@ -38,7 +38,7 @@ class RosBagSensors final : public BagSensorSource {
           bag_, rosbag::TopicQuery(std::vector<std::string>{topics_.cam0, topics_.cam1}));
       it_ = view_->begin();
     } catch (const rosbag::BagException& e) {
-      throw InputError(path + ": " + e.what());
+      throw InputError(ros_bag_error(path, e.what()));
     }
   }
 
@@ -66,7 +66,7 @@ class RosBagSensors final : public BagSensorSource {
       ++it_;
       return out;
     } catch (const rosbag::BagException& e) {
-      throw InputError(path_ + ": " + e.what() + " (truncated or corrupt bag?)");
+      throw InputError(ros_bag_error(path_, e.what()));
     }
   }
 

@@ -275,7 +275,7 @@ TEST_F(Run, TruncatedBagIsAnError) {
     std::filesystem::copy_file(flight() + "/" + f, *dir_ + "/truncated/" + f);
   std::filesystem::copy_file(flight() + "/flight.bag", bag);
   std::filesystem::resize_file(bag, std::filesystem::file_size(bag) / 2);
-  expect_one_line_error(run(bag, *dir_ + "/truncated_out"), "flight.bag");
+  expect_one_line_error(run(bag, *dir_ + "/truncated_out"), "flight.bag: truncated ROS1 bag");
 }
 
 TEST_F(Run, FolderWithoutImuNamesTheFile) {

@@ -128,8 +128,25 @@ TEST(RosBag, TruncatedBagIsAClearError) {
   const std::string truncated = dir + "/truncated.bag";
   std::filesystem::copy_file(dir + "/flight.bag", truncated);
   std::filesystem::resize_file(truncated, std::filesystem::file_size(truncated) / 2);
+  const std::uintmax_t half = std::filesystem::file_size(truncated);
   const std::string message = error_of([&] { read_bag_imu(truncated, "/imu0"); });
-  EXPECT_EQ(message.rfind(truncated + ": ", 0), 0u) << message;
+  // Cut off: where the index should start, where the file ends, and the fix.
+  EXPECT_EQ(message.rfind(truncated + ": truncated ROS1 bag (its index starts at byte ", 0), 0u)
+      << message;
+  EXPECT_NE(message.find("the file ends at byte " + std::to_string(half) + ")"), std::string::npos)
+      << message;
+  EXPECT_NE(message.find("rosbag reindex"), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  // Cut inside its bag header; not a bag at all; corrupt with its index in place.
+  const std::string stub = dir + "/stub.bag";
+  std::filesystem::copy_file(dir + "/flight.bag", stub);
+  std::filesystem::resize_file(stub, 20);
+  EXPECT_NE(error_of([&] { summarize_bag_topics(stub); }).find(": truncated ROS1 bag (20 bytes"),
+            std::string::npos);
+  const std::string text = dir + "/text.bag";
+  std::ofstream(text) << "name,value\n1,2\n";
+  EXPECT_NE(error_of([&] { read_bag_imu(text, "/imu0"); }).find(": not a ROS1 bag of format 2.0"),
+            std::string::npos);
   EXPECT_NE(error_of([&] { read_bag_imu("/nonexistent.bag", "/imu0"); }).find("/nonexistent.bag: "),
             std::string::npos);
 }
