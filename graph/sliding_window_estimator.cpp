@@ -207,6 +207,10 @@ struct SlidingWindowEstimator::Landmark {
   long anchor = 0;  // frame id
   Eigen::Vector2d bearing = Eigen::Vector2d::Zero();
   double inverse_depth = 0.0;
+  // Where a window solve holds the inverse depth while it runs (null: in
+  // inverse_depth itself); see solve_window.
+  double* depth_block = nullptr;
+  double* depth() { return depth_block != nullptr ? depth_block : &inverse_depth; }
   bool initialized = false;
   int outliers = 0;                          // observations removed so far
   std::map<long, Observation> observations;  // frame id -> observation
@@ -477,7 +481,7 @@ std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::visual_terms(L
       if (o.right && settings_.depth.enabled) {
         Term t{visual_cost(settings_.depth, l->bearing, *o.right, o.right_shape, true, f->t),
                depth_loss_.get(),
-               {&l->inverse_depth}};
+               {l->depth()}};
         if (evaluates_here(*t.cost, t.blocks))
           terms.push_back(std::move(t));
         else
@@ -491,7 +495,7 @@ std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::visual_terms(L
       if (!z || !family.enabled) continue;
       Term t{visual_cost(family, l->bearing, *z, o.shape(right), right, f->t),
              right ? right_loss_.get() : left_loss_.get(),
-             {anchor->pose.data(), f->pose.data(), &l->inverse_depth}};
+             {anchor->pose.data(), f->pose.data(), l->depth()}};
       if (!evaluates_here(*t.cost, t.blocks)) {
         ++statistics_.observations_unevaluable;
         continue;
@@ -723,33 +727,57 @@ void SlidingWindowEstimator::solve_window() {
   for (std::size_t k = 1; k < frames_.size(); ++k) {
     if (auto term = imu_term(frames_[k - 1].get(), frames_[k].get())) p.add(std::move(*term));
   }
+  // Ceres orders the blocks of an elimination group by their addresses (a
+  // std::set of pointers), and so the order of the Schur complement's sums.
+  // The depths are solved in one array in landmark id order and each frame's
+  // blocks form a group of their own, in window order: the same sums whatever
+  // the heap's layout, which other threads' allocations (the tag detectors
+  // beside SVIO) change from run to run.
   auto owned_ordering = std::make_unique<ceres::ParameterBlockOrdering>();
-  int near = 0;
+  std::vector<Landmark*> solved;
   for (auto& [id, l] : landmarks_) {
-    if (!l.initialized || l.other_frames() < 1) continue;
-    std::vector<Term> terms = visual_terms(&l);
+    if (l.initialized && l.other_frames() >= 1) solved.push_back(&l);
+  }
+  std::vector<double> depths(solved.size());
+  for (std::size_t i = 0; i < solved.size(); ++i) {
+    depths[i] = solved[i]->inverse_depth;
+    solved[i]->depth_block = &depths[i];
+  }
+  int near = 0;
+  for (Landmark* l : solved) {
+    std::vector<Term> terms = visual_terms(l);
     bool ties_frames = false;
     for (const Term& t : terms) ties_frames |= t.blocks.size() > 1;
     if (!ties_frames) continue;
     for (Term& t : terms) p.add(std::move(t));
     // Inverse depth stays positive: a point may recede to 1 km, not behind.
-    p.problem.SetParameterLowerBound(&l.inverse_depth, 0, kMinInverseDepth);
-    owned_ordering->AddElementToGroup(&l.inverse_depth, 0);
+    p.problem.SetParameterLowerBound(l->depth(), 0, kMinInverseDepth);
+    owned_ordering->AddElementToGroup(l->depth(), 0);
     ++p.landmarks;
-    near += 1.0 / l.inverse_depth < settings_.health.near_depth_m;
+    near += 1.0 / l->inverse_depth < settings_.health.near_depth_m;
   }
+  const auto restore_depths = [&] {
+    for (std::size_t i = 0; i < solved.size(); ++i) {
+      solved[i]->inverse_depth = depths[i];
+      solved[i]->depth_block = nullptr;
+    }
+  };
   solve_signals_ = {};
   solve_signals_.window_landmarks = p.landmarks;
   solve_signals_.near_landmarks = near;
   if (prior_ && settings_.prior.enabled) {
     p.problem.AddResidualBlock(prior_.get(), prior_loss_.get(), prior_->kept());
   }
-  if (p.problem.NumResidualBlocks() == 0) return;
+  if (p.problem.NumResidualBlocks() == 0) {
+    restore_depths();
+    return;
+  }
   ceres::Solver::Options options;
   if (p.landmarks > 0) {
+    int group = 1;
     for (const auto& f : frames_) {
-      owned_ordering->AddElementToGroup(f->pose.data(), 1);
-      owned_ordering->AddElementToGroup(f->speed_bias.data(), 1);
+      owned_ordering->AddElementToGroup(f->pose.data(), group++);
+      owned_ordering->AddElementToGroup(f->speed_bias.data(), group++);
     }
     options.linear_solver_type = ceres::DENSE_SCHUR;
     options.linear_solver_ordering.reset(owned_ordering.release());
@@ -763,6 +791,7 @@ void SlidingWindowEstimator::solve_window() {
   const Pose oldest_before = frames_.front()->T_IR_imu();
   ceres::Solver::Summary summary;
   ceres::Solve(options, &p.problem, &summary);
+  restore_depths();
   statistics_.solver_iterations += static_cast<long>(summary.iterations.size());
   if (prior_ && settings_.prior.enabled) hold_gauge(oldest_before);
   ++statistics_.window_solves;

@@ -353,6 +353,28 @@ TEST_F(Run, AnImuGapRestartsTheWindowAndThePosesGoOn) {
   }
 }
 
+// Research reruns are exact: three runs of the same flight write the same
+// bytes, with the tag detectors' threads beside SVIO (their allocations move
+// the window's parameter blocks in the heap; the solve's order does not
+// follow them, SlidingWindowEstimator::solve_window).
+TEST_F(Run, RerunsAreBitIdentical) {
+  std::vector<std::map<std::string, std::string>> runs;
+  for (int i = 0; i < 3; ++i) {
+    const std::string out = *dir_ + "/rerun_" + std::to_string(i);
+    const CliResult r = run(flight(), out);
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    std::map<std::string, std::string> files;
+    for (const char* f : {"svio.tum", "svio.cov", "trajectory.tum", "trajectory_smoothed.tum",
+                          "atm.tum", "T_world_IR.txt"})
+      files[f] = test::read_file(out + "/" + f);
+    runs.push_back(std::move(files));
+  }
+  ASSERT_GT(runs[0]["svio.cov"].size(), 1000u);
+  for (int i = 1; i < 3; ++i)
+    for (const auto& [name, text] : runs[0])
+      EXPECT_TRUE(runs[static_cast<std::size_t>(i)][name] == text) << name << ", run " << i + 1;
+}
+
 TEST_F(Run, NanImuSampleNamesTheLine) {
   const std::string data = copy_flight(flight(), *dir_ + "/nan");
   edit_imu(data, 20, [](const std::string& row) {
