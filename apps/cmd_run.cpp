@@ -81,6 +81,8 @@ struct RunTotals {
   std::size_t frames = 0;
   double wall_s = 0.0;
   std::map<std::string, long> atm_verdicts;  // ATM measurements by verdict
+  // Frames SVIO could not estimate: in IMU gaps, after the IMU's last sample.
+  long imu_gaps = 0, frames_in_imu_gaps = 0, frames_after_imu = 0;
 };
 
 void write_timing(const std::string& path, const FmcSvilPipeline& pipeline, const RunTotals& r,
@@ -138,6 +140,8 @@ void write_metrics(const std::string& path, const RunEvaluation& e, const RunTot
   }
   std::ofstream out = open_output(path);
   out << head << "\"duration_s\": " << flight_s << ", \"frames\": " << r.frames;
+  out << ", \"imu_gaps\": " << r.imu_gaps << ", \"frames_in_imu_gaps\": " << r.frames_in_imu_gaps
+      << ", \"frames_after_imu\": " << r.frames_after_imu;
   if (!r.atm_verdicts.empty()) {
     out << ", \"atm\": {";
     const char* separator = "";
@@ -304,6 +308,15 @@ int run_run(int argc, const char* const* argv) {
   }
   std::signal(SIGINT, previous_sigint);
   std::signal(SIGTERM, previous_sigterm);
+  totals.imu_gaps = pipeline.svio().imu_gaps();
+  totals.frames_in_imu_gaps = pipeline.svio().frames_dropped_in_imu_gaps();
+  totals.frames_after_imu = pipeline.svio().frames_waiting_for_imu();
+  if (totals.frames_in_imu_gaps > 0 || totals.frames_after_imu > 0)
+    std::fprintf(stderr,
+                 "fmc-svil run: warning: %ld frames not estimated: %ld in %ld IMU gaps "
+                 "(svio.health.max_imu_gap_s), %ld after the IMU's last sample\n",
+                 totals.frames_in_imu_gaps + totals.frames_after_imu, totals.frames_in_imu_gaps,
+                 totals.imu_gaps, totals.frames_after_imu);
   totals.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const double flight_s = svio.size() >= 2 ? ns_to_seconds(svio.back().t - svio.front().t) : 0.0;
 

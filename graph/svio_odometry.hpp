@@ -92,6 +92,8 @@ class SvioOdometry {
   // IMU gaps (svio.health.max_imu_gap_s) and the frames inside them, dropped.
   long imu_gaps() const { return imu_gaps_; }
   long frames_dropped_in_imu_gaps() const { return imu_gap_frames_; }
+  // Frames the IMU has not reached (at the end of a stream: after its last sample).
+  long frames_waiting_for_imu() const { return static_cast<long>(pending_.size()); }
   bool gyro_bias_refined() const { return gyro_refined_; }
   // The state at the last IMU sample, propagated from the last frame's
   // estimate (IMU-rate output); empty before the first estimate.

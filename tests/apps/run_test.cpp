@@ -340,6 +340,7 @@ TEST_F(Run, AnImuGapRestartsTheWindowAndThePosesGoOn) {
   const std::string out = *dir_ + "/imu_gap_out";
   const CliResult r = run(data, out);
   ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("frames not estimated: 15 in 1 IMU gaps"), std::string::npos) << r.out;
   EXPECT_NE(test::read_file(out + "/frames.csv").find("IMU gap of 0.5"), std::string::npos);
   const std::string metrics = test::read_file(out + "/metrics.json");
   EXPECT_NE(metrics.find("\"restarts\": 1"), std::string::npos) << metrics;
@@ -373,6 +374,36 @@ TEST_F(Run, RerunsAreBitIdentical) {
   for (int i = 1; i < 3; ++i)
     for (const auto& [name, text] : runs[0])
       EXPECT_TRUE(runs[static_cast<std::size_t>(i)][name] == text) << name << ", run " << i + 1;
+}
+
+// The IMU ends before the camera: the frames after its last sample cannot be
+// estimated; they are counted (metrics.json) and said, not silently lost.
+TEST_F(Run, FramesAfterTheImusEndAreCountedAndSaid) {
+  const std::string data = copy_flight(flight(), *dir_ + "/imu_ends");
+  const std::string path = data + "/mav0/imu0/data.csv";
+  std::istringstream in(test::read_file(path));
+  std::string text, row;
+  long long first = -1;
+  for (int n = 0; std::getline(in, row); ++n) {
+    if (n > 0) {
+      const long long t = std::stoll(row.substr(0, row.find(',')));
+      if (first < 0) first = t;
+      if (t > first + 4'000'000'000LL) break;
+    }
+    text += row + "\n";
+  }
+  test::write_text_file(path, text);
+  const std::string out = *dir_ + "/imu_ends_out";
+  const CliResult r = run(data, out);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  // 30 Hz frames from 4.0 to 4.5 s.
+  EXPECT_NE(r.out.find("after the IMU's last sample"), std::string::npos) << r.out;
+  const std::string metrics = test::read_file(out + "/metrics.json");
+  const auto at = metrics.find("\"frames_after_imu\": ");
+  ASSERT_NE(at, std::string::npos) << metrics;
+  const int after = std::stoi(metrics.substr(at + 20));
+  EXPECT_GE(after, 13);
+  EXPECT_LE(after, 16);
 }
 
 TEST_F(Run, NanImuSampleNamesTheLine) {
