@@ -305,6 +305,33 @@ std::string edit_imu(const std::string& data, int line,
   return path;
 }
 
+// Drops the IMU CSV's samples whose time since the first sample (s) `drop`
+// says; returns how many went and the first sample's stamp.
+struct DroppedImu {
+  int count = 0;
+  long long first_ns = -1;
+};
+DroppedImu drop_imu_samples(const std::string& data, const std::function<bool(double)>& drop) {
+  const std::string path = data + "/mav0/imu0/data.csv";
+  std::istringstream in(test::read_file(path));
+  std::string text, row;
+  long long first = -1;
+  int removed = 0;
+  for (int n = 0; std::getline(in, row); ++n) {
+    if (n > 0) {
+      const long long t = std::stoll(row.substr(0, row.find(',')));
+      if (first < 0) first = t;
+      if (drop(1e-9 * static_cast<double>(t - first))) {
+        ++removed;
+        continue;
+      }
+    }
+    text += row + "\n";
+  }
+  test::write_text_file(path, text);
+  return {removed, first};
+}
+
 TEST_F(Run, NonMonotonicImuStampsNameTheLine) {
   const std::string data = copy_flight(flight(), *dir_ + "/backwards");
   edit_imu(data, 10, [](const std::string& row) {
@@ -319,24 +346,9 @@ TEST_F(Run, NonMonotonicImuStampsNameTheLine) {
 // in frames.csv and metrics.json) and the poses go on after it.
 TEST_F(Run, AnImuGapRestartsTheWindowAndThePosesGoOn) {
   const std::string data = copy_flight(flight(), *dir_ + "/imu_gap");
-  const std::string path = data + "/mav0/imu0/data.csv";
-  std::istringstream in(test::read_file(path));
-  std::string text, row;
-  long long first = -1;
-  int removed = 0;
-  for (int n = 0; std::getline(in, row); ++n) {
-    if (n > 0) {
-      const long long t = std::stoll(row.substr(0, row.find(',')));
-      if (first < 0) first = t;
-      if (t >= first + 3'600'000'000LL && t < first + 4'100'000'000LL) {
-        ++removed;
-        continue;
-      }
-    }
-    text += row + "\n";
-  }
-  ASSERT_GT(removed, 90);
-  test::write_text_file(path, text);
+  const DroppedImu dropped = drop_imu_samples(data, [](double t) { return t >= 3.6 && t < 4.1; });
+  ASSERT_GT(dropped.count, 90);
+  const long long first = dropped.first_ns;
   const std::string out = *dir_ + "/imu_gap_out";
   const CliResult r = run(data, out);
   ASSERT_EQ(r.exit_code, 0) << r.out;
@@ -380,19 +392,7 @@ TEST_F(Run, RerunsAreBitIdentical) {
 // estimated; they are counted (metrics.json) and said, not silently lost.
 TEST_F(Run, FramesAfterTheImusEndAreCountedAndSaid) {
   const std::string data = copy_flight(flight(), *dir_ + "/imu_ends");
-  const std::string path = data + "/mav0/imu0/data.csv";
-  std::istringstream in(test::read_file(path));
-  std::string text, row;
-  long long first = -1;
-  for (int n = 0; std::getline(in, row); ++n) {
-    if (n > 0) {
-      const long long t = std::stoll(row.substr(0, row.find(',')));
-      if (first < 0) first = t;
-      if (t > first + 4'000'000'000LL) break;
-    }
-    text += row + "\n";
-  }
-  test::write_text_file(path, text);
+  ASSERT_GT(drop_imu_samples(data, [](double t) { return t > 4.0; }).count, 90);
   const std::string out = *dir_ + "/imu_ends_out";
   const CliResult r = run(data, out);
   ASSERT_EQ(r.exit_code, 0) << r.out;
