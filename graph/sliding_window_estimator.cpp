@@ -743,6 +743,17 @@ void SlidingWindowEstimator::solve_window() {
     depths[i] = solved[i]->inverse_depth;
     solved[i]->depth_block = &depths[i];
   }
+  // The solved depths go back to the landmarks on every way out.
+  struct DepthStaging {
+    const std::vector<Landmark*>& solved;
+    const std::vector<double>& depths;
+    ~DepthStaging() {
+      for (std::size_t i = 0; i < solved.size(); ++i) {
+        solved[i]->inverse_depth = depths[i];
+        solved[i]->depth_block = nullptr;
+      }
+    }
+  } const staging{solved, depths};
   int near = 0;
   for (Landmark* l : solved) {
     std::vector<Term> terms = visual_terms(l);
@@ -756,22 +767,13 @@ void SlidingWindowEstimator::solve_window() {
     ++p.landmarks;
     near += 1.0 / l->inverse_depth < settings_.health.near_depth_m;
   }
-  const auto restore_depths = [&] {
-    for (std::size_t i = 0; i < solved.size(); ++i) {
-      solved[i]->inverse_depth = depths[i];
-      solved[i]->depth_block = nullptr;
-    }
-  };
   solve_signals_ = {};
   solve_signals_.window_landmarks = p.landmarks;
   solve_signals_.near_landmarks = near;
   if (prior_ && settings_.prior.enabled) {
     p.problem.AddResidualBlock(prior_.get(), prior_loss_.get(), prior_->kept());
   }
-  if (p.problem.NumResidualBlocks() == 0) {
-    restore_depths();
-    return;
-  }
+  if (p.problem.NumResidualBlocks() == 0) return;
   ceres::Solver::Options options;
   if (p.landmarks > 0) {
     int group = 1;
@@ -791,7 +793,6 @@ void SlidingWindowEstimator::solve_window() {
   const Pose oldest_before = frames_.front()->T_IR_imu();
   ceres::Solver::Summary summary;
   ceres::Solve(options, &p.problem, &summary);
-  restore_depths();
   statistics_.solver_iterations += static_cast<long>(summary.iterations.size());
   if (prior_ && settings_.prior.enabled) hold_gauge(oldest_before);
   ++statistics_.window_solves;
