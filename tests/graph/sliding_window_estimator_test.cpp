@@ -510,7 +510,8 @@ struct FaultCase {
   double from_s, to_s;  // the fault
 };
 
-void expect_flagged_and_recovered(const FaultCase& c, double max_error_m, bool restart) {
+// Returns the run, for checks of a case's own.
+RunResult expect_flagged_and_recovered(const FaultCase& c, double max_error_m, bool restart) {
   const Scene scene = make_scene(true);
   const RunResult r = run(scene, SlidingWindowSettings{}, 0.5, 20.0, 0, 0, -1, c.faults);
   const int flagged = r.count(SvioHealth::kDegraded, c.from_s, c.to_s + 0.5) +
@@ -539,6 +540,7 @@ void expect_flagged_and_recovered(const FaultCase& c, double max_error_m, bool r
   EXPECT_GT(ok_after, after * 9 / 10) << c.name;
   EXPECT_EQ(r.statistics.reinitializations > 0, restart) << c.name;
   EXPECT_LT(r.max_error_from(c.from_s), max_error_m) << c.name;
+  return r;
 }
 
 // Bounds: with the IMU alone for T seconds the error grows by the velocity's
@@ -597,9 +599,7 @@ TEST(SvioHealth, AnImuGapRestartsTheWindowFromVision) {
   FaultCase c{"IMU gap of 1 s", {}, 8.0, 9.0};
   c.faults.imu_gap_from_s = 8.0;
   c.faults.imu_gap_to_s = 9.0;
-  expect_flagged_and_recovered(c, imu_only_bound_m(2.5), true);
-  const Scene scene = make_scene(true);
-  const RunResult r = run(scene, SlidingWindowSettings{}, 0.5, 12.0, 0, 0, -1, c.faults);
+  const RunResult r = expect_flagged_and_recovered(c, imu_only_bound_m(2.5), true);
   const auto restart = std::find_if(r.frames_health.begin(), r.frames_health.end(),
                                     [](const FrameHealth& f) { return f.restart; });
   ASSERT_NE(restart, r.frames_health.end());
