@@ -311,12 +311,9 @@ int run_run(int argc, const char* const* argv) {
   totals.imu_gaps = pipeline.svio().imu_gaps();
   totals.frames_in_imu_gaps = pipeline.svio().frames_dropped_in_imu_gaps();
   totals.frames_after_imu = pipeline.svio().frames_waiting_for_imu();
-  if (totals.frames_in_imu_gaps > 0 || totals.frames_after_imu > 0)
-    std::fprintf(stderr,
-                 "fmc-svil run: warning: %ld frames not estimated: %ld in %ld IMU gaps "
-                 "(svio.health.max_imu_gap_s), %ld after the IMU's last sample\n",
-                 totals.frames_in_imu_gaps + totals.frames_after_imu, totals.frames_in_imu_gaps,
-                 totals.imu_gaps, totals.frames_after_imu);
+  if (const std::string unestimated = pipeline.svio().unestimated_frames_summary();
+      !unestimated.empty())
+    std::fprintf(stderr, "fmc-svil run: warning: %s\n", unestimated.c_str());
   totals.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const double flight_s = svio.size() >= 2 ? ns_to_seconds(svio.back().t - svio.front().t) : 0.0;
 

@@ -131,13 +131,8 @@ int run_svio(int argc, const char* const* argv) {
   }
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  const long in_gaps = odometry.frames_dropped_in_imu_gaps();
-  const long after_imu = odometry.frames_waiting_for_imu();
-  if (in_gaps > 0 || after_imu > 0)
-    std::fprintf(stderr,
-                 "fmc-svil svio: warning: %ld frames not estimated: %ld in %ld IMU gaps "
-                 "(svio.health.max_imu_gap_s), %ld after the IMU's last sample\n",
-                 in_gaps + after_imu, in_gaps, odometry.imu_gaps(), after_imu);
+  if (const std::string unestimated = odometry.unestimated_frames_summary(); !unestimated.empty())
+    std::fprintf(stderr, "fmc-svil svio: warning: %s\n", unestimated.c_str());
   check_output(covariance, out + "/svio.cov");
   if (landmark_log) check_output(*landmark_log, out + "/landmarks.csv");
   if (frame_log) frame_log->flush();

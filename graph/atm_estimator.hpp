@@ -51,9 +51,8 @@ struct AtmSettings {
   double stereo_gate_m = 0.1;  // delta of Sec. 3.3
   // Cases 3-4: a bundle whose tags the stereo pair measures at more than this
   // factor from their mapped size gives no fix (a size in the wrong unit;
-  // frontends/tag_pose.hpp stereo_tag_scale), counted as scale_mismatch. On
-  // the demo flight every measured frame lies within 0.95-1.12 (accepted
-  // fixes 0.98-1.02), a unit slip is 10x or more.
+  // frontends/tag_pose.hpp stereo_tag_scale), counted as scale_mismatch; a
+  // unit slip is 10x or more (docs/decisions/atm_stereo_scale_gate.md).
   double stereo_scale_gate = 1.5;
   double stereo_scale_min_disparity_px = 4.0;
   // Cases 2-3: how each tag's planar solution is chosen for Eq. 18

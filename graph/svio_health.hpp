@@ -108,7 +108,7 @@ struct SvioHealthSettings {
   // motion in between, so no preintegration may span it. The frames inside
   // are dropped and the first after it restarts the window from vision
   // (diverged, "IMU gap"); the fusion cuts the chain there. 0.1 s is 20
-  // samples lost at 200 Hz, ten times a USB IMU's worst jitter.
+  // samples lost at 200 Hz, far beyond one late sample.
   double max_imu_gap_s = 0.1;
   // Keyframes in a row whose own observations are mostly off after the
   // window solve before the window is judged wrong (diverged), or, before

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.hpp"
 #include "core/so3.hpp"
@@ -341,6 +342,17 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
   }
   last_imu_ = sample;
   return out;
+}
+
+std::string SvioOdometry::unestimated_frames_summary() const {
+  const long after_imu = frames_waiting_for_imu();
+  if (imu_gap_frames_ == 0 && after_imu == 0) return {};
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "%ld frames not estimated: %ld in %ld IMU gaps (svio.health.max_imu_gap_s), %ld "
+                "after the IMU's last sample",
+                imu_gap_frames_ + after_imu, imu_gap_frames_, imu_gaps_, after_imu);
+  return text;
 }
 
 }  // namespace fmc

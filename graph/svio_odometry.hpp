@@ -8,6 +8,7 @@
 #include <deque>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "core/calibration.hpp"
@@ -94,6 +95,9 @@ class SvioOdometry {
   long frames_dropped_in_imu_gaps() const { return imu_gap_frames_; }
   // Frames the IMU has not reached (at the end of a stream: after its last sample).
   long frames_waiting_for_imu() const { return static_cast<long>(pending_.size()); }
+  // "N frames not estimated: ..." naming both causes, or empty when every
+  // frame the IMU covered was estimated.
+  std::string unestimated_frames_summary() const;
   bool gyro_bias_refined() const { return gyro_refined_; }
   // The state at the last IMU sample, propagated from the last frame's
   // estimate (IMU-rate output); empty before the first estimate.
