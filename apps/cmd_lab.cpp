@@ -7,6 +7,7 @@
 #include "apps/commands.hpp"
 #include "apps/lab_experiment.hpp"
 #include "apps/progress.hpp"
+#include "core/output_file.hpp"
 
 namespace fmc {
 
@@ -40,7 +41,7 @@ int run_lab(int argc, const char* const* argv) {
     write_lab_results_csv(out + "/lab_results.csv", results);
   }
   std::string table;
-  std::ofstream(out + "/summary.json") << lab_summary_json(config, results, &table);
+  write_output_file(out + "/summary.json", lab_summary_json(config, results, &table));
   std::printf("%s", table.c_str());
   std::printf("wrote %s/lab_results.csv, %s/summary.json\n", out.c_str(), out.c_str());
   std::fflush(stdout);

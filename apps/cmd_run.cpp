@@ -265,7 +265,10 @@ int run_run(int argc, const char* const* argv) {
         ++totals.atm_verdicts[to_string(m.verdict)];
         if (m.accepted()) {
           atm_writer.write(m.t, m.T_world_body);
-          if (m.has_covariance) write_covariance_line(atm_cov, m.t, atm_fix_covariance(m));
+          if (m.has_covariance) {
+            write_covariance_line(atm_cov, m.t, atm_fix_covariance(m));
+            check_output(atm_cov, out + "/atm.cov");
+          }
         }
         atm_csv << format_seconds(m.t) << ',' << to_string(m.verdict) << ','
                 << to_string(m.estimator) << ',' << m.bundle << ',' << m.tags_used << ','
@@ -273,11 +276,16 @@ int run_run(int argc, const char* const* argv) {
                 << m.stereo_difference_m << ',' << m.stereo_scale << ',' << m.ambiguity_ratio << ','
                 << m.position_sigma_m << ',' << result.atm_search << ',' << result.atm_ms << ','
                 << result.event_ms << '\n';
+        // Each line flushed as it is written (here and below): a run killed
+        // midway (SIGKILL, a power cut of the process) leaves whole lines
+        // that fuse and eval read.
+        check_output(atm_csv, out + "/atm.csv");
       }
       for (const SvioEstimate& e : result.odometry) {
         svio_writer.write(e.t, e.state.T_IR_imu);
         svio.push_back({e.t, e.state.T_IR_imu});
         write_covariance_line(svio_cov, e.t, e.relative_covariance);
+        check_output(svio_cov, out + "/svio.cov");
         frame_log.write(e);
         health.add(e);
       }

@@ -101,6 +101,7 @@ int run_svio(int argc, const char* const* argv) {
     for (const SvioEstimate& e : odometry.process(*event)) {
       trajectory.write(e.t, e.state.T_IR_imu);
       write_covariance_line(covariance, e.t, e.relative_covariance);
+      check_output(covariance, out + "/svio.cov");  // whole lines if the run is killed
       estimated.push_back({e.t, e.state.T_IR_imu});
       if (frame_log) frame_log->write(e);
       health.add(e);
@@ -111,6 +112,7 @@ int run_svio(int argc, const char* const* argv) {
                         << l.p_IR.x() << ',' << l.p_IR.y() << ',' << l.p_IR.z() << ','
                         << l.other_frames << ',' << l.right_views << ',' << l.rms_px << '\n';
         }
+        check_output(*landmark_log, out + "/landmarks.csv");
       }
       frontend_s += e.frontend_s;
       backend_s += e.backend_s;

@@ -10,6 +10,7 @@
 
 #include "core/delimited_file.hpp"
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 
 namespace fmc {
 
@@ -183,8 +184,7 @@ std::vector<LabResult> run_lab_experiment(const LabConfig& c, const LabProgress&
 }
 
 void write_lab_results_csv(const std::string& path, const std::vector<LabResult>& results) {
-  std::ofstream out(path);
-  if (!out) throw InputError(path + ": cannot write");
+  std::ofstream out = open_output(path);
   out << "case,distance_m,angle_deg,err_x_m,err_y_m,std_x_m,std_y_m,ae_mean_m,frames_used,frames\n";
   out.precision(6);
   for (const auto& r : results) {
@@ -195,6 +195,7 @@ void write_lab_results_csv(const std::string& path, const std::vector<LabResult>
     }
     out << r.frames_used << ',' << r.frames << '\n';
   }
+  check_output(out, path);
 }
 
 std::vector<LabResult> read_lab_results_csv(const std::string& path) {

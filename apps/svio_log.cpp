@@ -37,6 +37,7 @@ void SvioFrameLog::write(const SvioEstimate& e) {
        << f.vision_only_consistent << ',' << f.camera_frozen << ',' << f.vision_disagreement_m
        << ',' << f.restart_explains_m << ',' << w.newest_observations.checked << ','
        << w.newest_observations.rejected << ',' << e.rebuilt << '\n';
+  check_output(out_, path_);  // a line at a time: a killed run leaves whole lines
 }
 
 void SvioFrameLog::flush() { check_output(out_, path_); }

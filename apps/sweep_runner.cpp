@@ -18,6 +18,7 @@
 
 #include "apps/arg_parser.hpp"
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 
 extern char** environ;
 
@@ -85,7 +86,7 @@ std::string private_part(const std::string& path) {
 
 void write_status(const std::string& dir, const std::string& text) {
   const std::string part = private_part(dir + "/status");
-  std::ofstream(part) << text << "\n";
+  write_output_file(part, text + "\n");
   fs::rename(part, dir + "/status");  // whole or absent
 }
 

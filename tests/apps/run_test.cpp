@@ -453,9 +453,12 @@ TEST_F(Run, TagSizesInTheWrongUnitAreRefusedAndSaidOnce) {
 
 // Ctrl-C or a SIGTERM (a job scheduler's) midway: every output is finished,
 // the smoothed trajectory and the metrics included, with 128 + the signal.
-// The two runs go side by side (the wait for their first poses is the cost).
+// A SIGKILL (the out-of-memory killer's) finishes nothing, but every file it
+// leaves ends in a whole line, and fuse reprocesses them (svio.tum with its
+// svio.cov beside it, atm.tum). The runs go side by side (the wait for their
+// first poses is the cost).
 TEST_F(Run, InterruptLeavesValidTrajectories) {
-  const std::vector<int> signals = {SIGINT, SIGTERM};
+  const std::vector<int> signals = {SIGINT, SIGTERM, SIGKILL};
   std::vector<pid_t> children;
   const auto out_for = [&](int signal) { return *dir_ + "/interrupted_" + std::to_string(signal); };
   for (const int signal : signals) {
@@ -483,11 +486,22 @@ TEST_F(Run, InterruptLeavesValidTrajectories) {
     kill(children[k], signals[k]);
     int status = 0;
     ASSERT_EQ(waitpid(children[k], &status, 0), children[k]);
-    ASSERT_TRUE(WIFEXITED(status)) << test::read_file(log);
-    EXPECT_EQ(WEXITSTATUS(status), 128 + signals[k]) << test::read_file(log);
     EXPECT_GE(written_before, 20) << test::read_file(log);
     const Trajectory svio = read_trajectory(out + "/svio.tum");  // parses: every line complete
     EXPECT_GE(static_cast<int>(svio.size()), written_before);
+    if (signals[k] == SIGKILL) {
+      ASSERT_TRUE(WIFSIGNALED(status)) << test::read_file(log);
+      for (const char* file : {"svio.tum", "svio.cov", "trajectory.tum", "atm.csv", "frames.csv"}) {
+        const std::string text = test::read_file(out + "/" + file);
+        EXPECT_TRUE(text.empty() || text.back() == '\n') << file << " ends mid-line";
+      }
+      const CliResult fused = run_cli("fuse " + pipeline() + " --odom " + out + "/svio.tum" +
+                                      " --fixes " + out + "/atm.tum --out " + out + "/fused");
+      EXPECT_EQ(fused.exit_code, 0) << fused.out;
+      continue;
+    }
+    ASSERT_TRUE(WIFEXITED(status)) << test::read_file(log);
+    EXPECT_EQ(WEXITSTATUS(status), 128 + signals[k]) << test::read_file(log);
     for (const char* file : {"timing.json", "metrics.json", "trajectory_smoothed.tum"})
       EXPECT_TRUE(std::filesystem::is_regular_file(out + "/" + file)) << file << ", " << signals[k];
     EXPECT_NE(test::read_file(log).find("(interrupted)"), std::string::npos)
