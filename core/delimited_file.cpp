@@ -21,7 +21,9 @@ bool DelimitedFile::next() {
   std::string text;
   while (std::getline(in_, text)) {
     ++line_;
-    const auto first = text.find_first_not_of(" \t\r");
+    // Blank is what the whitespace split skips too (a form feed alone is
+    // blank, not a line of no fields).
+    const auto first = text.find_first_not_of(" \t\r\f\v\n");
     if (first == std::string::npos || text[first] == '#') continue;
     fields_.clear();
     std::istringstream stream(text);

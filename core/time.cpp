@@ -1,10 +1,17 @@
 #include "core/time.hpp"
 
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
 namespace fmc {
+
+namespace {
+// The most whole seconds whose nanoseconds, with nine decimals and a rounding
+// unit added, stay within int64 (9223372036.854775807 s).
+constexpr TimeNs kMaxWholeSeconds = 9'223'372'035LL;
+}  // namespace
 
 std::optional<TimeNs> parse_seconds(const std::string& text) {
   std::size_t i = 0;
@@ -16,8 +23,8 @@ std::optional<TimeNs> parse_seconds(const std::string& text) {
   TimeNs whole = 0;
   std::size_t whole_digits = 0;
   for (; i < text.size() && std::isdigit(static_cast<unsigned char>(text[i])); ++i) {
-    if (whole > 9'000'000'000LL) return std::nullopt;  // would overflow int64 ns
     whole = whole * 10 + (text[i] - '0');
+    if (whole > kMaxWholeSeconds) return std::nullopt;  // beyond int64 nanoseconds
     ++whole_digits;
   }
   TimeNs fraction = 0;
@@ -38,7 +45,8 @@ std::optional<TimeNs> parse_seconds(const std::string& text) {
     // Accept scientific notation through strtod as a fallback (rare in logs).
     char* end = nullptr;
     const double value = std::strtod(text.c_str(), &end);
-    if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(value)) {
+    if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(value) ||
+        std::abs(value) > static_cast<double>(kMaxWholeSeconds)) {
       return std::nullopt;
     }
     return seconds_to_ns(value);

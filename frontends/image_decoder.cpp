@@ -163,7 +163,16 @@ cv::Mat decode_gray_image(const std::uint8_t* data, std::size_t size, const std:
   if (std::optional<cv::Mat> png = decode_gray8_png(data, size, origin)) return std::move(*png);
   if (size == 0) throw InputError(origin + ": empty image file");
   const cv::Mat bytes(1, static_cast<int>(size), CV_8UC1, const_cast<std::uint8_t*>(data));
-  cv::Mat gray = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
+  const auto imdecode = [&](int flags) {
+    try {
+      return cv::imdecode(bytes, flags);
+    } catch (const cv::Exception& e) {
+      // OpenCV refuses some headers by throwing (a JPEG of 50000 x 50000
+      // pixels: tests/fuzz/fuzz_image).
+      throw InputError(origin + ": undecodable image (" + e.err + ")");
+    }
+  };
+  const cv::Mat gray = imdecode(cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
   if (gray.empty())
     throw InputError(origin + ": undecodable image (not a PNG or JPEG OpenCV reads)");
   if (gray.depth() == CV_16U) {
@@ -182,7 +191,7 @@ cv::Mat decode_gray_image(const std::uint8_t* data, std::size_t size, const std:
     }
     return eight;
   }
-  if (gray.depth() != CV_8U) return cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+  if (gray.depth() != CV_8U) return imdecode(cv::IMREAD_GRAYSCALE);
   return gray;
 }
 

@@ -197,12 +197,16 @@ Bytes McapReader::decompress(const Chunk& chunk, const std::uint8_t* records, st
                        std::to_string(chunk.uncompressed_size));
     return Bytes(records, records + size);
   }
-  // A chunk's records are bounded by its 64-bit length field; refuse sizes
-  // no real chunk has before allocating them.
+  // Refuse sizes no real chunk has before allocating them: past 16 GiB, or
+  // more than the format can expand `size` bytes to (zstd: a 4-byte RLE
+  // block is at most 128 KiB; lz4: a match costs a byte per 255 of length).
   constexpr std::uint64_t kMaxChunk = std::uint64_t{1} << 34;  // 16 GiB
-  if (chunk.uncompressed_size > kMaxChunk)
+  const std::uint64_t max_ratio = chunk.compression == "zstd" ? 32768 : 256;
+  if (chunk.uncompressed_size > kMaxChunk ||
+      chunk.uncompressed_size > max_ratio * size + (std::uint64_t{1} << 17))
     throw InputError(where(offset) + ": Chunk record: uncompressed_size " +
-                     std::to_string(chunk.uncompressed_size) + " is implausible");
+                     std::to_string(chunk.uncompressed_size) + " is implausible for " +
+                     std::to_string(size) + " bytes of " + chunk.compression);
   Bytes out(chunk.uncompressed_size);
   if (chunk.compression == "zstd") {
     const std::size_t n = ZSTD_decompress(out.data(), out.size(), records, size);
@@ -504,7 +508,7 @@ std::optional<Record> McapReader::next() {
 }
 
 void McapReader::read_summary() {
-  summary_.emplace();
+  summary_ = Summary{};
   constexpr std::uint64_t kTail = kRecordHeader + kFooterContent + 8;
   if (size_ < 8 + kTail) throw InputError(path_ + ": too short for an MCAP file with a footer");
   const std::uint64_t footer_at = size_ - kTail;
@@ -518,6 +522,9 @@ void McapReader::read_summary() {
       parse(kFooter, Bytes(tail.begin() + kRecordHeader, tail.end() - 8), footer_at, false);
   const Footer& footer = std::get<Footer>(footer_record.body);
   if (footer.summary_start == 0) return;
+  if (footer.summary_offset_start > footer_at)
+    throw InputError(where(footer_at) + ": Footer record: summary_offset_start " +
+                     std::to_string(footer.summary_offset_start) + " is outside the file");
   const std::uint64_t end =
       footer.summary_offset_start != 0 ? footer.summary_offset_start : footer_at;
   if (footer.summary_start < 8 || footer.summary_start > end)

@@ -210,6 +210,24 @@ TEST(ImageDecoder, TruncatedOrCorruptPngNamesFileAndPlace) {
 }
 
 // Real camera files: EuRoC's own PNGs give OpenCV's pixels.
+// Found by tests/fuzz/fuzz_image: a JPEG header of 50372 x 50372 pixels made
+// OpenCV throw cv::Exception through the decoder; it is an InputError.
+TEST(ImageDecoder, AJpegOpenCvRefusesIsAnInputError) {
+  const std::string hex =
+      "ffd8ffe100000001ffdb004300303030c4c4c4c4c4c4c4c4c4c4c4c4c4c4c4c4c4c4c4ffffffffff"
+      "ff26b4c4c4c4c4c5c4c4c4c4c4c4c4c4c4c4c4c4c4c4c4c43030303030fc11131415151518ffdb00"
+      "430103040405043a0509050509140d0b261414141414141414141414141414143a2f2f1414141414"
+      "1414141428145414101414141414141414141414141414141414ffc0001108c4c4c4c40300110001"
+      "1101021101ff010000e1d81af1ffda000c03000001110211003f00";
+  Bytes jpeg;
+  for (std::size_t i = 0; i + 1 < hex.size(); i += 2)
+    jpeg.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(i, 2), nullptr, 16)));
+  const std::string message =
+      test::error_of([&] { decode_gray_image(jpeg.data(), jpeg.size(), "huge.jpg"); });
+  EXPECT_EQ(message.rfind("huge.jpg: undecodable image (", 0), 0u) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+}
+
 TEST(ImageDecoder, RealEurocFramesGiveOpenCvsPixels) {
   const std::string dir =
       std::string(FMC_SHARED_DIR) + "/data/real/euroc_v101_micro/mav0/cam0/data";

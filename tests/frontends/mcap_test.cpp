@@ -253,6 +253,48 @@ TEST(Mcap, CutOrCorruptFilesAreOneLineErrors) {
   }
 }
 
+// Found by tests/fuzz/fuzz_mcap: a Footer whose summary_offset_start lies
+// past the footer itself asked for a summary section of 2^64 bytes less a
+// little (std::length_error, uncaught); a zstd chunk of a few bytes claiming
+// 2 GB uncompressed allocated them. Each is an InputError naming the field.
+TEST(Mcap, FuzzFoundHeadersAreOneLineErrors) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"summary_offset_start",
+       "894d434150300d0a01080000000000000000000000000000000f040000000000000073c3faeb0b2e"
+       "00000000000000000000000000000005000000000000000000000000000000000000000000000000"
+       "000000000000000000000000000e11000000000000000b2600000000000000370000000000000002"
+       "140000000000000026000000000000005d000000000000c33989a619894d434150300d0a"},
+      {"uncompressed_size",
+       "894d434150300d0a010800000000000000000000000000000006d500000000000000020095959595"
+       "95959595959595959501954295800000000000959595950000000000400100000000000000000000"
+       "00000000000000000000000000000000000000000000000000000000000000000000000000000000"
+       "000000000000000089010000000000002d4d434150300d080a01000000009dc0e9b5021400000000"
+       "00000002000d0a6d0300000000000000019595959595959595420100800000000095959595000000"
+       "00004001000000000000000000000000000000000000000000000000000000000000000000000000"
+       "000000000000000000000000000002032445330a1f04000000000000009dc0e9b50b2eec2d2d0040"
+       "600000000000000000000106000000000000000000000000010000000000000000000046696c6501"
+       "000050300d0a"}};
+  for (const auto& [field, hex] : cases) {
+    std::string bytes;
+    for (std::size_t i = 0; i + 1 < hex.size(); i += 2)
+      bytes.push_back(static_cast<char>(std::stoi(hex.substr(i, 2), nullptr, 16)));
+    const fs::path path = test::temp_path("fuzz_" + field + ".mcap");
+    std::ofstream(path, std::ios::binary)
+        .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    try {
+      mcap::McapReader reader(path.string());
+      while (reader.next()) {
+      }
+      (void)reader.summary();
+      ADD_FAILURE() << field << ": read without error";
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(path.string()), std::string::npos) << what;
+      EXPECT_NE(what.find(field), std::string::npos) << what;
+    }
+  }
+}
+
 // Written with each compression and read back, walked and through the
 // index: the same messages, in order, on the same channels and schemas, in
 // several chunks (a message larger than a chunk among them).
