@@ -162,6 +162,14 @@ std::optional<cv::Mat> decode_gray8_png(const std::uint8_t* data, std::size_t si
 cv::Mat decode_gray_image(const std::uint8_t* data, std::size_t size, const std::string& origin) {
   if (std::optional<cv::Mat> png = decode_gray8_png(data, size, origin)) return std::move(*png);
   if (size == 0) throw InputError(origin + ": empty image file");
+  // Only PNG and JPEG go on to OpenCV: imdecode would try every codec it
+  // has (DICOM, JPEG 2000, TIFF, ...), and one of them aborts on a
+  // malformed header (GDCM's assert, found by tests/fuzz/fuzz_image).
+  static constexpr std::uint8_t kPng[] = {0x89, 'P', 'N', 'G', 0x0d, 0x0a, 0x1a, 0x0a};
+  static constexpr std::uint8_t kJpeg[] = {0xff, 0xd8, 0xff};
+  const bool png = size >= sizeof kPng && std::memcmp(data, kPng, sizeof kPng) == 0;
+  const bool jpeg = size >= sizeof kJpeg && std::memcmp(data, kJpeg, sizeof kJpeg) == 0;
+  if (!png && !jpeg) throw InputError(origin + ": not a PNG or JPEG image");
   const cv::Mat bytes(1, static_cast<int>(size), CV_8UC1, const_cast<std::uint8_t*>(data));
   const auto imdecode = [&](int flags) {
     try {

@@ -3,8 +3,8 @@
 // most camera drivers write, are decoded here: libdeflate inflates the whole
 // image data at once, where libpng streams it row by row through zlib (a third
 // of the time, experiments/pipeline_benchmark/README.md).
-// Every other format (JPEG, 16-bit, colour, palette, interlaced, transparency)
-// goes to OpenCV; the pixels are the same either way.
+// Every other PNG (16-bit, colour, palette, interlaced, transparency) and JPEG
+// goes to OpenCV; the pixels are the same either way. Nothing else is read.
 #pragma once
 
 #include <cstddef>

@@ -228,6 +228,26 @@ TEST(ImageDecoder, AJpegOpenCvRefusesIsAnInputError) {
   EXPECT_EQ(message.find('\n'), std::string::npos) << message;
 }
 
+// Found by tests/fuzz/fuzz_image: bytes that are no PNG or JPEG but carry
+// DICOM's "DICM" at byte 128 went through imdecode to GDCM, whose assert
+// aborted the process; only PNG and JPEG reach OpenCV now.
+TEST(ImageDecoder, OnlyPngAndJpegReachOpenCv) {
+  const std::string hex =
+      "89504e470d0a1a0d0a1affd8ff01ffdb004300030202fdfdfdf7f3f5f3ed0b0a0b0ba5a5a5a5a5a5"
+      "a5a5a5a5a5a5a5a5a5a5a5a5a5a5a5a5a50d0e12100d0e110e101113141515150c0f171816141812"
+      "141d14ffdb094301035ef1ffda000a0000630c0c0300402a17e154c5420b10060001110211ffffa5"
+      "ffffff8000f13f414449434d0232";
+  Bytes dicom;
+  for (std::size_t i = 0; i + 1 < hex.size(); i += 2)
+    dicom.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(i, 2), nullptr, 16)));
+  EXPECT_EQ(test::error_of([&] { decode_gray_image(dicom.data(), dicom.size(), "x.dcm"); }),
+            "x.dcm: not a PNG or JPEG image");
+  std::vector<std::uint8_t> bmp;
+  ASSERT_TRUE(cv::imencode(".bmp", noisy_gradient(8, 8, 1), bmp));
+  EXPECT_EQ(test::error_of([&] { decode_gray_image(bmp.data(), bmp.size(), "x.bmp"); }),
+            "x.bmp: not a PNG or JPEG image");
+}
+
 TEST(ImageDecoder, RealEurocFramesGiveOpenCvsPixels) {
   const std::string dir =
       std::string(FMC_SHARED_DIR) + "/data/real/euroc_v101_micro/mav0/cam0/data";
