@@ -11,6 +11,7 @@
 
 #include "core/error.hpp"
 #include "tests/support/error_message.hpp"
+#include "tests/support/hex.hpp"
 
 namespace fmc {
 namespace {
@@ -219,9 +220,7 @@ TEST(ImageDecoder, AJpegOpenCvRefusesIsAnInputError) {
       "430103040405043a0509050509140d0b261414141414141414141414141414143a2f2f1414141414"
       "1414141428145414101414141414141414141414141414141414ffc0001108c4c4c4c40300110001"
       "1101021101ff010000e1d81af1ffda000c03000001110211003f00";
-  Bytes jpeg;
-  for (std::size_t i = 0; i + 1 < hex.size(); i += 2)
-    jpeg.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(i, 2), nullptr, 16)));
+  const Bytes jpeg = test::bytes_from_hex(hex);
   const std::string message =
       test::error_of([&] { decode_gray_image(jpeg.data(), jpeg.size(), "huge.jpg"); });
   EXPECT_EQ(message.rfind("huge.jpg: undecodable image (", 0), 0u) << message;
@@ -237,9 +236,7 @@ TEST(ImageDecoder, OnlyPngAndJpegReachOpenCv) {
       "a5a5a5a5a5a5a5a5a5a5a5a5a5a5a5a5a50d0e12100d0e110e101113141515150c0f171816141812"
       "141d14ffdb094301035ef1ffda000a0000630c0c0300402a17e154c5420b10060001110211ffffa5"
       "ffffff8000f13f414449434d0232";
-  Bytes dicom;
-  for (std::size_t i = 0; i + 1 < hex.size(); i += 2)
-    dicom.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(i, 2), nullptr, 16)));
+  const Bytes dicom = test::bytes_from_hex(hex);
   EXPECT_EQ(test::error_of([&] { decode_gray_image(dicom.data(), dicom.size(), "x.dcm"); }),
             "x.dcm: not a PNG or JPEG image");
   std::vector<std::uint8_t> bmp;

@@ -16,6 +16,7 @@
 
 #include "core/error.hpp"
 #include "frontends/mcap_writer.hpp"
+#include "tests/support/hex.hpp"
 #include "tests/support/json.hpp"
 #include "tests/support/read_file.hpp"
 #include "tests/support/temp_path.hpp"
@@ -275,12 +276,11 @@ TEST(Mcap, FuzzFoundHeadersAreOneLineErrors) {
        "600000000000000000000106000000000000000000000000010000000000000000000046696c6501"
        "000050300d0a"}};
   for (const auto& [field, hex] : cases) {
-    std::string bytes;
-    for (std::size_t i = 0; i + 1 < hex.size(); i += 2)
-      bytes.push_back(static_cast<char>(std::stoi(hex.substr(i, 2), nullptr, 16)));
+    const std::vector<std::uint8_t> bytes = test::bytes_from_hex(hex);
     const fs::path path = test::temp_path("fuzz_" + field + ".mcap");
     std::ofstream(path, std::ios::binary)
-        .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+        .write(reinterpret_cast<const char*>(bytes.data()),
+               static_cast<std::streamsize>(bytes.size()));
     try {
       mcap::McapReader reader(path.string());
       while (reader.next()) {
