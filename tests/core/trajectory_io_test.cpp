@@ -33,7 +33,7 @@ TEST(Time, ParsesDecimalSecondsExactly) {
   EXPECT_FALSE(parse_seconds("").has_value());
   EXPECT_FALSE(parse_seconds("nan").has_value());
   // Beyond int64 nanoseconds (9223372036.85 s): refused, not overflowed
-  // (tests/fuzz/fuzz_trajectory found 9305031105.0).
+  // (tests/fuzz/fuzz_delimited_files found 9305031105.0).
   EXPECT_EQ(parse_seconds("9223372035.999999999"), 9'223'372'035'999'999'999LL);
   EXPECT_FALSE(parse_seconds("9305031105.0").has_value());
   EXPECT_FALSE(parse_seconds("99999999999").has_value());
@@ -78,7 +78,7 @@ TEST(TrajectoryIo, BadTumLinesNameFileAndLine) {
   EXPECT_EQ(error_of([] { read_tum("/nonexistent/x.tum"); }),
             "/nonexistent/x.tum: cannot open file");
   // A line of a form feed alone is blank, as the whitespace split reads it
-  // (tests/fuzz/fuzz_trajectory found it read as a line of no fields).
+  // (tests/fuzz/fuzz_delimited_files found it read as a line of no fields).
   const std::string form_feed = write_temp("ff.tum", "\f\n\v\n0.0 0 0 0 0 0 0 1\n");
   EXPECT_EQ(read_trajectory(form_feed).size(), 1u);
   EXPECT_TRUE(read_trajectory(write_temp("ff_only.tum", "\f")).empty());
