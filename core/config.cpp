@@ -143,7 +143,10 @@ void reject_duplicate_keys(const YAML::Node& node, const std::string& name,
   if (node.IsMap()) {
     std::set<std::string> seen;
     for (const auto& item : node) {
-      if (!item.first.IsScalar()) continue;
+      if (!item.first.IsScalar())
+        throw ConfigError(name + ":" + std::to_string(item.first.Mark().line + 1) + ": " +
+                          (path.empty() ? std::string("(top level)") : path) +
+                          ": a map key must be a name, not a list, a map or null");
       const std::string key = item.first.Scalar();
       if (!seen.insert(key).second)
         throw ConfigError(name + ":" + std::to_string(item.first.Mark().line + 1) + ": " +
@@ -176,7 +179,12 @@ struct ConfigOrigins {
     at[path] = Origin{file, line_of(node.Mark(), line)};
     if (node.IsMap()) {
       for (const auto& entry : node) {
-        record(entry.second, joined_path(path, entry.first.as<std::string>()), file,
+        // Keys are names (ConfigNode::parse refuses others); a --set value's
+        // map keys are checked here.
+        if (!entry.first.IsScalar())
+          throw ConfigError(*file + ": " + (path.empty() ? std::string("(top level)") : path) +
+                            ": a map key must be a name, not a list, a map or null");
+        record(entry.second, joined_path(path, entry.first.Scalar()), file,
                line_of(entry.first.Mark(), line), marked);
       }
     } else if (node.IsSequence()) {

@@ -28,6 +28,20 @@ TEST(Config, MalformedYamlNamesFileLineAndColumn) {
   EXPECT_EQ(message.find('\n'), std::string::npos) << "one line: " << message;
 }
 
+// A map key that is a list or a map (tests/fuzz/fuzz_config found one made
+// yaml-cpp throw a bad conversion out of the reader): an error naming the file,
+// the line and the map, in a file and in a --set value.
+TEST(Config, MapKeysThatAreNotNamesAreErrors) {
+  const std::string path = write_temp("list_key.yaml", "svio:\n  window:\n    ? [a, b]\n    : 1\n");
+  EXPECT_EQ(error_of([&] { ConfigNode::load_file(path); }),
+            path + ":3: svio.window: a map key must be a name, not a list, a map or null");
+  const std::string plain = write_temp("plain.yaml", "svio: {window: {keyframes: 10}}\n");
+  const std::string message = error_of(
+      [&] { ConfigNode::load_file(plain, {ConfigOverride::parse("svio.window={[1]: 2}")}); });
+  EXPECT_NE(message.find("a map key must be a name"), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+}
+
 TEST(Config, MissingFileIsAnError) {
   EXPECT_NE(error_of([] {
               ConfigNode::load_file("/nonexistent/x.yaml");
