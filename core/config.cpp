@@ -256,7 +256,8 @@ std::size_t select_element(const YAML::Node& list, const std::string& selector,
   if (!list.IsSequence())
     throw ConfigError(where + ": not a list, cannot select [" + selector + "]");
   if (!selector.empty() && std::all_of(selector.begin(), selector.end(), ::isdigit)) {
-    const std::size_t index = std::stoul(selector);
+    // Past nine digits no list is that long (and stoul would overflow).
+    const std::size_t index = selector.size() <= 9 ? std::stoul(selector) : list.size();
     if (index >= list.size()) {
       throw ConfigError(where + ": no element [" + selector + "] (the list has " +
                         std::to_string(list.size()) + ")");

@@ -40,6 +40,13 @@ TEST(Config, MapKeysThatAreNotNamesAreErrors) {
       [&] { ConfigNode::load_file(plain, {ConfigOverride::parse("svio.window={[1]: 2}")}); });
   EXPECT_NE(message.find("a map key must be a name"), std::string::npos) << message;
   EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  // An index past any list's length, past what stoul holds too (fuzz_config).
+  const std::string list = write_temp("list.yaml", "fusion: {factors: [{type: a}]}\n");
+  EXPECT_NE(error_of([&] {
+              ConfigNode::load_file(
+                  list, {ConfigOverride::parse("fusion.factors[99999999999999999999999].w=1")});
+            }).find("no element [99999999999999999999999] (the list has 1)"),
+            std::string::npos);
 }
 
 TEST(Config, MissingFileIsAnError) {
