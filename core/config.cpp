@@ -138,6 +138,12 @@ std::string joined_path(const std::string& parent, const std::string& key) {
 
 // YAML keeps both of two equal keys in a map and a lookup finds the first:
 // the value the user wrote last would be ignored without a word.
+// The message for a map key at `path` that is a list, a map or null.
+std::string key_not_a_name(const std::string& path) {
+  return (path.empty() ? std::string("(top level)") : path) +
+         ": a map key must be a name, not a list, a map or null";
+}
+
 void reject_duplicate_keys(const YAML::Node& node, const std::string& name,
                            const std::string& path) {
   if (node.IsMap()) {
@@ -145,8 +151,7 @@ void reject_duplicate_keys(const YAML::Node& node, const std::string& name,
     for (const auto& item : node) {
       if (!item.first.IsScalar())
         throw ConfigError(name + ":" + std::to_string(item.first.Mark().line + 1) + ": " +
-                          (path.empty() ? std::string("(top level)") : path) +
-                          ": a map key must be a name, not a list, a map or null");
+                          key_not_a_name(path));
       const std::string key = item.first.Scalar();
       if (!seen.insert(key).second)
         throw ConfigError(name + ":" + std::to_string(item.first.Mark().line + 1) + ": " +
@@ -181,9 +186,7 @@ struct ConfigOrigins {
       for (const auto& entry : node) {
         // Keys are names (ConfigNode::parse refuses others); a --set value's
         // map keys are checked here.
-        if (!entry.first.IsScalar())
-          throw ConfigError(*file + ": " + (path.empty() ? std::string("(top level)") : path) +
-                            ": a map key must be a name, not a list, a map or null");
+        if (!entry.first.IsScalar()) throw ConfigError(*file + ": " + key_not_a_name(path));
         record(entry.second, joined_path(path, entry.first.Scalar()), file,
                line_of(entry.first.Mark(), line), marked);
       }
