@@ -13,6 +13,7 @@
 #include "apps/progress.hpp"
 #include "core/error.hpp"
 #include "core/euroc_layout.hpp"
+#include "core/json_string.hpp"
 #include "frontends/ros2_bag_stream.hpp"
 #include "frontends/ros_bag.hpp"
 #include "frontends/rosbag2.hpp"
@@ -70,21 +71,6 @@ BagSummary summarize(const std::string& path) {
 
 double frequency_hz(const BagTopicSummary& t) {
   return t.count > 1 && t.last > t.first ? (t.count - 1) / ns_to_seconds(t.last - t.first) : 0.0;
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      char buffer[8];
-      std::snprintf(buffer, sizeof buffer, "\\u%04x", c);
-      out += buffer;
-      continue;
-    }
-    out += c;
-  }
-  return out + "\"";
 }
 
 int bag_info(int argc, const char* const* argv) {

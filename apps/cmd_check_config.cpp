@@ -11,6 +11,7 @@
 #include "graph/global_pose_graph.hpp"
 #include "graph/svio_odometry.hpp"
 #include "sim/drift_flight.hpp"
+#include "sim/fault_injection.hpp"
 
 namespace fmc {
 
@@ -23,7 +24,7 @@ int run_check_config(int argc, const char* const* argv) {
   args.option("kind", "KIND",
               "pipeline | camchain | imu | euroc (FILE: an EuRoC/ASL folder's mav0/*/sensor.yaml) "
               "| tag_map | "
-              "flight",
+              "flight | faults (a run --faults file)",
               "pipeline");
   args.flag("verbose", "echo every value read");
   if (!args.parse(argc, argv)) return 0;
@@ -53,6 +54,10 @@ int run_check_config(int argc, const char* const* argv) {
     if (!euroc) throw InputError(file + ": no mav0/cam0/sensor.yaml (not an EuRoC/ASL folder)");
     print_cameras(euroc->cameras);
     print_imu(euroc->imu);
+  } else if (kind == "faults") {
+    const FaultPlan plan = read_fault_plan_file(file);
+    std::printf("faults: %zu, seed %llu\n", plan.faults.size(), plan.seed);
+    for (const Fault& f : plan.faults) std::printf("  %s\n", describe(f).c_str());
   } else if (kind == "tag_map") {
     const TagMap map = read_tag_map_file(file);
     for (const auto& b : map.bundles) {

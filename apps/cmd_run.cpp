@@ -18,6 +18,7 @@
 #include "apps/run_input.hpp"
 #include "apps/svio_log.hpp"
 #include "core/error.hpp"
+#include "core/json_string.hpp"
 #include "core/output_file.hpp"
 #include "eval/trajectory_metrics.hpp"
 #include "graph/fmc_svil_pipeline.hpp"
@@ -83,6 +84,10 @@ struct RunTotals {
   std::map<std::string, long> atm_verdicts;  // ATM measurements by verdict
   // Frames SVIO could not estimate: in IMU gaps, after the IMU's last sample.
   long imu_gaps = 0, frames_in_imu_gaps = 0, frames_after_imu = 0;
+  SvioOdometry::FrameStreamCounts frame_stream;
+  // Injected faults (--faults, a simulator config's faults:), when any.
+  std::vector<std::string> faults;
+  FaultCounts fault_counts;
 };
 
 void write_timing(const std::string& path, const FmcSvilPipeline& pipeline, const RunTotals& r,
@@ -142,6 +147,23 @@ void write_metrics(const std::string& path, const RunEvaluation& e, const RunTot
   out << head << "\"duration_s\": " << flight_s << ", \"frames\": " << r.frames;
   out << ", \"imu_gaps\": " << r.imu_gaps << ", \"frames_in_imu_gaps\": " << r.frames_in_imu_gaps
       << ", \"frames_after_imu\": " << r.frames_after_imu;
+  out << ", \"frame_stream\": {\"repeated\": " << r.frame_stream.repeated
+      << ", \"out_of_order\": " << r.frame_stream.out_of_order
+      << ", \"gaps\": " << r.frame_stream.gaps << ", \"missing\": " << r.frame_stream.missing
+      << "}";
+  if (!r.faults.empty()) {
+    const FaultCounts& c = r.fault_counts;
+    out << ", \"faults\": {\"injected\": [";
+    for (std::size_t i = 0; i < r.faults.size(); ++i)
+      out << (i > 0 ? ", " : "") << json_string(r.faults[i]);
+    out << "], \"frames_dropped\": " << c.frames_dropped
+        << ", \"frames_duplicated\": " << c.frames_duplicated
+        << ", \"frames_reordered\": " << c.frames_reordered
+        << ", \"frames_altered\": " << c.frames_altered
+        << ", \"frames_occluded\": " << c.frames_occluded
+        << ", \"frames_retimed\": " << c.frames_retimed << ", \"imu_dropped\": " << c.imu_dropped
+        << ", \"imu_spiked\": " << c.imu_spiked << ", \"imu_clipped\": " << c.imu_clipped << "}";
+  }
   if (!r.atm_verdicts.empty()) {
     out << ", \"atm\": {";
     const char* separator = "";
@@ -216,6 +238,13 @@ int run_run(int argc, const char* const* argv) {
   input_options.data = args.get("data");
   RunInput input = open_run_input(input_options);
   if (!args.flag_set("quiet")) std::fprintf(stderr, "%s\n", calibration_line(input).c_str());
+  RunTotals totals;
+  for (const Fault& f : input.faults.faults) {
+    totals.faults.push_back(describe(f));
+    if (!args.flag_set("quiet"))
+      std::fprintf(stderr, "fault injected (%s): %s\n", input.faults_source.c_str(),
+                   totals.faults.back().c_str());
+  }
   FmcSvilPipeline pipeline(pipeline_config, input.cameras, input.imu, input.tag_map, *registries);
 
   const std::string out = args.get("out");
@@ -238,7 +267,6 @@ int run_run(int argc, const char* const* argv) {
              "stereo_scale,ambiguity_ratio,position_sigma_m,search,atm_ms,frame_ms\n";
 
   Trajectory online, svio;
-  RunTotals totals;
   const ProgressLine progress("run", "frame", args.flag_set("quiet"));
   const std::size_t frames = input.stream->stereo_frames();
   const auto wall0 = std::chrono::steady_clock::now();
@@ -319,6 +347,13 @@ int run_run(int argc, const char* const* argv) {
   totals.imu_gaps = pipeline.svio().imu_gaps();
   totals.frames_in_imu_gaps = pipeline.svio().frames_dropped_in_imu_gaps();
   totals.frames_after_imu = pipeline.svio().frames_waiting_for_imu();
+  totals.frame_stream = pipeline.svio().frame_stream_counts();
+  if (input.fault_stream != nullptr) totals.fault_counts = input.fault_stream->counts();
+  if (const auto& c = totals.frame_stream; c.repeated + c.out_of_order > 0)
+    std::fprintf(stderr,
+                 "fmc-svil run: warning: %s: %ld frames repeated a stamp and %ld came out of "
+                 "order; skipped (metrics.json frame_stream)\n",
+                 input.stream->name().c_str(), c.repeated, c.out_of_order);
   if (const std::string unestimated = pipeline.svio().unestimated_frames_summary();
       !unestimated.empty())
     std::fprintf(stderr, "fmc-svil run: warning: %s\n", unestimated.c_str());
@@ -349,6 +384,8 @@ int run_run(int argc, const char* const* argv) {
   std::printf("run on %s: %zu frames, %zu poses, %.1f s of flight%s\n",
               input.stream->name().c_str(), totals.frames, svio.size(), flight_s,
               g_interrupted ? " (interrupted)" : "");
+  if (const auto& c = totals.frame_stream; c.gaps > 0)
+    std::printf("  camera stream: %ld gaps, ~%ld frames missing\n", c.gaps, c.missing);
   std::printf("  SVIO health: ok %.1f s, degraded %.1f s, %ld restarts, %ld rebuilds\n",
               health.seconds(SvioHealth::kOk), health.seconds(SvioHealth::kDegraded),
               health.restarts(), health.rebuilds());

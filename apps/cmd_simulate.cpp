@@ -29,7 +29,14 @@ int run_simulate(int argc, const char* const* argv) {
   args.flag("quiet", "no progress output");
   if (!args.parse(argc, argv)) return 0;
   set_config_echo(args.flag_set("verbose"));
-  SimulationConfig config = read_simulation_config(ConfigNode::load_file(args.get("CONFIG")));
+  const ConfigNode root = ConfigNode::load_file(args.get("CONFIG"));
+  SimulationConfig config = read_simulation_config(root);
+  if (root.has("faults") && !args.flag_set("quiet"))
+    std::fprintf(stderr,
+                 "fmc-svil simulate: note: %s: faults: apply where the flight is streamed "
+                 "(fmc-svil run --data %s) or given by run --faults; the written flight is "
+                 "clean\n",
+                 args.get("CONFIG").c_str(), args.get("CONFIG").c_str());
   if (args.find("seed")) {
     config.seed = static_cast<unsigned long long>(args.get_int("seed"));
     config.world.seed = config.imu.seed = config.seed;

@@ -150,8 +150,12 @@ RunInput open_whole_run_input(const RunInputOptions& o) {
   }
   if (ends_with(data, ".yaml") || ends_with(data, ".yml")) {
     in.kind = "sim";
-    const SimulationConfig config =
-        read_simulation_config(ConfigNode::load_file(data, o.simulator_overrides));
+    const ConfigNode root = ConfigNode::load_file(data, o.simulator_overrides);
+    const SimulationConfig config = read_simulation_config(root);
+    if (root.has("faults")) {
+      in.faults = read_fault_plan(root["faults"], config.seed);
+      in.faults_source = data;
+    }
     auto flight = std::make_shared<const SimulatedFlight>(config, o.duration_s);
     in.cameras = config.cameras;
     in.imu = config.imu_calibration;
@@ -163,6 +167,7 @@ RunInput open_whole_run_input(const RunInputOptions& o) {
       in.tag_map = flight->world().mapped_tags;
       in.tag_map_source = data + " (the simulated world's map)";
     }
+    in.true_tags = flight->world().true_tags;
     for (const GroundTruthState& s : flight->ground_truth())
       in.ground_truth.push_back({s.t, s.T_world_body});
     in.stream = std::make_unique<SimulatedFlightStream>(flight, "sim:" + data, o.start_s);
@@ -178,6 +183,33 @@ RunInput open_run_input(const RunInputOptions& o) {
   RunInput in = open_whole_run_input(o);
   // The simulator starts late itself (no frames rendered for nothing).
   if (o.start_s > 0.0 && in.kind != "sim") in.stream = skip_start(std::move(in.stream), o.start_s);
+  if (o.faults) {
+    in.faults = read_fault_plan_file(*o.faults);
+    in.faults_source = *o.faults;
+  }
+  if (in.faults.empty()) return in;
+  for (const Fault& f : in.faults.faults) {
+    if (is_map_fault(f.type) && !in.tag_map)
+      throw InputError(f.where + ": " + to_string(f.type) +
+                       " changes the tag map; this run has none");
+  }
+  FaultScene scene;
+  scene.cameras = in.cameras;
+  scene.T_world_imu = in.ground_truth;
+  if (in.true_tags)
+    scene.world_tags = *in.true_tags;
+  else if (in.tag_map)
+    scene.world_tags = *in.tag_map;
+  if (in.tag_map) {
+    in.tag_map = apply_map_faults(*in.tag_map, in.faults);
+    in.tag_map_source += " (with the tag faults of " + in.faults_source + ")";
+  }
+  if (in.faults.has_stream_faults()) {
+    auto faulty =
+        std::make_unique<FaultInjectingStream>(std::move(in.stream), in.faults, std::move(scene));
+    in.fault_stream = faulty.get();
+    in.stream = std::move(faulty);
+  }
   return in;
 }
 
@@ -202,6 +234,10 @@ void add_run_input_arguments(ArgParser& args) {
   args.option("start", "S",
               "skip the input's first S seconds, as a recording cut mid-flight (the simulator "
               "renders from S on; SVIO then starts dynamic, svio.initialization.mode)");
+  args.option("faults", "FILE",
+              "inject the faults listed in FILE (faults: [{type: frame_drops, start_s: 30, "
+              "duration_s: 1, probability: 1}, ...], seed:) into the input, in place of a "
+              "simulator config's faults: (sim/fault_injection.hpp lists the types)");
   add_pipeline_override_argument(args);
   args.repeated_option("sim-set", "KEY=VALUE",
                        "simulator only: override a simulator value, e.g. render.lighting=cloudy");
@@ -219,6 +255,7 @@ RunInputOptions run_input_options(const ArgParser& args, const ConfigNode* pipel
   if (o.duration_s > 0.0 && o.start_s >= o.duration_s)
     throw UsageError("--start must be before the end of --duration");
   o.simulator_overrides = parsed_overrides(args, "sim-set");
+  if (args.find("faults")) o.faults = args.get("faults");
   o.pipeline = pipeline;
   return o;
 }

@@ -20,6 +20,7 @@
 #include "core/tag_map.hpp"
 #include "core/trajectory_io.hpp"
 #include "frontends/sensor_stream.hpp"
+#include "sim/fault_injection.hpp"
 
 namespace fmc {
 
@@ -29,7 +30,8 @@ struct RunInputOptions {
   double duration_s = 0.0;                          // simulator only: the first S seconds (0: all)
   double start_s = 0.0;                             // the first S seconds skipped (cut mid-flight)
   std::vector<ConfigOverride> simulator_overrides;  // simulator only: --sim-set KEY=VALUE
-  const ConfigNode* pipeline = nullptr;             // for sensors: and tag_map:
+  std::optional<std::string> faults;     // --faults FILE (in place of a simulator config's faults:)
+  const ConfigNode* pipeline = nullptr;  // for sensors: and tag_map:
 };
 
 struct RunInput {
@@ -41,6 +43,12 @@ struct RunInput {
   Trajectory ground_truth;  // IMU frame in the world, empty when unknown
   // Where each came from, for the resolved config.
   std::string camchain_source, imu_source, tag_map_source;
+  // Injected faults (sim/fault_injection.hpp): the plan and where it came
+  // from, and the stream that applies them (inside `stream`) for its counts.
+  FaultPlan faults;
+  std::string faults_source;
+  const FaultInjectingStream* fault_stream = nullptr;
+  std::optional<TagMap> true_tags;  // where the tags are, when known (the simulator)
 };
 
 RunInput open_run_input(const RunInputOptions& options);
@@ -49,7 +57,8 @@ std::string calibration_line(const RunInput& input);
 
 class ArgParser;
 // The options shared by the commands that read a flight: --camchain, --imu,
-// --duration, --set (pipeline overrides) and --sim-set (simulator overrides).
+// --duration, --start, --faults, --set (pipeline overrides) and --sim-set
+// (simulator overrides).
 void add_run_input_arguments(ArgParser& args);
 // RunInputOptions from those (data and tag map are the caller's).
 RunInputOptions run_input_options(const ArgParser& args, const ConfigNode* pipeline);

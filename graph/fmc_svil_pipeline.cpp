@@ -63,6 +63,10 @@ FmcSvilPipeline::~FmcSvilPipeline() = default;
 
 PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
   PipelineOutput out;
+  if (event.kind == SensorEvent::Kind::kStereo && !svio_->takes_frame(event.stereo.t)) {
+    svio_->process(event);  // skipped and counted there: not after the previous frame
+    return out;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   std::future<AtmMeasurement> atm;
   TagSearch search;

@@ -1,5 +1,6 @@
 #include "graph/svio_odometry.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -248,6 +249,29 @@ NavigationState propagate(NavigationState s, const ImuSample& a, const ImuSample
 std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
   std::vector<SvioEstimate> out;
   if (event.kind == SensorEvent::Kind::kStereo) {
+    const TimeNs t = event.stereo.t;
+    if (!takes_frame(t)) {
+      ++(t == *last_frame_t_ ? frame_counts_.repeated : frame_counts_.out_of_order);
+      return out;
+    }
+    if (last_frame_t_) {
+      const TimeNs interval = t - *last_frame_t_;
+      if (frame_period_ns_ == 0) {
+        constexpr std::size_t kPeriodSamples = 31;
+        first_intervals_.push_back(interval);
+        if (first_intervals_.size() == kPeriodSamples) {
+          std::nth_element(first_intervals_.begin(), first_intervals_.begin() + kPeriodSamples / 2,
+                           first_intervals_.end());
+          frame_period_ns_ = first_intervals_[kPeriodSamples / 2];
+        }
+      } else if (2 * interval > 3 * frame_period_ns_) {
+        ++frame_counts_.gaps;
+        frame_counts_.missing += std::max<long>(
+            1,
+            std::lround(static_cast<double>(interval) / static_cast<double>(frame_period_ns_)) - 1);
+      }
+    }
+    last_frame_t_ = t;
     const auto t0 = std::chrono::steady_clock::now();
     PendingFrame frame;
     frame.t_imu = event.stereo.t + timeshift_ns_;

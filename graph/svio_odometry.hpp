@@ -95,6 +95,15 @@ class SvioOdometry {
   long frames_dropped_in_imu_gaps() const { return imu_gap_frames_; }
   // Frames the IMU has not reached (at the end of a stream: after its last sample).
   long frames_waiting_for_imu() const { return static_cast<long>(pending_.size()); }
+  // The camera stream's account: frames whose stamp is not after the previous
+  // frame's (skipped: repeated at the same stamp, or out of order), and gaps
+  // in it (an interval over 1.5 camera periods; the period is the median of
+  // the first 31 intervals) with the frames they are estimated to miss.
+  bool takes_frame(TimeNs t) const { return !last_frame_t_ || t > *last_frame_t_; }
+  struct FrameStreamCounts {
+    long repeated = 0, out_of_order = 0, gaps = 0, missing = 0;
+  };
+  const FrameStreamCounts& frame_stream_counts() const { return frame_counts_; }
   // "N frames not estimated: ..." naming both causes, or empty when every
   // frame the IMU covered was estimated.
   std::string unestimated_frames_summary() const;
@@ -144,6 +153,10 @@ class SvioOdometry {
   long frames_since_start_ = 0;
   long dropped_ = 0;
   long imu_gaps_ = 0, imu_gap_frames_ = 0;
+  std::optional<TimeNs> last_frame_t_;
+  std::vector<TimeNs> first_intervals_;  // until the camera period is known
+  TimeNs frame_period_ns_ = 0;
+  FrameStreamCounts frame_counts_;
   bool gyro_refined_ = false;
   std::vector<Eigen::Quaterniond> pnp_keyframe_rotations_;  // PnP phase, oldest first
   bool pnp_keyframes_complete_ = true;

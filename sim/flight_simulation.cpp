@@ -23,7 +23,7 @@ Eigen::Matrix3d d455_R_body_imu() {
 }
 
 SimulationConfig read_simulation_config(const ConfigNode& root) {
-  root.expect_keys({"world", "flight", "camera", "imu", "render", "seed"});
+  root.expect_keys({"world", "flight", "camera", "imu", "render", "seed", "faults"});
   SimulationConfig c;
   c.seed = static_cast<unsigned long long>(root.get_or("seed", 1));
   if (const auto w = root.find("world")) c.world = read_bridge_world_config(*w);

@@ -29,7 +29,7 @@ fmc_add_test(core_tests SOURCES core/geometry_test.cpp core/config_test.cpp core
 fmc_add_test(factor_tests SOURCES factors/factor_jacobian_test.cpp factors/registry_test.cpp factors/imu_preintegration_test.cpp factors/imu_preintegration_euroc_test.cpp
   factors/tag_photometric_factor_test.cpp DEPS fmc_factors fmc_sim fmc_frontends fmc_eval)
 add_dependencies(factor_tests fmc_altitude_factor)
-fmc_add_test(graph_tests SOURCES graph/factor_graph_test.cpp graph/global_pose_graph_test.cpp graph/atm_estimator_test.cpp graph/joint_tag_estimator_test.cpp graph/marginalization_test.cpp graph/gyro_bias_alignment_test.cpp graph/sliding_window_estimator_test.cpp graph/svio_health_test.cpp graph/svio_real_data_test.cpp graph/svio_start_test.cpp graph/tag_search_test.cpp DEPS fmc_graph fmc_sim fmc_eval)
+fmc_add_test(graph_tests SOURCES graph/factor_graph_test.cpp graph/global_pose_graph_test.cpp graph/atm_estimator_test.cpp graph/joint_tag_estimator_test.cpp graph/marginalization_test.cpp graph/gyro_bias_alignment_test.cpp graph/sliding_window_estimator_test.cpp graph/svio_health_test.cpp graph/svio_real_data_test.cpp graph/svio_start_test.cpp graph/svio_frame_stream_test.cpp graph/tag_search_test.cpp DEPS fmc_graph fmc_sim fmc_eval)
 add_dependencies(graph_tests fmc_altitude_factor)
 fmc_add_test(eval_tests SOURCES eval/trajectory_metrics_test.cpp DEPS fmc_eval)
 fmc_add_test(app_tests SOURCES apps/bag_test.cpp apps/cli_test.cpp apps/lab_results_test.cpp apps/run_input_test.cpp apps/run_test.cpp apps/sweep_test.cpp DEPS fmc_core fmc_apps)
@@ -41,7 +41,7 @@ add_test(NAME eval_matches_evo_reference
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_matches_evo.py $<TARGET_FILE:fmc-svil>
           ${PROJECT_SOURCE_DIR}/../shared)
 set_tests_properties(eval_matches_evo_reference PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
-fmc_add_test(sim_tests SOURCES sim/flight_imu_test.cpp DEPS fmc_sim)
+fmc_add_test(sim_tests SOURCES sim/flight_imu_test.cpp sim/fault_injection_test.cpp DEPS fmc_sim)
 fmc_add_test(frontend_tests SOURCES frontends/mcap_test.cpp frontends/rosbag2_test.cpp frontends/ros2_messages_test.cpp frontends/euroc_dataset_test.cpp frontends/image_decoder_test.cpp frontends/ros_bag_test.cpp frontends/tag_detector_test.cpp frontends/tag_pose_test.cpp frontends/tag_edge_refiner_test.cpp frontends/stereo_klt_tracker_test.cpp frontends/stationary_initializer_test.cpp frontends/pnp_test.cpp frontends/triangulation_test.cpp frontends/stereo_epipolar_test.cpp DEPS fmc_frontends fmc_sim ZLIB::ZLIB)
 fmc_add_test(render_tests SOURCES sim/render_test.cpp sim/ray_box_test.cpp DEPS fmc_sim)
 fmc_add_test(simulation_tests SOURCES sim/flight_simulation_test.cpp DEPS fmc_sim fmc_frontends)
