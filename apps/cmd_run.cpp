@@ -83,7 +83,8 @@ struct RunTotals {
   double wall_s = 0.0;
   std::map<std::string, long> atm_verdicts;  // ATM measurements by verdict
   // Frames SVIO could not estimate: in IMU gaps, after the IMU's last sample.
-  long imu_gaps = 0, frames_in_imu_gaps = 0, frames_after_imu = 0;
+  long imu_gaps = 0, imu_gaps_bridged = 0, frames_in_imu_gaps = 0, frames_after_imu = 0,
+       imu_spikes = 0, imu_clipped = 0;
   SvioOdometry::FrameStreamCounts frame_stream;
   // Injected faults (--faults, a simulator config's faults:), when any.
   std::vector<std::string> faults;
@@ -145,8 +146,10 @@ void write_metrics(const std::string& path, const RunEvaluation& e, const RunTot
   }
   std::ofstream out = open_output(path);
   out << head << "\"duration_s\": " << flight_s << ", \"frames\": " << r.frames;
-  out << ", \"imu_gaps\": " << r.imu_gaps << ", \"frames_in_imu_gaps\": " << r.frames_in_imu_gaps
-      << ", \"frames_after_imu\": " << r.frames_after_imu;
+  out << ", \"imu_gaps\": " << r.imu_gaps << ", \"imu_gaps_bridged\": " << r.imu_gaps_bridged
+      << ", \"frames_in_imu_gaps\": " << r.frames_in_imu_gaps
+      << ", \"frames_after_imu\": " << r.frames_after_imu << ", \"imu_spikes\": " << r.imu_spikes
+      << ", \"imu_clipped\": " << r.imu_clipped;
   out << ", \"frame_stream\": {\"repeated\": " << r.frame_stream.repeated
       << ", \"out_of_order\": " << r.frame_stream.out_of_order
       << ", \"gaps\": " << r.frame_stream.gaps << ", \"missing\": " << r.frame_stream.missing
@@ -345,9 +348,12 @@ int run_run(int argc, const char* const* argv) {
   std::signal(SIGINT, previous_sigint);
   std::signal(SIGTERM, previous_sigterm);
   totals.imu_gaps = pipeline.svio().imu_gaps();
+  totals.imu_gaps_bridged = pipeline.svio().imu_gaps_bridged();
   totals.frames_in_imu_gaps = pipeline.svio().frames_dropped_in_imu_gaps();
   totals.frames_after_imu = pipeline.svio().frames_waiting_for_imu();
   totals.frame_stream = pipeline.svio().frame_stream_counts();
+  totals.imu_spikes = pipeline.svio().imu_spikes();
+  totals.imu_clipped = pipeline.svio().imu_clipped();
   if (input.fault_stream != nullptr) totals.fault_counts = input.fault_stream->counts();
   if (const auto& c = totals.frame_stream; c.repeated + c.out_of_order > 0)
     std::fprintf(stderr,
@@ -386,6 +392,11 @@ int run_run(int argc, const char* const* argv) {
               g_interrupted ? " (interrupted)" : "");
   if (const auto& c = totals.frame_stream; c.gaps > 0)
     std::printf("  camera stream: %ld gaps, ~%ld frames missing\n", c.gaps, c.missing);
+  if (totals.imu_spikes > 0)
+    std::printf("  IMU: %ld single-sample spikes held out (svio.imu_spikes)\n", totals.imu_spikes);
+  if (totals.imu_clipped > 0)
+    std::printf("  IMU: %ld samples clipped at the sensor's range (saturated)\n",
+                totals.imu_clipped);
   std::printf("  SVIO health: ok %.1f s, degraded %.1f s, %ld restarts, %ld rebuilds\n",
               health.seconds(SvioHealth::kOk), health.seconds(SvioHealth::kDegraded),
               health.restarts(), health.rebuilds());

@@ -244,6 +244,7 @@ std::vector<std::string> run_arguments(const SweepSpec& spec, const SweepRun& ru
   for (const ConfigOverride& o : run.pipeline_overrides) a.insert(a.end(), {"--set", o.text()});
   for (const ConfigOverride& o : run.simulator_overrides)
     a.insert(a.end(), {"--sim-set", o.text()});
+  if (!run.faults.empty()) a.insert(a.end(), {"--faults", run.faults});
   return a;
 }
 

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "core/error.hpp"
+#include "core/trajectory_io.hpp"
 
 namespace fmc {
 namespace {
@@ -189,13 +190,21 @@ SweepSpec read_sweep_spec(const std::string& path) {
   if (const auto variants = root.find("variants")) {
     std::set<std::string> names;
     for (const ConfigNode& v : variants->elements()) {
-      v.expect_keys({"name", "set", "sim_set"});
+      v.expect_keys({"name", "set", "sim_set", "faults"});
       SweepVariant variant;
       variant.name = v.get<std::string>("name");
       if (!is_plain_name(variant.name)) v["name"].fail(kPlainNameRule);
       if (!names.insert(variant.name).second) v["name"].fail("two variants named " + variant.name);
       if (const auto set = v.find("set")) variant.pipeline = overrides_of(*set);
       if (const auto set = v.find("sim_set")) variant.simulator = overrides_of(*set);
+      if (const auto faults = v.find("faults")) {
+        variant.faults = absolute(root.directory(), faults->as<std::string>());
+        if (!file_exists(variant.faults)) (*faults).fail("no such file: " + variant.faults);
+        for (const SweepFlight& flight : spec.flights)
+          if (flight.logged())
+            (*faults).fail("faults go into a run's input; flight " + flight.name +
+                           " is logged streams (fuse)");
+      }
       spec.variants.push_back(variant);
     }
   }
@@ -247,6 +256,7 @@ std::vector<SweepRun> SweepSpec::runs() const {
         SweepRun run;
         run.flight = flight;
         run.variant = variant.name;
+        run.faults = variant.faults;
         run.pipeline_overrides = pipeline_set;
         run.pipeline_overrides.insert(run.pipeline_overrides.end(), variant.pipeline.begin(),
                                       variant.pipeline.end());

@@ -19,6 +19,7 @@
 //   variants:                             # crossed with the grid
 //     - {name: paper}
 //     - {name: covariance, set: {fusion.factors[absolute_pose].weight: {policy: covariance}}}
+//     - {name: bursts, faults: faults/bursts.yaml}   # run --faults (sim/fault_injection.hpp)
 //   slurm: {partition: batch, time: "01:00:00", cpus_per_task: 2, mem: 4G}
 #pragma once
 
@@ -52,6 +53,7 @@ struct SweepAxis {
 struct SweepVariant {
   std::string name;
   std::vector<ConfigOverride> pipeline, simulator;
+  std::string faults;  // a run --faults file (absolute), or empty
 };
 
 struct SweepRun {
@@ -60,6 +62,7 @@ struct SweepRun {
   std::string variant;                   // empty when the sweep has no variants
   std::vector<std::string> axis_values;  // one per axis, YAML text
   std::vector<ConfigOverride> pipeline_overrides, simulator_overrides;
+  std::string faults;  // the variant's --faults file, or empty
 };
 
 struct SlurmSettings {

@@ -1,5 +1,6 @@
 #include "factors/imu_preintegration.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.hpp"
@@ -61,7 +62,33 @@ void ImuPreintegrator::repropagate(const Eigen::Vector3d& accel_bias,
 // independent n_0, n_1 cannot express: they carry 2 density^2 / dt each so the
 // accumulated variance is right (checked against Monte Carlo in the tests).
 // The bias walks enter through V with dt: walk^2 / dt gives walk^2 dt per step.
+void ImuPreintegrator::add_gap(TimeNs from, TimeNs to, const ImuNoiseParameters& gap_noise) {
+  if (!(to > from)) throw Error("IMU preintegration: a gap must end after it starts");
+  gaps_.push_back({from, to, gap_noise});
+}
+
 void ImuPreintegrator::integrate(const ImuSample& from, const ImuSample& to) {
+  for (const Gap& gap : gaps_) {
+    if (from.t < gap.from || to.t > gap.to) continue;
+    // Inside a gap: steps of at most 5 ms along the straight line between the
+    // two samples, each with its own draw of the gap's noise (one long step
+    // would make position and velocity the same noise, a singular covariance).
+    constexpr TimeNs kGapStep = 5'000'000;
+    const TimeNs span = to.t - from.t;
+    const TimeNs steps = std::max<TimeNs>(1, (span + kGapStep - 1) / kGapStep);
+    ImuSample previous = from;
+    for (TimeNs k = 1; k <= steps; ++k) {
+      const ImuSample next = k == steps ? to : interpolate(from, to, from.t + span * k / steps);
+      integrate_step(previous, next, gap.noise);
+      previous = next;
+    }
+    return;
+  }
+  integrate_step(from, to, noise_);
+}
+
+void ImuPreintegrator::integrate_step(const ImuSample& from, const ImuSample& to,
+                                      const ImuNoiseParameters& noise) {
   const double dt = ns_to_seconds(to.t - from.t);
   const Eigen::Vector3d w = 0.5 * (from.gyro + to.gyro) - gyro_bias_;
   const Eigen::Vector3d a0 = from.accel - accel_bias_, a1 = to.accel - accel_bias_;
@@ -105,10 +132,10 @@ void ImuPreintegrator::integrate(const ImuSample& from, const ImuSample& to) {
   V.block<3, 3>(9, 12) = I * dt;
   V.block<3, 3>(12, 15) = I * dt;
   Eigen::Matrix<double, 18, 1> q;
-  const double na = 2.0 * noise_.accel_noise_density * noise_.accel_noise_density / dt;
-  const double ng = 2.0 * noise_.gyro_noise_density * noise_.gyro_noise_density / dt;
-  const double wa = noise_.accel_random_walk * noise_.accel_random_walk / dt;
-  const double wg = noise_.gyro_random_walk * noise_.gyro_random_walk / dt;
+  const double na = 2.0 * noise.accel_noise_density * noise.accel_noise_density / dt;
+  const double ng = 2.0 * noise.gyro_noise_density * noise.gyro_noise_density / dt;
+  const double wa = noise.accel_random_walk * noise.accel_random_walk / dt;
+  const double wg = noise.gyro_random_walk * noise.gyro_random_walk / dt;
   q << Eigen::Vector3d::Constant(na), Eigen::Vector3d::Constant(ng), Eigen::Vector3d::Constant(na),
       Eigen::Vector3d::Constant(ng), Eigen::Vector3d::Constant(wa), Eigen::Vector3d::Constant(wg);
   jacobian_ = F * jacobian_;

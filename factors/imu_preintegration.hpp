@@ -48,6 +48,12 @@ class ImuPreintegrator {
   void add(const ImuSample& sample);
   // Integrates again from the stored samples at new linearisation biases.
   void repropagate(const Eigen::Vector3d& accel_bias, const Eigen::Vector3d& gyro_bias);
+  // A gap in the IMU stream from `from` to `to`: steps inside it are
+  // integrated with `gap_noise` (the motion nothing measured: densities of
+  // the drone's unknown acceleration and rate, far above the sensor's), so the
+  // preintegration bridges the gap with an honest covariance. Register a gap
+  // before adding the samples inside or at its end.
+  void add_gap(TimeNs from, TimeNs to, const ImuNoiseParameters& gap_noise);
 
   double dt() const { return dt_; }
   TimeNs start() const { return samples_.empty() ? 0 : samples_.front().t; }
@@ -66,8 +72,14 @@ class ImuPreintegrator {
  private:
   void reset();
   void integrate(const ImuSample& from, const ImuSample& to);
+  void integrate_step(const ImuSample& from, const ImuSample& to, const ImuNoiseParameters& noise);
 
+  struct Gap {
+    TimeNs from, to;
+    ImuNoiseParameters noise;
+  };
   ImuNoiseParameters noise_;
+  std::vector<Gap> gaps_;
   Eigen::Vector3d accel_bias_, gyro_bias_;
   std::vector<ImuSample> samples_;
   double dt_ = 0.0;

@@ -22,6 +22,7 @@ SvioHealthSettings read_svio_health_settings(const ConfigNode& n) {
                  "lost_tracked_landmarks", "max_outlier_fraction", "degraded_outlier_fraction",
                  "min_checked_observations", "max_velocity_innovation_sigma", "degraded_bias_step",
                  "max_bias_step", "max_propagation_s", "restart_grace_keyframes", "max_imu_gap_s",
+                 "max_bridged_imu_gap_s", "gap_accel_density", "gap_gyro_density",
                  "keyframes_off_to_diverge", "rebuild"});
   SvioHealthSettings s;
   s.enabled = n.get_or("enabled", s.enabled);
@@ -53,6 +54,11 @@ SvioHealthSettings read_svio_health_settings(const ConfigNode& n) {
     n["degraded_bias_step"].fail("must not exceed max_bias_step");
   positive("max_propagation_s", &s.max_propagation_s);
   positive("max_imu_gap_s", &s.max_imu_gap_s);
+  s.max_bridged_imu_gap_s = n.get_or("max_bridged_imu_gap_s", s.max_bridged_imu_gap_s);
+  if (!(s.max_bridged_imu_gap_s >= 0.0) || !std::isfinite(s.max_bridged_imu_gap_s))
+    n["max_bridged_imu_gap_s"].fail("must be 0 (off) or positive");
+  positive("gap_accel_density", &s.gap_accel_density);
+  positive("gap_gyro_density", &s.gap_gyro_density);
   count("restart_grace_keyframes", &s.restart_grace_keyframes, 0);
   count("keyframes_off_to_diverge", &s.keyframes_off_to_diverge, 1);
   s.rebuild = n.get_or("rebuild", s.rebuild);

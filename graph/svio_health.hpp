@@ -110,6 +110,14 @@ struct SvioHealthSettings {
   // (diverged, "IMU gap"); the fusion cuts the chain there. 0.1 s is 20
   // samples lost at 200 Hz, far beyond one late sample.
   double max_imu_gap_s = 0.1;
+  // A gap up to this long is bridged instead: the preintegration spans it
+  // with the noise densities of motion nothing measured (the drone's unknown
+  // acceleration and rate: 1 m/s^2/sqrt(Hz) is a velocity sigma of 0.7 m/s over
+  // 0.5 s, 0.3 rad/s/sqrt(Hz) an attitude sigma of 12 deg) and the frames inside
+  // are tracked by vision as usual. 0: every gap restarts.
+  double max_bridged_imu_gap_s = 1.0;
+  double gap_accel_density = 1.0;  // m/s^2/sqrt(Hz)
+  double gap_gyro_density = 0.3;   // rad/s/sqrt(Hz)
   // Keyframes in a row whose own observations are mostly off after the
   // window solve before the window is judged wrong (diverged), or, before
   // their solve and with vision alone not fitting them either, before the

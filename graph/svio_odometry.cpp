@@ -39,8 +39,8 @@ ImuNoiseParameters scaled_noise(ImuNoiseParameters n, const SvioSettings::ImuNoi
 
 SvioSettings read_svio_settings(const ConfigNode& n, const Registries& registries,
                                 unsigned long long seed) {
-  n.expect_keys({"frontend", "window", "initialization", "imu_noise_scale", "pnp_frames",
-                 "pnp_threshold_px", "health"});
+  n.expect_keys({"frontend", "window", "initialization", "imu_noise_scale", "imu_spikes",
+                 "pnp_frames", "pnp_threshold_px", "health"});
   SvioSettings s;
   s.seed = seed;
   if (const auto f = n.find("frontend")) s.frontend = read_klt_tracker_settings(*f);
@@ -60,6 +60,7 @@ SvioSettings read_svio_settings(const ConfigNode& n, const Registries& registrie
     else
       (*i)["mode"].fail("must be stationary, dynamic or auto, not '" + mode + "'");
   }
+  if (const auto spikes = n.find("imu_spikes")) s.imu_spikes = read_imu_spike_settings(*spikes);
   if (const auto k = n.find("imu_noise_scale")) {
     k->expect_keys({"gyro_noise", "accel_noise", "gyro_random_walk", "accel_random_walk"});
     auto& scale = s.imu_noise_scale;
@@ -96,7 +97,8 @@ SvioOdometry::SvioOdometry(SvioSettings settings, const CameraChain& cameras,
       initializer_(settings_.initialization),
       dynamic_initializer_(settings_.dynamic_initialization, rig_, settings_.window.triangulation,
                            noise_, settings_.seed),
-      window_(settings_.window, registries, rig_, noise_) {}
+      window_(settings_.window, registries, rig_, noise_),
+      spike_filter_(settings_.imu_spikes) {}
 
 std::optional<Pose> SvioOdometry::pnp_guess(const FrameFeatures& features) const {
   std::map<long, Eigen::Vector3d> points;
@@ -179,6 +181,8 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
     // A new keyframe: integrate from here at its biases.
     const NavigationState& k = window_.last_keyframe_state();
     since_keyframe_.emplace(noise_, k.accel_bias, k.gyro_bias);
+    if (bridged_gap_ && bridged_gap_->second > at_frame.t)
+      since_keyframe_->add_gap(bridged_gap_->first, bridged_gap_->second, gap_noise());
     since_keyframe_->add(at_frame);
   }
   out.relative_covariance = out.covariance + previous_covariance_.value_or(out.covariance);
@@ -312,13 +316,14 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
     }
     return out;
   }
-  const ImuSample& sample = event.imu;
-  if (!sample.gyro.allFinite() || !sample.accel.allFinite())
-    throw InputError("IMU sample at " + std::to_string(sample.t) + " ns is not finite");
-  if (last_imu_ && sample.t <= last_imu_->t)
-    throw InputError("IMU sample at " + std::to_string(sample.t) +
+  if (!event.imu.gyro.allFinite() || !event.imu.accel.allFinite())
+    throw InputError("IMU sample at " + std::to_string(event.imu.t) + " ns is not finite");
+  if (last_imu_ && event.imu.t <= last_imu_->t)
+    throw InputError("IMU sample at " + std::to_string(event.imu.t) +
                      " ns does not follow the previous one (" + std::to_string(last_imu_->t) +
                      " ns)");
+  saturation_.add(event.imu);
+  const ImuSample sample = spike_filter_.filter(event.imu);
   if (!start_) {
     if (settings_.start_mode != SvioSettings::StartMode::kDynamic) {
       if (auto init = initializer_.add(sample)) {
@@ -334,8 +339,17 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
     }
     dynamic_initializer_.add_imu(sample);
   }
-  if (last_imu_ && window_.started() &&
-      ns_to_seconds(sample.t - last_imu_->t) > settings_.window.health.max_imu_gap_s) {
+  const SvioHealthSettings& health = settings_.window.health;
+  const double gap_s = last_imu_ ? ns_to_seconds(sample.t - last_imu_->t) : 0.0;
+  if (last_imu_ && window_.started() && gap_s > health.max_imu_gap_s &&
+      gap_s <= health.max_bridged_imu_gap_s) {
+    // Bridged: the preintegrations spanning the gap take it with the noise of
+    // unmeasured motion; the frames inside complete as the IMU reaches them.
+    ++imu_gaps_;
+    ++imu_gaps_bridged_;
+    bridged_gap_ = std::pair{last_imu_->t, sample.t};
+    if (since_keyframe_) since_keyframe_->add_gap(last_imu_->t, sample.t, gap_noise());
+  } else if (last_imu_ && window_.started() && gap_s > health.max_imu_gap_s) {
     // Nothing measured the motion since the last sample: the frames inside
     // the gap are dropped, integration starts again here and the next frame
     // restarts the window (SlidingWindowEstimator::restart_after_imu_gap).
@@ -366,6 +380,13 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
   }
   last_imu_ = sample;
   return out;
+}
+
+ImuNoiseParameters SvioOdometry::gap_noise() const {
+  ImuNoiseParameters n = noise_;
+  n.accel_noise_density = settings_.window.health.gap_accel_density;
+  n.gyro_noise_density = settings_.window.health.gap_gyro_density;
+  return n;
 }
 
 std::string SvioOdometry::unestimated_frames_summary() const {

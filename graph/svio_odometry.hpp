@@ -13,6 +13,7 @@
 
 #include "core/calibration.hpp"
 #include "core/camera_model.hpp"
+#include "frontends/imu_spike_filter.hpp"
 #include "frontends/sensor_stream.hpp"
 #include "frontends/stationary_initializer.hpp"
 #include "frontends/stereo_klt_tracker.hpp"
@@ -39,7 +40,9 @@ struct SvioSettings {
   struct ImuNoiseScale {
     double gyro_noise = 1.0, accel_noise = 1.0, gyro_random_walk = 1.0, accel_random_walk = 1.0;
   } imu_noise_scale;
-  int pnp_frames = 15;            // frames after the start posed by PnP first
+  ImuSpikeSettings
+      imu_spikes;       // single-sample IMU spikes held out (frontends/imu_spike_filter.hpp)
+  int pnp_frames = 15;  // frames after the start posed by PnP first
   double pnp_threshold_px = 2.0;  // RANSAC inlier threshold
   unsigned long long seed = 1;
 };
@@ -92,6 +95,12 @@ class SvioOdometry {
   long frames_dropped_before_init() const { return dropped_; }
   // IMU gaps (svio.health.max_imu_gap_s) and the frames inside them, dropped.
   long imu_gaps() const { return imu_gaps_; }
+  // Of those, the gaps bridged (svio.health.max_bridged_imu_gap_s).
+  long imu_gaps_bridged() const { return imu_gaps_bridged_; }
+  // IMU readings replaced as single-sample spikes (svio.imu_spikes).
+  long imu_spikes() const { return spike_filter_.spikes(); }
+  // IMU samples with an axis clipped at the sensor's range (counted only).
+  long imu_clipped() const { return saturation_.clipped(); }
   long frames_dropped_in_imu_gaps() const { return imu_gap_frames_; }
   // Frames the IMU has not reached (at the end of a stream: after its last sample).
   long frames_waiting_for_imu() const { return static_cast<long>(pending_.size()); }
@@ -131,6 +140,8 @@ class SvioOdometry {
                 std::vector<SvioEstimate>* out);
   SvioEstimate estimate_frame(const PendingFrame& frame, const ImuSample& at_frame);
   std::optional<Pose> pnp_guess(const FrameFeatures& features) const;
+  // The noise of a bridged IMU gap (svio.health.gap_*_density).
+  ImuNoiseParameters gap_noise() const;
 
   SvioSettings settings_;
   CameraModel left_model_, right_model_;
@@ -145,6 +156,8 @@ class SvioOdometry {
   std::optional<DynamicInit> dynamic_;
   std::optional<Start> start_;
   bool motion_seen_ = false;  // the stationary check saw the drone move (auto)
+  ImuSpikeFilter spike_filter_;
+  ImuSaturationCounter saturation_;
   std::optional<ImuSample> last_imu_;
   // The IMU gap (s) the next estimated frame restarts the window after.
   std::optional<double> imu_gap_s_;
@@ -152,7 +165,9 @@ class SvioOdometry {
   std::deque<PendingFrame> pending_;
   long frames_since_start_ = 0;
   long dropped_ = 0;
-  long imu_gaps_ = 0, imu_gap_frames_ = 0;
+  long imu_gaps_ = 0, imu_gap_frames_ = 0, imu_gaps_bridged_ = 0;
+  // The last IMU gap bridged ([from, to]), for the preintegrations begun inside it.
+  std::optional<std::pair<TimeNs, TimeNs>> bridged_gap_;
   std::optional<TimeNs> last_frame_t_;
   std::vector<TimeNs> first_intervals_;  // until the camera period is known
   TimeNs frame_period_ns_ = 0;

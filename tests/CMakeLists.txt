@@ -42,7 +42,7 @@ add_test(NAME eval_matches_evo_reference
           ${PROJECT_SOURCE_DIR}/../shared)
 set_tests_properties(eval_matches_evo_reference PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 fmc_add_test(sim_tests SOURCES sim/flight_imu_test.cpp sim/fault_injection_test.cpp DEPS fmc_sim)
-fmc_add_test(frontend_tests SOURCES frontends/mcap_test.cpp frontends/rosbag2_test.cpp frontends/ros2_messages_test.cpp frontends/euroc_dataset_test.cpp frontends/image_decoder_test.cpp frontends/ros_bag_test.cpp frontends/tag_detector_test.cpp frontends/tag_pose_test.cpp frontends/tag_edge_refiner_test.cpp frontends/stereo_klt_tracker_test.cpp frontends/stationary_initializer_test.cpp frontends/pnp_test.cpp frontends/triangulation_test.cpp frontends/stereo_epipolar_test.cpp DEPS fmc_frontends fmc_sim ZLIB::ZLIB)
+fmc_add_test(frontend_tests SOURCES frontends/mcap_test.cpp frontends/rosbag2_test.cpp frontends/ros2_messages_test.cpp frontends/euroc_dataset_test.cpp frontends/image_decoder_test.cpp frontends/ros_bag_test.cpp frontends/tag_detector_test.cpp frontends/tag_pose_test.cpp frontends/tag_edge_refiner_test.cpp frontends/stereo_klt_tracker_test.cpp frontends/stationary_initializer_test.cpp frontends/pnp_test.cpp frontends/triangulation_test.cpp frontends/stereo_epipolar_test.cpp frontends/imu_spike_filter_test.cpp DEPS fmc_frontends fmc_sim ZLIB::ZLIB)
 fmc_add_test(render_tests SOURCES sim/render_test.cpp sim/ray_box_test.cpp DEPS fmc_sim)
 fmc_add_test(simulation_tests SOURCES sim/flight_simulation_test.cpp DEPS fmc_sim fmc_frontends)
 add_test(NAME bag_lists_with_python_rosbag

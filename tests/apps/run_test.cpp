@@ -341,16 +341,33 @@ TEST_F(Run, NonMonotonicImuStampsNameTheLine) {
   expect_one_line_error(run(data, *dir_ + "/backwards_out"), "data.csv:11");
 }
 
-// Half a second without IMU samples in flight (a USB reset): the frames inside
-// are dropped, the first after it restarts the window (diverged, "IMU gap",
-// in frames.csv and metrics.json) and the poses go on after it.
-TEST_F(Run, AnImuGapRestartsTheWindowAndThePosesGoOn) {
+// Half a second without IMU samples in flight (a USB reset). Bridged (the
+// default, svio.health.max_bridged_imu_gap_s 1 s): the preintegration spans
+// the gap with the noise of unmeasured motion, the frames inside are tracked
+// and posed, nothing restarts. Not bridged: the frames inside are dropped, the
+// first after it restarts the window (diverged, "IMU gap", in frames.csv and
+// metrics.json) and the poses go on after it.
+TEST_F(Run, AnImuGapIsBridgedOrRestartsTheWindowAndThePosesGoOn) {
   const std::string data = copy_flight(flight(), *dir_ + "/imu_gap");
   const DroppedImu dropped = drop_imu_samples(data, [](double t) { return t >= 3.6 && t < 4.1; });
   ASSERT_GT(dropped.count, 90);
   const long long first = dropped.first_ns;
+  const std::string bridged_out = *dir_ + "/imu_gap_bridged";
+  const CliResult bridged = run(data, bridged_out);
+  ASSERT_EQ(bridged.exit_code, 0) << bridged.out;
+  const std::string bridged_metrics = test::read_file(bridged_out + "/metrics.json");
+  EXPECT_NE(bridged_metrics.find("\"imu_gaps\": 1, \"imu_gaps_bridged\": 1"), std::string::npos)
+      << bridged_metrics;
+  EXPECT_NE(bridged_metrics.find("\"restarts\": 0"), std::string::npos) << bridged_metrics;
+  int inside = 0;
+  for (const StampedPose& p : read_trajectory(bridged_out + "/svio.tum")) {
+    EXPECT_TRUE(p.pose.p.allFinite());
+    inside += p.t > first + 3'605'000'000LL && p.t < first + 4'100'000'000LL;
+  }
+  EXPECT_GE(inside, 14);  // the 15 frames inside, tracked and posed
+
   const std::string out = *dir_ + "/imu_gap_out";
-  const CliResult r = run(data, out);
+  const CliResult r = run(data, out, "--set svio.health.max_bridged_imu_gap_s=0");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("frames not estimated: 15 in 1 IMU gaps"), std::string::npos) << r.out;
   EXPECT_NE(test::read_file(out + "/frames.csv").find("IMU gap of 0.5"), std::string::npos);

@@ -15,6 +15,7 @@
 
 #include "apps/sweep_runner.hpp"
 #include "apps/sweep_spec.hpp"
+#include "sim/fault_injection.hpp"
 #include "tests/support/cli_runner.hpp"
 #include "tests/support/error_message.hpp"
 #include "tests/support/read_file.hpp"
@@ -141,11 +142,44 @@ TEST(SweepSpec, BadSweepsNameTheFileAndKey) {
   }
 }
 
+// A variant's faults file goes to its runs as --faults (absolute); a missing
+// file, or faults on logged streams (fuse has no input to fault), is refused.
+TEST(SweepSpec, VariantFaultsBecomeTheRunsFaultsOption) {
+  const std::string dir = test::fresh_temp_dir("sweep_faults");
+  test::write_text_file(
+      dir + "/bursts.yaml",
+      "faults: [{type: frame_drops, start_s: 1, duration_s: 1, probability: 1}]\n");
+  const std::string flight =
+      "flights:\n  - {name: zz, data: " + kSource + "/configs/sim/zigzag_sunny.yaml}\n";
+  const SweepSpec spec = read_sweep_spec(write_sweep(
+      dir, flight + "variants:\n  - {name: clean}\n  - {name: b, faults: bursts.yaml}\n"));
+  const std::vector<SweepRun> runs = spec.runs();
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_TRUE(runs[0].faults.empty());
+  EXPECT_EQ(runs[1].faults, fs::path(dir + "/bursts.yaml").lexically_normal().string());
+  const auto error_for = [&](const std::string& body) {
+    return test::error_of([&] { read_sweep_spec(write_sweep(dir, body)); });
+  };
+  const std::string missing = error_for(flight + "variants:\n  - {name: b, faults: none.yaml}\n");
+  EXPECT_NE(missing.find("variants[0].faults"), std::string::npos) << missing;
+  EXPECT_NE(missing.find("no such file"), std::string::npos) << missing;
+  const std::string logged = error_for("flights:\n  - {name: lg, odom: " + kSource +
+                                       "/configs/sim/demo.yaml, fixes: " + kSource +
+                                       "/configs/sim/demo.yaml}\n"
+                                       "variants:\n  - {name: b, faults: bursts.yaml}\n");
+  EXPECT_NE(logged.find("flight lg is logged streams"), std::string::npos) << logged;
+}
+
 TEST(SweepSpec, EveryShippedStudyParses) {
   int files = 0;
   for (const auto& entry : fs::recursive_directory_iterator(kSource + "/experiments")) {
     if (entry.path().extension() != ".yaml") continue;
     SCOPED_TRACE(entry.path().string());
+    // A study's fault plans (run --faults files, named by its variants).
+    if (ConfigNode::load_file(entry.path().string()).has("faults")) {
+      EXPECT_FALSE(read_fault_plan_file(entry.path().string()).empty());
+      continue;
+    }
     const SweepSpec spec = read_sweep_spec(entry.path().string());
     EXPECT_FALSE(spec.runs().empty());
     ++files;

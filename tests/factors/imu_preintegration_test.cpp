@@ -170,6 +170,38 @@ TEST(ImuPreintegration, CovarianceMatchesMonteCarlo) {
   }
 }
 
+// A gap in the IMU stream bridged (add_gap): the closed-form motion across
+// a 0.5 s gap still integrates to it (the readings each side are the same),
+// the covariance across the gap is the gap noise's (velocity variance
+// sigma^2 T per axis: each midpoint step adds 0.25 dt^2 x 2 draws x 2 sigma^2
+// / dt; the rotation noise times the 2 m/s^2 force adds ~0.04), and a preintegration of
+// one frame inside the gap has an information matrix (its steps are 5 ms).
+TEST(ImuPreintegration, AGapIsBridgedWithItsOwnNoise) {
+  const Eigen::Vector3d omega(0.3, -0.2, 0.5);
+  const Eigen::Vector3d force = 2.0 * omega.normalized();
+  ImuNoiseParameters gap = d455_noise();
+  gap.accel_noise_density = 1.0;
+  gap.gyro_noise_density = 0.3;
+  ImuPreintegrator bridged(d455_noise(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  bridged.add_gap(200'000'000LL, 700'000'000LL, gap);
+  for (int k = 0; k <= 200; ++k) {
+    const TimeNs t = 5'000'000LL * k;
+    if (t > 200'000'000LL && t < 700'000'000LL) continue;  // nothing measured
+    bridged.add({t, omega, force});
+  }
+  EXPECT_LT(log_so3(exp_so3(omega).conjugate() * bridged.delta_q()).norm(), 1e-12);
+  EXPECT_LT((bridged.delta_v() - force).norm(), 1e-12);
+  const double velocity_variance = bridged.covariance().block<3, 3>(6, 6).trace() / 3.0;
+  EXPECT_NEAR(velocity_variance, 1.0 * 1.0 * 0.5, 0.1);
+  EXPECT_THROW(bridged.add_gap(5, 5, gap), Error);
+
+  ImuPreintegrator inside(d455_noise(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  inside.add_gap(0, 500'000'000LL, gap);
+  inside.add({100'000'000LL, omega, force});
+  inside.add({133'333'333LL, omega, force});  // a frame's sample, interpolated in the gap
+  EXPECT_EQ(imu_preintegration_sqrt_information(inside).size(), 225u);
+}
+
 TEST(ImuPreintegration, BadSamplesAreClearErrors) {
   ImuPreintegrator pre(d455_noise(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   ImuSample s;

@@ -1,0 +1,5 @@
+# Fault class 'exposure' of experiments/faults (sweep.yaml): fmc-svil run --faults THIS
+seed: 1
+faults:
+  - {type: exposure, start_s: 40, duration_s: 5, gain: 1.6}
+  - {type: exposure, start_s: 80, duration_s: 5, gain: 0.6}
