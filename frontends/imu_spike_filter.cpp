@@ -59,13 +59,14 @@ bool ImuSaturationCounter::clipped(Axis* axis, double value) {
          value != 0.0;
 }
 
-void ImuSaturationCounter::add(const ImuSample& sample) {
+bool ImuSaturationCounter::add(const ImuSample& sample) {
   bool any = false;
   for (int i = 0; i < 3; ++i) {
     any |= clipped(&axes_[i], sample.accel[i]);
     any |= clipped(&axes_[3 + i], sample.gyro[i]);
   }
   clipped_ += any;
+  return any;
 }
 
 ImuSample ImuSpikeFilter::filter(const ImuSample& sample) {

@@ -30,7 +30,8 @@ ImuSpikeSettings read_imu_spike_settings(const ConfigNode& node);
 // give none).
 class ImuSaturationCounter {
  public:
-  void add(const ImuSample& sample);
+  // Whether the sample has a clipped axis.
+  bool add(const ImuSample& sample);
   long clipped() const { return clipped_; }  // samples with a clipped axis
 
  private:

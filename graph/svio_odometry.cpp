@@ -181,8 +181,8 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
     // A new keyframe: integrate from here at its biases.
     const NavigationState& k = window_.last_keyframe_state();
     since_keyframe_.emplace(noise_, k.accel_bias, k.gyro_bias);
-    if (bridged_gap_ && bridged_gap_->second > at_frame.t)
-      since_keyframe_->add_gap(bridged_gap_->first, bridged_gap_->second, gap_noise());
+    for (const auto& [from, to] : unmeasured_)
+      if (to > at_frame.t) since_keyframe_->add_gap(from, to, gap_noise());
     since_keyframe_->add(at_frame);
   }
   out.relative_covariance = out.covariance + previous_covariance_.value_or(out.covariance);
@@ -322,8 +322,11 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
     throw InputError("IMU sample at " + std::to_string(event.imu.t) +
                      " ns does not follow the previous one (" + std::to_string(last_imu_->t) +
                      " ns)");
-  saturation_.add(event.imu);
+  const bool clipped = saturation_.add(event.imu);
   const ImuSample sample = spike_filter_.filter(event.imu);
+  // A clipped reading is no measurement of the motion: the step to it is
+  // integrated as a bridged gap's (its value kept, its noise the gap's).
+  if (clipped && last_imu_ && window_.started()) unmeasured(last_imu_->t, sample.t);
   if (!start_) {
     if (settings_.start_mode != SvioSettings::StartMode::kDynamic) {
       if (auto init = initializer_.add(sample)) {
@@ -347,8 +350,7 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
     // unmeasured motion; the frames inside complete as the IMU reaches them.
     ++imu_gaps_;
     ++imu_gaps_bridged_;
-    bridged_gap_ = std::pair{last_imu_->t, sample.t};
-    if (since_keyframe_) since_keyframe_->add_gap(last_imu_->t, sample.t, gap_noise());
+    unmeasured(last_imu_->t, sample.t);
   } else if (last_imu_ && window_.started() && gap_s > health.max_imu_gap_s) {
     // Nothing measured the motion since the last sample: the frames inside
     // the gap are dropped, integration starts again here and the next frame
@@ -380,6 +382,15 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
   }
   last_imu_ = sample;
   return out;
+}
+
+void SvioOdometry::unmeasured(TimeNs from, TimeNs to) {
+  if (since_keyframe_) since_keyframe_->add_gap(from, to, gap_noise());
+  unmeasured_.emplace_back(from, to);
+  // Preintegrations begin at keyframes: what ended before the last one is done.
+  const TimeNs oldest_needed = since_keyframe_ ? since_keyframe_->start() : from;
+  while (!unmeasured_.empty() && unmeasured_.front().second <= oldest_needed)
+    unmeasured_.pop_front();
 }
 
 ImuNoiseParameters SvioOdometry::gap_noise() const {

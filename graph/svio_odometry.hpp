@@ -142,6 +142,8 @@ class SvioOdometry {
   std::optional<Pose> pnp_guess(const FrameFeatures& features) const;
   // The noise of a bridged IMU gap (svio.health.gap_*_density).
   ImuNoiseParameters gap_noise() const;
+  // [from, to] integrated as unmeasured motion from now on.
+  void unmeasured(TimeNs from, TimeNs to);
 
   SvioSettings settings_;
   CameraModel left_model_, right_model_;
@@ -166,8 +168,10 @@ class SvioOdometry {
   long frames_since_start_ = 0;
   long dropped_ = 0;
   long imu_gaps_ = 0, imu_gap_frames_ = 0, imu_gaps_bridged_ = 0;
-  // The last IMU gap bridged ([from, to]), for the preintegrations begun inside it.
-  std::optional<std::pair<TimeNs, TimeNs>> bridged_gap_;
+  // Stretches of the IMU stream nothing measured ([from, to]: a bridged gap,
+  // a clipped sample), integrated with gap_noise(); kept while a
+  // preintegration begun inside one may still need it.
+  std::deque<std::pair<TimeNs, TimeNs>> unmeasured_;
   std::optional<TimeNs> last_frame_t_;
   std::vector<TimeNs> first_intervals_;  // until the camera period is known
   TimeNs frame_period_ns_ = 0;

@@ -190,7 +190,9 @@ SimulationSummary write_simulated_flight(const SimulationConfig& c, const std::s
     const std::string name = std::to_string(stamp) + ".png";
     for (int i = 0; i < 2; ++i) entries[i].push_back({stamp, name});
     if (images) {
-      const auto [left, right] = flight.render_stereo(f);
+      const std::pair<cv::Mat, cv::Mat> stereo = flight.render_stereo(f);
+      const cv::Mat& left = stereo.first;
+      const cv::Mat& right = stereo.second;
       int i = 0;
       for (const cv::Mat* image : {&left, &right}) {
         const std::string file = layout.camera_dir(i++) + "/data/" + name;

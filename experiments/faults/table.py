@@ -10,7 +10,8 @@ repeated and late frames, IMU gaps, unmapped tag ids) and what was injected,
 whether any output holds a NaN, and the issue's acceptance check per class:
 recoverable classes at most 1.5x the clean RMSE, a moved bundle at most 2x
 with its fixes refused, every class without a crash or a NaN.
-Usage: experiments/faults/table.py SWEEP_DIR [--markdown]
+Usage: experiments/faults/table.py SWEEP_DIR [SWEEP_DIR...]  (several: more seeds,
+e.g. a second sweep with grid: {seed: 2..3}; then also the spread over seeds)
 """
 import argparse
 import csv
@@ -116,7 +117,9 @@ def run_row(run_dir, variant):
         "noticed": ", ".join(f"{k} {v}" for k, v in (
             ("gaps", stream.get("gaps", 0)), ("missing", stream.get("missing", 0)),
             ("repeated", stream.get("repeated", 0)), ("late", stream.get("out_of_order", 0)),
-            ("imu gaps", m.get("imu_gaps", 0)), ("unmapped-id frames", unknown)) if v),
+            ("imu gaps", m.get("imu_gaps", 0)), ("bridged", m.get("imu_gaps_bridged", 0)),
+            ("imu spikes", m.get("imu_spikes", 0)), ("imu clipped", m.get("imu_clipped", 0)),
+            ("unmapped-id frames", unknown)) if v),
         "injected": ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in injected.items()),
         "nan": ", ".join(has_nan(run_dir)),
         "window": fault_window(faults.get("injected", [])),
@@ -149,45 +152,87 @@ def judge(row, clean):
     return "pass (no crash, no NaN)"
 
 
+CLASSES = sorted(name[:-5] for name in os.listdir(
+    os.path.join(os.path.dirname(os.path.abspath(__file__)), "faults")) if name.endswith(".yaml"))
+
+
+def collect(sweep_dirs):
+    """{flight: {seed: {class: row}}} from sweep folders (run ids
+    FLIGHT_CLASS or FLIGHT_CLASS_seed=N; no seed axis is seed 1)."""
+    pattern = re.compile(r"^(.+)_(clean|" + "|".join(CLASSES) + r")(?:_seed=(\d+))?$")
+    out = {}
+    for sweep_dir in sweep_dirs:
+        runs = os.path.join(sweep_dir, "runs")
+        for name in sorted(os.listdir(runs)):
+            m = pattern.match(name)
+            if not m:
+                continue
+            flight, variant, seed = m.group(1), m.group(2), int(m.group(3) or 1)
+            out.setdefault(flight, {}).setdefault(seed, {})[variant] = run_row(
+                os.path.join(runs, name), variant)
+    return out
+
+
+def print_seed_table(rows):
+    clean = rows.get("clean")
+    print("| class | exit | online RMSE / max (m) | x clean | in the fault's window + 30 s: RMSE "
+          "(m), x clean | SVIO RMSE (m) | ok / degraded / diverged (s) | restarts | fixes "
+          "accepted / refused | noticed | injected | check |")
+    print("| --- " * 12 + "|")
+    failures = 0
+    for variant in ["clean"] + CLASSES:
+        row = rows.get(variant)
+        if row is None:
+            continue
+        if "online_rmse" not in row:
+            print(f"| {variant} | {row['status']} | | | | | | | | | | |")
+            failures += 1
+            continue
+        verdict = "clean" if variant == "clean" else judge(row, clean)
+        failures += verdict.startswith("FAIL")
+        ratio = row.get("ratio", 1.0)
+        local = ""
+        if "local" in row:
+            (a, b), rmse, x = row["local"]
+            local = f"{a:.0f}-{b:.0f} s: {rmse:.3f}, {x:.2f}"
+        print(f"| {variant} | {row['status']} | {row['online_rmse']:.3f} / {row['online_max']:.3f} "
+              f"| {ratio:.2f} | {local} | {row['svio_rmse']:.3f} | {row['ok_s']:.1f} / "
+              f"{row['degraded_s']:.1f} / {row['diverged_s']:.1f} | {row['restarts']} | "
+              f"{row['accepted']} / {row['refused']} | {row['noticed']} | {row['injected']} | "
+              f"{verdict} |")
+    return failures
+
+
+def print_spread(by_seed):
+    """Online APE RMSE per seed and the mean against the clean runs' mean."""
+    seeds = sorted(by_seed)
+    print("| class | online RMSE (m), seeds " + ", ".join(map(str, seeds)) +
+          " | mean | x clean mean | SVIO RMSE mean (m) |")
+    print("| --- " * 5 + "|")
+    clean = [by_seed[s].get("clean", {}).get("online_rmse", math.nan) for s in seeds]
+    clean_mean = float(np.mean(clean))
+    for variant in ["clean"] + CLASSES:
+        values = [by_seed[s].get(variant, {}).get("online_rmse", math.nan) for s in seeds]
+        svio = [by_seed[s].get(variant, {}).get("svio_rmse", math.nan) for s in seeds]
+        if all(math.isnan(v) for v in values):
+            continue
+        mean = float(np.mean(values))
+        print(f"| {variant} | " + ", ".join(f"{v:.3f}" for v in values) +
+              f" | {mean:.3f} | {mean / clean_mean:.2f} | {float(np.mean(svio)):.3f} |")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("sweep_dir")
+    parser.add_argument("sweep_dirs", nargs="+", help="sweep folders (several: more seeds)")
     args = parser.parse_args()
-    runs = os.path.join(args.sweep_dir, "runs")
-    by_flight = {}
-    for name in sorted(os.listdir(runs)):
-        flight, _, variant = name.partition("_clean") if name.endswith("_clean") else (None, 0, 0)
-        if flight:
-            by_flight.setdefault(flight, {})["clean"] = run_row(os.path.join(runs, name), "clean")
-    for name in sorted(os.listdir(runs)):
-        for flight in by_flight:
-            if name.startswith(flight + "_") and not name.endswith("_clean"):
-                variant = name[len(flight) + 1:]
-                by_flight[flight][variant] = run_row(os.path.join(runs, name), variant)
     failures = 0
-    for flight, rows in by_flight.items():
-        clean = rows.get("clean")
-        print(f"\n## {flight}\n")
-        print("| class | exit | online RMSE / max (m) | x clean | in the fault's window + 30 s: RMSE "
-              "(m), x clean | SVIO RMSE (m) | ok / degraded / diverged (s) | restarts | fixes "
-              "accepted / refused | noticed | injected | check |")
-        print("| --- " * 12 + "|")
-        for variant, row in rows.items():
-            if "online_rmse" not in row:
-                print(f"| {variant} | {row['status']} | | | | | | | | | | |")
-                continue
-            verdict = "clean" if variant == "clean" else judge(row, clean)
-            failures += verdict.startswith("FAIL")
-            ratio = row.get("ratio", 1.0)
-            local = ""
-            if "local" in row:
-                (a, b), rmse, x = row["local"]
-                local = f"{a:.0f}-{b:.0f} s: {rmse:.3f}, {x:.2f}"
-            print(f"| {variant} | {row['status']} | {row['online_rmse']:.3f} / {row['online_max']:.3f} "
-                  f"| {ratio:.2f} | {local} | {row['svio_rmse']:.3f} | {row['ok_s']:.1f} / "
-                  f"{row['degraded_s']:.1f} / {row['diverged_s']:.1f} | {row['restarts']} | "
-                  f"{row['accepted']} / {row['refused']} | {row['noticed']} | {row['injected']} | "
-                  f"{verdict} |")
+    for flight, by_seed in collect(args.sweep_dirs).items():
+        for seed in sorted(by_seed):
+            print(f"\n## {flight}, seed {seed}\n")
+            failures += print_seed_table(by_seed[seed])
+        if len(by_seed) > 1:
+            print(f"\n## {flight}: the spread over seeds\n")
+            print_spread(by_seed)
     print(f"\n{failures} class runs fail the acceptance check")
 
 

@@ -36,8 +36,8 @@ TEST(ImuSpikeFilter, RealEurocStreamsPassUntouched) {
   // The rotors' vibration on EuRoC's ADIS16448: sample-to-sample jumps of
   // 2 m/s^2 (median) to 11.9 m/s^2, up to 16x the last second's median.
   int files = 0;
-  for (const std::string path : {kShared + "/data/real/euroc/V102_imu0.csv",
-                                 kShared + "/data/real/euroc_v101_micro/mav0/imu0/data.csv"}) {
+  for (const std::string& path : {kShared + "/data/real/euroc/V102_imu0.csv",
+                                  kShared + "/data/real/euroc_v101_micro/mav0/imu0/data.csv"}) {
     if (!std::filesystem::exists(path)) continue;
     ++files;
     ImuSpikeFilter filter;
