@@ -74,22 +74,40 @@ std::vector<ConfigOverride> overrides_of(const ConfigNode& node) {
   return out;
 }
 
+// The most values one axis may hold, and runs one sweep may make: beyond
+// them a range is a typo (1..1000000), not a study.
+constexpr long kMaxAxisValues = 10000;
+constexpr std::size_t kMaxRuns = 100000;
+
+// expand_range on a grid value; a range too large names the file and key.
+std::vector<std::string> expand_range_at(const ConfigNode& node) {
+  try {
+    return expand_range(node.yaml().Scalar());
+  } catch (const Error& e) {
+    node.fail(e.what());
+  }
+}
+
 }  // namespace
 
 std::vector<std::string> expand_range(const std::string& text) {
   const auto dots = text.find("..");
   if (dots == std::string::npos) return {text};
+  long first = 0, last = 0;
   try {
     std::size_t used_first = 0, used_last = 0;
-    const long first = std::stol(text.substr(0, dots), &used_first);
-    const long last = std::stol(text.substr(dots + 2), &used_last);
+    first = std::stol(text.substr(0, dots), &used_first);
+    last = std::stol(text.substr(dots + 2), &used_last);
     if (used_first != dots || used_last != text.size() - dots - 2 || last < first) return {text};
-    std::vector<std::string> out;
-    for (long v = first; v <= last; ++v) out.push_back(std::to_string(v));
-    return out;
   } catch (const std::exception&) {
-    return {text};
+    return {text};  // not a range of whole numbers: a value of its own
   }
+  if (last - first >= kMaxAxisValues)
+    throw Error("the range " + text + " holds more than " + std::to_string(kMaxAxisValues) +
+                " values");
+  std::vector<std::string> out;
+  for (long v = first; v <= last; ++v) out.push_back(std::to_string(v));
+  return out;
 }
 
 SweepSpec read_sweep_spec(const std::string& path) {
@@ -160,11 +178,11 @@ SweepSpec read_sweep_spec(const std::string& path) {
       if (values.is_sequence()) {
         for (const ConfigNode& v : values.elements()) {
           for (const std::string& text :
-               v.is_scalar() ? expand_range(v.yaml().Scalar()) : std::vector{flow_text(v.yaml())})
+               v.is_scalar() ? expand_range_at(v) : std::vector{flow_text(v.yaml())})
             axis.values.push_back(text);
         }
       } else if (values.is_scalar()) {
-        axis.values = expand_range(values.yaml().Scalar());
+        axis.values = expand_range_at(values);
       } else {
         values.fail("expected a list of values or a range like 1..10");
       }
@@ -222,6 +240,13 @@ SweepSpec read_sweep_spec(const std::string& path) {
 
   // Every run's overrides must lead somewhere in the pipeline (a wrong list
   // selector is reported now, not by each run).
+  std::size_t runs = spec.flights.size() * std::max<std::size_t>(1, spec.variants.size());
+  for (const SweepAxis& axis : spec.axes) {
+    runs *= axis.values.size();
+    if (runs > kMaxRuns)
+      root["grid"].fail("more than " + std::to_string(kMaxRuns) + " runs (flights x variants x " +
+                        "the grid's values)");
+  }
   for (const SweepRun& run : spec.runs()) {
     try {
       ConfigNode::load_file(spec.pipeline, run.pipeline_overrides);

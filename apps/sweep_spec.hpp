@@ -88,7 +88,8 @@ struct SweepSpec {
 // Reads and checks a sweep file; errors name the file, line and key.
 SweepSpec read_sweep_spec(const std::string& path);
 
-// "1..10" -> 1, 2, ..., 10; anything else -> itself (one value).
+// "1..10" -> 1, 2, ..., 10; anything else -> itself (one value). A range of
+// more than 10000 values is an error (a typo, not a study).
 std::vector<std::string> expand_range(const std::string& text);
 
 }  // namespace fmc

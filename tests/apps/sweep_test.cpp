@@ -127,6 +127,13 @@ TEST(SweepSpec, BadSweepsNameTheFileAndKey) {
   EXPECT_NE(recorded.find("'rec' is recorded"), std::string::npos) << recorded;
   EXPECT_NE(error_for(flight + "variants:\n  - {name: a}\n  - {name: a}\n").find("two variants"),
             std::string::npos);
+  // A range that is a typo, not a study: refused before anything is expanded.
+  const std::string huge = error_for(flight + "grid: {seed: 1..1000000000000}\n");
+  EXPECT_NE(huge.find("grid.seed"), std::string::npos) << huge;
+  EXPECT_NE(huge.find("more than 10000 values"), std::string::npos) << huge;
+  const std::string runs =
+      error_for(flight + "grid: {seed: 1..1000, svio.window.keyframes: 1..1000}\n");
+  EXPECT_NE(runs.find("more than 100000 runs"), std::string::npos) << runs;
   // Names are folder names of their own: "." or ".." would make a run's
   // folder the runs folder or --out itself, removed when the run starts.
   for (const std::string name : {".", "..", ".hidden", "a/b", ""}) {
