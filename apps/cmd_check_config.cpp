@@ -56,7 +56,8 @@ int run_check_config(int argc, const char* const* argv) {
     print_imu(euroc->imu);
   } else if (kind == "faults") {
     const FaultPlan plan = read_fault_plan_file(file);
-    std::printf("faults: %zu, seed %llu\n", plan.faults.size(), plan.seed);
+    std::printf("faults: %zu, seed %llu (a run's own seed when the file gives none)\n",
+                plan.faults.size(), plan.seed);
     for (const Fault& f : plan.faults) std::printf("  %s\n", describe(f).c_str());
   } else if (kind == "tag_map") {
     const TagMap map = read_tag_map_file(file);

@@ -1,5 +1,6 @@
 #include "apps/run_input.hpp"
 
+#include <algorithm>
 #include <filesystem>
 
 #include "apps/arg_parser.hpp"
@@ -184,7 +185,9 @@ RunInput open_run_input(const RunInputOptions& o) {
   // The simulator starts late itself (no frames rendered for nothing).
   if (o.start_s > 0.0 && in.kind != "sim") in.stream = skip_start(std::move(in.stream), o.start_s);
   if (o.faults) {
-    in.faults = read_fault_plan_file(*o.faults);
+    // Without a seed of its own, the plan draws from the pipeline's.
+    const int seed = o.pipeline != nullptr ? o.pipeline->get_or("seed", 1) : 1;
+    in.faults = read_fault_plan_file(*o.faults, static_cast<unsigned long long>(std::max(0, seed)));
     in.faults_source = *o.faults;
   }
   if (in.faults.empty()) return in;

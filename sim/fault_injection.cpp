@@ -209,14 +209,18 @@ FaultPlan read_fault_plan(const ConfigNode& list, unsigned long long seed) {
   return plan;
 }
 
-FaultPlan read_fault_plan_file(const std::string& path) {
+FaultPlan read_fault_plan_file(const std::string& path, unsigned long long default_seed) {
   const ConfigNode root = ConfigNode::load_file(path);
   root.expect_map();
   root.expect_keys({"faults", "seed"});
-  const int seed = root.get_or("seed", 1);
-  if (seed < 0) root["seed"].fail("expected a seed of 0 or more");
+  unsigned long long seed = default_seed;
+  if (root.has("seed")) {
+    const int given = root.get<int>("seed");
+    if (given < 0) root["seed"].fail("expected a seed of 0 or more");
+    seed = static_cast<unsigned long long>(given);
+  }
   if (!root.has("faults")) root.fail("no faults: list");
-  return read_fault_plan(root["faults"], static_cast<unsigned long long>(seed));
+  return read_fault_plan(root["faults"], seed);
 }
 
 std::string describe(const Fault& f) {

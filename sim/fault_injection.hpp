@@ -77,8 +77,10 @@ struct FaultPlan {
 
 // The `faults:` list (each entry a map with `type` and that type's keys).
 FaultPlan read_fault_plan(const ConfigNode& list, unsigned long long seed);
-// A file with `faults:` and an optional `seed:` (default 1).
-FaultPlan read_fault_plan_file(const std::string& path);
+// A file with `faults:` and an optional `seed:`; without one, the draws
+// take `default_seed` (a run's: the pipeline's `seed`, so that a sweep's seed
+// axis varies the faults too).
+FaultPlan read_fault_plan_file(const std::string& path, unsigned long long default_seed = 1);
 // One line per fault, for the run's log and metrics.json.
 std::string describe(const Fault& fault);
 

@@ -6,12 +6,14 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <opencv2/imgproc.hpp>
 
 #include "core/config.hpp"
 #include "sim/bridge_world.hpp"
 #include "tests/support/error_message.hpp"
 #include "tests/support/synthetic_stream.hpp"
+#include "tests/support/temp_path.hpp"
 
 namespace fmc {
 namespace {
@@ -76,6 +78,24 @@ TEST(FaultPlan, IsReadWithOneLineErrorsNamingTheKey) {
       test::error_of([] { plan_of("- {type: imu_gap, start_s: 1, duration_s: 0}"); });
   EXPECT_NE(zero.find("duration_s"), std::string::npos) << zero;
   EXPECT_NE(test::error_of([] { plan_of("{type: imu_gap}"); }).find("list"), std::string::npos);
+}
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const std::string path = test::temp_path(name);
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(FaultPlan, AFileWithoutASeedDrawsFromTheRunsSeed) {
+  const std::string own = write_file(
+      "faults_own_seed.yaml", "seed: 3\nfaults: [{type: imu_gap, start_s: 1, duration_s: 1}]\n");
+  const std::string none =
+      write_file("faults_no_seed.yaml", "faults: [{type: imu_gap, start_s: 1, duration_s: 1}]\n");
+  EXPECT_EQ(read_fault_plan_file(own, 7).seed, 3u);
+  EXPECT_EQ(read_fault_plan_file(none, 7).seed, 7u);
+  const std::string no_list = write_file("faults_empty.yaml", "seed: 2\n");
+  EXPECT_NE(test::error_of([&] { read_fault_plan_file(no_list); }).find("no faults: list"),
+            std::string::npos);
 }
 
 TEST(FaultInjectingStream, DropsFramesInsideTheWindowOnly) {

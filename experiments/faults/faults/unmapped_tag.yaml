@@ -1,4 +1,4 @@
 # Fault class 'unmapped_tag' of experiments/faults (sweep.yaml): fmc-svil run --faults THIS
-seed: 1
+# Without a seed: of its own the draws take the run's seed (the sweep's seed axis).
 faults:
   - {type: unmapped_tag, tag: 5}
