@@ -227,7 +227,14 @@ def main():
     args = parser.parse_args()
     failures = 0
     for flight, by_seed in collect(args.sweep_dirs).items():
+        # A clean run has no fault to draw, and on a stationary start the
+        # pipeline's seed moves nothing (it seeds the PnP start's RANSAC): a
+        # seed without its own clean run is compared with the first seed's.
+        first_clean = next((by_seed[s]["clean"] for s in sorted(by_seed) if "clean" in by_seed[s]),
+                           None)
         for seed in sorted(by_seed):
+            if "clean" not in by_seed[seed] and first_clean is not None:
+                by_seed[seed]["clean"] = first_clean
             print(f"\n## {flight}, seed {seed}\n")
             failures += print_seed_table(by_seed[seed])
         if len(by_seed) > 1:
