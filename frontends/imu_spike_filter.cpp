@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <vector>
 
 namespace fmc {
 
@@ -27,12 +26,14 @@ Eigen::Vector3d ImuSpikeFilter::filter(Channel* c, const Eigen::Vector3d& readin
   }
   const double jump = (reading - c->last).norm();
   // The median jump needs a few samples to mean anything; until then, the floor.
-  constexpr std::size_t kWindow = 200, kMinimum = 50;
+  constexpr std::size_t kMinimum = 50;
   double threshold = floor;
-  if (c->jumps.size() >= kMinimum) {
-    std::vector<double> recent(c->jumps.begin(), c->jumps.end());
-    std::nth_element(recent.begin(), recent.begin() + recent.size() / 2, recent.end());
-    threshold = std::max(floor, settings_.ratio * recent[recent.size() / 2]);
+  if (c->count >= kMinimum) {
+    const auto begin = scratch_.begin(), end = begin + static_cast<std::ptrdiff_t>(c->count);
+    std::copy_n(c->jumps.begin(), c->count, begin);
+    const auto median = begin + static_cast<std::ptrdiff_t>(c->count / 2);
+    std::nth_element(begin, median, end);
+    threshold = std::max(floor, settings_.ratio * *median);
   }
   if (jump > threshold && !c->last_replaced) {
     c->last_replaced = true;
@@ -40,8 +41,9 @@ Eigen::Vector3d ImuSpikeFilter::filter(Channel* c, const Eigen::Vector3d& readin
     return c->last;
   }
   c->last_replaced = false;
-  c->jumps.push_back(jump);
-  if (c->jumps.size() > kWindow) c->jumps.pop_front();
+  c->jumps[c->next] = jump;
+  c->next = (c->next + 1) % kWindow;
+  c->count = std::min(c->count + 1, kWindow);
   c->last = reading;
   return reading;
 }

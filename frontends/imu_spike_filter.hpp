@@ -7,7 +7,8 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <deque>
+#include <array>
+#include <cstddef>
 
 #include "core/config.hpp"
 #include "core/imu_sample.hpp"
@@ -53,9 +54,11 @@ class ImuSpikeFilter {
   long spikes() const { return spikes_; }  // readings replaced
 
  private:
-  // One sensor's recent jumps and its last reading.
+  static constexpr std::size_t kWindow = 200;  // jumps kept (1 s at 200 Hz)
+  // One sensor's recent jumps (a ring: no allocation per sample) and its last reading.
   struct Channel {
-    std::deque<double> jumps;
+    std::array<double, kWindow> jumps{};
+    std::size_t count = 0, next = 0;  // jumps held; where the next one goes
     Eigen::Vector3d last = Eigen::Vector3d::Zero();
     bool has_last = false, last_replaced = false;
   };
@@ -63,6 +66,7 @@ class ImuSpikeFilter {
 
   ImuSpikeSettings settings_;
   Channel accel_, gyro_;
+  std::array<double, kWindow> scratch_{};  // the median's partial sort
   long spikes_ = 0;
 };
 

@@ -14,6 +14,7 @@
 
 #include "core/error.hpp"
 #include "frontends/ros2_messages.hpp"
+#include "frontends/ros_bag_format.hpp"
 
 namespace fmc {
 namespace {
@@ -29,62 +30,28 @@ TimeNs from_ros(const ros::Time& t) {
 }  // namespace
 
 std::string ros_bag_error(const std::string& path, const std::string& rosbag_message) {
-  // The bag format 2.0 (wiki.ros.org/Bags/Format/2.0): "#ROSBAG V2.0\n", then
-  // the bag header record, whose `index_pos` field is where the index
-  // (connections and chunk infos, written when recording ends) begins.
-  const std::string hint =
-      "; `rosbag reindex` rebuilds the index from the chunks that were written";
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  const std::streamoff size = in ? static_cast<std::streamoff>(in.tellg()) : -1;
-  std::string head(4096, '\0');
-  in.seekg(0);
-  in.read(head.data(), static_cast<std::streamsize>(head.size()));
-  head.resize(static_cast<std::size_t>(std::max<std::streamsize>(0, in.gcount())));
-  const std::string magic = "#ROSBAG V2.0\n";
-  if (head.compare(0, magic.size(), magic) != 0)
-    return path + ": not a ROS1 bag of format 2.0 (rosbag: " + rosbag_message + ")";
-  const auto u32 = [&](std::size_t at) {
-    std::uint32_t v = 0;
-    for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(head[at + i]);
-    return v;
-  };
-  // The bag header's fields: [u32 length]["name=value"]..., op 0x03.
-  std::optional<std::uint64_t> index_pos;
-  if (head.size() >= magic.size() + 4) {
-    const std::size_t header_length = u32(magic.size());
-    std::size_t at = magic.size() + 4;
-    const std::size_t end = std::min(head.size(), at + header_length);
-    while (at + 4 <= end) {
-      const std::size_t field = u32(at);
-      if (field > end - at - 4) break;
-      const std::string text = head.substr(at + 4, field);
-      if (text.rfind("index_pos=", 0) == 0 && text.size() == 18) {
-        std::uint64_t v = 0;
-        for (int i = 7; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(text[10 + i]);
-        index_pos = v;
-      }
-      at += 4 + field;
-    }
+  try {
+    check_ros_bag_structure(path);
+  } catch (const InputError& e) {
+    return e.what();
   }
-  if (!index_pos)
-    return path + ": truncated ROS1 bag (" + std::to_string(size) +
-           " bytes: its bag header is cut off; rosbag: " + rosbag_message + ")";
-  if (*index_pos == 0)
-    return path +
-           ": ROS1 bag without an index (the recording did not finish; rosbag: " + rosbag_message +
-           ")" + hint;
-  if (size >= 0 && *index_pos >= static_cast<std::uint64_t>(size))
-    return path + ": truncated ROS1 bag (its index starts at byte " + std::to_string(*index_pos) +
-           ", the file ends at byte " + std::to_string(size) + ")" + hint;
-  return path + ": corrupt ROS1 bag (rosbag: " + rosbag_message + ")" + hint;
+  return path + ": corrupt ROS1 bag (rosbag: " + rosbag_message +
+         "); `rosbag reindex` rebuilds the index from the chunks written";
 }
 
 namespace {
 
+// A bag for reading, its structure checked first (frontends/ros_bag_format.hpp).
+void open_for_reading(rosbag::Bag& bag, const std::string& path) {
+  check_ros_bag_structure(path);
+  bag.open(path, rosbag::bagmode::Read);
+}
+
 template <typename Message, typename Visit>
 void for_each_message(const std::string& path, const std::string& topic, Visit visit) {
   try {
-    rosbag::Bag bag(path, rosbag::bagmode::Read);
+    rosbag::Bag bag;
+    open_for_reading(bag, path);
     rosbag::View view(bag, rosbag::TopicQuery(topic));
     if (view.size() == 0) throw InputError(path + ": no messages on topic '" + topic + "'");
     for (const rosbag::MessageInstance& m : view) {
@@ -95,7 +62,7 @@ void for_each_message(const std::string& path, const std::string& topic, Visit v
       }
       visit(*message);
     }
-  } catch (const rosbag::BagException& e) {
+  } catch (const ros::Exception& e) {  // BagException and the deserializer's
     throw InputError(ros_bag_error(path, e.what()));
   }
 }
@@ -233,13 +200,14 @@ std::vector<BagImage> read_bag_images(const std::string& path, const std::string
 std::vector<std::string> list_bag_topics(const std::string& path) {
   std::map<std::string, std::pair<std::string, std::size_t>> topics;
   try {
-    rosbag::Bag bag(path, rosbag::bagmode::Read);
+    rosbag::Bag bag;
+    open_for_reading(bag, path);
     rosbag::View view(bag);
     for (const rosbag::ConnectionInfo* c : view.getConnections()) {
       rosbag::View one(bag, rosbag::TopicQuery(c->topic));
       topics[c->topic] = {c->datatype, one.size()};
     }
-  } catch (const rosbag::BagException& e) {
+  } catch (const ros::Exception& e) {  // BagException and the deserializer's
     throw InputError(ros_bag_error(path, e.what()));
   }
   std::vector<std::string> out;
@@ -251,7 +219,8 @@ std::vector<std::string> list_bag_topics(const std::string& path) {
 std::vector<BagTopicSummary> summarize_bag_topics(const std::string& path) {
   std::vector<BagTopicSummary> out;
   try {
-    rosbag::Bag bag(path, rosbag::bagmode::Read);
+    rosbag::Bag bag;
+    open_for_reading(bag, path);
     rosbag::View view(bag);
     std::map<std::string, std::string> types;
     for (const rosbag::ConnectionInfo* c : view.getConnections()) types[c->topic] = c->datatype;
@@ -264,7 +233,7 @@ std::vector<BagTopicSummary> summarize_bag_topics(const std::string& path) {
       }
       out.push_back(t);
     }
-  } catch (const rosbag::BagException& e) {
+  } catch (const ros::Exception& e) {  // BagException and the deserializer's
     throw InputError(ros_bag_error(path, e.what()));
   }
   return out;
@@ -273,7 +242,8 @@ std::vector<BagTopicSummary> summarize_bag_topics(const std::string& path) {
 SkippedMessages copy_bag_sensor_messages(const std::string& path, SensorBagWriter& out) {
   SkippedMessages skipped;
   try {
-    rosbag::Bag bag(path, rosbag::bagmode::Read);
+    rosbag::Bag bag;
+    open_for_reading(bag, path);
     for (const rosbag::MessageInstance& m : rosbag::View(bag)) {
       const std::string where = path + ": topic '" + m.getTopic() + "'";
       if (const auto image = m.instantiate<sensor_msgs::Image>()) {
@@ -300,7 +270,7 @@ SkippedMessages copy_bag_sensor_messages(const std::string& path, SensorBagWrite
         ++skipped[m.getDataType()];
       }
     }
-  } catch (const rosbag::BagException& e) {
+  } catch (const ros::Exception& e) {  // BagException and the deserializer's
     throw InputError(ros_bag_error(path, e.what()));
   }
   return skipped;

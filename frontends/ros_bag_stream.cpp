@@ -37,7 +37,7 @@ class RosBagSensors final : public BagSensorSource {
       view_ = std::make_unique<rosbag::View>(
           bag_, rosbag::TopicQuery(std::vector<std::string>{topics_.cam0, topics_.cam1}));
       it_ = view_->begin();
-    } catch (const rosbag::BagException& e) {
+    } catch (const ros::Exception& e) {  // BagException and the deserializer's
       throw InputError(ros_bag_error(path, e.what()));
     }
   }
@@ -65,7 +65,7 @@ class RosBagSensors final : public BagSensorSource {
       out.image = std::move(image);
       ++it_;
       return out;
-    } catch (const rosbag::BagException& e) {
+    } catch (const ros::Exception& e) {  // BagException and the deserializer's
       throw InputError(ros_bag_error(path_, e.what()));
     }
   }

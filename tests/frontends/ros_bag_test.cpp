@@ -151,5 +151,69 @@ TEST(RosBag, TruncatedBagIsAClearError) {
             std::string::npos);
 }
 
+// The record lengths and index offsets rosbag would trust (a length of
+// 4 GiB made it allocate 4 GiB; scripts/fuzz, fuzz_ros1_bag): each corrupt
+// one is a one-line error naming the byte, before rosbag reads the bag.
+TEST(RosBag, CorruptLengthsAndOffsetsAreClearErrorsBeforeRosbagReadsThem) {
+  const std::string dir = test::temp_path("bag_corrupt");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string good = dir + "/good.bag";
+  {
+    RosBagWriter bag(good);
+    for (int k = 0; k < 20; ++k) {
+      ImuSample s;
+      s.t = 1'000'000'000 + k * 5'000'000;
+      s.accel = Eigen::Vector3d(0.0, 0.0, 9.81);
+      bag.write_imu("/imu0", s, "imu0");
+    }
+    bag.close();
+  }
+  ASSERT_EQ(read_bag_imu(good, "/imu0").size(), 20u);
+  std::string bytes;
+  {
+    std::ifstream in(good, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const auto u32 = [&](std::size_t at) {
+    std::uint32_t v = 0;
+    for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
+    return v;
+  };
+  // A record at `at`: u32 header length, header, u32 data length, data.
+  const auto record_end = [&](std::size_t at) {
+    const std::size_t data_length_at = at + 4 + u32(at);
+    return data_length_at + 4 + u32(data_length_at);
+  };
+  const std::size_t chunk = record_end(13);  // after "#ROSBAG V2.0\n" and the bag header
+  const std::size_t index_data = record_end(chunk);
+  const std::size_t first_offset = index_data + 4 + u32(index_data) + 4 + 8;
+  const auto corrupted = [&](const std::string& name, std::size_t at, std::uint32_t value) {
+    std::string copy = bytes;
+    for (int i = 0; i < 4; ++i) copy[at + i] = static_cast<char>((value >> (8 * i)) & 0xff);
+    const std::string path = dir + "/" + name + ".bag";
+    std::ofstream(path, std::ios::binary) << copy;
+    return path;
+  };
+  const std::string huge_header = corrupted("huge_header", chunk, 0xffffffffu);
+  const std::string message = error_of([&] { read_bag_imu(huge_header, "/imu0"); });
+  EXPECT_EQ(
+      message.rfind(huge_header + ": corrupt ROS1 bag at byte " + std::to_string(chunk) +
+                        ": a record's header (4294967295 bytes) runs past the end of its file",
+                    0),
+      0u)
+      << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  const std::string past_chunk = corrupted("past_chunk", first_offset, 0x7fffffffu);
+  EXPECT_NE(error_of([&] { summarize_bag_topics(past_chunk); })
+                .find(": corrupt ROS1 bag at byte " + std::to_string(first_offset - 8) +
+                      ": an index entry at offset 2147483647, no message of its chunk"),
+            std::string::npos)
+      << error_of([&] { summarize_bag_topics(past_chunk); });
+  const std::string inner = corrupted("inner", first_offset, u32(first_offset) + 1);
+  EXPECT_NE(error_of([&] { list_bag_topics(inner); }).find("no message of its chunk"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace fmc

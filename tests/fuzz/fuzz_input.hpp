@@ -14,6 +14,9 @@
 #include <set>
 #include <string>
 
+#include "core/error.hpp"
+#include "frontends/bag_stream.hpp"
+
 namespace fmc::fuzz {
 
 // The files and folders the helpers write, removed when the fuzzer exits.
@@ -67,5 +70,37 @@ inline std::string as_euroc_folder(const std::string* parts, std::size_t count) 
   }
   return root;
 }
+
+// Runs `read`: fmc::Error is a reader's answer to bad input; anything else
+// (another exception, a crash, a sanitizer report) escapes to the fuzzer.
+template <typename Read>
+void allow_input_errors(Read read) {
+  try {
+    read();
+  } catch (const fmc::Error&) {
+  }
+}
+
+// A bag's topics as a run takes them: its first two image topics (one
+// serves as both when alone) and its first IMU topic.
+struct StreamTopics {
+  BagTopics topics;
+  void add(const std::string& name, bool image, bool imu) {
+    if (imu && topics.imu.empty()) topics.imu = name;
+    if (image) (topics.cam0.empty() ? topics.cam0 : topics.cam1) = name;
+  }
+  // The bag read as a sensor stream (`open(topics)`) to its end, when it has
+  // the topics.
+  template <typename Open>
+  void read_stream(Open open) {
+    if (topics.cam1.empty()) topics.cam1 = topics.cam0;
+    if (topics.cam0.empty() || topics.imu.empty()) return;
+    allow_input_errors([&] {
+      const auto stream = open(topics);
+      while (stream->next()) {
+      }
+    });
+  }
+};
 
 }  // namespace fmc::fuzz
