@@ -2,6 +2,8 @@
 
 #include <sqlite3.h>
 
+#include <cctype>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -117,6 +119,28 @@ struct TopicSpan {
   }
 };
 
+// The file as an sqlite3 URI for reading. A bag recorded in WAL mode is
+// otherwise given -shm and -wal files beside it, even read-only (and cannot
+// be read where they cannot be made: a read-only medium); with no write-ahead
+// log left beside it, its main file is all of it and is opened immutable (no
+// files made, no locks). A log left by a recorder that did not finish is
+// read through sqlite's usual path.
+std::string sqlite_uri(const std::string& file) {
+  std::error_code ec;
+  const std::uintmax_t wal = fs::file_size(file + "-wal", ec);
+  std::string uri = "file:";
+  for (const unsigned char c : file) {
+    if (std::isalnum(c) || c == '/' || c == '-' || c == '_' || c == '.' || c == '~') {
+      uri += static_cast<char>(c);
+    } else {
+      char escaped[4];
+      std::snprintf(escaped, sizeof escaped, "%%%02X", c);
+      uri += escaped;
+    }
+  }
+  return uri + (ec || wal == 0 ? "?immutable=1" : "?mode=ro");
+}
+
 // One sqlite3 file's messages by log time.
 class SqliteFileCursor {
  public:
@@ -125,7 +149,8 @@ class SqliteFileCursor {
                                                   const std::string&)>& topic)
       : file_(file), wanted_(wanted) {
     sqlite3* raw = nullptr;
-    const int opened = sqlite3_open_v2(file.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr);
+    const int opened = sqlite3_open_v2(sqlite_uri(file).c_str(), &raw,
+                                       SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr);
     db_.reset(raw);
     if (opened != SQLITE_OK)
       throw InputError(file + ": cannot open as sqlite3 (" +

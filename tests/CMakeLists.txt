@@ -19,10 +19,10 @@ endif()
 
 # fmc_add_test(NAME SOURCES... DEPS ...)
 function(fmc_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE fmc_test_support ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${FMC_TEST_TIMEOUT})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${FMC_TEST_TIMEOUT} ${ARG_PROPERTIES})
 endfunction()
 
 fmc_add_test(core_tests SOURCES core/geometry_test.cpp core/config_test.cpp core/trajectory_io_test.cpp core/euroc_calibration_test.cpp DEPS fmc_core)
@@ -32,9 +32,16 @@ add_dependencies(factor_tests fmc_altitude_factor)
 fmc_add_test(graph_tests SOURCES graph/factor_graph_test.cpp graph/global_pose_graph_test.cpp graph/atm_estimator_test.cpp graph/joint_tag_estimator_test.cpp graph/marginalization_test.cpp graph/gyro_bias_alignment_test.cpp graph/sliding_window_estimator_test.cpp graph/svio_health_test.cpp graph/svio_real_data_test.cpp graph/svio_start_test.cpp graph/svio_frame_stream_test.cpp graph/tag_search_test.cpp DEPS fmc_graph fmc_sim fmc_eval)
 add_dependencies(graph_tests fmc_altitude_factor)
 fmc_add_test(eval_tests SOURCES eval/trajectory_metrics_test.cpp DEPS fmc_eval)
-fmc_add_test(app_tests SOURCES apps/bag_test.cpp apps/cli_test.cpp apps/lab_results_test.cpp apps/run_input_test.cpp apps/run_test.cpp apps/sweep_test.cpp DEPS fmc_core fmc_apps)
+fmc_add_test(app_tests SOURCES apps/bag_test.cpp apps/cli_test.cpp apps/lab_results_test.cpp apps/run_input_test.cpp apps/run_test.cpp apps/sweep_test.cpp DEPS fmc_core fmc_apps
+  PROPERTIES FIXTURES_REQUIRED run_flight)
 add_dependencies(app_tests fmc-svil fmc_altitude_factor)
 target_compile_definitions(app_tests PRIVATE FMC_CLI="$<TARGET_FILE:fmc-svil>")
+# The Run tests share one rendered flight (tests/apps/run_test.cpp renders it
+# once per build). This test renders it before any of them starts, so two run
+# side by side by ctest do not both render it (2.7 min each under the
+# sanitizers) while the other tests use the other slot.
+add_test(NAME app_tests_render_run_flight COMMAND app_tests --gtest_filter=Run.FolderWithoutImuNamesTheFile)
+set_tests_properties(app_tests_render_run_flight PROPERTIES FIXTURES_SETUP run_flight TIMEOUT ${FMC_TEST_TIMEOUT})
 
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 add_test(NAME eval_matches_evo_reference
@@ -42,7 +49,7 @@ add_test(NAME eval_matches_evo_reference
           ${PROJECT_SOURCE_DIR}/../shared)
 set_tests_properties(eval_matches_evo_reference PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 fmc_add_test(sim_tests SOURCES sim/flight_imu_test.cpp sim/fault_injection_test.cpp DEPS fmc_sim)
-fmc_add_test(frontend_tests SOURCES frontends/mcap_test.cpp frontends/rosbag2_test.cpp frontends/ros2_messages_test.cpp frontends/euroc_dataset_test.cpp frontends/image_decoder_test.cpp frontends/ros_bag_test.cpp frontends/tag_detector_test.cpp frontends/tag_pose_test.cpp frontends/tag_edge_refiner_test.cpp frontends/stereo_klt_tracker_test.cpp frontends/stationary_initializer_test.cpp frontends/pnp_test.cpp frontends/triangulation_test.cpp frontends/stereo_epipolar_test.cpp frontends/imu_spike_filter_test.cpp DEPS fmc_frontends fmc_sim ZLIB::ZLIB)
+fmc_add_test(frontend_tests SOURCES frontends/mcap_test.cpp frontends/rosbag2_test.cpp frontends/ros2_messages_test.cpp frontends/euroc_dataset_test.cpp frontends/image_decoder_test.cpp frontends/ros_bag_test.cpp frontends/tag_detector_test.cpp frontends/tag_pose_test.cpp frontends/tag_edge_refiner_test.cpp frontends/stereo_klt_tracker_test.cpp frontends/stationary_initializer_test.cpp frontends/pnp_test.cpp frontends/triangulation_test.cpp frontends/stereo_epipolar_test.cpp frontends/imu_spike_filter_test.cpp DEPS fmc_frontends fmc_sim ZLIB::ZLIB PkgConfig::SQLITE3)
 fmc_add_test(render_tests SOURCES sim/render_test.cpp sim/ray_box_test.cpp DEPS fmc_sim)
 fmc_add_test(simulation_tests SOURCES sim/flight_simulation_test.cpp DEPS fmc_sim fmc_frontends)
 add_test(NAME bag_lists_with_python_rosbag

@@ -6,6 +6,7 @@
 #include "frontends/rosbag2.hpp"
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <filesystem>
 #include <fstream>
@@ -14,6 +15,7 @@
 
 #include "core/crc32.hpp"
 #include "core/error.hpp"
+#include "frontends/rosbag2_writer.hpp"
 #include "tests/support/json.hpp"
 #include "tests/support/temp_path.hpp"
 
@@ -211,6 +213,62 @@ TEST(Rosbag2, BagDirectoriesReadTheirFilesInOrder) {
     for (const Ros2Topic& t : topics) counted += t.message_count;
     EXPECT_EQ(counted, 6074u);
   }
+}
+
+// A bag recorded in WAL mode (rosbag2's resilient preset) is read without
+// -shm and -wal files made beside it (they were, and a read-only medium could
+// not be read); a write-ahead log a recorder left behind is read too.
+TEST(Rosbag2, WalModeBagsLeaveNoFilesBesideThemAndTheirLogIsRead) {
+  const fs::path dir = test::temp_path("rosbag2_wal");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    Ros2BagWriter bag((dir / "flight").string(), "sqlite3");
+    for (int k = 0; k < 3; ++k) {
+      ImuSample s;
+      s.t = 1'000'000'000 + k * 5'000'000;
+      bag.write_imu("/imu0", s, "imu0");
+    }
+    bag.close();
+  }
+  const fs::path db3 = dir / "flight/flight_0.db3";
+  const auto count = [](const fs::path& path) {
+    std::size_t n = 0;
+    Ros2BagReader(path.string()).messages([&](const Ros2Message&) { ++n; });
+    return n;
+  };
+  const auto exec = [](sqlite3* db, const char* sql) {
+    char* error = nullptr;
+    ASSERT_EQ(sqlite3_exec(db, sql, nullptr, nullptr, &error), SQLITE_OK) << error;
+  };
+  // In WAL mode, the log checkpointed: the main file holds every message.
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(db3.c_str(), &db), SQLITE_OK);
+  exec(db, "PRAGMA journal_mode=WAL");
+  sqlite3_close(db);
+  ASSERT_FALSE(fs::exists(db3.string() + "-wal"));
+  EXPECT_EQ(count(db3), 3u);
+  EXPECT_EQ(count(dir / "flight"), 3u);
+  EXPECT_FALSE(fs::exists(db3.string() + "-wal"));
+  EXPECT_FALSE(fs::exists(db3.string() + "-shm"));
+  // A recorder that stopped before its checkpoint: one message only in the log.
+  ASSERT_EQ(sqlite3_open(db3.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_db_config(db, SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, 1, nullptr), SQLITE_OK);
+  exec(db,
+       "INSERT INTO messages(topic_id, timestamp, data) "
+       "SELECT topic_id, timestamp + 1, data FROM messages ORDER BY id LIMIT 1");
+  sqlite3_close(db);
+  ASSERT_GT(fs::file_size(db3.string() + "-wal"), 0u);
+  EXPECT_EQ(count(db3), 4u);
+  // The shared WAL-mode bags, copied: the same messages, nothing beside them.
+  const fs::path talker = kRos2 / "rosbag2/rosbag2_py/test/resources/sqlite3/talker/talker.db3";
+  if (!fs::exists(talker)) GTEST_SKIP() << talker << " absent";
+  const fs::path copy = dir / "talker.db3";
+  fs::copy_file(talker, copy);
+  fs::permissions(copy, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
+  EXPECT_EQ(count(copy), count(talker));
+  EXPECT_GT(count(copy), 0u);
+  EXPECT_FALSE(fs::exists(copy.string() + "-shm"));
 }
 
 TEST(Rosbag2, BadBagsAreOneLineErrors) {

@@ -37,8 +37,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size < 1) return 0;
   const std::string path = data[0] % 2 == 0 ? fmc::fuzz::as_file(data + 1, size - 1, ".db3")
                                             : as_bag_directory(data + 1, size - 1);
-  // sqlite3 leaves these beside a file in WAL mode, even read-only.
-  for (const char* suffix : {"-wal", "-shm"}) fmc::fuzz::scratch_files().add(path + suffix);
   using fmc::fuzz::allow_input_errors;
   fmc::fuzz::StreamTopics stream;
   allow_input_errors([&] {
