@@ -8,9 +8,7 @@
 #include <sensor_msgs/Imu.h>
 
 #include <algorithm>
-#include <fstream>
 #include <map>
-#include <optional>
 
 #include "core/error.hpp"
 #include "frontends/ros2_messages.hpp"

@@ -1,10 +1,13 @@
 #include "frontends/ros_bag_format.hpp"
 
 #include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <set>
+#include <tuple>
 #include <vector>
 
 #include "core/error.hpp"
@@ -131,7 +134,8 @@ struct ChunkLayout {
 
 }  // namespace
 
-void check_ros_bag_structure(const std::string& path) {
+// The walk itself (check_ros_bag_structure remembers the files it passed).
+static void walk_ros_bag(const std::string& path) {
   BagBytes bag(path);
   const std::uint64_t size = bag.size();
   if (size < kMagicSize || bag.read(0, kMagicSize, size, "the format line") != kMagic)
@@ -264,6 +268,28 @@ void check_ros_bag_structure(const std::string& path) {
   for (const auto& [at, id] : used_connections)
     if (connections.count(id) == 0)
       bag.fail(at, "connection " + std::to_string(id) + " is used but never defined");
+}
+
+// A run opens its bag several times (topics, IMU, images, ground truth); the
+// walk reads every record header, so a file that passed, unchanged since
+// (size and modification time), is not walked again.
+void check_ros_bag_structure(const std::string& path) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  const auto modified = std::filesystem::last_write_time(path, ec);
+  using Key = std::tuple<std::string, std::uintmax_t, long long>;
+  const Key key{path, size, static_cast<long long>(modified.time_since_epoch().count())};
+  static std::mutex mutex;
+  static std::set<Key> passed;
+  if (!ec) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (passed.count(key) > 0) return;
+  }
+  walk_ros_bag(path);
+  if (!ec) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    passed.insert(key);
+  }
 }
 
 }  // namespace fmc

@@ -13,7 +13,8 @@ namespace fmc {
 // that is wrong: not a bag of format 2.0, cut off (where the index should
 // start and where the file ends, with `rosbag reindex` as the fix), without
 // an index, or corrupt. Reads the record headers and the index; the data of
-// compressed chunks is left to rosbag, which checks its decompression.
+// compressed chunks is left to rosbag, which checks its decompression. A
+// file that passed is not walked again while its size and time are the same.
 void check_ros_bag_structure(const std::string& path);
 
 }  // namespace fmc
