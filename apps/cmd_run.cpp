@@ -16,6 +16,7 @@
 #include "apps/progress.hpp"
 #include "apps/resource_monitor.hpp"
 #include "apps/run_input.hpp"
+#include "apps/run_resume.hpp"
 #include "apps/svio_log.hpp"
 #include "core/error.hpp"
 #include "core/json_string.hpp"
@@ -29,6 +30,7 @@ namespace {
 // The signal that stopped the run (SIGINT, SIGTERM), 0 while it goes on: the
 // outputs are finished either way and the exit status is 128 + the signal.
 volatile std::sig_atomic_t g_interrupted = 0;
+constexpr double kResumeMarginS = 2.0;
 void on_interrupt(int signal) { g_interrupted = signal; }
 
 std::string git_revision() {
@@ -44,8 +46,8 @@ std::string git_revision() {
   return out.empty() ? "unknown" : out;
 }
 
-void write_resolved_config(const std::string& path, const std::string& pipeline_file,
-                           const RunInput& input, const std::string& command) {
+std::string resolved_config(const std::string& pipeline_file, const RunInputOptions& options,
+                            const RunInput& input, const std::string& command) {
   YAML::Emitter out;
   out << YAML::BeginMap;
   out << YAML::Key << "run" << YAML::Value << YAML::BeginMap;
@@ -53,6 +55,10 @@ void write_resolved_config(const std::string& path, const std::string& pipeline_
   out << YAML::Key << "command" << YAML::Value << command;
   out << YAML::Key << "pipeline" << YAML::Value << pipeline_file;
   out << YAML::Key << "input" << YAML::Value << input.stream->name();
+  // What of the input the run read (a resumed run must read the same).
+  out << YAML::Key << "duration_s" << YAML::Value << options.duration_s;
+  out << YAML::Key << "start_s" << YAML::Value << options.start_s;
+  out << YAML::Key << "faults" << YAML::Value << options.faults.value_or("none");
   out << YAML::Key << "camchain" << YAML::Value << input.camchain_source;
   out << YAML::Key << "imu" << YAML::Value << input.imu_source;
   out << YAML::Key << "tag_map" << YAML::Value
@@ -72,10 +78,8 @@ void write_resolved_config(const std::string& path, const std::string& pipeline_
   }
   out << YAML::EndMap;
   out << YAML::EndMap;
-  write_output_file(path,
-                    "# Every value this run used (defaults included); rerun with the same "
-                    "revision.\n" +
-                        std::string(out.c_str()) + "\n");
+  return "# Every value this run used (defaults included); rerun with the same revision.\n" +
+         std::string(out.c_str()) + "\n";
 }
 
 struct RunTotals {
@@ -89,6 +93,7 @@ struct RunTotals {
   // Injected faults (--faults, a simulator config's faults:), when any.
   std::vector<std::string> faults;
   FaultCounts fault_counts;
+  std::optional<TimeNs> resumed_at;  // --resume: the frame the run went on from
 };
 
 void write_timing(const std::string& path, const FmcSvilPipeline& pipeline, const RunTotals& r,
@@ -146,6 +151,7 @@ void write_metrics(const std::string& path, const RunEvaluation& e, const RunTot
   }
   std::ofstream out = open_output(path);
   out << head << "\"duration_s\": " << flight_s << ", \"frames\": " << r.frames;
+  if (r.resumed_at) out << ", \"resumed_at_s\": " << format_seconds(*r.resumed_at);
   out << ", \"imu_gaps\": " << r.imu_gaps << ", \"imu_gaps_bridged\": " << r.imu_gaps_bridged
       << ", \"frames_in_imu_gaps\": " << r.frames_in_imu_gaps
       << ", \"frames_after_imu\": " << r.frames_after_imu << ", \"imu_spikes\": " << r.imu_spikes
@@ -222,7 +228,15 @@ int run_run(int argc, const char* const* argv) {
               "EuRoC/ASL folder, ROS1 .bag, ROS 2 bag (rosbag2 directory, .db3 or .mcap), or "
               "simulator .yaml",
               std::nullopt, true);
-  args.option("out", "DIR", "output directory (created)", std::nullopt, true);
+  args.option("out", "DIR", "output directory (created)");
+  args.option("resume", "DIR",
+              "in place of --out: go on with the run that stopped in DIR (Ctrl-C, a kill, a "
+              "crash) from its last complete frame, with the same PIPELINE, --data and options "
+              "(checked against DIR/config.resolved.yaml). Every per-frame file is cut back to "
+              "that frame and continued; the global graph takes the logged odometry and fixes "
+              "again; SVIO starts a fresh window from the state logged there (pose, velocity, "
+              "biases). metrics.json's counters other than the health and the ATM's verdicts "
+              "cover the part after resumed_at_s");
   args.option("tag-map", "FILE", "tag map (default: beside the data, else tag_map:)");
   add_run_input_arguments(args);
   args.option("threads", "N", "OpenCV threads for the frontend", "1");
@@ -237,9 +251,22 @@ int run_run(int argc, const char* const* argv) {
   const ConfigNode pipeline_config = ConfigNode::load_file(pipeline_file, pipeline_overrides(args));
   auto registries = make_registries();
   registries->load_plugins(pipeline_config);
+  if (args.find("out").has_value() == args.find("resume").has_value())
+    throw UsageError("give --out DIR (a new run) or --resume DIR (go on with one), one of them");
+  const bool resuming = args.find("resume").has_value();
+  const std::string out = resuming ? args.get("resume") : args.get("out");
+  std::optional<TimeNs> resume_t;
   RunInputOptions input_options = run_input_options(args, &pipeline_config);
   input_options.data = args.get("data");
+  if (resuming) {
+    resume_t = resume_stamp(out);
+    // The frame at resume_t with a margin of IMU before it.
+    input_options.start_at = *resume_t - seconds_to_ns(kResumeMarginS);
+  }
   RunInput input = open_run_input(input_options);
+  if (resuming && !(std::abs(input.cameras.cameras[0].timeshift_cam_imu_s) < kResumeMarginS))
+    throw UsageError("--resume: the camera-IMU time shift (timeshift_cam_imu) is beyond the " +
+                     std::to_string(kResumeMarginS) + " s the input is read before the frame");
   if (!args.flag_set("quiet")) std::fprintf(stderr, "%s\n", calibration_line(input).c_str());
   RunTotals totals;
   for (const Fault& f : input.faults.faults) {
@@ -250,26 +277,66 @@ int run_run(int argc, const char* const* argv) {
   }
   FmcSvilPipeline pipeline(pipeline_config, input.cameras, input.imu, input.tag_map, *registries);
 
-  const std::string out = args.get("out");
-  std::filesystem::create_directories(out);
   std::string command = "fmc-svil run";
   for (int i = 0; i < argc; ++i) command += " " + shell_quoted(argv[i]);
-  write_resolved_config(out + "/config.resolved.yaml", pipeline_config.file(), input, command);
-  // For evaluation and plots only; nothing in the run reads it.
-  if (!input.ground_truth.empty()) write_tum(out + "/groundtruth.tum", input.ground_truth);
-  ResourceMonitor resources(out + "/resources.csv", 0.5);
-  TumWriter world_writer(out + "/trajectory.tum");
-  TumWriter svio_writer(out + "/svio.tum");
-  TumWriter atm_writer(out + "/atm.tum");
-  std::ofstream svio_cov = open_output(out + "/svio.cov");
-  std::ofstream atm_cov = open_output(out + "/atm.cov");  // fixes with a covariance (joint)
-  SvioFrameLog frame_log(out + "/frames.csv");
-  SvioHealthTally health(!args.flag_set("quiet"));
-  std::ofstream atm_csv = open_output(out + "/atm.csv");
-  atm_csv << "t_s,verdict,estimator,bundle,tags,corners,cameras,unknown_ids,stereo_difference_m,"
-             "stereo_scale,ambiguity_ratio,position_sigma_m,search,atm_ms,frame_ms\n";
-
+  const std::string config_text =
+      resolved_config(pipeline_config.file(), input_options, input, command);
+  const std::string config_path = out + "/config.resolved.yaml";
   Trajectory online, svio;
+  SvioHealthTally health(!args.flag_set("quiet"));
+  if (resuming) {
+    std::ifstream logged_config(config_path);
+    if (!logged_config)
+      throw InputError(config_path + ": not found; --resume needs the folder of a run");
+    std::stringstream logged;
+    logged << logged_config.rdbuf();
+    const std::string differs = resolved_config_difference(logged.str(), config_text);
+    if (!differs.empty())
+      throw UsageError(config_path + ": the run there used other values under '" + differs +
+                       "'; resume it with its PIPELINE, --data and options (nothing was changed)");
+    // Checked: now the files are cut back and read.
+    RunResumePoint point = cut_back_for_resume(out);
+    pipeline.resume(point.logged, point.state, point.atm_frames);
+    online = point.online;
+    svio = point.logged.odometry;
+    totals.atm_verdicts = point.atm_verdicts;
+    totals.resumed_at = point.state.t;
+    health.set_log(false);
+    for (const SvioEstimate& e : point.frames) health.add(e);
+    health.set_log(!args.flag_set("quiet"));
+    if (!args.flag_set("quiet"))
+      std::fprintf(stderr, "resuming %s at %s s (%zu frames logged, %zu fixes)\n", out.c_str(),
+                   format_seconds(point.state.t).c_str(), point.frames.size(),
+                   point.logged.fixes.size());
+  } else {
+    std::filesystem::create_directories(out);
+    write_output_file(config_path, config_text);
+    // For evaluation and plots only; nothing in the run reads it.
+    if (!input.ground_truth.empty()) write_tum(out + "/groundtruth.tum", input.ground_truth);
+  }
+  ResourceMonitor resources(out + "/resources.csv", 0.5, resuming);
+  TumWriter world_writer(out + "/trajectory.tum", resuming);
+  TumWriter svio_writer(out + "/svio.tum", resuming);
+  TumWriter atm_writer(out + "/atm.tum", resuming);
+  std::ofstream svio_cov = open_output(out + "/svio.cov", resuming);
+  // Fixes with a covariance (the joint estimator).
+  std::ofstream atm_cov = open_output(out + "/atm.cov", resuming);
+  SvioFrameLog frame_log(out + "/frames.csv", resuming);
+  std::ofstream atm_csv = open_output(out + "/atm.csv", resuming);
+  if (!resuming)
+    atm_csv << "t_s,verdict,estimator,bundle,tags,corners,cameras,unknown_ids,stereo_difference_m,"
+               "stereo_scale,ambiguity_ratio,position_sigma_m,search,atm_ms,frame_ms\n";
+  if (resuming && pipeline.fusing()) {
+    // The online pose of the last logged frame, when the stop came before it
+    // was written.
+    const Trajectory& replayed = pipeline.fusion()->online_trajectory();
+    if (!replayed.empty() && (online.empty() || replayed.back().t > online.back().t) &&
+        replayed.back().t <= *resume_t) {
+      world_writer.write(replayed.back().t, replayed.back().pose);
+      online.push_back(replayed.back());
+    }
+  }
+
   const ProgressLine progress("run", "frame", args.flag_set("quiet"));
   const std::size_t frames = input.stream->stereo_frames();
   const auto wall0 = std::chrono::steady_clock::now();

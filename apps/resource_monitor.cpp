@@ -34,10 +34,12 @@ double ResourceMonitor::cpu_seconds() {
   return seconds(usage.ru_utime) + seconds(usage.ru_stime);
 }
 
-ResourceMonitor::ResourceMonitor(const std::string& csv_path, double period_s)
-    : path_(csv_path), file_(std::fopen(csv_path.c_str(), "w")), period_s_(period_s) {
+ResourceMonitor::ResourceMonitor(const std::string& csv_path, double period_s, bool append)
+    : path_(csv_path),
+      file_(std::fopen(csv_path.c_str(), append ? "a" : "w")),
+      period_s_(period_s) {
   if (!file_) throw InputError(csv_path + ": cannot write");
-  std::fprintf(file_.get(), "wall_s,cpu_percent,rss_mib\n");
+  if (!append) std::fprintf(file_.get(), "wall_s,cpu_percent,rss_mib\n");
   thread_ = std::thread([this] { run(); });
 }
 

@@ -15,7 +15,9 @@ namespace fmc {
 
 class ResourceMonitor {
  public:
-  ResourceMonitor(const std::string& csv_path, double period_s);
+  // `append`: after the rows the file holds, without a header (a resumed
+  // run; its wall_s starts at 0 again).
+  ResourceMonitor(const std::string& csv_path, double period_s, bool append = false);
   ~ResourceMonitor();  // stops and joins the sampler
   ResourceMonitor(const ResourceMonitor&) = delete;
   ResourceMonitor& operator=(const ResourceMonitor&) = delete;

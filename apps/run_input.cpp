@@ -171,7 +171,10 @@ RunInput open_whole_run_input(const RunInputOptions& o) {
     in.true_tags = flight->world().true_tags;
     for (const GroundTruthState& s : flight->ground_truth())
       in.ground_truth.push_back({s.t, s.T_world_body});
-    in.stream = std::make_unique<SimulatedFlightStream>(flight, "sim:" + data, o.start_s);
+    double start_s = o.start_s;
+    if (o.start_at && !flight->imu().empty())
+      start_s = std::max(0.0, ns_to_seconds(*o.start_at - flight->imu().front().t));
+    in.stream = std::make_unique<SimulatedFlightStream>(flight, "sim:" + data, start_s);
     return in;
   }
   throw InputError(data +
@@ -184,6 +187,7 @@ RunInput open_run_input(const RunInputOptions& o) {
   RunInput in = open_whole_run_input(o);
   // The simulator starts late itself (no frames rendered for nothing).
   if (o.start_s > 0.0 && in.kind != "sim") in.stream = skip_start(std::move(in.stream), o.start_s);
+  if (o.start_at && in.kind != "sim") in.stream = skip_until(std::move(in.stream), *o.start_at);
   if (o.faults) {
     // Without a seed of its own, the plan draws from the pipeline's.
     const int seed = o.pipeline != nullptr ? o.pipeline->get_or("seed", 1) : 1;

@@ -29,6 +29,7 @@ struct RunInputOptions {
   std::optional<std::string> camchain, imu, tag_map;
   double duration_s = 0.0;                          // simulator only: the first S seconds (0: all)
   double start_s = 0.0;                             // the first S seconds skipped (cut mid-flight)
+  std::optional<TimeNs> start_at;                   // or every event before this stamp (resume)
   std::vector<ConfigOverride> simulator_overrides;  // simulator only: --sim-set KEY=VALUE
   std::optional<std::string> faults;     // --faults FILE (in place of a simulator config's faults:)
   const ConfigNode* pipeline = nullptr;  // for sensors: and tag_map:

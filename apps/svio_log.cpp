@@ -9,7 +9,9 @@
 
 namespace fmc {
 
-SvioFrameLog::SvioFrameLog(const std::string& path) : path_(path), out_(open_output(path)) {
+SvioFrameLog::SvioFrameLog(const std::string& path, bool append)
+    : path_(path), out_(open_output(path, append)) {
+  if (append) return;
   out_ << "t_s,keyframe,features,landmarks_used,reinitialized,frontend_ms,backend_ms,"
           "vx,vy,vz,bax,bay,baz,bgx,bgy,bgz,stereo_matches,lost_in_tracking,lost_to_ransac,"
           "new_features,parallax_px,track_ratio,health,health_reason,velocity_innovation_mps,"

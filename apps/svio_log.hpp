@@ -14,7 +14,8 @@ namespace fmc {
 
 class SvioFrameLog {
  public:
-  explicit SvioFrameLog(const std::string& path);  // writes the header; throws when it cannot
+  // Writes the header (not when appending: a resumed run); throws when it cannot.
+  explicit SvioFrameLog(const std::string& path, bool append = false);
   void write(const SvioEstimate& e);
   void flush();  // an Error naming the file when a write failed
 
@@ -28,6 +29,7 @@ class SvioHealthTally {
   // `log` prints how SVIO started and each change of health as one line on
   // stderr.
   explicit SvioHealthTally(bool log = true) : log_(log) {}
+  void set_log(bool log) { log_ = log; }
   // Each frame's interval since the previous one counts to its health.
   void add(const SvioEstimate& e);
   double seconds(SvioHealth health) const { return seconds_[static_cast<int>(health)]; }

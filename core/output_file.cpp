@@ -17,9 +17,9 @@ namespace {
 
 }  // namespace
 
-std::ofstream open_output(const std::string& path) {
+std::ofstream open_output(const std::string& path, bool append) {
   errno = 0;
-  std::ofstream out(path);
+  std::ofstream out(path, append ? std::ios::app : std::ios::out);
   if (!out)
     throw Error(path + ": cannot open for writing" +
                 (errno != 0 ? " (" + std::string(std::strerror(errno)) + ")" : std::string()));

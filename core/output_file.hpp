@@ -8,8 +8,9 @@
 
 namespace fmc {
 
-// `path` opened for writing (truncated); an Error naming it when it cannot be.
-std::ofstream open_output(const std::string& path);
+// `path` opened for writing (truncated, or appended to: a resumed run); an
+// Error naming it when it cannot be.
+std::ofstream open_output(const std::string& path, bool append = false);
 
 // Flushes `out`; an Error naming `path` when this or an earlier write failed.
 void check_output(std::ostream& out, const std::string& path);

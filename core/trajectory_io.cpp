@@ -77,7 +77,8 @@ Trajectory read_trajectory(const std::string& path) {
                                                                : read_tum(path);
 }
 
-TumWriter::TumWriter(const std::string& path) : path_(path), file_(std::fopen(path.c_str(), "w")) {
+TumWriter::TumWriter(const std::string& path, bool append)
+    : path_(path), file_(std::fopen(path.c_str(), append ? "a" : "w")) {
   if (!file_) throw InputError(path + ": cannot open for writing (" + std::strerror(errno) + ")");
 }
 

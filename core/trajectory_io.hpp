@@ -23,7 +23,8 @@ Trajectory read_trajectory(const std::string& path);
 // midway leaves a valid file of everything written so far.
 class TumWriter {
  public:
-  explicit TumWriter(const std::string& path);
+  // `append`: after what the file holds (a resumed run).
+  explicit TumWriter(const std::string& path, bool append = false);
   void write(TimeNs t, const Pose& pose);
   void write(const Trajectory& trajectory);
   const std::string& path() const { return path_; }

@@ -7,13 +7,15 @@ namespace {
 
 class SkippedStartStream final : public SensorStream {
  public:
-  SkippedStartStream(std::unique_ptr<SensorStream> inner, double seconds)
+  // Drops events until `kept(t, t of the first event)` holds.
+  template <typename Kept>
+  SkippedStartStream(std::unique_ptr<SensorStream> inner, const Kept& kept)
       : inner_(std::move(inner)) {
     std::optional<TimeNs> t0;
     std::size_t skipped = 0;
     while ((first_ = inner_->next())) {
       if (!t0) t0 = first_->t();
-      if (first_->t() - *t0 >= static_cast<TimeNs>(std::llround(seconds * 1e9))) break;
+      if (kept(first_->t(), *t0)) break;
       skipped += first_->kind == SensorEvent::Kind::kStereo;
     }
     const std::size_t total = inner_->stereo_frames();
@@ -36,7 +38,14 @@ class SkippedStartStream final : public SensorStream {
 
 std::unique_ptr<SensorStream> skip_start(std::unique_ptr<SensorStream> stream, double seconds) {
   if (!(seconds > 0.0)) return stream;
-  return std::make_unique<SkippedStartStream>(std::move(stream), seconds);
+  const auto skip = static_cast<TimeNs>(std::llround(seconds * 1e9));
+  return std::make_unique<SkippedStartStream>(
+      std::move(stream), [skip](TimeNs t, TimeNs t0) { return t - t0 >= skip; });
+}
+
+std::unique_ptr<SensorStream> skip_until(std::unique_ptr<SensorStream> stream, TimeNs t_first) {
+  return std::make_unique<SkippedStartStream>(std::move(stream),
+                                              [t_first](TimeNs t, TimeNs) { return t >= t_first; });
 }
 
 }  // namespace fmc

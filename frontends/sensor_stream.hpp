@@ -39,6 +39,8 @@ class SensorStream {
 // `stream` without its first `seconds` (from its first event): a recording
 // cut mid-flight. The events before are read and dropped here, at once.
 std::unique_ptr<SensorStream> skip_start(std::unique_ptr<SensorStream> stream, double seconds);
+// `stream` from its first event at or after `t_first` on (a resumed run).
+std::unique_ptr<SensorStream> skip_until(std::unique_ptr<SensorStream> stream, TimeNs t_first);
 
 // An EuRoC/ASL folder (mav0/imu0, mav0/cam0, mav0/cam1). Stereo frames are
 // pairs of cam0/cam1 entries with equal stamps; an image that is missing,

@@ -1,5 +1,6 @@
 #include "graph/fmc_svil_pipeline.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -97,7 +98,15 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
     });
   }
   out.odometry = svio_->process(event);
-  if (atm.valid()) {
+  if (resumed_t_) {
+    const TimeNs logged = *resumed_t_;
+    out.odometry.erase(std::remove_if(out.odometry.begin(), out.odometry.end(),
+                                      [logged](const SvioEstimate& e) { return e.t <= logged; }),
+                       out.odometry.end());
+  }
+  if (atm.valid() && resumed_t_ && event.stereo.t + timeshift_ns_ <= *resumed_t_) {
+    atm.get();  // a frame the run had measured before it stopped
+  } else if (atm.valid()) {
     out.atm = atm.get();
     ++atm_frames_;
     timing_.frame_stage_s += seconds_since(t0);
@@ -133,6 +142,29 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
   }
   out.event_ms = 1e3 * seconds_since(t0);
   return out;
+}
+
+void FmcSvilPipeline::resume(const LoggedStreams& logged, const NavigationState& state,
+                             long atm_frames) {
+  svio_->resume_at(state);
+  resumed_t_ = state.t;
+  if (!fusion_) return;
+  feed_streams(*fusion_, logged);
+  atm_frames_ = atm_frames;
+  atm_accepted_ = static_cast<long>(logged.fixes.size());
+  if (fusion_->stats().solves == 0 || logged.odometry.empty()) return;
+  // The tag search as it stood, replayed as process() drives it: sure of
+  // the pose from the last fix on (unless SVIO restarted since), its drift
+  // grown by the path flown since.
+  std::size_t next_fix = 0;
+  for (const StampedPose& pose : fusion_->online_trajectory()) {
+    for (; next_fix < logged.fixes.size() && logged.fixes[next_fix].t <= pose.t; ++next_fix)
+      tag_search_->on_fix();
+    if (logged.restarts.count(pose.t) > 0) tag_search_->on_restart();
+    tag_search_->observe_pose(pose.pose, state.v_IR.norm());
+  }
+  if (next_fix < logged.fixes.size()) tag_search_->on_fix();
+  T_IR_at_world_pose_ = logged.odometry.back().pose;
 }
 
 void FmcSvilPipeline::finish() {

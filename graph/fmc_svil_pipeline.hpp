@@ -19,6 +19,7 @@
 #include "factors/registries.hpp"
 #include "graph/atm_estimator.hpp"
 #include "graph/global_pose_graph.hpp"
+#include "graph/stream_fusion.hpp"
 #include "graph/svio_odometry.hpp"
 #include "graph/tag_search.hpp"
 
@@ -53,6 +54,13 @@ class FmcSvilPipeline {
   FmcSvilPipeline& operator=(const FmcSvilPipeline&) = delete;
 
   PipelineOutput process(const SensorEvent& event);
+  // Continues a run from what it logged (apps/run_resume.hpp), before any
+  // event: the global graph takes `logged` (the odometry and fixes up to
+  // state.t) in time order as it did online; SVIO starts a fresh window at
+  // the frame at state.t from `state`, the IR frame kept (its odometry chain
+  // goes on: the state is the one logged); results at or before state.t are
+  // not given again. `atm_frames`: the frames the ATM had looked at.
+  void resume(const LoggedStreams& logged, const NavigationState& state, long atm_frames);
   // Associates what is pending in the graph and runs its last solve.
   void finish();
 
@@ -76,6 +84,7 @@ class FmcSvilPipeline {
   TimeNs timeshift_ns_ = 0;                 // camera stamp + this = IMU time
   PipelineTiming timing_;
   long atm_frames_ = 0, atm_accepted_ = 0;
+  std::optional<TimeNs> resumed_t_;  // results up to this stamp were logged before
 };
 
 // The sections a pipeline YAML may have.

@@ -22,6 +22,12 @@ const Matrix6d* lookup(const std::optional<CovarianceTable>& table, TimeNs t, co
 
 void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams,
                   const FusionProgress& progress) {
+  feed_streams(graph, streams, progress);
+  graph.finish();
+}
+
+void feed_streams(GlobalPoseGraph& graph, const LoggedStreams& streams,
+                  const FusionProgress& progress) {
   std::size_t next_fix = 0;
   std::vector<double> values(7);
   Eigen::MatrixXd covariance;
@@ -43,7 +49,8 @@ void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams,
     const Matrix6d* cov =
         lookup(streams.odometry_covariance, odom.t, "odometry", streams.odometry_covariance_file);
     if (cov != nullptr) covariance = *cov;
-    graph.add_odometry(odom.t, odom.pose, cov != nullptr ? &covariance : nullptr);
+    graph.add_odometry(odom.t, odom.pose, cov != nullptr ? &covariance : nullptr,
+                       streams.restarts.count(odom.t) > 0);
     if (progress) progress(k, streams.odometry.size(), graph.online_trajectory().back());
   }
   for (; next_fix < streams.fixes.size(); ++next_fix) {
@@ -55,7 +62,6 @@ void fuse_streams(GlobalPoseGraph& graph, const LoggedStreams& streams,
     graph.add_measurement(streams.fixes_source, fix.t, values,
                           cov != nullptr ? &covariance : nullptr);
   }
-  graph.finish();
 }
 
 }  // namespace fmc

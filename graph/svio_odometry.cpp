@@ -384,6 +384,16 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
   return out;
 }
 
+void SvioOdometry::resume_at(const NavigationState& state) {
+  if (start_ || last_imu_ || last_frame_t_)
+    throw Error("SvioOdometry::resume_at: SVIO has already taken events");
+  Start s;
+  s.t = state.t - 1;  // the frame at state.t is the window's first
+  s.state = state;
+  s.description = "resumed at " + format_seconds(state.t) + " s from the run's logged state";
+  start_ = std::move(s);
+}
+
 void SvioOdometry::unmeasured(TimeNs from, TimeNs to) {
   if (since_keyframe_) since_keyframe_->add_gap(from, to, gap_noise());
   unmeasured_.emplace_back(from, to);

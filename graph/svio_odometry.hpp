@@ -86,6 +86,11 @@ class SvioOdometry {
   // Throws fmc::Error on a non-finite or non-monotonic IMU sample.
   std::vector<SvioEstimate> process(const SensorEvent& event);
 
+  // Continues a run from its logged state at the frame at state.t (IMU
+  // time; a resumed run): frames before it are tracked and dropped, and the
+  // window starts there at `state` with the start prior, the IR frame kept.
+  // Before any event.
+  void resume_at(const NavigationState& state);
   bool initialized() const { return start_.has_value(); }
   // The stationary start's findings, when SVIO started that way.
   const std::optional<StationaryInit>& initialization() const { return stationary_; }

@@ -526,6 +526,105 @@ TEST_F(Run, InterruptLeavesValidTrajectories) {
   }
 }
 
+// `run --resume DIR` after a kill: a kill leaves each per-frame file at its
+// own point (atm.csv ahead, then svio.tum, svio.cov, frames.csv and
+// trajectory.tum, the order a frame writes them), its last line cut short.
+// Made here from a whole run at two points, the resumed run ends with every
+// stamp of the whole run once, the logged part unchanged and the rest close.
+TEST_F(Run, AKilledRunResumesFromItsLastCompleteFrame) {
+  namespace fs = std::filesystem;
+  const std::string whole = *dir_ + "/resume_whole";
+  const CliResult r = run(flight(), whole);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const Trajectory whole_svio = read_trajectory(whole + "/svio.tum");
+  const Trajectory whole_online = read_trajectory(whole + "/trajectory.tum");
+  ASSERT_GE(whole_svio.size(), 30u);
+  const auto lines_of = [](const std::string& path) {
+    std::vector<std::string> lines;
+    std::istringstream in(test::read_file(path));
+    for (std::string line; std::getline(in, line);) lines.push_back(line + "\n");
+    return lines;
+  };
+  // The first `count` lines of `path` (after `header` ones) and half of the next.
+  const auto cut = [&](const std::string& path, std::size_t header, std::size_t count) {
+    const std::vector<std::string> lines = lines_of(path);
+    std::string text;
+    for (std::size_t i = 0; i < std::min(lines.size(), header + count); ++i) text += lines[i];
+    if (header + count < lines.size())
+      text += lines[header + count].substr(0, lines[header + count].size() / 2);
+    test::write_text_file(path, text);
+  };
+  for (const double fraction : {0.3, 0.7}) {
+    const std::string out = *dir_ + "/resume_" + std::to_string(static_cast<int>(fraction * 10));
+    fs::remove_all(out);
+    fs::create_directories(out);
+    for (const char* f :
+         {"config.resolved.yaml", "groundtruth.tum", "resources.csv", "atm.tum", "atm.cov",
+          "atm.csv", "svio.tum", "svio.cov", "frames.csv", "trajectory.tum"})
+      fs::copy_file(whole + "/" + f, out + "/" + f);
+    const std::size_t k = static_cast<std::size_t>(fraction * whole_svio.size());
+    const TimeNs t_k = whole_svio[k].t;
+    std::size_t online_before = 0, atm_before = 0;
+    while (online_before < whole_online.size() && whole_online[online_before].t < t_k)
+      ++online_before;
+    for (const std::string& line : lines_of(whole + "/atm.csv"))
+      atm_before += line.rfind("t_s", 0) != 0 && parse_seconds(line.substr(0, line.find(','))) <=
+                                                     std::optional<TimeNs>(t_k + 100'000'000);
+    cut(out + "/atm.csv", 1, atm_before);
+    cut(out + "/svio.tum", 0, k + 2);
+    cut(out + "/svio.cov", 0, k + 1);
+    cut(out + "/frames.csv", 1, k + 1);  // frames 0..k: the last complete one is k
+    cut(out + "/trajectory.tum", 0, online_before);
+    const CliResult resumed =
+        run_cli("run " + pipeline() + " --data " + flight() + " --resume " + out + " --quiet");
+    ASSERT_EQ(resumed.exit_code, 0) << resumed.out;
+    const Trajectory svio = read_trajectory(out + "/svio.tum");
+    const Trajectory online = read_trajectory(out + "/trajectory.tum");
+    // Every stamp once; the frames up to the last complete one as logged.
+    ASSERT_EQ(svio.size(), whole_svio.size());
+    ASSERT_EQ(online.size(), whole_online.size());
+    double after = 0.0;
+    for (std::size_t i = 0; i < svio.size(); ++i) {
+      ASSERT_EQ(svio[i].t, whole_svio[i].t) << i;
+      if (i <= k)
+        EXPECT_EQ(svio[i].pose.p, whole_svio[i].pose.p) << i;
+      else
+        after = std::max(after, (svio[i].pose.p - whole_svio[i].pose.p).norm());
+    }
+    for (std::size_t i = 0; i < online.size(); ++i) ASSERT_EQ(online[i].t, whole_online[i].t) << i;
+    EXPECT_EQ(test::count_lines(test::read_file(out + "/frames.csv")),
+              1 + static_cast<int>(svio.size()));
+    EXPECT_EQ(test::count_lines(test::read_file(out + "/atm.csv")),
+              test::count_lines(test::read_file(whole + "/atm.csv")));
+    // The fresh window starts at the logged state with the start prior
+    // (velocity 0.05 m/s, tilt 0.01 rad): over the ~1 s left of this climb
+    // its 3-sigma drift is 0.15 m + 0.5 g 0.03 rad (1 s)^2 = 0.3 m; the
+    // window's vision holds it far closer.
+    std::printf(
+        "resumed at %.1f %% (%zu of %zu frames): SVIO at most %.4f m from the whole run's\n",
+        100.0 * fraction, k + 1, whole_svio.size(), after);
+    EXPECT_LT(after, 0.3);
+    const std::string metrics = test::read_file(out + "/metrics.json");
+    EXPECT_NE(metrics.find("\"resumed_at_s\": " + format_seconds(t_k)), std::string::npos)
+        << metrics;
+  }
+  // Another pipeline, or nothing to resume: refused, and nothing is cut.
+  const std::string out = *dir_ + "/resume_3";
+  const std::string before = test::read_file(out + "/svio.tum");
+  const CliResult other = run_cli("run " + pipeline() + " --data " + flight() + " --resume " + out +
+                                  " --quiet --set svio.window.keyframes=12");
+  EXPECT_EQ(other.exit_code, 2) << other.out;
+  EXPECT_NE(other.out.find(out + "/config.resolved.yaml: the run there used other values under "
+                                 "'svio'"),
+            std::string::npos)
+      << other.out;
+  EXPECT_EQ(test::read_file(out + "/svio.tum"), before);
+  const CliResult empty = run_cli("run " + pipeline() + " --data " + flight() + " --resume " +
+                                  *dir_ + "/no_such_run --quiet");
+  EXPECT_NE(empty.exit_code, 0);
+  EXPECT_NE(empty.out.find("no_such_run/svio.tum: cannot read"), std::string::npos) << empty.out;
+}
+
 // `svio:` with nothing under it would run on hidden defaults: refused.
 TEST_F(Run, AnEmptySectionIsAnError) {
   const std::string config =
