@@ -30,7 +30,11 @@ namespace {
 // The signal that stopped the run (SIGINT, SIGTERM), 0 while it goes on: the
 // outputs are finished either way and the exit status is 128 + the signal.
 volatile std::sig_atomic_t g_interrupted = 0;
-constexpr double kResumeMarginS = 2.0;
+constexpr double kResumeMarginS = 2.0;  // said in the error below
+// A resumed window starts this long before the last logged frame (its
+// output there is logged already), to hold keyframes and landmarks by then
+// as the stopped run's did.
+constexpr double kResumeWarmupS = 3.0;
 void on_interrupt(int signal) { g_interrupted = signal; }
 
 std::string git_revision() {
@@ -229,14 +233,15 @@ int run_run(int argc, const char* const* argv) {
               "simulator .yaml",
               std::nullopt, true);
   args.option("out", "DIR", "output directory (created)");
-  args.option("resume", "DIR",
-              "in place of --out: go on with the run that stopped in DIR (Ctrl-C, a kill, a "
-              "crash) from its last complete frame, with the same PIPELINE, --data and options "
-              "(checked against DIR/config.resolved.yaml). Every per-frame file is cut back to "
-              "that frame and continued; the global graph takes the logged odometry and fixes "
-              "again; SVIO starts a fresh window from the state logged there (pose, velocity, "
-              "biases). metrics.json's counters other than the health and the ATM's verdicts "
-              "cover the part after resumed_at_s");
+  args.option(
+      "resume", "DIR",
+      "in place of --out: go on with the run that stopped in DIR (Ctrl-C, a kill, a "
+      "crash) from its last complete frame, with the same PIPELINE, --data and options "
+      "(checked against DIR/config.resolved.yaml). Every per-frame file is cut back to "
+      "that frame and continued; the global graph takes the logged odometry and fixes "
+      "again; SVIO starts a fresh window from the state logged 3 s before (pose, "
+      "velocity, biases). metrics.json's counters other than the health and the ATM's verdicts "
+      "cover the part after resumed_at_s");
   args.option("tag-map", "FILE", "tag map (default: beside the data, else tag_map:)");
   add_run_input_arguments(args);
   args.option("threads", "N", "OpenCV threads for the frontend", "1");
@@ -260,13 +265,14 @@ int run_run(int argc, const char* const* argv) {
   input_options.data = args.get("data");
   if (resuming) {
     resume_t = resume_stamp(out);
-    // The frame at resume_t with a margin of IMU before it.
-    input_options.start_at = *resume_t - seconds_to_ns(kResumeMarginS);
+    // The warm start's frame with a margin of IMU before it.
+    input_options.start_at = *resume_t - seconds_to_ns(kResumeWarmupS + kResumeMarginS);
   }
   RunInput input = open_run_input(input_options);
   if (resuming && !(std::abs(input.cameras.cameras[0].timeshift_cam_imu_s) < kResumeMarginS))
-    throw UsageError("--resume: the camera-IMU time shift (timeshift_cam_imu) is beyond the " +
-                     std::to_string(kResumeMarginS) + " s the input is read before the frame");
+    throw UsageError(
+        "--resume: the camera-IMU time shift (timeshift_cam_imu) is beyond the 2 s the input is "
+        "read from before the frame");
   if (!args.flag_set("quiet")) std::fprintf(stderr, "%s\n", calibration_line(input).c_str());
   RunTotals totals;
   for (const Fault& f : input.faults.faults) {
@@ -295,8 +301,9 @@ int run_run(int argc, const char* const* argv) {
       throw UsageError(config_path + ": the run there used other values under '" + differs +
                        "'; resume it with its PIPELINE, --data and options (nothing was changed)");
     // Checked: now the files are cut back and read.
-    RunResumePoint point = cut_back_for_resume(out);
-    pipeline.resume(point.logged, point.state, point.atm_frames);
+    RunResumePoint point = cut_back_for_resume(out, kResumeWarmupS);
+    pipeline.resume(point.logged, point.state.t, point.warm_start, point.state.v_IR.norm(),
+                    point.atm_frames);
     online = point.online;
     svio = point.logged.odometry;
     totals.atm_verdicts = point.atm_verdicts;
@@ -439,7 +446,11 @@ int run_run(int argc, const char* const* argv) {
     write_tum(out + "/trajectory_smoothed.tum", smoothed);
     write_T_world_IR(out + "/T_world_IR.txt", graph->T_world_IR());
   }
-  write_timing(out + "/timing.json", pipeline, totals, flight_s);
+  // A resumed run's timing is of the part it processed.
+  const double processed_s = totals.resumed_at && !svio.empty()
+                                 ? ns_to_seconds(svio.back().t - *totals.resumed_at)
+                                 : flight_s;
+  write_timing(out + "/timing.json", pipeline, totals, processed_s);
   std::optional<RunEvaluation> evaluation;
   if (!input.ground_truth.empty() && svio.size() >= 2) {
     evaluation = evaluate_run(input.ground_truth, online, smoothed, svio);
@@ -485,7 +496,7 @@ int run_run(int argc, const char* const* argv) {
       t.frontend_s * per_frame, t.backend_s * per_frame, t.atm_s * per_frame,
       t.fusion_s * per_frame);
   std::printf("  wall %.1f s (real-time factor %.2f), peak resident %.1f MiB\n", totals.wall_s,
-              flight_s / std::max(totals.wall_s, 1e-9), ResourceMonitor::peak_resident_mib());
+              processed_s / std::max(totals.wall_s, 1e-9), ResourceMonitor::peak_resident_mib());
   if (evaluation) print_table(*evaluation);
   std::printf("wrote %s/ (trajectory.tum, svio.tum, atm.tum, timing.json%s)\n", out.c_str(),
               evaluation ? ", metrics.json" : "");

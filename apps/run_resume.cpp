@@ -137,7 +137,7 @@ std::string resolved_config_difference(const std::string& logged, const std::str
   return {};
 }
 
-RunResumePoint cut_back_for_resume(const std::string& dir) {
+RunResumePoint cut_back_for_resume(const std::string& dir, double warmup_s) {
   LineFile svio(dir + "/svio.tum"), svio_cov(dir + "/svio.cov"), frames(dir + "/frames.csv");
   const std::optional<TimeNs> t = resume_stamp(dir);
   RunResumePoint point;
@@ -167,6 +167,7 @@ RunResumePoint cut_back_for_resume(const std::string& dir) {
 
   DelimitedFile rows(frames.path, ',');
   std::optional<NavigationState> last;
+  std::vector<NavigationState> states;
   while (rows.next()) {
     if (!line_stamp(rows.fields()[0])) continue;  // the header
     rows.expect_at_least(kHealth + 3, "frames.csv's columns (apps/svio_log.cpp)");
@@ -182,6 +183,7 @@ RunResumePoint cut_back_for_resume(const std::string& dir) {
     s.accel_bias = vector_at(rows, kAccelBias, "accelerometer bias");
     s.gyro_bias = vector_at(rows, kGyroBias, "gyro bias");
     last = s;
+    states.push_back(s);
     point.frames.push_back(std::move(e));
   }
   if (!last || point.logged.odometry.empty() || point.logged.odometry.back().t != last->t)
@@ -193,6 +195,22 @@ RunResumePoint cut_back_for_resume(const std::string& dir) {
                      " s): the two were not written by one run");
   point.state = *last;
   point.state.T_IR_imu = point.logged.odometry.back().pose;
+  // The warm start: the first frame warmup_s before the last (not before the
+  // last restart or rebuild: the window began again there), with its pose.
+  const TimeNs warm_t = point.state.t - seconds_to_ns(warmup_s);
+  std::size_t warm = 0;
+  while (warm + 1 < states.size() && states[warm].t < warm_t) ++warm;
+  for (std::size_t i = warm + 1; i < states.size(); ++i)
+    if (point.frames[i].reinitialized || point.frames[i].rebuilt) warm = i;
+  point.warm_start = states[warm];
+  const auto pose =
+      std::lower_bound(point.logged.odometry.begin(), point.logged.odometry.end(),
+                       point.warm_start.t, [](const StampedPose& p, TimeNs t) { return p.t < t; });
+  if (pose == point.logged.odometry.end() || pose->t != point.warm_start.t)
+    throw InputError(svio.path + ": no pose at frames.csv's frame " +
+                     format_seconds(point.warm_start.t) +
+                     " s: the two were not written by one run");
+  point.warm_start.T_IR_imu = pose->pose;
   return point;
 }
 

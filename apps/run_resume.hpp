@@ -14,6 +14,10 @@ namespace fmc {
 
 struct RunResumePoint {
   NavigationState state;  // SVIO's at the last complete frame (t: its IMU time)
+  // SVIO's at the frame the resumed window starts from, up to warmup_s
+  // before `state` (after the last restart or rebuild), so that by state.t
+  // it holds keyframes and tracked landmarks as the stopped one did.
+  NavigationState warm_start;
   // svio.tum (+ svio.cov) and atm.tum (+ atm.cov) up to state.t, and the
   // restarts frames.csv records, for the global graph.
   LoggedStreams logged;
@@ -33,7 +37,7 @@ TimeNs resume_stamp(const std::string& dir);
 // last frame that svio.tum, svio.cov and frames.csv all hold whole (a line a
 // kill cut short goes too) and reads what is kept. An InputError naming the
 // file when one is missing or no frame is complete.
-RunResumePoint cut_back_for_resume(const std::string& dir);
+RunResumePoint cut_back_for_resume(const std::string& dir, double warmup_s);
 
 // Whether two config.resolved.yaml texts are of the same run: every value
 // the same but the revision and the command line. Empty when they are; else

@@ -144,10 +144,10 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
   return out;
 }
 
-void FmcSvilPipeline::resume(const LoggedStreams& logged, const NavigationState& state,
-                             long atm_frames) {
-  svio_->resume_at(state);
-  resumed_t_ = state.t;
+void FmcSvilPipeline::resume(const LoggedStreams& logged, TimeNs logged_until,
+                             const NavigationState& start, double speed_m_s, long atm_frames) {
+  svio_->resume_at(start);
+  resumed_t_ = logged_until;
   if (!fusion_) return;
   feed_streams(*fusion_, logged);
   atm_frames_ = atm_frames;
@@ -161,7 +161,7 @@ void FmcSvilPipeline::resume(const LoggedStreams& logged, const NavigationState&
     for (; next_fix < logged.fixes.size() && logged.fixes[next_fix].t <= pose.t; ++next_fix)
       tag_search_->on_fix();
     if (logged.restarts.count(pose.t) > 0) tag_search_->on_restart();
-    tag_search_->observe_pose(pose.pose, state.v_IR.norm());
+    tag_search_->observe_pose(pose.pose, speed_m_s);
   }
   if (next_fix < logged.fixes.size()) tag_search_->on_fix();
   T_IR_at_world_pose_ = logged.odometry.back().pose;

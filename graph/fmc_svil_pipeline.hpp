@@ -56,11 +56,12 @@ class FmcSvilPipeline {
   PipelineOutput process(const SensorEvent& event);
   // Continues a run from what it logged (apps/run_resume.hpp), before any
   // event: the global graph takes `logged` (the odometry and fixes up to
-  // state.t) in time order as it did online; SVIO starts a fresh window at
-  // the frame at state.t from `state`, the IR frame kept (its odometry chain
-  // goes on: the state is the one logged); results at or before state.t are
-  // not given again. `atm_frames`: the frames the ATM had looked at.
-  void resume(const LoggedStreams& logged, const NavigationState& state, long atm_frames);
+  // `logged_until`) in time order as it did online; SVIO starts a fresh
+  // window at the frame at start.t (at or before logged_until) from `start`,
+  // the IR frame kept; results up to logged_until are not given again.
+  // `atm_frames`: the frames the ATM had looked at; `speed_m_s` at the end.
+  void resume(const LoggedStreams& logged, TimeNs logged_until, const NavigationState& start,
+              double speed_m_s, long atm_frames);
   // Associates what is pending in the graph and runs its last solve.
   void finish();
 

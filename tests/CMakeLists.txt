@@ -32,7 +32,7 @@ add_dependencies(factor_tests fmc_altitude_factor)
 fmc_add_test(graph_tests SOURCES graph/factor_graph_test.cpp graph/global_pose_graph_test.cpp graph/atm_estimator_test.cpp graph/joint_tag_estimator_test.cpp graph/marginalization_test.cpp graph/gyro_bias_alignment_test.cpp graph/sliding_window_estimator_test.cpp graph/svio_health_test.cpp graph/svio_real_data_test.cpp graph/svio_start_test.cpp graph/svio_frame_stream_test.cpp graph/tag_search_test.cpp DEPS fmc_graph fmc_sim fmc_eval)
 add_dependencies(graph_tests fmc_altitude_factor)
 fmc_add_test(eval_tests SOURCES eval/trajectory_metrics_test.cpp DEPS fmc_eval)
-fmc_add_test(app_tests SOURCES apps/bag_test.cpp apps/cli_test.cpp apps/lab_results_test.cpp apps/run_input_test.cpp apps/run_test.cpp apps/sweep_test.cpp DEPS fmc_core fmc_apps
+fmc_add_test(app_tests SOURCES apps/bag_test.cpp apps/cli_test.cpp apps/lab_results_test.cpp apps/run_input_test.cpp apps/run_resume_test.cpp apps/run_test.cpp apps/sweep_test.cpp DEPS fmc_core fmc_apps
   PROPERTIES FIXTURES_REQUIRED run_flight)
 add_dependencies(app_tests fmc-svil fmc_altitude_factor)
 target_compile_definitions(app_tests PRIVATE FMC_CLI="$<TARGET_FILE:fmc-svil>")

@@ -530,7 +530,8 @@ TEST_F(Run, InterruptLeavesValidTrajectories) {
 // own point (atm.csv ahead, then svio.tum, svio.cov, frames.csv and
 // trajectory.tum, the order a frame writes them), its last line cut short.
 // Made here from a whole run at two points, the resumed run ends with every
-// stamp of the whole run once, the logged part unchanged and the rest close.
+// stamp of the whole run once, the logged part unchanged and the rest the
+// whole run's (a mid-flight warm start is measured in experiments/faults).
 TEST_F(Run, AKilledRunResumesFromItsLastCompleteFrame) {
   namespace fs = std::filesystem;
   const std::string whole = *dir_ + "/resume_whole";
@@ -596,14 +597,15 @@ TEST_F(Run, AKilledRunResumesFromItsLastCompleteFrame) {
               1 + static_cast<int>(svio.size()));
     EXPECT_EQ(test::count_lines(test::read_file(out + "/atm.csv")),
               test::count_lines(test::read_file(whole + "/atm.csv")));
-    // The fresh window starts at the logged state with the start prior
-    // (velocity 0.05 m/s, tilt 0.01 rad): over the ~1 s left of this climb
-    // its 3-sigma drift is 0.15 m + 0.5 g 0.03 rad (1 s)^2 = 0.3 m; the
-    // window's vision holds it far closer.
+    // The fresh window starts 3 s before the cut, here at SVIO's first frame
+    // from its logged state with the start prior, as the whole run's window
+    // did from the stationary start: the same run again, but for the state
+    // rounded to the logs' 9 decimals (1e-9 m and rad; the window solves
+    // keep such a difference at that scale over a few seconds).
     std::printf(
-        "resumed at %.1f %% (%zu of %zu frames): SVIO at most %.4f m from the whole run's\n",
+        "resumed at %.1f %% (%zu of %zu frames): SVIO at most %.2e m from the whole run's\n",
         100.0 * fraction, k + 1, whole_svio.size(), after);
-    EXPECT_LT(after, 0.3);
+    EXPECT_LT(after, 1e-4);
     const std::string metrics = test::read_file(out + "/metrics.json");
     EXPECT_NE(metrics.find("\"resumed_at_s\": " + format_seconds(t_k)), std::string::npos)
         << metrics;
