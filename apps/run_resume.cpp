@@ -96,18 +96,23 @@ Eigen::Vector3d vector_at(const DelimitedFile& file, std::size_t i, const char* 
   return {file.number(i, what), file.number(i + 1, what), file.number(i + 2, what)};
 }
 
-}  // namespace
-
-TimeNs resume_stamp(const std::string& dir) {
+// The last stamp all of `files` hold as a whole line.
+TimeNs last_common_stamp(const std::vector<const LineFile*>& files) {
   std::optional<TimeNs> t;
-  for (const char* name : {"/svio.tum", "/svio.cov", "/frames.csv"}) {
-    const LineFile f(dir + name);
-    const auto last = f.last_stamp();
+  for (const LineFile* f : files) {
+    const auto last = f->last_stamp();
     if (!last)
-      throw InputError(f.path + ": no complete frame to resume from (start the run again)");
+      throw InputError(f->path + ": no complete frame to resume from (start the run again)");
     t = t ? std::min(*t, *last) : *last;
   }
   return *t;
+}
+
+}  // namespace
+
+TimeNs resume_stamp(const std::string& dir) {
+  const LineFile svio(dir + "/svio.tum"), svio_cov(dir + "/svio.cov"), frames(dir + "/frames.csv");
+  return last_common_stamp({&svio, &svio_cov, &frames});
 }
 
 std::string resolved_config_difference(const std::string& logged, const std::string& now) {
@@ -139,14 +144,14 @@ std::string resolved_config_difference(const std::string& logged, const std::str
 
 RunResumePoint cut_back_for_resume(const std::string& dir, double warmup_s) {
   LineFile svio(dir + "/svio.tum"), svio_cov(dir + "/svio.cov"), frames(dir + "/frames.csv");
-  const std::optional<TimeNs> t = resume_stamp(dir);
+  const TimeNs t = last_common_stamp({&svio, &svio_cov, &frames});
   RunResumePoint point;
-  for (LineFile* f : {&svio, &svio_cov, &frames}) f->cut_after(*t);
+  for (LineFile* f : {&svio, &svio_cov, &frames}) f->cut_after(t);
   const bool fusing = file_exists(dir + "/atm.csv");
   if (fusing) {
     LineFile atm_csv(dir + "/atm.csv"), atm(dir + "/atm.tum"), atm_cov(dir + "/atm.cov"),
         online(dir + "/trajectory.tum");
-    for (LineFile* f : {&atm_csv, &atm, &atm_cov, &online}) f->cut_after(*t);
+    for (LineFile* f : {&atm_csv, &atm, &atm_cov, &online}) f->cut_after(t);
     point.logged.fixes = read_tum(atm.path);
     if (atm_cov.whole > 0) {
       point.logged.fix_covariance = read_covariance_sidecar(atm_cov.path);
@@ -166,7 +171,6 @@ RunResumePoint cut_back_for_resume(const std::string& dir, double warmup_s) {
   point.logged.odometry_covariance_file = svio_cov.path;
 
   DelimitedFile rows(frames.path, ',');
-  std::optional<NavigationState> last;
   std::vector<NavigationState> states;
   while (rows.next()) {
     if (!line_stamp(rows.fields()[0])) continue;  // the header
@@ -182,18 +186,18 @@ RunResumePoint cut_back_for_resume(const std::string& dir, double warmup_s) {
     s.v_IR = vector_at(rows, kVelocity, "velocity");
     s.accel_bias = vector_at(rows, kAccelBias, "accelerometer bias");
     s.gyro_bias = vector_at(rows, kGyroBias, "gyro bias");
-    last = s;
     states.push_back(s);
     point.frames.push_back(std::move(e));
   }
-  if (!last || point.logged.odometry.empty() || point.logged.odometry.back().t != last->t)
+  if (states.empty() || point.logged.odometry.empty() ||
+      point.logged.odometry.back().t != states.back().t)
     throw InputError(svio.path + ": its last pose (" +
                      (point.logged.odometry.empty()
                           ? std::string("none")
                           : format_seconds(point.logged.odometry.back().t) + " s") +
-                     ") is not frames.csv's last frame (" + format_seconds(*t) +
+                     ") is not frames.csv's last frame (" + format_seconds(t) +
                      " s): the two were not written by one run");
-  point.state = *last;
+  point.state = states.back();
   point.state.T_IR_imu = point.logged.odometry.back().pose;
   // The warm start: the first frame warmup_s before the last (not before the
   // last restart or rebuild: the window began again there), with its pose.
