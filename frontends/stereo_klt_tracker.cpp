@@ -200,9 +200,10 @@ StereoKltTracker::StreamLosses StereoKltTracker::track_stream(Stream* s, const c
   if (!s->points.empty() && !s->pyramid.empty()) {
     std::vector<cv::Point2f> next;
     std::vector<unsigned char> status;
-    std::vector<float> error;
-    cv::calcOpticalFlowPyrLK(s->pyramid, pyramid, s->points, next, status, error, window(settings_),
-                             settings_.pyramid_levels);
+    // No error output: OpenCV then skips a last pass over each window at
+    // level 0 (the status is the same; `inside` drops points off the image).
+    cv::calcOpticalFlowPyrLK(s->pyramid, pyramid, s->points, next, status, cv::noArray(),
+                             window(settings_), settings_.pyramid_levels);
     std::vector<cv::Point2f> kept_prev, kept_next;
     std::vector<long> ids;
     std::vector<int> lengths;
@@ -388,8 +389,7 @@ void StereoKltTracker::match_into_right(const std::vector<std::size_t>& indices)
     const int levels = seeded ? 0 : settings_.pyramid_levels;
     const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
     std::vector<unsigned char> status, status_back;
-    std::vector<float> error;
-    cv::calcOpticalFlowPyrLK(left_.pyramid, right_.pyramid, from, to, status, error,
+    cv::calcOpticalFlowPyrLK(left_.pyramid, right_.pyramid, from, to, status, cv::noArray(),
                              window(settings_), levels, criteria,
                              seeded ? cv::OPTFLOW_USE_INITIAL_FLOW : 0);
     // Forward-backward check: back from the match; seeded ones start at
@@ -398,7 +398,7 @@ void StereoKltTracker::match_into_right(const std::vector<std::size_t>& indices)
     // the pyramid, so a disparity kept from frame to frame is tested afresh.
     const bool back_seeded = seeded && !settings_.independent_back_check;
     std::vector<cv::Point2f> back = back_seeded ? from : to;
-    cv::calcOpticalFlowPyrLK(right_.pyramid, left_.pyramid, to, back, status_back, error,
+    cv::calcOpticalFlowPyrLK(right_.pyramid, left_.pyramid, to, back, status_back, cv::noArray(),
                              window(settings_), back_seeded ? 0 : settings_.pyramid_levels,
                              criteria, back_seeded ? cv::OPTFLOW_USE_INITIAL_FLOW : 0);
     for (std::size_t k = 0; k < group.size(); ++k) {
