@@ -310,7 +310,9 @@ int StereoKltTracker::replenish_left(const cv::Mat& image) {
     // water gets no corners of sensor noise, which KLT cannot track.
     cv::Mat response;
     cv::cornerMinEigenVal(level_image(rect), response, 3, 3);
-    std::vector<float> values(response.begin<float>(), response.end<float>());
+    CV_Assert(response.isContinuous());  // a fresh output: copied as one array
+    const float* const first = response.ptr<float>();
+    std::vector<float> values(first, first + response.total());
     std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
     const float noise_floor = values[values.size() / 2];
     double best = 0.0;
