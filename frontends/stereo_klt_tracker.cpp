@@ -9,6 +9,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "core/error.hpp"
+#include "core/order_statistic.hpp"
 #include "frontends/stereo_epipolar.hpp"
 
 namespace fmc {
@@ -310,11 +311,9 @@ int StereoKltTracker::replenish_left(const cv::Mat& image) {
     // water gets no corners of sensor noise, which KLT cannot track.
     cv::Mat response;
     cv::cornerMinEigenVal(level_image(rect), response, 3, 3);
-    CV_Assert(response.isContinuous());  // a fresh output: copied as one array
-    const float* const first = response.ptr<float>();
-    std::vector<float> values(first, first + response.total());
-    std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-    const float noise_floor = values[values.size() / 2];
+    CV_Assert(response.isContinuous());  // a fresh output: one array
+    const float noise_floor =
+        kth_smallest(response.ptr<float>(), response.total(), response.total() / 2);
     double best = 0.0;
     cv::minMaxLoc(response, nullptr, &best);
     const float threshold = std::max(static_cast<float>(settings_.quality_level * best),

@@ -25,7 +25,7 @@ function(fmc_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${FMC_TEST_TIMEOUT} ${ARG_PROPERTIES})
 endfunction()
 
-fmc_add_test(core_tests SOURCES core/geometry_test.cpp core/config_test.cpp core/trajectory_io_test.cpp core/euroc_calibration_test.cpp DEPS fmc_core)
+fmc_add_test(core_tests SOURCES core/geometry_test.cpp core/config_test.cpp core/trajectory_io_test.cpp core/euroc_calibration_test.cpp core/order_statistic_test.cpp DEPS fmc_core)
 fmc_add_test(factor_tests SOURCES factors/factor_jacobian_test.cpp factors/registry_test.cpp factors/imu_preintegration_test.cpp factors/imu_preintegration_euroc_test.cpp
   factors/tag_photometric_factor_test.cpp DEPS fmc_factors fmc_sim fmc_frontends fmc_eval)
 add_dependencies(factor_tests fmc_altitude_factor)
