@@ -125,8 +125,15 @@ struct ImuPreintegrationResidual {
     r.template segment<3>(6) = q_i_inv * (v_j - v_i + g * dt) - corrected_v;
     r.template segment<3>(9) = ba_j - ba_i;
     r.template segment<3>(12) = bg_j - bg_i;
+    // out = whitening_ r, summed over the columns in order as Eigen's
+    // product does, with each term a double times a Jet (not a Jet times a
+    // Jet of the cast matrix: half the multiplications) and the zeros of the
+    // triangular whitening skipped (adding them changes no value).
     Eigen::Map<Eigen::Matrix<T, 15, 1>> out(residual);
-    out = whitening_.cast<T>() * r;
+    out.setZero();
+    for (int k = 0; k < 15; ++k)
+      for (int i = 0; i < 15; ++i)
+        if (whitening_(i, k) != 0.0) out[i] += r[k] * whitening_(i, k);
     return true;
   }
 
