@@ -109,9 +109,11 @@ struct ImuPreintegrationResidual {
     const Eigen::Map<const Vec3> v_j(speed_bias_j), ba_j(speed_bias_j + 3), bg_j(speed_bias_j + 6);
     // First-order bias correction of the preintegrated values.
     const Vec3 dba = ba_i - accel_bias_.cast<T>(), dbg = bg_i - gyro_bias_.cast<T>();
-    const Vec3 corrected_p = delta_p_.cast<T>() + dp_dba_.cast<T>() * dba + dp_dbg_.cast<T>() * dbg;
-    const Vec3 corrected_v = delta_v_.cast<T>() + dv_dba_.cast<T>() * dba + dv_dbg_.cast<T>() * dbg;
-    const Vec3 half_theta = T(0.5) * (dq_dbg_.cast<T>() * dbg);
+    // (Double matrices times Jet vectors: the same sums as with the matrices
+    // cast to Jets, in half the multiplications.)
+    const Vec3 corrected_p = delta_p_.cast<T>() + dp_dba_ * dba + dp_dbg_ * dbg;
+    const Vec3 corrected_v = delta_v_.cast<T>() + dv_dba_ * dba + dv_dbg_ * dbg;
+    const Vec3 half_theta = T(0.5) * (dq_dbg_ * dbg);
     const Eigen::Quaternion<T> correction(T(1.0), half_theta.x(), half_theta.y(), half_theta.z());
     const Eigen::Quaternion<T> corrected_q = delta_q_.cast<T>() * correction.normalized();
     const Vec3 g(T(0.0), T(0.0), T(gravity_));
