@@ -6,10 +6,10 @@
 #include "core/error.hpp"
 #include "core/euroc_calibration.hpp"
 #include "core/tag_map.hpp"
-#include "graph/atm_estimator.hpp"
 #include "graph/fmc_svil_pipeline.hpp"
-#include "graph/global_pose_graph.hpp"
-#include "graph/svio_odometry.hpp"
+#include "graph/fusion/global_pose_graph.hpp"
+#include "graph/svio/svio_odometry.hpp"
+#include "graph/tags/atm_estimator.hpp"
 #include "sim/drift_flight.hpp"
 #include "sim/fault_injection.hpp"
 

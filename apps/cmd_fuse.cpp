@@ -11,7 +11,7 @@
 #include "core/trajectory_io.hpp"
 #include "eval/trajectory_metrics.hpp"
 #include "graph/fmc_svil_pipeline.hpp"
-#include "graph/stream_fusion.hpp"
+#include "graph/fusion/stream_fusion.hpp"
 
 namespace fmc {
 namespace {

@@ -4,7 +4,7 @@
 #include "apps/commands.hpp"
 #include "core/pose_manifold.hpp"
 #include "core/trajectory_io.hpp"
-#include "graph/factor_graph.hpp"
+#include "graph/solver/factor_graph.hpp"
 
 namespace fmc {
 

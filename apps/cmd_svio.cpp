@@ -18,7 +18,7 @@
 #include "core/output_file.hpp"
 #include "core/trajectory_io.hpp"
 #include "eval/trajectory_metrics.hpp"
-#include "graph/svio_odometry.hpp"
+#include "graph/svio/svio_odometry.hpp"
 #include "sim/simulated_stream.hpp"
 
 namespace fmc {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "graph/atm_estimator.hpp"
+#include "graph/tags/atm_estimator.hpp"
 #include "sim/bridge_renderer.hpp"
 #include "sim/lab_scene.hpp"
 

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "graph/stream_fusion.hpp"
-#include "graph/svio_odometry.hpp"
+#include "graph/fusion/stream_fusion.hpp"
+#include "graph/svio/svio_odometry.hpp"
 
 namespace fmc {
 

@@ -8,7 +8,7 @@
 #include <optional>
 #include <string>
 
-#include "graph/svio_odometry.hpp"
+#include "graph/svio/svio_odometry.hpp"
 
 namespace fmc {
 

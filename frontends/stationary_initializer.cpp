@@ -29,7 +29,7 @@ Eigen::Quaterniond ir_attitude_from_up(const Eigen::Vector3d& up_in_imu) {
 }
 
 StationaryInitSettings read_stationary_init_settings(const ConfigNode& n) {
-  // `mode` and `dynamic` are SVIO's choice of start (graph/svio_odometry.hpp).
+  // `mode` and `dynamic` are SVIO's choice of start (graph/svio/svio_odometry.hpp).
   n.expect_keys({"mode", "dynamic", "window_s", "gravity", "gravity_tolerance", "max_rate",
                  "segment_s", "segment_rate_tolerance", "segment_accel_tolerance",
                  "max_track_motion_px", "min_tracks"});

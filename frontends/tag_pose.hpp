@@ -3,7 +3,7 @@
 //  - per bundle and camera: the union pose of Eq. 18-19 over the member tags;
 //  - per stereo pair: the camera-body world pose from each camera (Eq. 20-21),
 //    the stereo gate, and the average (Eq. 22).
-// No Ceres here: the joint estimator (Case 4) is graph/joint_tag_estimator.
+// No Ceres here: the joint estimator (Case 4) is graph/tags/joint_tag_estimator.
 #pragma once
 
 #include <array>

@@ -1,7 +1,14 @@
+# The factor graphs (one library, by role): solver/ the engine that assembles
+# registered factors into Ceres problems and marginalises; svio/ the sliding
+# window, its start and its health (Sec. 3.2); tags/ the ATM's bundle
+# estimators and where tags are searched (Sec. 3.3); fusion/ the global pose
+# graph (Sec. 3.4); fmc_svil_pipeline the three together.
 fmc_add_library(fmc_graph
-  SOURCES factor_graph.cpp global_pose_graph.cpp stream_fusion.cpp joint_tag_estimator.cpp atm_estimator.cpp tag_search.cpp
-    photometric_tag_refiner.cpp
-    marginalization.cpp gyro_bias_alignment.cpp sliding_window_estimator.cpp svio_health.cpp
-    svio_odometry.cpp visual_inertial_initializer.cpp
+  SOURCES solver/factor_graph.cpp solver/marginalization.cpp
+    svio/sliding_window_estimator.cpp svio/svio_health.cpp svio/svio_odometry.cpp
+    svio/visual_inertial_initializer.cpp svio/gyro_bias_alignment.cpp
+    tags/atm_estimator.cpp tags/joint_tag_estimator.cpp tags/photometric_tag_refiner.cpp
+    tags/tag_search.cpp
+    fusion/global_pose_graph.cpp fusion/stream_fusion.cpp
     fmc_svil_pipeline.cpp
   DEPS fmc_factors fmc_frontends)

@@ -17,11 +17,11 @@
 #include "core/config.hpp"
 #include "core/tag_map.hpp"
 #include "factors/registries.hpp"
-#include "graph/atm_estimator.hpp"
-#include "graph/global_pose_graph.hpp"
-#include "graph/stream_fusion.hpp"
-#include "graph/svio_odometry.hpp"
-#include "graph/tag_search.hpp"
+#include "graph/fusion/global_pose_graph.hpp"
+#include "graph/fusion/stream_fusion.hpp"
+#include "graph/svio/svio_odometry.hpp"
+#include "graph/tags/atm_estimator.hpp"
+#include "graph/tags/tag_search.hpp"
 
 namespace fmc {
 
@@ -70,7 +70,7 @@ class FmcSvilPipeline {
   const GlobalPoseGraph* fusion() const { return fusion_.get(); }
   const AtmEstimator* atm() const { return atm_.get(); }
   const PipelineTiming& timing() const { return timing_; }
-  // Where the ATM looked (graph/tag_search.hpp); null without an ATM.
+  // Where the ATM looked (graph/tags/tag_search.hpp); null without an ATM.
   const TagSearchPlanner* tag_search() const { return tag_search_.get(); }
   long atm_frames() const { return atm_frames_; }
   long atm_accepted() const { return atm_accepted_; }

@@ -12,7 +12,7 @@ fusion:
   horizon_s: 120                 # older nodes are held fixed
   solve_every: 1                 # solve after every attached fix
   transform_time_constant_s: 10  # recency weighting of T_world_IR
-  # T_world_IR from the nodes that carry a fix (graph/global_pose_graph.hpp):
+  # T_world_IR from the nodes that carry a fix (graph/fusion/global_pose_graph.hpp):
   # the fix-less nodes before a pass are bent by its first fix, and averaging
   # them carried the bend down the next leg. Online APE (m) off -> on, `fmc-svil
   # fuse` replays of seed-1 runs (experiments/table5/README.md): Zigzag sunny
@@ -20,12 +20,12 @@ fusion:
   # 0.263 -> 0.248, field bridge sunny 0.894 -> 0.521, cloudy 0.329 -> 0.303,
   # the demo (joint pipeline) 0.157 -> 0.147.
   transform_from_fixes: true
-  # T_world_IR as yaw and position only (4 dof; graph/global_pose_graph.hpp):
+  # T_world_IR as yaw and position only (4 dof; graph/fusion/global_pose_graph.hpp):
   # the tags' roll and pitch noise stays out of it. Paper pipeline, seed 1,
   # online APE (m) off -> on: Zigzag sunny 0.565 -> 0.375, cloudy 0.438 -> 0.443,
   # S sunny 0.860 -> 0.828, cloudy 0.238 -> 0.263 (experiments/table5/README.md).
   gravity_aligned: true
-  # Innovation gate on tag fixes (graph/global_pose_graph.hpp), off (0). At
+  # Innovation gate on tag fixes (graph/fusion/global_pose_graph.hpp), off (0). At
   # position_m 0.5 it dropped the paper pipeline's flipped Case 3 fixes on
   # logged runs (demo 0.497 -> 0.347 m, sunny Zigzag 75 s 0.811 -> 0.191 m);
   # with odometry drifting 2 % it drops good fixes too, so it is off (0).
@@ -71,7 +71,7 @@ atm:
   # under 40 px again in a 2x upsampled crop (0.22 -> 0.13 px; off).
   detector: {decimate: 2.0, refine_edges: true, min_white_black_diff: 5, upsample: 1,
              subpixel_edges: true}
-  # Where tags are looked for (graph/tag_search.hpp): in the regions the tag
+  # Where tags are looked for (graph/tags/tag_search.hpp): in the regions the tag
   # map and the last world pose, carried to the frame by the IMU, predict
   # (grown by the pose's uncertainty; the rest of the image flat, so the fixes
   # are the whole frame's), in full every full_frame_every frames and where
@@ -94,10 +94,10 @@ svio:
   frontend: {max_features: 200, min_features: 150, grid: [4, 6], min_distance_px: 20,
              stereo_matching: every_frame,
              keyframe: {parallax_px: 10, min_track_ratio: 0.5, parallax: mean}}
-  # The start (frontends/stationary_initializer.hpp, graph/visual_inertial_initializer.hpp):
+  # The start (frontends/stationary_initializer.hpp, graph/svio/visual_inertial_initializer.hpp):
   # auto is stationary at rest, dynamic once the drone is seen moving.
   initialization: {mode: auto, window_s: 1.0}
-  # The window's health each frame (graph/svio_health.hpp): ok, degraded or
+  # The window's health each frame (graph/svio/svio_health.hpp): ok, degraded or
   # diverged, in frames.csv, one log line per change, time in each state in
   # metrics.json. Diverged (most observations reject the state, the velocity
   # leaves the IMU's prediction, a bias jumps) restarts the window from the
@@ -108,7 +108,7 @@ svio:
   health: {near_depth_m: 15.0, min_near_landmarks: 8, min_tracked_landmarks: 15,
            max_outlier_fraction: 0.5, degraded_outlier_fraction: 0.25, max_imu_gap_s: 0.1}
   # The window's IMU noise: the Kalibr calibration's densities and random
-  # walks times these (graph/svio_odometry.hpp has what 0.1x gyro walk did).
+  # walks times these (graph/svio/svio_odometry.hpp has what 0.1x gyro walk did).
   imu_noise_scale: {gyro_noise: 1.0, accel_noise: 1.0, gyro_random_walk: 1.0, accel_random_walk: 1.0}
   window:
     keyframes: 10

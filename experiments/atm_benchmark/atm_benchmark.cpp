@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "experiments/benchmark_arguments.hpp"
-#include "graph/atm_estimator.hpp"
+#include "graph/tags/atm_estimator.hpp"
 #include "sim/bridge_renderer.hpp"
 
 int main(int argc, char** argv) {

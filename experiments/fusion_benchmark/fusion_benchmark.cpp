@@ -11,7 +11,7 @@
 #include "core/config.hpp"
 #include "eval/trajectory_metrics.hpp"
 #include "experiments/benchmark_arguments.hpp"
-#include "graph/stream_fusion.hpp"
+#include "graph/fusion/stream_fusion.hpp"
 #include "sim/drift_flight.hpp"
 
 int main(int argc, char** argv) {

@@ -166,7 +166,7 @@ AtmLog read_atm_log(const std::string& dir) {
   return log;
 }
 
-// The predicted tag search (graph/tag_search.hpp) against every frame in
+// The predicted tag search (graph/tags/tag_search.hpp) against every frame in
 // full: the whole frame searched before the first fix and one frame in 30,
 // the rest in regions, and the same fixes (the regions are searched in place,
 // TagSearchTest).

@@ -1,6 +1,6 @@
 // The ATM on rendered stereo frames: every case gives the pose of the camera
 // body, and each awkward input gives a defined, flagged result.
-#include "graph/atm_estimator.hpp"
+#include "graph/tags/atm_estimator.hpp"
 
 #include <gtest/gtest.h>
 

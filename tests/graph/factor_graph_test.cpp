@@ -1,4 +1,4 @@
-#include "graph/factor_graph.hpp"
+#include "graph/solver/factor_graph.hpp"
 
 #include <gtest/gtest.h>
 

@@ -7,7 +7,7 @@
 
 #include "core/so3.hpp"
 #include "eval/trajectory_metrics.hpp"
-#include "graph/stream_fusion.hpp"
+#include "graph/fusion/stream_fusion.hpp"
 #include "sim/drift_flight.hpp"
 
 namespace fmc {

@@ -1,6 +1,6 @@
 // Gyroscope-bias alignment (Eq. 10) on the simulated flight: true relative
 // rotations stand in for vision, the IMU carries a known bias.
-#include "graph/gyro_bias_alignment.hpp"
+#include "graph/svio/gyro_bias_alignment.hpp"
 
 #include <gtest/gtest.h>
 

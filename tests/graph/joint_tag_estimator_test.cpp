@@ -2,7 +2,7 @@
 // noise of the configured sigma, solved many times, scatter as the reported
 // covariance says, in position and in rotation (the rotation vector, not
 // Ceres' half-angle quaternion tangent).
-#include "graph/joint_tag_estimator.hpp"
+#include "graph/tags/joint_tag_estimator.hpp"
 
 #include <gtest/gtest.h>
 

@@ -2,7 +2,7 @@
 // dropped state and its factors gives the full solution of the kept states
 // (exact to first order when linearised at the optimum); its Jacobians are
 // those of J (x [-] x0) through the manifolds.
-#include "graph/marginalization.hpp"
+#include "graph/solver/marginalization.hpp"
 
 #include <ceres/ceres.h>
 #include <gtest/gtest.h>

@@ -5,7 +5,7 @@
 // midpoint integration and first-order bias correction); with the D455's
 // noise its drift must stay at odometry level; and every part of the window
 // (marginalisation, gauge hold, re-anchoring) is exercised by the long run.
-#include "graph/sliding_window_estimator.hpp"
+#include "graph/svio/sliding_window_estimator.hpp"
 
 #include <gtest/gtest.h>
 
@@ -485,7 +485,7 @@ TEST(SlidingWindowEstimator, RestartsAfterADivergence) {
   EXPECT_LT(r.final_position_error, 0.5);
 }
 
-// The health monitor (graph/svio_health.hpp) on the noisy flight, without
+// The health monitor (graph/svio/svio_health.hpp) on the noisy flight, without
 // faults: never diverged, and ok nearly throughout (the scene keeps 100+
 // landmarks in view, most within 15 m).
 TEST(SvioHealth, ACleanFlightIsNeverFlaggedDiverged) {

@@ -6,7 +6,7 @@
 
 #include "core/config.hpp"
 #include "factors/registries.hpp"
-#include "graph/svio_odometry.hpp"
+#include "graph/svio/svio_odometry.hpp"
 #include "sim/fault_injection.hpp"
 #include "tests/support/synthetic_stream.hpp"
 

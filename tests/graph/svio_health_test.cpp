@@ -1,5 +1,5 @@
 // The health monitor's rules on hand-made signals, and its YAML section.
-#include "graph/svio_health.hpp"
+#include "graph/svio/svio_health.hpp"
 
 #include <gtest/gtest.h>
 

@@ -14,7 +14,7 @@
 #include "factors/registries.hpp"
 #include "frontends/euroc_dataset.hpp"
 #include "frontends/sensor_stream.hpp"
-#include "graph/svio_odometry.hpp"
+#include "graph/svio/svio_odometry.hpp"
 
 namespace fmc {
 namespace {

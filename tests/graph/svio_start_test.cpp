@@ -1,6 +1,6 @@
 // SVIO's dynamic start on the simulator: a Zigzag flight joined at 30 s, in
 // cruise, where the stationary check sees motion and the visual-inertial
-// alignment (graph/visual_inertial_initializer.hpp) gives the start state.
+// alignment (graph/svio/visual_inertial_initializer.hpp) gives the start state.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,8 +9,8 @@
 #include "core/config.hpp"
 #include "core/so3.hpp"
 #include "factors/registries.hpp"
-#include "graph/svio_odometry.hpp"
-#include "graph/visual_inertial_initializer.hpp"
+#include "graph/svio/svio_odometry.hpp"
+#include "graph/svio/visual_inertial_initializer.hpp"
 #include "sim/simulated_stream.hpp"
 #include "tests/support/error_message.hpp"
 

@@ -1,9 +1,9 @@
-// Predicted tag detection (graph/tag_search.hpp): the regions hold the tags a
+// Predicted tag detection (graph/tags/tag_search.hpp): the regions hold the tags a
 // camera sees and grow with the pose's uncertainty as the projection says,
 // detection in them finds what the whole image gives, tags that cannot be
 // detected are not searched, and the planner searches in full where the
 // prediction is unsure.
-#include "graph/tag_search.hpp"
+#include "graph/tags/tag_search.hpp"
 
 #include <gtest/gtest.h>
 

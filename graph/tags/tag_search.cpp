@@ -1,4 +1,4 @@
-#include "graph/tag_search.hpp"
+#include "graph/tags/tag_search.hpp"
 
 #include <algorithm>
 #include <cmath>

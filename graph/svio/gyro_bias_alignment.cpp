@@ -1,4 +1,4 @@
-#include "graph/gyro_bias_alignment.hpp"
+#include "graph/svio/gyro_bias_alignment.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>

@@ -7,7 +7,7 @@
 #include <set>
 
 #include "core/trajectory_io.hpp"
-#include "graph/global_pose_graph.hpp"
+#include "graph/fusion/global_pose_graph.hpp"
 
 namespace fmc {
 

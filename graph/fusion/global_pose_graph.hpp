@@ -18,7 +18,7 @@
 
 #include "core/config.hpp"
 #include "core/pose.hpp"
-#include "graph/factor_graph.hpp"
+#include "graph/solver/factor_graph.hpp"
 
 namespace fmc {
 

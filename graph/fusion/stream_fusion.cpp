@@ -1,4 +1,4 @@
-#include "graph/stream_fusion.hpp"
+#include "graph/fusion/stream_fusion.hpp"
 
 #include "core/error.hpp"
 #include "core/pose_manifold.hpp"

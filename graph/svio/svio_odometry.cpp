@@ -1,4 +1,4 @@
-#include "graph/svio_odometry.hpp"
+#include "graph/svio/svio_odometry.hpp"
 
 #include <algorithm>
 #include <chrono>

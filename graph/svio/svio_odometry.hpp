@@ -17,8 +17,8 @@
 #include "frontends/sensor_stream.hpp"
 #include "frontends/stationary_initializer.hpp"
 #include "frontends/stereo_klt_tracker.hpp"
-#include "graph/sliding_window_estimator.hpp"
-#include "graph/visual_inertial_initializer.hpp"
+#include "graph/svio/sliding_window_estimator.hpp"
+#include "graph/svio/visual_inertial_initializer.hpp"
 
 namespace fmc {
 
@@ -72,7 +72,7 @@ struct SvioEstimate {
   double parallax_px = 0.0, track_ratio = 1.0;
   double frontend_s = 0.0, backend_s = 0.0;
   // The window's health at this frame and the signals it was judged from
-  // (graph/svio_health.hpp); a `diverged` frame is where the window restarted.
+  // (graph/svio/svio_health.hpp); a `diverged` frame is where the window restarted.
   SvioHealthVerdict health;
   WindowSignals signals;
 };

@@ -1,4 +1,4 @@
-#include "graph/atm_estimator.hpp"
+#include "graph/tags/atm_estimator.hpp"
 
 #include <future>
 #include <limits>

@@ -1,4 +1,4 @@
-#include "graph/visual_inertial_initializer.hpp"
+#include "graph/svio/visual_inertial_initializer.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -8,7 +8,7 @@
 #include "core/error.hpp"
 #include "frontends/pnp.hpp"
 #include "frontends/stationary_initializer.hpp"
-#include "graph/gyro_bias_alignment.hpp"
+#include "graph/svio/gyro_bias_alignment.hpp"
 
 namespace fmc {
 

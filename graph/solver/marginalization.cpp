@@ -1,4 +1,4 @@
-#include "graph/marginalization.hpp"
+#include "graph/solver/marginalization.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <map>

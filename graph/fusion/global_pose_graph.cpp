@@ -1,4 +1,4 @@
-#include "graph/global_pose_graph.hpp"
+#include "graph/fusion/global_pose_graph.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -7,7 +7,7 @@
 //   joint          Case 4: every corner of every bundle in both cameras in
 //                  one robust reprojection solve, with a covariance, then
 //                  (with the images) the photometric refinement over every
-//                  pixel of the tags (graph/photometric_tag_refiner.hpp).
+//                  pixel of the tags (graph/tags/photometric_tag_refiner.hpp).
 // Each frame gives an AtmMeasurement whose verdict says whether it is a fix.
 #pragma once
 
@@ -20,9 +20,9 @@
 #include "core/tag_map.hpp"
 #include "frontends/sensor_stream.hpp"
 #include "frontends/tag_detector.hpp"
-#include "graph/joint_tag_estimator.hpp"
-#include "graph/photometric_tag_refiner.hpp"
-#include "graph/tag_search.hpp"
+#include "graph/tags/joint_tag_estimator.hpp"
+#include "graph/tags/photometric_tag_refiner.hpp"
+#include "graph/tags/tag_search.hpp"
 
 namespace fmc {
 
@@ -111,7 +111,7 @@ class AtmEstimator {
   AtmEstimator& operator=(const AtmEstimator&) = delete;
 
   // Detects in both images (in parallel) and estimates; with `search`, only
-  // where it says (graph/tag_search.hpp; an empty search detects nothing).
+  // where it says (graph/tags/tag_search.hpp; an empty search detects nothing).
   AtmMeasurement process(const StereoFrame& frame, const TagSearch* search = nullptr) const;
   // The estimate from detections already made (left, right); Case 4 refines
   // photometrically when it is given the images they were made in.

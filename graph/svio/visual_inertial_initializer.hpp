@@ -4,7 +4,7 @@
 // the points triangulated in the first keyframe's left camera C0 (and the
 // points each later keyframe adds); then, after VINS-Mono's alignment:
 //  1. the gyroscope bias from the keyframes' relative rotations against the
-//     preintegrated ones (Eq. 10, graph/gyro_bias_alignment.hpp);
+//     preintegrated ones (Eq. 10, graph/svio/gyro_bias_alignment.hpp);
 //  2. each keyframe's velocity and gravity, in C0, from the preintegrated
 //     position and velocity (Eq. 6-8) between consecutive keyframes k, k+1:
 //       p_k+1 - p_k - R_k dp_k = v_k dt + g dt^2 / 2
@@ -31,7 +31,7 @@
 #include "factors/imu_preintegration.hpp"
 #include "frontends/stereo_klt_tracker.hpp"
 #include "frontends/triangulation.hpp"
-#include "graph/sliding_window_estimator.hpp"
+#include "graph/svio/sliding_window_estimator.hpp"
 
 namespace fmc {
 

@@ -1,4 +1,4 @@
-#include "graph/photometric_tag_refiner.hpp"
+#include "graph/tags/photometric_tag_refiner.hpp"
 
 #include <ceres/ceres.h>
 
@@ -10,7 +10,7 @@
 #include "core/pose_manifold.hpp"
 #include "factors/tag_photometric_factor.hpp"
 #include "frontends/tag36h11_pattern.hpp"
-#include "graph/tangent_jacobian.hpp"
+#include "graph/solver/tangent_jacobian.hpp"
 
 namespace fmc {
 namespace {

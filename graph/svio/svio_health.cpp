@@ -1,4 +1,4 @@
-#include "graph/svio_health.hpp"
+#include "graph/svio/svio_health.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "graph/joint_tag_estimator.hpp"
+#include "graph/tags/joint_tag_estimator.hpp"
 
 #include <ceres/ceres.h>
 

@@ -1,4 +1,4 @@
-#include "graph/factor_graph.hpp"
+#include "graph/solver/factor_graph.hpp"
 
 #include <ceres/crs_matrix.h>
 #include <ceres/problem.h>
@@ -15,7 +15,7 @@
 #include "core/error.hpp"
 #include "core/output_file.hpp"
 #include "core/pose_manifold.hpp"
-#include "graph/tangent_jacobian.hpp"
+#include "graph/solver/tangent_jacobian.hpp"
 
 namespace fmc {
 namespace {

@@ -34,7 +34,7 @@
 #include "factors/registries.hpp"
 #include "frontends/stereo_klt_tracker.hpp"
 #include "frontends/triangulation.hpp"
-#include "graph/svio_health.hpp"
+#include "graph/svio/svio_health.hpp"
 
 namespace fmc {
 

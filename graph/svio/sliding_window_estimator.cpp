@@ -1,4 +1,4 @@
-#include "graph/sliding_window_estimator.hpp"
+#include "graph/svio/sliding_window_estimator.hpp"
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/ceres.h>
@@ -12,9 +12,9 @@
 #include "core/pose_manifold.hpp"
 #include "core/so3.hpp"
 #include "factors/stereo_reprojection_factor.hpp"
-#include "graph/gyro_bias_alignment.hpp"
-#include "graph/marginalization.hpp"
-#include "graph/tangent_jacobian.hpp"
+#include "graph/solver/marginalization.hpp"
+#include "graph/solver/tangent_jacobian.hpp"
+#include "graph/svio/gyro_bias_alignment.hpp"
 
 namespace fmc {
 
@@ -1151,7 +1151,7 @@ WindowFrameEstimate SlidingWindowEstimator::add_frame(const FrameFeatures& featu
                          ? SvioHealthVerdict{SvioHealth::kDiverged, "state beyond its bounds"}
                          : monitor_.judge(estimate.signals);
   if (estimate.verdict.health == SvioHealth::kDiverged || estimate.verdict.rebuild) {
-    // Restart (or rebuild) at this frame (graph/svio_health.hpp): the IR
+    // Restart (or rebuild) at this frame (graph/svio/svio_health.hpp): the IR
     // frame and the trajectory so far are kept; the new window's prior on
     // velocity is wide (it re-estimates it), on tilt and biases too when the
     // state had left its bounds.
