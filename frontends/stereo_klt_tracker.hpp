@@ -21,6 +21,7 @@
 #include "core/config.hpp"
 #include "core/pose.hpp"
 #include "core/time.hpp"
+#include "frontends/frame_features.hpp"
 
 namespace fmc {
 
@@ -138,17 +139,6 @@ KltTrackerSettings read_klt_tracker_settings(const ConfigNode& node);
 double keyframe_parallax(std::vector<double> per_feature_px,
                          KltTrackerSettings::ParallaxStatistic statistic, double trim = 0.2);
 
-struct TrackedFeature {
-  long id = 0;
-  int track_length = 1;  // frames this feature has been tracked (in its stream)
-  std::optional<Eigen::Vector2d> left, right;                        // pixels
-  std::optional<Eigen::Vector2d> left_normalized, right_normalized;  // undistorted
-  // Unitless square-root information of each point's position in its image
-  // (identity: isotropic pixel noise; see KltTrackerSettings::edge_noise_ratio).
-  Eigen::Matrix2d left_noise_shape = Eigen::Matrix2d::Identity();
-  Eigen::Matrix2d right_noise_shape = Eigen::Matrix2d::Identity();
-};
-
 // The structure tensor G = sum grad I grad I^T over a KLT window at `p`.
 Eigen::Matrix2d klt_structure_tensor(const cv::Mat& mono8, const Eigen::Vector2d& p, int window_px);
 // det G / (G_yy lambda_max(G)): the information on a shift along x (y free)
@@ -162,19 +152,6 @@ double baseline_information_ratio(const Eigen::Matrix2d& G);
 // eigenvalue ratio r is below edge_noise_ratio.
 Eigen::Matrix2d klt_noise_shape(const cv::Mat& mono8, const Eigen::Vector2d& p, int window_px,
                                 double edge_noise_ratio);
-
-struct FrameFeatures {
-  TimeNs t = 0;
-  std::vector<TrackedFeature> features;
-  bool keyframe = false;
-  double parallax_px = 0.0;  // since the last keyframe (left stream), keyframe.parallax statistic
-  double track_ratio = 1.0;  // of the last keyframe's features still tracked
-  int stereo_matches = 0;    // features seen in both images
-  // Where the left stream's features went this frame (diagnostics).
-  int lost_in_tracking = 0;  // KLT failed or left the image
-  int lost_to_ransac = 0;    // outliers of the fundamental-matrix test
-  int new_features = 0;      // detected to replenish the grid
-};
 
 class StereoKltTracker {
  public:

@@ -32,7 +32,7 @@
 #include "core/pose.hpp"
 #include "factors/imu_preintegration.hpp"
 #include "factors/registries.hpp"
-#include "frontends/stereo_klt_tracker.hpp"
+#include "frontends/frame_features.hpp"
 #include "frontends/triangulation.hpp"
 #include "graph/svio/svio_health.hpp"
 

@@ -29,7 +29,7 @@
 #include "core/config.hpp"
 #include "core/imu_sample.hpp"
 #include "factors/imu_preintegration.hpp"
-#include "frontends/stereo_klt_tracker.hpp"
+#include "frontends/frame_features.hpp"
 #include "frontends/triangulation.hpp"
 #include "graph/svio/sliding_window_estimator.hpp"
 
