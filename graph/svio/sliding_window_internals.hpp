@@ -1,0 +1,142 @@
+// The sliding window's own state (frames, landmarks, the Ceres problem of a
+// solve) and what its source files share; not part of the interface.
+#pragma once
+
+#include <ceres/ceres.h>
+
+#include <array>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "core/pose_manifold.hpp"
+#include "graph/svio/sliding_window_estimator.hpp"
+
+namespace fmc {
+
+struct SlidingWindowEstimator::Frame {
+  long id = 0;
+  TimeNs t = 0;
+  std::array<double, 7> pose{};
+  std::array<double, 9> speed_bias{};
+  std::optional<ImuPreintegrator> preintegration;  // from the previous frame of the window
+
+  NavigationState state() const {
+    NavigationState s;
+    s.t = t;
+    s.T_IR_imu = pose_from_parameters(pose.data());
+    s.v_IR = Eigen::Map<const Eigen::Vector3d>(speed_bias.data());
+    s.accel_bias = Eigen::Map<const Eigen::Vector3d>(speed_bias.data() + 3);
+    s.gyro_bias = Eigen::Map<const Eigen::Vector3d>(speed_bias.data() + 6);
+    return s;
+  }
+  void set(const NavigationState& s) {
+    t = s.t;
+    pose_to_parameters(s.T_IR_imu, pose.data());
+    Eigen::Map<Eigen::Vector3d>(speed_bias.data()) = s.v_IR;
+    Eigen::Map<Eigen::Vector3d>(speed_bias.data() + 3) = s.accel_bias;
+    Eigen::Map<Eigen::Vector3d>(speed_bias.data() + 6) = s.gyro_bias;
+  }
+  Pose T_IR_imu() const { return pose_from_parameters(pose.data()); }
+};
+
+struct SlidingWindowEstimator::Landmark {
+  struct Observation {
+    std::optional<Eigen::Vector2d> left, right;  // undistorted normalized
+    // Unitless sqrt-information shapes (TrackedFeature::*_noise_shape).
+    Eigen::Matrix2d left_shape = Eigen::Matrix2d::Identity();
+    Eigen::Matrix2d right_shape = Eigen::Matrix2d::Identity();
+    const Eigen::Matrix2d& shape(bool in_right) const {
+      return in_right ? right_shape : left_shape;
+    }
+  };
+  long anchor = 0;  // frame id
+  Eigen::Vector2d bearing = Eigen::Vector2d::Zero();
+  double inverse_depth = 0.0;
+  // Where a window solve holds the inverse depth while it runs (null: in
+  // inverse_depth itself); see solve_window.
+  double* depth_block = nullptr;
+  double* depth() { return depth_block != nullptr ? depth_block : &inverse_depth; }
+  bool initialized = false;
+  int outliers = 0;                          // observations removed so far
+  std::map<long, Observation> observations;  // frame id -> observation
+
+  // Observations that tie the landmark to a frame other than its anchor.
+  int other_frames() const {
+    int n = 0;
+    for (const auto& [id, o] : observations) n += id != anchor && (o.left || o.right);
+    return n;
+  }
+};
+
+// One Ceres problem over window states. Costs, losses and manifolds stay
+// owned outside Ceres (the costs by this object).
+struct SlidingWindowEstimator::Problem {
+  ceres::Problem problem;
+  std::vector<std::unique_ptr<ceres::CostFunction>> costs;
+  PoseManifold manifold;
+  int landmarks = 0;
+
+  static ceres::Problem::Options options() {
+    ceres::Problem::Options o;
+    o.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    return o;
+  }
+  Problem() : problem(options()) {}
+
+  void add_frame(Frame* f, bool pose_constant, bool speed_bias_constant) {
+    if (problem.HasParameterBlock(f->pose.data())) return;
+    problem.AddParameterBlock(f->pose.data(), 7, &manifold);
+    problem.AddParameterBlock(f->speed_bias.data(), 9);
+    if (pose_constant) problem.SetParameterBlockConstant(f->pose.data());
+    if (speed_bias_constant) problem.SetParameterBlockConstant(f->speed_bias.data());
+  }
+  void add(Term term) {
+    problem.AddResidualBlock(term.cost.get(), const_cast<ceres::LossFunction*>(term.loss),
+                             term.blocks);
+    costs.push_back(std::move(term.cost));
+  }
+};
+
+namespace window_internal {
+
+constexpr double kMinInverseDepth = 1e-3;  // 1 km
+
+// The prior keeps a pointer to the manifold of each pose it constrains.
+inline const PoseManifold kPoseManifold;
+
+inline FactorRecord make_record(const WindowFactorSettings& family, TimeNs stamp,
+                                std::vector<double> measurement,
+                                std::vector<double> sqrt_information) {
+  FactorRecord record;
+  record.type = family.type;
+  record.source = "svio";
+  record.group = family.type;
+  record.stamp = stamp;
+  record.measurement = std::move(measurement);
+  record.sqrt_information = std::move(sqrt_information);
+  return record;
+}
+
+// Whether a term evaluates to finite residuals where the states are now. A
+// reprojection whose point is behind the camera cannot; Ceres would fail the
+// whole solve at its first evaluation.
+inline bool evaluates_here(const ceres::CostFunction& cost, const std::vector<double*>& blocks) {
+  std::vector<double> r(static_cast<std::size_t>(cost.num_residuals()));
+  if (!cost.Evaluate(blocks.data(), r.data(), nullptr)) return false;
+  for (const double v : r)
+    if (!std::isfinite(v)) return false;
+  return true;
+}
+
+inline bool finite_state(const NavigationState& s) {
+  return s.T_IR_imu.p.allFinite() && s.T_IR_imu.q.coeffs().allFinite() && s.v_IR.allFinite() &&
+         s.accel_bias.allFinite() && s.gyro_bias.allFinite();
+}
+
+}  // namespace window_internal
+}  // namespace fmc

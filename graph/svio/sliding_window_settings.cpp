@@ -1,0 +1,140 @@
+// svio.window: the sliding window's settings and its factor families.
+#include <yaml-cpp/yaml.h>
+
+#include "core/error.hpp"
+#include "graph/svio/sliding_window_estimator.hpp"
+
+namespace fmc {
+
+namespace {
+
+WindowFactorSettings read_family(const ConfigNode& entry, WindowFactorSettings base) {
+  base.enabled = true;
+  base.type = entry["type"].as<std::string>();
+  if (const auto loss = entry.find("loss")) {
+    loss->expect_map();
+    YAML::Emitter out;
+    out << YAML::Flow << loss->yaml();
+    base.loss_yaml = out.c_str();
+  }
+  base.weight = entry.get_or("weight", base.weight);
+  if (!(base.weight > 0.0)) entry["weight"].fail("must be positive");
+  return base;
+}
+
+}  // namespace
+
+SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
+                                                   const Registries& registries) {
+  n.expect_keys({"keyframes",
+                 "pixel_sigma",
+                 "outlier_px",
+                 "max_landmark_outliers",
+                 "max_keyframe_interval_s",
+                 "max_iterations",
+                 "max_solver_time_s",
+                 "tracking_iterations",
+                 "factors",
+                 "max_speed_mps",
+                 "max_accel_bias",
+                 "max_gyro_bias",
+                 "start_prior",
+                 "far_point_disparity_px",
+                 "max_depth_m",
+                 "min_triangulation_angle_rad",
+                 "two_view_landmarks",
+                 "two_view_min_baseline_m",
+                 "validate_new_landmarks",
+                 "edge_noise_in_outlier_gate"});
+  SlidingWindowSettings s;
+  s.keyframes = n.get_or("keyframes", s.keyframes);
+  if (s.keyframes < 2) n["keyframes"].fail("must be at least 2");
+  s.pixel_sigma = n.get_or("pixel_sigma", s.pixel_sigma);
+  if (!(s.pixel_sigma > 0.0 && s.pixel_sigma <= 100.0))
+    n["pixel_sigma"].fail("must be in (0, 100] (pixels)");
+  s.outlier_px = n.get_or("outlier_px", s.outlier_px);
+  if (!(s.outlier_px > 0.0)) n["outlier_px"].fail("must be positive");
+  s.max_landmark_outliers = n.get_or("max_landmark_outliers", s.max_landmark_outliers);
+  if (s.max_landmark_outliers < 1) n["max_landmark_outliers"].fail("must be at least 1");
+  s.max_keyframe_interval_s = n.get_or("max_keyframe_interval_s", s.max_keyframe_interval_s);
+  s.max_iterations = n.get_or("max_iterations", s.max_iterations);
+  if (s.max_iterations < 1) n["max_iterations"].fail("must be at least 1");
+  s.max_solver_time_s = n.get_or("max_solver_time_s", s.max_solver_time_s);
+  if (!(s.max_solver_time_s > 0.0))
+    n["max_solver_time_s"].fail("must be positive (seconds; 0 never solves the window)");
+  s.tracking_iterations = n.get_or("tracking_iterations", s.tracking_iterations);
+  s.min_triangulation_angle_rad =
+      n.get_or("min_triangulation_angle_rad", s.min_triangulation_angle_rad);
+  if (!(s.min_triangulation_angle_rad > 0.0))
+    n["min_triangulation_angle_rad"].fail("must be positive");
+  s.two_view_landmarks = n.get_or("two_view_landmarks", s.two_view_landmarks);
+  s.two_view_min_baseline_m = n.get_or("two_view_min_baseline_m", s.two_view_min_baseline_m);
+  if (s.two_view_min_baseline_m < 0.0) n["two_view_min_baseline_m"].fail("must not be negative");
+  s.validate_new_landmarks = n.get_or("validate_new_landmarks", s.validate_new_landmarks);
+  s.edge_noise_in_outlier_gate =
+      n.get_or("edge_noise_in_outlier_gate", s.edge_noise_in_outlier_gate);
+  s.max_speed_mps = n.get_or("max_speed_mps", s.max_speed_mps);
+  s.max_accel_bias = n.get_or("max_accel_bias", s.max_accel_bias);
+  s.max_gyro_bias = n.get_or("max_gyro_bias", s.max_gyro_bias);
+  s.far_point_disparity_px = n.get_or("far_point_disparity_px", s.far_point_disparity_px);
+  if (s.far_point_disparity_px < 0.0) n["far_point_disparity_px"].fail("must not be negative");
+  s.triangulation.max_depth_m = n.get_or("max_depth_m", s.triangulation.max_depth_m);
+  if (!(s.triangulation.max_depth_m > s.triangulation.min_depth_m))
+    n["max_depth_m"].fail("must exceed the minimum depth");
+  if (const auto sp = n.find("start_prior")) {
+    sp->expect_keys(
+        {"position_m", "yaw_rad", "tilt_rad", "velocity_mps", "accel_bias", "gyro_bias"});
+    StartPriorSettings& p = s.start_prior;
+    for (auto [key, value] : {std::pair<const char*, double*>{"position_m", &p.position_m},
+                              {"yaw_rad", &p.yaw_rad},
+                              {"tilt_rad", &p.tilt_rad},
+                              {"velocity_mps", &p.velocity_mps},
+                              {"accel_bias", &p.accel_bias},
+                              {"gyro_bias", &p.gyro_bias}}) {
+      *value = sp->get_or(key, *value);
+      if (!(*value > 0.0)) (*sp)[key].fail("must be positive (a standard deviation)");
+    }
+  }
+  const auto factors = n.find("factors");
+  if (!factors) return s;
+  // A listed factor is on, an unlisted one off. The role of an entry follows
+  // from its type's states, so a plugin type can stand in for a built-in one.
+  s.imu.enabled = s.left.enabled = s.right.enabled = s.depth.enabled = s.prior.enabled = false;
+  for (const ConfigNode& entry : factors->elements()) {
+    entry.expect_map();
+    entry.expect_keys({"type", "camera", "loss", "weight"});
+    const std::string type = entry["type"].as<std::string>();
+    if (type == "marginalization_prior") {
+      s.prior = read_family(entry, s.prior);
+      continue;
+    }
+    const ConfigNode type_node = entry["type"];
+    const FactorType& factor = *registries.factors.at(type, &type_node).value;
+    const std::vector<StateKind> kinds = factor.state_kinds();
+    using K = StateKind;
+    if (kinds == std::vector<K>{K::kPose, K::kSpeedBias, K::kPose, K::kSpeedBias} &&
+        factor.measurement_size() == 63) {
+      s.imu = read_family(entry, s.imu);
+    } else if (kinds == std::vector<K>{K::kPose, K::kPose, K::kInverseDepth} &&
+               factor.measurement_size() == 18) {
+      const std::string camera = entry["camera"].as<std::string>();
+      if (camera == "left") {
+        s.left = read_family(entry, s.left);
+      } else if (camera == "right") {
+        s.right = read_family(entry, s.right);
+      } else {
+        entry["camera"].fail("expected left or right");
+      }
+    } else if (kinds == std::vector<K>{K::kInverseDepth} && factor.measurement_size() == 18) {
+      s.depth = read_family(entry, s.depth);
+    } else {
+      entry["type"].fail("'" + type +
+                         "' does not tie the states of an IMU (pose, speed_bias, pose, "
+                         "speed_bias), reprojection (pose, pose, inverse_depth) or stereo depth "
+                         "(inverse_depth) factor");
+    }
+  }
+  return s;
+}
+
+}  // namespace fmc
