@@ -32,45 +32,23 @@ struct KltTrackerSettings {
   double min_distance_px = 20.0;
   double quality_level = 0.01;  // Shi-Tomasi, relative to the cell's best corner
   // Corners are detected on this pyramid level (0: full resolution) and must
-  // exceed noise_factor times their cell's median response (the noise floor).
-  // Zigzag cloudy, frame pairs from fresh detections: at level 0 without the
-  // floor 19 % of tracks under the bridge and 44 % beside it at 10 m (sky
-  // noise) are RANSAC outliers; at level 1 with 10, 2-3 % (with 5, 8-30 %;
-  // with 15, 2 % and a fifth fewer corners). Whole flight, SVIO APE RMSE:
-  // 1.14 m before, 0.46 m with 10, 0.87 m with 15 (max_depth_m 60).
+  // exceed noise_factor times their cell's median response (the noise floor):
+  // a cell of sky or water gets no corners of sensor noise. The measurements
+  // behind every default here: docs/decisions/klt_frontend.md.
   int detection_level = 1;
   double noise_factor = 10.0;
   // A corner's tracking window must have a smaller eigenvalue of its structure
-  // tensor at least this fraction of the larger one (0, the default, turns
-  // the test off): edges are not corners. Cells without corners of their own
-  // (sky: half the image at 10 m) give their share of max_features to the
-  // strongest corners elsewhere with redistribute_quota (the default keeps
-  // every cell to its share). SVIO APE RMSE (m), Zigzag sunny / cloudy,
-  // S-shaped sunny / cloudy, whole flights rendered once (2026-12-18):
-  //   defaults                    0.844 0.316 1.430 0.305  (sum 2.90)
-  //   min_eigen_ratio 0.02        0.655 1.152 0.393 0.481  (2.68)
-  //   min_eigen_ratio 0.05        0.861 1.555 0.854 0.800  (4.07)
-  //   redistribute_quota          1.065 0.506 0.667 0.625  (2.86)
-  //   both (0.02)                 0.559 1.522 0.833 0.840  (3.75)
-  // Rejecting edges helps on sunny days (the deck's top against the sky,
-  // shadow borders are edges KLT slides along) and hurts on cloudy ones, where
-  // the far field's soft patch borders are most of the corners at 10 m; each
-  // change redraws the return leg's yaw walk (1-4 deg), so no default moved on
-  // four flights.
+  // tensor at least this fraction of the larger one (0: off): edges are not
+  // corners. Cells without corners of their own give their share of
+  // max_features to the strongest corners elsewhere with redistribute_quota.
   double min_eigen_ratio = 0.0;
   bool redistribute_quota = false;
   // Edge-aware pixel noise (0: off). KLT's position error has covariance
   // sigma_I^2 G^-1, G the tracking window's structure tensor: along a straight
-  // edge (small eigenvalue ratio r = l_min / l_max) the track slides. A point
-  // with r below this keeps full weight across the edge and gets sigma *
+  // edge (eigenvalue ratio r = l_min / l_max) the track slides. A point with r
+  // below this keeps full weight across the edge and gets sigma *
   // sqrt(edge_noise_ratio / r) along it (r clipped at 1e-4), as
-  // TrackedFeature::*_noise_shape; the window whitens with it. Edges stay in
-  // (cloudy far fields need them) but their slide no longer counts. Sunny
-  // Zigzag (2026-12-18, whole flight), SVIO APE RMSE: 0.844 m off; 0.853 m
-  // with 0.05 (the outlier gates in plain pixels, the default); 2.138 m with
-  // the gates in the shapes too (svio.window.edge_noise_in_outlier_gate),
-  // which keeps tracks that slide by more than the gate. So the slide along
-  // edges is not what walks that flight's yaw; off by default.
+  // TrackedFeature::*_noise_shape; the window whitens with it.
   double edge_noise_ratio = 0.0;
   int window_px = 21;
   int pyramid_levels = 3;
@@ -83,20 +61,13 @@ struct KltTrackerSettings {
   bool independent_back_check = false;
   // A stereo match needs the window's information on a shift along the
   // baseline (x), with y free, to be at least this fraction of its strongest
-  // (baseline_information_ratio; 0: off). Along a near-horizontal edge the
-  // disparity is not measured: in the sunny turn at 10 m the stereo matches
-  // more than 2 px off the true disparity all lie below 0.2 (and 38 % of the
-  // good ones).
+  // (baseline_information_ratio; 0: off): along a near-horizontal edge the
+  // disparity is not measured.
   double stereo_min_baseline_information = 0.0;
   // Move each left-right match onto its epipolar curve (the rig's calibrated
   // extrinsic; frontends/stereo_epipolar.hpp) in the metric of its window's
   // structure tensor: a match that slid along an oblique edge comes back to
-  // where the edge meets the curve, one behind infinity is dropped. In the
-  // sunny turn at 10 m (stereo_truth), kept matches more than 1 px off the
-  // true disparity 16.1 % -> 11.6 %, new ones 42.3 % -> 28.1 %. But SVIO APE
-  // RMSE (2026-12-21, seed 1, max_solver_time_s 1): sunny Zigzag 0.844 -> 20.6 m
-  // (the window kept 0.5 m/s through the hover turn at 10 m and diverged
-  // after it), sunny S-shaped 1.430 -> 1.876 m. Off by default.
+  // where the edge meets the curve, one behind infinity is dropped.
   bool stereo_epipolar_snap = false;
   enum class StereoMatching {
     kBootstrap,
@@ -108,24 +79,9 @@ struct KltTrackerSettings {
   // gives it); false measures raw parallax, as the paper states it.
   bool keyframe_rotation_compensated = true;
   // The parallax statistic over the keyframe's tracked features: the mean (as
-  // the paper states it) or the median, which a few tracks sliding along an
-  // edge (tens of pixels off the rotation in a turn) do not move. In the turns
-  // at 10 m beside the deck six such tracks of 60 make a keyframe every 2-4
-  // frames (mean 10.5 px, median under 1 px after 11 deg); the window then
-  // spans 1 s of rotation and its accelerometer bias swings by 0.1 m/s^2 from
-  // solve to solve. SVIO APE RMSE (m), max_solver_time_s 1, 2026-12-18,
-  // mean / median: Zigzag sunny 0.844 / 1.316, cloudy 0.316 / 0.993, S-shaped
-  // sunny 1.430 / 0.965, cloudy 0.305 / 0.271; the two failures of the
-  // weights study: Zigzag sunny seed 4 7.46 / 0.939, S-shaped sunny seed 5
-  // (first 200 s) 16.09 / 0.628. The median ends both failures but costs the
-  // Zigzags (fewer keyframes in forward flight), so the mean stays the default.
-  // `trimmed_mean` drops the largest and smallest `trim` fraction first: the
-  // sliding tracks go, the spread of depths in forward flight mostly stays.
-  // Measured (2026-12-21, trim 0.2): Zigzag sunny 4.446 (the window held its
-  // velocity at zero after the turn at 10 m: far points at near depths,
-  // experiments/table5/README.md), S-shaped sunny 0.726, Zigzag cloudy
-  // 1.533, S-shaped cloudy 0.613, Zigzag sunny seed 4 0.748, S-shaped sunny
-  // seed 5 (200 s) 0.629.
+  // the paper states it), the median, which a few tracks sliding along an
+  // edge do not move, or the trimmed mean, which drops the largest and
+  // smallest `trim` fraction first.
   enum class ParallaxStatistic { kMean, kMedian, kTrimmedMean };
   ParallaxStatistic keyframe_parallax_statistic = ParallaxStatistic::kMean;
   double keyframe_parallax_trim = 0.2;  // each end, for kTrimmedMean

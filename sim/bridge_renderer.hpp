@@ -33,13 +33,10 @@ struct RenderSettings {
   // Anti-alias the steps of the shading inside a surface as well as the edges
   // between primitives: shadow borders are sampled for shadow over each
   // pixel's footprint, the grass/gravel border and the ambient under the deck
-  // blend over it. Off (the default) keeps every image as rendered so far:
-  // pixel-centre samples put a shadow border up to half a pixel off, and
-  // differently in the two cameras (stereo_truth, sunny Zigzag at 10 m: left-
-  // right matches more than 1 px off 9.9 % -> 5.2 % on clear windows). SVIO
-  // APE RMSE with it (2026-12-21, seed 1): sunny Zigzag 0.844 -> 1.906 m (yaw
-  // drifting 0.45 deg/s after the hover turn at 10 m), sunny S-shaped 1.430 ->
-  // 0.543 m. Turning it on redraws every simulated figure; not yet.
+  // blend over it. Off (the default) keeps every image as rendered so far
+  // (pixel-centre samples put a shadow border up to half a pixel off, and
+  // differently in the two cameras); turning it on redraws every simulated
+  // figure (what it did to SVIO: docs/decisions/antialias_shading.md).
   bool antialias_shading = false;
 };
 

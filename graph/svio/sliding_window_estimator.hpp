@@ -69,25 +69,14 @@ struct SlidingWindowSettings {
   double min_triangulation_angle_rad = 0.02;  // two-view initialisation of a landmark
   // Whether a landmark without a stereo depth at its anchor may start from two
   // views (the anchor's left camera and a later keyframe). In a turn in place
-  // the angle between them is rotation error and track noise, not baseline:
-  // far corners (true depth 50-150 m) started at 0.3-6 m, and when the drone
-  // moved off they turned the yaw (Zigzag sunny 203-208 s: 94 of the 110
-  // two-view landmark rows tying poses were under 0.67 of their depth). Off,
-  // SVIO APE RMSE (m, max_solver_time_s 1, 2026-12-21; defaults in brackets):
-  // Zigzag sunny seeds 1-4 0.615 0.592 0.867 4.215 (0.844 1.911 1.316 7.464),
-  // S-shaped sunny 1-3 0.638 0.584 7.240 (1.430 0.684 1.017), cloudy seed 1
-  // Zigzag 0.553 (0.316), S-shaped 0.299 (0.305): where the far field is
-  // dropped too (beyond max_depth_m), the turn at 10 m can be left with 6-10
-  // landmarks (S-shaped seed 3, 178-184 s) and the window diverges; with
-  // far_point_disparity_px 1.2 as well see configs/pipelines/defaults.yaml.
+  // the angle between them is rotation error and track noise, not baseline.
+  // The measurements behind these defaults: docs/decisions/svio_window.md.
   bool two_view_landmarks = true;
   // The least distance between the two camera centres of a two-view start (0:
   // any): without baseline the depth is not observed, whatever the angle.
-  // 0.3 m: Zigzag sunny 0.547, cloudy 1.392 (seed 1; the turn at 10 m again).
   double two_view_min_baseline_m = 0.0;
   // A new landmark whose other views in the window disagree with its depth
-  // (as many beyond outlier_px as max_landmark_outliers) stays uninitialised
-  // (Zigzag cloudy SVIO: 0.825 m without, 0.316 m with).
+  // (as many beyond outlier_px as max_landmark_outliers) stays uninitialised.
   bool validate_new_landmarks = true;
   // With svio.frontend.edge_noise_ratio: whether the outlier gates measure
   // the error in the observations' noise shapes (an edge track may slide
@@ -96,16 +85,8 @@ struct SlidingWindowSettings {
   // A landmark whose right-camera ray is parallel to its left one within this
   // many pixels is beyond the stereo baseline's reach: it starts at the far
   // limit (triangulation.max_depth_m) and is kept for the rotation it
-  // constrains (0 here: far points are dropped; configs/pipelines/defaults.yaml
-  // sets 1.2 with two_view_landmarks off, 2026-12-21). SVIO APE RMSE (m),
-  // Zigzag sunny / cloudy, S-shaped sunny / cloudy, max_solver_time_s 1
-  // (2026-12-18): off 0.844 0.316 1.430 0.305 (sum 2.90); 1.2 px (the 35 m of
-  // max_depth_m) 0.707 0.318 1.556 0.241 (2.82). On the Zigzag's return leg
-  // at 10 m (half the image sky, most corners beyond 35 m) they hold the yaw
-  // (error under 0.8 deg, was 3.3 deg; final drift 0.75 -> 0.30 %); on the
-  // S-shaped one the yaw jumps 1.9 deg in 10 s instead. Nearer limits drop
-  // the far corners and the yaw walks more: max_depth_m 25, Zigzag sunny
-  // 2.141 m (yaw 7.7 deg at the end); 50 m, 1.027 m.
+  // constrains (0: far points are dropped; configs/pipelines/defaults.yaml
+  // sets 1.2 with two_view_landmarks off).
   double far_point_disparity_px = 0.0;
   // Divergence: beyond these the window restarts from the last good state.
   double max_speed_mps = 20.0, max_accel_bias = 1.0, max_gyro_bias = 0.3;

@@ -32,11 +32,8 @@ struct SvioSettings {
   KltTrackerSettings frontend;
   SlidingWindowSettings window;
   // The estimator's IMU noise model: the calibration's (Kalibr) densities and
-  // random walks times these factors (1: as calibrated; an ablation knob).
-  // A gyro random walk of 0.1x holds the bias tighter but not the yaw on the
-  // return leg at 10 m, which walks in the frames' own solves (0.2-0.4 deg/s
-  // with 6-35 landmarks): SVIO APE RMSE Zigzag sunny 0.844 -> 2.202 m,
-  // S-shaped sunny 1.430 -> 1.244 m (2026-12-18, max_solver_time_s 1).
+  // random walks times these factors (1: as calibrated; an ablation knob;
+  // what 0.1x gyro walk did: docs/decisions/svio_window.md).
   struct ImuNoiseScale {
     double gyro_noise = 1.0, accel_noise = 1.0, gyro_random_walk = 1.0, accel_random_walk = 1.0;
   } imu_noise_scale;
