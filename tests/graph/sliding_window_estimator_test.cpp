@@ -659,5 +659,48 @@ TEST(SlidingWindowEstimator, RunsWithoutTheMarginalizationPrior) {
   EXPECT_LT(r.max_position_error, 0.01);
 }
 
+// Ablations of the window by YAML alone: a factor left out of
+// svio.window.factors is not in the window, and the window still follows the
+// truth. Without the right camera's reprojections and the stereo depth the
+// depths come from the left views across keyframes alone (the frontend's
+// stereo match still starts them), which exact data determines as well.
+TEST(SlidingWindowEstimator, FactorsLeftOutByYamlAloneLeaveTheWindow) {
+  auto registries = make_registries();
+  const Scene scene = make_scene(false);
+  const auto settings_of = [&](const std::string& factors) {
+    return read_sliding_window_settings(
+        ConfigNode::parse("{factors: [" + factors + "]}", "window.yaml"), *registries);
+  };
+  const std::string imu = "{type: imu_preintegration}";
+  const std::string left = "{type: stereo_reprojection, camera: left, loss: {type: huber}}";
+  const std::string right = "{type: stereo_reprojection, camera: right, loss: {type: huber}}";
+  const std::string depth = "{type: stereo_depth, loss: {type: huber}}";
+  const std::string prior = "{type: marginalization_prior}";
+  const SlidingWindowSettings full =
+      settings_of(imu + ", " + left + ", " + right + ", " + depth + ", " + prior);
+  const SlidingWindowSettings left_only = settings_of(imu + ", " + left + ", " + prior);
+  const SlidingWindowSettings no_depth =
+      settings_of(imu + ", " + left + ", " + right + ", " + prior);
+  EXPECT_TRUE(full.right.enabled && full.depth.enabled);
+  EXPECT_FALSE(left_only.right.enabled || left_only.depth.enabled);
+  EXPECT_TRUE(no_depth.right.enabled);
+  EXPECT_FALSE(no_depth.depth.enabled);
+  constexpr double kEnd = 8.0;  // past the take-off, 10+ keyframes marginalised
+  const RunResult with_all = run(scene, full, 0.5, kEnd);
+  for (const SlidingWindowSettings* ablated : {&left_only, &no_depth}) {
+    // Exact data: within the exact-data accuracy of the full window.
+    const RunResult exact = run(scene, *ablated, 0.0, kEnd);
+    EXPECT_EQ(exact.statistics.reinitializations, 0);
+    EXPECT_LT(exact.max_position_error, 0.01);
+    // With pixel noise the factors left out change the solution: they were
+    // in the full window and are not in this one. The drift bound is twice
+    // the full window's (DriftsLittleWithSensorNoise: 1 % of the path) for a
+    // window with at most half its observations.
+    const RunResult noisy = run(scene, *ablated, 0.5, kEnd);
+    EXPECT_NE(noisy.final_position_error, with_all.final_position_error);
+    EXPECT_LT(noisy.final_position_error, 0.02 * noisy.path_length);
+  }
+}
+
 }  // namespace
 }  // namespace fmc
