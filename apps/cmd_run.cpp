@@ -16,6 +16,7 @@
 #include "apps/progress.hpp"
 #include "apps/resource_monitor.hpp"
 #include "apps/run_input.hpp"
+#include "apps/run_outputs.hpp"
 #include "apps/run_resume.hpp"
 #include "apps/svio_log.hpp"
 #include "core/error.hpp"
@@ -208,9 +209,7 @@ void print_table(const RunEvaluation& e) {
     std::printf("%s\n", format_statistics_row("FMC-SVIL (smoothed)", e.smoothed->ape).c_str());
 }
 
-}  // namespace
-
-int run_run(int argc, const char* const* argv) {
+ArgParser run_arguments() {
   ArgParser args(
       "run PIPELINE",
       "FMC-SVIL end to end (paper Fig. 2): SVIO, the ATM on every stereo frame (beside the\n"
@@ -247,6 +246,150 @@ int run_run(int argc, const char* const* argv) {
   args.option("threads", "N", "OpenCV threads for the frontend", "1");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
+  return args;
+}
+
+// What the run did, on stdout: frames, the input's gaps and IMU faults, SVIO's
+// health, the ATM and the fusion, time per stage and the APE table.
+void print_run_summary(const std::string& input_name, const FmcSvilPipeline& pipeline,
+                       const RunTotals& totals, const SvioHealthTally& health, std::size_t poses,
+                       double flight_s, double processed_s,
+                       const std::optional<RunEvaluation>& evaluation, const std::string& out) {
+  const PipelineTiming& t = pipeline.timing();
+  const double per_frame = 1e3 / static_cast<double>(std::max<std::size_t>(1, totals.frames));
+  std::printf("run on %s: %zu frames, %zu poses, %.1f s of flight%s\n", input_name.c_str(),
+              totals.frames, poses, flight_s, g_interrupted ? " (interrupted)" : "");
+  if (const auto& c = totals.frame_stream; c.gaps > 0)
+    std::printf("  camera stream: %ld gaps, ~%ld frames missing\n", c.gaps, c.missing);
+  if (totals.imu_spikes > 0)
+    std::printf("  IMU: %ld single-sample spikes held out (svio.imu_spikes)\n", totals.imu_spikes);
+  if (totals.imu_clipped > 0)
+    std::printf("  IMU: %ld samples clipped at the sensor's range (saturated)\n",
+                totals.imu_clipped);
+  std::printf("  SVIO health: ok %.1f s, degraded %.1f s, %ld restarts, %ld rebuilds\n",
+              health.seconds(SvioHealth::kOk), health.seconds(SvioHealth::kDegraded),
+              health.restarts(), health.rebuilds());
+  if (pipeline.fusing()) {
+    const FusionStats& s = pipeline.fusion()->stats();
+    std::printf(
+        "  ATM: %ld frames, %ld fixes accepted; fusion: %d fixes attached, %d gated (%d by tilt), "
+        "%d solves\n",
+        pipeline.atm_frames(), pipeline.atm_accepted(), s.measurements_attached,
+        s.measurements_gated, s.measurements_tilt_gated, s.solves);
+    if (const TagSearchPlanner* search = pipeline.tag_search()) {
+      std::printf("  tag search: %ld frames in full, %ld in predicted regions, %ld skipped\n",
+                  search->full_frames(), search->region_frames(), search->skipped_frames());
+    }
+  }
+  std::printf(
+      "  per frame: frontend %.2f ms, backend %.2f ms, ATM %.2f ms (beside the frontend), "
+      "fusion %.2f ms\n",
+      t.frontend_s * per_frame, t.backend_s * per_frame, t.atm_s * per_frame,
+      t.fusion_s * per_frame);
+  std::printf("  wall %.1f s (real-time factor %.2f), peak resident %.1f MiB\n", totals.wall_s,
+              processed_s / std::max(totals.wall_s, 1e-9), ResourceMonitor::peak_resident_mib());
+  if (evaluation) print_table(*evaluation);
+  std::printf("wrote %s/ (trajectory.tum, svio.tum, atm.tum, timing.json%s)\n", out.c_str(),
+              evaluation ? ", metrics.json" : "");
+}
+
+// The progress line's detail: the flight time so far, the fixes, and the
+// online error when the ground truth is there.
+std::string progress_detail(const FmcSvilPipeline& pipeline, const Trajectory& online,
+                            const Trajectory& svio, const Trajectory& ground_truth) {
+  char detail[128] = "";
+  const Trajectory& latest = pipeline.fusing() ? online : svio;
+  if (!latest.empty()) {
+    const double t = ns_to_seconds(latest.back().t - latest.front().t);
+    Pose truth;
+    if (pipeline.fusing() && !ground_truth.empty() &&
+        interpolate_at(ground_truth, latest.back().t, &truth)) {
+      std::snprintf(detail, sizeof detail, "t %.1f s, fixes %ld, error %.2f m", t,
+                    pipeline.atm_accepted(), (latest.back().pose.p - truth.p).norm());
+    } else {
+      std::snprintf(detail, sizeof detail, "t %.1f s, fixes %ld", t, pipeline.atm_accepted());
+    }
+  }
+  return detail;
+}
+
+// --resume: checks that DIR's run used this run's values, cuts its per-frame
+// files back to the last complete frame and hands the pipeline what they
+// logged (apps/run_resume.hpp); the trajectories, counters and health so far
+// come back from them.
+void resume_run(const std::string& out, const std::string& config_path,
+                const std::string& config_text, bool log, FmcSvilPipeline* pipeline,
+                Trajectory* online, Trajectory* svio, RunTotals* totals, SvioHealthTally* health) {
+  std::ifstream logged_config(config_path);
+  if (!logged_config)
+    throw InputError(config_path + ": not found; --resume needs the folder of a run");
+  std::stringstream logged;
+  logged << logged_config.rdbuf();
+  const std::string differs = resolved_config_difference(logged.str(), config_text);
+  if (!differs.empty())
+    throw UsageError(config_path + ": the run there used other values under '" + differs +
+                     "'; resume it with its PIPELINE, --data and options (nothing was changed)");
+  // Checked: now the files are cut back and read.
+  RunResumePoint point = cut_back_for_resume(out, kResumeWarmupS);
+  pipeline->resume(point.logged, point.state.t, point.warm_start, point.state.v_IR.norm(),
+                   point.atm_frames);
+  *online = point.online;
+  *svio = point.logged.odometry;
+  totals->atm_verdicts = point.atm_verdicts;
+  totals->resumed_at = point.state.t;
+  health->set_log(false);
+  for (const SvioEstimate& e : point.frames) health->add(e);
+  health->set_log(log);
+  if (log)
+    std::fprintf(stderr, "resuming %s at %s s (%zu frames logged, %zu fixes)\n", out.c_str(),
+                 format_seconds(point.state.t).c_str(), point.frames.size(),
+                 point.logged.fixes.size());
+}
+
+// Every event of the input through the pipeline and into the outputs, until
+// the input ends or a signal (SIGINT, SIGTERM) stops the run.
+void process_events(RunInput* input, FmcSvilPipeline* pipeline, RunOutputs* outputs,
+                    RunTotals* totals, Trajectory* online, Trajectory* svio,
+                    SvioHealthTally* health, bool quiet) {
+  const ProgressLine progress("run", "frame", quiet);
+  const std::size_t frames = input->stream->stereo_frames();
+  while (!g_interrupted) {
+    auto event = input->stream->next();
+    if (!event) break;
+    const bool stereo = event->kind == SensorEvent::Kind::kStereo;
+    totals->frames += stereo;
+    const PipelineOutput result = pipeline->process(*event);
+    if (result.atm) {
+      const AtmMeasurement& m = *result.atm;
+      if (m.verdict == AtmVerdict::kScaleMismatch && totals->atm_verdicts["scale_mismatch"] == 0)
+        std::fprintf(stderr,
+                     "fmc-svil run: warning: %s: the stereo pair measures bundle %s's tags at %.2f "
+                     "times their size in the tag map (a size in the wrong unit?); such fixes "
+                     "are refused (atm.stereo_scale_gate)\n",
+                     input->tag_map_source.c_str(), m.bundle.c_str(), m.stereo_scale);
+      ++totals->atm_verdicts[to_string(m.verdict)];
+      outputs->write(m, result);
+    }
+    for (const SvioEstimate& e : result.odometry) {
+      outputs->write(e);
+      svio->push_back({e.t, e.state.T_IR_imu});
+      health->add(e);
+    }
+    for (const StampedPose& pose : result.world) {
+      outputs->world.write(pose.t, pose.pose);
+      online->push_back(pose);
+    }
+    if (stereo && (totals->frames % 30 == 0 || totals->frames == frames)) {
+      progress.update(totals->frames, frames,
+                      progress_detail(*pipeline, *online, *svio, input->ground_truth));
+    }
+  }
+}
+
+}  // namespace
+
+int run_run(int argc, const char* const* argv) {
+  ArgParser args = run_arguments();
   if (!args.parse(argc, argv)) return 0;
   set_config_echo(args.flag_set("verbose"));
   if (args.get_int("threads") < 1) throw UsageError("--threads must be at least 1");
@@ -291,30 +434,8 @@ int run_run(int argc, const char* const* argv) {
   Trajectory online, svio;
   SvioHealthTally health(!args.flag_set("quiet"));
   if (resuming) {
-    std::ifstream logged_config(config_path);
-    if (!logged_config)
-      throw InputError(config_path + ": not found; --resume needs the folder of a run");
-    std::stringstream logged;
-    logged << logged_config.rdbuf();
-    const std::string differs = resolved_config_difference(logged.str(), config_text);
-    if (!differs.empty())
-      throw UsageError(config_path + ": the run there used other values under '" + differs +
-                       "'; resume it with its PIPELINE, --data and options (nothing was changed)");
-    // Checked: now the files are cut back and read.
-    RunResumePoint point = cut_back_for_resume(out, kResumeWarmupS);
-    pipeline.resume(point.logged, point.state.t, point.warm_start, point.state.v_IR.norm(),
-                    point.atm_frames);
-    online = point.online;
-    svio = point.logged.odometry;
-    totals.atm_verdicts = point.atm_verdicts;
-    totals.resumed_at = point.state.t;
-    health.set_log(false);
-    for (const SvioEstimate& e : point.frames) health.add(e);
-    health.set_log(!args.flag_set("quiet"));
-    if (!args.flag_set("quiet"))
-      std::fprintf(stderr, "resuming %s at %s s (%zu frames logged, %zu fixes)\n", out.c_str(),
-                   format_seconds(point.state.t).c_str(), point.frames.size(),
-                   point.logged.fixes.size());
+    resume_run(out, config_path, config_text, !args.flag_set("quiet"), &pipeline, &online, &svio,
+               &totals, &health);
   } else {
     std::filesystem::create_directories(out);
     write_output_file(config_path, config_text);
@@ -322,99 +443,26 @@ int run_run(int argc, const char* const* argv) {
     if (!input.ground_truth.empty()) write_tum(out + "/groundtruth.tum", input.ground_truth);
   }
   ResourceMonitor resources(out + "/resources.csv", 0.5, resuming);
-  TumWriter world_writer(out + "/trajectory.tum", resuming);
-  TumWriter svio_writer(out + "/svio.tum", resuming);
-  TumWriter atm_writer(out + "/atm.tum", resuming);
-  std::ofstream svio_cov = open_output(out + "/svio.cov", resuming);
-  // Fixes with a covariance (the joint estimator).
-  std::ofstream atm_cov = open_output(out + "/atm.cov", resuming);
-  SvioFrameLog frame_log(out + "/frames.csv", resuming);
-  std::ofstream atm_csv = open_output(out + "/atm.csv", resuming);
-  if (!resuming)
-    atm_csv << "t_s,verdict,estimator,bundle,tags,corners,cameras,unknown_ids,stereo_difference_m,"
-               "stereo_scale,ambiguity_ratio,position_sigma_m,search,atm_ms,frame_ms\n";
+  RunOutputs outputs(out, resuming);
   if (resuming && pipeline.fusing()) {
     // The online pose of the last logged frame, when the stop came before it
     // was written.
     const Trajectory& replayed = pipeline.fusion()->online_trajectory();
     if (!replayed.empty() && (online.empty() || replayed.back().t > online.back().t) &&
         replayed.back().t <= *resume_t) {
-      world_writer.write(replayed.back().t, replayed.back().pose);
+      outputs.world.write(replayed.back().t, replayed.back().pose);
       online.push_back(replayed.back());
     }
   }
 
-  const ProgressLine progress("run", "frame", args.flag_set("quiet"));
-  const std::size_t frames = input.stream->stereo_frames();
   const auto wall0 = std::chrono::steady_clock::now();
   g_interrupted = 0;
   const auto previous_sigint = std::signal(SIGINT, on_interrupt);
   const auto previous_sigterm = std::signal(SIGTERM, on_interrupt);
   std::optional<std::string> fault;
   try {
-    while (!g_interrupted) {
-      auto event = input.stream->next();
-      if (!event) break;
-      const bool stereo = event->kind == SensorEvent::Kind::kStereo;
-      totals.frames += stereo;
-      const PipelineOutput result = pipeline.process(*event);
-      if (result.atm) {
-        const AtmMeasurement& m = *result.atm;
-        if (m.verdict == AtmVerdict::kScaleMismatch && totals.atm_verdicts["scale_mismatch"] == 0)
-          std::fprintf(
-              stderr,
-              "fmc-svil run: warning: %s: the stereo pair measures bundle %s's tags at %.2f "
-              "times their size in the tag map (a size in the wrong unit?); such fixes "
-              "are refused (atm.stereo_scale_gate)\n",
-              input.tag_map_source.c_str(), m.bundle.c_str(), m.stereo_scale);
-        ++totals.atm_verdicts[to_string(m.verdict)];
-        if (m.accepted()) {
-          atm_writer.write(m.t, m.T_world_body);
-          if (m.has_covariance) {
-            write_covariance_line(atm_cov, m.t, atm_fix_covariance(m));
-            check_output(atm_cov, out + "/atm.cov");
-          }
-        }
-        atm_csv << format_seconds(m.t) << ',' << to_string(m.verdict) << ','
-                << to_string(m.estimator) << ',' << m.bundle << ',' << m.tags_used << ','
-                << m.corners_used << ',' << m.cameras_used << ',' << m.unknown_ids << ','
-                << m.stereo_difference_m << ',' << m.stereo_scale << ',' << m.ambiguity_ratio << ','
-                << m.position_sigma_m << ',' << result.atm_search << ',' << result.atm_ms << ','
-                << result.event_ms << '\n';
-        // Each line flushed as it is written (here and below): a run killed
-        // midway (SIGKILL, a power cut of the process) leaves whole lines
-        // that fuse and eval read.
-        check_output(atm_csv, out + "/atm.csv");
-      }
-      for (const SvioEstimate& e : result.odometry) {
-        svio_writer.write(e.t, e.state.T_IR_imu);
-        svio.push_back({e.t, e.state.T_IR_imu});
-        write_covariance_line(svio_cov, e.t, e.relative_covariance);
-        check_output(svio_cov, out + "/svio.cov");
-        frame_log.write(e);
-        health.add(e);
-      }
-      for (const StampedPose& pose : result.world) {
-        world_writer.write(pose.t, pose.pose);
-        online.push_back(pose);
-      }
-      if (stereo && (totals.frames % 30 == 0 || totals.frames == frames)) {
-        char detail[128] = "";
-        const Trajectory& latest = pipeline.fusing() ? online : svio;
-        if (!latest.empty()) {
-          const double t = ns_to_seconds(latest.back().t - latest.front().t);
-          Pose truth;
-          if (pipeline.fusing() && !input.ground_truth.empty() &&
-              interpolate_at(input.ground_truth, latest.back().t, &truth)) {
-            std::snprintf(detail, sizeof detail, "t %.1f s, fixes %ld, error %.2f m", t,
-                          pipeline.atm_accepted(), (latest.back().pose.p - truth.p).norm());
-          } else {
-            std::snprintf(detail, sizeof detail, "t %.1f s, fixes %ld", t, pipeline.atm_accepted());
-          }
-        }
-        progress.update(totals.frames, frames, detail);
-      }
-    }
+    process_events(&input, &pipeline, &outputs, &totals, &online, &svio, &health,
+                   args.flag_set("quiet"));
     pipeline.finish();
   } catch (const std::exception& e) {
     fault = e.what();  // finish the outputs first: they hold everything so far
@@ -457,49 +505,11 @@ int run_run(int argc, const char* const* argv) {
     write_metrics(out + "/metrics.json", *evaluation, totals, flight_s, health);
   }
   if (fault) throw Error(*fault + " (outputs so far are in " + out + ")");
-  check_output(svio_cov, out + "/svio.cov");
-  check_output(atm_cov, out + "/atm.cov");
-  check_output(atm_csv, out + "/atm.csv");
-  frame_log.flush();
+  outputs.finish();
   resources.check();
 
-  const PipelineTiming& t = pipeline.timing();
-  const double per_frame = 1e3 / static_cast<double>(std::max<std::size_t>(1, totals.frames));
-  std::printf("run on %s: %zu frames, %zu poses, %.1f s of flight%s\n",
-              input.stream->name().c_str(), totals.frames, svio.size(), flight_s,
-              g_interrupted ? " (interrupted)" : "");
-  if (const auto& c = totals.frame_stream; c.gaps > 0)
-    std::printf("  camera stream: %ld gaps, ~%ld frames missing\n", c.gaps, c.missing);
-  if (totals.imu_spikes > 0)
-    std::printf("  IMU: %ld single-sample spikes held out (svio.imu_spikes)\n", totals.imu_spikes);
-  if (totals.imu_clipped > 0)
-    std::printf("  IMU: %ld samples clipped at the sensor's range (saturated)\n",
-                totals.imu_clipped);
-  std::printf("  SVIO health: ok %.1f s, degraded %.1f s, %ld restarts, %ld rebuilds\n",
-              health.seconds(SvioHealth::kOk), health.seconds(SvioHealth::kDegraded),
-              health.restarts(), health.rebuilds());
-  if (pipeline.fusing()) {
-    const FusionStats& s = pipeline.fusion()->stats();
-    std::printf(
-        "  ATM: %ld frames, %ld fixes accepted; fusion: %d fixes attached, %d gated (%d by tilt), "
-        "%d solves\n",
-        pipeline.atm_frames(), pipeline.atm_accepted(), s.measurements_attached,
-        s.measurements_gated, s.measurements_tilt_gated, s.solves);
-    if (const TagSearchPlanner* search = pipeline.tag_search()) {
-      std::printf("  tag search: %ld frames in full, %ld in predicted regions, %ld skipped\n",
-                  search->full_frames(), search->region_frames(), search->skipped_frames());
-    }
-  }
-  std::printf(
-      "  per frame: frontend %.2f ms, backend %.2f ms, ATM %.2f ms (beside the frontend), "
-      "fusion %.2f ms\n",
-      t.frontend_s * per_frame, t.backend_s * per_frame, t.atm_s * per_frame,
-      t.fusion_s * per_frame);
-  std::printf("  wall %.1f s (real-time factor %.2f), peak resident %.1f MiB\n", totals.wall_s,
-              processed_s / std::max(totals.wall_s, 1e-9), ResourceMonitor::peak_resident_mib());
-  if (evaluation) print_table(*evaluation);
-  std::printf("wrote %s/ (trajectory.tum, svio.tum, atm.tum, timing.json%s)\n", out.c_str(),
-              evaluation ? ", metrics.json" : "");
+  print_run_summary(input.stream->name(), pipeline, totals, health, svio.size(), flight_s,
+                    processed_s, evaluation, out);
   return g_interrupted ? 128 + g_interrupted : 0;
 }
 
