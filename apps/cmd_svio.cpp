@@ -23,7 +23,9 @@
 
 namespace fmc {
 
-int run_svio(int argc, const char* const* argv) {
+namespace {
+
+ArgParser svio_arguments() {
   ArgParser args(
       "svio PIPELINE",
       "Runs SVIO alone (paper Sec. 3.2: KLT frontend, stationary initialisation, sliding\n"
@@ -54,6 +56,49 @@ int run_svio(int argc, const char* const* argv) {
   args.option("threads", "N", "OpenCV threads for the frontend (1: the one-core benchmark)", "1");
   args.flag("verbose", "echo every config value read");
   args.flag("quiet", "no progress output");
+  return args;
+}
+
+// One keyframe solve's landmarks as rows of landmarks.csv.
+void write_landmark_rows(std::ostream* out, TimeNs t,
+                         const std::vector<WindowLandmark>& landmarks) {
+  for (const WindowLandmark& l : landmarks) {
+    *out << format_seconds(t) << ',' << l.id << ',' << format_seconds(l.anchor_t) << ','
+         << l.bearing.x() << ',' << l.bearing.y() << ',' << l.depth_m << ',' << l.p_IR.x() << ','
+         << l.p_IR.y() << ',' << l.p_IR.z() << ',' << l.other_frames << ',' << l.right_views << ','
+         << l.rms_px << '\n';
+  }
+}
+
+// Against the ground truth, aligned at the first pose: the APE table and the
+// final drift on stdout, metrics.json (with the health) and drift.json.
+void write_svio_evaluation(const Trajectory& ground_truth, const Trajectory& estimated,
+                           const SvioHealthTally& health, const std::string& out) {
+  EvaluationOptions options;
+  options.alignment = Alignment::kOrigin;
+  const EvaluationResult result = evaluate(ground_truth, estimated, options);
+  Pose last_truth;
+  interpolate_at(ground_truth, estimated.back().t, &last_truth);
+  const Pose aligned_last(result.alignment.apply(estimated.back().pose.p), estimated.back().pose.q);
+  const double final_drift = (aligned_last.p - last_truth.p).norm();
+  std::printf("  APE (aligned at the first pose): %s\n", statistics_header().c_str());
+  std::printf("  %s\n", format_statistics_row("svio", result.ape).c_str());
+  std::printf("  path %.1f m, final drift %.3f m = %.2f %% of distance\n", result.path_length_m,
+              final_drift, 100.0 * final_drift / std::max(result.path_length_m, 1e-9));
+  const std::string ape = to_json(result, options);
+  write_output_file(out + "/metrics.json",
+                    ape.substr(0, ape.size() - 1) + ", \"health\": " + health.json() + "}\n");
+  std::ofstream drift = open_output(out + "/drift.json");
+  drift << "{\"final_drift_m\": " << final_drift << ", \"path_length_m\": " << result.path_length_m
+        << ", \"final_drift_percent\": "
+        << 100.0 * final_drift / std::max(result.path_length_m, 1e-9) << "}\n";
+  check_output(drift, out + "/drift.json");
+}
+
+}  // namespace
+
+int run_svio(int argc, const char* const* argv) {
+  ArgParser args = svio_arguments();
   if (!args.parse(argc, argv)) return 0;
   set_config_echo(args.flag_set("verbose"));
   if (args.get_int("threads") < 1) throw UsageError("--threads must be at least 1");
@@ -106,12 +151,7 @@ int run_svio(int argc, const char* const* argv) {
       if (frame_log) frame_log->write(e);
       health.add(e);
       if (landmark_log && e.keyframe) {
-        for (const WindowLandmark& l : odometry.window().window_landmarks()) {
-          *landmark_log << format_seconds(e.t) << ',' << l.id << ',' << format_seconds(l.anchor_t)
-                        << ',' << l.bearing.x() << ',' << l.bearing.y() << ',' << l.depth_m << ','
-                        << l.p_IR.x() << ',' << l.p_IR.y() << ',' << l.p_IR.z() << ','
-                        << l.other_frames << ',' << l.right_views << ',' << l.rms_px << '\n';
-        }
+        write_landmark_rows(&*landmark_log, e.t, odometry.window().window_landmarks());
         check_output(*landmark_log, out + "/landmarks.csv");
       }
       frontend_s += e.frontend_s;
@@ -175,28 +215,8 @@ int run_svio(int argc, const char* const* argv) {
            << ", \"health\": " << health.json() << "}\n";
     check_output(timing, out + "/timing.json");
   }
-  if (!input.ground_truth.empty()) {
-    EvaluationOptions options;
-    options.alignment = Alignment::kOrigin;
-    const EvaluationResult result = evaluate(input.ground_truth, estimated, options);
-    Pose last_truth;
-    interpolate_at(input.ground_truth, estimated.back().t, &last_truth);
-    const Pose aligned_last(result.alignment.apply(estimated.back().pose.p),
-                            estimated.back().pose.q);
-    const double final_drift = (aligned_last.p - last_truth.p).norm();
-    std::printf("  APE (aligned at the first pose): %s\n", statistics_header().c_str());
-    std::printf("  %s\n", format_statistics_row("svio", result.ape).c_str());
-    std::printf("  path %.1f m, final drift %.3f m = %.2f %% of distance\n", result.path_length_m,
-                final_drift, 100.0 * final_drift / std::max(result.path_length_m, 1e-9));
-    const std::string ape = to_json(result, options);
-    write_output_file(out + "/metrics.json",
-                      ape.substr(0, ape.size() - 1) + ", \"health\": " + health.json() + "}\n");
-    std::ofstream drift = open_output(out + "/drift.json");
-    drift << "{\"final_drift_m\": " << final_drift
-          << ", \"path_length_m\": " << result.path_length_m << ", \"final_drift_percent\": "
-          << 100.0 * final_drift / std::max(result.path_length_m, 1e-9) << "}\n";
-    check_output(drift, out + "/drift.json");
-  }
+  if (!input.ground_truth.empty())
+    write_svio_evaluation(input.ground_truth, estimated, health, out);
   return 0;
 }
 
