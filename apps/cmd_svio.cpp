@@ -83,15 +83,26 @@ void write_svio_evaluation(const Trajectory& ground_truth, const Trajectory& est
   const double final_drift = (aligned_last.p - last_truth.p).norm();
   std::printf("  APE (aligned at the first pose): %s\n", statistics_header().c_str());
   std::printf("  %s\n", format_statistics_row("svio", result.ape).c_str());
-  std::printf("  path %.1f m, final drift %.3f m = %.2f %% of distance\n", result.path_length_m,
-              final_drift, 100.0 * final_drift / std::max(result.path_length_m, 1e-9));
+  // A percentage of a path under a metre (a hover, a short cut) says nothing.
+  const bool drift_percent_defined = result.path_length_m >= 1.0;
+  const double drift_percent = 100.0 * final_drift / std::max(result.path_length_m, 1e-9);
+  if (drift_percent_defined)
+    std::printf("  path %.1f m, final drift %.3f m = %.2f %% of distance\n", result.path_length_m,
+                final_drift, drift_percent);
+  else
+    std::printf("  path %.2f m, final drift %.3f m (no percentage: the path is under 1 m)\n",
+                result.path_length_m, final_drift);
   const std::string ape = to_json(result, options);
   write_output_file(out + "/metrics.json",
                     ape.substr(0, ape.size() - 1) + ", \"health\": " + health.json() + "}\n");
   std::ofstream drift = open_output(out + "/drift.json");
   drift << "{\"final_drift_m\": " << final_drift << ", \"path_length_m\": " << result.path_length_m
-        << ", \"final_drift_percent\": "
-        << 100.0 * final_drift / std::max(result.path_length_m, 1e-9) << "}\n";
+        << ", \"final_drift_percent\": ";
+  if (drift_percent_defined)
+    drift << drift_percent;
+  else
+    drift << "null";
+  drift << "}\n";
   check_output(drift, out + "/drift.json");
 }
 

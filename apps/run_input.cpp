@@ -185,7 +185,11 @@ RunInput open_whole_run_input(const RunInputOptions& o) {
 
 RunInput open_run_input(const RunInputOptions& o) {
   RunInput in = open_whole_run_input(o);
-  // The simulator starts late itself (no frames rendered for nothing).
+  // The simulator renders only its first duration_s and starts late itself
+  // (no frames rendered for nothing); a recording is cut here, its end
+  // first, as the simulator's, from the flight's start.
+  if (o.duration_s > 0.0 && in.kind != "sim")
+    in.stream = keep_first(std::move(in.stream), o.duration_s);
   if (o.start_s > 0.0 && in.kind != "sim") in.stream = skip_start(std::move(in.stream), o.start_s);
   if (o.start_at && in.kind != "sim") in.stream = skip_until(std::move(in.stream), *o.start_at);
   if (o.faults) {
@@ -237,7 +241,9 @@ void add_pipeline_override_argument(ArgParser& args) {
 void add_run_input_arguments(ArgParser& args) {
   args.option("camchain", "FILE", "Kalibr camchain (default: beside the data, else sensors:)");
   args.option("imu", "FILE", "Kalibr imu.yaml (default: beside the data, else sensors:)");
-  args.option("duration", "S", "simulator only: the first S seconds of the flight");
+  args.option("duration", "S",
+              "the input's first S seconds (of a recording, from its first sample; of a "
+              "simulated flight, from its start)");
   args.option("start", "S",
               "skip the input's first S seconds, as a recording cut mid-flight (the simulator "
               "renders from S on; SVIO then starts dynamic, svio.initialization.mode)");

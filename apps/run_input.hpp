@@ -27,7 +27,7 @@ namespace fmc {
 struct RunInputOptions {
   std::string data;  // the path
   std::optional<std::string> camchain, imu, tag_map;
-  double duration_s = 0.0;                          // simulator only: the first S seconds (0: all)
+  double duration_s = 0.0;                          // the input's first S seconds (0: all)
   double start_s = 0.0;                             // the first S seconds skipped (cut mid-flight)
   std::optional<TimeNs> start_at;                   // or every event before this stamp (resume)
   std::vector<ConfigOverride> simulator_overrides;  // simulator only: --sim-set KEY=VALUE

@@ -34,7 +34,40 @@ class SkippedStartStream final : public SensorStream {
   std::size_t frames_ = 0;
 };
 
+// Ends once an event is more than `length` after the first one.
+class CutEndStream final : public SensorStream {
+ public:
+  CutEndStream(std::unique_ptr<SensorStream> inner, TimeNs length)
+      : inner_(std::move(inner)), length_(length) {}
+  std::optional<SensorEvent> next() override {
+    if (ended_) return std::nullopt;
+    std::optional<SensorEvent> event = inner_->next();
+    if (event && !t0_) t0_ = event->t();
+    if (!event || event->t() - *t0_ > length_) {
+      ended_ = true;
+      return std::nullopt;
+    }
+    return event;
+  }
+  // The whole input's count: the frames in the cut are not known before it
+  // is read (progress reports end early).
+  std::size_t stereo_frames() const override { return inner_->stereo_frames(); }
+  std::string name() const override { return inner_->name(); }
+
+ private:
+  std::unique_ptr<SensorStream> inner_;
+  TimeNs length_;
+  std::optional<TimeNs> t0_;
+  bool ended_ = false;
+};
+
 }  // namespace
+
+std::unique_ptr<SensorStream> keep_first(std::unique_ptr<SensorStream> stream, double seconds) {
+  if (!(seconds > 0.0)) return stream;
+  return std::make_unique<CutEndStream>(std::move(stream),
+                                        static_cast<TimeNs>(std::llround(seconds * 1e9)));
+}
 
 std::unique_ptr<SensorStream> skip_start(std::unique_ptr<SensorStream> stream, double seconds) {
   if (!(seconds > 0.0)) return stream;

@@ -39,6 +39,9 @@ class SensorStream {
 // `stream` without its first `seconds` (from its first event): a recording
 // cut mid-flight. The events before are read and dropped here, at once.
 std::unique_ptr<SensorStream> skip_start(std::unique_ptr<SensorStream> stream, double seconds);
+// `stream` up to `seconds` after its first event (0: all of it): the first
+// part of a recording.
+std::unique_ptr<SensorStream> keep_first(std::unique_ptr<SensorStream> stream, double seconds);
 // `stream` from its first event at or after `t_first` on (a resumed run).
 std::unique_ptr<SensorStream> skip_until(std::unique_ptr<SensorStream> stream, TimeNs t_first);
 

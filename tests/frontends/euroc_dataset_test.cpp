@@ -72,6 +72,37 @@ TEST(EurocDataset, SkippingTheStartDropsItsEventsAndFrames) {
   EXPECT_EQ(skip_start(open_euroc_stream(dir), 0.0)->stereo_frames(), 95u) << "0 s: all of it";
 }
 
+// --duration on a recording: the events up to 2 s after the first one
+// (20 Hz frames: the 41 at 0, 0.05, ..., 2.0 s at most), then the end; cut
+// after its start is skipped, the two keep what lies between.
+TEST(EurocDataset, KeepingTheFirstSecondsEndsTheStreamThere) {
+  const std::string dir = kShared + "/data/real/euroc_v101_micro";
+  if (!std::filesystem::exists(dir + "/mav0/cam0/data.csv"))
+    GTEST_SKIP() << "real EuRoC folder absent (" << dir << ")";
+  const TimeNs t0 = open_euroc_stream(dir)->next()->t();
+  const auto cut = keep_first(open_euroc_stream(dir), 2.0);
+  std::size_t frames = 0;
+  TimeNs last = t0;
+  while (const auto e = cut->next()) {
+    frames += e->kind == SensorEvent::Kind::kStereo;
+    last = e->t();
+  }
+  EXPECT_LE(last - t0, 2'000'000'000LL);
+  EXPECT_GT(last - t0, 2'000'000'000LL - 5'000'001LL);  // the last IMU sample in (200 Hz)
+  EXPECT_GE(frames, 40u);
+  EXPECT_LE(frames, 41u);
+  EXPECT_FALSE(cut->next().has_value()) << "ended for good";
+  std::size_t between = 0;
+  const auto middle = skip_start(keep_first(open_euroc_stream(dir), 3.0), 1.0);
+  while (const auto e = middle->next()) between += e->kind == SensorEvent::Kind::kStereo;
+  EXPECT_GE(between, 40u);
+  EXPECT_LE(between, 41u);
+  std::size_t all = 0;
+  const auto whole = keep_first(open_euroc_stream(dir), 0.0);
+  while (const auto e = whole->next()) all += e->kind == SensorEvent::Kind::kStereo;
+  EXPECT_EQ(all, 95u) << "0 s: all of it";
+}
+
 TEST(EurocDataset, BadLinesNameFileAndLine) {
   const std::string nan = write_temp("imu_nan.csv", "#t,...\n1,0,0,0,0,0,9.8\n2,0,nan,0,0,0,9.8\n");
   EXPECT_EQ(error_of([&] { read_euroc_imu(nan); }), nan + ":3: non-finite value for w_y");
