@@ -3,21 +3,63 @@
 #include "apps/arg_parser.hpp"
 #include "apps/commands.hpp"
 #include "factors/registries.hpp"
+#include "graph/fusion/global_pose_graph.hpp"
+#include "graph/svio/sliding_window_estimator.hpp"
 
 namespace fmc {
 namespace {
 
-template <typename R>
-void print_registry(const R& registry, const char* title) {
+// Each entry's name, description and keys, and what `extra` says of it.
+template <typename R, typename Extra>
+void print_registry(const R& registry, const char* title, const Extra& extra) {
   std::printf("%s:\n", title);
   for (const auto& [name, entry] : registry.entries()) {
     std::printf("  %-20s %s\n", name.c_str(), entry.description.c_str());
-    if (entry.keys.empty()) continue;
     std::string keys;
     for (const auto& k : entry.keys) keys += (keys.empty() ? "" : ", ") + k.key;
-    std::printf("  %-20s keys: %s\n", "", keys.c_str());
+    if (!keys.empty()) std::printf("  %-20s keys: %s\n", "", keys.c_str());
+    const std::string more = extra(entry);
+    if (!more.empty()) std::printf("  %-20s %s\n", "", more.c_str());
   }
   std::printf("\n");
+}
+
+constexpr auto kNothingMore = [](const auto&) { return std::string(); };
+
+// Which graphs can take a factor type, from its states: the rules the window
+// and the global pose graph apply when they read their `factors:` lists.
+std::string graphs_taking(const FactorType& type) {
+  std::string window;
+  switch (window_factor_role(type)) {
+    case WindowFactorRole::kImu:
+      window = "svio.window.factors (IMU between keyframes)";
+      break;
+    case WindowFactorRole::kReprojection:
+      window = "svio.window.factors (reprojection, camera: left or right)";
+      break;
+    case WindowFactorRole::kStereoDepth:
+      window = "svio.window.factors (stereo depth at the anchor)";
+      break;
+    case WindowFactorRole::kKeyframeMeasurement:
+      window = "svio.window.factors (on a keyframe, with source:)";
+      break;
+    case WindowFactorRole::kNone:
+      break;
+  }
+  std::string fusion;
+  switch (fusion_factor_role(type)) {
+    case FusionFactorRole::kOdometry:
+      fusion = "fusion.factors (between consecutive poses)";
+      break;
+    case FusionFactorRole::kPoseMeasurement:
+      fusion = "fusion.factors (on one pose, with source:)";
+      break;
+    case FusionFactorRole::kNone:
+      break;
+  }
+  if (window.empty() && fusion.empty()) return "none of the YAML-built graphs (states it ties)";
+  if (window.empty() || fusion.empty()) return window + fusion;
+  return window + "; " + fusion;
 }
 
 }  // namespace
@@ -36,9 +78,11 @@ int run_factors(int argc, const char* const* argv) {
     registries->load_plugins(ConfigNode::load_file(*config));
   if (const auto plugin = args.find("plugin")) registries->load_plugin(*plugin);
 
-  print_registry(registries->factors, "factor types");
-  print_registry(registries->losses, "loss functions (loss: {type: NAME, ...})");
-  print_registry(registries->weight_policies, "weight policies (weight: {policy: NAME, ...})");
+  print_registry(registries->factors, "factor types",
+                 [](const auto& entry) { return "in: " + graphs_taking(*entry.value); });
+  print_registry(registries->losses, "loss functions (loss: {type: NAME, ...})", kNothingMore);
+  print_registry(registries->weight_policies, "weight policies (weight: {policy: NAME, ...})",
+                 kNothingMore);
   if (args.flag_set("verbose")) {
     std::printf("factor keys:\n");
     for (const auto& k : common_factor_keys())

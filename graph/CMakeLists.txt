@@ -4,7 +4,7 @@
 # estimators and where tags are searched (Sec. 3.3); fusion/ the global pose
 # graph (Sec. 3.4); fmc_svil_pipeline the three together.
 fmc_add_library(fmc_graph
-  SOURCES solver/factor_graph.cpp solver/marginalization.cpp
+  SOURCES solver/factor_graph.cpp solver/factor_group_spec.cpp solver/marginalization.cpp
     svio/sliding_window_estimator.cpp svio/sliding_window_settings.cpp
     svio/sliding_window_landmarks.cpp svio/sliding_window_solve.cpp svio/sliding_window_restart.cpp
     svio/svio_health.cpp svio/svio_odometry.cpp

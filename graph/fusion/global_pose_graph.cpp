@@ -9,6 +9,7 @@
 #include "core/pose_manifold.hpp"
 #include "core/so3.hpp"
 #include "core/tag_map.hpp"
+#include "graph/solver/factor_group_spec.hpp"
 
 namespace fmc {
 namespace {
@@ -16,12 +17,6 @@ namespace {
 constexpr TimeNs kSameStampNs = 1000;  // 1 us: a measurement this close shares the node
 constexpr double kDefaultOdometryWeight = 0.1;
 constexpr double kDefaultFixWeight = 0.9;
-
-std::string to_flow_yaml(const ConfigNode& node) {
-  YAML::Emitter out;
-  out << YAML::Flow << node.yaml();
-  return out.c_str();
-}
 
 }  // namespace
 
@@ -34,6 +29,15 @@ struct GlobalPoseGraph::FactorSpec {
   std::vector<double> sigma;
   int arity = 0;
 };
+
+FusionFactorRole fusion_factor_role(const FactorType& type) {
+  const std::vector<StateKind> kinds = type.state_kinds();
+  if (kinds == std::vector<StateKind>{StateKind::kPose}) return FusionFactorRole::kPoseMeasurement;
+  if (kinds == std::vector<StateKind>{StateKind::kPose, StateKind::kPose} &&
+      type.measurement_size() == 7)
+    return FusionFactorRole::kOdometry;
+  return FusionFactorRole::kNone;
+}
 
 FusionSettings read_fusion_settings(const ConfigNode& fusion) {
   FusionSettings s;
@@ -84,63 +88,40 @@ GlobalPoseGraph::GlobalPoseGraph(const ConfigNode& fusion, const Registries& reg
   T_world_IR_ = settings_.initial_T_world_IR;
 
   for (const auto& entry : fusion["factors"].elements()) {
-    const auto& registered = registries.factors.at_config(entry);
+    FactorGroupSpec read = read_factor_group(entry, registries);
     auto spec = std::make_unique<FactorSpec>();
-    spec->type = registered.name;
-    spec->factor = registered.value;
-    spec->group = entry.get_or<std::string>("name", spec->type);
-    if (spec->group.find_first_of(" \t\n") != std::string::npos)
-      entry["name"].fail("group names cannot contain spaces");
+    spec->type = read.type;
+    spec->factor = read.factor;
+    spec->group = read.group;
     for (const auto& other : specs_) {
       if (other->group == spec->group) {
         entry.fail("two factors share the group name '" + spec->group +
                    "'; give one a distinct 'name'");
       }
     }
-    const auto kinds = spec->factor->state_kinds();
-    spec->arity = static_cast<int>(kinds.size());
-    if ((spec->arity != 1 && spec->arity != 2) ||
-        std::any_of(kinds.begin(), kinds.end(),
-                    [](StateKind k) { return k != StateKind::kPose; })) {
+    const FusionFactorRole role = fusion_factor_role(*spec->factor);
+    if (role == FusionFactorRole::kNone) {
       entry["type"].fail("factor type '" + spec->type +
                          "' does not fit the global pose graph, which takes factors on one pose "
-                         "(at a stamp) or on two consecutive poses");
+                         "(at a stamp) or the 7-value relative pose between two consecutive poses");
     }
-    spec->source =
-        entry.get_or<std::string>("source", spec->arity == 2 ? settings_.odometry_source : "atm");
+    spec->arity = role == FusionFactorRole::kOdometry ? 2 : 1;
+    spec->source = !read.source.empty()
+                       ? read.source
+                       : (spec->arity == 2 ? settings_.odometry_source : std::string("atm"));
     if (spec->arity == 2 && spec->source != settings_.odometry_source) {
       entry["source"].fail("a factor between consecutive poses takes the odometry source '" +
                            settings_.odometry_source + "', not '" + spec->source + "'");
     }
-    if (spec->arity == 2 && spec->factor->measurement_size() != 7) {
-      entry["type"].fail("a factor between consecutive poses must take the 7-value relative pose");
-    }
-    if (const auto weight = entry.find("weight")) {
-      spec->policy = registries.create_weight_policy(*weight);
-    } else {
-      // The paper's weights (Eq. 23): 0.1 for odometry, 0.9 for fixes.
-      spec->policy = std::make_unique<FixedWeightPolicy>(spec->arity == 2 ? kDefaultOdometryWeight
-                                                                          : kDefaultFixWeight);
-    }
-    const int n = spec->factor->residual_size();
-    spec->sigma.assign(static_cast<std::size_t>(n), 1.0);
-    if (const auto sigma = entry.find("sigma")) {
-      if (sigma->is_scalar()) {
-        spec->sigma.assign(static_cast<std::size_t>(n), sigma->as<double>());
-      } else {
-        spec->sigma = sigma->as_numbers(n);
-      }
-      for (const double s : spec->sigma) {
-        if (!(s > 0.0)) sigma->fail("sigmas must be positive");
-      }
-    }
+    // The paper's weights (Eq. 23) unless given: 0.1 for odometry, 0.9 for fixes.
+    spec->policy = read.policy ? std::move(read.policy)
+                               : std::make_unique<FixedWeightPolicy>(
+                                     spec->arity == 2 ? kDefaultOdometryWeight : kDefaultFixWeight);
+    spec->sigma = read.sigma;
     FactorGroup group;
     group.name = spec->group;
     group.weight = spec->policy->weight();
-    if (const auto loss = entry.find("loss")) {
-      registries.create_loss(*loss);  // validates now, not at the first solve
-      group.loss_yaml = to_flow_yaml(*loss);
-    }
+    group.loss_yaml = read.loss_yaml;
     graph_.set_group(group);
     specs_.push_back(std::move(spec));
   }

@@ -187,4 +187,10 @@ class GlobalPoseGraph {
 
 FusionSettings read_fusion_settings(const ConfigNode& fusion);
 
+// What a factor type can be in the global pose graph (the rule its
+// constructor applies): a factor between consecutive poses (odometry, the
+// 7-value relative pose), one on a single pose at a stamp, or neither.
+enum class FusionFactorRole { kNone, kOdometry, kPoseMeasurement };
+FusionFactorRole fusion_factor_role(const FactorType& type);
+
 }  // namespace fmc

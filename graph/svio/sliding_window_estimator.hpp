@@ -48,6 +48,19 @@ struct WindowFactorSettings {
   double weight = 1.0;  // scales the robustified cost
 };
 
+// A factor group on one keyframe's states (pose, speed_bias, or both) fed by
+// a measurement source: an `svio.window.factors` entry with `source:`, e.g.
+// a plugin's altitude from a barometer. Each keyframe takes the source's
+// measurement nearest its stamp within max_time_difference_s; the factor
+// stays with the keyframe into the marginalisation prior.
+struct WindowMeasurementFactorSettings {
+  std::string group, type, source;
+  std::string loss_yaml = "{type: trivial}";
+  double weight = 1.0;        // scales the robustified cost
+  std::vector<double> sigma;  // per residual entry
+  double max_time_difference_s = 0.05;
+};
+
 // Standard deviations of the start state's prior (with marginalization_prior
 // on): position and yaw pin the gauge, tilt and biases what the stationary
 // initialisation knows.
@@ -96,10 +109,16 @@ struct SlidingWindowSettings {
   WindowFactorSettings right{true, "stereo_reprojection", "{type: huber, scale: 1.0}", 1.0};
   WindowFactorSettings depth{true, "stereo_depth", "{type: huber, scale: 1.0}", 1.0};
   WindowFactorSettings prior{true, "marginalization_prior", "", 1.0};
+  std::vector<WindowMeasurementFactorSettings> measurement_factors;
   // The health monitor (`svio.health`): a `diverged` verdict restarts the
   // window like the plausibility bounds above.
   SvioHealthSettings health;
 };
+
+// What a factor type can be in the window, from its state kinds (the rule
+// read_sliding_window_settings applies).
+enum class WindowFactorRole { kNone, kImu, kReprojection, kStereoDepth, kKeyframeMeasurement };
+WindowFactorRole window_factor_role(const FactorType& type);
 
 // Reads the `svio.window` section; factor types are checked in `registries`.
 SlidingWindowSettings read_sliding_window_settings(const ConfigNode& node,
@@ -145,6 +164,9 @@ struct SlidingWindowStatistics {
   long solver_iterations = 0;
   long health_restarts = 0;  // restarts the health monitor asked for (in reinitializations)
   long rebuilds = 0;         // window rebuilds (in reinitializations)
+  // Source measurements (measurement_factors) tied to a keyframe, and those
+  // no keyframe came near (or of a source no factor takes).
+  long measurements_attached = 0, measurements_unused = 0;
 };
 
 // One initialised landmark of the window, for diagnostics (`fmc-svil svio
@@ -191,6 +213,11 @@ class SlidingWindowEstimator {
   // restart's wide prior.
   WindowFrameEstimate restart_after_imu_gap(const FrameFeatures& features, double gap_s);
 
+  // A measurement of `source` at `t` (the values a measurement factor of that
+  // source takes): held until a keyframe near `t` takes it. Throws fmc::Error
+  // when its size does not fit the factor or a value is not finite.
+  void add_measurement(const std::string& source, TimeNs t, const std::vector<double>& values);
+
   // Eq. 10 on the window: the keyframes' relative rotations `q_vision` (one
   // per consecutive pair, oldest first) refine the gyroscope bias; applied
   // when observable. Returns whether it was applied.
@@ -223,6 +250,12 @@ class SlidingWindowEstimator {
   NavigationState restart_state(const NavigationState& predicted,
                                 const ImuPreintegrator& since_keyframe, TimeNs t) const;
   std::optional<Term> imu_term(Frame* i, Frame* j) const;
+  // The measurement factors tied to `frame` (add_measurement).
+  std::vector<Term> measurement_terms(Frame* frame) const;
+  // Ties to `frame` each source's pending measurement nearest its stamp.
+  void attach_measurements(Frame* frame);
+  // Whether a measurement factor ties a pose (then no gauge is held).
+  bool poses_measured() const;
   std::unique_ptr<ceres::CostFunction> visual_cost(const WindowFactorSettings& family,
                                                    const Eigen::Vector2d& bearing,
                                                    const Eigen::Vector2d& observed,
@@ -272,6 +305,15 @@ class SlidingWindowEstimator {
   std::unique_ptr<MarginalizationPrior> prior_;
   // Each family's configured loss scaled by its weight (null: squared loss).
   std::unique_ptr<ceres::LossFunction> imu_loss_, left_loss_, right_loss_, depth_loss_, prior_loss_;
+  // Per measurement factor (settings_.measurement_factors): its type and loss.
+  std::vector<std::shared_ptr<const FactorType>> measurement_types_;
+  std::vector<std::unique_ptr<ceres::LossFunction>> measurement_losses_;
+  struct PendingMeasurement {
+    std::string source;
+    TimeNs t = 0;
+    std::vector<double> values;
+  };
+  std::deque<PendingMeasurement> pending_measurements_;  // by stamp
   long next_frame_id_ = 0;
   NavigationState last_good_;
   // The last keyframe judged ok: where a restart takes gravity and biases from.

@@ -22,6 +22,13 @@ struct SlidingWindowEstimator::Frame {
   std::array<double, 7> pose{};
   std::array<double, 9> speed_bias{};
   std::optional<ImuPreintegrator> preintegration;  // from the previous frame of the window
+  // Source measurements tied to this keyframe (settings.measurement_factors).
+  struct Measurement {
+    std::size_t factor = 0;  // index into settings.measurement_factors
+    TimeNs t = 0;
+    std::vector<double> values;
+  };
+  std::vector<Measurement> measurements;
 
   NavigationState state() const {
     NavigationState s;

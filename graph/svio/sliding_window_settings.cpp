@@ -2,27 +2,77 @@
 #include <yaml-cpp/yaml.h>
 
 #include "core/error.hpp"
+#include "graph/solver/factor_group_spec.hpp"
 #include "graph/svio/sliding_window_estimator.hpp"
 
 namespace fmc {
 
 namespace {
 
-WindowFactorSettings read_family(const ConfigNode& entry, WindowFactorSettings base) {
+// A window family's weight: a number or a fixed policy. Adaptive and
+// covariance policies need the fusion's group diagnostics or measurement
+// covariances, which the window does not compute.
+double window_weight(const ConfigNode& entry, const WeightPolicy* policy, double fallback) {
+  if (policy == nullptr) return fallback;
+  if (policy->wants_diagnostics() || policy->uses_measurement_covariance())
+    entry["weight"].fail(
+        "the window takes fixed weights (W or {policy: fixed, value: W}); adaptive and "
+        "covariance policies are for fusion.factors");
+  if (!(policy->weight() > 0.0)) entry["weight"].fail("must be positive");
+  return policy->weight();
+}
+
+WindowFactorSettings read_family(const ConfigNode& entry, const FactorGroupSpec& spec,
+                                 WindowFactorSettings base) {
+  if (!spec.source.empty())
+    entry["source"].fail(
+        "the window's own factors take their measurements from the images "
+        "and the IMU; 'source' is for factors on a keyframe's states");
   base.enabled = true;
-  base.type = entry["type"].as<std::string>();
-  if (const auto loss = entry.find("loss")) {
-    loss->expect_map();
-    YAML::Emitter out;
-    out << YAML::Flow << loss->yaml();
-    base.loss_yaml = out.c_str();
-  }
-  base.weight = entry.get_or("weight", base.weight);
-  if (!(base.weight > 0.0)) entry["weight"].fail("must be positive");
+  base.type = spec.type;
+  if (spec.loss_given) base.loss_yaml = spec.loss_yaml;
+  base.weight = window_weight(entry, spec.policy.get(), base.weight);
   return base;
 }
 
+// A factor on one keyframe's states ([pose], [speed_bias] or [pose,
+// speed_bias]) fed by a measurement source.
+WindowMeasurementFactorSettings read_measurement_family(const ConfigNode& entry,
+                                                        FactorGroupSpec spec) {
+  if (window_factor_role(*spec.factor) != WindowFactorRole::kKeyframeMeasurement)
+    entry["type"].fail("'" + spec.type +
+                       "' with a source must tie one keyframe's states (pose, speed_bias, or "
+                       "pose then speed_bias)");
+  WindowMeasurementFactorSettings m;
+  m.group = spec.group;
+  m.type = spec.type;
+  m.source = spec.source;
+  m.loss_yaml = spec.loss_yaml;
+  m.weight = window_weight(entry, spec.policy.get(), m.weight);
+  m.sigma = std::move(spec.sigma);
+  m.max_time_difference_s = entry.get_or("max_time_difference_s", m.max_time_difference_s);
+  if (!(m.max_time_difference_s > 0.0))
+    entry["max_time_difference_s"].fail("must be positive (seconds)");
+  return m;
+}
+
 }  // namespace
+
+WindowFactorRole window_factor_role(const FactorType& type) {
+  const std::vector<StateKind> kinds = type.state_kinds();
+  using K = StateKind;
+  const int size = type.measurement_size();
+  if (kinds == std::vector<K>{K::kPose, K::kSpeedBias, K::kPose, K::kSpeedBias} && size == 63)
+    return WindowFactorRole::kImu;
+  if (kinds == std::vector<K>{K::kPose, K::kPose, K::kInverseDepth} && size == 18)
+    return WindowFactorRole::kReprojection;
+  if (kinds == std::vector<K>{K::kInverseDepth} && size == 18)
+    return WindowFactorRole::kStereoDepth;
+  if (kinds == std::vector<K>{K::kPose} || kinds == std::vector<K>{K::kSpeedBias} ||
+      kinds == std::vector<K>{K::kPose, K::kSpeedBias})
+    return WindowFactorRole::kKeyframeMeasurement;
+  return WindowFactorRole::kNone;
+}
 
 SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
                                                    const Registries& registries) {
@@ -102,36 +152,64 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   s.imu.enabled = s.left.enabled = s.right.enabled = s.depth.enabled = s.prior.enabled = false;
   for (const ConfigNode& entry : factors->elements()) {
     entry.expect_map();
-    entry.expect_keys({"type", "camera", "loss", "weight"});
     const std::string type = entry["type"].as<std::string>();
     if (type == "marginalization_prior") {
-      s.prior = read_family(entry, s.prior);
+      entry.expect_keys({"type", "loss", "weight"});
+      if (const auto loss = entry.find("loss")) {
+        loss->expect_map();
+        registries.create_loss(*loss);
+        YAML::Emitter out;
+        out << YAML::Flow << loss->yaml();
+        s.prior.loss_yaml = out.c_str();
+      }
+      const auto weight = entry.find("weight");
+      s.prior.enabled = true;
+      s.prior.weight = window_weight(
+          entry, weight ? registries.create_weight_policy(*weight).get() : nullptr, s.prior.weight);
       continue;
     }
-    const ConfigNode type_node = entry["type"];
-    const FactorType& factor = *registries.factors.at(type, &type_node).value;
-    const std::vector<StateKind> kinds = factor.state_kinds();
-    using K = StateKind;
-    if (kinds == std::vector<K>{K::kPose, K::kSpeedBias, K::kPose, K::kSpeedBias} &&
-        factor.measurement_size() == 63) {
-      s.imu = read_family(entry, s.imu);
-    } else if (kinds == std::vector<K>{K::kPose, K::kPose, K::kInverseDepth} &&
-               factor.measurement_size() == 18) {
+    FactorGroupSpec spec =
+        read_factor_group(entry, registries, {"camera", "max_time_difference_s"});
+    const WindowFactorRole role = window_factor_role(*spec.factor);
+    const bool imu_role = role == WindowFactorRole::kImu;
+    const bool reprojection_role = role == WindowFactorRole::kReprojection;
+    const bool depth_role = role == WindowFactorRole::kStereoDepth;
+    if (!spec.source.empty() && !imu_role && !reprojection_role && !depth_role) {
+      if (entry.find("camera")) entry["camera"].fail("is for reprojection factors only");
+      for (const auto& other : s.measurement_factors)
+        if (other.group == spec.group)
+          entry.fail("two factors share the group name '" + spec.group +
+                     "'; give one a distinct 'name'");
+      s.measurement_factors.push_back(read_measurement_family(entry, std::move(spec)));
+      continue;
+    }
+    if (entry.find("max_time_difference_s"))
+      entry["max_time_difference_s"].fail("is for factors with a source only");
+    if (entry.find("sigma"))
+      entry["sigma"].fail(
+          "the window's own factors take their noise from svio.window.pixel_sigma and the IMU's "
+          "noise densities");
+    if (imu_role) {
+      if (entry.find("camera")) entry["camera"].fail("is for reprojection factors only");
+      s.imu = read_family(entry, spec, s.imu);
+    } else if (reprojection_role) {
       const std::string camera = entry["camera"].as<std::string>();
       if (camera == "left") {
-        s.left = read_family(entry, s.left);
+        s.left = read_family(entry, spec, s.left);
       } else if (camera == "right") {
-        s.right = read_family(entry, s.right);
+        s.right = read_family(entry, spec, s.right);
       } else {
         entry["camera"].fail("expected left or right");
       }
-    } else if (kinds == std::vector<K>{K::kInverseDepth} && factor.measurement_size() == 18) {
-      s.depth = read_family(entry, s.depth);
+    } else if (depth_role) {
+      if (entry.find("camera")) entry["camera"].fail("is for reprojection factors only");
+      s.depth = read_family(entry, spec, s.depth);
     } else {
       entry["type"].fail("'" + type +
                          "' does not tie the states of an IMU (pose, speed_bias, pose, "
                          "speed_bias), reprojection (pose, pose, inverse_depth) or stereo depth "
-                         "(inverse_depth) factor");
+                         "(inverse_depth) factor; a factor on one keyframe's states takes a "
+                         "'source' of its measurements");
     }
   }
   return s;

@@ -26,6 +26,10 @@ void SlidingWindowEstimator::solve_window() {
   for (std::size_t k = 1; k < frames_.size(); ++k) {
     if (auto term = imu_term(frames_[k - 1].get(), frames_[k].get())) p.add(std::move(*term));
   }
+  for (const auto& f : frames_) {
+    attach_measurements(f.get());
+    for (Term& t : measurement_terms(f.get())) p.add(std::move(t));
+  }
   // Ceres orders the blocks of an elimination group by their addresses (a
   // std::set of pointers), and so the order of the Schur complement's sums.
   // The depths are solved in one array in landmark id order and each frame's
@@ -93,7 +97,9 @@ void SlidingWindowEstimator::solve_window() {
   ceres::Solver::Summary summary;
   ceres::Solve(options, &p.problem, &summary);
   statistics_.solver_iterations += static_cast<long>(summary.iterations.size());
-  if (prior_ && settings_.prior.enabled) hold_gauge(oldest_before);
+  // A measurement of the pose (an altitude, a position) makes its directions
+  // observable: the window is not moved back along them.
+  if (prior_ && settings_.prior.enabled && !poses_measured()) hold_gauge(oldest_before);
   ++statistics_.window_solves;
   // Repropagate preintegrations whose biases moved far from their
   // linearisation point (first-order correction no longer good).
@@ -134,6 +140,7 @@ void SlidingWindowEstimator::marginalize_oldest() {
     if (frames_.size() > 1) {
       if (auto term = imu_term(oldest, frames_[1].get())) terms.push_back(std::move(*term));
     }
+    for (Term& t : measurement_terms(oldest)) terms.push_back(std::move(t));
     // Every block a term uses: frame states (the oldest frame's dropped) and
     // the inverse depths of its landmarks (dropped).
     struct BlockInfo {

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <functional>
 #include <optional>
 #include <random>
 #include <utility>
@@ -171,6 +172,8 @@ struct FrameHealth {
 
 struct RunResult {
   double max_position_error = 0.0, final_position_error = 0.0, max_rotation_error = 0.0;
+  // The last frame's height above the truth's and its horizontal error.
+  double final_height_offset = 0.0, final_horizontal_error = 0.0;
   std::vector<FrameHealth> frames_health;
   // The largest position error from `t_s` on, and the frames of each health from and to.
   double max_error_from(double t_s) const {
@@ -195,8 +198,10 @@ struct RunResult {
 // (every fifth IMU sample), a keyframe every sixth frame.
 RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_sigma, double end_s,
               double blackout_from_s = 0.0, double blackout_to_s = 0.0, double kick_at_s = -1.0,
-              const Faults& faults = {}) {
-  auto registries = make_registries();
+              const Faults& faults = {}, const Registries* with_registries = nullptr,
+              const std::function<void(SlidingWindowEstimator&, TimeNs)>& before_frame = {}) {
+  const auto own_registries = make_registries();
+  const Registries* registries = with_registries ? with_registries : own_registries.get();
   const ImuNoiseParameters est_noise = imu_noise_from_kalibr(paper_imu_noise());
   // Solves end by their iteration bound, not the clock: the same result on a
   // loaded machine and under the sanitizers (5-10x slower), where 50 ms cut
@@ -246,6 +251,7 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
     frame.keyframe = n++ % 6 == 0;
     const bool after_gap = faults.imu_gap_to_s > 0.0 && t_s >= faults.imu_gap_to_s &&
                            !std::exchange(gap_restarted, true);
+    if (before_frame) before_frame(window, frame.t);
     const WindowFrameEstimate e =
         after_gap ? window.restart_after_imu_gap(frame, faults.imu_gap_to_s - faults.imu_gap_from_s)
                   : window.add_frame(frame, pre);
@@ -255,6 +261,8 @@ RunResult run(const Scene& scene, SlidingWindowSettings settings, double pixel_s
     const double error = (e.state.T_IR_imu.p - truth.T_world_body.p).norm();
     result.max_position_error = std::max(result.max_position_error, error);
     result.final_position_error = error;
+    result.final_height_offset = e.state.T_IR_imu.p.z() - truth.T_world_body.p.z();
+    result.final_horizontal_error = (e.state.T_IR_imu.p - truth.T_world_body.p).head<2>().norm();
     result.frames_health.push_back(
         {t_s, e.verdict.health, error, e.reinitialized, e.verdict.reason, e.signals});
     result.max_rotation_error =
@@ -646,6 +654,55 @@ TEST(SlidingWindowEstimator, FactorsComeFromTheConfig) {
               "window)");
   EXPECT_EQ(error_of("{pixel_sigma: 1e308}"),
             "window.yaml:1: pixel_sigma: must be in (0, 100] (pixels)");
+  // Weights as in fusion.factors, fixed ones only.
+  const SlidingWindowSettings policy = read_sliding_window_settings(
+      ConfigNode::parse("{factors: [{type: stereo_reprojection, camera: left, weight: {policy: "
+                        "fixed, value: 0.5}}]}",
+                        "window.yaml"),
+      *registries);
+  EXPECT_DOUBLE_EQ(policy.left.weight, 0.5);
+  EXPECT_NE(error_of("{factors: [{type: imu_preintegration, weight: {policy: residual}}]}")
+                .find("the window takes fixed weights"),
+            std::string::npos);
+  EXPECT_NE(error_of("{factors: [{type: imu_preintegration, weight: 0}]}").find("must be positive"),
+            std::string::npos);
+  // A source is for factors on one keyframe's states; the window's own
+  // factors take none, nor a camera where there is none.
+  EXPECT_NE(
+      error_of("{factors: [{type: imu_preintegration, source: baro}]}").find("'source' is for"),
+      std::string::npos);
+  EXPECT_NE(error_of("{factors: [{type: stereo_reprojection, camera: left, source: x}]}")
+                .find("'source' is for"),
+            std::string::npos);
+  EXPECT_NE(error_of("{factors: [{type: absolute_pose, source: mocap, camera: left}]}")
+                .find("camera: is for reprojection factors only"),
+            std::string::npos);
+  EXPECT_NE(error_of("{factors: [{type: imu_preintegration, camera: left}]}")
+                .find("camera: is for reprojection factors only"),
+            std::string::npos);
+  EXPECT_NE(error_of("{factors: [{type: relative_pose, source: odom}]}")
+                .find("must tie one keyframe's states"),
+            std::string::npos);
+  EXPECT_NE(error_of("{factors: [{type: stereo_depth, sigma: 2}]}").find("pixel_sigma"),
+            std::string::npos);
+}
+
+// A measurement of the wrong size is an error naming its source and stamp;
+// one of a source no factor takes is counted unused.
+TEST(SlidingWindowEstimator, MeasurementsOfTheWrongSizeAreErrors) {
+  auto registries = make_registries();
+  const SlidingWindowSettings s = read_sliding_window_settings(
+      ConfigNode::parse("{factors: [{type: absolute_pose, source: mocap, sigma: 0.01}]}",
+                        "window.yaml"),
+      *registries);
+  SlidingWindowEstimator window(s, *registries, forward_stereo_rig(),
+                                imu_noise_from_kalibr(paper_imu_noise()));
+  EXPECT_EQ(test::error_of([&] {
+              window.add_measurement("mocap", 2'000'000'000, {1.0, 2.0});
+            }),
+            "measurement 'mocap' at 2.000000000 s: has 2 values, factor 'absolute_pose' takes 7");
+  window.add_measurement("baro", 2'000'000'000, {1.0});
+  EXPECT_EQ(window.statistics().measurements_unused, 1);
 }
 
 // The marginalisation prior can be switched off (an ablation): the oldest
@@ -700,6 +757,54 @@ TEST(SlidingWindowEstimator, FactorsLeftOutByYamlAloneLeaveTheWindow) {
     EXPECT_NE(noisy.final_position_error, with_all.final_position_error);
     EXPECT_LT(noisy.final_position_error, 0.02 * noisy.path_length);
   }
+}
+
+// A plugin factor in the window by YAML alone: the example altitude plugin
+// (r = (p_z - z) / sigma on a keyframe's pose) fed by a barometer reading
+// 0.3 m above the truth. With the start prior's position spread opened to
+// 100 m, height is a gauge direction of visual-inertial odometry (nothing but
+// the start prior sees it), so the barometer alone sets it: the window's
+// height is the truth's plus 0.3 m, to the barometer's sigma over the
+// readings (0.01 m / sqrt(N) ~ 1 mm) and the exact-data window's 5 mm, while
+// the horizontal position stays the exact-data window's. Without the factor
+// the same window keeps the start's height.
+TEST(SlidingWindowEstimator, APluginFactorListedInTheWindowHoldsItsState) {
+  auto registries = make_registries();
+  registries->load_plugin(std::string(FMC_PLUGIN_DIR) + "/libfmc_altitude_factor.so");
+  const auto settings_of = [&](const std::string& extra) {
+    SlidingWindowSettings s = read_sliding_window_settings(
+        ConfigNode::parse("{factors: [{type: imu_preintegration}, "
+                          "{type: stereo_reprojection, camera: left, loss: {type: huber}}, "
+                          "{type: stereo_reprojection, camera: right, loss: {type: huber}}, "
+                          "{type: stereo_depth, loss: {type: huber}}, "
+                          "{type: marginalization_prior}" +
+                              extra + "]}",
+                          "window.yaml"),
+        *registries);
+    s.start_prior.position_m = 100.0;
+    return s;
+  };
+  const SlidingWindowSettings with_baro =
+      settings_of(", {type: altitude, source: baro, sigma: 0.01}");
+  ASSERT_EQ(with_baro.measurement_factors.size(), 1u);
+  EXPECT_EQ(with_baro.measurement_factors[0].source, "baro");
+  const Scene scene = make_scene(false);
+  constexpr double kOffsetM = 0.3, kEnd = 12.0;
+  const auto feed = [&](SlidingWindowEstimator& window, TimeNs t) {
+    const double z = scene.path.state(ns_to_seconds(t)).T_world_body.p.z();
+    window.add_measurement("baro", t, {z + kOffsetM});
+  };
+  const RunResult r = run(scene, with_baro, 0.0, kEnd, 0.0, 0.0, -1.0, {}, registries.get(), feed);
+  EXPECT_GT(r.statistics.measurements_attached, 20);
+  EXPECT_EQ(r.statistics.reinitializations, 0);
+  const RunResult plain =
+      run(scene, settings_of(""), 0.0, kEnd, 0.0, 0.0, -1.0, {}, registries.get(), feed);
+  EXPECT_EQ(plain.statistics.measurements_attached, 0);
+  EXPECT_NEAR(plain.final_height_offset, 0.0, 0.005) << "without the factor: the start's height";
+  EXPECT_NEAR(r.final_height_offset, kOffsetM, 0.006) << "with it: the barometer's height";
+  EXPECT_LT(r.final_horizontal_error, 0.005);
+  std::printf("height above the truth: %.4f m with the barometer, %.4f m without\n",
+              r.final_height_offset, plain.final_height_offset);
 }
 
 }  // namespace
