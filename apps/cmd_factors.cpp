@@ -65,10 +65,11 @@ std::string graphs_taking(const FactorType& type) {
 }  // namespace
 
 int run_factors(int argc, const char* const* argv) {
-  ArgParser args("factors",
-                 "Lists every registered factor type, loss function and weight policy with a\n"
-                 "one-line description and its config keys, after loading the plugins named in\n"
-                 "--config (its `plugins:` list) and --plugin.");
+  ArgParser args(
+      "factors",
+      "Lists every registered factor type, state kind, loss function and weight policy\n"
+      "with a one-line description and its config keys, after loading the plugins named in\n"
+      "--config (its `plugins:` list) and --plugin.");
   args.option("config", "PIPELINE", "pipeline YAML whose plugins to load");
   args.option("plugin", "LIB", "a plugin shared library to load");
   args.flag("verbose", "echo each key's documentation");
@@ -78,8 +79,18 @@ int run_factors(int argc, const char* const* argv) {
     registries->load_plugins(ConfigNode::load_file(*config));
   if (const auto plugin = args.find("plugin")) registries->load_plugin(*plugin);
 
-  print_registry(registries->factors, "factor types",
-                 [](const auto& entry) { return "in: " + graphs_taking(*entry.value); });
+  print_registry(registries->factors, "factor types", [](const auto& entry) {
+    std::string ties;
+    for (const StateKind& k : entry.value->state_kinds())
+      ties += (ties.empty() ? "" : ", ") + std::string(k.name);
+    return "ties: " + ties + "; in: " + graphs_taking(*entry.value);
+  });
+  print_registry(
+      registries->state_kinds, "state kinds (what factor types tie)", [](const auto& entry) {
+        const StateKind& k = entry.value;
+        return "block of " + std::to_string(k.parameter_size) + ", tangent " +
+               std::to_string(k.tangent_size) + (k.manifold ? ", on a manifold" : ", Euclidean");
+      });
   print_registry(registries->losses, "loss functions (loss: {type: NAME, ...})", kNothingMore);
   print_registry(registries->weight_policies, "weight policies (weight: {policy: NAME, ...})",
                  kNothingMore);

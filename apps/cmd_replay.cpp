@@ -28,7 +28,7 @@ int run_replay(int argc, const char* const* argv) {
       if (const auto solver = fusion->find("solver")) settings = read_solver_settings(*solver);
     }
   }
-  FactorGraph graph = FactorGraph::load(args.get("GRAPH"));
+  FactorGraph graph = FactorGraph::load(args.get("GRAPH"), *registries);
   const SolveReport report = graph.solve(*registries, settings);
   std::printf("%s\n", report.message.c_str());
   for (const auto& g : report.groups) {

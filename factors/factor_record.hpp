@@ -9,23 +9,11 @@
 #include <vector>
 
 #include "core/time.hpp"
+#include "factors/state_kind.hpp"
 
 namespace fmc {
 
 using StateKey = std::uint64_t;
-
-// The kinds of state a factor may tie. Each has a parameter-block size and a
-// manifold (see graph/).
-// kPose: [p, q_xyzw] on R^3 x SO(3); kSpeedBias: [v, b_a, b_g], Euclidean;
-// kInverseDepth: a landmark's inverse depth along its anchor bearing, 1/m.
-enum class StateKind { kPose, kSpeedBias, kInverseDepth };
-
-constexpr int parameter_size(StateKind kind) {
-  return kind == StateKind::kPose ? 7 : kind == StateKind::kSpeedBias ? 9 : 1;
-}
-constexpr int tangent_size(StateKind kind) {
-  return kind == StateKind::kPose ? 6 : kind == StateKind::kSpeedBias ? 9 : 1;
-}
 
 struct FactorRecord {
   std::string type;    // registered factor type, e.g. "relative_pose"

@@ -116,6 +116,18 @@ LossFactory scaled_loss() {
 }  // namespace
 
 void register_builtins(Registries& r) {
+  r.state_kinds.add({StateKind::kPose.name,
+                     "a body pose [p, q_xyzw] (manifold R^3 x SO(3))",
+                     {},
+                     StateKind::kPose});
+  r.state_kinds.add({StateKind::kSpeedBias.name,
+                     "velocity and the accelerometer and gyroscope biases [v, b_a, b_g]",
+                     {},
+                     StateKind::kSpeedBias});
+  r.state_kinds.add({StateKind::kInverseDepth.name,
+                     "a landmark's inverse depth along its anchor bearing (1/m)",
+                     {},
+                     StateKind::kInverseDepth});
   std::vector<ConfigKeyDoc> pose_keys = common_factor_keys();
   r.factors.add({"relative_pose",
                  "Eq. 24: odometry motion T_k^-1 T_k+1 between consecutive world poses (6-dof)",

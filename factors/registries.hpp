@@ -16,6 +16,7 @@
 namespace fmc {
 
 using FactorRegistry = Registry<std::shared_ptr<const FactorType>>;
+using StateKindRegistry = Registry<StateKind>;
 using LossFactory = std::function<std::unique_ptr<ceres::LossFunction>(const ConfigNode&)>;
 using LossRegistry = Registry<LossFactory>;
 using WeightPolicyFactory = std::function<std::unique_ptr<WeightPolicy>(const ConfigNode&)>;
@@ -44,6 +45,7 @@ class Registries {
   Registries();  // empty; see make_registries()
 
   FactorRegistry factors{"factor type"};
+  StateKindRegistry state_kinds{"state kind"};
   LossRegistry losses{"loss function"};
   WeightPolicyRegistry weight_policies{"weight policy"};
 

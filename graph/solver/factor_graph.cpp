@@ -20,19 +20,6 @@
 namespace fmc {
 namespace {
 
-const char* kind_name(StateKind kind) {
-  return kind == StateKind::kPose        ? "pose"
-         : kind == StateKind::kSpeedBias ? "speed_bias"
-                                         : "inverse_depth";
-}
-
-StateKind parse_kind(const std::string& name, const std::string& where) {
-  if (name == "pose") return StateKind::kPose;
-  if (name == "speed_bias") return StateKind::kSpeedBias;
-  if (name == "inverse_depth") return StateKind::kInverseDepth;
-  throw InputError(where + ": unknown state kind '" + name + "'");
-}
-
 // Each group's redundancy r_g = n_g - tr(H_gg), H = J N^-1 J^T the hat
 // matrix of the whitened, weighted (and robustly corrected) Jacobian J at the
 // solution, N = J^T J. Exact from a dense factorisation for small problems;
@@ -104,9 +91,9 @@ struct GroupLoss {
 }  // namespace
 
 void FactorGraph::add_state(StateKey key, StateBlock block) {
-  if (static_cast<int>(block.values.size()) != parameter_size(block.kind)) {
+  if (static_cast<int>(block.values.size()) != block.kind.parameter_size) {
     throw Error("state " + std::to_string(key) + ": expected " +
-                std::to_string(parameter_size(block.kind)) + " values");
+                std::to_string(block.kind.parameter_size) + " values");
   }
   if (!states_.emplace(key, std::move(block)).second) {
     throw Error("state " + std::to_string(key) + " added twice");
@@ -153,7 +140,6 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.enable_fast_removal = false;
   ceres::Problem problem(problem_options);
-  PoseManifold pose_manifold;
 
   std::map<std::string, GroupLoss> losses;
   for (const auto& [name, group] : groups_) {
@@ -179,7 +165,7 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
       blocks.push_back(s.values.data());
       if (added.emplace(key, true).second) {
         problem.AddParameterBlock(s.values.data(), static_cast<int>(s.values.size()));
-        if (s.kind == StateKind::kPose) problem.SetManifold(s.values.data(), &pose_manifold);
+        if (s.kind.manifold) problem.SetManifold(s.values.data(), mutable_manifold(s.kind));
         if (s.constant) {
           problem.SetParameterBlockConstant(s.values.data());
         } else {
@@ -282,8 +268,7 @@ void FactorGraph::save(const std::string& path) const {
   for (const auto& [name, g] : groups_)
     out << "group " << name << " " << g.weight << " " << g.loss_yaml << "\n";
   for (const auto& [key, s] : states_) {
-    out << "state " << key << " " << kind_name(s.kind) << " " << s.stamp << " "
-        << (s.constant ? 1 : 0);
+    out << "state " << key << " " << s.kind.name << " " << s.stamp << " " << (s.constant ? 1 : 0);
     for (const double v : s.values) out << " " << v;
     out << "\n";
   }
@@ -301,7 +286,7 @@ void FactorGraph::save(const std::string& path) const {
   check_output(out, path);
 }
 
-FactorGraph FactorGraph::load(const std::string& path) {
+FactorGraph FactorGraph::load(const std::string& path, const Registries& registries) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open file");
   FactorGraph graph;
@@ -340,9 +325,13 @@ FactorGraph FactorGraph::load(const std::string& path) {
         int constant = 0;
         if (!(fields >> key >> kind >> s.stamp >> constant))
           throw InputError(where + ": expected 'state KEY KIND STAMP CONSTANT VALUES'");
-        s.kind = parse_kind(kind, where);
+        if (!registries.state_kinds.contains(kind))
+          throw InputError(where + ": unknown state kind '" + kind +
+                           "' (known: " + registries.state_kinds.joined_names() +
+                           "; a plugin's kind needs its plugin loaded)");
+        s.kind = registries.state_kinds.at(kind).value;
         s.constant = constant != 0;
-        s.values.resize(static_cast<std::size_t>(parameter_size(s.kind)));
+        s.values.resize(static_cast<std::size_t>(s.kind.parameter_size));
         for (auto& v : s.values) {
           if (!(fields >> v)) throw InputError(where + ": too few state values");
         }

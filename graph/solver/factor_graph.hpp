@@ -94,7 +94,9 @@ class FactorGraph {
   // A text file of groups, states and records (17 significant digits), enough
   // to replay the solve bit for bit.
   void save(const std::string& path) const;
-  static FactorGraph load(const std::string& path);
+  // Reads a saved graph; its state kinds must be registered (built-in or a
+  // loaded plugin's).
+  static FactorGraph load(const std::string& path, const Registries& registries);
 
  private:
   std::map<StateKey, StateBlock> states_;

@@ -32,7 +32,6 @@ class EveryFactor : public ::testing::TestWithParam<std::string> {
   std::unique_ptr<Registries> registries_;
   std::map<std::string, test::SampleMaker> makers_;
   std::shared_ptr<const FactorType> type_;
-  PoseManifold manifold_;
 };
 
 TEST(FactorRegistry, EveryRegisteredFactorHasGenericTests) {
@@ -74,11 +73,10 @@ TEST_P(EveryFactor, JacobiansMatchCentralDifferencesThroughManifolds) {
         Vector6d delta;
         for (int i = 0; i < 6; ++i) delta[i] = 0.3 * n(rng);
         b = test::pose_block(boxplus(pose_from_parameters(b.data()), delta));
-        manifolds.push_back(&manifold_);
       } else {
         test::perturb_euclidean(&b, rng);
-        manifolds.push_back(nullptr);
       }
+      manifolds.push_back(kinds[k].manifold);
       blocks.push_back(b.data());
     }
     // Step 1e-6: truncation error O(h^2 |r'''|) ~ 1e-11 and rounding
@@ -112,11 +110,7 @@ TEST_P(EveryFactor, SolvePullsPerturbedStateBackToTruth) {
         }
       }
       blocks.push_back(estimate[i].data());
-      if (pose) {
-        problem.AddParameterBlock(blocks.back(), kPoseParameterSize, &manifold_);
-      } else {
-        problem.AddParameterBlock(blocks.back(), parameter_size(kinds[i]));
-      }
+      problem.AddParameterBlock(blocks.back(), kinds[i].parameter_size, mutable_manifold(kinds[i]));
       if (s.hold_constant[i]) problem.SetParameterBlockConstant(blocks.back());
     }
     const double before = s.error(estimate);

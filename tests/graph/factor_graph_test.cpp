@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <random>
 
@@ -139,7 +140,7 @@ TEST(FactorGraph, SavedGraphReplaysBitForBit) {
   FactorGraph original = make_chain(rng);
   const std::string path = test::temp_path("graph.txt");
   original.save(path);
-  FactorGraph replay = FactorGraph::load(path);
+  FactorGraph replay = FactorGraph::load(path, *make_registries());
   ASSERT_EQ(replay.records().size(), original.records().size());
   ASSERT_EQ(replay.states().size(), original.states().size());
   const auto registries = make_registries();
@@ -170,10 +171,64 @@ TEST(FactorGraph, LoadRejectsBadLinesWithTheirNumber) {
     out << "# fmc-svil factor graph v1\ngroup g 1 {type: trivial}\nstate 0 pose 0 0 1 2 3\n";
   }
   try {
-    FactorGraph::load(path);
+    FactorGraph::load(path, *make_registries());
     FAIL() << "expected an error";
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()), path + ":3: too few state values");
+  }
+}
+
+// A state kind from a plugin: the altitude plugin's `altitude_offset` (a
+// barometer's zero) is held, solved, saved and loaded like a built-in kind.
+// Ten fixed poses read by a barometer 7.25 m off with 0.1 m of noise: the
+// least-squares offset is the mean of the readings' offsets, 7.25 m to
+// 0.1 / sqrt(10) = 0.03 m (here to the draw's own mean, to the solver's
+// tolerance).
+TEST(FactorGraph, APluginStateKindIsHeldAndSolved) {
+  auto registries = make_registries();
+  registries->load_plugin(std::string(FMC_PLUGIN_DIR) + "/libfmc_altitude_factor.so");
+  ASSERT_TRUE(registries->state_kinds.contains("altitude_offset"));
+  const StateKind offset_kind = registries->state_kinds.at("altitude_offset").value;
+  EXPECT_EQ(offset_kind.parameter_size, 1);
+  FactorGraph graph;
+  graph.set_group({"baro", "{type: trivial}", 1.0});
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  constexpr double kOffsetM = 7.25;
+  constexpr StateKey kOffsetKey = 100;
+  graph.add_state(kOffsetKey, {offset_kind, 0, {0.0}, false});
+  double mean_offset = 0.0;
+  for (int i = 0; i < 10; ++i) {
+    const Pose pose = test::random_pose(rng, 3.0);
+    graph.add_state(i, {StateKind::kPose, i, test::pose_block(pose), true});
+    const double reading = pose.p.z() + kOffsetM + noise(rng);
+    mean_offset += (reading - pose.p.z()) / 10.0;
+    graph.add_record({"baro_altitude",
+                      "baro",
+                      "baro",
+                      i,
+                      {StateKey(i), kOffsetKey},
+                      {reading},
+                      {1.0 / 0.1},
+                      1.0});
+  }
+  const SolveReport report = graph.solve(*registries, SolverSettings{});
+  ASSERT_TRUE(report.usable) << report.message;
+  EXPECT_NEAR(graph.state(kOffsetKey).values[0], mean_offset, 1e-6);
+  EXPECT_NEAR(graph.state(kOffsetKey).values[0], kOffsetM, 3.0 * 0.1 / std::sqrt(10.0));
+  // Saved and loaded with the plugin, the state keeps its kind; without the
+  // plugin the file names the kind it cannot read.
+  const std::string path = test::temp_path("plugin_state_graph.txt");
+  graph.save(path);
+  const FactorGraph loaded = FactorGraph::load(path, *registries);
+  EXPECT_TRUE(loaded.state(kOffsetKey).kind == offset_kind);
+  EXPECT_EQ(loaded.state(kOffsetKey).values, graph.state(kOffsetKey).values);
+  try {
+    FactorGraph::load(path, *make_registries());
+    FAIL() << "expected an error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown state kind 'altitude_offset'"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -241,6 +241,25 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
     };
     return s;
   };
+  makers["baro_altitude"] = [](std::mt19937_64& rng) {
+    const Pose a = random_pose(rng);
+    // A barometer's zero is metres off the take-off's height (the weather's
+    // pressure); perturb_euclidean moves a 1-value state by ~10 % of it.
+    std::uniform_real_distribution<double> offset(5.0, 10.0);
+    const double b = offset(rng);
+    FactorSample s;
+    s.record.type = "baro_altitude";
+    s.record.keys = {0, 1};
+    s.record.measurement = {a.p.z() + b};
+    s.record.sqrt_information = random_sqrt_information(rng, 1);
+    s.truth = {pose_block(a), {b}};
+    // One residual: the offset is observable with the pose held.
+    s.hold_constant = {true, false};
+    s.error = [truth = s.truth](const std::vector<std::vector<double>>& e) {
+      return std::abs(e[1][0] - truth[1][0]);
+    };
+    return s;
+  };
   return makers;
 }
 

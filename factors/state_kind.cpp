@@ -1,0 +1,18 @@
+#include "factors/state_kind.hpp"
+
+#include "core/pose_manifold.hpp"
+
+namespace fmc {
+namespace {
+
+const PoseManifold pose_manifold;
+
+}  // namespace
+
+// Constant-initialised (names, sizes and an address): usable from any other
+// static initialiser.
+const StateKind StateKind::kPose{"pose", 7, 6, &pose_manifold};
+const StateKind StateKind::kSpeedBias{"speed_bias", 9, 9, nullptr};
+const StateKind StateKind::kInverseDepth{"inverse_depth", 1, 1, nullptr};
+
+}  // namespace fmc
