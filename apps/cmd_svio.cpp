@@ -206,6 +206,9 @@ int run_svio(int argc, const char* const* argv) {
       "rebuilds\n",
       health.seconds(SvioHealth::kOk), health.seconds(SvioHealth::kDegraded), health.restarts(),
       stats.health_restarts, health.rebuilds());
+  if (!odometry.window().settings().measurement_factors.empty())
+    std::printf("  other sensors' readings: %ld tied to keyframes, %ld unused\n",
+                stats.measurements_attached, stats.measurements_unused);
   std::printf("  per frame: frontend %.2f ms, backend %.2f ms, worst %.1f ms\n",
               frontend_s * per_frame_ms, backend_s * per_frame_ms, 1e3 * worst_frame_s);
   std::printf("  real-time factor %.2f (SVIO work only, one thread), wall %.1f s\n",

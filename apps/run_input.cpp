@@ -9,6 +9,7 @@
 #include "frontends/ros2_bag_stream.hpp"
 #include "frontends/ros_bag.hpp"
 #include "frontends/rosbag2.hpp"
+#include "graph/fmc_svil_pipeline.hpp"
 #include "sim/simulated_stream.hpp"
 
 namespace fmc {
@@ -102,6 +103,16 @@ namespace {
 RunInput open_whole_run_input(const RunInputOptions& o) {
   RunInput in;
   const std::string& data = o.data;
+  const std::vector<std::string> sources =
+      o.pipeline ? external_measurement_sources(*o.pipeline) : std::vector<std::string>{};
+  // Other sensors' readings come from an EuRoC/ASL folder's mav0/SOURCE/.
+  const auto no_sources_in = [&](const std::string& kind) {
+    if (!sources.empty())
+      throw InputError(data + ": the pipeline's factors take readings of source '" +
+                       sources.front() + "', which " + kind +
+                       " inputs do not carry (an EuRoC/ASL folder does, in mav0/" +
+                       sources.front() + "/data.csv)");
+  };
   {
     // Read by name, not opened first: a named pipe would block its reader.
     std::error_code error;
@@ -112,6 +123,7 @@ RunInput open_whole_run_input(const RunInputOptions& o) {
                        "is read more than once, give a file)");
   }
   if (is_ros2_bag(data)) {
+    no_sources_in("ROS 2 bag");
     in.kind = "ros2";
     // The calibration beside the bag: in its directory, else one up (the
     // simulator writes DIR/flight_ros2/ beside DIR/camchain.yaml).
@@ -131,13 +143,14 @@ RunInput open_whole_run_input(const RunInputOptions& o) {
     in.kind = "euroc";
     load_calibration(in, o, data);
     const auto& cam = in.cameras.cameras[0];
-    in.stream = open_euroc_stream(data, cam.width, cam.height);
+    in.stream = open_euroc_stream(data, cam.width, cam.height, sources);
     const std::string gt = data + "/mav0/state_groundtruth_estimate0/data.csv";
     if (file_exists(gt)) in.ground_truth = read_euroc_csv(gt);
     return in;
   }
   if (!file_exists(data)) throw InputError(data + ": no such file or directory");
   if (ends_with(data, ".bag")) {
+    no_sources_in("ROS1 bag");
     in.kind = "bag";
     const std::string dir = std::filesystem::path(data).parent_path().string();
     load_calibration(in, o, dir.empty() ? "." : dir);
@@ -150,6 +163,7 @@ RunInput open_whole_run_input(const RunInputOptions& o) {
     return in;
   }
   if (ends_with(data, ".yaml") || ends_with(data, ".yml")) {
+    no_sources_in("simulated");
     in.kind = "sim";
     const ConfigNode root = ConfigNode::load_file(data, o.simulator_overrides);
     const SimulationConfig config = read_simulation_config(root);

@@ -30,6 +30,28 @@ std::vector<ImuSample> read_euroc_imu(const std::string& csv_path) {
   return samples;
 }
 
+std::vector<SourceMeasurement> read_euroc_measurements(const std::string& csv_path,
+                                                       const std::string& source) {
+  DelimitedFile file(csv_path, ',');
+  std::vector<SourceMeasurement> out;
+  while (file.next()) {
+    file.expect_at_least(2, "t[ns], one value or more");
+    if (!out.empty() && file.size() != out.front().values.size() + 1)
+      file.fail("has " + std::to_string(file.size() - 1) + " values, the first line " +
+                std::to_string(out.front().values.size()));
+    SourceMeasurement m;
+    m.source = source;
+    m.t = file.nanoseconds(0);
+    check_increasing(file, !out.empty(), out.empty() ? 0 : out.back().t, m.t);
+    for (std::size_t i = 1; i < file.size(); ++i) {
+      const std::string what = "value " + std::to_string(i);
+      m.values.push_back(file.number(i, what.c_str()));
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
 std::vector<GroundTruthState> read_euroc_groundtruth(const std::string& csv_path) {
   DelimitedFile file(csv_path, ',');
   std::vector<GroundTruthState> states;

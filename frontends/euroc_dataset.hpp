@@ -8,6 +8,7 @@
 
 #include "core/euroc_layout.hpp"
 #include "core/imu_sample.hpp"
+#include "frontends/sensor_stream.hpp"
 
 namespace fmc {
 
@@ -15,6 +16,10 @@ namespace fmc {
 std::vector<ImuSample> read_euroc_imu(const std::string& csv_path);
 // state_groundtruth_estimate0/data.csv: t, p (3), q (w,x,y,z), v (3), b_w (3), b_a (3).
 std::vector<GroundTruthState> read_euroc_groundtruth(const std::string& csv_path);
+// SOURCE/data.csv of another sensor: t[ns], then its values (as many on
+// every line as on the first).
+std::vector<SourceMeasurement> read_euroc_measurements(const std::string& csv_path,
+                                                       const std::string& source);
 // camN/data.csv: t[ns], filename.
 std::vector<ImageEntry> read_euroc_image_list(const std::string& csv_path);
 

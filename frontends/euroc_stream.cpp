@@ -1,7 +1,9 @@
 // EuRoC/ASL folder as a SensorStream: the IMU and image lists are read up
 // front (small), the images one stereo frame at a time.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 
 #include "core/error.hpp"
 #include "frontends/euroc_dataset.hpp"
@@ -13,8 +15,22 @@ namespace {
 
 class EurocStream final : public SensorStream {
  public:
-  EurocStream(const std::string& directory, int width, int height)
+  EurocStream(const std::string& directory, int width, int height,
+              const std::vector<std::string>& sources)
       : layout_(directory), width_(width), height_(height) {
+    for (const std::string& source : sources) {
+      const std::string csv = layout_.root() + "/mav0/" + source + "/data.csv";
+      if (!std::filesystem::is_regular_file(csv))
+        throw InputError(csv + ": missing (the pipeline has factors on source '" + source +
+                         "': its readings go in mav0/" + source + "/data.csv as t[ns], values)");
+      std::vector<SourceMeasurement> m = read_euroc_measurements(csv, source);
+      measurements_.insert(measurements_.end(), std::make_move_iterator(m.begin()),
+                           std::make_move_iterator(m.end()));
+    }
+    // Several sources merged by stamp (each already increasing).
+    std::stable_sort(
+        measurements_.begin(), measurements_.end(),
+        [](const SourceMeasurement& a, const SourceMeasurement& b) { return a.t < b.t; });
     imu_ = read_euroc_imu(layout_.imu_csv());
     if (imu_.empty())
       throw InputError(layout_.imu_csv() + ": no IMU samples (empty or header only)");
@@ -43,14 +59,24 @@ class EurocStream final : public SensorStream {
                    right.size() - pairs_.size(), right.size());
   }
 
+  // The earliest of the next IMU sample, measurement and frame; at equal
+  // stamps in that order (a frame's IMU and readings before it).
   std::optional<SensorEvent> next() override {
-    const bool imu_left = next_imu_ < imu_.size();
-    const bool frames_left = next_frame_ < pairs_.size();
-    if (!imu_left && !frames_left) return std::nullopt;
+    constexpr TimeNs kNone = std::numeric_limits<TimeNs>::max();
+    const TimeNs t_imu = next_imu_ < imu_.size() ? imu_[next_imu_].t : kNone;
+    const TimeNs t_measurement =
+        next_measurement_ < measurements_.size() ? measurements_[next_measurement_].t : kNone;
+    const TimeNs t_frame = next_frame_ < pairs_.size() ? pairs_[next_frame_].first.t : kNone;
+    if (t_imu == kNone && t_measurement == kNone && t_frame == kNone) return std::nullopt;
     SensorEvent e;
-    if (imu_left && (!frames_left || imu_[next_imu_].t <= pairs_[next_frame_].first.t)) {
+    if (t_imu != kNone && t_imu <= t_measurement && t_imu <= t_frame) {
       e.kind = SensorEvent::Kind::kImu;
       e.imu = imu_[next_imu_++];
+      return e;
+    }
+    if (t_measurement != kNone && t_measurement <= t_frame) {
+      e.kind = SensorEvent::Kind::kMeasurement;
+      e.measurement = measurements_[next_measurement_++];
       return e;
     }
     const auto& [l, r] = pairs_[next_frame_++];
@@ -82,14 +108,15 @@ class EurocStream final : public SensorStream {
   int width_, height_;
   std::vector<ImuSample> imu_;
   std::vector<std::pair<ImageEntry, ImageEntry>> pairs_;
-  std::size_t next_imu_ = 0, next_frame_ = 0;
+  std::vector<SourceMeasurement> measurements_;
+  std::size_t next_imu_ = 0, next_frame_ = 0, next_measurement_ = 0;
 };
 
 }  // namespace
 
-std::unique_ptr<SensorStream> open_euroc_stream(const std::string& directory, int width,
-                                                int height) {
-  return std::make_unique<EurocStream>(directory, width, height);
+std::unique_ptr<SensorStream> open_euroc_stream(const std::string& directory, int width, int height,
+                                                const std::vector<std::string>& sources) {
+  return std::make_unique<EurocStream>(directory, width, height, sources);
 }
 
 }  // namespace fmc

@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/imu_sample.hpp"
 
@@ -17,12 +18,24 @@ struct StereoFrame {
   cv::Mat left, right;  // mono8, raw (distorted)
 };
 
+// A reading of another sensor for the factors that name its source (a
+// barometer's altitude for `{type: altitude, source: baro}`), in the IMU's
+// clock.
+struct SourceMeasurement {
+  std::string source;
+  TimeNs t = 0;
+  std::vector<double> values;
+};
+
 struct SensorEvent {
-  enum class Kind { kImu, kStereo };
+  enum class Kind { kImu, kStereo, kMeasurement };
   Kind kind = Kind::kImu;
-  ImuSample imu;       // when kind == kImu
-  StereoFrame stereo;  // when kind == kStereo
-  TimeNs t() const { return kind == Kind::kImu ? imu.t : stereo.t; }
+  ImuSample imu;                  // when kind == kImu
+  StereoFrame stereo;             // when kind == kStereo
+  SourceMeasurement measurement;  // when kind == kMeasurement
+  TimeNs t() const {
+    return kind == Kind::kImu ? imu.t : kind == Kind::kStereo ? stereo.t : measurement.t;
+  }
 };
 
 class SensorStream {
@@ -48,7 +61,10 @@ std::unique_ptr<SensorStream> skip_until(std::unique_ptr<SensorStream> stream, T
 // An EuRoC/ASL folder (mav0/imu0, mav0/cam0, mav0/cam1). Stereo frames are
 // pairs of cam0/cam1 entries with equal stamps; an image that is missing,
 // unreadable or not width x height (when given) is an error naming the file.
+// Each of `sources` is read from mav0/SOURCE/data.csv (t[ns], values) as
+// measurement events; a source without its file is an error.
 std::unique_ptr<SensorStream> open_euroc_stream(const std::string& directory, int width = 0,
-                                                int height = 0);
+                                                int height = 0,
+                                                const std::vector<std::string>& sources = {});
 
 }  // namespace fmc

@@ -23,6 +23,30 @@ const std::vector<std::string>& pipeline_sections() {
   return sections;
 }
 
+std::vector<std::string> external_measurement_sources(const ConfigNode& pipeline) {
+  std::string odometry = "svio";
+  std::vector<ConfigNode> lists;
+  if (const auto fusion = pipeline.find("fusion"); fusion && fusion->is_map()) {
+    if (const auto o = fusion->find("odometry_source")) odometry = o->as<std::string>();
+    if (const auto f = fusion->find("factors")) lists.push_back(*f);
+  }
+  if (const auto svio = pipeline.find("svio"); svio && svio->is_map())
+    if (const auto window = svio->find("window"); window && window->is_map())
+      if (const auto f = window->find("factors")) lists.push_back(*f);
+  std::vector<std::string> sources;
+  for (const ConfigNode& list : lists) {
+    for (const ConfigNode& entry : list.elements()) {
+      if (!entry.is_map()) continue;  // the graphs' own parsers say what is wrong
+      const auto source = entry.find("source");
+      if (!source) continue;
+      const std::string name = source->as<std::string>();
+      if (name.empty() || name == odometry || name == "atm") continue;
+      if (std::find(sources.begin(), sources.end(), name) == sources.end()) sources.push_back(name);
+    }
+  }
+  return sources;
+}
+
 FmcSvilPipeline::FmcSvilPipeline(const ConfigNode& pipeline, const CameraChain& cameras,
                                  const ImuCalibration& imu, std::optional<TagMap> tag_map,
                                  const Registries& registries) {
@@ -64,6 +88,14 @@ FmcSvilPipeline::~FmcSvilPipeline() = default;
 
 PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
   PipelineOutput out;
+  if (event.kind == SensorEvent::Kind::kMeasurement) {
+    // Another sensor's reading: to the window and the fusion, as their
+    // factors name its source.
+    svio_->process(event);
+    const SourceMeasurement& m = event.measurement;
+    if (fusion_ && fusion_->consumes(m.source)) fusion_->add_measurement(m.source, m.t, m.values);
+    return out;
+  }
   if (event.kind == SensorEvent::Kind::kStereo && !svio_->takes_frame(event.stereo.t)) {
     svio_->process(event);  // skipped and counted there: not after the previous frame
     return out;

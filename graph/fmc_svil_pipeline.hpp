@@ -91,4 +91,9 @@ class FmcSvilPipeline {
 // The sections a pipeline YAML may have.
 const std::vector<std::string>& pipeline_sections();
 
+// The other sensors whose readings the pipeline's factors take: the sources
+// of svio.window.factors and fusion.factors entries, besides SVIO's odometry
+// and the ATM's fixes (which the pipeline makes itself). In order, once each.
+std::vector<std::string> external_measurement_sources(const ConfigNode& pipeline);
+
 }  // namespace fmc

@@ -498,10 +498,15 @@ void FaultInjectingStream::State::pull() {
   }
   if (!t0) t0 = event->t();
   const TimeNs arrived = event->t();
-  const bool kept = event->kind == SensorEvent::Kind::kImu ? imu_faults(&event->imu)
-                                                           : stereo_faults(&event->stereo);
+  // Other sensors' readings pass unchanged (no fault class acts on them).
+  const bool kept = event->kind == SensorEvent::Kind::kImu      ? imu_faults(&event->imu)
+                    : event->kind == SensorEvent::Kind::kStereo ? stereo_faults(&event->stereo)
+                                                                : true;
   if (kept) {
-    const int order = event->kind == SensorEvent::Kind::kImu ? 0 : 1;
+    // At equal stamps: the IMU, then readings, then the frame (as read).
+    const int order = event->kind == SensorEvent::Kind::kImu           ? 0
+                      : event->kind == SensorEvent::Kind::kMeasurement ? 1
+                                                                       : 2;
     waiting.emplace(std::make_pair(event->t(), order), std::move(*event));
   }
   release(arrived - horizon_ns);

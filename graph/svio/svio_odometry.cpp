@@ -252,6 +252,12 @@ NavigationState propagate(NavigationState s, const ImuSample& a, const ImuSample
 
 std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
   std::vector<SvioEstimate> out;
+  if (event.kind == SensorEvent::Kind::kMeasurement) {
+    if (takes_source(event.measurement.source))
+      window_.add_measurement(event.measurement.source, event.measurement.t,
+                              event.measurement.values);
+    return out;
+  }
   if (event.kind == SensorEvent::Kind::kStereo) {
     const TimeNs t = event.stereo.t;
     if (!takes_frame(t)) {

@@ -94,10 +94,12 @@ class SvioOdometry {
   // The dynamic start's, when it started that way.
   const std::optional<DynamicInit>& dynamic_initialization() const { return dynamic_; }
   const SlidingWindowEstimator& window() const { return window_; }
-  // A measurement of `source` at `t` (IMU clock) for the window's factors
-  // with that source (svio.window.factors entries with `source:`).
-  void add_measurement(const std::string& source, TimeNs t, const std::vector<double>& values) {
-    window_.add_measurement(source, t, values);
+  // Whether a window factor takes measurements of `source` (an
+  // svio.window.factors entry with `source:`); process() hands them on.
+  bool takes_source(const std::string& source) const {
+    for (const auto& m : window_.settings().measurement_factors)
+      if (m.source == source) return true;
+    return false;
   }
   long frames_dropped_before_init() const { return dropped_; }
   // IMU gaps (svio.health.max_imu_gap_s) and the frames inside them, dropped.

@@ -384,6 +384,70 @@ TEST_F(Cli, AFaultMidwayKeepsTheTrajectorySoFar) {
   EXPECT_EQ(read_tum(dir + "/online.tum").size(), kept);
 }
 
+// Another sensor's readings from an EuRoC folder reach a plugin factor in
+// the window by YAML alone: the real V1_01 stretch with a barometer's
+// mav0/baro/data.csv (the ground truth's height above its first, at its 20 Hz), the
+// altitude plugin listed in svio.window.factors. Inputs that carry no such
+// readings, or a folder without the file, are one line naming the source.
+TEST_F(Cli, ReadingsOfAnotherSensorReachAPluginFactorInTheWindow) {
+  const std::string micro = std::string(FMC_SHARED_DIR) + "/data/real/euroc_v101_micro";
+  if (!std::filesystem::exists(micro + "/mav0/cam0/data.csv"))
+    GTEST_SKIP() << "real EuRoC folder absent (" << micro << ")";
+  const std::string dir = temp_dir("baro");
+  const std::string data = dir + "/flight";
+  std::filesystem::create_directories(data + "/mav0/baro");
+  for (const char* part : {"cam0", "cam1", "imu0", "state_groundtruth_estimate0"})
+    std::filesystem::create_directory_symlink(micro + "/mav0/" + part, data + "/mav0/" + part);
+  {
+    std::ifstream truth(micro + "/mav0/state_groundtruth_estimate0/data.csv");
+    std::ofstream baro(data + "/mav0/baro/data.csv");
+    baro << "#timestamp [ns],height [m]\n";
+    std::string line;
+    std::optional<double> z0;
+    while (std::getline(truth, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::stringstream fields(line);
+      std::string t, x, y, z;
+      std::getline(fields, t, ',');
+      std::getline(fields, x, ',');
+      std::getline(fields, y, ',');
+      std::getline(fields, z, ',');
+      if (!z0) z0 = std::stod(z);
+      baro << t << "," << std::stod(z) - *z0 << "\n";
+    }
+  }
+  const std::string pipeline =
+      write_file(dir + "/pipeline.yaml",
+                 "extends: " + std::string(FMC_SOURCE_DIR) + "/configs/pipelines/svio_only.yaml\n" +
+                     "plugins: [" + FMC_PLUGIN_DIR + "/libfmc_altitude_factor.so]\n" +
+                     "svio:\n  window:\n    factors:\n"
+                     "      - {type: imu_preintegration}\n"
+                     "      - {type: stereo_reprojection, camera: left, loss: {type: huber}}\n"
+                     "      - {type: stereo_reprojection, camera: right, loss: {type: huber}}\n"
+                     "      - {type: stereo_depth, loss: {type: huber}}\n"
+                     "      - {type: marginalization_prior}\n"
+                     "      - {type: altitude, source: baro, sigma: 0.05}\n");
+  const Result r = run("svio " + pipeline + " --data " + data + " --out " + dir + "/out");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto at = r.out.find("other sensors' readings: ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  // Every keyframe after the start (7 in the 3.7 s after the stationary
+  // second) has a reading within 25 ms.
+  EXPECT_GE(std::stoi(r.out.substr(at + 25)), 6) << r.out;
+  // A simulated flight carries no barometer.
+  const Result sim = run("svio " + pipeline + " --sim " + std::string(FMC_SOURCE_DIR) +
+                         "/configs/sim/demo.yaml --duration 2 --out " + dir + "/sim");
+  EXPECT_EQ(sim.exit_code, 1);
+  EXPECT_EQ(count_lines(sim.out), 1) << sim.out;
+  EXPECT_NE(sim.out.find("source 'baro'"), std::string::npos) << sim.out;
+  std::filesystem::remove(data + "/mav0/baro/data.csv");
+  const Result missing = run("svio " + pipeline + " --data " + data + " --out " + dir + "/m");
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_EQ(count_lines(missing.out), 1) << missing.out;
+  EXPECT_NE(missing.out.find(data + "/mav0/baro/data.csv: missing"), std::string::npos)
+      << missing.out;
+}
+
 TEST_F(Cli, FactorsListsBuiltinsAndPlugins) {
   const Result r =
       run(std::string("factors --plugin ") + FMC_PLUGIN_DIR + "/libfmc_altitude_factor.so");

@@ -103,6 +103,26 @@ TEST(EurocDataset, KeepingTheFirstSecondsEndsTheStreamThere) {
   EXPECT_EQ(all, 95u) << "0 s: all of it";
 }
 
+// Another sensor's CSV: its values per line as the first line has them,
+// stamps increasing; bad lines name the file and the line.
+TEST(EurocDataset, ReadingsOfAnotherSensorAreCheckedLineByLine) {
+  const std::string good = write_temp("baro.csv", "#t,h\n10,1.5\n20,1.25\n");
+  const std::vector<SourceMeasurement> m = read_euroc_measurements(good, "baro");
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_EQ(m[1].source, "baro");
+  EXPECT_EQ(m[1].t, 20);
+  EXPECT_EQ(m[1].values, std::vector<double>{1.25});
+  const std::string widths = write_temp("baro_widths.csv", "10,1.5\n20,1.25,3\n");
+  EXPECT_EQ(error_of([&] { read_euroc_measurements(widths, "baro"); }),
+            widths + ":2: has 2 values, the first line 1");
+  const std::string nan = write_temp("baro_nan.csv", "10,1.5\n20,nan\n");
+  EXPECT_EQ(error_of([&] { read_euroc_measurements(nan, "baro"); }),
+            nan + ":2: non-finite value for value 1");
+  const std::string back = write_temp("baro_back.csv", "20,1.5\n10,1.25\n");
+  EXPECT_NE(error_of([&] { read_euroc_measurements(back, "baro"); }).find(back + ":2:"),
+            std::string::npos);
+}
+
 TEST(EurocDataset, BadLinesNameFileAndLine) {
   const std::string nan = write_temp("imu_nan.csv", "#t,...\n1,0,0,0,0,0,9.8\n2,0,nan,0,0,0,9.8\n");
   EXPECT_EQ(error_of([&] { read_euroc_imu(nan); }), nan + ":3: non-finite value for w_y");
