@@ -3,8 +3,6 @@
 // factor for tightly coupled variants of the global graph).
 //   residual = S (pixel(T_cam_body T_world_body^-1 p_world) - observed)
 // through the camera's distortion model, S = I / sigma_px by default.
-// Measurement (21): observed u, v; p_world (3); T_cam_body p (3), q (x,y,z,w);
-// fx, fy, cx, cy; distortion model (0 none, 1 radtan, 2 equidistant); k (4).
 #pragma once
 
 #include <ceres/autodiff_cost_function.h>
@@ -19,16 +17,36 @@
 
 namespace fmc {
 
+// What a bundle_tag record measures: a corner's pixel, the corner in the
+// world (from the tag map), and the camera that saw it. Encoded (21 values):
+// observed u, v; p_world (3); T_cam_body p (3), q (x,y,z,w); fx, fy, cx, cy;
+// distortion model (0 none, 1 radtan, 2 equidistant); k (4).
+struct BundleTagMeasurement {
+  static constexpr int kSize = 21;
+  Eigen::Vector2d observed = Eigen::Vector2d::Zero();
+  Eigen::Vector3d p_world = Eigen::Vector3d::Zero();
+  Pose T_cam_body;
+  Eigen::Vector4d intrinsics = Eigen::Vector4d::Zero();  // fx, fy, cx, cy
+  DistortionModel distortion = DistortionModel::kNone;
+  Eigen::Vector4d distortion_coeffs = Eigen::Vector4d::Zero();
+
+  // The corner seen by `camera` (its intrinsics and distortion).
+  static BundleTagMeasurement of(const Eigen::Vector2d& observed, const Eigen::Vector3d& p_world,
+                                 const Pose& T_cam_body, const CameraCalibration& camera);
+  std::vector<double> encode() const;
+  // From kSize values; throws fmc::Error on a distortion code that is none
+  // of the three.
+  static BundleTagMeasurement decode(const std::vector<double>& values);
+};
+
 struct BundleTagCornerResidual {
-  BundleTagCornerResidual(const Eigen::Vector2d& observed, const Eigen::Vector3d& p_world,
-                          const Pose& T_cam_body, const CameraCalibration& camera,
-                          const Eigen::Matrix2d& whitening)
-      : observed_(observed),
-        p_world_(p_world),
-        T_cam_body_(T_cam_body),
-        intrinsics_(camera.intrinsics),
-        model_(camera.distortion),
-        k_(camera.distortion_coeffs),
+  BundleTagCornerResidual(const BundleTagMeasurement& m, const Eigen::Matrix2d& whitening)
+      : observed_(m.observed),
+        p_world_(m.p_world),
+        T_cam_body_(m.T_cam_body),
+        intrinsics_(m.intrinsics),
+        model_(m.distortion),
+        k_(m.distortion_coeffs),
         whitening_(whitening) {}
 
   template <typename T>
@@ -63,15 +81,10 @@ struct BundleTagCornerResidual {
   Eigen::Matrix2d whitening_;
 };
 
-// The record measurement of one corner (see above), and its factor type.
-std::vector<double> bundle_tag_measurement(const Eigen::Vector2d& observed,
-                                           const Eigen::Vector3d& p_world, const Pose& T_cam_body,
-                                           const CameraCalibration& camera);
-
 class BundleTagFactor final : public FactorType {
  public:
   std::vector<StateKind> state_kinds() const override { return {StateKind::kPose}; }
-  int measurement_size() const override { return 21; }
+  int measurement_size() const override { return BundleTagMeasurement::kSize; }
   int residual_size() const override { return 2; }
   std::unique_ptr<ceres::CostFunction> create_cost(const FactorRecord& record) const override;
 };

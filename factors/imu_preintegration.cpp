@@ -160,21 +160,52 @@ Eigen::Matrix3d read_matrix(const std::vector<double>& m, std::size_t at) {
 
 }  // namespace
 
-std::vector<double> imu_preintegration_measurement(const ImuPreintegrator& p) {
-  std::vector<double> m = {p.dt()};
-  for (int i = 0; i < 3; ++i) m.push_back(p.delta_p()[i]);
-  m.insert(m.end(), {p.delta_q().x(), p.delta_q().y(), p.delta_q().z(), p.delta_q().w()});
-  for (int i = 0; i < 3; ++i) m.push_back(p.delta_v()[i]);
+ImuPreintegrationMeasurement ImuPreintegrationMeasurement::of(const ImuPreintegrator& p) {
+  ImuPreintegrationMeasurement m;
+  m.dt = p.dt();
+  m.delta_p = p.delta_p();
+  m.delta_q = p.delta_q();
+  m.delta_v = p.delta_v();
   const Matrix15d& J = p.jacobian();
-  append_matrix(&m, J.block<3, 3>(0, 9));   // dp/dba
-  append_matrix(&m, J.block<3, 3>(0, 12));  // dp/dbg
-  append_matrix(&m, J.block<3, 3>(3, 12));  // dq/dbg
-  append_matrix(&m, J.block<3, 3>(6, 9));   // dv/dba
-  append_matrix(&m, J.block<3, 3>(6, 12));  // dv/dbg
-  for (int i = 0; i < 3; ++i) m.push_back(p.accel_bias()[i]);
-  for (int i = 0; i < 3; ++i) m.push_back(p.gyro_bias()[i]);
-  m.push_back(p.noise().gravity);
+  m.dp_dba = J.block<3, 3>(0, 9);
+  m.dp_dbg = J.block<3, 3>(0, 12);
+  m.dq_dbg = J.block<3, 3>(3, 12);
+  m.dv_dba = J.block<3, 3>(6, 9);
+  m.dv_dbg = J.block<3, 3>(6, 12);
+  m.accel_bias = p.accel_bias();
+  m.gyro_bias = p.gyro_bias();
+  m.gravity = p.noise().gravity;
   return m;
+}
+
+std::vector<double> ImuPreintegrationMeasurement::encode() const {
+  std::vector<double> m = {dt};
+  for (int i = 0; i < 3; ++i) m.push_back(delta_p[i]);
+  m.insert(m.end(), {delta_q.x(), delta_q.y(), delta_q.z(), delta_q.w()});
+  for (int i = 0; i < 3; ++i) m.push_back(delta_v[i]);
+  for (const Eigen::Matrix3d* J : {&dp_dba, &dp_dbg, &dq_dbg, &dv_dba, &dv_dbg})
+    append_matrix(&m, *J);
+  for (int i = 0; i < 3; ++i) m.push_back(accel_bias[i]);
+  for (int i = 0; i < 3; ++i) m.push_back(gyro_bias[i]);
+  m.push_back(gravity);
+  return m;
+}
+
+ImuPreintegrationMeasurement ImuPreintegrationMeasurement::decode(const std::vector<double>& m) {
+  ImuPreintegrationMeasurement out;
+  out.dt = m[0];
+  out.delta_p = Eigen::Vector3d(m[1], m[2], m[3]);
+  out.delta_q = Eigen::Quaterniond(m[7], m[4], m[5], m[6]);
+  out.delta_v = Eigen::Vector3d(m[8], m[9], m[10]);
+  out.dp_dba = read_matrix(m, 11);
+  out.dp_dbg = read_matrix(m, 20);
+  out.dq_dbg = read_matrix(m, 29);
+  out.dv_dba = read_matrix(m, 38);
+  out.dv_dbg = read_matrix(m, 47);
+  out.accel_bias = Eigen::Vector3d(m[56], m[57], m[58]);
+  out.gyro_bias = Eigen::Vector3d(m[59], m[60], m[61]);
+  out.gravity = m[62];
+  return out;
 }
 
 std::vector<double> imu_preintegration_sqrt_information(const ImuPreintegrator& p) {
@@ -191,20 +222,20 @@ std::vector<double> imu_preintegration_sqrt_information(const ImuPreintegrator& 
   return out;
 }
 
-ImuPreintegrationResidual::ImuPreintegrationResidual(const std::vector<double>& m,
+ImuPreintegrationResidual::ImuPreintegrationResidual(const ImuPreintegrationMeasurement& m,
                                                      const Matrix15d& whitening)
-    : dt_(m[0]),
-      gravity_(m[62]),
-      delta_p_(m[1], m[2], m[3]),
-      delta_v_(m[8], m[9], m[10]),
-      accel_bias_(m[56], m[57], m[58]),
-      gyro_bias_(m[59], m[60], m[61]),
-      delta_q_(m[7], m[4], m[5], m[6]),
-      dp_dba_(read_matrix(m, 11)),
-      dp_dbg_(read_matrix(m, 20)),
-      dq_dbg_(read_matrix(m, 29)),
-      dv_dba_(read_matrix(m, 38)),
-      dv_dbg_(read_matrix(m, 47)),
+    : dt_(m.dt),
+      gravity_(m.gravity),
+      delta_p_(m.delta_p),
+      delta_v_(m.delta_v),
+      accel_bias_(m.accel_bias),
+      gyro_bias_(m.gyro_bias),
+      delta_q_(m.delta_q),
+      dp_dba_(m.dp_dba),
+      dp_dbg_(m.dp_dbg),
+      dq_dbg_(m.dq_dbg),
+      dv_dba_(m.dv_dba),
+      dv_dbg_(m.dv_dbg),
       whitening_(whitening) {
   delta_q_.normalize();
 }
@@ -216,7 +247,8 @@ std::unique_ptr<ceres::CostFunction> ImuPreintegrationFactor::create_cost(
     throw Error("imu_preintegration: dt " + std::to_string(record.measurement[0]) +
                 " s is not positive");
   return std::make_unique<ceres::AutoDiffCostFunction<ImuPreintegrationResidual, 15, 7, 9, 7, 9>>(
-      new ImuPreintegrationResidual(record.measurement, whitening_matrix<15>(record)));
+      new ImuPreintegrationResidual(ImuPreintegrationMeasurement::decode(record.measurement),
+                                    whitening_matrix<15>(record)));
 }
 
 }  // namespace fmc

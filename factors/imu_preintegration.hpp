@@ -88,16 +88,33 @@ class ImuPreintegrator {
   Matrix15d jacobian_, covariance_;
 };
 
-// The record measurement (63 values) of a preintegration: dt; delta p (3);
-// delta q (x,y,z,w); delta v (3); the bias Jacobians dp/dba, dp/dbg, dq/dbg,
-// dv/dba, dv/dbg (row-major 3x3 each); the linearisation b_a, b_g; gravity.
-std::vector<double> imu_preintegration_measurement(const ImuPreintegrator& preintegration);
+// What an imu_preintegration record measures: the preintegrated motion, its
+// first-order bias Jacobians at the linearisation biases, and gravity.
+// Encoded (63 values): dt; delta p (3); delta q (x,y,z,w); delta v (3); dp/dba,
+// dp/dbg, dq/dbg, dv/dba, dv/dbg (row-major 3x3 each); b_a, b_g; gravity.
+struct ImuPreintegrationMeasurement {
+  static constexpr int kSize = 63;
+  double dt = 0.0;
+  Eigen::Vector3d delta_p = Eigen::Vector3d::Zero(), delta_v = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond delta_q = Eigen::Quaterniond::Identity();
+  Eigen::Matrix3d dp_dba = Eigen::Matrix3d::Zero(), dp_dbg = Eigen::Matrix3d::Zero(),
+                  dq_dbg = Eigen::Matrix3d::Zero(), dv_dba = Eigen::Matrix3d::Zero(),
+                  dv_dbg = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero(), gyro_bias = Eigen::Vector3d::Zero();
+  double gravity = 0.0;
+
+  static ImuPreintegrationMeasurement of(const ImuPreintegrator& preintegration);
+  std::vector<double> encode() const;
+  // From kSize values (FactorType::create_cost checks the size first).
+  static ImuPreintegrationMeasurement decode(const std::vector<double>& values);
+};
+
 // S with S^T S = covariance^-1 (row-major, for FactorRecord::sqrt_information).
 std::vector<double> imu_preintegration_sqrt_information(const ImuPreintegrator& preintegration);
 
 struct ImuPreintegrationResidual {
-  // From a record's measurement and whitening (see above).
-  ImuPreintegrationResidual(const std::vector<double>& measurement, const Matrix15d& whitening);
+  ImuPreintegrationResidual(const ImuPreintegrationMeasurement& measurement,
+                            const Matrix15d& whitening);
 
   template <typename T>
   bool operator()(const T* const pose_i, const T* const speed_bias_i, const T* const pose_j,
@@ -152,7 +169,7 @@ class ImuPreintegrationFactor final : public FactorType {
   std::vector<StateKind> state_kinds() const override {
     return {StateKind::kPose, StateKind::kSpeedBias, StateKind::kPose, StateKind::kSpeedBias};
   }
-  int measurement_size() const override { return 63; }
+  int measurement_size() const override { return ImuPreintegrationMeasurement::kSize; }
   int residual_size() const override { return 15; }
   std::unique_ptr<ceres::CostFunction> create_cost(const FactorRecord& record) const override;
 };

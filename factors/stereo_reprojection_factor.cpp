@@ -33,14 +33,12 @@ Eigen::Matrix<double, 3, 4> rotate_jacobian(const Eigen::Quaterniond& q, const E
 // differentiation by the registry's factor tests.
 class StereoReprojectionCost final : public ceres::SizedCostFunction<2, 7, 7, 1> {
  public:
-  StereoReprojectionCost(const std::vector<double>& m, const Eigen::Matrix2d& whitening)
-      : whitening_(whitening), bearing_(m[0], m[1], 1.0), observed_(m[2], m[3]) {
-    const Pose T_left_imu(Eigen::Vector3d(m[4], m[5], m[6]),
-                          Eigen::Quaterniond(m[10], m[7], m[8], m[9]));
-    T_imu_left_ = T_left_imu.inverse();
-    T_cam_imu_ =
-        Pose(Eigen::Vector3d(m[11], m[12], m[13]), Eigen::Quaterniond(m[17], m[14], m[15], m[16]));
-  }
+  StereoReprojectionCost(const StereoReprojectionMeasurement& m, const Eigen::Matrix2d& whitening)
+      : whitening_(whitening),
+        bearing_(m.anchor_bearing.x(), m.anchor_bearing.y(), 1.0),
+        observed_(m.observed),
+        T_imu_left_(m.T_left_imu.inverse()),
+        T_cam_imu_(m.T_cam_imu) {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
@@ -101,34 +99,43 @@ void append_pose(std::vector<double>* m, const Pose& T) {
 
 }  // namespace
 
-std::vector<double> stereo_reprojection_measurement(const Eigen::Vector2d& anchor_bearing,
-                                                    const Eigen::Vector2d& observed,
-                                                    const Pose& T_left_imu, const Pose& T_cam_imu) {
+std::vector<double> StereoReprojectionMeasurement::encode() const {
   std::vector<double> m = {anchor_bearing.x(), anchor_bearing.y(), observed.x(), observed.y()};
   append_pose(&m, T_left_imu);
   append_pose(&m, T_cam_imu);
   return m;
 }
 
-StereoReprojectionResidual::StereoReprojectionResidual(const std::vector<double>& m,
+StereoReprojectionMeasurement StereoReprojectionMeasurement::decode(const std::vector<double>& m) {
+  StereoReprojectionMeasurement out;
+  out.anchor_bearing = Eigen::Vector2d(m[0], m[1]);
+  out.observed = Eigen::Vector2d(m[2], m[3]);
+  out.T_left_imu = pose_at(m, 4);
+  out.T_cam_imu = pose_at(m, 11);
+  return out;
+}
+
+StereoReprojectionResidual::StereoReprojectionResidual(const StereoReprojectionMeasurement& m,
                                                        const Eigen::Matrix2d& whitening)
-    : bearing_(m[0], m[1], 1.0),
-      observed_(m[2], m[3]),
-      T_imu_left_(pose_at(m, 4).inverse()),
-      T_cam_imu_(pose_at(m, 11)),
+    : bearing_(m.anchor_bearing.x(), m.anchor_bearing.y(), 1.0),
+      observed_(m.observed),
+      T_imu_left_(m.T_left_imu.inverse()),
+      T_cam_imu_(m.T_cam_imu),
       whitening_(whitening) {}
 
 std::unique_ptr<ceres::CostFunction> StereoReprojectionFactor::create_cost(
     const FactorRecord& record) const {
   validate_record(*this, record);
-  return std::make_unique<StereoReprojectionCost>(record.measurement, whitening_matrix<2>(record));
+  return std::make_unique<StereoReprojectionCost>(
+      StereoReprojectionMeasurement::decode(record.measurement), whitening_matrix<2>(record));
 }
 
 std::unique_ptr<ceres::CostFunction> StereoDepthFactor::create_cost(
     const FactorRecord& record) const {
   validate_record(*this, record);
   return std::make_unique<ceres::AutoDiffCostFunction<StereoReprojectionResidual, 2, 1>>(
-      new StereoReprojectionResidual(record.measurement, whitening_matrix<2>(record)));
+      new StereoReprojectionResidual(StereoReprojectionMeasurement::decode(record.measurement),
+                                     whitening_matrix<2>(record)));
 }
 
 }  // namespace fmc

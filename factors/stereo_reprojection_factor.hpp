@@ -6,7 +6,7 @@
 //   stereo_reprojection: states (pose i, pose j, inverse depth), j != i;
 //   stereo_depth: the anchor's own right-camera observation, states (inverse
 //                 depth): the pose cancels, only the extrinsics remain.
-// Measurement (18): b_i (2), z_j (2), T_l_imu p, q_xyzw (7), T_c_imu (7).
+// Measurement: StereoReprojectionMeasurement below.
 #pragma once
 
 #include <ceres/autodiff_cost_function.h>
@@ -18,12 +18,24 @@
 
 namespace fmc {
 
-std::vector<double> stereo_reprojection_measurement(const Eigen::Vector2d& anchor_bearing,
-                                                    const Eigen::Vector2d& observed,
-                                                    const Pose& T_left_imu, const Pose& T_cam_imu);
+// What a stereo_reprojection or stereo_depth record measures: the
+// landmark's bearing b_i in the anchor's left camera, its observation z_j in
+// camera c (normalized image coordinates), and the extrinsics. Encoded (18
+// values): b_i (2), z_j (2), T_l_imu p, q_xyzw (7), T_c_imu (7).
+struct StereoReprojectionMeasurement {
+  static constexpr int kSize = 18;
+  Eigen::Vector2d anchor_bearing = Eigen::Vector2d::Zero();
+  Eigen::Vector2d observed = Eigen::Vector2d::Zero();
+  Pose T_left_imu, T_cam_imu;
+
+  std::vector<double> encode() const;
+  // From kSize values (FactorType::create_cost checks the size first).
+  static StereoReprojectionMeasurement decode(const std::vector<double>& values);
+};
 
 struct StereoReprojectionResidual {
-  StereoReprojectionResidual(const std::vector<double>& m, const Eigen::Matrix2d& whitening);
+  StereoReprojectionResidual(const StereoReprojectionMeasurement& m,
+                             const Eigen::Matrix2d& whitening);
 
   // The landmark in the anchor IMU frame, from its inverse depth.
   template <typename T>
@@ -71,7 +83,7 @@ class StereoReprojectionFactor final : public FactorType {
   std::vector<StateKind> state_kinds() const override {
     return {StateKind::kPose, StateKind::kPose, StateKind::kInverseDepth};
   }
-  int measurement_size() const override { return 18; }
+  int measurement_size() const override { return StereoReprojectionMeasurement::kSize; }
   int residual_size() const override { return 2; }
   std::unique_ptr<ceres::CostFunction> create_cost(const FactorRecord& record) const override;
 };
@@ -79,7 +91,7 @@ class StereoReprojectionFactor final : public FactorType {
 class StereoDepthFactor final : public FactorType {
  public:
   std::vector<StateKind> state_kinds() const override { return {StateKind::kInverseDepth}; }
-  int measurement_size() const override { return 18; }
+  int measurement_size() const override { return StereoReprojectionMeasurement::kSize; }
   int residual_size() const override { return 2; }
   std::unique_ptr<ceres::CostFunction> create_cost(const FactorRecord& record) const override;
 };

@@ -26,7 +26,7 @@ function(fmc_add_test name)
 endfunction()
 
 fmc_add_test(core_tests SOURCES core/geometry_test.cpp core/config_test.cpp core/trajectory_io_test.cpp core/euroc_calibration_test.cpp core/order_statistic_test.cpp DEPS fmc_core)
-fmc_add_test(factor_tests SOURCES factors/factor_jacobian_test.cpp factors/registry_test.cpp factors/imu_preintegration_test.cpp factors/imu_preintegration_euroc_test.cpp
+fmc_add_test(factor_tests SOURCES factors/factor_jacobian_test.cpp factors/registry_test.cpp factors/measurement_codec_test.cpp factors/imu_preintegration_test.cpp factors/imu_preintegration_euroc_test.cpp
   factors/tag_photometric_factor_test.cpp DEPS fmc_factors fmc_sim fmc_frontends fmc_eval)
 add_dependencies(factor_tests fmc_altitude_factor)
 fmc_add_test(graph_tests SOURCES graph/factor_graph_test.cpp graph/global_pose_graph_test.cpp graph/atm_estimator_test.cpp graph/joint_tag_estimator_test.cpp graph/marginalization_test.cpp graph/gyro_bias_alignment_test.cpp graph/sliding_window_estimator_test.cpp graph/svio_health_test.cpp graph/svio_real_data_test.cpp graph/svio_start_test.cpp graph/svio_frame_stream_test.cpp graph/tag_search_test.cpp DEPS fmc_graph fmc_sim fmc_eval)

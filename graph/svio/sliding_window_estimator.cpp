@@ -299,9 +299,9 @@ std::optional<SlidingWindowEstimator::Term> SlidingWindowEstimator::imu_term(Fra
                                                                              Frame* j) const {
   if (!settings_.imu.enabled || !j->preintegration || j->preintegration->size() < 2)
     return std::nullopt;
-  FactorRecord record =
-      make_record(settings_.imu, j->t, imu_preintegration_measurement(*j->preintegration),
-                  imu_preintegration_sqrt_information(*j->preintegration));
+  FactorRecord record = make_record(settings_.imu, j->t,
+                                    ImuPreintegrationMeasurement::of(*j->preintegration).encode(),
+                                    imu_preintegration_sqrt_information(*j->preintegration));
   record.keys = {0, 1, 2, 3};
   Term term;
   term.cost = registries_.factors.at(settings_.imu.type).value->create_cost(record);

@@ -34,8 +34,9 @@ std::unique_ptr<ceres::CostFunction> SlidingWindowEstimator::visual_cost(
   const double focal = right ? rig_.right_focal_px : rig_.left_focal_px;
   FactorRecord record =
       make_record(family, stamp,
-                  stereo_reprojection_measurement(bearing, observed, rig_.T_left_imu,
-                                                  right ? rig_.T_right_imu : rig_.T_left_imu),
+                  StereoReprojectionMeasurement{bearing, observed, rig_.T_left_imu,
+                                                right ? rig_.T_right_imu : rig_.T_left_imu}
+                      .encode(),
                   row_major((focal / settings_.pixel_sigma) * noise_shape));
   const FactorType& type = *registries_.factors.at(family.type).value;
   record.keys = std::vector<StateKey>(type.state_kinds().size(), 0);

@@ -34,8 +34,9 @@ class JointProblem {
       for (std::size_t k = 0; k < 4; ++k) {
         const Eigen::Vector3d p_world =
             bundle.T_world_bundle * (tag.T_bundle_tag * tag_corner(tag.size_m, k));
-        residuals_.emplace_back(o.detection.corners[k], p_world, camera.T_cam_imu, camera,
-                                whitening);
+        residuals_.emplace_back(
+            BundleTagMeasurement::of(o.detection.corners[k], p_world, camera.T_cam_imu, camera),
+            whitening);
       }
     }
   }

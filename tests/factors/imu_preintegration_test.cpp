@@ -22,7 +22,7 @@ Eigen::Matrix<double, 15, 1> raw_residual(const ImuPreintegrator& pre, const Pos
                                           const Eigen::Vector3d& v_i, const Pose& T_j,
                                           const Eigen::Vector3d& v_j, const Eigen::Vector3d& ba,
                                           const Eigen::Vector3d& bg) {
-  const ImuPreintegrationResidual residual(imu_preintegration_measurement(pre),
+  const ImuPreintegrationResidual residual(ImuPreintegrationMeasurement::of(pre),
                                            Matrix15d::Identity());
   double pi[7], pj[7];
   pose_to_parameters(T_i, pi);

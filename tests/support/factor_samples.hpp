@@ -121,7 +121,7 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
     FactorSample s;
     s.record.type = "bundle_tag";
     s.record.keys = {0};
-    s.record.measurement = bundle_tag_measurement(pixel, p_world, T_cam_body, camera);
+    s.record.measurement = BundleTagMeasurement::of(pixel, p_world, T_cam_body, camera).encode();
     s.record.sqrt_information = random_sqrt_information(rng, 2);
     s.truth = {pose_block(T_world_body)};
     s.hold_constant = {false};
@@ -168,7 +168,7 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
     FactorSample s;
     s.record.type = "imu_preintegration";
     s.record.keys = {0, 1, 2, 3};
-    s.record.measurement = imu_preintegration_measurement(pre);
+    s.record.measurement = ImuPreintegrationMeasurement::of(pre).encode();
     s.record.sqrt_information = imu_preintegration_sqrt_information(pre);
     s.truth = {pose_block(T_i), speed_bias(v_i), pose_block(T_j), speed_bias(v_j)};
     s.hold_constant = {true, true, false, false};  // state i fixes the gauge
@@ -204,7 +204,7 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
     s.record.type = same_keyframe ? "stereo_depth" : "stereo_reprojection";
     s.record.keys = same_keyframe ? std::vector<StateKey>{2} : std::vector<StateKey>{0, 1, 2};
     s.record.measurement =
-        stereo_reprojection_measurement(bearing, observed, T_left_imu, T_cam_imu);
+        StereoReprojectionMeasurement{bearing, observed, T_left_imu, T_cam_imu}.encode();
     s.record.sqrt_information = {430.0 / 1.5, 0.0, 0.0, 430.0 / 1.5};
     if (same_keyframe) {
       s.truth = {{1.0 / d}};
