@@ -76,7 +76,9 @@ FmcSvilPipeline::FmcSvilPipeline(const ConfigNode& pipeline, const CameraChain& 
   if (!has_atm) return;
   if (!tag_map)
     pipeline["atm"].fail("no tag map: give one (--tag-map, or tag_map: in the pipeline)");
-  const AtmSettings atm = read_atm_settings(pipeline["atm"]);
+  AtmSettings atm = read_atm_settings(pipeline["atm"]);
+  if (const auto corner = pipeline["atm"].find("corner_factor"))
+    atm.joint.corner_factor = corner_factor_type(registries, *corner);
   tag_search_ = std::make_unique<TagSearchPlanner>(atm.search, cameras, *tag_map);
   atm_ = std::make_unique<AtmEstimator>(atm, cameras, std::move(*tag_map));
   fusion_ = std::make_unique<GlobalPoseGraph>(pipeline["fusion"], registries);

@@ -62,10 +62,12 @@ AtmCase read_atm_case(const ConfigNode& node) {
 }
 
 AtmSettings read_atm_settings(const ConfigNode& n) {
+  // corner_factor names a registered type: the pipeline resolves it
+  // (corner_factor_type).
   n.expect_keys({"detector", "estimator", "stereo_gate_m", "corner_sigma_px", "huber_px",
-                 "max_iterations", "min_ambiguity_ratio", "max_position_sigma_m", "parallel",
-                 "photometric", "min_tag_views", "union_choice", "search", "stereo_scale_gate",
-                 "stereo_scale_min_disparity_px"});
+                 "corner_factor", "max_iterations", "min_ambiguity_ratio", "max_position_sigma_m",
+                 "parallel", "photometric", "min_tag_views", "union_choice", "search",
+                 "stereo_scale_gate", "stereo_scale_min_disparity_px"});
   AtmSettings s;
   if (const auto d = n.find("detector")) s.detector = read_tag_detector_settings(*d);
   if (const auto e = n.find("estimator")) s.estimator = read_atm_case(*e);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/error.hpp"
 #include "core/pose_manifold.hpp"
 #include "factors/bundle_tag_factor.hpp"
 
@@ -26,7 +27,7 @@ class JointProblem {
     options_.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     options_.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     loss_ = std::make_unique<ceres::HuberLoss>(settings.huber_px / settings.corner_sigma_px);
-    const Eigen::Matrix2d whitening = Eigen::Matrix2d::Identity() / settings.corner_sigma_px;
+    const double whitening = 1.0 / settings.corner_sigma_px;
     for (const auto& o : observations) {
       const TagBundle& bundle = map.bundles[o.bundle];
       const TagInBundle& tag = bundle.tags[o.tag];
@@ -34,14 +35,21 @@ class JointProblem {
       for (std::size_t k = 0; k < 4; ++k) {
         const Eigen::Vector3d p_world =
             bundle.T_world_bundle * (tag.T_bundle_tag * tag_corner(tag.size_m, k));
-        residuals_.emplace_back(
-            BundleTagMeasurement::of(o.detection.corners[k], p_world, camera.T_cam_imu, camera),
-            whitening);
+        FactorRecord record;
+        record.type = "bundle_tag";
+        record.source = "atm";
+        record.group = "tag_corners";
+        record.keys = {0};
+        record.measurement =
+            BundleTagMeasurement::of(o.detection.corners[k], p_world, camera.T_cam_imu, camera)
+                .encode();
+        record.sqrt_information = {whitening, 0.0, 0.0, whitening};
+        records_.push_back(std::move(record));
       }
     }
   }
 
-  int corners() const { return static_cast<int>(residuals_.size()); }
+  int corners() const { return static_cast<int>(records_.size()); }
 
   Solution solve(const Pose& start, ceres::Problem** kept = nullptr, double* block = nullptr) {
     double local[kPoseParameterSize];
@@ -49,8 +57,8 @@ class JointProblem {
     pose_to_parameters(start, x);
     auto problem = std::make_unique<ceres::Problem>(options_);
     problem->AddParameterBlock(x, kPoseParameterSize, &manifold_);
-    for (const auto& r : residuals_)
-      problem->AddResidualBlock(BundleTagCornerResidual::create(r), loss_.get(), x);
+    for (const FactorRecord& r : records_)
+      problem->AddResidualBlock(settings_.corner_factor->create_cost(r).release(), loss_.get(), x);
     ceres::Solver::Options solver;
     solver.max_num_iterations = settings_.max_iterations;
     solver.linear_solver_type = ceres::DENSE_QR;
@@ -70,10 +78,22 @@ class JointProblem {
   ceres::Problem::Options options_;
   std::unique_ptr<ceres::LossFunction> loss_;
   PoseManifold manifold_;
-  std::vector<BundleTagCornerResidual> residuals_;
+  std::vector<FactorRecord> records_;  // one per corner
 };
 
 }  // namespace
+
+std::shared_ptr<const FactorType> corner_factor_type(const Registries& registries,
+                                                     const ConfigNode& node) {
+  const std::string name = node.as<std::string>();
+  const std::shared_ptr<const FactorType> type = registries.factors.at(name, &node).value;
+  if (type->state_kinds() != std::vector<StateKind>{StateKind::kPose} ||
+      type->measurement_size() != BundleTagMeasurement::kSize || type->residual_size() != 2)
+    node.fail("factor type '" + name +
+              "' cannot be a tag corner's factor: it must tie one pose, take the 21-value "
+              "bundle_tag measurement and give a pixel residual (2)");
+  return type;
+}
 
 JointTagEstimate estimate_joint_tag_pose(const std::vector<TagObservation>& observations,
                                          const TagMap& map, const CameraChain& cameras,

@@ -6,12 +6,16 @@
 // planar start over the cost of the solution) and the RMS reprojection error.
 #pragma once
 
+#include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "core/calibration.hpp"
 #include "core/pose.hpp"
 #include "core/tag_map.hpp"
+#include "factors/bundle_tag_factor.hpp"
+#include "factors/registries.hpp"
 #include "frontends/tag_pose.hpp"
 
 namespace fmc {
@@ -20,7 +24,17 @@ struct JointTagSettings {
   double corner_sigma_px = 0.25;  // corner noise (rendered: 0.2-0.3 px): whitening, covariance
   double huber_px = 1.5;          // robust loss threshold, pixels
   int max_iterations = 20;
+  // The factor type of each corner (`atm.corner_factor`, from the registry):
+  // it ties the body's world pose and takes a BundleTagMeasurement, as
+  // bundle_tag (the default) does.
+  std::shared_ptr<const FactorType> corner_factor = std::make_shared<BundleTagFactor>();
 };
+
+// The registered type `node` names (`atm.corner_factor`) as the joint
+// estimator's corner factor; fails naming the line when it is unknown or does
+// not tie one pose and take the bundle_tag measurement.
+std::shared_ptr<const FactorType> corner_factor_type(const Registries& registries,
+                                                     const ConfigNode& node);
 
 struct JointTagEstimate {
   Pose T_world_body;

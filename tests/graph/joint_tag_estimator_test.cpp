@@ -11,6 +11,7 @@
 #include "core/camera_model.hpp"
 #include "core/so3.hpp"
 #include "frontends/tag_pose.hpp"
+#include "tests/support/error_message.hpp"
 
 namespace fmc {
 namespace {
@@ -171,6 +172,24 @@ TEST(JointTagEstimator, TheLeastCostMinimumWinsAndTheOtherSetsTheAmbiguity) {
     EXPECT_NEAR(both.cost, lower.cost, 1e-6 * lower.cost);
     EXPECT_NEAR(both.ambiguity_ratio, ratio, 1e-3 * ratio);
   }
+}
+
+// The corner factor comes from the registry by name (`atm.corner_factor`):
+// bundle_tag, or a type that takes its place (one pose, the same
+// measurement); anything else fails naming the line.
+TEST(JointTagEstimator, TheCornerFactorIsARegisteredTypeThatFits) {
+  const auto registries = make_registries();
+  const auto type_of = [&](const std::string& name) {
+    return corner_factor_type(
+        *registries, ConfigNode::parse("corner_factor: " + name, "atm.yaml")["corner_factor"]);
+  };
+  EXPECT_EQ(type_of("bundle_tag")->measurement_size(), BundleTagMeasurement::kSize);
+  EXPECT_NE(test::error_of([&] { type_of("bundle_tg"); }).find("did you mean 'bundle_tag'"),
+            std::string::npos);
+  EXPECT_EQ(test::error_of([&] { type_of("absolute_pose"); }),
+            "atm.yaml:1: corner_factor: factor type 'absolute_pose' cannot be a tag corner's "
+            "factor: it must tie one pose, take the 21-value bundle_tag measurement and give a "
+            "pixel residual (2)");
 }
 
 }  // namespace
