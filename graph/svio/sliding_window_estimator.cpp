@@ -11,7 +11,6 @@
 #include "core/pose_manifold.hpp"
 #include "core/so3.hpp"
 #include "factors/stereo_reprojection_factor.hpp"
-#include "graph/solver/factor_group_spec.hpp"
 #include "graph/solver/marginalization.hpp"
 #include "graph/solver/tangent_jacobian.hpp"
 #include "graph/svio/gyro_bias_alignment.hpp"
@@ -104,101 +103,6 @@ SlidingWindowEstimator::SlidingWindowEstimator(SlidingWindowSettings settings,
     measurement_losses_.push_back(
         family_loss(registries_, WindowFactorSettings{true, m.type, m.loss_yaml, m.weight}));
   }
-}
-
-void SlidingWindowEstimator::add_measurement(const std::string& source, TimeNs t,
-                                             const std::vector<double>& values) {
-  bool taken = false;
-  for (std::size_t i = 0; i < settings_.measurement_factors.size(); ++i) {
-    const WindowMeasurementFactorSettings& m = settings_.measurement_factors[i];
-    if (m.source != source) continue;
-    const int size = measurement_types_[i]->measurement_size();
-    if (static_cast<int>(values.size()) != size)
-      throw Error("measurement '" + source + "' at " + format_seconds(t) + " s: has " +
-                  std::to_string(values.size()) + " values, factor '" + m.type + "' takes " +
-                  std::to_string(size));
-    taken = true;
-  }
-  if (!taken) {
-    ++statistics_.measurements_unused;
-    return;
-  }
-  for (const double v : values)
-    if (!std::isfinite(v))
-      throw Error("measurement '" + source + "' at " + format_seconds(t) + " s: non-finite value");
-  // Sources arrive in stamp order; one that does not is put in its place.
-  auto at = pending_measurements_.end();
-  while (at != pending_measurements_.begin() && std::prev(at)->t > t) --at;
-  pending_measurements_.insert(at, {source, t, values});
-}
-
-void SlidingWindowEstimator::attach_measurements(Frame* frame) {
-  if (pending_measurements_.empty()) return;
-  double longest_s = 0.0;
-  for (std::size_t i = 0; i < settings_.measurement_factors.size(); ++i) {
-    const WindowMeasurementFactorSettings& m = settings_.measurement_factors[i];
-    longest_s = std::max(longest_s, m.max_time_difference_s);
-    const bool has = std::any_of(frame->measurements.begin(), frame->measurements.end(),
-                                 [&](const Frame::Measurement& a) { return a.factor == i; });
-    if (has) continue;
-    const TimeNs tolerance = seconds_to_ns(m.max_time_difference_s);
-    auto nearest = pending_measurements_.end();
-    for (auto it = pending_measurements_.begin(); it != pending_measurements_.end(); ++it) {
-      if (it->source != m.source) continue;
-      const TimeNs d = std::abs(it->t - frame->t);
-      if (d <= tolerance &&
-          (nearest == pending_measurements_.end() || d < std::abs(nearest->t - frame->t)))
-        nearest = it;
-    }
-    if (nearest == pending_measurements_.end()) continue;
-    frame->measurements.push_back({i, nearest->t, nearest->values});
-    ++statistics_.measurements_attached;
-    // A measurement ties one keyframe: several factors of one source share it.
-    bool shared = false;
-    for (std::size_t j = i + 1; j < settings_.measurement_factors.size(); ++j)
-      shared |= settings_.measurement_factors[j].source == m.source;
-    if (!shared) pending_measurements_.erase(nearest);
-  }
-  // What no later keyframe can come near any more is spent.
-  const TimeNs oldest_useful = frame->t - seconds_to_ns(longest_s);
-  while (!pending_measurements_.empty() && pending_measurements_.front().t < oldest_useful) {
-    pending_measurements_.pop_front();
-    ++statistics_.measurements_unused;
-  }
-}
-
-bool SlidingWindowEstimator::poses_measured() const {
-  for (const auto& type : measurement_types_) {
-    const std::vector<StateKind> kinds = type->state_kinds();
-    if (std::find(kinds.begin(), kinds.end(), StateKind::kPose) != kinds.end()) return true;
-  }
-  return false;
-}
-
-std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::measurement_terms(
-    Frame* frame) const {
-  std::vector<Term> terms;
-  for (const Frame::Measurement& a : frame->measurements) {
-    const WindowMeasurementFactorSettings& m = settings_.measurement_factors[a.factor];
-    const FactorType& type = *measurement_types_[a.factor];
-    FactorRecord record;
-    record.type = m.type;
-    record.source = m.source;
-    record.group = m.group;
-    record.stamp = a.t;
-    record.measurement = a.values;
-    record.sqrt_information = diagonal_sqrt_information(m.sigma);
-    Term term;
-    for (const StateKind kind : type.state_kinds()) {
-      record.keys.push_back(record.keys.size());
-      term.blocks.push_back(kind == StateKind::kPose ? frame->pose.data()
-                                                     : frame->speed_bias.data());
-    }
-    term.cost = type.create_cost(record);
-    term.loss = measurement_losses_[a.factor].get();
-    terms.push_back(std::move(term));
-  }
-  return terms;
 }
 
 SlidingWindowEstimator::~SlidingWindowEstimator() = default;
