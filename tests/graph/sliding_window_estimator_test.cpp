@@ -789,7 +789,7 @@ TEST(SlidingWindowEstimator, APluginFactorListedInTheWindowHoldsItsState) {
   ASSERT_EQ(with_baro.measurement_factors.size(), 1u);
   EXPECT_EQ(with_baro.measurement_factors[0].source, "baro");
   const Scene scene = make_scene(false);
-  constexpr double kOffsetM = 0.3, kEnd = 12.0;
+  constexpr double kOffsetM = 0.3, kEnd = 8.0;  // past the take-off, 10+ marginalisations
   const auto feed = [&](SlidingWindowEstimator& window, TimeNs t) {
     const double z = scene.path.state(ns_to_seconds(t)).T_world_body.p.z();
     window.add_measurement("baro", t, {z + kOffsetM});
