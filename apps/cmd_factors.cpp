@@ -5,6 +5,8 @@
 #include "factors/registries.hpp"
 #include "graph/fusion/global_pose_graph.hpp"
 #include "graph/svio/sliding_window_estimator.hpp"
+#include "graph/tags/joint_tag_estimator.hpp"
+#include "graph/tags/photometric_tag_refiner.hpp"
 
 namespace fmc {
 namespace {
@@ -43,6 +45,9 @@ std::string graphs_taking(const FactorType& type) {
     case WindowFactorRole::kKeyframeMeasurement:
       window = "svio.window.factors (on a keyframe, with source:)";
       break;
+    case WindowFactorRole::kPrior:
+      window = "svio.window.factors (the marginalisation prior)";
+      break;
     case WindowFactorRole::kNone:
       break;
   }
@@ -57,9 +62,16 @@ std::string graphs_taking(const FactorType& type) {
     case FusionFactorRole::kNone:
       break;
   }
-  if (window.empty() && fusion.empty()) return "none of the YAML-built graphs (states it ties)";
-  if (window.empty() || fusion.empty()) return window + fusion;
-  return window + "; " + fusion;
+  std::vector<std::string> graphs;
+  for (const std::string& g : {window, fusion})
+    if (!g.empty()) graphs.push_back(g);
+  if (fits_corner_factor(type)) graphs.push_back("atm.corner_factor (the joint tag solve)");
+  if (fits_photometric_factor(type))
+    graphs.push_back("atm.photometric.factor (the photometric refinement)");
+  if (graphs.empty()) return "none of the YAML-built graphs (states it ties)";
+  std::string out;
+  for (const std::string& g : graphs) out += (out.empty() ? "" : "; ") + g;
+  return out;
 }
 
 }  // namespace
@@ -83,6 +95,7 @@ int run_factors(int argc, const char* const* argv) {
     std::string ties;
     for (const StateKind& k : entry.value->state_kinds())
       ties += (ties.empty() ? "" : ", ") + std::string(k.name);
+    if (entry.value->variable_arity()) ties = "the states each record lists";
     return "ties: " + ties + "; in: " + graphs_taking(*entry.value);
   });
   print_registry(

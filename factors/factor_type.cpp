@@ -12,16 +12,21 @@ void validate_record(const FactorType& type, const FactorRecord& record) {
     throw Error("factor record of type '" + record.type + "' (group '" + record.group +
                 "'): " + what);
   };
-  if (record.keys.size() != type.state_kinds().size()) {
+  if (!type.variable_arity() && record.keys.size() != type.state_kinds().size()) {
     fail("expects " + std::to_string(type.state_kinds().size()) + " state keys, has " +
          std::to_string(record.keys.size()));
   }
-  if (static_cast<int>(record.measurement.size()) != type.measurement_size()) {
+  if (type.measurement_size() != FactorType::kVariableSize &&
+      static_cast<int>(record.measurement.size()) != type.measurement_size()) {
     fail("expects a measurement of " + std::to_string(type.measurement_size()) + " values, has " +
          std::to_string(record.measurement.size()));
   }
   const int n = type.residual_size();
-  if (static_cast<int>(record.sqrt_information.size()) != n * n) {
+  if (n == FactorType::kVariableSize) {
+    if (record.sqrt_information.size() != 1)
+      fail("expects a scalar sqrt-information (its residual size varies), has " +
+           std::to_string(record.sqrt_information.size()) + " values");
+  } else if (static_cast<int>(record.sqrt_information.size()) != n * n) {
     fail("expects a " + std::to_string(n) + "x" + std::to_string(n) + " sqrt-information, has " +
          std::to_string(record.sqrt_information.size()) + " values");
   }

@@ -4,9 +4,11 @@
 
 #include "factors/bundle_tag_factor.hpp"
 #include "factors/imu_preintegration.hpp"
+#include "factors/marginalization_prior.hpp"
 #include "factors/plugin_api.hpp"
 #include "factors/pose_factors.hpp"
 #include "factors/stereo_reprojection_factor.hpp"
+#include "factors/tag_photometric_factor.hpp"
 
 namespace fmc {
 namespace {
@@ -128,6 +130,10 @@ void register_builtins(Registries& r) {
                      "a landmark's inverse depth along its anchor bearing (1/m)",
                      {},
                      StateKind::kInverseDepth});
+  r.state_kinds.add({StateKind::kTagResponse.name,
+                     "one tag's black level and contrast in one camera [a, b] (DN)",
+                     {},
+                     StateKind::kTagResponse});
   std::vector<ConfigKeyDoc> pose_keys = common_factor_keys();
   r.factors.add({"relative_pose",
                  "Eq. 24: odometry motion T_k^-1 T_k+1 between consecutive world poses (6-dof)",
@@ -150,6 +156,19 @@ void register_builtins(Registries& r) {
                  "Eq. 17 in the anchor keyframe: its right-camera observation of a landmark "
                  "(constrains the inverse depth through the extrinsics)",
                  pose_keys, std::make_shared<StereoDepthFactor>()});
+  r.factors.add(
+      {"tag_photometric_patch",
+       "Case 4's photometric refinement: the pixels of one tag in one camera against "
+       "the body's world pose and the tag's response (Huber per pixel inside)",
+       {{"name", "group name (default: the type)"}, {"weight", "W | {policy: fixed, value: W}"}},
+       std::make_shared<TagPhotometricPatchFactor>()});
+  r.factors.add({"marginalization_prior",
+                 "Eq. 14's prior {r_p, H_p}: the Schur complement of the states the window "
+                 "marginalises, a linear residual on the states it keeps (any number and kinds)",
+                 {{"name", "group name (default: the type)"},
+                  {"weight", "W | {policy: fixed, value: W}"},
+                  {"loss", "{type: huber|cauchy|tukey|trivial, scale: S}"}},
+                 std::make_shared<MarginalizationPriorFactor>()});
 
   const std::vector<ConfigKeyDoc> no_scale = {};
   const std::vector<ConfigKeyDoc> with_scale = {

@@ -14,5 +14,6 @@ const PoseManifold pose_manifold;
 const StateKind StateKind::kPose{"pose", 7, 6, &pose_manifold};
 const StateKind StateKind::kSpeedBias{"speed_bias", 9, 9, nullptr};
 const StateKind StateKind::kInverseDepth{"inverse_depth", 1, 1, nullptr};
+const StateKind StateKind::kTagResponse{"tag_response", 2, 2, nullptr};
 
 }  // namespace fmc

@@ -25,6 +25,8 @@ struct StateKind {
   static const StateKind kSpeedBias;
   // A landmark's inverse depth along its anchor bearing, 1/m.
   static const StateKind kInverseDepth;
+  // One tag's black level and contrast in one camera [a, b] (DN), Euclidean.
+  static const StateKind kTagResponse;
 };
 
 // Kinds are told apart by name: a plugin's kind must not reuse one.

@@ -2,6 +2,9 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <string>
+
+#include "core/error.hpp"
 
 namespace fmc {
 
@@ -147,6 +150,102 @@ bool TagPhotometricPatchCost::Evaluate(double const* const* parameters, double* 
     residuals[i] = r;
   }
   return true;
+}
+
+namespace {
+
+void append_raw(const Pose& pose, std::vector<double>* out) {
+  out->insert(out->end(), pose.p.data(), pose.p.data() + 3);
+  out->insert(out->end(), pose.q.coeffs().data(), pose.q.coeffs().data() + 4);
+}
+
+Pose raw_pose(const double* v) {
+  Pose pose;
+  pose.p = Eigen::Map<const Eigen::Vector3d>(v);
+  pose.q.coeffs() = Eigen::Map<const Eigen::Vector4d>(v + 3);
+  return pose;
+}
+
+constexpr std::size_t kPixelValues = 6;
+constexpr std::size_t kFixedValues = 1 + 1 + 7 + 7 + 2;  // cells, size, two poses, sigma, huber
+
+}  // namespace
+
+std::vector<double> TagPhotometricPatchMeasurement::encode() const {
+  std::vector<double> out;
+  out.reserve(kFixedValues + pattern.white.size() + kPixelValues * samples.size());
+  out.push_back(pattern.cells);
+  for (const std::uint8_t w : pattern.white) out.push_back(w);
+  out.push_back(tag_size_m);
+  append_raw(T_world_tag, &out);
+  append_raw(T_cam_body, &out);
+  out.push_back(sigma_dn);
+  out.push_back(huber_threshold);
+  for (const TagPixelSample& p : samples) {
+    out.push_back(p.intensity_dn);
+    out.insert(out.end(), p.ray_cam.data(), p.ray_cam.data() + 3);
+    out.push_back(p.half_footprint_x_m);
+    out.push_back(p.half_footprint_y_m);
+  }
+  return out;
+}
+
+TagPhotometricPatchMeasurement TagPhotometricPatchMeasurement::decode(
+    const std::vector<double>& values) {
+  const auto fail = [](const std::string& what) {
+    throw Error("tag_photometric_patch measurement: " + what);
+  };
+  if (values.empty()) fail("empty");
+  const double cells = values[0];
+  if (!(cells >= 3.0 && cells <= 64.0) || cells != std::floor(cells))
+    fail("pattern of " + std::to_string(cells) + " cells (3 to 64)");
+  const auto n = static_cast<std::size_t>(cells);
+  const std::size_t fixed = kFixedValues + n * n;
+  if (values.size() < fixed || (values.size() - fixed) % kPixelValues != 0)
+    fail(std::to_string(values.size()) + " values do not make a " + std::to_string(n) + "x" +
+         std::to_string(n) + " pattern and whole pixels");
+  TagPhotometricPatchMeasurement m;
+  m.pattern.cells = static_cast<int>(n);
+  std::size_t at = 1;
+  for (std::size_t i = 0; i < n * n; ++i) {
+    const double w = values[at++];
+    if (w != 0.0 && w != 1.0) fail("pattern cells must be 0 (black) or 1 (white)");
+    m.pattern.white.push_back(static_cast<std::uint8_t>(w));
+  }
+  m.tag_size_m = values[at++];
+  m.T_world_tag = raw_pose(&values[at]);
+  at += 7;
+  m.T_cam_body = raw_pose(&values[at]);
+  at += 7;
+  m.sigma_dn = values[at++];
+  m.huber_threshold = values[at++];
+  if (!(m.tag_size_m > 0.0)) fail("tag size must be positive");
+  if (!(m.sigma_dn > 0.0)) fail("sigma_dn must be positive");
+  while (at < values.size()) {
+    TagPixelSample p;
+    p.intensity_dn = values[at];
+    p.ray_cam = Eigen::Vector3d(values[at + 1], values[at + 2], values[at + 3]);
+    p.half_footprint_x_m = values[at + 4];
+    p.half_footprint_y_m = values[at + 5];
+    m.samples.push_back(p);
+    at += kPixelValues;
+  }
+  if (m.samples.empty()) fail("no pixels");
+  return m;
+}
+
+std::unique_ptr<ceres::CostFunction> TagPhotometricPatchFactor::create_cost(
+    const FactorRecord& record) const {
+  validate_record(*this, record);
+  TagPhotometricPatchMeasurement m = TagPhotometricPatchMeasurement::decode(record.measurement);
+  const double s = std::sqrt(record.weight) * record.sqrt_information[0];
+  if (!(s > 0.0))
+    throw Error("tag_photometric_patch: sqrt-information and weight must be positive");
+  // s = 1 (the refiner's records) keeps sigma_dn as it is, bit for bit.
+  const double sigma_dn = s == 1.0 ? m.sigma_dn : m.sigma_dn / s;
+  return std::make_unique<TagPhotometricPatchCost>(
+      std::move(m.samples), std::make_shared<const TagPattern>(std::move(m.pattern)), m.tag_size_m,
+      m.T_world_tag, m.T_cam_body, sigma_dn, m.huber_threshold);
 }
 
 }  // namespace fmc

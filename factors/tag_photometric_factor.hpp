@@ -22,6 +22,7 @@
 
 #include "core/pose.hpp"
 #include "core/tag_pattern.hpp"
+#include "factors/factor_type.hpp"
 
 namespace fmc {
 
@@ -72,6 +73,37 @@ class TagPhotometricPatchCost final : public ceres::CostFunction {
   double tag_size_m_;
   Pose T_tag_world_, T_body_cam_;
   double sigma_dn_, huber_threshold_;
+};
+
+// The measurement of a tag_photometric_patch record: the tag (pattern, size,
+// world pose), the camera (T_cam_body), the noise and Huber threshold (in
+// sigmas), and the pixels. Layout: [cells, white (cells^2), size_m,
+// T_world_tag (p, q_xyzw), T_cam_body (p, q_xyzw), sigma_dn, huber, then per
+// pixel intensity, ray (3), half footprint x, y]. Poses are copied as they are
+// (not renormalised), so a record rebuilds its cost bit for bit.
+struct TagPhotometricPatchMeasurement {
+  TagPattern pattern;
+  double tag_size_m = 0.0;
+  Pose T_world_tag, T_cam_body;
+  double sigma_dn = 1.0, huber_threshold = 0.0;
+  std::vector<TagPixelSample> samples;
+
+  std::vector<double> encode() const;
+  // Throws fmc::Error on values that are no such measurement.
+  static TagPhotometricPatchMeasurement decode(const std::vector<double>& values);
+};
+
+// The registered tag_photometric_patch: ties a body pose and the tag's
+// response [a, b] in that camera (StateKind::kTagResponse); one residual per
+// pixel; the record's scalar sqrt-information divides sigma_dn.
+class TagPhotometricPatchFactor final : public FactorType {
+ public:
+  std::vector<StateKind> state_kinds() const override {
+    return {StateKind::kPose, StateKind::kTagResponse};
+  }
+  int measurement_size() const override { return kVariableSize; }
+  int residual_size() const override { return kVariableSize; }
+  std::unique_ptr<ceres::CostFunction> create_cost(const FactorRecord& record) const override;
 };
 
 }  // namespace fmc

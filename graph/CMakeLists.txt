@@ -5,6 +5,7 @@
 # graph (Sec. 3.4); fmc_svil_pipeline the three together.
 fmc_add_library(fmc_graph
   SOURCES solver/factor_graph.cpp solver/factor_group_spec.cpp solver/marginalization.cpp
+    solver/problem_builder.cpp
     svio/sliding_window_estimator.cpp svio/sliding_window_settings.cpp
     svio/sliding_window_landmarks.cpp svio/sliding_window_measurements.cpp svio/sliding_window_solve.cpp svio/sliding_window_restart.cpp
     svio/svio_health.cpp svio/svio_odometry.cpp

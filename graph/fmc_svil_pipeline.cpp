@@ -79,6 +79,10 @@ FmcSvilPipeline::FmcSvilPipeline(const ConfigNode& pipeline, const CameraChain& 
   AtmSettings atm = read_atm_settings(pipeline["atm"]);
   if (const auto corner = pipeline["atm"].find("corner_factor"))
     atm.joint.corner_factor = corner_factor_type(registries, *corner);
+  if (const auto photometric = pipeline["atm"].find("photometric")) {
+    if (const auto factor = photometric->find("factor"))
+      atm.photometric.pixel_factor = photometric_factor_type(registries, *factor);
+  }
   tag_search_ = std::make_unique<TagSearchPlanner>(atm.search, cameras, *tag_map);
   atm_ = std::make_unique<AtmEstimator>(atm, cameras, std::move(*tag_map));
   fusion_ = std::make_unique<GlobalPoseGraph>(pipeline["fusion"], registries);

@@ -15,6 +15,7 @@
 #include "core/error.hpp"
 #include "core/output_file.hpp"
 #include "core/pose_manifold.hpp"
+#include "graph/solver/problem_builder.hpp"
 #include "graph/solver/tangent_jacobian.hpp"
 
 namespace fmc {
@@ -135,11 +136,8 @@ void FactorGraph::add_record(FactorRecord record) {
 
 SolveReport FactorGraph::solve(const Registries& registries, const SolverSettings& settings) {
   const auto start = std::chrono::steady_clock::now();
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.enable_fast_removal = false;
-  ceres::Problem problem(problem_options);
+  ProblemBuilder builder;
+  ceres::Problem& problem = builder.problem();
 
   std::map<std::string, GroupLoss> losses;
   for (const auto& [name, group] : groups_) {
@@ -150,32 +148,22 @@ SolveReport FactorGraph::solve(const Registries& registries, const SolverSetting
     losses[name].loss = std::make_unique<ceres::LossFunctionWrapper>(scaled, ceres::TAKE_OWNERSHIP);
   }
 
-  std::map<StateKey, bool> added;
   std::vector<double*> blocks;
   std::vector<double*> free_blocks;  // in the order added (deterministic)
   for (const auto& record : records_) {
     bool any_free = false;
     for (const StateKey key : record.keys) any_free = any_free || !state(key).constant;
     if (!any_free) continue;
-    const auto& type = registries.factors.at(record.type).value;
-    std::unique_ptr<ceres::CostFunction> cost = type->create_cost(record);
     blocks.clear();
     for (const StateKey key : record.keys) {
       StateBlock& s = state(key);
       blocks.push_back(s.values.data());
-      if (added.emplace(key, true).second) {
-        problem.AddParameterBlock(s.values.data(), static_cast<int>(s.values.size()));
-        if (s.kind.manifold) problem.SetManifold(s.values.data(), mutable_manifold(s.kind));
-        if (s.constant) {
-          problem.SetParameterBlockConstant(s.values.data());
-        } else {
-          free_blocks.push_back(s.values.data());
-        }
-      }
+      if (builder.add_state(s.values.data(), s.kind, s.constant) && !s.constant)
+        free_blocks.push_back(s.values.data());
     }
     GroupLoss& group_loss = losses.at(record.group);
-    group_loss.blocks.push_back(
-        problem.AddResidualBlock(cost.release(), group_loss.loss.get(), blocks));
+    group_loss.blocks.push_back(builder.add_factor(*registries.factors.at(record.type).value,
+                                                   record, blocks, group_loss.loss.get()));
   }
 
   SolveReport report;

@@ -35,6 +35,11 @@ FactorGroupSpec read_factor_group(const ConfigNode& entry, const Registries& reg
   if (const auto weight = entry.find("weight"))
     spec.policy = registries.create_weight_policy(*weight);
   const int n = spec.factor->residual_size();
+  if (n == FactorType::kVariableSize) {
+    if (entry.find("sigma"))
+      entry["sigma"].fail("'" + spec.type + "' sets its residual's size and noise per record");
+    return spec;
+  }
   spec.sigma.assign(static_cast<std::size_t>(n), 1.0);
   if (const auto sigma = entry.find("sigma")) {
     if (sigma->is_scalar()) {
@@ -47,6 +52,17 @@ FactorGroupSpec read_factor_group(const ConfigNode& entry, const Registries& reg
     }
   }
   return spec;
+}
+
+std::shared_ptr<const FactorType> registered_factor_type(const Registries& registries,
+                                                         const ConfigNode& node,
+                                                         bool (*fits)(const FactorType&),
+                                                         const std::string& role,
+                                                         const std::string& requirement) {
+  const std::string name = node.as<std::string>();
+  const std::shared_ptr<const FactorType> type = registries.factors.at(name, &node).value;
+  if (!fits(*type)) node.fail("factor type '" + name + "' cannot be " + role + ": " + requirement);
+  return type;
 }
 
 std::vector<double> diagonal_sqrt_information(const std::vector<double>& sigma) {

@@ -32,6 +32,15 @@ struct FactorGroupSpec {
 FactorGroupSpec read_factor_group(const ConfigNode& entry, const Registries& registries,
                                   const std::vector<std::string>& graph_keys = {});
 
+// The registered type a one-type key names (`atm.corner_factor`,
+// `atm.photometric.factor`); fails naming the line when it is unknown or
+// `fits` refuses it: "factor type 'T' cannot be <role>: <requirement>".
+std::shared_ptr<const FactorType> registered_factor_type(const Registries& registries,
+                                                         const ConfigNode& node,
+                                                         bool (*fits)(const FactorType&),
+                                                         const std::string& role,
+                                                         const std::string& requirement);
+
 // Row-major diagonal square-root information 1 / sigma_i.
 std::vector<double> diagonal_sqrt_information(const std::vector<double>& sigma);
 

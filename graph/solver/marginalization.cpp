@@ -24,8 +24,9 @@ Eigen::MatrixXd pseudo_inverse(const Eigen::MatrixXd& A, double eps = 1e-10) {
 
 }  // namespace
 
-MarginalizationPrior::MarginalizationPrior(const std::vector<MarginalizationTerm>& terms,
-                                           const std::vector<MarginalizationBlock>& blocks) {
+Marginalization marginalize(const std::vector<MarginalizationTerm>& terms,
+                            const std::vector<MarginalizationBlock>& blocks) {
+  Marginalization out;
   // Tangent layout: kept blocks first, then dropped ones.
   std::map<const double*, std::pair<int, int>> layout;  // values -> (offset, tangent)
   std::map<const double*, const MarginalizationBlock*> by_values;
@@ -33,19 +34,15 @@ MarginalizationPrior::MarginalizationPrior(const std::vector<MarginalizationTerm
   for (const bool drop : {false, true}) {
     for (const auto& b : blocks) {
       if (b.drop != drop) continue;
-      const int tangent = b.manifold ? b.manifold->TangentSize() : b.ambient_size;
+      const int tangent = b.kind.tangent_size;
       layout[b.values] = {total, tangent};
       by_values[b.values] = &b;
       total += tangent;
       if (!drop) {
-        Kept k;
-        k.ambient = b.ambient_size;
-        k.tangent = tangent;
-        k.offset = kept_size;
-        k.manifold = b.manifold;
-        k.linearization_point.assign(b.values, b.values + b.ambient_size);
-        blocks_.push_back(k);
-        kept_.push_back(b.values);
+        out.measurement.linearization_points.emplace_back(b.values,
+                                                          b.values + b.kind.parameter_size);
+        out.kept.push_back(b.values);
+        out.kinds.push_back(b.kind);
         kept_size += tangent;
       }
     }
@@ -83,9 +80,9 @@ MarginalizationPrior::MarginalizationPrior(const std::vector<MarginalizationTerm
       offsets[i] = it->second;
       const int tangent = it->second.second;
       const MarginalizationBlock& b = *by_values.at(term.parameters[i]);
-      RowMajor plus(b.ambient_size, tangent);
-      if (b.manifold) {
-        b.manifold->PlusJacobian(b.values, plus.data());
+      RowMajor plus(b.kind.parameter_size, tangent);
+      if (b.kind.manifold) {
+        b.kind.manifold->PlusJacobian(b.values, plus.data());
       } else {
         plus.setIdentity();
       }
@@ -143,54 +140,25 @@ MarginalizationPrior::MarginalizationPrior(const std::vector<MarginalizationTerm
     H_star -= H_km * H_mm_inverse * H_km.transpose();
     g_star -= H_km * H_mm_inverse * g_r.tail(coupled);
   }
-  information_ = 0.5 * (H_star + H_star.transpose());
+  out.information = 0.5 * (H_star + H_star.transpose());
   // H* = V S V^T: J = sqrt(S) V^T, r0 = sqrt(S)^-1 V^T b* over the kept rank.
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(information_);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(out.information);
   const double largest = std::max(es.eigenvalues().maxCoeff(), 1e-300);
   std::vector<int> rank;
   for (int i = 0; i < kept_size; ++i) {
     if (es.eigenvalues()[i] > 1e-10 * largest) rank.push_back(i);
   }
-  jacobian_.resize(static_cast<int>(rank.size()), kept_size);
-  residual_.resize(static_cast<int>(rank.size()));
+  Eigen::MatrixXd& J = out.measurement.jacobian;
+  Eigen::VectorXd& r0 = out.measurement.residual;
+  J.resize(static_cast<int>(rank.size()), kept_size);
+  r0.resize(static_cast<int>(rank.size()));
   for (std::size_t k = 0; k < rank.size(); ++k) {
     const double s = std::sqrt(es.eigenvalues()[rank[k]]);
     const Eigen::VectorXd v = es.eigenvectors().col(rank[k]);
-    jacobian_.row(static_cast<int>(k)) = s * v.transpose();
-    residual_[static_cast<int>(k)] = v.dot(g_star) / s;
+    J.row(static_cast<int>(k)) = s * v.transpose();
+    r0[static_cast<int>(k)] = v.dot(g_star) / s;
   }
-  set_num_residuals(static_cast<int>(rank.size()));
-  for (const auto& k : blocks_) mutable_parameter_block_sizes()->push_back(k.ambient);
-}
-
-bool MarginalizationPrior::Evaluate(double const* const* parameters, double* residuals,
-                                    double** jacobians) const {
-  Eigen::VectorXd dx(jacobian_.cols());
-  for (std::size_t i = 0; i < blocks_.size(); ++i) {
-    const Kept& k = blocks_[i];
-    if (k.manifold) {
-      if (!k.manifold->Minus(parameters[i], k.linearization_point.data(), dx.data() + k.offset))
-        return false;
-    } else {
-      for (int j = 0; j < k.ambient; ++j)
-        dx[k.offset + j] = parameters[i][j] - k.linearization_point[static_cast<std::size_t>(j)];
-    }
-  }
-  Eigen::Map<Eigen::VectorXd>(residuals, num_residuals()) = residual_ + jacobian_ * dx;
-  if (jacobians == nullptr) return true;
-  for (std::size_t i = 0; i < blocks_.size(); ++i) {
-    if (jacobians[i] == nullptr) continue;
-    const Kept& k = blocks_[i];
-    Eigen::Map<RowMajor> J(jacobians[i], num_residuals(), k.ambient);
-    if (k.manifold) {
-      RowMajor minus(k.tangent, k.ambient);  // d(x [-] x0) / dx
-      if (!k.manifold->MinusJacobian(parameters[i], minus.data())) return false;
-      J = jacobian_.middleCols(k.offset, k.tangent) * minus;
-    } else {
-      J = jacobian_.middleCols(k.offset, k.tangent);
-    }
-  }
-  return true;
+  return out;
 }
 
 }  // namespace fmc

@@ -5,16 +5,17 @@
 //   H* = H_kk - H_km H_mm^-1 H_mk,   b* = b_k - H_km H_mm^-1 b_m,
 // and H* = J^T J, b* = J^T r0 give the prior on the kept states
 //   r(x) = r0 + J (x [-] x0)
-// with [-] each block's manifold Minus (Euclidean where it has none).
+// with [-] each block's manifold Minus (Euclidean where it has none): the
+// registered factor type marginalization_prior.
 #pragma once
 
 #include <ceres/cost_function.h>
 #include <ceres/loss_function.h>
-#include <ceres/manifold.h>
 
 #include <Eigen/Core>
-#include <memory>
 #include <vector>
+
+#include "factors/marginalization_prior.hpp"
 
 namespace fmc {
 
@@ -27,36 +28,22 @@ struct MarginalizationTerm {
 
 struct MarginalizationBlock {
   double* values = nullptr;
-  int ambient_size = 0;
-  const ceres::Manifold* manifold = nullptr;  // null: Euclidean
-  bool drop = false;                          // marginalise this block
+  StateKind kind;
+  bool drop = false;  // marginalise this block
 };
 
-class MarginalizationPrior final : public ceres::CostFunction {
- public:
-  // `blocks` lists every parameter block the terms use (each once);
-  // `kept()` are those with drop == false, in the given order.
-  MarginalizationPrior(const std::vector<MarginalizationTerm>& terms,
-                       const std::vector<MarginalizationBlock>& blocks);
-
-  const std::vector<double*>& kept() const { return kept_; }
-  // The prior's information over the kept tangents (H* of the comment above).
-  const Eigen::MatrixXd& information() const { return information_; }
-
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override;
-
- private:
-  struct Kept {
-    int ambient = 0, tangent = 0, offset = 0;  // offset into the stacked tangent
-    const ceres::Manifold* manifold = nullptr;
-    std::vector<double> linearization_point;
-  };
-  std::vector<Kept> blocks_;
-  std::vector<double*> kept_;
-  Eigen::MatrixXd jacobian_;  // J (rank x kept tangent)
-  Eigen::VectorXd residual_;  // r0 (rank)
-  Eigen::MatrixXd information_;
+// The prior on the kept blocks, as the measurement of a marginalization_prior
+// record (factors/marginalization_prior.hpp) on `kept` (of `kinds`).
+struct Marginalization {
+  std::vector<double*> kept;  // the blocks with drop == false, in the given order
+  std::vector<StateKind> kinds;
+  MarginalizationPriorMeasurement measurement;
+  Eigen::MatrixXd information;  // H* over the kept tangents
 };
+
+// `blocks` lists every parameter block the terms use (each once). Throws
+// fmc::Error when no block is kept or a term cannot be evaluated.
+Marginalization marginalize(const std::vector<MarginalizationTerm>& terms,
+                            const std::vector<MarginalizationBlock>& blocks);
 
 }  // namespace fmc

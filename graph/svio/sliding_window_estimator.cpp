@@ -20,7 +20,6 @@ namespace fmc {
 
 using window_internal::evaluates_here;
 using window_internal::finite_state;
-using window_internal::kPoseManifold;
 using window_internal::make_record;
 
 namespace {
@@ -125,6 +124,7 @@ void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeat
   frames_.clear();
   landmarks_.clear();
   prior_.reset();
+  prior_kept_.clear();
   if (!restarting_) {
     first_start_ = state;
     last_healthy_ = healthy_propagated_ = state;
@@ -170,9 +170,10 @@ void SlidingWindowEstimator::start(const NavigationState& state, const FrameFeat
     const std::vector<MarginalizationTerm> terms = {
         {pose_cost.get(), nullptr, {f.pose.data()}},
         {sb_cost.get(), nullptr, {f.speed_bias.data()}}};
-    const std::vector<MarginalizationBlock> blocks = {{f.pose.data(), 7, &kPoseManifold, false},
-                                                      {f.speed_bias.data(), 9, nullptr, false}};
-    prior_ = std::make_unique<MarginalizationPrior>(terms, blocks);
+    const std::vector<MarginalizationBlock> blocks = {
+        {f.pose.data(), StateKind::kPose, false},
+        {f.speed_bias.data(), StateKind::kSpeedBias, false}};
+    set_prior(marginalize(terms, blocks), f.t);
   }
 }
 

@@ -38,7 +38,7 @@
 
 namespace fmc {
 
-class MarginalizationPrior;
+struct Marginalization;
 
 // One factor family of the window as named in YAML.
 struct WindowFactorSettings {
@@ -117,7 +117,14 @@ struct SlidingWindowSettings {
 
 // What a factor type can be in the window, from its state kinds (the rule
 // read_sliding_window_settings applies).
-enum class WindowFactorRole { kNone, kImu, kReprojection, kStereoDepth, kKeyframeMeasurement };
+enum class WindowFactorRole {
+  kNone,
+  kImu,
+  kReprojection,
+  kStereoDepth,
+  kKeyframeMeasurement,
+  kPrior  // variable arity: the marginalisation prior
+};
 WindowFactorRole window_factor_role(const FactorType& type);
 
 // Reads the `svio.window` section; factor types are checked in `registries`.
@@ -279,6 +286,9 @@ class SlidingWindowEstimator {
   void hold_gauge(const Pose& oldest_before);
   void remove_outliers();
   void marginalize_oldest();
+  // Makes the prior of settings_.prior's type from a linearisation (none
+  // when it keeps no direction), stamped with the marginalised state's time.
+  void set_prior(Marginalization marginalization, TimeNs stamp);
   bool diverged(const NavigationState& state) const;
   // `implausible`: the state left its bounds (biases and tilt unknown too).
   void restart(const NavigationState& state, const FrameFeatures& features, bool implausible);
@@ -302,7 +312,10 @@ class SlidingWindowEstimator {
   std::map<long, Landmark> landmarks_;
   std::set<long> rejected_features_;               // feature ids whose landmark was rejected
   std::map<long, Eigen::Vector2d> previous_left_;  // the last frame's left observations
-  std::unique_ptr<MarginalizationPrior> prior_;
+  // The marginalisation prior: a record of settings_.prior's registered type
+  // (a marginalization_prior) on prior_kept_, its cost made once.
+  std::unique_ptr<ceres::CostFunction> prior_;
+  std::vector<double*> prior_kept_;
   // Each family's configured loss scaled by its weight (null: squared loss).
   std::unique_ptr<ceres::LossFunction> imu_loss_, left_loss_, right_loss_, depth_loss_, prior_loss_;
   // Per measurement factor (settings_.measurement_factors): its type and loss.

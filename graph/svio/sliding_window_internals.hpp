@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/pose_manifold.hpp"
+#include "graph/solver/problem_builder.hpp"
 #include "graph/svio/sliding_window_estimator.hpp"
 
 namespace fmc {
@@ -78,43 +79,24 @@ struct SlidingWindowEstimator::Landmark {
   }
 };
 
-// One Ceres problem over window states. Costs, losses and manifolds stay
-// owned outside Ceres (the costs by this object).
+// One Ceres problem over window states (graph/solver/problem_builder.hpp):
+// the frames' states by kind; the inverse depths come in with their factors.
 struct SlidingWindowEstimator::Problem {
-  ceres::Problem problem;
-  std::vector<std::unique_ptr<ceres::CostFunction>> costs;
-  PoseManifold manifold;
+  ProblemBuilder builder;
+  ceres::Problem& problem = builder.problem();
   int landmarks = 0;
 
-  static ceres::Problem::Options options() {
-    ceres::Problem::Options o;
-    o.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    return o;
-  }
-  Problem() : problem(options()) {}
-
   void add_frame(Frame* f, bool pose_constant, bool speed_bias_constant) {
-    if (problem.HasParameterBlock(f->pose.data())) return;
-    problem.AddParameterBlock(f->pose.data(), 7, &manifold);
-    problem.AddParameterBlock(f->speed_bias.data(), 9);
-    if (pose_constant) problem.SetParameterBlockConstant(f->pose.data());
-    if (speed_bias_constant) problem.SetParameterBlockConstant(f->speed_bias.data());
+    if (builder.has_state(f->pose.data())) return;
+    builder.add_state(f->pose.data(), StateKind::kPose, pose_constant);
+    builder.add_state(f->speed_bias.data(), StateKind::kSpeedBias, speed_bias_constant);
   }
-  void add(Term term) {
-    problem.AddResidualBlock(term.cost.get(), const_cast<ceres::LossFunction*>(term.loss),
-                             term.blocks);
-    costs.push_back(std::move(term.cost));
-  }
+  void add(Term term) { builder.add_cost(std::move(term.cost), term.blocks, term.loss); }
 };
 
 namespace window_internal {
 
 constexpr double kMinInverseDepth = 1e-3;  // 1 km
-
-// The prior keeps a pointer to the manifold of each pose it constrains.
-inline const PoseManifold kPoseManifold;
 
 inline FactorRecord make_record(const WindowFactorSettings& family, TimeNs stamp,
                                 std::vector<double> measurement,

@@ -40,6 +40,9 @@ void SlidingWindowEstimator::add_measurement(const std::string& source, TimeNs t
 void SlidingWindowEstimator::attach_measurements(Frame* frame) {
   if (pending_measurements_.empty()) return;
   double longest_s = 0.0;
+  // A reading ties one keyframe: the factors of its source on this keyframe
+  // share it, and no later keyframe takes it again.
+  std::vector<std::pair<std::string, TimeNs>> taken;
   for (std::size_t i = 0; i < settings_.measurement_factors.size(); ++i) {
     const WindowMeasurementFactorSettings& m = settings_.measurement_factors[i];
     longest_s = std::max(longest_s, m.max_time_difference_s);
@@ -58,11 +61,14 @@ void SlidingWindowEstimator::attach_measurements(Frame* frame) {
     if (nearest == pending_measurements_.end()) continue;
     frame->measurements.push_back({i, nearest->t, nearest->values});
     ++statistics_.measurements_attached;
-    // A measurement ties one keyframe: several factors of one source share it.
-    bool shared = false;
-    for (std::size_t j = i + 1; j < settings_.measurement_factors.size(); ++j)
-      shared |= settings_.measurement_factors[j].source == m.source;
-    if (!shared) pending_measurements_.erase(nearest);
+    const std::pair<std::string, TimeNs> reading{nearest->source, nearest->t};
+    if (std::find(taken.begin(), taken.end(), reading) == taken.end()) taken.push_back(reading);
+  }
+  for (const auto& [source, t] : taken) {
+    const auto it =
+        std::find_if(pending_measurements_.begin(), pending_measurements_.end(),
+                     [&](const PendingMeasurement& p) { return p.source == source && p.t == t; });
+    if (it != pending_measurements_.end()) pending_measurements_.erase(it);
   }
   // What no later keyframe can come near any more is spent.
   const TimeNs oldest_useful = frame->t - seconds_to_ns(longest_s);

@@ -1,6 +1,4 @@
 // svio.window: the sliding window's settings and its factor families.
-#include <yaml-cpp/yaml.h>
-
 #include "core/error.hpp"
 #include "graph/solver/factor_group_spec.hpp"
 #include "graph/svio/sliding_window_estimator.hpp"
@@ -59,6 +57,7 @@ WindowMeasurementFactorSettings read_measurement_family(const ConfigNode& entry,
 }  // namespace
 
 WindowFactorRole window_factor_role(const FactorType& type) {
+  if (type.variable_arity()) return WindowFactorRole::kPrior;
   const std::vector<StateKind> kinds = type.state_kinds();
   using K = StateKind;
   const int size = type.measurement_size();
@@ -153,28 +152,14 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   for (const ConfigNode& entry : factors->elements()) {
     entry.expect_map();
     const std::string type = entry["type"].as<std::string>();
-    if (type == "marginalization_prior") {
-      entry.expect_keys({"type", "loss", "weight"});
-      if (const auto loss = entry.find("loss")) {
-        loss->expect_map();
-        registries.create_loss(*loss);
-        YAML::Emitter out;
-        out << YAML::Flow << loss->yaml();
-        s.prior.loss_yaml = out.c_str();
-      }
-      const auto weight = entry.find("weight");
-      s.prior.enabled = true;
-      s.prior.weight = window_weight(
-          entry, weight ? registries.create_weight_policy(*weight).get() : nullptr, s.prior.weight);
-      continue;
-    }
     FactorGroupSpec spec =
         read_factor_group(entry, registries, {"camera", "max_time_difference_s"});
     const WindowFactorRole role = window_factor_role(*spec.factor);
     const bool imu_role = role == WindowFactorRole::kImu;
     const bool reprojection_role = role == WindowFactorRole::kReprojection;
     const bool depth_role = role == WindowFactorRole::kStereoDepth;
-    if (!spec.source.empty() && !imu_role && !reprojection_role && !depth_role) {
+    const bool prior_role = role == WindowFactorRole::kPrior;
+    if (!spec.source.empty() && !imu_role && !reprojection_role && !depth_role && !prior_role) {
       if (entry.find("camera")) entry["camera"].fail("is for reprojection factors only");
       for (const auto& other : s.measurement_factors)
         if (other.group == spec.group)
@@ -204,12 +189,15 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
     } else if (depth_role) {
       if (entry.find("camera")) entry["camera"].fail("is for reprojection factors only");
       s.depth = read_family(entry, spec, s.depth);
+    } else if (prior_role) {
+      if (entry.find("camera")) entry["camera"].fail("is for reprojection factors only");
+      s.prior = read_family(entry, spec, s.prior);
     } else {
       entry["type"].fail("'" + type +
                          "' does not tie the states of an IMU (pose, speed_bias, pose, "
-                         "speed_bias), reprojection (pose, pose, inverse_depth) or stereo depth "
-                         "(inverse_depth) factor; a factor on one keyframe's states takes a "
-                         "'source' of its measurements");
+                         "speed_bias), reprojection (pose, pose, inverse_depth), stereo depth "
+                         "(inverse_depth) or marginalisation prior (any states) factor; a factor "
+                         "on one keyframe's states takes a 'source' of its measurements");
     }
   }
   return s;

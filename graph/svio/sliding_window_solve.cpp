@@ -15,7 +15,7 @@
 namespace fmc {
 
 using window_internal::kMinInverseDepth;
-using window_internal::kPoseManifold;
+using window_internal::make_record;
 
 void SlidingWindowEstimator::solve_window() {
   Problem p;
@@ -74,7 +74,7 @@ void SlidingWindowEstimator::solve_window() {
   solve_signals_.window_landmarks = p.landmarks;
   solve_signals_.near_landmarks = near;
   if (prior_ && settings_.prior.enabled) {
-    p.problem.AddResidualBlock(prior_.get(), prior_loss_.get(), prior_->kept());
+    p.builder.add_shared_cost(*prior_, prior_kept_, prior_loss_.get());
   }
   if (p.problem.NumResidualBlocks() == 0) return;
   ceres::Solver::Options options;
@@ -132,6 +132,18 @@ void SlidingWindowEstimator::hold_gauge(const Pose& oldest_before) {
   }
 }
 
+void SlidingWindowEstimator::set_prior(Marginalization marginalization, TimeNs stamp) {
+  prior_.reset();
+  prior_kept_.clear();
+  if (marginalization.measurement.residual.size() == 0) return;
+  FactorRecord record =
+      make_record(settings_.prior, stamp, marginalization.measurement.encode(), {1.0});
+  for (std::size_t k = 0; k < marginalization.kept.size(); ++k) record.keys.push_back(k);
+  prior_ = registries_.factors.at(settings_.prior.type)
+               .value->create_cost_on(record, marginalization.kinds);
+  prior_kept_ = std::move(marginalization.kept);
+}
+
 void SlidingWindowEstimator::marginalize_oldest() {
   Frame* oldest = frames_.front().get();
   const bool use_prior = settings_.prior.enabled;
@@ -143,26 +155,20 @@ void SlidingWindowEstimator::marginalize_oldest() {
     for (Term& t : measurement_terms(oldest)) terms.push_back(std::move(t));
     // Every block a term uses: frame states (the oldest frame's dropped) and
     // the inverse depths of its landmarks (dropped).
-    struct BlockInfo {
-      int size;
-      bool pose, drop;
-    };
-    std::map<double*, BlockInfo> frame_blocks;
+    std::map<double*, MarginalizationBlock> frame_blocks;
     for (const auto& f : frames_) {
-      frame_blocks[f->pose.data()] = {7, true, f.get() == oldest};
-      frame_blocks[f->speed_bias.data()] = {9, false, f.get() == oldest};
+      frame_blocks[f->pose.data()] = {f->pose.data(), StateKind::kPose, f.get() == oldest};
+      frame_blocks[f->speed_bias.data()] = {f->speed_bias.data(), StateKind::kSpeedBias,
+                                            f.get() == oldest};
     }
     std::vector<MarginalizationBlock> blocks;
     std::map<double*, bool> listed;
     auto list = [&](double* values) {
       if (!listed.emplace(values, true).second) return;
       const auto it = frame_blocks.find(values);
-      if (it == frame_blocks.end()) {
-        blocks.push_back({values, 1, nullptr, true});
-      } else {
-        blocks.push_back(
-            {values, it->second.size, it->second.pose ? &kPoseManifold : nullptr, it->second.drop});
-      }
+      blocks.push_back(it == frame_blocks.end()
+                           ? MarginalizationBlock{values, StateKind::kInverseDepth, true}
+                           : it->second);
     };
     for (auto& [id, l] : landmarks_) {
       if (l.anchor != oldest->id || !l.initialized || l.other_frames() < 1) continue;
@@ -178,15 +184,16 @@ void SlidingWindowEstimator::marginalize_oldest() {
     std::vector<MarginalizationTerm> marginalization_terms;
     for (const Term& t : terms) marginalization_terms.push_back({t.cost.get(), t.loss, t.blocks});
     if (prior_) {
-      marginalization_terms.push_back({prior_.get(), prior_loss_.get(), prior_->kept()});
-      for (double* b : prior_->kept()) list(b);
+      marginalization_terms.push_back({prior_.get(), prior_loss_.get(), prior_kept_});
+      for (double* b : prior_kept_) list(b);
     }
     bool keeps = false;
     for (const auto& b : blocks) keeps |= !b.drop;
     if (keeps && !marginalization_terms.empty()) {
-      prior_ = std::make_unique<MarginalizationPrior>(marginalization_terms, blocks);
+      set_prior(marginalize(marginalization_terms, blocks), oldest->t);
     } else {
       prior_.reset();
+      prior_kept_.clear();
     }
     ++statistics_.marginalizations;
   }

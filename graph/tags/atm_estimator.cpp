@@ -104,8 +104,10 @@ AtmSettings read_atm_settings(const ConfigNode& n) {
   s.parallel = n.get_or("parallel", s.parallel);
   if (const auto search = n.find("search")) s.search = read_tag_search_settings(*search);
   if (const auto p = n.find("photometric")) {
+    // factor names a registered type: the pipeline resolves it
+    // (photometric_factor_type).
     p->expect_keys({"enabled", "max_pixels_per_tag", "sigma_dn", "huber_dn", "max_iterations",
-                    "max_correction_m", "max_correction_rad", "max_correction_sigmas"});
+                    "max_correction_m", "max_correction_rad", "max_correction_sigmas", "factor"});
     PhotometricTagSettings& ph = s.photometric;
     const auto positive = [&](const char* key, double* value) {
       *value = p->get_or(key, *value);

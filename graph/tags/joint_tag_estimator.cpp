@@ -9,6 +9,8 @@
 #include "core/error.hpp"
 #include "core/pose_manifold.hpp"
 #include "factors/bundle_tag_factor.hpp"
+#include "graph/solver/factor_group_spec.hpp"
+#include "graph/solver/problem_builder.hpp"
 
 namespace fmc {
 namespace {
@@ -24,8 +26,6 @@ class JointProblem {
   JointProblem(const std::vector<TagObservation>& observations, const TagMap& map,
                const CameraChain& cameras, const JointTagSettings& settings)
       : settings_(settings) {
-    options_.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    options_.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     loss_ = std::make_unique<ceres::HuberLoss>(settings.huber_px / settings.corner_sigma_px);
     const double whitening = 1.0 / settings.corner_sigma_px;
     for (const auto& o : observations) {
@@ -51,48 +51,47 @@ class JointProblem {
 
   int corners() const { return static_cast<int>(records_.size()); }
 
-  Solution solve(const Pose& start, ceres::Problem** kept = nullptr, double* block = nullptr) {
-    double local[kPoseParameterSize];
-    double* x = block != nullptr ? block : local;
+  // Solves from `start` in `block` (7 values); `kept` takes the problem
+  // (which points into `block`) for the covariance.
+  Solution solve(const Pose& start, double* block, std::unique_ptr<ProblemBuilder>* kept) {
+    double* const x = block;
     pose_to_parameters(start, x);
-    auto problem = std::make_unique<ceres::Problem>(options_);
-    problem->AddParameterBlock(x, kPoseParameterSize, &manifold_);
+    auto problem = std::make_unique<ProblemBuilder>();
+    problem->add_state(x, StateKind::kPose);
     for (const FactorRecord& r : records_)
-      problem->AddResidualBlock(settings_.corner_factor->create_cost(r).release(), loss_.get(), x);
+      problem->add_factor(*settings_.corner_factor, r, {x}, loss_.get());
     ceres::Solver::Options solver;
     solver.max_num_iterations = settings_.max_iterations;
     solver.linear_solver_type = ceres::DENSE_QR;
     solver.num_threads = 1;
     ceres::Solver::Summary summary;
-    ceres::Solve(solver, problem.get(), &summary);
+    ceres::Solve(solver, &problem->problem(), &summary);
     Solution s;
     s.pose = pose_from_parameters(x);
     s.cost = summary.final_cost;
     s.usable = summary.IsSolutionUsable() && std::isfinite(summary.final_cost);
-    if (kept != nullptr) *kept = problem.release();
+    if (kept != nullptr) *kept = std::move(problem);
     return s;
   }
 
  private:
   JointTagSettings settings_;
-  ceres::Problem::Options options_;
   std::unique_ptr<ceres::LossFunction> loss_;
-  PoseManifold manifold_;
   std::vector<FactorRecord> records_;  // one per corner
 };
 
 }  // namespace
 
+bool fits_corner_factor(const FactorType& type) {
+  return type.state_kinds() == std::vector<StateKind>{StateKind::kPose} &&
+         type.measurement_size() == BundleTagMeasurement::kSize && type.residual_size() == 2;
+}
+
 std::shared_ptr<const FactorType> corner_factor_type(const Registries& registries,
                                                      const ConfigNode& node) {
-  const std::string name = node.as<std::string>();
-  const std::shared_ptr<const FactorType> type = registries.factors.at(name, &node).value;
-  if (type->state_kinds() != std::vector<StateKind>{StateKind::kPose} ||
-      type->measurement_size() != BundleTagMeasurement::kSize || type->residual_size() != 2)
-    node.fail("factor type '" + name +
-              "' cannot be a tag corner's factor: it must tie one pose, take the 21-value "
-              "bundle_tag measurement and give a pixel residual (2)");
-  return type;
+  return registered_factor_type(registries, node, fits_corner_factor, "a tag corner's factor",
+                                "it must tie one pose, take the 21-value bundle_tag measurement "
+                                "and give a pixel residual (2)");
 }
 
 JointTagEstimate estimate_joint_tag_pose(const std::vector<TagObservation>& observations,
@@ -111,14 +110,13 @@ JointTagEstimate estimate_joint_tag_pose(const std::vector<TagObservation>& obse
   struct Run {
     Solution solution;
     std::array<double, kPoseParameterSize> block{};
-    std::unique_ptr<ceres::Problem> problem;
+    std::unique_ptr<ProblemBuilder> problem;
   };
   std::vector<std::unique_ptr<Run>> runs;  // stable blocks: each problem points into its own
   for (std::size_t k = 0; k <= alternatives.size(); ++k) {
     auto run = std::make_unique<Run>();
-    ceres::Problem* raw = nullptr;
-    run->solution = joint.solve(k == 0 ? initial : alternatives[k - 1], &raw, run->block.data());
-    run->problem.reset(raw);
+    run->solution =
+        joint.solve(k == 0 ? initial : alternatives[k - 1], run->block.data(), &run->problem);
     runs.push_back(std::move(run));
   }
   const Run* best = nullptr;
@@ -138,7 +136,7 @@ JointTagEstimate estimate_joint_tag_pose(const std::vector<TagObservation>& obse
       out.ambiguity_ratio =
           std::min(out.ambiguity_ratio, r->solution.cost / std::max(solution.cost, 1e-12));
   }
-  ceres::Problem* const problem = best->problem.get();
+  ceres::Problem* const problem = &best->problem->problem();
   const double* const block = best->block.data();
   out.T_world_body = solution.pose;
   out.cost = solution.cost;

@@ -30,6 +30,10 @@ struct JointTagSettings {
   std::shared_ptr<const FactorType> corner_factor = std::make_shared<BundleTagFactor>();
 };
 
+// Whether `type` can be the joint estimator's corner factor: it ties one
+// pose, takes the 21-value bundle_tag measurement and gives a pixel residual.
+bool fits_corner_factor(const FactorType& type);
+
 // The registered type `node` names (`atm.corner_factor`) as the joint
 // estimator's corner factor; fails naming the line when it is unknown or does
 // not tie one pose and take the bundle_tag measurement.

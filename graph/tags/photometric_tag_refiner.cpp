@@ -10,9 +10,25 @@
 #include "core/pose_manifold.hpp"
 #include "factors/tag_photometric_factor.hpp"
 #include "frontends/tag36h11_pattern.hpp"
+#include "graph/solver/factor_group_spec.hpp"
+#include "graph/solver/problem_builder.hpp"
 #include "graph/solver/tangent_jacobian.hpp"
 
 namespace fmc {
+
+bool fits_photometric_factor(const FactorType& type) {
+  return type.state_kinds() == std::vector<StateKind>{StateKind::kPose, StateKind::kTagResponse} &&
+         type.measurement_size() == FactorType::kVariableSize;
+}
+
+std::shared_ptr<const FactorType> photometric_factor_type(const Registries& registries,
+                                                          const ConfigNode& node) {
+  return registered_factor_type(registries, node, fits_photometric_factor,
+                                "the photometric refinement's factor",
+                                "it must tie a pose and a tag_response and take the "
+                                "tag_photometric_patch measurement");
+}
+
 namespace {
 
 // Where the ray through normalized point n (camera frame) meets the tag plane
@@ -188,26 +204,34 @@ PhotometricTagEstimate PhotometricTagRefiner::refine(
   double pose[kPoseParameterSize];
   pose_to_parameters(T_world_body_start, pose);
   std::vector<std::array<double, 2>> responses(samples.size());
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  PoseManifold manifold;
-  ceres::Problem problem(problem_options);
-  problem.AddParameterBlock(pose, kPoseParameterSize, &manifold);
+  ProblemBuilder builder;
+  ceres::Problem& problem = builder.problem();
+  builder.add_state(pose, StateKind::kPose);
   std::vector<double*> blocks = {pose};  // the covariance's column order
   for (std::size_t k = 0; k < samples.size(); ++k) {
     const TagObservation& o = observations[samples[k].observation];
     const TagBundle& bundle = map_.bundles[o.bundle];
     const TagInBundle& tag = bundle.tags[o.tag];
-    const Pose T_world_tag = bundle.T_world_bundle * tag.T_bundle_tag;
-    const Pose& T_cam_body = cameras_.cameras[static_cast<std::size_t>(o.camera)].T_cam_imu;
     responses[k] = {samples[k].black_dn, samples[k].contrast_dn};
     out.pixels += static_cast<int>(samples[k].pixels.size());
-    // One block per tag and camera, the Huber loss per pixel inside it.
-    problem.AddResidualBlock(
-        new TagPhotometricPatchCost(std::move(samples[k].pixels), patterns_[o.bundle][o.tag],
-                                    tag.size_m, T_world_tag, T_cam_body, settings_.sigma_dn,
-                                    settings_.huber_dn / settings_.sigma_dn),
-        nullptr, pose, responses[k].data());
+    // One record per tag and camera, the Huber loss per pixel inside it.
+    TagPhotometricPatchMeasurement m;
+    m.pattern = *patterns_[o.bundle][o.tag];
+    m.tag_size_m = tag.size_m;
+    m.T_world_tag = bundle.T_world_bundle * tag.T_bundle_tag;
+    m.T_cam_body = cameras_.cameras[static_cast<std::size_t>(o.camera)].T_cam_imu;
+    m.sigma_dn = settings_.sigma_dn;
+    m.huber_threshold = settings_.huber_dn / settings_.sigma_dn;
+    m.samples = std::move(samples[k].pixels);
+    FactorRecord record;
+    record.type = "tag_photometric_patch";
+    record.source = "atm";
+    record.group = "tag_pixels";
+    record.keys = {0, 1};
+    record.measurement = m.encode();
+    record.sqrt_information = {1.0};
+    builder.add_state(responses[k].data(), StateKind::kTagResponse);
+    builder.add_factor(*settings_.pixel_factor, record, {pose, responses[k].data()}, nullptr);
     blocks.push_back(responses[k].data());
   }
   out.tags = static_cast<int>(samples.size());

@@ -18,6 +18,8 @@
 #include "core/pose.hpp"
 #include "core/tag_map.hpp"
 #include "core/tag_pattern.hpp"
+#include "factors/registries.hpp"
+#include "factors/tag_photometric_factor.hpp"
 #include "frontends/tag_pose.hpp"
 
 namespace fmc {
@@ -34,7 +36,22 @@ struct PhotometricTagSettings {
   double max_correction_m = 0.05;
   double max_correction_rad = 0.05;
   double max_correction_sigmas = 4.0;
+  // The factor type of each tag's pixels in one camera (`atm.photometric.factor`,
+  // from the registry): it ties the body's world pose and the tag's response
+  // and takes a TagPhotometricPatchMeasurement, as tag_photometric_patch
+  // (the default) does.
+  std::shared_ptr<const FactorType> pixel_factor = std::make_shared<TagPhotometricPatchFactor>();
 };
+
+// Whether `type` can be the refiner's factor: it ties a pose and a
+// tag_response and takes a variable-size (tag_photometric_patch) measurement.
+bool fits_photometric_factor(const FactorType& type);
+
+// The registered type `node` names (`atm.photometric.factor`) as the
+// refiner's factor; fails naming the line when it is unknown or does not tie
+// a pose and a tag response.
+std::shared_ptr<const FactorType> photometric_factor_type(const Registries& registries,
+                                                          const ConfigNode& node);
 
 struct PhotometricTagEstimate {
   Pose T_world_body;

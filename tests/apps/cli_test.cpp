@@ -95,7 +95,8 @@ TEST_F(Cli, UnknownFactorNameListsTheValidOnes) {
       r.out.find(config +
                  ":4: fusion.factors[1].type: unknown factor type 'absolut_pose'; did you mean "
                  "'absolute_pose'? (valid: absolute_pose, bundle_tag, imu_preintegration, "
-                 "relative_pose, stereo_depth, stereo_reprojection)"),
+                 "marginalization_prior, "
+                 "relative_pose, stereo_depth, stereo_reprojection, tag_photometric_patch)"),
       std::string::npos)
       << r.out;
 }

@@ -29,6 +29,11 @@ class EveryFactor : public ::testing::TestWithParam<std::string> {
     ASSERT_TRUE(makers_.count(GetParam())) << "no sample maker for factor '" << GetParam() << "'";
     type_ = registries_->factors.at(GetParam()).value;
   }
+  // The sample's states' kinds: the type's, or the sample's own for a type
+  // of variable arity.
+  std::vector<StateKind> kinds_of(const test::FactorSample& s) const {
+    return type_->variable_arity() ? s.kinds : type_->state_kinds();
+  }
   std::unique_ptr<Registries> registries_;
   std::map<std::string, test::SampleMaker> makers_;
   std::shared_ptr<const FactorType> type_;
@@ -48,7 +53,7 @@ TEST_P(EveryFactor, ZeroResidualAtTruth) {
   std::mt19937_64 rng(11);
   for (int trial = 0; trial < 20; ++trial) {
     test::FactorSample s = makers_.at(GetParam())(rng);
-    auto cost = type_->create_cost(s.record);
+    auto cost = type_->create_cost_on(s.record, kinds_of(s));
     std::vector<double*> blocks;
     for (auto& b : s.truth) blocks.push_back(b.data());
     Eigen::VectorXd r(cost->num_residuals());
@@ -62,16 +67,18 @@ TEST_P(EveryFactor, JacobiansMatchCentralDifferencesThroughManifolds) {
   std::normal_distribution<double> n(0.0, 1.0);
   for (int trial = 0; trial < 20; ++trial) {
     test::FactorSample s = makers_.at(GetParam())(rng);
-    auto cost = type_->create_cost(s.record);
+    auto cost = type_->create_cost_on(s.record, kinds_of(s));
     // Away from the truth, so rotation and translation errors are not zero.
     std::vector<double*> blocks;
     std::vector<const ceres::Manifold*> manifolds;
-    const auto kinds = type_->state_kinds();
+    const auto kinds = kinds_of(s);
     for (std::size_t k = 0; k < s.truth.size(); ++k) {
       auto& b = s.truth[k];
-      if (kinds[k] == StateKind::kPose) {
+      if (!s.jacobian_point.empty()) {
+        b = s.jacobian_point[k];
+      } else if (kinds[k] == StateKind::kPose) {
         Vector6d delta;
-        for (int i = 0; i < 6; ++i) delta[i] = 0.3 * n(rng);
+        for (int i = 0; i < 6; ++i) delta[i] = 0.3 * s.perturbation_scale * n(rng);
         b = test::pose_block(boxplus(pose_from_parameters(b.data()), delta));
       } else {
         test::perturb_euclidean(&b, rng);
@@ -79,9 +86,9 @@ TEST_P(EveryFactor, JacobiansMatchCentralDifferencesThroughManifolds) {
       manifolds.push_back(kinds[k].manifold);
       blocks.push_back(b.data());
     }
-    // Step 1e-6: truncation error O(h^2 |r'''|) ~ 1e-11 and rounding
-    // O(eps |r| / h) ~ 1e-9 for residuals of order 10 with S up to 3.
-    const auto cmp = test::compare_jacobians(*cost, blocks, manifolds, 1e-6);
+    // Step 1e-6 (unless the sample sets another): truncation error O(h^2 |r'''|) ~ 1e-11 and
+    // rounding O(eps |r| / h) ~ 1e-9 for residuals of order 10 with S up to 3.
+    const auto cmp = test::compare_jacobians(*cost, blocks, manifolds, s.jacobian_step);
     EXPECT_LT(cmp.max_abs_error, 1e-6 * std::max(1.0, cmp.max_entry)) << "trial " << trial;
   }
 }
@@ -96,14 +103,15 @@ TEST_P(EveryFactor, SolvePullsPerturbedStateBackToTruth) {
     options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(options);
     std::vector<double*> blocks;
-    const auto kinds = type_->state_kinds();
+    const auto kinds = kinds_of(s);
     for (std::size_t i = 0; i < estimate.size(); ++i) {
       const bool pose = kinds[i] == StateKind::kPose;
       if (!s.hold_constant[i]) {
         if (pose) {
           Vector6d delta;
-          for (int k = 0; k < 3; ++k) delta[k] = 0.5 * n(rng);  // ~0.5 m
-          for (int k = 3; k < 6; ++k) delta[k] = 0.3 * n(rng);  // ~17 deg
+          const double scale = s.perturbation_scale;
+          for (int k = 0; k < 3; ++k) delta[k] = 0.5 * scale * n(rng);  // ~0.5 m
+          for (int k = 3; k < 6; ++k) delta[k] = 0.3 * scale * n(rng);  // ~17 deg
           estimate[i] = test::pose_block(boxplus(pose_from_parameters(estimate[i].data()), delta));
         } else {
           test::perturb_euclidean(&estimate[i], rng);
@@ -114,7 +122,7 @@ TEST_P(EveryFactor, SolvePullsPerturbedStateBackToTruth) {
       if (s.hold_constant[i]) problem.SetParameterBlockConstant(blocks.back());
     }
     const double before = s.error(estimate);
-    problem.AddResidualBlock(type_->create_cost(s.record).release(), nullptr, blocks);
+    problem.AddResidualBlock(type_->create_cost_on(s.record, kinds).release(), nullptr, blocks);
     ceres::Solver::Options solver;
     solver.max_num_iterations = 50;
     solver.function_tolerance = 1e-14;
@@ -123,7 +131,7 @@ TEST_P(EveryFactor, SolvePullsPerturbedStateBackToTruth) {
     ceres::Solver::Summary summary;
     ceres::Solve(solver, &problem, &summary);
     ASSERT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
-    EXPECT_GT(before, 1e-2);
+    EXPECT_GT(before, 1e-2 * s.perturbation_scale);
     EXPECT_LT(s.error(estimate), 1e-6) << "trial " << trial << ": " << summary.BriefReport();
   }
 }

@@ -4,7 +4,9 @@
 
 #include "factors/bundle_tag_factor.hpp"
 #include "factors/imu_preintegration.hpp"
+#include "factors/marginalization_prior.hpp"
 #include "factors/stereo_reprojection_factor.hpp"
+#include "factors/tag_photometric_factor.hpp"
 #include "tests/support/error_message.hpp"
 
 namespace fmc {
@@ -45,6 +47,45 @@ TEST(FactorMeasurements, CodecsRoundTripToTheBit) {
   EXPECT_EQ(error_of([&] { BundleTagMeasurement::decode(tag); }),
             "bundle_tag: distortion model 1.500000 is not 0 (none), 1 (radtan) or 2 "
             "(equidistant)");
+}
+
+// The variable-size measurements: a marginalisation prior's (its layout set
+// by its states' kinds) and a tag's pixels (any quaternion kept as it is, not
+// renormalised, so the refiner's records rebuild its costs bit for bit); what
+// does not fit is an error naming the type.
+TEST(FactorMeasurements, VariableSizeCodecsRoundTripToTheBit) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const std::vector<StateKind> kinds = {StateKind::kPose, StateKind::kSpeedBias};
+  for (int rank = 1; rank <= 15; rank += 7) {
+    std::vector<double> prior = {static_cast<double>(rank)};
+    for (int i = 0; i < 16 + rank * 16; ++i) prior.push_back(n(rng));
+    EXPECT_EQ(MarginalizationPriorMeasurement::decode(prior, kinds).encode(), prior);
+  }
+  EXPECT_NE(error_of([&] {
+              MarginalizationPriorMeasurement::decode({16.0}, kinds);
+            }).find("marginalization_prior: rank 16"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] {
+              MarginalizationPriorMeasurement::decode({1.0, 2.0}, kinds);
+            }).find("marginalization_prior: expects 33 measurement values"),
+            std::string::npos);
+
+  std::vector<double> patch = {3.0, 1, 0, 1, 0, 0, 0, 1, 0, 1, 0.16};
+  for (int i = 0; i < 14; ++i) patch.push_back(n(rng));  // two poses, raw quaternions
+  patch.insert(patch.end(), {2.0, 4.0});
+  for (int i = 0; i < 3 * 6; ++i) patch.push_back(n(rng));  // three pixels
+  EXPECT_EQ(TagPhotometricPatchMeasurement::decode(patch).encode(), patch);
+  std::vector<double> cut = patch;
+  cut.pop_back();
+  EXPECT_NE(error_of([&] {
+              TagPhotometricPatchMeasurement::decode(cut);
+            }).find("tag_photometric_patch measurement: 44 values do not make a 3x3 pattern"),
+            std::string::npos);
+  std::vector<double> grey = patch;
+  grey[1] = 0.5;
+  EXPECT_EQ(error_of([&] { TagPhotometricPatchMeasurement::decode(grey); }),
+            "tag_photometric_patch measurement: pattern cells must be 0 (black) or 1 (white)");
 }
 
 }  // namespace

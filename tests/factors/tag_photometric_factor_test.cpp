@@ -13,6 +13,7 @@
 #include "core/pose_manifold.hpp"
 #include "core/so3.hpp"
 #include "tests/support/jacobian_checker.hpp"
+#include "tests/support/tag_pixels.hpp"
 
 namespace fmc {
 namespace {
@@ -98,22 +99,8 @@ Scene make_scene() {
   const Eigen::Vector3d p_tag_cam = R_tag_cam * Eigen::Vector3d(0.01, -0.02, -1.5);
   const Pose T_tag_cam(p_tag_cam, Eigen::Quaterniond(R_tag_cam));
   s.T_world_body = s.T_world_tag * T_tag_cam * s.T_cam_body;
-  const double f = 430.0, step = 1.0 / f;
-  for (double ny = -0.1; ny <= 0.1; ny += step) {
-    for (double nx = -0.1; nx <= 0.1; nx += step) {
-      TagPixelSample p;
-      p.ray_cam = Eigen::Vector3d(nx, ny, 1.0);
-      const Eigen::Vector3d d = T_tag_cam.q * p.ray_cam;
-      const double t = -T_tag_cam.p.z() / d.z();
-      const Eigen::Vector3d x = T_tag_cam.p + t * d;
-      if (std::abs(x.x()) > 0.09 || std::abs(x.y()) > 0.09) continue;
-      p.half_footprint_x_m = p.half_footprint_y_m = 0.5 * t * step;
-      p.intensity_dn =
-          s.black + s.contrast * s.pattern->box_filtered(x.x(), x.y(), p.half_footprint_x_m,
-                                                         p.half_footprint_y_m, kTagSize);
-      s.pixels.push_back(p);
-    }
-  }
+  s.pixels =
+      test::rendered_tag_pixels(T_tag_cam, *s.pattern, kTagSize, s.black, s.contrast, 1.0 / 430.0);
   return s;
 }
 

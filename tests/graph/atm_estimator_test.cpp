@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "core/calibration.hpp"
+#include "factors/registries.hpp"
 #include "sim/bridge_renderer.hpp"
 #include "sim/lab_scene.hpp"
 #include "tests/support/error_message.hpp"
@@ -368,6 +369,21 @@ TEST(AtmPhotometric, WithoutImagesCaseFourIsTheCornerSolve) {
   // At 2 m both are within centimetres of the truth and of each other.
   EXPECT_LT((without.T_world_body.p - truth.p).norm(), 0.03);
   EXPECT_LT((with.T_world_body.p - truth.p).norm(), 0.03);
+}
+
+// atm.photometric.factor names a registered type that fits the refiner.
+TEST(AtmPhotometric, ThePixelFactorIsARegisteredTypeThatFits) {
+  const auto registries = make_registries();
+  const auto type_of = [&](const std::string& name) {
+    return photometric_factor_type(*registries,
+                                   ConfigNode::parse("factor: " + name, "atm.yaml")["factor"]);
+  };
+  EXPECT_EQ(type_of("tag_photometric_patch")->state_kinds(),
+            (std::vector<StateKind>{StateKind::kPose, StateKind::kTagResponse}));
+  EXPECT_EQ(test::error_of([&] { type_of("bundle_tag"); }),
+            "atm.yaml:1: factor: factor type 'bundle_tag' cannot be the photometric "
+            "refinement's factor: it must tie a pose and a tag_response and take the "
+            "tag_photometric_patch measurement");
 }
 
 }  // namespace

@@ -503,7 +503,8 @@ TEST(GlobalPoseGraph, ConfigErrorsNameTheKey) {
                 .find("fusion.yaml:3: fusion.factors[0].type: unknown factor type 'relativ_pose'; "
                       "did you mean "
                       "'relative_pose'? (valid: absolute_pose, bundle_tag, imu_preintegration, "
-                      "relative_pose, stereo_depth, stereo_reprojection)"),
+                      "marginalization_prior, "
+                      "relative_pose, stereo_depth, stereo_reprojection, tag_photometric_patch)"),
             std::string::npos);
   EXPECT_NE(error_of("fusion:\n  horizon: 3\n  factors: []\n")
                 .find("unknown key 'horizon'; did you mean 'horizon_s'?"),

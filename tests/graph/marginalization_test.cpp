@@ -79,11 +79,13 @@ TEST(Marginalization, PriorReproducesTheFullSolution) {
     solve(&full);
     const auto optimum = c.poses;
     // Drop pose 0 (its absolute factor and the 0-1 motion) into a prior on pose 1.
-    const MarginalizationPrior prior(
-        {{c.first.get(), nullptr, {c.poses[0].data()}},
-         {c.relative[0].get(), nullptr, {c.poses[0].data(), c.poses[1].data()}}},
-        {{c.poses[0].data(), 7, &manifold, true}, {c.poses[1].data(), 7, &manifold, false}});
-    ASSERT_EQ(prior.kept().size(), 1u);
+    const Marginalization m =
+        marginalize({{c.first.get(), nullptr, {c.poses[0].data()}},
+                     {c.relative[0].get(), nullptr, {c.poses[0].data(), c.poses[1].data()}}},
+                    {{c.poses[0].data(), StateKind::kPose, true},
+                     {c.poses[1].data(), StateKind::kPose, false}});
+    ASSERT_EQ(m.kept.size(), 1u);
+    const MarginalizationPriorCost prior(m.measurement, m.kinds, 1.0);
     EXPECT_EQ(prior.num_residuals(), 6);
     // Jacobians at the linearisation point, through the manifold.
     const auto cmp = test::compare_jacobians(prior, {c.poses[1].data()}, {&manifold});
@@ -96,7 +98,8 @@ TEST(Marginalization, PriorReproducesTheFullSolution) {
     ceres::Problem reduced(not_owning());
     for (std::size_t k = 1; k < c.poses.size(); ++k)
       reduced.AddParameterBlock(c.poses[k].data(), 7, &manifold);
-    reduced.AddResidualBlock(const_cast<MarginalizationPrior*>(&prior), nullptr, c.poses[1].data());
+    reduced.AddResidualBlock(const_cast<MarginalizationPriorCost*>(&prior), nullptr,
+                             c.poses[1].data());
     reduced.AddResidualBlock(c.last.get(), nullptr, c.poses.back().data());
     for (std::size_t k = 1; k + 1 < c.poses.size(); ++k)
       reduced.AddResidualBlock(c.relative[k].get(), nullptr, c.poses[k].data(),

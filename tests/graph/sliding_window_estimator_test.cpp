@@ -685,6 +685,23 @@ TEST(SlidingWindowEstimator, FactorsComeFromTheConfig) {
             std::string::npos);
   EXPECT_NE(error_of("{factors: [{type: stereo_depth, sigma: 2}]}").find("pixel_sigma"),
             std::string::npos);
+  // The marginalisation prior is a registered type of variable arity: its
+  // group takes a weight and a loss, not a sigma or a source.
+  const SlidingWindowSettings prior = read_sliding_window_settings(
+      ConfigNode::parse("{factors: [{type: marginalization_prior, name: kept, weight: 2, "
+                        "loss: {type: cauchy, scale: 3}}]}",
+                        "window.yaml"),
+      *registries);
+  EXPECT_TRUE(prior.prior.enabled);
+  EXPECT_EQ(prior.prior.type, "marginalization_prior");
+  EXPECT_DOUBLE_EQ(prior.prior.weight, 2.0);
+  EXPECT_NE(prior.prior.loss_yaml.find("cauchy"), std::string::npos);
+  EXPECT_NE(error_of("{factors: [{type: marginalization_prior, sigma: 1}]}")
+                .find("factors[0].sigma: unknown key 'sigma'"),
+            std::string::npos);
+  EXPECT_NE(error_of("{factors: [{type: marginalization_prior, source: x}]}")
+                .find("factors[0].source: unknown key 'source'"),
+            std::string::npos);
 }
 
 // A measurement of the wrong size is an error naming its source and stamp;

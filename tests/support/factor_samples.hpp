@@ -18,14 +18,30 @@
 #include "factors/bundle_tag_factor.hpp"
 #include "factors/factor_record.hpp"
 #include "factors/imu_preintegration.hpp"
+#include "factors/marginalization_prior.hpp"
 #include "factors/stereo_reprojection_factor.hpp"
+#include "factors/tag_photometric_factor.hpp"
+#include "tests/support/tag_pixels.hpp"
 
 namespace fmc::test {
 
 struct FactorSample {
   FactorRecord record;
+  // The kinds of record.keys' states where the type's own list is empty (a
+  // type of variable arity).
+  std::vector<StateKind> kinds;
   std::vector<std::vector<double>> truth;  // one parameter block per key
-  std::vector<bool> hold_constant;         // in the pull-back solve
+  // Where the Jacobian test evaluates for a type whose Jacobian is exact at
+  // one point only (the marginalisation prior's, at its linearisation point:
+  // the first-estimate form of VINS-Mono and OKVIS); empty: near the truth.
+  std::vector<std::vector<double>> jacobian_point;
+  // Scales the perturbations of the Jacobian and pull-back tests, for a
+  // factor that sees a small neighbourhood only (a photometric residual
+  // reaches about a pixel footprint from its minimum).
+  double perturbation_scale = 1.0;
+  // The central differences' step (in each tangent direction).
+  double jacobian_step = 1e-6;
+  std::vector<bool> hold_constant;  // in the pull-back solve
   // Distance of the observable part of `estimate` from the truth.
   std::function<double(const std::vector<std::vector<double>>&)> error;
 };
@@ -57,15 +73,16 @@ inline std::vector<double> random_sqrt_information(std::mt19937_64& rng, int n) 
 }
 
 // Moves a Euclidean block: a speed-bias [v, b_a, b_g] by ~0.3 m/s,
-// ~0.05 m/s^2, ~0.01 rad/s; an inverse depth by ~10 %.
+// ~0.05 m/s^2, ~0.01 rad/s; an inverse depth by ~10 %; a tag response
+// [a, b] by ~0.3 DN.
 inline void perturb_euclidean(std::vector<double>* block, std::mt19937_64& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
   if (block->size() == 1) {
     (*block)[0] *= 1.0 + 0.1 * n(rng);
     return;
   }
-  for (int k = 0; k < 9; ++k)
-    (*block)[static_cast<std::size_t>(k)] += (k < 3 ? 0.3 : k < 6 ? 0.05 : 0.01) * n(rng);
+  for (std::size_t k = 0; k < block->size(); ++k)
+    (*block)[k] += (k < 3 ? 0.3 : k < 6 ? 0.05 : 0.01) * n(rng);
 }
 
 inline double pose_distance(const std::vector<double>& a, const std::vector<double>& b) {
@@ -257,6 +274,95 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
     s.hold_constant = {true, false};
     s.error = [truth = s.truth](const std::vector<std::vector<double>>& e) {
       return std::abs(e[1][0] - truth[1][0]);
+    };
+    return s;
+  };
+  makers["tag_photometric_patch"] = [](std::mt19937_64& rng) {
+    // A 16 cm tag of random inner cells 1.5 m before the camera, 25 deg off
+    // its normal, seen by a 72 px focal length camera (~150 pixels of
+    // ~2 cm footprint, a cell's size), each with the brightness the model
+    // predicts at the truth.
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    TagPhotometricPatchMeasurement m;
+    m.pattern.cells = 10;
+    m.pattern.white.assign(100, 1);
+    for (int r = 1; r < 9; ++r)
+      for (int c = 1; c < 9; ++c)
+        m.pattern.white[static_cast<std::size_t>(r * 10 + c)] =
+            (r == 1 || r == 8 || c == 1 || c == 8) ? 0 : (u(rng) > 0.0);
+    m.tag_size_m = 0.16;
+    m.T_world_tag = random_pose(rng);
+    m.T_cam_body = Pose({0.05, -0.01, 0.02}, exp_so3(Eigen::Vector3d(0.05, 0.0, 0.0)));
+    m.sigma_dn = 2.0;
+    m.huber_threshold = 4.0;
+    const Eigen::Matrix3d R_tag_cam =
+        (Eigen::AngleAxisd(0.44 + 0.1 * u(rng), Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))
+            .toRotationMatrix();
+    const Pose T_tag_cam(R_tag_cam * Eigen::Vector3d(0.01, -0.02, -1.5),
+                         Eigen::Quaterniond(R_tag_cam));
+    const Pose T_world_body = m.T_world_tag * T_tag_cam * m.T_cam_body;
+    const std::vector<double> response = {20.0 + 5.0 * u(rng), 180.0 + 10.0 * u(rng)};
+    m.samples = rendered_tag_pixels(T_tag_cam, m.pattern, m.tag_size_m, response[0], response[1],
+                                    6.0 / 430.0);
+    FactorSample s;
+    s.record.type = "tag_photometric_patch";
+    s.record.keys = {0, 1};
+    s.record.measurement = m.encode();
+    s.record.sqrt_information = {0.5 + std::uniform_real_distribution<double>(0.0, 1.5)(rng)};
+    s.truth = {pose_block(T_world_body), response};
+    s.hold_constant = {false, false};
+    // Perturbations of 1 % of the defaults: about 5 mm and 0.17 deg (5 mm at
+    // the tag), within a quarter of a pixel footprint, the basin of the
+    // box-filtered edges (at 2 % some starts leave it; the refiner starts at
+    // the corner solution, a few millimetres off).
+    s.perturbation_scale = 0.01;
+    // The model is piecewise bilinear: a difference whose step carries a box
+    // edge across a cell edge is off. A step of 1e-9 moves a hit point by
+    // ~2e-9 m, so of ~150 pixels x 4 box edges x 6 directions one straddles a
+    // 20 mm cell's edge with odds ~1e-4 per trial; rounding O(eps |r| / h)
+    // ~1e-5 stays far below the tolerance (1e-6 of entries ~1e4).
+    s.jacobian_step = 1e-9;
+    s.error = [truth = s.truth](const std::vector<std::vector<double>>& e) {
+      return pose_distance(e[0], truth[0]) +
+             1e-3 * (std::abs(e[1][0] - truth[1][0]) + std::abs(e[1][1] - truth[1][1]));
+    };
+    return s;
+  };
+  makers["marginalization_prior"] = [](std::mt19937_64& rng) {
+    // A full-rank prior on a pose and a speed-bias, linearised away from the
+    // truth, whose residual r0 + J (x [-] x0) vanishes at the truth.
+    std::normal_distribution<double> n(0.0, 1.0);
+    FactorSample s;
+    s.kinds = {StateKind::kPose, StateKind::kSpeedBias};
+    const Pose a = random_pose(rng);
+    std::vector<double> speed_bias(9);
+    for (double& v : speed_bias) v = n(rng);
+    s.truth = {pose_block(a), speed_bias};
+    MarginalizationPriorMeasurement m;
+    Vector6d delta;
+    for (int i = 0; i < 6; ++i) delta[i] = 0.2 * n(rng);
+    m.linearization_points = {pose_block(boxplus(a, delta)), speed_bias};
+    for (double& v : m.linearization_points[1]) v += 0.2 * n(rng);
+    const int rows = 15;
+    m.jacobian = Eigen::MatrixXd::Identity(rows, 15);
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < 15; ++c) m.jacobian(r, c) += 0.3 * n(rng);
+    Eigen::VectorXd dx(15);
+    StateKind::kPose.manifold->Minus(s.truth[0].data(), m.linearization_points[0].data(),
+                                     dx.data());
+    for (int i = 0; i < 9; ++i) dx[6 + i] = s.truth[1][i] - m.linearization_points[1][i];
+    m.residual = -m.jacobian * dx;
+    s.jacobian_point = m.linearization_points;
+    s.record.type = "marginalization_prior";
+    s.record.keys = {0, 1};
+    s.record.measurement = m.encode();
+    s.record.sqrt_information = {0.5 + std::uniform_real_distribution<double>(0.0, 1.5)(rng)};
+    s.hold_constant = {false, false};
+    s.error = [truth = s.truth](const std::vector<std::vector<double>>& e) {
+      double d = pose_distance(e[0], truth[0]);
+      for (int i = 0; i < 9; ++i) d += std::abs(e[1][i] - truth[1][i]);
+      return d;
     };
     return s;
   };
