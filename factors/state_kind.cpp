@@ -16,4 +16,10 @@ const StateKind StateKind::kSpeedBias{"speed_bias", 9, 9, nullptr};
 const StateKind StateKind::kInverseDepth{"inverse_depth", 1, 1, nullptr};
 const StateKind StateKind::kTagResponse{"tag_response", 2, 2, nullptr};
 
+bool is_shared_state_kind(const StateKind& kind) {
+  return kind != StateKind::kPose && kind != StateKind::kSpeedBias &&
+         kind != StateKind::kInverseDepth && kind != StateKind::kTagResponse &&
+         kind.manifold == nullptr;
+}
+
 }  // namespace fmc

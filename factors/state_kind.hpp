@@ -35,6 +35,12 @@ inline bool operator==(const StateKind& a, const StateKind& b) {
 }
 inline bool operator!=(const StateKind& a, const StateKind& b) { return !(a == b); }
 
+// Whether a graph holds one state of `kind` shared by all its factors (a
+// plugin's barometer zero, a camera-IMU time offset) rather than one per
+// keyframe, pose or landmark: a Euclidean kind that is none of the built-in
+// ones. Such a state starts at zero and is never fixed or marginalised away.
+bool is_shared_state_kind(const StateKind& kind);
+
 // The manifold of `kind` as Ceres' setters take it (they do not modify it).
 inline ceres::Manifold* mutable_manifold(const StateKind& kind) {
   return const_cast<ceres::Manifold*>(kind.manifold);

@@ -32,7 +32,10 @@ struct GlobalPoseGraph::FactorSpec {
 
 FusionFactorRole fusion_factor_role(const FactorType& type) {
   const std::vector<StateKind> kinds = type.state_kinds();
-  if (kinds == std::vector<StateKind>{StateKind::kPose}) return FusionFactorRole::kPoseMeasurement;
+  // One pose, then any shared states (a barometer's zero).
+  if (!kinds.empty() && kinds[0] == StateKind::kPose &&
+      std::all_of(kinds.begin() + 1, kinds.end(), is_shared_state_kind))
+    return FusionFactorRole::kPoseMeasurement;
   if (kinds == std::vector<StateKind>{StateKind::kPose, StateKind::kPose} &&
       type.measurement_size() == 7)
     return FusionFactorRole::kOdometry;
@@ -170,6 +173,19 @@ std::vector<double> GlobalPoseGraph::sqrt_information(const FactorSpec& spec,
   return out;
 }
 
+StateKey GlobalPoseGraph::shared_state_key(const StateKind& kind) {
+  const auto it = shared_states_.find(kind.name);
+  if (it != shared_states_.end()) return it->second;
+  // Keys from the top of the range, apart from the nodes' (counted from 0).
+  const StateKey key = kSharedStateKeys + shared_states_.size();
+  StateBlock block;
+  block.kind = kind;
+  block.values.assign(static_cast<std::size_t>(kind.parameter_size), 0.0);
+  graph_.add_state(key, std::move(block));
+  shared_states_.emplace(kind.name, key);
+  return key;
+}
+
 StateKey GlobalPoseGraph::add_node(TimeNs t, const Pose& T_IR_body, bool from_odometry) {
   const StateKey key = next_key_++;
   StateBlock block;
@@ -272,6 +288,9 @@ void GlobalPoseGraph::attach(const PendingMeasurement& m, StateKey key) {
     r.group = spec->group;
     r.stamp = m.t;
     r.keys = {key};
+    const std::vector<StateKind> kinds = spec->factor->state_kinds();
+    for (auto kind = kinds.begin() + 1; kind != kinds.end(); ++kind)
+      r.keys.push_back(shared_state_key(*kind));
     r.measurement = m.values;
     r.sqrt_information =
         sqrt_information(*spec, m.covariance ? &*m.covariance : nullptr, 1.0, what);

@@ -147,6 +147,11 @@ class GlobalPoseGraph {
   };
 
   StateKey add_node(TimeNs t, const Pose& T_IR_body, bool from_odometry);
+  // The graph's one state of a shared kind (is_shared_state_kind), added at
+  // zero on first use; never fixed by the horizon.
+  StateKey shared_state_key(const StateKind& kind);
+  static constexpr StateKey kSharedStateKeys = StateKey{1} << 62;
+  std::map<std::string, StateKey> shared_states_;
   double relative_information_scale_ = 1.0;  // of the segment being added
   void add_relative_factors(const Node& from, const Node& to, const Eigen::MatrixXd* covariance,
                             double fraction);

@@ -126,6 +126,10 @@ enum class WindowFactorRole {
   kPrior  // variable arity: the marginalisation prior
 };
 WindowFactorRole window_factor_role(const FactorType& type);
+// A keyframe factor may also tie shared states (is_shared_state_kind): one of
+// each such kind lives in the window, starts at zero and is kept across
+// slides and restarts; the marginalisation prior keeps what the marginalised
+// keyframes knew of it.
 
 // Reads the `svio.window` section; factor types are checked in `registries`.
 SlidingWindowSettings read_sliding_window_settings(const ConfigNode& node,
@@ -236,6 +240,9 @@ class SlidingWindowEstimator {
   std::vector<WindowLandmark> window_landmarks() const;
   std::size_t window_size() const { return frames_.size(); }
   const SlidingWindowStatistics& statistics() const { return statistics_; }
+  // The window's shared state of the kind named `kind` (is_shared_state_kind),
+  // null while no factor has tied one.
+  const std::vector<double>* window_state(const std::string& kind) const;
   const SlidingWindowSettings& settings() const { return settings_; }
 
  private:
@@ -258,7 +265,7 @@ class SlidingWindowEstimator {
                                 const ImuPreintegrator& since_keyframe, TimeNs t) const;
   std::optional<Term> imu_term(Frame* i, Frame* j) const;
   // The measurement factors tied to `frame` (add_measurement).
-  std::vector<Term> measurement_terms(Frame* frame) const;
+  std::vector<Term> measurement_terms(Frame* frame);
   // Ties to `frame` each source's pending measurement nearest its stamp.
   void attach_measurements(Frame* frame);
   // Whether a measurement factor ties a pose (then no gauge is held).
@@ -316,6 +323,14 @@ class SlidingWindowEstimator {
   // (a marginalization_prior) on prior_kept_, its cost made once.
   std::unique_ptr<ceres::CostFunction> prior_;
   std::vector<double*> prior_kept_;
+  // The window's shared states by kind name (is_shared_state_kind); map nodes and
+  // their sized vectors keep their addresses, which the prior holds.
+  struct WindowState {
+    StateKind kind;
+    std::vector<double> values;
+  };
+  std::map<std::string, WindowState> window_states_;
+  double* window_state_block(const StateKind& kind);
   // Each family's configured loss scaled by its weight (null: squared loss).
   std::unique_ptr<ceres::LossFunction> imu_loss_, left_loss_, right_loss_, depth_loss_, prior_loss_;
   // Per measurement factor (settings_.measurement_factors): its type and loss.

@@ -79,15 +79,35 @@ void SlidingWindowEstimator::attach_measurements(Frame* frame) {
 }
 
 bool SlidingWindowEstimator::poses_measured() const {
+  // A factor that also ties a window state measures the pose against that
+  // state (a height against the barometer's zero), not the gauge directions.
   for (const auto& type : measurement_types_) {
     const std::vector<StateKind> kinds = type->state_kinds();
-    if (std::find(kinds.begin(), kinds.end(), StateKind::kPose) != kinds.end()) return true;
+    if (kinds == std::vector<StateKind>{StateKind::kPose} ||
+        kinds == std::vector<StateKind>{StateKind::kPose, StateKind::kSpeedBias})
+      return true;
   }
   return false;
 }
 
-std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::measurement_terms(
-    Frame* frame) const {
+double* SlidingWindowEstimator::window_state_block(const StateKind& kind) {
+  auto it = window_states_.find(kind.name);
+  if (it == window_states_.end()) {
+    it = window_states_
+             .emplace(kind.name,
+                      WindowState{kind, std::vector<double>(
+                                            static_cast<std::size_t>(kind.parameter_size), 0.0)})
+             .first;
+  }
+  return it->second.values.data();
+}
+
+const std::vector<double>* SlidingWindowEstimator::window_state(const std::string& kind) const {
+  const auto it = window_states_.find(kind);
+  return it == window_states_.end() ? nullptr : &it->second.values;
+}
+
+std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::measurement_terms(Frame* frame) {
   std::vector<Term> terms;
   for (const Frame::Measurement& a : frame->measurements) {
     const WindowMeasurementFactorSettings& m = settings_.measurement_factors[a.factor];
@@ -102,8 +122,9 @@ std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::measurement_te
     Term term;
     for (const StateKind kind : type.state_kinds()) {
       record.keys.push_back(record.keys.size());
-      term.blocks.push_back(kind == StateKind::kPose ? frame->pose.data()
-                                                     : frame->speed_bias.data());
+      term.blocks.push_back(kind == StateKind::kPose        ? frame->pose.data()
+                            : kind == StateKind::kSpeedBias ? frame->speed_bias.data()
+                                                            : window_state_block(kind));
     }
     term.cost = type.create_cost(record);
     term.loss = measurement_losses_[a.factor].get();

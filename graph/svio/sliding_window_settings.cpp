@@ -40,7 +40,8 @@ WindowMeasurementFactorSettings read_measurement_family(const ConfigNode& entry,
   if (window_factor_role(*spec.factor) != WindowFactorRole::kKeyframeMeasurement)
     entry["type"].fail("'" + spec.type +
                        "' with a source must tie one keyframe's states (pose, speed_bias, or "
-                       "pose then speed_bias)");
+                       "pose then speed_bias), then any window states (Euclidean kinds of "
+                       "neither a keyframe nor a landmark)");
   WindowMeasurementFactorSettings m;
   m.group = spec.group;
   m.type = spec.type;
@@ -67,10 +68,16 @@ WindowFactorRole window_factor_role(const FactorType& type) {
     return WindowFactorRole::kReprojection;
   if (kinds == std::vector<K>{K::kInverseDepth} && size == 18)
     return WindowFactorRole::kStereoDepth;
-  if (kinds == std::vector<K>{K::kPose} || kinds == std::vector<K>{K::kSpeedBias} ||
-      kinds == std::vector<K>{K::kPose, K::kSpeedBias})
-    return WindowFactorRole::kKeyframeMeasurement;
-  return WindowFactorRole::kNone;
+  // One keyframe's states ([pose], [speed_bias] or [pose, speed_bias]), then
+  // any window states (Euclidean kinds of no keyframe or landmark).
+  std::size_t keyframe = 0;
+  if (keyframe < kinds.size() && kinds[keyframe] == K::kPose) ++keyframe;
+  if (keyframe < kinds.size() && kinds[keyframe] == K::kSpeedBias) ++keyframe;
+  if (keyframe == 0) return WindowFactorRole::kNone;
+  for (std::size_t k = keyframe; k < kinds.size(); ++k) {
+    if (!is_shared_state_kind(kinds[k])) return WindowFactorRole::kNone;
+  }
+  return WindowFactorRole::kKeyframeMeasurement;
 }
 
 SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,

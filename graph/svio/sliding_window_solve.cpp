@@ -84,6 +84,11 @@ void SlidingWindowEstimator::solve_window() {
       owned_ordering->AddElementToGroup(f->pose.data(), group++);
       owned_ordering->AddElementToGroup(f->speed_bias.data(), group++);
     }
+    // The window states last, each in a group of its own (by kind name).
+    for (auto& [name, state] : window_states_) {
+      if (p.problem.HasParameterBlock(state.values.data()))
+        owned_ordering->AddElementToGroup(state.values.data(), group++);
+    }
     options.linear_solver_type = ceres::DENSE_SCHUR;
     options.linear_solver_ordering.reset(owned_ordering.release());
   } else {
@@ -153,14 +158,16 @@ void SlidingWindowEstimator::marginalize_oldest() {
       if (auto term = imu_term(oldest, frames_[1].get())) terms.push_back(std::move(*term));
     }
     for (Term& t : measurement_terms(oldest)) terms.push_back(std::move(t));
-    // Every block a term uses: frame states (the oldest frame's dropped) and
-    // the inverse depths of its landmarks (dropped).
-    std::map<double*, MarginalizationBlock> frame_blocks;
+    // Every block a term uses: frame states (the oldest frame's dropped), the
+    // window states (kept) and the inverse depths of its landmarks (dropped).
+    std::map<double*, MarginalizationBlock> frame_blocks;  // and the window states (kept)
     for (const auto& f : frames_) {
       frame_blocks[f->pose.data()] = {f->pose.data(), StateKind::kPose, f.get() == oldest};
       frame_blocks[f->speed_bias.data()] = {f->speed_bias.data(), StateKind::kSpeedBias,
                                             f.get() == oldest};
     }
+    for (auto& [name, state] : window_states_)
+      frame_blocks[state.values.data()] = {state.values.data(), state.kind, false};
     std::vector<MarginalizationBlock> blocks;
     std::map<double*, bool> listed;
     auto list = [&](double* values) {

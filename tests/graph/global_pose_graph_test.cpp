@@ -477,6 +477,41 @@ fusion:
   EXPECT_GT(graph.stats().measurements_attached, 10);
 }
 
+TEST(GlobalPoseGraph, APluginStateIsSharedByItsFactors) {
+  // baro_altitude ties a pose and the barometer's zero (altitude_offset, one
+  // state of the graph): a barometer 3 m off reads the same height all along,
+  // so the level flight stays level (the climbing odometry is corrected) and
+  // the zero comes out at 3 m (the fix at the origin holds the height).
+  auto registries = make_registries();
+  registries->load_plugin(std::string(FMC_PLUGIN_DIR) + "/libfmc_altitude_factor.so");
+  const std::string config = R"(
+fusion:
+  factors:
+    - {type: relative_pose, weight: {policy: fixed, value: 1.0}, sigma: [0.1, 0.1, 0.1, 0.01, 0.01, 0.01]}
+    - {type: absolute_pose, source: atm, weight: {policy: fixed, value: 1.0}, sigma: 0.01}
+    - {type: baro_altitude, source: baro, weight: {policy: fixed, value: 1.0}, sigma: 0.01}
+)";
+  GlobalPoseGraph graph(fusion_config(config), *registries);
+  graph.add_measurement("atm", 0, {0, 0, 0, 0, 0, 0, 1});
+  for (int k = 0; k <= 100; ++k) {
+    if (k % 10 == 0) graph.add_measurement("baro", k * 100'000'000LL, {3.0});
+    graph.add_odometry(k * 100'000'000LL,
+                       Pose(Eigen::Vector3d(0.1 * k, 0, 0.01 * k), Eigen::Quaterniond::Identity()));
+  }
+  graph.finish();
+  const Trajectory fused = graph.trajectory();
+  // Eleven readings of 1 cm sigma, the first at the fix, against odometry of
+  // 10 cm sigma per step: the last height within 2 cm of the first.
+  EXPECT_LT(std::abs(fused.back().pose.p.z()), 0.02) << "the odometry alone says 1.0 m";
+  int zeros = 0;
+  for (const auto& [key, state] : graph.graph().states()) {
+    if (std::string(state.kind.name) != "altitude_offset") continue;
+    ++zeros;
+    EXPECT_NEAR(state.values[0], 3.0, 0.02);
+  }
+  EXPECT_EQ(zeros, 1) << "one zero, shared by every reading";
+}
+
 TEST(GlobalPoseGraph, DefaultWeightsAreThePapers) {
   const auto registries = make_registries();
   const GlobalPoseGraph graph(

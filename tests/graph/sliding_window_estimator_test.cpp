@@ -822,6 +822,31 @@ TEST(SlidingWindowEstimator, APluginFactorListedInTheWindowHoldsItsState) {
   EXPECT_LT(r.final_horizontal_error, 0.005);
   std::printf("height above the truth: %.4f m with the barometer, %.4f m without\n",
               r.final_height_offset, plain.final_height_offset);
+
+  // A plugin state in the window: baro_altitude ties a keyframe's pose and
+  // the barometer's zero (altitude_offset, one state of the window, kept
+  // across marginalisations). With the start's height held (the default
+  // start prior, 1 mm), z + offset = reading gives the zero (5 m here) and
+  // leaves the height where vision and the IMU put it.
+  SlidingWindowSettings with_zero =
+      settings_of(", {type: baro_altitude, source: baro, sigma: 0.01}");
+  with_zero.start_prior = StartPriorSettings{};
+  constexpr double kZeroM = 5.0;
+  double zero_estimate = 0.0;
+  const auto feed_zero = [&](SlidingWindowEstimator& window, TimeNs t) {
+    if (const std::vector<double>* zero = window.window_state("altitude_offset"))
+      zero_estimate = (*zero)[0];
+    const double z = scene.path.state(ns_to_seconds(t)).T_world_body.p.z();
+    window.add_measurement("baro", t, {z + kZeroM});
+  };
+  const RunResult zero =
+      run(scene, with_zero, 0.0, kEnd, 0.0, 0.0, -1.0, {}, registries.get(), feed_zero);
+  EXPECT_GT(zero.statistics.measurements_attached, 20);
+  EXPECT_EQ(zero.statistics.reinitializations, 0);
+  EXPECT_NEAR(zero_estimate, kZeroM, 0.01) << "the window's estimate of the barometer's zero";
+  EXPECT_NEAR(zero.final_height_offset, 0.0, 0.006) << "the height is not pulled to the reading";
+  std::printf("barometer zero %.4f m (true %.1f), height above the truth %.4f m\n", zero_estimate,
+              kZeroM, zero.final_height_offset);
 }
 
 }  // namespace
