@@ -451,30 +451,39 @@ fusion:
   EXPECT_LE(fused, odom / 3.0);
 }
 
-TEST(GlobalPoseGraph, PluginFactorTakesPartInTheSolve) {
-  // Altitude fixes alone pin the height of the odometry, which drifts in z.
-  auto registries = make_registries();
-  registries->load_plugin(std::string(FMC_PLUGIN_DIR) + "/libfmc_altitude_factor.so");
+// A level flight along x whose odometry climbs 1 cm per 10 cm step, a fix at
+// the origin and a barometer reading `reading` every tenth step (from step
+// `first_reading` on) through the altitude plugin's factor `type`.
+std::unique_ptr<GlobalPoseGraph> level_flight_with_barometer(const Registries& registries,
+                                                             const std::string& type,
+                                                             double reading, int first_reading) {
   const std::string config = R"(
 fusion:
   factors:
     - {type: relative_pose, weight: {policy: fixed, value: 1.0}, sigma: [0.1, 0.1, 0.1, 0.01, 0.01, 0.01]}
     - {type: absolute_pose, source: atm, weight: {policy: fixed, value: 1.0}, sigma: 0.01}
-    - {type: altitude, source: baro, weight: {policy: fixed, value: 1.0}, sigma: 0.01}
+    - {type: )" + type + R"(, source: baro, weight: {policy: fixed, value: 1.0}, sigma: 0.01}
 )";
-  GlobalPoseGraph graph(fusion_config(config), *registries);
-  const std::vector<double> origin = {0, 0, 0, 0, 0, 0, 1};
-  graph.add_measurement("atm", 0, origin);
+  auto graph = std::make_unique<GlobalPoseGraph>(fusion_config(config), registries);
+  graph->add_measurement("atm", 0, {0, 0, 0, 0, 0, 0, 1});
   for (int k = 0; k <= 100; ++k) {
-    // True motion is level along x; the odometry climbs 1 cm per step.
-    if (k % 10 == 0 && k > 0) graph.add_measurement("baro", k * 100'000'000LL, {0.0});
-    graph.add_odometry(k * 100'000'000LL,
-                       Pose(Eigen::Vector3d(0.1 * k, 0, 0.01 * k), Eigen::Quaterniond::Identity()));
+    if (k % 10 == 0 && k >= first_reading)
+      graph->add_measurement("baro", k * 100'000'000LL, {reading});
+    graph->add_odometry(k * 100'000'000LL, Pose(Eigen::Vector3d(0.1 * k, 0, 0.01 * k),
+                                                Eigen::Quaterniond::Identity()));
   }
-  graph.finish();
-  const Trajectory fused = graph.trajectory();
-  EXPECT_LT(std::abs(fused.back().pose.p.z()), 0.02) << "the odometry alone says 1.0 m";
-  EXPECT_GT(graph.stats().measurements_attached, 10);
+  graph->finish();
+  return graph;
+}
+
+TEST(GlobalPoseGraph, PluginFactorTakesPartInTheSolve) {
+  // Altitude fixes alone pin the height of the odometry, which drifts in z.
+  auto registries = make_registries();
+  registries->load_plugin(std::string(FMC_PLUGIN_DIR) + "/libfmc_altitude_factor.so");
+  const auto graph = level_flight_with_barometer(*registries, "altitude", 0.0, 10);
+  EXPECT_LT(std::abs(graph->trajectory().back().pose.p.z()), 0.02)
+      << "the odometry alone says 1.0 m";
+  EXPECT_GT(graph->stats().measurements_attached, 10);
 }
 
 TEST(GlobalPoseGraph, APluginStateIsSharedByItsFactors) {
@@ -484,27 +493,13 @@ TEST(GlobalPoseGraph, APluginStateIsSharedByItsFactors) {
   // the zero comes out at 3 m (the fix at the origin holds the height).
   auto registries = make_registries();
   registries->load_plugin(std::string(FMC_PLUGIN_DIR) + "/libfmc_altitude_factor.so");
-  const std::string config = R"(
-fusion:
-  factors:
-    - {type: relative_pose, weight: {policy: fixed, value: 1.0}, sigma: [0.1, 0.1, 0.1, 0.01, 0.01, 0.01]}
-    - {type: absolute_pose, source: atm, weight: {policy: fixed, value: 1.0}, sigma: 0.01}
-    - {type: baro_altitude, source: baro, weight: {policy: fixed, value: 1.0}, sigma: 0.01}
-)";
-  GlobalPoseGraph graph(fusion_config(config), *registries);
-  graph.add_measurement("atm", 0, {0, 0, 0, 0, 0, 0, 1});
-  for (int k = 0; k <= 100; ++k) {
-    if (k % 10 == 0) graph.add_measurement("baro", k * 100'000'000LL, {3.0});
-    graph.add_odometry(k * 100'000'000LL,
-                       Pose(Eigen::Vector3d(0.1 * k, 0, 0.01 * k), Eigen::Quaterniond::Identity()));
-  }
-  graph.finish();
-  const Trajectory fused = graph.trajectory();
+  const auto graph = level_flight_with_barometer(*registries, "baro_altitude", 3.0, 0);
   // Eleven readings of 1 cm sigma, the first at the fix, against odometry of
   // 10 cm sigma per step: the last height within 2 cm of the first.
-  EXPECT_LT(std::abs(fused.back().pose.p.z()), 0.02) << "the odometry alone says 1.0 m";
+  EXPECT_LT(std::abs(graph->trajectory().back().pose.p.z()), 0.02)
+      << "the odometry alone says 1.0 m";
   int zeros = 0;
-  for (const auto& [key, state] : graph.graph().states()) {
+  for (const auto& [key, state] : graph->graph().states()) {
     if (std::string(state.kind.name) != "altitude_offset") continue;
     ++zeros;
     EXPECT_NEAR(state.values[0], 3.0, 0.02);
