@@ -1,3 +1,5 @@
+// One file over the layout's 500 lines, with one frame function over its 120:
+// split, the renderer ran 6-7 % slower (docs/decisions/renderer_in_one_unit.md).
 #include "sim/bridge_renderer.hpp"
 
 #include <algorithm>
@@ -659,6 +661,8 @@ double BridgeRenderer::shade(const FrameGeometry& frame, const Ray& ray, const H
   return albedo * irradiance;
 }
 
+// One function (tile culling, pass 1, pass 2) whose lambdas keep the loops'
+// state in registers: docs/decisions/renderer_in_one_unit.md.
 cv::Mat BridgeRenderer::render_radiance(const CameraModel& camera, const Pose& T_world_cam,
                                         double t_s) const {
   const int W = camera.width(), H = camera.height();

@@ -22,87 +22,98 @@ Eigen::MatrixXd pseudo_inverse(const Eigen::MatrixXd& A, double eps = 1e-10) {
   return es.eigenvectors() * inverse.asDiagonal() * es.eigenvectors().transpose();
 }
 
-}  // namespace
-
-Marginalization marginalize(const std::vector<MarginalizationTerm>& terms,
-                            const std::vector<MarginalizationBlock>& blocks) {
-  Marginalization out;
-  // Tangent layout: kept blocks first, then dropped ones.
-  std::map<const double*, std::pair<int, int>> layout;  // values -> (offset, tangent)
-  std::map<const double*, const MarginalizationBlock*> by_values;
+// Tangent layout of the blocks: kept ones first, then the dropped.
+struct TangentLayout {
+  std::map<const double*, std::pair<int, int>> at;  // values -> (offset, tangent)
+  std::map<const double*, const MarginalizationBlock*> block;
   int kept_size = 0, total = 0;
+};
+
+// The layout, and the kept blocks with their linearisation points in `out`.
+TangentLayout tangent_layout(const std::vector<MarginalizationBlock>& blocks,
+                             Marginalization* out) {
+  TangentLayout l;
   for (const bool drop : {false, true}) {
     for (const auto& b : blocks) {
       if (b.drop != drop) continue;
       const int tangent = b.kind.tangent_size;
-      layout[b.values] = {total, tangent};
-      by_values[b.values] = &b;
-      total += tangent;
+      l.at[b.values] = {l.total, tangent};
+      l.block[b.values] = &b;
+      l.total += tangent;
       if (!drop) {
-        out.measurement.linearization_points.emplace_back(b.values,
-                                                          b.values + b.kind.parameter_size);
-        out.kept.push_back(b.values);
-        out.kinds.push_back(b.kind);
-        kept_size += tangent;
+        out->measurement.linearization_points.emplace_back(b.values,
+                                                           b.values + b.kind.parameter_size);
+        out->kept.push_back(b.values);
+        out->kinds.push_back(b.kind);
+        l.kept_size += tangent;
       }
     }
   }
-  if (kept_size == 0) throw Error("marginalisation: no state is kept");
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(total, total);
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(total);
-  for (const auto& term : terms) {
-    const int m = term.cost->num_residuals();
-    const auto& sizes = term.cost->parameter_block_sizes();
-    std::vector<RowMajor> ambient(sizes.size());
-    std::vector<double*> jacobian_ptrs(sizes.size());
-    for (std::size_t i = 0; i < sizes.size(); ++i) {
-      ambient[i].resize(m, sizes[i]);
-      jacobian_ptrs[i] = ambient[i].data();
+  return l;
+}
+
+// Adds one term's J^T J and J^T r (tangent Jacobians at the estimate,
+// robustly reweighted) to H and g.
+void accumulate(const MarginalizationTerm& term, const TangentLayout& layout, Eigen::MatrixXd& H,
+                Eigen::VectorXd& g) {
+  const int m = term.cost->num_residuals();
+  const auto& sizes = term.cost->parameter_block_sizes();
+  std::vector<RowMajor> ambient(sizes.size());
+  std::vector<double*> jacobian_ptrs(sizes.size());
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    ambient[i].resize(m, sizes[i]);
+    jacobian_ptrs[i] = ambient[i].data();
+  }
+  Eigen::VectorXd r(m);
+  if (!term.cost->Evaluate(term.parameters.data(), r.data(), jacobian_ptrs.data()))
+    throw Error("marginalisation: a factor could not be evaluated at the estimate");
+  // Robust loss: first-order reweighting by sqrt(rho'(|r|^2)).
+  double scale = 1.0;
+  if (term.loss != nullptr) {
+    double rho[3];
+    term.loss->Evaluate(r.squaredNorm(), rho);
+    scale = std::sqrt(std::max(rho[1], 0.0));
+  }
+  r *= scale;
+  // Per-block Jacobians in the tangent; H and g are accumulated block by
+  // block (a dense m x total Jacobian per term would dominate the cost).
+  std::vector<Eigen::MatrixXd> tangent_jacobians(sizes.size());
+  std::vector<std::pair<int, int>> offsets(sizes.size());
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    const auto it = layout.at.find(term.parameters[i]);
+    if (it == layout.at.end()) throw Error("marginalisation: a factor uses an unlisted block");
+    offsets[i] = it->second;
+    const int tangent = it->second.second;
+    const MarginalizationBlock& b = *layout.block.at(term.parameters[i]);
+    RowMajor plus(b.kind.parameter_size, tangent);
+    if (b.kind.manifold) {
+      b.kind.manifold->PlusJacobian(b.values, plus.data());
+    } else {
+      plus.setIdentity();
     }
-    Eigen::VectorXd r(m);
-    if (!term.cost->Evaluate(term.parameters.data(), r.data(), jacobian_ptrs.data()))
-      throw Error("marginalisation: a factor could not be evaluated at the estimate");
-    // Robust loss: first-order reweighting by sqrt(rho'(|r|^2)).
-    double scale = 1.0;
-    if (term.loss != nullptr) {
-      double rho[3];
-      term.loss->Evaluate(r.squaredNorm(), rho);
-      scale = std::sqrt(std::max(rho[1], 0.0));
-    }
-    r *= scale;
-    // Per-block Jacobians in the tangent; H and g are accumulated block by
-    // block (a dense m x total Jacobian per term would dominate the cost).
-    std::vector<Eigen::MatrixXd> tangent_jacobians(sizes.size());
-    std::vector<std::pair<int, int>> offsets(sizes.size());
-    for (std::size_t i = 0; i < sizes.size(); ++i) {
-      const auto it = layout.find(term.parameters[i]);
-      if (it == layout.end()) throw Error("marginalisation: a factor uses an unlisted block");
-      offsets[i] = it->second;
-      const int tangent = it->second.second;
-      const MarginalizationBlock& b = *by_values.at(term.parameters[i]);
-      RowMajor plus(b.kind.parameter_size, tangent);
-      if (b.kind.manifold) {
-        b.kind.manifold->PlusJacobian(b.values, plus.data());
-      } else {
-        plus.setIdentity();
-      }
-      tangent_jacobians[i] = scale * ambient[i] * plus;
-    }
-    for (std::size_t i = 0; i < sizes.size(); ++i) {
-      const auto [oi, ti] = offsets[i];
-      g.segment(oi, ti) += tangent_jacobians[i].transpose() * r;
-      for (std::size_t j = 0; j < sizes.size(); ++j) {
-        const auto [oj, tj] = offsets[j];
-        H.block(oi, oj, ti, tj) += tangent_jacobians[i].transpose() * tangent_jacobians[j];
-      }
+    tangent_jacobians[i] = scale * ambient[i] * plus;
+  }
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    const auto [oi, ti] = offsets[i];
+    g.segment(oi, ti) += tangent_jacobians[i].transpose() * r;
+    for (std::size_t j = 0; j < sizes.size(); ++j) {
+      const auto [oj, tj] = offsets[j];
+      H.block(oi, oj, ti, tj) += tangent_jacobians[i].transpose() * tangent_jacobians[j];
     }
   }
+}
+
+// H* and b* of the kept blocks (the Schur complement of the dropped ones).
+void schur_complement(const TangentLayout& layout, const Eigen::MatrixXd& H,
+                      const Eigen::VectorXd& g, Eigen::MatrixXd* H_star_out,
+                      Eigen::VectorXd* g_star_out) {
+  const int kept_size = layout.kept_size, total = layout.total;
   // Dropped tangent dimensions coupled to no other dropped dimension (a
   // landmark's inverse depth) are eliminated first, one scalar pivot each;
   // what remains of the dropped block (the oldest keyframe) by pseudo-inverse.
   // Sequential elimination gives the same Schur complement as the joint one.
   std::vector<bool> candidate(static_cast<std::size_t>(total), false);
-  for (const auto& [values, at] : layout) {
+  for (const auto& [values, at] : layout.at) {
     if (at.first >= kept_size && at.second == 1)
       candidate[static_cast<std::size_t>(at.first)] = true;
   }
@@ -140,6 +151,24 @@ Marginalization marginalize(const std::vector<MarginalizationTerm>& terms,
     H_star -= H_km * H_mm_inverse * H_km.transpose();
     g_star -= H_km * H_mm_inverse * g_r.tail(coupled);
   }
+  *H_star_out = std::move(H_star);
+  *g_star_out = std::move(g_star);
+}
+
+}  // namespace
+
+Marginalization marginalize(const std::vector<MarginalizationTerm>& terms,
+                            const std::vector<MarginalizationBlock>& blocks) {
+  Marginalization out;
+  const TangentLayout layout = tangent_layout(blocks, &out);
+  const int kept_size = layout.kept_size;
+  if (kept_size == 0) throw Error("marginalisation: no state is kept");
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(layout.total, layout.total);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(layout.total);
+  for (const auto& term : terms) accumulate(term, layout, H, g);
+  Eigen::MatrixXd H_star;
+  Eigen::VectorXd g_star;
+  schur_complement(layout, H, g, &H_star, &g_star);
   out.information = 0.5 * (H_star + H_star.transpose());
   // H* = V S V^T: J = sqrt(S) V^T, r0 = sqrt(S)^-1 V^T b* over the kept rank.
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(out.information);

@@ -62,13 +62,13 @@ std::optional<Matrix6d> pose_tangent_covariance(ceres::Problem& problem,
   return Matrix6d(V_pose * lambda.cwiseInverse().asDiagonal() * V_pose.transpose());
 }
 
-struct TagSamples {
+}  // namespace
+
+struct PhotometricTagRefiner::TagSamples {
   std::size_t observation = 0;
   std::vector<TagPixelSample> pixels;
   double black_dn = 0.0, contrast_dn = 0.0;  // the affine response's start
 };
-
-}  // namespace
 
 PhotometricTagRefiner::PhotometricTagRefiner(const TagMap& map, const CameraChain& cameras,
                                              PhotometricTagSettings settings)
@@ -91,113 +91,123 @@ PhotometricTagRefiner::PhotometricTagRefiner(const TagMap& map, const CameraChai
   }
 }
 
+// The pixels of observation i (in `image`, seen from T_world_body_start)
+// that inform the refinement, with the tag's affine response at the start;
+// nullopt when the tag gives too few or too flat pixels.
+std::optional<PhotometricTagRefiner::TagSamples> PhotometricTagRefiner::sample_tag(
+    const std::vector<TagObservation>& observations, std::size_t i, const cv::Mat* image,
+    const Pose& T_world_body_start) const {
+  const TagObservation& o = observations[i];
+  const CameraCalibration& camera = cameras_.cameras[static_cast<std::size_t>(o.camera)];
+  const CameraModel& model = models_[static_cast<std::size_t>(o.camera)];
+  const TagInBundle& tag = map_.bundles[o.bundle].tags[o.tag];
+  const TagPattern& pattern = *patterns_[o.bundle][o.tag];
+  const Pose T_world_tag = map_.bundles[o.bundle].T_world_bundle * tag.T_bundle_tag;
+  const Pose T_cam_tag = camera.T_cam_imu * T_world_body_start.inverse() * T_world_tag;
+  const Pose T_tag_cam = T_cam_tag.inverse();
+  const double cell = tag.size_m / (pattern.cells - 2);
+  const double half = 0.5 * pattern.cells * cell;
+  // The pixels that see the tag's grid (its white border included).
+  double u0 = image->cols, v0 = image->rows, u1 = -1.0, v1 = -1.0;
+  bool projects = true;
+  for (const auto& [x, y] : {std::pair{-half, -half}, std::pair{half, -half}, std::pair{half, half},
+                             std::pair{-half, half}}) {
+    const auto px = model.project(T_cam_tag * Eigen::Vector3d(x, y, 0.0));
+    if (!px) {
+      projects = false;
+      break;
+    }
+    u0 = std::min(u0, px->x());
+    v0 = std::min(v0, px->y());
+    u1 = std::max(u1, px->x());
+    v1 = std::max(v1, px->y());
+  }
+  if (!projects) return std::nullopt;
+  const int ua = std::max(0, static_cast<int>(std::ceil(u0)));
+  const int va = std::max(0, static_cast<int>(std::ceil(v0)));
+  const int ub = std::min(image->cols - 1, static_cast<int>(std::floor(u1)));
+  const int vb = std::min(image->rows - 1, static_cast<int>(std::floor(v1)));
+  if (ub < ua || vb < va) return std::nullopt;
+  const double area = static_cast<double>(ub - ua + 1) * (vb - va + 1);
+  // A regular grid of at most max_pixels_per_tag pixels over the box (a
+  // fractional step: a box just over the budget loses few pixels).
+  const double step = std::max(1.0, std::sqrt(area / std::max(1, settings_.max_pixels_per_tag)));
+  // The pixel footprint on the tag, from the pixel nearest the tag's centre
+  // (it varies by a few per cent across a tag: a symmetric blur error).
+  const auto n_at = [&](double u, double v) { return model.undistort(model.from_pixel({u, v})); };
+  const std::vector<Eigen::Vector2d>& rays = pixel_rays_[static_cast<std::size_t>(o.camera)];
+  const bool calibrated_size = image->cols == camera.width && image->rows == camera.height;
+  const auto pixel_ray = [&](int u, int v) {
+    return calibrated_size ? rays[static_cast<std::size_t>(v * camera.width + u)] : n_at(u, v);
+  };
+  const double uc = std::round(0.5 * (u0 + u1)), vc = std::round(0.5 * (v0 + v1));
+  const auto l = on_tag(T_tag_cam, n_at(uc - 0.5, vc)), r = on_tag(T_tag_cam, n_at(uc + 0.5, vc));
+  const auto t = on_tag(T_tag_cam, n_at(uc, vc - 0.5)), b = on_tag(T_tag_cam, n_at(uc, vc + 0.5));
+  if (!l || !r || !t || !b) return std::nullopt;
+  const Eigen::Vector2d eu = *r - *l, ev = *b - *t;
+  const double hx = 0.5 * (std::abs(eu.x()) + std::abs(ev.x()));
+  const double hy = 0.5 * (std::abs(eu.y()) + std::abs(ev.y()));
+  // Footprints must stay on the grid while the pose moves by a fraction of a cell.
+  const double limit = half - 0.25 * cell;
+  const double reach = cell / 3.0;
+  int flat = 0;
+  TagSamples ts;
+  ts.observation = i;
+  double sw = 0.0, sww = 0.0, si = 0.0, swi = 0.0;
+  for (double fv = va; fv <= vb + 0.5; fv += step) {
+    const int v = static_cast<int>(std::lround(fv));
+    if (v > vb) break;
+    for (double fu = ua; fu <= ub + 0.5; fu += step) {
+      const int u = static_cast<int>(std::lround(fu));
+      if (u > ub) break;
+      const double dn = image->at<unsigned char>(v, u);
+      if (dn < 2.0 || dn > 253.0) continue;  // clipped: the affine model does not hold
+      const Eigen::Vector2d n = pixel_ray(u, v);
+      const auto c = on_tag(T_tag_cam, n);
+      if (!c) continue;
+      TagPixelSample s;
+      s.intensity_dn = dn;
+      s.ray_cam = Eigen::Vector3d(n.x(), n.y(), 1.0);
+      s.half_footprint_x_m = hx;
+      s.half_footprint_y_m = hy;
+      if (std::abs(c->x()) + s.half_footprint_x_m > limit ||
+          std::abs(c->y()) + s.half_footprint_y_m > limit)
+        continue;
+      const double w = pattern.box_filtered(c->x(), c->y(), s.half_footprint_x_m,
+                                            s.half_footprint_y_m, tag.size_m);
+      // Only pixels near a cell edge inform the pose; of the flat ones
+      // (a third of a cell from any edge) every fourth is kept for the
+      // response (black level and contrast).
+      const double grown = pattern.box_filtered(c->x(), c->y(), s.half_footprint_x_m + reach,
+                                                s.half_footprint_y_m + reach, tag.size_m);
+      if ((grown < 1e-9 || grown > 1.0 - 1e-9) && (++flat % 4) != 0) continue;
+      sw += w;
+      sww += w * w;
+      si += dn;
+      swi += w * dn;
+      ts.pixels.push_back(s);
+    }
+  }
+  // The affine response at the start: least squares of dn on w.
+  const double m = static_cast<double>(ts.pixels.size());
+  const double det = m * sww - sw * sw;
+  if (m < 16.0 || !(det > 1e-9 * m * m)) return std::nullopt;
+  ts.contrast_dn = (m * swi - sw * si) / det;
+  ts.black_dn = (si - ts.contrast_dn * sw) / m;
+  if (!(ts.contrast_dn > 5.0)) return std::nullopt;  // no usable contrast on this tag
+  return ts;
+}
+
 PhotometricTagEstimate PhotometricTagRefiner::refine(
     const std::vector<TagObservation>& observations, const std::array<const cv::Mat*, 2>& images,
     const Pose& T_world_body_start, const Matrix6d* start_covariance) const {
   PhotometricTagEstimate out;
   std::vector<TagSamples> samples;
   for (std::size_t i = 0; i < observations.size(); ++i) {
-    const TagObservation& o = observations[i];
-    const cv::Mat* image = images[static_cast<std::size_t>(o.camera)];
+    const cv::Mat* image = images[static_cast<std::size_t>(observations[i].camera)];
     if (image == nullptr || image->empty() || image->type() != CV_8UC1) continue;
-    const CameraCalibration& camera = cameras_.cameras[static_cast<std::size_t>(o.camera)];
-    const CameraModel& model = models_[static_cast<std::size_t>(o.camera)];
-    const TagInBundle& tag = map_.bundles[o.bundle].tags[o.tag];
-    const TagPattern& pattern = *patterns_[o.bundle][o.tag];
-    const Pose T_world_tag = map_.bundles[o.bundle].T_world_bundle * tag.T_bundle_tag;
-    const Pose T_cam_tag = camera.T_cam_imu * T_world_body_start.inverse() * T_world_tag;
-    const Pose T_tag_cam = T_cam_tag.inverse();
-    const double cell = tag.size_m / (pattern.cells - 2);
-    const double half = 0.5 * pattern.cells * cell;
-    // The pixels that see the tag's grid (its white border included).
-    double u0 = image->cols, v0 = image->rows, u1 = -1.0, v1 = -1.0;
-    bool projects = true;
-    for (const auto& [x, y] : {std::pair{-half, -half}, std::pair{half, -half},
-                               std::pair{half, half}, std::pair{-half, half}}) {
-      const auto px = model.project(T_cam_tag * Eigen::Vector3d(x, y, 0.0));
-      if (!px) {
-        projects = false;
-        break;
-      }
-      u0 = std::min(u0, px->x());
-      v0 = std::min(v0, px->y());
-      u1 = std::max(u1, px->x());
-      v1 = std::max(v1, px->y());
-    }
-    if (!projects) continue;
-    const int ua = std::max(0, static_cast<int>(std::ceil(u0)));
-    const int va = std::max(0, static_cast<int>(std::ceil(v0)));
-    const int ub = std::min(image->cols - 1, static_cast<int>(std::floor(u1)));
-    const int vb = std::min(image->rows - 1, static_cast<int>(std::floor(v1)));
-    if (ub < ua || vb < va) continue;
-    const double area = static_cast<double>(ub - ua + 1) * (vb - va + 1);
-    // A regular grid of at most max_pixels_per_tag pixels over the box (a
-    // fractional step: a box just over the budget loses few pixels).
-    const double step = std::max(1.0, std::sqrt(area / std::max(1, settings_.max_pixels_per_tag)));
-    // The pixel footprint on the tag, from the pixel nearest the tag's centre
-    // (it varies by a few per cent across a tag: a symmetric blur error).
-    const auto n_at = [&](double u, double v) { return model.undistort(model.from_pixel({u, v})); };
-    const std::vector<Eigen::Vector2d>& rays = pixel_rays_[static_cast<std::size_t>(o.camera)];
-    const bool calibrated_size = image->cols == camera.width && image->rows == camera.height;
-    const auto pixel_ray = [&](int u, int v) {
-      return calibrated_size ? rays[static_cast<std::size_t>(v * camera.width + u)] : n_at(u, v);
-    };
-    const double uc = std::round(0.5 * (u0 + u1)), vc = std::round(0.5 * (v0 + v1));
-    const auto l = on_tag(T_tag_cam, n_at(uc - 0.5, vc)), r = on_tag(T_tag_cam, n_at(uc + 0.5, vc));
-    const auto t = on_tag(T_tag_cam, n_at(uc, vc - 0.5)), b = on_tag(T_tag_cam, n_at(uc, vc + 0.5));
-    if (!l || !r || !t || !b) continue;
-    const Eigen::Vector2d eu = *r - *l, ev = *b - *t;
-    const double hx = 0.5 * (std::abs(eu.x()) + std::abs(ev.x()));
-    const double hy = 0.5 * (std::abs(eu.y()) + std::abs(ev.y()));
-    // Footprints must stay on the grid while the pose moves by a fraction of a cell.
-    const double limit = half - 0.25 * cell;
-    const double reach = cell / 3.0;
-    int flat = 0;
-    TagSamples ts;
-    ts.observation = i;
-    double sw = 0.0, sww = 0.0, si = 0.0, swi = 0.0;
-    for (double fv = va; fv <= vb + 0.5; fv += step) {
-      const int v = static_cast<int>(std::lround(fv));
-      if (v > vb) break;
-      for (double fu = ua; fu <= ub + 0.5; fu += step) {
-        const int u = static_cast<int>(std::lround(fu));
-        if (u > ub) break;
-        const double dn = image->at<unsigned char>(v, u);
-        if (dn < 2.0 || dn > 253.0) continue;  // clipped: the affine model does not hold
-        const Eigen::Vector2d n = pixel_ray(u, v);
-        const auto c = on_tag(T_tag_cam, n);
-        if (!c) continue;
-        TagPixelSample s;
-        s.intensity_dn = dn;
-        s.ray_cam = Eigen::Vector3d(n.x(), n.y(), 1.0);
-        s.half_footprint_x_m = hx;
-        s.half_footprint_y_m = hy;
-        if (std::abs(c->x()) + s.half_footprint_x_m > limit ||
-            std::abs(c->y()) + s.half_footprint_y_m > limit)
-          continue;
-        const double w = pattern.box_filtered(c->x(), c->y(), s.half_footprint_x_m,
-                                              s.half_footprint_y_m, tag.size_m);
-        // Only pixels near a cell edge inform the pose; of the flat ones
-        // (a third of a cell from any edge) every fourth is kept for the
-        // response (black level and contrast).
-        const double grown = pattern.box_filtered(c->x(), c->y(), s.half_footprint_x_m + reach,
-                                                  s.half_footprint_y_m + reach, tag.size_m);
-        if ((grown < 1e-9 || grown > 1.0 - 1e-9) && (++flat % 4) != 0) continue;
-        sw += w;
-        sww += w * w;
-        si += dn;
-        swi += w * dn;
-        ts.pixels.push_back(s);
-      }
-    }
-    // The affine response at the start: least squares of dn on w.
-    const double m = static_cast<double>(ts.pixels.size());
-    const double det = m * sww - sw * sw;
-    if (m < 16.0 || !(det > 1e-9 * m * m)) continue;
-    ts.contrast_dn = (m * swi - sw * si) / det;
-    ts.black_dn = (si - ts.contrast_dn * sw) / m;
-    if (!(ts.contrast_dn > 5.0)) continue;  // no usable contrast on this tag
-    samples.push_back(std::move(ts));
+    if (auto ts = sample_tag(observations, i, image, T_world_body_start))
+      samples.push_back(std::move(*ts));
   }
   if (samples.empty()) return out;
 

@@ -11,6 +11,7 @@
 #include <array>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "core/calibration.hpp"
@@ -79,6 +80,11 @@ class PhotometricTagRefiner {
   const PhotometricTagSettings& settings() const { return settings_; }
 
  private:
+  struct TagSamples;
+  std::optional<TagSamples> sample_tag(const std::vector<TagObservation>& observations,
+                                       std::size_t i, const cv::Mat* image,
+                                       const Pose& T_world_body_start) const;
+
   TagMap map_;
   CameraChain cameras_;
   std::vector<CameraModel> models_;
