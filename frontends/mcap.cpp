@@ -246,6 +246,9 @@ Record McapReader::parse(const std::uint8_t opcode, const Bytes& content,
   return parse(opcode, content.data(), content.size(), offset, in_chunk);
 }
 
+// One case per record type of the MCAP specification (Header to DataEnd),
+// each reading its fields in the specification's order: one switch to read
+// beside the specification, over the layout's 120 lines for that reason.
 Record McapReader::parse(const std::uint8_t opcode, const std::uint8_t* data,
                          const std::uint64_t size, const std::uint64_t offset,
                          const bool in_chunk) const {
