@@ -15,7 +15,7 @@ fusion:
   # T_world_IR from the nodes that carry a fix (graph/fusion/global_pose_graph.hpp):
   # the fix-less nodes before a pass are bent by its first fix, and averaging
   # them carried the bend down the next leg. Online APE (m) off -> on, `fmc-svil
-  # fuse` replays of seed-1 runs (experiments/table5/README.md): Zigzag sunny
+  # fuse` replays of seed-1 runs (experiments/table5/findings.md): Zigzag sunny
   # 0.378 -> 0.434, cloudy 0.434 -> 0.373, S sunny 0.825 -> 0.690, S cloudy
   # 0.263 -> 0.248, field bridge sunny 0.894 -> 0.521, cloudy 0.329 -> 0.303,
   # the demo (joint pipeline) 0.157 -> 0.147.
@@ -23,7 +23,7 @@ fusion:
   # T_world_IR as yaw and position only (4 dof; graph/fusion/global_pose_graph.hpp):
   # the tags' roll and pitch noise stays out of it. Paper pipeline, seed 1,
   # online APE (m) off -> on: Zigzag sunny 0.565 -> 0.375, cloudy 0.438 -> 0.443,
-  # S sunny 0.860 -> 0.828, cloudy 0.238 -> 0.263 (experiments/table5/README.md).
+  # S sunny 0.860 -> 0.828, cloudy 0.238 -> 0.263 (experiments/table5/findings.md).
   gravity_aligned: true
   # Innovation gate on tag fixes (graph/fusion/global_pose_graph.hpp), off (0). At
   # position_m 0.5 it dropped the paper pipeline's flipped Case 3 fixes on
@@ -89,7 +89,7 @@ atm:
 # independent_back_check (checks every_frame's seeded stereo matches afresh),
 # stereo_min_baseline_information (no stereo match along near-horizontal edges)
 # and stereo_epipolar_snap (each match moved onto its epipolar curve) are off:
-# measured on one seed only so far (experiments/table5/README.md).
+# measured on one seed only so far (experiments/table5/findings.md).
 svio:
   frontend: {max_features: 200, min_features: 150, grid: [4, 6], min_distance_px: 20,
              stereo_matching: every_frame,
@@ -141,7 +141,7 @@ svio:
     # (0.305); Zigzag sunny seeds 2 and 4 1.370 (1.911), 0.672 (7.464);
     # S-shaped sunny seeds 2 and 3 0.745 (0.684), 1.065 (1.017); the demo
     # flight 0.260 (0.165). Five better, four worse by at most 0.1 m; sum 6.37
-    # against 14.14 m. Either alone fails somewhere (experiments/table5/README.md).
+    # against 14.14 m. Either alone fails somewhere (experiments/table5/findings.md).
     far_point_disparity_px: 1.2
     two_view_landmarks: false
     max_iterations: 8
