@@ -110,6 +110,125 @@ std::vector<std::string> expand_range(const std::string& text) {
   return out;
 }
 
+namespace {
+
+// One `flights:` entry: a simulated or recorded input (data) or logged
+// streams (odom, fixes, ...); `any_seed_path` is set by paths holding {seed}.
+SweepFlight read_flight(const ConfigNode& f, const ConfigNode& root, bool* any_seed_path) {
+  f.expect_keys({"name", "data", "duration", "odom", "fixes", "gt", "odom_cov", "fixes_cov"});
+  SweepFlight flight;
+  flight.name = f.get<std::string>("name");
+  if (!is_plain_name(flight.name)) f["name"].fail(kPlainNameRule);
+  if (f.has("data") == f.has("odom"))
+    f.fail("give data (for fmc-svil run) or odom and fixes (for fmc-svil fuse)");
+  if (f.has("odom")) {
+    // Logged streams; paths holding {seed} are checked per run.
+    const std::vector<std::pair<std::string, std::string*>> paths{{"odom", &flight.odom},
+                                                                  {"fixes", &flight.fixes},
+                                                                  {"gt", &flight.gt},
+                                                                  {"odom_cov", &flight.odom_cov},
+                                                                  {"fixes_cov", &flight.fixes_cov}};
+    for (const auto& [key, target] : paths) {
+      if (!f.has(key)) {
+        if (key == "odom" || key == "fixes") f.fail("missing required key '" + key + "'");
+        continue;
+      }
+      *target = absolute(root.directory(), f.get<std::string>(key));
+      if (target->find("{seed}") != std::string::npos) {
+        *any_seed_path = true;
+      } else if (!std::filesystem::exists(*target)) {
+        f[key].fail("no such file: " + *target);
+      }
+    }
+    if (f.has("duration")) f["duration"].fail("applies to simulated flights only");
+    return flight;
+  }
+  flight.data = absolute(root.directory(), f.get<std::string>("data"));
+  if (!std::filesystem::exists(flight.data))
+    f["data"].fail("no such file or directory: " + flight.data);
+  flight.simulated = is_simulator_config(flight.data);
+  flight.duration_s = f.get_or("duration", 0.0);
+  if (flight.duration_s < 0.0) f["duration"].fail("must not be negative");
+  if (flight.duration_s > 0.0 && !flight.simulated)
+    f["duration"].fail("applies to simulated flights only");
+  return flight;
+}
+
+// The `grid:` axes (a list of values or a range like 1..10 per key).
+std::vector<SweepAxis> read_grid(const ConfigNode& grid, const std::vector<SweepFlight>& flights) {
+  std::vector<SweepAxis> axes;
+  grid.expect_map();
+  for (const std::string& key : grid.keys()) {
+    const ConfigNode values = grid[key];
+    SweepAxis axis;
+    axis.key = key;
+    if (values.is_sequence()) {
+      for (const ConfigNode& v : values.elements()) {
+        for (const std::string& text :
+             v.is_scalar() ? expand_range_at(v) : std::vector{flow_text(v.yaml())})
+          axis.values.push_back(text);
+      }
+    } else if (values.is_scalar()) {
+      axis.values = expand_range_at(values);
+    } else {
+      values.fail("expected a list of values or a range like 1..10");
+    }
+    if (axis.values.empty()) values.fail("no values");
+    if (key.rfind("sim.", 0) == 0) {
+      for (const SweepFlight& f : flights)
+        if (!f.simulated)
+          values.fail("sim.* keys vary the simulator, but flight '" + f.name + "' is recorded");
+    }
+    axes.push_back(axis);
+  }
+  // Labels: the key's last name, or the whole key where two would clash.
+  std::map<std::string, int> uses;
+  for (const SweepAxis& a : axes) ++uses[last_name(a.key)];
+  for (SweepAxis& a : axes)
+    a.label = uses[last_name(a.key)] > 1 ? sanitized(a.key) : sanitized(last_name(a.key));
+  return axes;
+}
+
+std::vector<SweepVariant> read_variants(const ConfigNode& variants, const std::string& directory,
+                                        const std::vector<SweepFlight>& flights) {
+  std::vector<SweepVariant> out;
+  std::set<std::string> names;
+  for (const ConfigNode& v : variants.elements()) {
+    v.expect_keys({"name", "set", "sim_set", "faults"});
+    SweepVariant variant;
+    variant.name = v.get<std::string>("name");
+    if (!is_plain_name(variant.name)) v["name"].fail(kPlainNameRule);
+    if (!names.insert(variant.name).second) v["name"].fail("two variants named " + variant.name);
+    if (const auto set = v.find("set")) variant.pipeline = overrides_of(*set);
+    if (const auto set = v.find("sim_set")) variant.simulator = overrides_of(*set);
+    if (const auto faults = v.find("faults")) {
+      variant.faults = absolute(directory, faults->as<std::string>());
+      if (!file_exists(variant.faults)) (*faults).fail("no such file: " + variant.faults);
+      for (const SweepFlight& flight : flights)
+        if (flight.logged())
+          (*faults).fail("faults go into a run's input; flight " + flight.name +
+                         " is logged streams (fuse)");
+    }
+    out.push_back(variant);
+  }
+  return out;
+}
+
+SlurmSettings read_slurm(const ConfigNode& slurm) {
+  SlurmSettings out;
+  slurm.expect_keys({"partition", "time", "mem", "cpus_per_task", "extra"});
+  out.partition = slurm.get_or<std::string>("partition", "");
+  out.time = slurm.get_or<std::string>("time", "");
+  out.mem = slurm.get_or<std::string>("mem", "");
+  out.cpus_per_task = slurm.get_or("cpus_per_task", 2);
+  if (out.cpus_per_task < 1) slurm["cpus_per_task"].fail("must be at least 1");
+  if (const auto extra = slurm.find("extra"))
+    for (const ConfigNode& e : extra->elements()) out.extra.push_back(e.as<std::string>());
+  return out;
+}
+
+}  // namespace
+
 SweepSpec read_sweep_spec(const std::string& path) {
   const ConfigNode root = ConfigNode::load_file(path);
   root.expect_keys({"pipeline", "set", "sim_set", "flights", "grid", "variants", "slurm"});
@@ -118,125 +237,24 @@ SweepSpec read_sweep_spec(const std::string& path) {
   spec.pipeline = absolute(root.directory(), root.get<std::string>("pipeline"));
   if (!std::filesystem::is_regular_file(spec.pipeline))
     root["pipeline"].fail("no such file: " + spec.pipeline);
-
   if (const auto set = root.find("set")) spec.pipeline_set = overrides_of(*set);
   if (const auto set = root.find("sim_set")) spec.simulator_set = overrides_of(*set);
 
   std::set<std::string> flight_names;
   bool any_seed_path = false;
   for (const ConfigNode& f : root["flights"].elements()) {
-    f.expect_keys({"name", "data", "duration", "odom", "fixes", "gt", "odom_cov", "fixes_cov"});
-    SweepFlight flight;
-    flight.name = f.get<std::string>("name");
-    if (!is_plain_name(flight.name)) f["name"].fail(kPlainNameRule);
-    if (!flight_names.insert(flight.name).second)
-      f["name"].fail("two flights named " + flight.name);
-    if (f.has("data") == f.has("odom"))
-      f.fail("give data (for fmc-svil run) or odom and fixes (for fmc-svil fuse)");
-    if (f.has("odom")) {
-      // Logged streams; paths holding {seed} are checked per run.
-      const std::vector<std::pair<std::string, std::string*>> paths{
-          {"odom", &flight.odom},
-          {"fixes", &flight.fixes},
-          {"gt", &flight.gt},
-          {"odom_cov", &flight.odom_cov},
-          {"fixes_cov", &flight.fixes_cov}};
-      for (const auto& [key, target] : paths) {
-        if (!f.has(key)) {
-          if (key == "odom" || key == "fixes") f.fail("missing required key '" + key + "'");
-          continue;
-        }
-        *target = absolute(root.directory(), f.get<std::string>(key));
-        if (target->find("{seed}") != std::string::npos) {
-          any_seed_path = true;
-        } else if (!std::filesystem::exists(*target)) {
-          f[key].fail("no such file: " + *target);
-        }
-      }
-      if (f.has("duration")) f["duration"].fail("applies to simulated flights only");
-      spec.flights.push_back(flight);
-      continue;
-    }
-    flight.data = absolute(root.directory(), f.get<std::string>("data"));
-    if (!std::filesystem::exists(flight.data))
-      f["data"].fail("no such file or directory: " + flight.data);
-    flight.simulated = is_simulator_config(flight.data);
-    flight.duration_s = f.get_or("duration", 0.0);
-    if (flight.duration_s < 0.0) f["duration"].fail("must not be negative");
-    if (flight.duration_s > 0.0 && !flight.simulated)
-      f["duration"].fail("applies to simulated flights only");
-    spec.flights.push_back(flight);
+    spec.flights.push_back(read_flight(f, root, &any_seed_path));
+    if (!flight_names.insert(spec.flights.back().name).second)
+      f["name"].fail("two flights named " + spec.flights.back().name);
   }
   if (spec.flights.empty()) root["flights"].fail("name at least one flight");
-
-  if (const auto grid = root.find("grid")) {
-    grid->expect_map();
-    for (const std::string& key : grid->keys()) {
-      const ConfigNode values = (*grid)[key];
-      SweepAxis axis;
-      axis.key = key;
-      if (values.is_sequence()) {
-        for (const ConfigNode& v : values.elements()) {
-          for (const std::string& text :
-               v.is_scalar() ? expand_range_at(v) : std::vector{flow_text(v.yaml())})
-            axis.values.push_back(text);
-        }
-      } else if (values.is_scalar()) {
-        axis.values = expand_range_at(values);
-      } else {
-        values.fail("expected a list of values or a range like 1..10");
-      }
-      if (axis.values.empty()) values.fail("no values");
-      if (key.rfind("sim.", 0) == 0) {
-        for (const SweepFlight& f : spec.flights)
-          if (!f.simulated)
-            values.fail("sim.* keys vary the simulator, but flight '" + f.name + "' is recorded");
-      }
-      spec.axes.push_back(axis);
-    }
-    // Labels: the key's last name, or the whole key where two would clash.
-    std::map<std::string, int> uses;
-    for (const SweepAxis& a : spec.axes) ++uses[last_name(a.key)];
-    for (SweepAxis& a : spec.axes)
-      a.label = uses[last_name(a.key)] > 1 ? sanitized(a.key) : sanitized(last_name(a.key));
-  }
-
+  if (const auto grid = root.find("grid")) spec.axes = read_grid(*grid, spec.flights);
   if (any_seed_path && std::none_of(spec.axes.begin(), spec.axes.end(),
                                     [](const SweepAxis& a) { return a.key == "seed"; }))
     root["flights"].fail("a path holds {seed} but the grid has no seed axis");
-
-  if (const auto variants = root.find("variants")) {
-    std::set<std::string> names;
-    for (const ConfigNode& v : variants->elements()) {
-      v.expect_keys({"name", "set", "sim_set", "faults"});
-      SweepVariant variant;
-      variant.name = v.get<std::string>("name");
-      if (!is_plain_name(variant.name)) v["name"].fail(kPlainNameRule);
-      if (!names.insert(variant.name).second) v["name"].fail("two variants named " + variant.name);
-      if (const auto set = v.find("set")) variant.pipeline = overrides_of(*set);
-      if (const auto set = v.find("sim_set")) variant.simulator = overrides_of(*set);
-      if (const auto faults = v.find("faults")) {
-        variant.faults = absolute(root.directory(), faults->as<std::string>());
-        if (!file_exists(variant.faults)) (*faults).fail("no such file: " + variant.faults);
-        for (const SweepFlight& flight : spec.flights)
-          if (flight.logged())
-            (*faults).fail("faults go into a run's input; flight " + flight.name +
-                           " is logged streams (fuse)");
-      }
-      spec.variants.push_back(variant);
-    }
-  }
-
-  if (const auto slurm = root.find("slurm")) {
-    slurm->expect_keys({"partition", "time", "mem", "cpus_per_task", "extra"});
-    spec.slurm.partition = slurm->get_or<std::string>("partition", "");
-    spec.slurm.time = slurm->get_or<std::string>("time", "");
-    spec.slurm.mem = slurm->get_or<std::string>("mem", "");
-    spec.slurm.cpus_per_task = slurm->get_or("cpus_per_task", 2);
-    if (spec.slurm.cpus_per_task < 1) (*slurm)["cpus_per_task"].fail("must be at least 1");
-    if (const auto extra = slurm->find("extra"))
-      for (const ConfigNode& e : extra->elements()) spec.slurm.extra.push_back(e.as<std::string>());
-  }
+  if (const auto variants = root.find("variants"))
+    spec.variants = read_variants(*variants, root.directory(), spec.flights);
+  if (const auto slurm = root.find("slurm")) spec.slurm = read_slurm(*slurm);
 
   // Every run's overrides must lead somewhere in the pipeline (a wrong list
   // selector is reported now, not by each run).

@@ -134,7 +134,10 @@ struct ChunkLayout {
 
 }  // namespace
 
-// The walk itself (check_ros_bag_structure remembers the files it passed).
+// The walk itself (check_ros_bag_structure remembers the files it passed):
+// one case per record op of the ROS bag 2.0 format, each checked as the
+// format's page describes it, one switch to read beside it (over the layout's
+// 120 lines for that reason).
 static void walk_ros_bag(const std::string& path) {
   BagBytes bag(path);
   const std::uint64_t size = bag.size();

@@ -267,6 +267,29 @@ AtmMeasurement AtmEstimator::process(const StereoFrame& frame, const TagSearch* 
                   &frame.right);
 }
 
+Pose AtmEstimator::body_from(int camera, std::size_t bundle, const Pose& T_cam_bundle) const {
+  return body_pose_from_camera(map_.bundles[bundle].T_world_bundle, T_cam_bundle,
+                               cameras_.cameras[static_cast<std::size_t>(camera)].T_cam_imu);
+}
+
+// The tags' size as the stereo pair measures it: outside the gate the map's
+// sizes are wrong (a unit) and every monocular pose with them is off.
+bool AtmEstimator::scale_refused(const std::vector<TagObservation>& obs, std::size_t bundle,
+                                 AtmMeasurement& m) const {
+  const Pose T_right_left = cameras_.cameras[1].T_cam_imu * cameras_.cameras[0].T_cam_imu.inverse();
+  const auto scale =
+      stereo_tag_scale(obs, bundle, map_, T_right_left, cameras_.cameras[0].intrinsics[0],
+                       settings_.stereo_scale_min_disparity_px);
+  if (!scale) return false;
+  m.stereo_scale = scale->ratio;
+  if (scale->ratio <= settings_.stereo_scale_gate &&
+      scale->ratio >= 1.0 / settings_.stereo_scale_gate)
+    return false;
+  m.bundle = map_.bundles[bundle].name;
+  m.verdict = AtmVerdict::kScaleMismatch;
+  return true;
+}
+
 AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>& left,
                                       const std::vector<TagDetection>& right,
                                       const cv::Mat* left_image, const cv::Mat* right_image) const {
@@ -280,37 +303,6 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
     const auto r = observe_tags(right, 1, models_[1], map_, &m.unknown_ids);
     obs.insert(obs.end(), r.begin(), r.end());
   }
-  const auto body_from = [&](int camera, std::size_t bundle, const Pose& T_cam_bundle) {
-    return body_pose_from_camera(map_.bundles[bundle].T_world_bundle, T_cam_bundle,
-                                 cameras_.cameras[static_cast<std::size_t>(camera)].T_cam_imu);
-  };
-  // The tags' size as the stereo pair measures it: outside the gate the map's
-  // sizes are wrong (a unit) and every monocular pose with them is off.
-  const auto scale_refused = [&](std::size_t bundle) {
-    const Pose T_right_left =
-        cameras_.cameras[1].T_cam_imu * cameras_.cameras[0].T_cam_imu.inverse();
-    const auto scale =
-        stereo_tag_scale(obs, bundle, map_, T_right_left, cameras_.cameras[0].intrinsics[0],
-                         settings_.stereo_scale_min_disparity_px);
-    if (!scale) return false;
-    m.stereo_scale = scale->ratio;
-    if (scale->ratio <= settings_.stereo_scale_gate &&
-        scale->ratio >= 1.0 / settings_.stereo_scale_gate)
-      return false;
-    m.bundle = map_.bundles[bundle].name;
-    m.verdict = AtmVerdict::kScaleMismatch;
-    return true;
-  };
-  const auto finish_mono = [&](std::size_t bundle, const CameraBundlePose& pose) {
-    m.T_world_body = body_from(0, bundle, pose.T_cam_bundle);
-    m.tags_used = pose.tags;
-    m.corners_used = 4 * pose.tags;
-    m.cameras_used = 1;
-    m.bundle = map_.bundles[bundle].name;
-    m.ambiguity_ratio = pose.worst_ambiguity;
-    m.verdict = AtmVerdict::kAccepted;
-  };
-
   switch (settings_.estimator) {
     case AtmCase::kSingleTag:
     case AtmCase::kBundleMono: {
@@ -319,111 +311,128 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
       const auto pose =
           bundle_pose_in_camera(obs, 0, *bundle, map_, settings_.estimator == AtmCase::kSingleTag,
                                 settings_.union_choice);
-      finish_mono(*bundle, *pose);
-      return m;
-    }
-    case AtmCase::kBundleStereo: {
-      const auto bundle = busiest_bundle(obs, -1);
-      if (!bundle || scale_refused(*bundle)) return m;
+      m.T_world_body = body_from(0, *bundle, pose->T_cam_bundle);
+      m.tags_used = pose->tags;
+      m.corners_used = 4 * pose->tags;
+      m.cameras_used = 1;
       m.bundle = map_.bundles[*bundle].name;
-      const auto l = bundle_pose_in_camera(obs, 0, *bundle, map_, false, settings_.union_choice);
-      const auto r = bundle_pose_in_camera(obs, 1, *bundle, map_, false, settings_.union_choice);
-      if (!l || !r) {
-        m.verdict = AtmVerdict::kSingleCamera;
-        m.tags_used = (l ? l->tags : 0) + (r ? r->tags : 0);
-        m.cameras_used = 1;
-        return m;
-      }
-      const Pose from_left = body_from(0, *bundle, l->T_cam_bundle);   // Eq. 20
-      const Pose from_right = body_from(1, *bundle, r->T_cam_bundle);  // Eq. 21
-      m.stereo_difference_m = (from_left.p - from_right.p).norm();
-      m.T_world_body = average_stereo_poses(from_left, from_right);  // Eq. 22
-      m.tags_used = l->tags + r->tags;
-      m.corners_used = 4 * m.tags_used;
-      m.cameras_used = 2;
-      m.ambiguity_ratio = std::min(l->worst_ambiguity, r->worst_ambiguity);
-      m.verdict = m.stereo_difference_m < settings_.stereo_gate_m ? AtmVerdict::kAccepted
-                                                                  : AtmVerdict::kGateRejected;
+      m.ambiguity_ratio = pose->worst_ambiguity;
+      m.verdict = AtmVerdict::kAccepted;
       return m;
     }
-    case AtmCase::kJoint: {
-      // Start from Case 2 in the camera that sees the busiest bundle best.
-      const auto bundle = busiest_bundle(obs, -1);
-      if (!bundle || scale_refused(*bundle)) return m;
-      m.bundle = "all";
-      m.tags_used = static_cast<int>(obs.size());
-      bool seen[2] = {false, false};
-      for (const auto& o : obs) seen[o.camera] = true;
-      m.cameras_used = static_cast<int>(seen[0]) + static_cast<int>(seen[1]);
-      if (m.tags_used < settings_.min_tag_views) {
-        m.corners_used = 4 * m.tags_used;
-        m.verdict = AtmVerdict::kTooFewTags;
-        return m;
-      }
-      int camera = 0;
-      int in_left = 0, in_right = 0;
-      for (const auto& o : obs) {
-        if (o.bundle == *bundle) ++(o.camera == 0 ? in_left : in_right);
-      }
-      if (in_right > in_left) camera = 1;
-      const auto start =
-          bundle_pose_in_camera(obs, camera, *bundle, map_, false, settings_.union_choice);
-      // Other starts: the bundle's alternative and both planar solutions of
-      // the largest tag in each camera (see estimate_joint_tag_pose).
-      std::vector<Pose> alternatives = {
-          body_from(camera, *bundle, start->T_cam_bundle_alternative)};
-      for (const int c : {0, 1}) {
-        const TagObservation* largest = nullptr;
-        for (const auto& o : obs) {
-          if (o.camera == c && (largest == nullptr || smaller_quad(largest, &o))) largest = &o;
-        }
-        if (largest == nullptr) continue;
-        const TagInBundle& tag = map_.bundles[largest->bundle].tags[largest->tag];
-        const PlanarTagPose planar = estimate_tag_pose(*largest, tag.size_m);
-        for (const Pose& T_cam_tag : {planar.T_cam_tag, planar.T_cam_tag_alternative})
-          alternatives.push_back(
-              body_from(c, largest->bundle, T_cam_tag * tag.T_bundle_tag.inverse()));
-      }
-      const JointTagEstimate joint = estimate_joint_tag_pose(
-          obs, map_, cameras_, body_from(camera, *bundle, start->T_cam_bundle), alternatives,
-          settings_.joint);
-      m.corners_used = joint.corners;
-      if (!joint.converged) {
-        m.verdict = AtmVerdict::kNotConverged;
-        return m;
-      }
-      m.T_world_body = joint.T_world_body;
-      m.covariance = joint.covariance;
-      m.has_covariance = joint.has_covariance;
-      m.rms_px = joint.rms_px;
-      // An ambiguous fix is rejected whatever its pose: no refinement for it.
-      const bool ambiguous = joint.ambiguity_ratio < settings_.min_ambiguity_ratio;
-      if (refiner_ && !ambiguous && (left_image != nullptr || right_image != nullptr)) {
-        const PhotometricTagEstimate refined =
-            refiner_->refine(obs, {left_image, right_image}, joint.T_world_body,
-                             joint.has_covariance ? &joint.covariance : nullptr);
-        if (refined.converged && refined.has_covariance) {
-          m.T_world_body = refined.T_world_body;
-          m.covariance = refined.covariance;
-          m.photometric = true;
-          m.pixels_used = refined.pixels;
-          m.rms_dn = refined.rms_dn;
-        }
-      }
-      m.ambiguity_ratio = joint.ambiguity_ratio;
-      m.position_sigma_m = m.has_covariance ? std::sqrt(m.covariance.topLeftCorner<3, 3>().trace())
-                                            : std::numeric_limits<double>::infinity();
-      if (ambiguous) {
-        m.verdict = AtmVerdict::kAmbiguous;
-      } else if (m.position_sigma_m > settings_.max_position_sigma_m) {
-        m.verdict = AtmVerdict::kUncertain;
-      } else {
-        m.verdict = AtmVerdict::kAccepted;
-      }
+    case AtmCase::kBundleStereo:
+      estimate_stereo(obs, m);
       return m;
-    }
+    case AtmCase::kJoint:
+      estimate_joint(obs, left_image, right_image, m);
+      return m;
   }
   return m;
+}
+
+// Case 3: the busiest bundle's pose in each camera (Eq. 18-19), the body's
+// from each (Eq. 20-21), their SLERP average (Eq. 22) behind the stereo gate.
+void AtmEstimator::estimate_stereo(const std::vector<TagObservation>& obs,
+                                   AtmMeasurement& m) const {
+  const auto bundle = busiest_bundle(obs, -1);
+  if (!bundle || scale_refused(obs, *bundle, m)) return;
+  m.bundle = map_.bundles[*bundle].name;
+  const auto l = bundle_pose_in_camera(obs, 0, *bundle, map_, false, settings_.union_choice);
+  const auto r = bundle_pose_in_camera(obs, 1, *bundle, map_, false, settings_.union_choice);
+  if (!l || !r) {
+    m.verdict = AtmVerdict::kSingleCamera;
+    m.tags_used = (l ? l->tags : 0) + (r ? r->tags : 0);
+    m.cameras_used = 1;
+    return;
+  }
+  const Pose from_left = body_from(0, *bundle, l->T_cam_bundle);   // Eq. 20
+  const Pose from_right = body_from(1, *bundle, r->T_cam_bundle);  // Eq. 21
+  m.stereo_difference_m = (from_left.p - from_right.p).norm();
+  m.T_world_body = average_stereo_poses(from_left, from_right);  // Eq. 22
+  m.tags_used = l->tags + r->tags;
+  m.corners_used = 4 * m.tags_used;
+  m.cameras_used = 2;
+  m.ambiguity_ratio = std::min(l->worst_ambiguity, r->worst_ambiguity);
+  m.verdict = m.stereo_difference_m < settings_.stereo_gate_m ? AtmVerdict::kAccepted
+                                                              : AtmVerdict::kGateRejected;
+}
+
+// Case 4: one robust solve over every corner in both cameras from several
+// starts, then the photometric refinement, behind the ambiguity and
+// uncertainty checks.
+void AtmEstimator::estimate_joint(const std::vector<TagObservation>& obs, const cv::Mat* left_image,
+                                  const cv::Mat* right_image, AtmMeasurement& m) const {
+  // Start from Case 2 in the camera that sees the busiest bundle best.
+  const auto bundle = busiest_bundle(obs, -1);
+  if (!bundle || scale_refused(obs, *bundle, m)) return;
+  m.bundle = "all";
+  m.tags_used = static_cast<int>(obs.size());
+  bool seen[2] = {false, false};
+  for (const auto& o : obs) seen[o.camera] = true;
+  m.cameras_used = static_cast<int>(seen[0]) + static_cast<int>(seen[1]);
+  if (m.tags_used < settings_.min_tag_views) {
+    m.corners_used = 4 * m.tags_used;
+    m.verdict = AtmVerdict::kTooFewTags;
+    return;
+  }
+  int camera = 0;
+  int in_left = 0, in_right = 0;
+  for (const auto& o : obs) {
+    if (o.bundle == *bundle) ++(o.camera == 0 ? in_left : in_right);
+  }
+  if (in_right > in_left) camera = 1;
+  const auto start =
+      bundle_pose_in_camera(obs, camera, *bundle, map_, false, settings_.union_choice);
+  // Other starts: the bundle's alternative and both planar solutions of
+  // the largest tag in each camera (see estimate_joint_tag_pose).
+  std::vector<Pose> alternatives = {body_from(camera, *bundle, start->T_cam_bundle_alternative)};
+  for (const int c : {0, 1}) {
+    const TagObservation* largest = nullptr;
+    for (const auto& o : obs) {
+      if (o.camera == c && (largest == nullptr || smaller_quad(largest, &o))) largest = &o;
+    }
+    if (largest == nullptr) continue;
+    const TagInBundle& tag = map_.bundles[largest->bundle].tags[largest->tag];
+    const PlanarTagPose planar = estimate_tag_pose(*largest, tag.size_m);
+    for (const Pose& T_cam_tag : {planar.T_cam_tag, planar.T_cam_tag_alternative})
+      alternatives.push_back(body_from(c, largest->bundle, T_cam_tag * tag.T_bundle_tag.inverse()));
+  }
+  const JointTagEstimate joint =
+      estimate_joint_tag_pose(obs, map_, cameras_, body_from(camera, *bundle, start->T_cam_bundle),
+                              alternatives, settings_.joint);
+  m.corners_used = joint.corners;
+  if (!joint.converged) {
+    m.verdict = AtmVerdict::kNotConverged;
+    return;
+  }
+  m.T_world_body = joint.T_world_body;
+  m.covariance = joint.covariance;
+  m.has_covariance = joint.has_covariance;
+  m.rms_px = joint.rms_px;
+  // An ambiguous fix is rejected whatever its pose: no refinement for it.
+  const bool ambiguous = joint.ambiguity_ratio < settings_.min_ambiguity_ratio;
+  if (refiner_ && !ambiguous && (left_image != nullptr || right_image != nullptr)) {
+    const PhotometricTagEstimate refined =
+        refiner_->refine(obs, {left_image, right_image}, joint.T_world_body,
+                         joint.has_covariance ? &joint.covariance : nullptr);
+    if (refined.converged && refined.has_covariance) {
+      m.T_world_body = refined.T_world_body;
+      m.covariance = refined.covariance;
+      m.photometric = true;
+      m.pixels_used = refined.pixels;
+      m.rms_dn = refined.rms_dn;
+    }
+  }
+  m.ambiguity_ratio = joint.ambiguity_ratio;
+  m.position_sigma_m = m.has_covariance ? std::sqrt(m.covariance.topLeftCorner<3, 3>().trace())
+                                        : std::numeric_limits<double>::infinity();
+  if (ambiguous) {
+    m.verdict = AtmVerdict::kAmbiguous;
+  } else if (m.position_sigma_m > settings_.max_position_sigma_m) {
+    m.verdict = AtmVerdict::kUncertain;
+  } else {
+    m.verdict = AtmVerdict::kAccepted;
+  }
 }
 
 }  // namespace fmc

@@ -122,6 +122,16 @@ class AtmEstimator {
   const AtmSettings& settings() const { return settings_; }
 
  private:
+  // The body's world pose from the camera's pose of a mapped bundle.
+  Pose body_from(int camera, std::size_t bundle, const Pose& T_cam_bundle) const;
+  // Whether the stereo pair measures the bundle's tags at another size than
+  // the map's (then m says so).
+  bool scale_refused(const std::vector<TagObservation>& obs, std::size_t bundle,
+                     AtmMeasurement& m) const;
+  void estimate_stereo(const std::vector<TagObservation>& obs, AtmMeasurement& m) const;
+  void estimate_joint(const std::vector<TagObservation>& obs, const cv::Mat* left_image,
+                      const cv::Mat* right_image, AtmMeasurement& m) const;
+
   AtmSettings settings_;
   CameraChain cameras_;
   TagMap map_;
