@@ -111,7 +111,7 @@ SvioHealthVerdict SvioHealthMonitor::judge_signals(const WindowSignals& s) {
   // Neither the state nor any pose fits them: the landmarks are what is off.
   // One such keyframe its window solve may set right; two in a row and the
   // window's map no longer explains the images: rebuild it
-  // (experiments/robustness/README.md has the failure this is drawn from).
+  // (experiments/robustness/findings.md has the failure this is drawn from).
   if (s.solve) keyframes_unfit_ = frame_off ? keyframes_unfit_ + 1 : 0;
   if (s.solve && frame_off && keyframes_unfit_ >= c.keyframes_off_to_diverge) {
     SvioHealthVerdict v{

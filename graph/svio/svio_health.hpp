@@ -1,5 +1,5 @@
 // The SVIO window's health, judged every frame from signals that need no
-// ground truth (experiments/robustness/README.md has the failures they were
+// ground truth (experiments/robustness/findings.md has the failures they were
 // drawn from):
 //   ok        the window is constrained by vision as designed;
 //   degraded  vision holds the state weakly (few landmarks, few near ones,
@@ -124,7 +124,7 @@ struct SvioHealthSettings {
   // window is rebuilt.
   int keyframes_off_to_diverge = 2;
   // Whether such a window is rebuilt (false: only flagged). The whole window
-  // is renewed, not its landmarks alone (experiments/robustness/README.md).
+  // is renewed, not its landmarks alone (experiments/robustness/findings.md).
   bool rebuild = true;
 };
 
