@@ -9,12 +9,11 @@
 
 #include "core/crc32.hpp"
 #include "core/error.hpp"
+#include "frontends/mcap_format.hpp"
 
 namespace fmc::mcap {
 
 namespace {
-
-constexpr std::array<std::uint8_t, 8> kMagic = {0x89, 'M', 'C', 'A', 'P', 0x30, '\r', '\n'};
 
 // Little-endian serialization of the specification's field types.
 class Out {
@@ -61,18 +60,18 @@ Bytes record(std::uint8_t opcode, const Bytes& content) {
 
 Bytes schema_record(const Schema& s) {
   return record(
-      0x03,
+      kSchema,
       Out().integer(s.id).string(s.name).string(s.encoding).prefixed<std::uint32_t>(s.data).bytes);
 }
 
 Bytes channel_record(const Channel& c) {
-  return record(0x04, Out()
-                          .integer(c.id)
-                          .integer(c.schema_id)
-                          .string(c.topic)
-                          .string(c.message_encoding)
-                          .string_map(c.metadata)
-                          .bytes);
+  return record(kChannel, Out()
+                              .integer(c.id)
+                              .integer(c.schema_id)
+                              .string(c.topic)
+                              .string(c.message_encoding)
+                              .string_map(c.metadata)
+                              .bytes);
 }
 
 }  // namespace
@@ -85,7 +84,7 @@ McapWriter::McapWriter(std::string path, McapWriterOptions options)
   file_.open(path_, std::ios::binary | std::ios::trunc);
   if (!file_) throw Error(path_ + ": cannot create");
   emit(Bytes(kMagic.begin(), kMagic.end()));
-  emit(record(0x01, Out().string(options_.profile).string(options_.library).bytes));
+  emit(record(kHeader, Out().string(options_.profile).string(options_.library).bytes));
 }
 
 McapWriter::~McapWriter() {
@@ -142,7 +141,7 @@ void McapWriter::write(std::uint16_t channel_id, std::uint64_t log_time, std::ui
   chunk_index_[channel_id].emplace_back(log_time, chunk_.size());
   Out m;
   m.integer(channel_id).integer(sequence).integer(log_time).integer(publish_time).raw(data, size);
-  const Bytes r = record(0x05, m.bytes);
+  const Bytes r = record(kMessage, m.bytes);
   chunk_.insert(chunk_.end(), r.begin(), r.end());
   chunk_start_ = first_in_chunk ? log_time : std::min(chunk_start_, log_time);
   chunk_end_ = first_in_chunk ? log_time : std::max(chunk_end_, log_time);
@@ -190,7 +189,7 @@ void McapWriter::flush_chunk() {
       .integer(crc32(chunk_.data(), chunk_.size()))
       .string(options_.compression)
       .prefixed<std::uint64_t>(compressed);
-  const Bytes chunk_record = record(0x06, c.bytes);
+  const Bytes chunk_record = record(kChunk, c.bytes);
   emit(chunk_record);
   index.chunk_length = chunk_record.size();
   const std::uint64_t indexes_start = written_;
@@ -201,7 +200,7 @@ void McapWriter::flush_chunk() {
     for (const auto& [t, offset] : entries) tuples.integer(t).integer(offset);
     m.prefixed<std::uint32_t>(tuples.bytes);
     index.message_index_offsets[channel] = written_;
-    emit(record(0x07, m.bytes));
+    emit(record(kMessageIndex, m.bytes));
   }
   index.message_index_length = written_ - indexes_start;
   chunk_indexes_.push_back(std::move(index));
@@ -214,7 +213,7 @@ void McapWriter::close() {
   if (closed_) return;
   closed_ = true;
   flush_chunk();
-  emit(record(0x0F, Out().integer(data_crc_).bytes));
+  emit(record(kDataEnd, Out().integer(data_crc_).bytes));
   // The summary, grouped by opcode, then an offset record per group.
   const std::uint64_t summary_start = written_;
   std::uint32_t summary_crc = 0;
@@ -232,43 +231,44 @@ void McapWriter::close() {
   };
   std::vector<Bytes> records;
   for (const Schema& s : schemas_) records.push_back(schema_record(s));
-  group(0x03, records);
+  group(kSchema, records);
   records.clear();
   for (const Channel& c : channels_) records.push_back(channel_record(c));
-  group(0x04, records);
-  records = {record(0x0B, Out()
-                              .integer(statistics_.message_count)
-                              .integer(statistics_.schema_count)
-                              .integer(statistics_.channel_count)
-                              .integer(statistics_.attachment_count)
-                              .integer(statistics_.metadata_count)
-                              .integer(statistics_.chunk_count)
-                              .integer(statistics_.message_start_time)
-                              .integer(statistics_.message_end_time)
-                              .id_map(statistics_.channel_message_counts)
-                              .bytes)};
-  group(0x0B, records);
+  group(kChannel, records);
+  records = {record(kStatistics, Out()
+                                     .integer(statistics_.message_count)
+                                     .integer(statistics_.schema_count)
+                                     .integer(statistics_.channel_count)
+                                     .integer(statistics_.attachment_count)
+                                     .integer(statistics_.metadata_count)
+                                     .integer(statistics_.chunk_count)
+                                     .integer(statistics_.message_start_time)
+                                     .integer(statistics_.message_end_time)
+                                     .id_map(statistics_.channel_message_counts)
+                                     .bytes)};
+  group(kStatistics, records);
   records.clear();
   for (const ChunkIndex& i : chunk_indexes_)
-    records.push_back(record(0x08, Out()
-                                       .integer(i.message_start_time)
-                                       .integer(i.message_end_time)
-                                       .integer(i.chunk_start_offset)
-                                       .integer(i.chunk_length)
-                                       .id_map(i.message_index_offsets)
-                                       .integer(i.message_index_length)
-                                       .string(i.compression)
-                                       .integer(i.compressed_size)
-                                       .integer(i.uncompressed_size)
-                                       .bytes));
-  group(0x08, records);
+    records.push_back(record(kChunkIndex, Out()
+                                              .integer(i.message_start_time)
+                                              .integer(i.message_end_time)
+                                              .integer(i.chunk_start_offset)
+                                              .integer(i.chunk_length)
+                                              .id_map(i.message_index_offsets)
+                                              .integer(i.message_index_length)
+                                              .string(i.compression)
+                                              .integer(i.compressed_size)
+                                              .integer(i.uncompressed_size)
+                                              .bytes));
+  group(kChunkIndex, records);
   const std::uint64_t summary_offset_start = written_;
   for (const SummaryOffset& g : groups)
-    emit_summary(record(
-        0x0E, Out().integer(g.group_opcode).integer(g.group_start).integer(g.group_length).bytes));
+    emit_summary(
+        record(kSummaryOffset,
+               Out().integer(g.group_opcode).integer(g.group_start).integer(g.group_length).bytes));
   // The footer's CRC covers the summary through its own summary_offset_start.
   Out footer_head;
-  footer_head.integer(std::uint8_t{0x02}).integer(std::uint64_t{20});
+  footer_head.integer(std::uint8_t{kFooter}).integer(kFooterContent);
   footer_head.integer(summary_start).integer(summary_offset_start);
   summary_crc = crc32(footer_head.bytes.data(), footer_head.bytes.size(), summary_crc);
   emit(footer_head.bytes);

@@ -252,84 +252,101 @@ NavigationState propagate(NavigationState s, const ImuSample& a, const ImuSample
 
 std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
   std::vector<SvioEstimate> out;
-  if (event.kind == SensorEvent::Kind::kMeasurement) {
-    if (takes_source(event.measurement.source))
-      window_.add_measurement(event.measurement.source, event.measurement.t,
-                              event.measurement.values);
-    return out;
+  switch (event.kind) {
+    case SensorEvent::Kind::kMeasurement:
+      if (takes_source(event.measurement.source))
+        window_.add_measurement(event.measurement.source, event.measurement.t,
+                                event.measurement.values);
+      break;
+    case SensorEvent::Kind::kStereo:
+      process_frame(event.stereo, &out);
+      break;
+    case SensorEvent::Kind::kImu:
+      process_imu(event.imu, &out);
+      break;
   }
-  if (event.kind == SensorEvent::Kind::kStereo) {
-    const TimeNs t = event.stereo.t;
-    if (!takes_frame(t)) {
-      ++(t == *last_frame_t_ ? frame_counts_.repeated : frame_counts_.out_of_order);
-      return out;
-    }
-    if (last_frame_t_) {
-      const TimeNs interval = t - *last_frame_t_;
-      if (frame_period_ns_ == 0) {
-        constexpr std::size_t kPeriodSamples = 31;
-        first_intervals_.push_back(interval);
-        if (first_intervals_.size() == kPeriodSamples) {
-          std::nth_element(first_intervals_.begin(), first_intervals_.begin() + kPeriodSamples / 2,
-                           first_intervals_.end());
-          frame_period_ns_ = first_intervals_[kPeriodSamples / 2];
-        }
-      } else if (2 * interval > 3 * frame_period_ns_) {
-        ++frame_counts_.gaps;
-        frame_counts_.missing += std::max<long>(
-            1,
-            std::lround(static_cast<double>(interval) / static_cast<double>(frame_period_ns_)) - 1);
+  return out;
+}
+
+// A stereo frame: counted against the stream's period, tracked, and held
+// until the IMU reaches its time.
+void SvioOdometry::process_frame(const StereoFrame& stereo, std::vector<SvioEstimate>* estimates) {
+  std::vector<SvioEstimate>& out = *estimates;
+  const TimeNs t = stereo.t;
+  if (!takes_frame(t)) {
+    ++(t == *last_frame_t_ ? frame_counts_.repeated : frame_counts_.out_of_order);
+    return;
+  }
+  if (last_frame_t_) {
+    const TimeNs interval = t - *last_frame_t_;
+    if (frame_period_ns_ == 0) {
+      constexpr std::size_t kPeriodSamples = 31;
+      first_intervals_.push_back(interval);
+      if (first_intervals_.size() == kPeriodSamples) {
+        std::nth_element(first_intervals_.begin(), first_intervals_.begin() + kPeriodSamples / 2,
+                         first_intervals_.end());
+        frame_period_ns_ = first_intervals_[kPeriodSamples / 2];
       }
+    } else if (2 * interval > 3 * frame_period_ns_) {
+      ++frame_counts_.gaps;
+      frame_counts_.missing += std::max<long>(
+          1,
+          std::lround(static_cast<double>(interval) / static_cast<double>(frame_period_ns_)) - 1);
     }
-    last_frame_t_ = t;
-    const auto t0 = std::chrono::steady_clock::now();
-    PendingFrame frame;
-    frame.t_imu = event.stereo.t + timeshift_ns_;
-    // The gyro's rotation since the last keyframe, in the left camera, takes
-    // rotation out of the keyframe parallax.
-    std::optional<Eigen::Matrix3d> R_now_keyframe;
-    if (since_keyframe_ && start_) {
-      const Eigen::Matrix3d R_cam_imu = rig_.T_left_imu.q.toRotationMatrix();
-      R_now_keyframe = R_cam_imu * since_keyframe_->delta_q().toRotationMatrix().transpose() *
-                       R_cam_imu.transpose();
-    }
-    frame.features = tracker_.track(event.stereo.t, event.stereo.left, event.stereo.right,
-                                    R_now_keyframe ? &*R_now_keyframe : nullptr);
-    frame.frontend_s = seconds_since(t0);
-    const bool dynamic_allowed = settings_.start_mode != SvioSettings::StartMode::kStationary;
-    if (!start_) {
-      // Frames before the start keep the tracker going and show the
-      // stationary check whether the view stands still; the dynamic start
-      // takes them once the IMU has reached them.
-      std::map<long, Eigen::Vector2d> left_tracks;
-      for (const TrackedFeature& f : frame.features.features)
-        if (f.left) left_tracks.emplace(f.id, *f.left);
-      initializer_.add_frame(frame.t_imu, left_tracks);
-      if (!dynamic_allowed) {
-        ++dropped_;
-        return out;
-      }
-    } else if (frame.t_imu <= start_->t && !window_.started()) {
+  }
+  last_frame_t_ = t;
+  const auto t0 = std::chrono::steady_clock::now();
+  PendingFrame frame;
+  frame.t_imu = stereo.t + timeshift_ns_;
+  // The gyro's rotation since the last keyframe, in the left camera, takes
+  // rotation out of the keyframe parallax.
+  std::optional<Eigen::Matrix3d> R_now_keyframe;
+  if (since_keyframe_ && start_) {
+    const Eigen::Matrix3d R_cam_imu = rig_.T_left_imu.q.toRotationMatrix();
+    R_now_keyframe = R_cam_imu * since_keyframe_->delta_q().toRotationMatrix().transpose() *
+                     R_cam_imu.transpose();
+  }
+  frame.features = tracker_.track(stereo.t, stereo.left, stereo.right,
+                                  R_now_keyframe ? &*R_now_keyframe : nullptr);
+  frame.frontend_s = seconds_since(t0);
+  const bool dynamic_allowed = settings_.start_mode != SvioSettings::StartMode::kStationary;
+  if (!start_) {
+    // Frames before the start keep the tracker going and show the
+    // stationary check whether the view stands still; the dynamic start
+    // takes them once the IMU has reached them.
+    std::map<long, Eigen::Vector2d> left_tracks;
+    for (const TrackedFeature& f : frame.features.features)
+      if (f.left) left_tracks.emplace(f.id, *f.left);
+    initializer_.add_frame(frame.t_imu, left_tracks);
+    if (!dynamic_allowed) {
       ++dropped_;
-      return out;
+      return;
     }
-    pending_.push_back(std::move(frame));
-    // A frame at (or, with a time shift, before) the last IMU sample is
-    // complete now; the IMU's own stamp stands in for it.
-    while (!pending_.empty() && last_imu_ && pending_.front().t_imu <= last_imu_->t) {
-      complete(pending_.front(), *last_imu_, &out);
-      pending_.pop_front();
-    }
-    return out;
+  } else if (frame.t_imu <= start_->t && !window_.started()) {
+    ++dropped_;
+    return;
   }
-  if (!event.imu.gyro.allFinite() || !event.imu.accel.allFinite())
-    throw InputError("IMU sample at " + std::to_string(event.imu.t) + " ns is not finite");
-  if (last_imu_ && event.imu.t <= last_imu_->t)
-    throw InputError("IMU sample at " + std::to_string(event.imu.t) +
+  pending_.push_back(std::move(frame));
+  // A frame at (or, with a time shift, before) the last IMU sample is
+  // complete now; the IMU's own stamp stands in for it.
+  while (!pending_.empty() && last_imu_ && pending_.front().t_imu <= last_imu_->t) {
+    complete(pending_.front(), *last_imu_, &out);
+    pending_.pop_front();
+  }
+}
+
+// An IMU sample: checked, filtered, the start's stationary check, gaps
+// bridged or restarting the window, and the frames it completes.
+void SvioOdometry::process_imu(const ImuSample& imu, std::vector<SvioEstimate>* estimates) {
+  std::vector<SvioEstimate>& out = *estimates;
+  if (!imu.gyro.allFinite() || !imu.accel.allFinite())
+    throw InputError("IMU sample at " + std::to_string(imu.t) + " ns is not finite");
+  if (last_imu_ && imu.t <= last_imu_->t)
+    throw InputError("IMU sample at " + std::to_string(imu.t) +
                      " ns does not follow the previous one (" + std::to_string(last_imu_->t) +
                      " ns)");
-  const bool clipped = saturation_.add(event.imu);
-  const ImuSample sample = spike_filter_.filter(event.imu);
+  const bool clipped = saturation_.add(imu);
+  const ImuSample sample = spike_filter_.filter(imu);
   // A clipped reading is no measurement of the motion: the step to it is
   // integrated as a bridged gap's (its value kept, its noise the gap's).
   if (clipped && last_imu_ && window_.started()) unmeasured(last_imu_->t, sample.t);
@@ -387,7 +404,6 @@ std::vector<SvioEstimate> SvioOdometry::process(const SensorEvent& event) {
     imu_rate_state_ = propagate(*imu_rate_state_, from, sample, noise_.gravity);
   }
   last_imu_ = sample;
-  return out;
 }
 
 void SvioOdometry::resume_at(const NavigationState& state) {

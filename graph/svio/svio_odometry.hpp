@@ -131,6 +131,8 @@ class SvioOdometry {
   const std::optional<NavigationState>& imu_rate_state() const { return imu_rate_state_; }
 
  private:
+  void process_frame(const StereoFrame& stereo, std::vector<SvioEstimate>* estimates);
+  void process_imu(const ImuSample& imu, std::vector<SvioEstimate>* estimates);
   struct PendingFrame {
     TimeNs t_imu = 0;
     FrameFeatures features;
