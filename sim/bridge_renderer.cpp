@@ -1,5 +1,5 @@
 // One file over the layout's 500 lines, with one frame function over its 120:
-// split, the renderer ran 6-7 % slower (docs/decisions/renderer_in_one_unit.md).
+// split, the renderer runs slower (docs/decisions/renderer_in_one_unit.md).
 #include "sim/bridge_renderer.hpp"
 
 #include <algorithm>

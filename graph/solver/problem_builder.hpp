@@ -43,7 +43,6 @@ class ProblemBuilder {
                                          const ceres::LossFunction* loss);
 
   ceres::Problem& problem() { return problem_; }
-  int residual_blocks() const { return problem_.NumResidualBlocks(); }
 
  private:
   std::vector<std::unique_ptr<ceres::CostFunction>> costs_;  // outlive problem_
