@@ -22,8 +22,12 @@ option(FMC_BUILD_BENCHMARKS "Build the benchmarks in experiments/" ON)
 option(FMC_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; scripts/fuzz)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Werror=deprecated-declarations)
+# Sanitizer and fuzzer reports need file and line only: -g1 (line tables)
+# after the build type's -g compiles them a third faster
+# (docs/decisions/ci_sanitizer_build.md).
 if(FMC_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+                      -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(FMC_FUZZ)
@@ -31,7 +35,7 @@ if(FMC_FUZZ)
     message(FATAL_ERROR "FMC_FUZZ needs clang (CXX=clang++): libFuzzer is clang's")
   endif()
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined)
+                      -fno-sanitize-recover=undefined -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -41,7 +41,9 @@ void SlidingWindowEstimator::attach_measurements(Frame* frame) {
   if (pending_measurements_.empty()) return;
   double longest_s = 0.0;
   // A reading ties one keyframe: the factors of its source on this keyframe
-  // share it, and no later keyframe takes it again.
+  // share it, and no later keyframe takes it again. The keyframe takes every
+  // reading of the source at the stamp nearest its own (a frame's tag
+  // corners are readings of one stamp).
   std::vector<std::pair<std::string, TimeNs>> taken;
   for (std::size_t i = 0; i < settings_.measurement_factors.size(); ++i) {
     const WindowMeasurementFactorSettings& m = settings_.measurement_factors[i];
@@ -59,17 +61,22 @@ void SlidingWindowEstimator::attach_measurements(Frame* frame) {
         nearest = it;
     }
     if (nearest == pending_measurements_.end()) continue;
-    frame->measurements.push_back({i, nearest->t, nearest->values});
-    ++statistics_.measurements_attached;
     const std::pair<std::string, TimeNs> reading{nearest->source, nearest->t};
+    for (const PendingMeasurement& p : pending_measurements_) {
+      if (p.source != reading.first || p.t != reading.second) continue;
+      frame->measurements.push_back({i, p.t, p.values});
+      ++statistics_.measurements_attached;
+    }
     if (std::find(taken.begin(), taken.end(), reading) == taken.end()) taken.push_back(reading);
   }
-  for (const auto& [source, t] : taken) {
-    const auto it =
-        std::find_if(pending_measurements_.begin(), pending_measurements_.end(),
-                     [&](const PendingMeasurement& p) { return p.source == source && p.t == t; });
-    if (it != pending_measurements_.end()) pending_measurements_.erase(it);
-  }
+  pending_measurements_.erase(
+      std::remove_if(pending_measurements_.begin(), pending_measurements_.end(),
+                     [&](const PendingMeasurement& p) {
+                       return std::find(taken.begin(), taken.end(),
+                                        std::pair<std::string, TimeNs>{p.source, p.t}) !=
+                              taken.end();
+                     }),
+      pending_measurements_.end());
   // What no later keyframe can come near any more is spent.
   const TimeNs oldest_useful = frame->t - seconds_to_ns(longest_s);
   while (!pending_measurements_.empty() && pending_measurements_.front().t < oldest_useful) {
