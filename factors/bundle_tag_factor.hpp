@@ -53,6 +53,15 @@ struct BundleTagCornerResidual {
   bool operator()(const T* const pose, T* residual) const {
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> p_world_body(pose);
     const Eigen::Map<const Eigen::Quaternion<T>> q_world_body(pose + 3);
+    return residual_at(Eigen::Matrix<T, 3, 1>(p_world_body), Eigen::Quaternion<T>(q_world_body),
+                       residual);
+  }
+
+  // The whitened pixel error of the corner seen from the body at
+  // T_world_body = [p_world_body, q_world_body].
+  template <typename T>
+  bool residual_at(const Eigen::Matrix<T, 3, 1>& p_world_body,
+                   const Eigen::Quaternion<T>& q_world_body, T* residual) const {
     const Eigen::Matrix<T, 3, 1> p_body =
         q_world_body.conjugate() * (p_world_.cast<T>() - p_world_body);
     const Eigen::Matrix<T, 3, 1> p_cam = T_cam_body_.q.cast<T>() * p_body + T_cam_body_.p.cast<T>();

@@ -2,6 +2,7 @@
 
 #include <dlfcn.h>
 
+#include "factors/anchored_bundle_tag_factor.hpp"
 #include "factors/bundle_tag_factor.hpp"
 #include "factors/imu_preintegration.hpp"
 #include "factors/marginalization_prior.hpp"
@@ -134,6 +135,10 @@ void register_builtins(Registries& r) {
                      "one tag's black level and contrast in one camera [a, b] (DN)",
                      {},
                      StateKind::kTagResponse});
+  r.state_kinds.add({StateKind::kWorldAnchor.name,
+                     "the world anchor of the odometry frame IR [p, yaw] (T_world_IR, 4 dof)",
+                     {},
+                     StateKind::kWorldAnchor});
   std::vector<ConfigKeyDoc> pose_keys = common_factor_keys();
   r.factors.add({"relative_pose",
                  "Eq. 24: odometry motion T_k^-1 T_k+1 between consecutive world poses (6-dof)",
@@ -144,6 +149,10 @@ void register_builtins(Registries& r) {
                  "one tag corner in one camera against the body's world pose (pixels, through "
                  "the distortion model; tightly coupled tags)",
                  pose_keys, std::make_shared<BundleTagFactor>()});
+  r.factors.add({"anchored_bundle_tag",
+                 "one tag corner in one camera against a pose in the odometry frame IR and "
+                 "IR's world anchor (pixels; tags inside the sliding window)",
+                 pose_keys, std::make_shared<AnchoredBundleTagFactor>()});
   r.factors.add({"imu_preintegration",
                  "Eq. 15: preintegrated IMU motion and bias random walk between keyframes "
                  "(pose, speed-bias) i and j (15-dof)",

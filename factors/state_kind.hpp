@@ -27,6 +27,10 @@ struct StateKind {
   static const StateKind kInverseDepth;
   // One tag's black level and contrast in one camera [a, b] (DN), Euclidean.
   static const StateKind kTagResponse;
+  // The world anchor of the odometry frame IR, [p, yaw]: T_world_IR =
+  // [R_z(yaw), p], both frames gravity-aligned (4 dof), Euclidean; one state
+  // shared by a graph's tightly coupled tag factors.
+  static const StateKind kWorldAnchor;
 };
 
 // Kinds are told apart by name: a plugin's kind must not reuse one.

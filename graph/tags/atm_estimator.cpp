@@ -303,11 +303,28 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
     const auto r = observe_tags(right, 1, models_[1], map_, &m.unknown_ids);
     obs.insert(obs.end(), r.begin(), r.end());
   }
+  estimate_case(obs, left_image, right_image, m);
+  if (!m.accepted()) return m;
+  // The corners behind the estimate: the bundle it used (Case 4: all), in the
+  // left camera for the monocular cases.
+  const bool monocular =
+      settings_.estimator == AtmCase::kSingleTag || settings_.estimator == AtmCase::kBundleMono;
+  std::vector<TagObservation> used;
+  for (const TagObservation& o : obs)
+    if ((m.bundle == "all" || map_.bundles[o.bundle].name == m.bundle) &&
+        (!monocular || o.camera == 0))
+      used.push_back(o);
+  m.corners = tag_corner_measurements(used, map_, cameras_);
+  return m;
+}
+
+void AtmEstimator::estimate_case(const std::vector<TagObservation>& obs, const cv::Mat* left_image,
+                                 const cv::Mat* right_image, AtmMeasurement& m) const {
   switch (settings_.estimator) {
     case AtmCase::kSingleTag:
     case AtmCase::kBundleMono: {
       const auto bundle = busiest_bundle(obs, 0);
-      if (!bundle) return m;
+      if (!bundle) return;
       const auto pose =
           bundle_pose_in_camera(obs, 0, *bundle, map_, settings_.estimator == AtmCase::kSingleTag,
                                 settings_.union_choice);
@@ -318,16 +335,15 @@ AtmMeasurement AtmEstimator::estimate(TimeNs t, const std::vector<TagDetection>&
       m.bundle = map_.bundles[*bundle].name;
       m.ambiguity_ratio = pose->worst_ambiguity;
       m.verdict = AtmVerdict::kAccepted;
-      return m;
+      return;
     }
     case AtmCase::kBundleStereo:
       estimate_stereo(obs, m);
-      return m;
+      return;
     case AtmCase::kJoint:
       estimate_joint(obs, left_image, right_image, m);
-      return m;
+      return;
   }
-  return m;
 }
 
 // Case 3: the busiest bundle's pose in each camera (Eq. 18-19), the body's

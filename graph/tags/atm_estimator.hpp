@@ -93,6 +93,9 @@ struct AtmMeasurement {
   double rms_dn = 0;               // Case 4 photometric: brightness residual RMS
   // Case 4's quality figure: sqrt(trace) of the position covariance, metres.
   double position_sigma_m = 0;
+  // An accepted estimate's corners (the bundle used in the cameras used; every
+  // mapped tag for Case 4), for tags inside the window (anchored_bundle_tag).
+  std::vector<BundleTagMeasurement> corners;
   bool accepted() const { return verdict == AtmVerdict::kAccepted; }
 };
 
@@ -128,6 +131,9 @@ class AtmEstimator {
   // the map's (then m says so).
   bool scale_refused(const std::vector<TagObservation>& obs, std::size_t bundle,
                      AtmMeasurement& m) const;
+  // The configured case's estimate from the observations (both cameras).
+  void estimate_case(const std::vector<TagObservation>& obs, const cv::Mat* left_image,
+                     const cv::Mat* right_image, AtmMeasurement& m) const;
   void estimate_stereo(const std::vector<TagObservation>& obs, AtmMeasurement& m) const;
   void estimate_joint(const std::vector<TagObservation>& obs, const cv::Mat* left_image,
                       const cv::Mat* right_image, AtmMeasurement& m) const;

@@ -28,24 +28,15 @@ class JointProblem {
       : settings_(settings) {
     loss_ = std::make_unique<ceres::HuberLoss>(settings.huber_px / settings.corner_sigma_px);
     const double whitening = 1.0 / settings.corner_sigma_px;
-    for (const auto& o : observations) {
-      const TagBundle& bundle = map.bundles[o.bundle];
-      const TagInBundle& tag = bundle.tags[o.tag];
-      const CameraCalibration& camera = cameras.cameras[static_cast<std::size_t>(o.camera)];
-      for (std::size_t k = 0; k < 4; ++k) {
-        const Eigen::Vector3d p_world =
-            bundle.T_world_bundle * (tag.T_bundle_tag * tag_corner(tag.size_m, k));
-        FactorRecord record;
-        record.type = "bundle_tag";
-        record.source = "atm";
-        record.group = "tag_corners";
-        record.keys = {0};
-        record.measurement =
-            BundleTagMeasurement::of(o.detection.corners[k], p_world, camera.T_cam_imu, camera)
-                .encode();
-        record.sqrt_information = {whitening, 0.0, 0.0, whitening};
-        records_.push_back(std::move(record));
-      }
+    for (const BundleTagMeasurement& corner : tag_corner_measurements(observations, map, cameras)) {
+      FactorRecord record;
+      record.type = "bundle_tag";
+      record.source = "atm";
+      record.group = "tag_corners";
+      record.keys = {0};
+      record.measurement = corner.encode();
+      record.sqrt_information = {whitening, 0.0, 0.0, whitening};
+      records_.push_back(std::move(record));
     }
   }
 
@@ -92,6 +83,25 @@ std::shared_ptr<const FactorType> corner_factor_type(const Registries& registrie
   return registered_factor_type(registries, node, fits_corner_factor, "a tag corner's factor",
                                 "it must tie one pose, take the 21-value bundle_tag measurement "
                                 "and give a pixel residual (2)");
+}
+
+std::vector<BundleTagMeasurement> tag_corner_measurements(
+    const std::vector<TagObservation>& observations, const TagMap& map,
+    const CameraChain& cameras) {
+  std::vector<BundleTagMeasurement> corners;
+  corners.reserve(4 * observations.size());
+  for (const auto& o : observations) {
+    const TagBundle& bundle = map.bundles[o.bundle];
+    const TagInBundle& tag = bundle.tags[o.tag];
+    const CameraCalibration& camera = cameras.cameras[static_cast<std::size_t>(o.camera)];
+    for (std::size_t k = 0; k < 4; ++k) {
+      const Eigen::Vector3d p_world =
+          bundle.T_world_bundle * (tag.T_bundle_tag * tag_corner(tag.size_m, k));
+      corners.push_back(
+          BundleTagMeasurement::of(o.detection.corners[k], p_world, camera.T_cam_imu, camera));
+    }
+  }
+  return corners;
 }
 
 JointTagEstimate estimate_joint_tag_pose(const std::vector<TagObservation>& observations,

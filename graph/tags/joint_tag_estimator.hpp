@@ -54,6 +54,12 @@ struct JointTagEstimate {
   bool converged = false;
 };
 
+// Each corner of `observations` as a bundle_tag measurement: its pixel, where
+// the map puts it in the world, and the camera that saw it (four per
+// observation, in corner order).
+std::vector<BundleTagMeasurement> tag_corner_measurements(
+    const std::vector<TagObservation>& observations, const TagMap& map, const CameraChain& cameras);
+
 // Solved from `initial` and from each of `alternatives` (planar starts: the
 // bundle's union pose and its alternative, each tag's two IPPE solutions);
 // the least-cost minimum is the estimate, the next distinct one sets the

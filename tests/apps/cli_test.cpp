@@ -94,7 +94,8 @@ TEST_F(Cli, UnknownFactorNameListsTheValidOnes) {
   EXPECT_NE(
       r.out.find(config +
                  ":4: fusion.factors[1].type: unknown factor type 'absolut_pose'; did you mean "
-                 "'absolute_pose'? (valid: absolute_pose, bundle_tag, imu_preintegration, "
+                 "'absolute_pose'? (valid: absolute_pose, anchored_bundle_tag, bundle_tag, "
+                 "imu_preintegration, "
                  "marginalization_prior, "
                  "relative_pose, stereo_depth, stereo_reprojection, tag_photometric_patch)"),
       std::string::npos)

@@ -532,7 +532,8 @@ TEST(GlobalPoseGraph, ConfigErrorsNameTheKey) {
   EXPECT_NE(error_of("fusion:\n  factors:\n    - {type: relativ_pose}\n")
                 .find("fusion.yaml:3: fusion.factors[0].type: unknown factor type 'relativ_pose'; "
                       "did you mean "
-                      "'relative_pose'? (valid: absolute_pose, bundle_tag, imu_preintegration, "
+                      "'relative_pose'? (valid: absolute_pose, anchored_bundle_tag, bundle_tag, "
+                      "imu_preintegration, "
                       "marginalization_prior, "
                       "relative_pose, stereo_depth, stereo_reprojection, tag_photometric_patch)"),
             std::string::npos);

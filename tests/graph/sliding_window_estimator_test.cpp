@@ -16,7 +16,9 @@
 #include <random>
 #include <utility>
 
+#include "core/camera_model.hpp"
 #include "core/so3.hpp"
+#include "factors/anchored_bundle_tag_factor.hpp"
 #include "sim/flight_path.hpp"
 #include "sim/imu_simulator.hpp"
 #include "tests/support/error_message.hpp"
@@ -776,6 +778,19 @@ TEST(SlidingWindowEstimator, FactorsLeftOutByYamlAloneLeaveTheWindow) {
   }
 }
 
+// The default window's factors and, after them, `extra` (", {...}" entries).
+SlidingWindowSettings window_settings_with(const Registries& registries, const std::string& extra) {
+  return read_sliding_window_settings(
+      ConfigNode::parse("{factors: [{type: imu_preintegration}, "
+                        "{type: stereo_reprojection, camera: left, loss: {type: huber}}, "
+                        "{type: stereo_reprojection, camera: right, loss: {type: huber}}, "
+                        "{type: stereo_depth, loss: {type: huber}}, "
+                        "{type: marginalization_prior}" +
+                            extra + "]}",
+                        "window.yaml"),
+      registries);
+}
+
 // A plugin factor in the window by YAML alone: the example altitude plugin
 // (r = (p_z - z) / sigma on a keyframe's pose) fed by a barometer reading
 // 0.3 m above the truth. With the start prior's position spread opened to
@@ -789,15 +804,7 @@ TEST(SlidingWindowEstimator, APluginFactorListedInTheWindowHoldsItsState) {
   auto registries = make_registries();
   registries->load_plugin(std::string(FMC_PLUGIN_DIR) + "/libfmc_altitude_factor.so");
   const auto settings_of = [&](const std::string& extra) {
-    SlidingWindowSettings s = read_sliding_window_settings(
-        ConfigNode::parse("{factors: [{type: imu_preintegration}, "
-                          "{type: stereo_reprojection, camera: left, loss: {type: huber}}, "
-                          "{type: stereo_reprojection, camera: right, loss: {type: huber}}, "
-                          "{type: stereo_depth, loss: {type: huber}}, "
-                          "{type: marginalization_prior}" +
-                              extra + "]}",
-                          "window.yaml"),
-        *registries);
+    SlidingWindowSettings s = window_settings_with(*registries, extra);
     s.start_prior.position_m = 100.0;
     return s;
   };
@@ -847,6 +854,91 @@ TEST(SlidingWindowEstimator, APluginFactorListedInTheWindowHoldsItsState) {
   EXPECT_NEAR(zero.final_height_offset, 0.0, 0.006) << "the height is not pulled to the reading";
   std::printf("barometer zero %.4f m (true %.1f), height above the truth %.4f m\n", zero_estimate,
               kZeroM, zero.final_height_offset);
+}
+
+// Tags inside the window (issue 32): corners of mapped points in a world frame
+// W that differs from IR by a yaw and a translation, seen exactly by the left
+// camera; anchored_bundle_tag ties each keyframe's pose and IR's world anchor,
+// one state of the window (zero at the start), which the window solves for.
+TEST(SlidingWindowEstimator, TagCornersRecoverTheWorldAnchorOfTheOdometryFrame) {
+  auto registries = make_registries();
+  const auto settings_of = [&](const std::string& extra) {
+    return window_settings_with(*registries, extra);
+  };
+  const SlidingWindowSettings with_tags =
+      settings_of(", {type: anchored_bundle_tag, source: tags, sigma: 0.5}");
+  const std::array<double, 4> anchor_truth{2.0, -1.0, 0.5, 0.3};  // T_W_IR: 0.3 rad of yaw
+  const Pose T_W_IR = anchor_pose(anchor_truth);
+  CameraCalibration camera;
+  camera.intrinsics = Eigen::Vector4d(430.0, 430.0, 424.0, 240.0);
+  const CameraModel model(camera);
+  std::optional<std::vector<double>> anchor;
+  const auto feed_of = [&](const Scene& scene) {
+    return [&](SlidingWindowEstimator& window, TimeNs t) {
+      if (const std::vector<double>* a = window.window_state(StateKind::kWorldAnchor.name))
+        anchor = *a;
+      // The first 16 of a fixed subset of the scene's points within 15 m in view.
+      const Pose T_IR_imu = scene.path.state(ns_to_seconds(t)).T_world_body;
+      const Pose T_cam_imu = scene.rig.T_left_imu;
+      int seen = 0;
+      for (std::size_t i = 0; i < scene.landmarks.size() && seen < 16; i += 7) {
+        const Eigen::Vector3d p_cam = T_cam_imu * (T_IR_imu.inverse() * scene.landmarks[i]);
+        if (p_cam.z() < 1.0 || p_cam.z() > 15.0) continue;
+        const auto pixel = model.project(p_cam);
+        if (!pixel || pixel->x() < 0 || pixel->y() < 0 || pixel->x() > 848 || pixel->y() > 480)
+          continue;
+        window.add_measurement(
+            "tags", t,
+            BundleTagMeasurement::of(*pixel, T_W_IR * scene.landmarks[i], T_cam_imu, camera)
+                .encode());
+        ++seen;
+      }
+    };
+  };
+  // The anchor's position and yaw errors after a run.
+  const auto anchor_error = [&] {
+    EXPECT_TRUE(anchor.has_value());
+    if (!anchor) return std::pair<double, double>{1e9, 1e9};
+    const Eigen::Vector3d p((*anchor)[0], (*anchor)[1], (*anchor)[2]);
+    return std::pair<double, double>{
+        (p - T_W_IR.p).norm(),
+        std::abs(std::remainder((*anchor)[3] - anchor_truth[3], 2.0 * M_PI))};
+  };
+  constexpr double kEnd = 8.0;
+
+  // Exact measurements: the solve's own precision is what is left.
+  const Scene exact = make_scene(false);
+  const RunResult r =
+      run(exact, with_tags, 0.0, kEnd, 0.0, 0.0, -1.0, {}, registries.get(), feed_of(exact));
+  const auto [exact_m, exact_rad] = anchor_error();
+  std::printf("exact: world anchor off by %.2e m, %.2e rad (%ld corners)\n", exact_m, exact_rad,
+              r.statistics.measurements_attached);
+  EXPECT_GT(r.statistics.measurements_attached, 200);
+  EXPECT_EQ(r.statistics.reinitializations, 0);
+  EXPECT_LT(exact_m, 1e-4);
+  EXPECT_LT(exact_rad, 1e-5);
+  EXPECT_LT(r.max_position_error, 1e-3) << "exact corners agree with the IR poses";
+
+  // Sensor noise (IMU, 0.5 px features), exact corners: the world poses are
+  // the corners', so the anchor's error is the IR poses' error against the
+  // truth, which the start prior and the window's drift set. Bound: the drift
+  // of the same window without the corners on the same flight (position and
+  // rotation), which the corners can only reduce.
+  const Scene noisy = make_scene(true);
+  anchor.reset();
+  const RunResult tags =
+      run(noisy, with_tags, 0.5, kEnd, 0.0, 0.0, -1.0, {}, registries.get(), feed_of(noisy));
+  const auto [noisy_m, noisy_rad] = anchor_error();
+  anchor.reset();
+  const RunResult plain =
+      run(noisy, settings_of(""), 0.5, kEnd, 0.0, 0.0, -1.0, {}, registries.get(), feed_of(noisy));
+  EXPECT_FALSE(anchor.has_value()) << "without the factor no anchor state is held";
+  std::printf(
+      "noisy: world anchor off by %.2e m, %.2e rad; the window without tags drifts "
+      "%.2e m, %.2e rad (max)\n",
+      noisy_m, noisy_rad, plain.max_position_error, plain.max_rotation_error);
+  EXPECT_LT(noisy_m, plain.max_position_error);
+  EXPECT_LT(noisy_rad, plain.max_rotation_error);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "core/camera_model.hpp"
 #include "core/pose_manifold.hpp"
 #include "core/so3.hpp"
+#include "factors/anchored_bundle_tag_factor.hpp"
 #include "factors/bundle_tag_factor.hpp"
 #include "factors/factor_record.hpp"
 #include "factors/imu_preintegration.hpp"
@@ -53,6 +54,15 @@ inline Pose random_pose(std::mt19937_64& rng, double extent = 5.0) {
   const Eigen::Vector3d p(extent * n(rng), extent * n(rng), extent * n(rng));
   const Eigen::Vector3d w(n(rng), n(rng), n(rng));
   return Pose(p, exp_so3(w));
+}
+
+// A D455-like camera with radial-tangential distortion.
+inline CameraCalibration d455_like_camera() {
+  CameraCalibration camera;
+  camera.intrinsics = Eigen::Vector4d(430.0, 431.0, 424.0, 240.0);
+  camera.distortion = DistortionModel::kRadtan;
+  camera.distortion_coeffs = Eigen::Vector4d(-0.05, 0.04, 0.001, -0.0008);
+  return camera;
 }
 
 inline std::vector<double> pose_block(const Pose& pose) {
@@ -123,10 +133,7 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
   };
   makers["bundle_tag"] = [](std::mt19937_64& rng) {
     // A D455-like camera 4 m from a corner; the body pose is random.
-    CameraCalibration camera;
-    camera.intrinsics = Eigen::Vector4d(430.0, 431.0, 424.0, 240.0);
-    camera.distortion = DistortionModel::kRadtan;
-    camera.distortion_coeffs = Eigen::Vector4d(-0.05, 0.04, 0.001, -0.0008);
+    const CameraCalibration camera = d455_like_camera();
     const Pose T_world_body = random_pose(rng);
     const Pose T_cam_body(Eigen::Vector3d(0.03, -0.01, 0.02),
                           exp_so3(Eigen::Vector3d(0.01, -0.02, 0.015)));
@@ -146,6 +153,36 @@ inline std::map<std::string, SampleMaker> factor_sample_makers() {
     s.error = [=](const std::vector<std::vector<double>>& e) {
       const Pose T = pose_from_parameters(e[0].data());
       const auto seen = model.project(T_cam_body * (T.inverse() * p_world));
+      return seen ? (*seen - pixel).norm() : 1e9;
+    };
+    return s;
+  };
+  makers["anchored_bundle_tag"] = [](std::mt19937_64& rng) {
+    // bundle_tag's corner, seen from a pose in IR under a random world anchor.
+    const CameraCalibration camera = d455_like_camera();
+    const Pose T_IR_body = random_pose(rng);
+    std::uniform_real_distribution<double> lateral(-1.0, 1.0), yaw(-3.0, 3.0);
+    const std::array<double, 4> anchor{5.0 * lateral(rng), 5.0 * lateral(rng), lateral(rng),
+                                       yaw(rng)};
+    const Pose T_cam_body(Eigen::Vector3d(0.03, -0.01, 0.02),
+                          exp_so3(Eigen::Vector3d(0.01, -0.02, 0.015)));
+    const Eigen::Vector3d p_cam(lateral(rng), 0.5 * lateral(rng), 4.0);
+    const Eigen::Vector3d p_world =
+        anchor_pose(anchor) * (T_IR_body * (T_cam_body.inverse() * p_cam));
+    const CameraModel model(camera);
+    const Eigen::Vector2d pixel = *model.project(p_cam);
+    FactorSample s;
+    s.record.type = "anchored_bundle_tag";
+    s.record.keys = {0, 1};
+    s.record.measurement = BundleTagMeasurement::of(pixel, p_world, T_cam_body, camera).encode();
+    s.record.sqrt_information = random_sqrt_information(rng, 2);
+    s.truth = {pose_block(T_IR_body), {anchor.begin(), anchor.end()}};
+    s.hold_constant = {false, false};
+    // Only the corner's pixel is observable (2 of 10 dof).
+    s.error = [=](const std::vector<std::vector<double>>& e) {
+      const Pose T_world_body =
+          anchor_pose({e[1][0], e[1][1], e[1][2], e[1][3]}) * pose_from_parameters(e[0].data());
+      const auto seen = model.project(T_cam_body * (T_world_body.inverse() * p_world));
       return seen ? (*seen - pixel).norm() : 1e9;
     };
     return s;
