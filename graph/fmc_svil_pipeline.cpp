@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <future>
 
@@ -73,6 +74,11 @@ FmcSvilPipeline::FmcSvilPipeline(const ConfigNode& pipeline, const CameraChain& 
         .fail(has_atm ? "an atm section needs a fusion section to use its fixes"
                       : "a fusion section needs an atm section for its fixes");
   }
+  tight_ = svio_->takes_source("atm");
+  if (tight_ && !has_atm)
+    pipeline["svio"]["window"]["factors"].fail(
+        "a factor takes source 'atm' (tags inside the window): the pipeline needs an atm "
+        "section");
   if (!has_atm) return;
   if (!tag_map)
     pipeline["atm"].fail("no tag map: give one (--tag-map, or tag_map: in the pipeline)");
@@ -91,6 +97,44 @@ FmcSvilPipeline::FmcSvilPipeline(const ConfigNode& pipeline, const CameraChain& 
 }
 
 FmcSvilPipeline::~FmcSvilPipeline() = default;
+
+void FmcSvilPipeline::take_atm(AtmMeasurement m, double frame_stage_s, PipelineOutput* out) {
+  out->atm = std::move(m);
+  const AtmMeasurement& fix = *out->atm;
+  ++atm_frames_;
+  timing_.frame_stage_s += frame_stage_s;
+  if (!fix.accepted()) return;
+  ++atm_accepted_;
+  tag_search_->on_fix();
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<double> values = atm_fix_values(fix);
+  if (fix.has_covariance) {
+    const Eigen::MatrixXd covariance = atm_fix_covariance(fix);
+    fusion_->add_measurement("atm", fix.t, values, &covariance);
+  } else {
+    fusion_->add_measurement("atm", fix.t, values);
+  }
+  timing_.fusion_s += seconds_since(start);
+  if (!tight_) return;
+  // Tags inside the window: the first fix places IR in the world (the
+  // window refines it from the corners); every fix's corners are readings of
+  // source `atm` at the frame's stamp, which the frame's keyframe takes.
+  const std::optional<NavigationState>& now = svio_->imu_rate_state();
+  if (!svio_->world_anchor() && now) {
+    svio_->set_world_anchor(fix.T_world_body * now->T_IR_imu.inverse());
+    std::fprintf(stderr, "fmc-svil: IR placed in the world at %.3f s by the first tag fix (%s)\n",
+                 1e-9 * static_cast<double>(fix.t), fix.bundle.c_str());
+  }
+  if (!svio_->world_anchor()) return;
+  SensorEvent corner;
+  corner.kind = SensorEvent::Kind::kMeasurement;
+  corner.measurement.source = "atm";
+  corner.measurement.t = fix.t;
+  for (const BundleTagMeasurement& c : fix.corners) {
+    corner.measurement.values = c.encode();
+    svio_->process(corner);
+  }
+}
 
 PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
   PipelineOutput out;
@@ -135,6 +179,11 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
       return m;
     });
   }
+  // Tags inside the window: the frame's corners reach the window before the
+  // frame does (the ATM then does not run beside the frontend).
+  const bool logged = resumed_t_ && event.kind == SensorEvent::Kind::kStereo &&
+                      event.stereo.t + timeshift_ns_ <= *resumed_t_;
+  if (tight_ && atm.valid() && !logged) take_atm(atm.get(), seconds_since(t0), &out);
   out.odometry = svio_->process(event);
   if (resumed_t_) {
     const TimeNs logged = *resumed_t_;
@@ -145,22 +194,7 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
   if (atm.valid() && resumed_t_ && event.stereo.t + timeshift_ns_ <= *resumed_t_) {
     atm.get();  // a frame the run had measured before it stopped
   } else if (atm.valid()) {
-    out.atm = atm.get();
-    ++atm_frames_;
-    timing_.frame_stage_s += seconds_since(t0);
-    if (out.atm->accepted()) {
-      ++atm_accepted_;
-      tag_search_->on_fix();
-      const auto start = std::chrono::steady_clock::now();
-      const std::vector<double> values = atm_fix_values(*out.atm);
-      if (out.atm->has_covariance) {
-        const Eigen::MatrixXd covariance = atm_fix_covariance(*out.atm);
-        fusion_->add_measurement("atm", out.atm->t, values, &covariance);
-      } else {
-        fusion_->add_measurement("atm", out.atm->t, values);
-      }
-      timing_.fusion_s += seconds_since(start);
-    }
+    take_atm(atm.get(), seconds_since(t0), &out);
   }
   for (const SvioEstimate& e : out.odometry) {
     timing_.frontend_s += e.frontend_s;
@@ -170,9 +204,11 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
     const Eigen::MatrixXd covariance = e.relative_covariance;
     fusion_->add_odometry(e.t, e.state.T_IR_imu, &covariance, e.reinitialized);
     if (e.reinitialized) tag_search_->on_restart();
-    // No world pose before the first fix has placed IR in the world.
-    if (fusion_->stats().solves > 0) {
-      out.world.push_back(fusion_->online_trajectory().back());
+    // No world pose before the first fix has placed IR in the world: the
+    // window's own (tags inside it) or the global graph's online one.
+    if (tight_ ? e.T_world_IR.has_value() : fusion_->stats().solves > 0) {
+      out.world.push_back(tight_ ? StampedPose{e.t, *e.T_world_IR * e.state.T_IR_imu}
+                                 : fusion_->online_trajectory().back());
       tag_search_->observe_pose(out.world.back().pose, e.state.v_IR.norm());
       T_IR_at_world_pose_ = e.state.T_IR_imu;
     }

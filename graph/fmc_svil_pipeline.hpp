@@ -76,7 +76,12 @@ class FmcSvilPipeline {
   long atm_accepted() const { return atm_accepted_; }
 
  private:
+  // The ATM's result for a frame: counted, its fix to the global graph and,
+  // with tags inside the window, its corners to SVIO.
+  void take_atm(AtmMeasurement m, double frame_stage_s, PipelineOutput* out);
+
   std::unique_ptr<SvioOdometry> svio_;
+  bool tight_ = false;  // svio.window.factors takes the ATM's corners (source atm)
   std::unique_ptr<AtmEstimator> atm_;
   std::unique_ptr<GlobalPoseGraph> fusion_;
   std::unique_ptr<TagSearchPlanner> tag_search_;

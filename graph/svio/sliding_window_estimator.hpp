@@ -243,6 +243,10 @@ class SlidingWindowEstimator {
   // The window's shared state of the kind named `kind` (is_shared_state_kind),
   // null while no factor has tied one.
   const std::vector<double>* window_state(const std::string& kind) const;
+  // Sets the window's shared state of `kind` (is_shared_state_kind) to
+  // `values` (its parameter size), creating it: a start better than zero
+  // (the world anchor from the first tag fix). Throws fmc::Error otherwise.
+  void set_window_state(const StateKind& kind, const std::vector<double>& values);
   const SlidingWindowSettings& settings() const { return settings_; }
 
  private:

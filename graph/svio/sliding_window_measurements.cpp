@@ -109,6 +109,18 @@ double* SlidingWindowEstimator::window_state_block(const StateKind& kind) {
   return it->second.values.data();
 }
 
+void SlidingWindowEstimator::set_window_state(const StateKind& kind,
+                                              const std::vector<double>& values) {
+  if (!is_shared_state_kind(kind) || static_cast<int>(values.size()) != kind.parameter_size)
+    throw Error(std::string("window state '") + kind.name + "': " +
+                (is_shared_state_kind(kind) ? "takes " + std::to_string(kind.parameter_size) +
+                                                  " values, got " + std::to_string(values.size())
+                                            : "not a state the window shares"));
+  for (const double v : values)
+    if (!std::isfinite(v)) throw Error(std::string("window state '") + kind.name + "': not finite");
+  std::copy(values.begin(), values.end(), window_state_block(kind));
+}
+
 const std::vector<double>* SlidingWindowEstimator::window_state(const std::string& kind) const {
   const auto it = window_states_.find(kind);
   return it == window_states_.end() ? nullptr : &it->second.values;

@@ -8,7 +8,6 @@
 #include "core/error.hpp"
 #include "core/pose_manifold.hpp"
 #include "core/so3.hpp"
-#include "factors/anchored_bundle_tag_factor.hpp"
 #include "graph/solver/marginalization.hpp"
 #include "graph/svio/sliding_window_estimator.hpp"
 #include "graph/svio/sliding_window_internals.hpp"
@@ -104,8 +103,12 @@ void SlidingWindowEstimator::solve_window() {
   ceres::Solve(options, &p.problem, &summary);
   statistics_.solver_iterations += static_cast<long>(summary.iterations.size());
   // A measurement of the pose (an altitude, a position) makes its directions
-  // observable: the window is not moved back along them.
-  if (prior_ && settings_.prior.enabled && !poses_measured()) hold_gauge(oldest_before);
+  // observable: the window is not moved back along them. Nor is a window
+  // holding IR's world anchor (tags inside it): its prior holds the anchor
+  // and the poses together, and a move of the poses alone would fight it.
+  if (prior_ && settings_.prior.enabled && !poses_measured() &&
+      window_states_.count(StateKind::kWorldAnchor.name) == 0)
+    hold_gauge(oldest_before);
   ++statistics_.window_solves;
   // Repropagate preintegrations whose biases moved far from their
   // linearisation point (first-order correction no longer good).
@@ -135,16 +138,6 @@ void SlidingWindowEstimator::hold_gauge(const Pose& oldest_before) {
     s.T_IR_imu.q = (R_fix * s.T_IR_imu.q).normalized();
     s.v_IR = R_fix * s.v_IR;
     f->set(s);
-  }
-  // The world anchor of IR (tightly coupled tags) moves the other way, so
-  // that every keyframe's world pose A T_IR_imu stays where the solve put it.
-  const auto anchor = window_states_.find(StateKind::kWorldAnchor.name);
-  if (anchor != window_states_.end()) {
-    const Pose G(oldest_before.p - R_fix * oldest_after.p, R_fix);
-    std::vector<double>& a = anchor->second.values;
-    const std::array<double, 4> moved =
-        anchor_from_pose(anchor_pose({a[0], a[1], a[2], a[3]}) * G.inverse());
-    a.assign(moved.begin(), moved.end());
   }
 }
 

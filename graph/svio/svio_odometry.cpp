@@ -7,6 +7,7 @@
 
 #include "core/error.hpp"
 #include "core/so3.hpp"
+#include "factors/anchored_bundle_tag_factor.hpp"
 #include "frontends/pnp.hpp"
 
 namespace fmc {
@@ -189,8 +190,20 @@ SvioEstimate SvioOdometry::estimate_frame(const PendingFrame& frame, const ImuSa
   previous_covariance_ = out.covariance;
   imu_rate_state_ = out.state;
   imu_rate_state_->t = at_frame.t;
+  out.T_world_IR = world_anchor();
   out.backend_s = seconds_since(t0);
   return out;
+}
+
+void SvioOdometry::set_world_anchor(const Pose& T_world_IR) {
+  const std::array<double, 4> anchor = anchor_from_pose(T_world_IR);
+  window_.set_window_state(StateKind::kWorldAnchor, {anchor.begin(), anchor.end()});
+}
+
+std::optional<Pose> SvioOdometry::world_anchor() const {
+  const std::vector<double>* a = window_.window_state(StateKind::kWorldAnchor.name);
+  if (a == nullptr) return std::nullopt;
+  return anchor_pose({(*a)[0], (*a)[1], (*a)[2], (*a)[3]});
 }
 
 void SvioOdometry::complete(const PendingFrame& frame, const ImuSample& at_frame,

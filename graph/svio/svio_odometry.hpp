@@ -68,6 +68,9 @@ struct SvioEstimate {
   int stereo_matches = 0, lost_in_tracking = 0, lost_to_ransac = 0, new_features = 0;
   double parallax_px = 0.0, track_ratio = 1.0;
   double frontend_s = 0.0, backend_s = 0.0;
+  // Where IR sits in the world, when the window holds tags (its world_anchor
+  // state, tightly coupled): the frame's world pose is T_world_IR T_IR_imu.
+  std::optional<Pose> T_world_IR;
   // The window's health at this frame and the signals it was judged from
   // (graph/svio/svio_health.hpp); a `diverged` frame is where the window restarted.
   SvioHealthVerdict health;
@@ -101,6 +104,11 @@ class SvioOdometry {
       if (m.source == source) return true;
     return false;
   }
+  // Starts the window's world anchor of IR at T_world_IR (its yaw and
+  // position: both frames are gravity-aligned), for tags inside the window.
+  void set_world_anchor(const Pose& T_world_IR);
+  // The window's world anchor of IR, once it holds one.
+  std::optional<Pose> world_anchor() const;
   long frames_dropped_before_init() const { return dropped_; }
   // IMU gaps (svio.health.max_imu_gap_s) and the frames inside them, dropped.
   long imu_gaps() const { return imu_gaps_; }

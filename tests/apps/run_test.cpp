@@ -9,7 +9,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -236,6 +238,49 @@ TEST_F(Run, SvioOnlyPipelineHasNoWorldFrame) {
   EXPECT_FALSE(read_trajectory(out + "/svio.tum").empty());
   EXPECT_TRUE(test::read_file(out + "/trajectory.tum").empty());
   EXPECT_FALSE(std::filesystem::exists(out + "/T_world_IR.txt"));
+}
+
+// APE RMSE of `estimate` against `truth` (world frame, no alignment), poses
+// matched to the nearest truth stamp within 5 ms.
+double ape_rmse(const Trajectory& estimate, const Trajectory& truth) {
+  double sum = 0.0;
+  std::size_t n = 0, j = 0;
+  for (const StampedPose& e : estimate) {
+    while (j + 1 < truth.size() && std::llabs(truth[j + 1].t - e.t) <= std::llabs(truth[j].t - e.t))
+      ++j;
+    if (truth.empty() || std::llabs(truth[j].t - e.t) > 5'000'000) continue;
+    sum += (e.pose.p - truth[j].pose.p).squaredNorm();
+    ++n;
+  }
+  EXPECT_GT(n, 0u);
+  return n > 0 ? std::sqrt(sum / static_cast<double>(n)) : 1e9;
+}
+
+// Tags inside the window (configs/pipelines/fmc_svil_tight.yaml): the first
+// fix places IR in the world, the online output is the window's world pose
+// from then on, and it is no worse than the paper pipeline's on the same
+// flight (the take-off bundle in view throughout).
+TEST_F(Run, TagsInsideTheWindowPlaceItInTheWorld) {
+  const std::string out = *dir_ + "/tight";
+  test::write_text_file(*dir_ + "/tight.yaml", "extends: " + kSource +
+                                                   "/configs/pipelines/fmc_svil_tight.yaml\n"
+                                                   "svio: {window: {max_solver_time_s: 100}}\n");
+  const CliResult r = run_cli("run " + *dir_ + "/tight.yaml --data " + flight() + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("IR placed in the world at "), std::string::npos) << r.out;
+  const Trajectory online = read_trajectory(out + "/trajectory.tum");
+  const Trajectory fixes = read_trajectory(out + "/atm.tum");
+  ASSERT_FALSE(online.empty());
+  ASSERT_FALSE(fixes.empty());
+  EXPECT_GE(online.front().t, fixes.front().t) << "no world pose before the first fix";
+  const Trajectory truth = read_trajectory(out + "/groundtruth.tum");
+  const CliResult paper = run(flight(), *dir_ + "/tight_paper");
+  ASSERT_EQ(paper.exit_code, 0) << paper.out;
+  const double tight_m = ape_rmse(online, truth);
+  const double paper_m = ape_rmse(read_trajectory(*dir_ + "/tight_paper/trajectory.tum"), truth);
+  std::printf("online APE RMSE: tags inside the window %.4f m, the paper's fusion %.4f m\n",
+              tight_m, paper_m);
+  EXPECT_LE(tight_m, paper_m);
 }
 
 // Bad input: one line naming what is wrong, a non-zero exit, no crash.
