@@ -99,6 +99,9 @@ struct RunTotals {
   std::vector<std::string> faults;
   FaultCounts fault_counts;
   std::optional<TimeNs> resumed_at;  // --resume: the frame the run went on from
+  // Tags inside the window (fmc_svil_tight.yaml): keyframes whose corners the
+  // window took, re-anchored on and dropped (its tag gate).
+  long tag_keyframes = 0, tag_reanchors = 0, tag_keyframes_dropped = 0;
 };
 
 void write_timing(const std::string& path, const FmcSvilPipeline& pipeline, const RunTotals& r,
@@ -161,6 +164,10 @@ void write_metrics(const std::string& path, const RunEvaluation& e, const RunTot
       << ", \"frames_in_imu_gaps\": " << r.frames_in_imu_gaps
       << ", \"frames_after_imu\": " << r.frames_after_imu << ", \"imu_spikes\": " << r.imu_spikes
       << ", \"imu_clipped\": " << r.imu_clipped;
+  if (r.tag_keyframes + r.tag_keyframes_dropped > 0)
+    out << ", \"window_tags\": {\"keyframes\": " << r.tag_keyframes
+        << ", \"reanchors\": " << r.tag_reanchors << ", \"dropped\": " << r.tag_keyframes_dropped
+        << "}";
   out << ", \"frame_stream\": {\"repeated\": " << r.frame_stream.repeated
       << ", \"out_of_order\": " << r.frame_stream.out_of_order
       << ", \"gaps\": " << r.frame_stream.gaps << ", \"missing\": " << r.frame_stream.missing
@@ -276,6 +283,10 @@ void print_run_summary(const std::string& input_name, const FmcSvilPipeline& pip
         "%d solves\n",
         pipeline.atm_frames(), pipeline.atm_accepted(), s.measurements_attached,
         s.measurements_gated, s.measurements_tilt_gated, s.solves);
+    if (totals.tag_keyframes + totals.tag_keyframes_dropped > 0)
+      std::printf(
+          "  tags in the window: %ld keyframes took corners, %ld re-anchored, %ld dropped\n",
+          totals.tag_keyframes, totals.tag_reanchors, totals.tag_keyframes_dropped);
     if (const TagSearchPlanner* search = pipeline.tag_search()) {
       std::printf("  tag search: %ld frames in full, %ld in predicted regions, %ld skipped\n",
                   search->full_frames(), search->region_frames(), search->skipped_frames());
@@ -476,6 +487,10 @@ int run_run(int argc, const char* const* argv) {
   totals.frame_stream = pipeline.svio().frame_stream_counts();
   totals.imu_spikes = pipeline.svio().imu_spikes();
   totals.imu_clipped = pipeline.svio().imu_clipped();
+  const SlidingWindowStatistics& window = pipeline.svio().window().statistics();
+  totals.tag_keyframes = window.tag_keyframes_taken;
+  totals.tag_reanchors = window.tag_reanchors;
+  totals.tag_keyframes_dropped = window.tag_keyframes_dropped;
   if (input.fault_stream != nullptr) totals.fault_counts = input.fault_stream->counts();
   if (const auto& c = totals.frame_stream; c.repeated + c.out_of_order > 0)
     std::fprintf(stderr,

@@ -7,7 +7,7 @@ fmc_add_library(fmc_graph
   SOURCES solver/factor_graph.cpp solver/factor_group_spec.cpp solver/marginalization.cpp
     solver/problem_builder.cpp
     svio/sliding_window_estimator.cpp svio/sliding_window_settings.cpp
-    svio/sliding_window_landmarks.cpp svio/sliding_window_measurements.cpp svio/sliding_window_solve.cpp svio/sliding_window_restart.cpp
+    svio/sliding_window_landmarks.cpp svio/sliding_window_measurements.cpp svio/sliding_window_tags.cpp svio/sliding_window_solve.cpp svio/sliding_window_restart.cpp
     svio/svio_health.cpp svio/svio_odometry.cpp
     svio/visual_inertial_initializer.cpp svio/gyro_bias_alignment.cpp
     tags/atm_estimator.cpp tags/joint_tag_estimator.cpp tags/photometric_tag_refiner.cpp

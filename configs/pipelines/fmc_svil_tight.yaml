@@ -11,6 +11,14 @@
 extends: fmc_svil.yaml
 svio:
   window:
+    # Each keyframe's corners against the window before they enter it
+    # (graph/svio/sliding_window_estimator.hpp, TagGateSettings): within the
+    # chi-square bound they are taken; beyond it, if the anchor fitted to them
+    # moves the keyframe by at most what SVIO may have drifted since the last
+    # tags (0.3 m + 2 % of the path; SVIO drifts 0.2-1.7 % on the Table 5
+    # flights), the window forgets the anchor its prior held and starts it at
+    # the fit; farther, they are dropped (a mis-identified or flipped bundle).
+    tag_gate: {enabled: true, quantile: 0.999, drift_fraction: 0.02, min_drift_m: 0.3}
     factors:
       - {type: imu_preintegration}
       - {type: stereo_reprojection, camera: left, loss: {type: huber, scale: 1.0}}

@@ -69,6 +69,24 @@ struct StartPriorSettings {
   double velocity_mps = 0.05, accel_bias = 0.05, gyro_bias = 0.003;
 };
 
+// Tags inside the window: the corners a keyframe takes of a factor on IR's
+// world anchor are judged together against the keyframe's pose and the anchor
+// before they enter the solve. Beyond the chi-square bound (`quantile` for
+// 2 x corners dof) the anchor alone is fitted to them: if that moves the
+// keyframe's world position by at most what SVIO may have drifted since the
+// last corners taken (min_drift_m + drift_fraction x the path since), the
+// window re-anchors (forgets what its prior held of the anchor and starts it
+// at the fit); farther (a mis-identified or flipped bundle), the corners are
+// dropped.
+struct TagGateSettings {
+  bool enabled = true;
+  double quantile = 0.999;
+  double drift_fraction = 0.02;
+  double min_drift_m = 0.3;
+};
+
+TagGateSettings read_tag_gate_settings(const ConfigNode& node);
+
 struct SlidingWindowSettings {
   int keyframes = 10;
   double pixel_sigma = 1.0;       // reprojection noise, pixels
@@ -104,6 +122,7 @@ struct SlidingWindowSettings {
   // Divergence: beyond these the window restarts from the last good state.
   double max_speed_mps = 20.0, max_accel_bias = 1.0, max_gyro_bias = 0.3;
   StartPriorSettings start_prior;
+  TagGateSettings tag_gate;
   WindowFactorSettings imu{true, "imu_preintegration", "{type: trivial}", 1.0};
   WindowFactorSettings left{true, "stereo_reprojection", "{type: huber, scale: 1.0}", 1.0};
   WindowFactorSettings right{true, "stereo_reprojection", "{type: huber, scale: 1.0}", 1.0};
@@ -178,6 +197,9 @@ struct SlidingWindowStatistics {
   // Source measurements (measurement_factors) tied to a keyframe, and those
   // no keyframe came near (or of a source no factor takes).
   long measurements_attached = 0, measurements_unused = 0;
+  // Tags inside the window (TagGateSettings): keyframes whose corners were
+  // taken, re-anchored on, or dropped.
+  long tag_keyframes_taken = 0, tag_reanchors = 0, tag_keyframes_dropped = 0;
 };
 
 // One initialised landmark of the window, for diagnostics (`fmc-svil svio
@@ -268,12 +290,20 @@ class SlidingWindowEstimator {
   NavigationState restart_state(const NavigationState& predicted,
                                 const ImuPreintegrator& since_keyframe, TimeNs t) const;
   std::optional<Term> imu_term(Frame* i, Frame* j) const;
-  // The measurement factors tied to `frame` (add_measurement).
+  // The measurement factors tied to `frame` (add_measurement), and one of them.
   std::vector<Term> measurement_terms(Frame* frame);
+  Term measurement_term(Frame* frame, std::size_t index);
   // Ties to `frame` each source's pending measurement nearest its stamp.
   void attach_measurements(Frame* frame);
   // Whether a measurement factor ties a pose (then no gauge is held).
   bool poses_measured() const;
+  // Judges the corners `frame` has just taken of `factor` (on IR's world
+  // anchor), from `first` on in frame->measurements: kept, kept after
+  // re-anchoring, or dropped (TagGateSettings; sliding_window_tags.cpp).
+  void gate_tag_corners(Frame* frame, std::size_t factor, std::size_t first);
+  // Integrates the world anchor out of the prior: the window forgets what
+  // its past held of where IR sits in the world.
+  void forget_anchor_in_prior();
   std::unique_ptr<ceres::CostFunction> visual_cost(const WindowFactorSettings& family,
                                                    const Eigen::Vector2d& bearing,
                                                    const Eigen::Vector2d& observed,
@@ -327,6 +357,12 @@ class SlidingWindowEstimator {
   // (a marginalization_prior) on prior_kept_, its cost made once.
   std::unique_ptr<ceres::CostFunction> prior_;
   std::vector<double*> prior_kept_;
+  std::vector<StateKind> prior_kinds_;  // of prior_kept_
+  // The odometer of the window's keyframes (IR path, m), and its reading at
+  // the last corners the tag gate took.
+  double path_m_ = 0.0, path_at_tags_m_ = 0.0;
+  std::optional<Eigen::Vector3d> last_path_point_;
+  TimeNs last_path_t_ = 0;
   // The window's shared states by kind name (is_shared_state_kind); map nodes and
   // their sized vectors keep their addresses, which the prior holds.
   struct WindowState {

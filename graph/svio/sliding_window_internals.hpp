@@ -30,6 +30,9 @@ struct SlidingWindowEstimator::Frame {
     std::vector<double> values;
   };
   std::vector<Measurement> measurements;
+  // Measurement factors whose readings the tag gate dropped here: this
+  // keyframe takes no later ones of them.
+  std::vector<std::size_t> dropped_factors;
 
   NavigationState state() const {
     NavigationState s;

@@ -38,6 +38,13 @@ void SlidingWindowEstimator::add_measurement(const std::string& source, TimeNs t
 }
 
 void SlidingWindowEstimator::attach_measurements(Frame* frame) {
+  // The keyframes' odometer (the tag gate's drift allowance).
+  if (frame->t > last_path_t_) {
+    const Eigen::Vector3d p = frame->T_IR_imu().p;
+    if (last_path_point_) path_m_ += (p - *last_path_point_).norm();
+    last_path_point_ = p;
+    last_path_t_ = frame->t;
+  }
   if (pending_measurements_.empty()) return;
   double longest_s = 0.0;
   // A reading ties one keyframe: the factors of its source on this keyframe
@@ -50,7 +57,9 @@ void SlidingWindowEstimator::attach_measurements(Frame* frame) {
     longest_s = std::max(longest_s, m.max_time_difference_s);
     const bool has = std::any_of(frame->measurements.begin(), frame->measurements.end(),
                                  [&](const Frame::Measurement& a) { return a.factor == i; });
-    if (has) continue;
+    const bool dropped = std::find(frame->dropped_factors.begin(), frame->dropped_factors.end(),
+                                   i) != frame->dropped_factors.end();
+    if (has || dropped) continue;
     const TimeNs tolerance = seconds_to_ns(m.max_time_difference_s);
     auto nearest = pending_measurements_.end();
     for (auto it = pending_measurements_.begin(); it != pending_measurements_.end(); ++it) {
@@ -62,11 +71,15 @@ void SlidingWindowEstimator::attach_measurements(Frame* frame) {
     }
     if (nearest == pending_measurements_.end()) continue;
     const std::pair<std::string, TimeNs> reading{nearest->source, nearest->t};
+    const std::size_t first = frame->measurements.size();
     for (const PendingMeasurement& p : pending_measurements_) {
       if (p.source != reading.first || p.t != reading.second) continue;
       frame->measurements.push_back({i, p.t, p.values});
       ++statistics_.measurements_attached;
     }
+    const std::vector<StateKind> kinds = measurement_types_[i]->state_kinds();
+    if (std::find(kinds.begin(), kinds.end(), StateKind::kWorldAnchor) != kinds.end())
+      gate_tag_corners(frame, i, first);
     if (std::find(taken.begin(), taken.end(), reading) == taken.end()) taken.push_back(reading);
   }
   pending_measurements_.erase(
@@ -126,29 +139,34 @@ const std::vector<double>* SlidingWindowEstimator::window_state(const std::strin
   return it == window_states_.end() ? nullptr : &it->second.values;
 }
 
+SlidingWindowEstimator::Term SlidingWindowEstimator::measurement_term(Frame* frame,
+                                                                      std::size_t index) {
+  const Frame::Measurement& a = frame->measurements[index];
+  const WindowMeasurementFactorSettings& m = settings_.measurement_factors[a.factor];
+  const FactorType& type = *measurement_types_[a.factor];
+  FactorRecord record;
+  record.type = m.type;
+  record.source = m.source;
+  record.group = m.group;
+  record.stamp = a.t;
+  record.measurement = a.values;
+  record.sqrt_information = diagonal_sqrt_information(m.sigma);
+  Term term;
+  for (const StateKind kind : type.state_kinds()) {
+    record.keys.push_back(record.keys.size());
+    term.blocks.push_back(kind == StateKind::kPose        ? frame->pose.data()
+                          : kind == StateKind::kSpeedBias ? frame->speed_bias.data()
+                                                          : window_state_block(kind));
+  }
+  term.cost = type.create_cost(record);
+  term.loss = measurement_losses_[a.factor].get();
+  return term;
+}
+
 std::vector<SlidingWindowEstimator::Term> SlidingWindowEstimator::measurement_terms(Frame* frame) {
   std::vector<Term> terms;
-  for (const Frame::Measurement& a : frame->measurements) {
-    const WindowMeasurementFactorSettings& m = settings_.measurement_factors[a.factor];
-    const FactorType& type = *measurement_types_[a.factor];
-    FactorRecord record;
-    record.type = m.type;
-    record.source = m.source;
-    record.group = m.group;
-    record.stamp = a.t;
-    record.measurement = a.values;
-    record.sqrt_information = diagonal_sqrt_information(m.sigma);
-    Term term;
-    for (const StateKind kind : type.state_kinds()) {
-      record.keys.push_back(record.keys.size());
-      term.blocks.push_back(kind == StateKind::kPose        ? frame->pose.data()
-                            : kind == StateKind::kSpeedBias ? frame->speed_bias.data()
-                                                            : window_state_block(kind));
-    }
-    term.cost = type.create_cost(record);
-    term.loss = measurement_losses_[a.factor].get();
-    terms.push_back(std::move(term));
-  }
+  for (std::size_t i = 0; i < frame->measurements.size(); ++i)
+    terms.push_back(measurement_term(frame, i));
   return terms;
 }
 

@@ -80,6 +80,21 @@ WindowFactorRole window_factor_role(const FactorType& type) {
   return WindowFactorRole::kKeyframeMeasurement;
 }
 
+TagGateSettings read_tag_gate_settings(const ConfigNode& n) {
+  n.expect_keys({"enabled", "quantile", "drift_fraction", "min_drift_m"});
+  TagGateSettings g;
+  g.enabled = n.get_or("enabled", g.enabled);
+  g.quantile = n.get_or("quantile", g.quantile);
+  if (!(g.quantile > 0.5 && g.quantile < 1.0)) n["quantile"].fail("must be in (0.5, 1)");
+  g.drift_fraction = n.get_or("drift_fraction", g.drift_fraction);
+  if (!(g.drift_fraction >= 0.0 && g.drift_fraction <= 1.0))
+    n["drift_fraction"].fail("must be in [0, 1] (of the path since the last tags)");
+  g.min_drift_m = n.get_or("min_drift_m", g.min_drift_m);
+  if (!(g.min_drift_m >= 0.0 && std::isfinite(g.min_drift_m)))
+    n["min_drift_m"].fail("must be a distance of 0 m or more");
+  return g;
+}
+
 SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
                                                    const Registries& registries) {
   n.expect_keys({"keyframes",
@@ -101,7 +116,8 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
                  "two_view_landmarks",
                  "two_view_min_baseline_m",
                  "validate_new_landmarks",
-                 "edge_noise_in_outlier_gate"});
+                 "edge_noise_in_outlier_gate",
+                 "tag_gate"});
   SlidingWindowSettings s;
   s.keyframes = n.get_or("keyframes", s.keyframes);
   if (s.keyframes < 2) n["keyframes"].fail("must be at least 2");
@@ -137,6 +153,7 @@ SlidingWindowSettings read_sliding_window_settings(const ConfigNode& n,
   s.triangulation.max_depth_m = n.get_or("max_depth_m", s.triangulation.max_depth_m);
   if (!(s.triangulation.max_depth_m > s.triangulation.min_depth_m))
     n["max_depth_m"].fail("must exceed the minimum depth");
+  if (const auto gate = n.find("tag_gate")) s.tag_gate = read_tag_gate_settings(*gate);
   if (const auto sp = n.find("start_prior")) {
     sp->expect_keys(
         {"position_m", "yaw_rad", "tilt_rad", "velocity_mps", "accel_bias", "gyro_bias"});

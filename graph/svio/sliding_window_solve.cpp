@@ -144,6 +144,7 @@ void SlidingWindowEstimator::hold_gauge(const Pose& oldest_before) {
 void SlidingWindowEstimator::set_prior(Marginalization marginalization, TimeNs stamp) {
   prior_.reset();
   prior_kept_.clear();
+  prior_kinds_.clear();
   if (marginalization.measurement.residual.size() == 0) return;
   FactorRecord record =
       make_record(settings_.prior, stamp, marginalization.measurement.encode(), {1.0});
@@ -151,6 +152,7 @@ void SlidingWindowEstimator::set_prior(Marginalization marginalization, TimeNs s
   prior_ = registries_.factors.at(settings_.prior.type)
                .value->create_cost_on(record, marginalization.kinds);
   prior_kept_ = std::move(marginalization.kept);
+  prior_kinds_ = std::move(marginalization.kinds);
 }
 
 void SlidingWindowEstimator::marginalize_oldest() {

@@ -656,6 +656,16 @@ TEST(SlidingWindowEstimator, FactorsComeFromTheConfig) {
               "window)");
   EXPECT_EQ(error_of("{pixel_sigma: 1e308}"),
             "window.yaml:1: pixel_sigma: must be in (0, 100] (pixels)");
+  // The tag gate (tags inside the window).
+  EXPECT_EQ(error_of("{tag_gate: {quantile: 2}}"),
+            "window.yaml:1: tag_gate.quantile: must be in (0.5, 1)");
+  EXPECT_NE(error_of("{tag_gate: {min_drift: 1}}").find("did you mean 'min_drift_m'"),
+            std::string::npos);
+  EXPECT_DOUBLE_EQ(
+      read_sliding_window_settings(
+          ConfigNode::parse("{tag_gate: {drift_fraction: 0.05}}", "w.yaml"), *registries)
+          .tag_gate.drift_fraction,
+      0.05);
   // Weights as in fusion.factors, fixed ones only.
   const SlidingWindowSettings policy = read_sliding_window_settings(
       ConfigNode::parse("{factors: [{type: stereo_reprojection, camera: left, weight: {policy: "
@@ -856,6 +866,52 @@ TEST(SlidingWindowEstimator, APluginFactorListedInTheWindowHoldsItsState) {
               kZeroM, zero.final_height_offset);
 }
 
+// Corners of mapped points for tags inside the window: before each frame, the
+// first 16 of a fixed subset of the scene's points within 15 m in view of the
+// left camera, exact, mapped in a world frame W = T_W_IR IR. Between from_s and
+// to_s a fault: every point mapped 20 m off (a mis-identified bundle), or each
+// corner given its neighbour's point (a scrambled one).
+struct TagCornerFeed {
+  enum class Fault { kNone, kMisidentified, kScrambled };
+  const Scene& scene;
+  Pose T_W_IR;
+  Fault fault = Fault::kNone;
+  double from_s = 0.0, to_s = 0.0;
+  std::vector<std::pair<double, std::vector<double>>> anchors;  // the window's, by frame
+
+  void operator()(SlidingWindowEstimator& window, TimeNs t) {
+    const double t_s = ns_to_seconds(t);
+    if (const std::vector<double>* a = window.window_state(StateKind::kWorldAnchor.name))
+      anchors.emplace_back(t_s, *a);
+    CameraCalibration camera;
+    camera.intrinsics = Eigen::Vector4d(430.0, 430.0, 424.0, 240.0);
+    const CameraModel model(camera);
+    const Pose T_IR_imu = scene.path.state(t_s).T_world_body;
+    const Pose T_cam_imu = scene.rig.T_left_imu;
+    std::vector<std::pair<Eigen::Vector2d, Eigen::Vector3d>> corners;  // pixel, p_W
+    for (std::size_t i = 0; i < scene.landmarks.size() && corners.size() < 16; i += 7) {
+      const Eigen::Vector3d p_cam = T_cam_imu * (T_IR_imu.inverse() * scene.landmarks[i]);
+      if (p_cam.z() < 1.0 || p_cam.z() > 15.0) continue;
+      const auto pixel = model.project(p_cam);
+      if (!pixel || pixel->x() < 0 || pixel->y() < 0 || pixel->x() > 848 || pixel->y() > 480)
+        continue;
+      corners.emplace_back(*pixel, T_W_IR * scene.landmarks[i]);
+    }
+    const bool faulty = t_s >= from_s && t_s < to_s;
+    for (std::size_t k = 0; k < corners.size(); ++k) {
+      Eigen::Vector3d p_W = corners[k].second;
+      if (faulty && fault == Fault::kMisidentified) p_W += Eigen::Vector3d(20.0, 0.0, 0.0);
+      if (faulty && fault == Fault::kScrambled) p_W = corners[(k + 1) % corners.size()].second;
+      window.add_measurement(
+          "tags", t, BundleTagMeasurement::of(corners[k].first, p_W, T_cam_imu, camera).encode());
+    }
+  }
+  std::optional<std::vector<double>> last_anchor() const {
+    if (anchors.empty()) return std::nullopt;
+    return anchors.back().second;
+  }
+};
+
 // Tags inside the window (issue 32): corners of mapped points in a world frame
 // W that differs from IR by a yaw and a translation, seen exactly by the left
 // camera; anchored_bundle_tag ties each keyframe's pose and IR's world anchor,
@@ -869,30 +925,13 @@ TEST(SlidingWindowEstimator, TagCornersRecoverTheWorldAnchorOfTheOdometryFrame) 
       settings_of(", {type: anchored_bundle_tag, source: tags, sigma: 0.5}");
   const std::array<double, 4> anchor_truth{2.0, -1.0, 0.5, 0.3};  // T_W_IR: 0.3 rad of yaw
   const Pose T_W_IR = anchor_pose(anchor_truth);
-  CameraCalibration camera;
-  camera.intrinsics = Eigen::Vector4d(430.0, 430.0, 424.0, 240.0);
-  const CameraModel model(camera);
   std::optional<std::vector<double>> anchor;
+  std::optional<TagCornerFeed> feed;
   const auto feed_of = [&](const Scene& scene) {
+    feed.emplace(TagCornerFeed{scene, T_W_IR, TagCornerFeed::Fault::kNone, 0.0, 0.0, {}});
     return [&](SlidingWindowEstimator& window, TimeNs t) {
-      if (const std::vector<double>* a = window.window_state(StateKind::kWorldAnchor.name))
-        anchor = *a;
-      // The first 16 of a fixed subset of the scene's points within 15 m in view.
-      const Pose T_IR_imu = scene.path.state(ns_to_seconds(t)).T_world_body;
-      const Pose T_cam_imu = scene.rig.T_left_imu;
-      int seen = 0;
-      for (std::size_t i = 0; i < scene.landmarks.size() && seen < 16; i += 7) {
-        const Eigen::Vector3d p_cam = T_cam_imu * (T_IR_imu.inverse() * scene.landmarks[i]);
-        if (p_cam.z() < 1.0 || p_cam.z() > 15.0) continue;
-        const auto pixel = model.project(p_cam);
-        if (!pixel || pixel->x() < 0 || pixel->y() < 0 || pixel->x() > 848 || pixel->y() > 480)
-          continue;
-        window.add_measurement(
-            "tags", t,
-            BundleTagMeasurement::of(*pixel, T_W_IR * scene.landmarks[i], T_cam_imu, camera)
-                .encode());
-        ++seen;
-      }
+      (*feed)(window, t);
+      anchor = feed->last_anchor();
     };
   };
   // The anchor's position and yaw errors after a run.
@@ -939,6 +978,62 @@ TEST(SlidingWindowEstimator, TagCornersRecoverTheWorldAnchorOfTheOdometryFrame) 
       noisy_m, noisy_rad, plain.max_position_error, plain.max_rotation_error);
   EXPECT_LT(noisy_m, plain.max_position_error);
   EXPECT_LT(noisy_rad, plain.max_rotation_error);
+}
+
+// A mis-identified bundle (mapped 20 m off) and a scrambled one (each corner
+// given another's point) for 0.6 s in a stream of exact corners: the tag gate
+// drops their keyframes (20 m is beyond any drift SVIO can have made since the
+// last tags; the scrambled corners fit no anchor near the window's), and the
+// anchor moves by no more than the gate's allowance (min_drift_m + drift_fraction x
+// the path since the last tags); it ends where the clean run's does.
+TEST(SlidingWindowEstimator, AWrongBundleIsDroppedAndTheAnchorHolds) {
+  auto registries = make_registries();
+  const SlidingWindowSettings with_tags =
+      window_settings_with(*registries, ", {type: anchored_bundle_tag, source: tags, sigma: 0.5}");
+  const Pose T_W_IR = anchor_pose({2.0, -1.0, 0.5, 0.3});
+  const Scene scene = make_scene(false);
+  constexpr double kEnd = 7.0, kFrom = 5.0, kTo = 5.6;
+  const auto run_with = [&](TagCornerFeed::Fault fault) {
+    TagCornerFeed feed{scene, T_W_IR, fault, kFrom, kTo, {}};
+    const RunResult r = run(scene, with_tags, 0.0, kEnd, 0.0, 0.0, -1.0, {}, registries.get(),
+                            [&](SlidingWindowEstimator& w, TimeNs t) { feed(w, t); });
+    return std::pair<RunResult, TagCornerFeed>{r, feed};
+  };
+  const auto [clean, clean_feed] = run_with(TagCornerFeed::Fault::kNone);
+  EXPECT_EQ(clean.statistics.tag_keyframes_dropped, 0);
+  EXPECT_EQ(clean.statistics.tag_reanchors, 0);
+  // The path since the last corners taken is at most the flight's from a
+  // keyframe interval before the fault to its end.
+  double path_m = 0.0;
+  for (double t = kFrom - 0.5; t < kTo; t += 0.01)
+    path_m +=
+        (scene.path.state(t + 0.01).T_world_body.p - scene.path.state(t).T_world_body.p).norm();
+  const double allowance =
+      with_tags.tag_gate.min_drift_m + with_tags.tag_gate.drift_fraction * path_m;
+  for (const auto fault :
+       {TagCornerFeed::Fault::kMisidentified, TagCornerFeed::Fault::kScrambled}) {
+    const auto [r, feed] = run_with(fault);
+    EXPECT_GE(r.statistics.tag_keyframes_dropped, 1) << static_cast<int>(fault);
+    // The anchor before the fault, and its largest move from there on.
+    std::vector<double> before;
+    double moved = 0.0;
+    for (const auto& [t_s, a] : feed.anchors) {
+      if (t_s < kFrom) before = a;
+      if (t_s < kFrom || before.empty()) continue;
+      const Pose T_before = anchor_pose({before[0], before[1], before[2], before[3]});
+      const Pose T_now = anchor_pose({a[0], a[1], a[2], a[3]});
+      moved = std::max(moved, (T_now.p - T_before.p).norm());
+    }
+    std::printf("fault %d: %ld keyframes dropped, %ld re-anchors, the anchor moved %.2e m\n",
+                static_cast<int>(fault), r.statistics.tag_keyframes_dropped,
+                r.statistics.tag_reanchors, moved);
+    EXPECT_LT(moved, allowance);
+    ASSERT_TRUE(feed.last_anchor() && clean_feed.last_anchor());
+    const std::vector<double> a = *feed.last_anchor();
+    const std::vector<double> c = *clean_feed.last_anchor();
+    EXPECT_LT(Eigen::Vector3d(a[0] - c[0], a[1] - c[1], a[2] - c[2]).norm(), 1e-3);
+    EXPECT_LT(r.max_position_error, 1e-3) << "the IR poses are not pulled";
+  }
 }
 
 }  // namespace
