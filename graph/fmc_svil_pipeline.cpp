@@ -181,9 +181,10 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
   }
   // Tags inside the window: the frame's corners reach the window before the
   // frame does (the ATM then does not run beside the frontend).
-  const bool logged = resumed_t_ && event.kind == SensorEvent::Kind::kStereo &&
-                      event.stereo.t + timeshift_ns_ <= *resumed_t_;
-  if (tight_ && atm.valid() && !logged) take_atm(atm.get(), seconds_since(t0), &out);
+  // A frame the run had measured before it stopped gives no ATM result again.
+  const bool logged_frame = resumed_t_ && event.kind == SensorEvent::Kind::kStereo &&
+                            event.stereo.t + timeshift_ns_ <= *resumed_t_;
+  if (tight_ && atm.valid() && !logged_frame) take_atm(atm.get(), seconds_since(t0), &out);
   out.odometry = svio_->process(event);
   if (resumed_t_) {
     const TimeNs logged = *resumed_t_;
@@ -191,8 +192,8 @@ PipelineOutput FmcSvilPipeline::process(const SensorEvent& event) {
                                       [logged](const SvioEstimate& e) { return e.t <= logged; }),
                        out.odometry.end());
   }
-  if (atm.valid() && resumed_t_ && event.stereo.t + timeshift_ns_ <= *resumed_t_) {
-    atm.get();  // a frame the run had measured before it stopped
+  if (atm.valid() && logged_frame) {
+    atm.get();
   } else if (atm.valid()) {
     take_atm(atm.get(), seconds_since(t0), &out);
   }

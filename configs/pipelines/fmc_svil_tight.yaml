@@ -15,8 +15,8 @@ svio:
     # (graph/svio/sliding_window_estimator.hpp, TagGateSettings): within the
     # chi-square bound they are taken; beyond it, if the anchor fitted to them
     # moves the keyframe by at most what SVIO may have drifted since the last
-    # tags (0.3 m + 2 % of the path; SVIO drifts 0.2-1.7 % on the Table 5
-    # flights), the window forgets the anchor its prior held and starts it at
+    # tags (0.3 m + 2 % of the path, above SVIO's final drift on the Table 5
+    # flights in experiments/robustness), the window forgets the anchor its prior held and starts it at
     # the fit; farther, they are dropped (a mis-identified or flipped bundle).
     tag_gate: {enabled: true, quantile: 0.999, drift_fraction: 0.02, min_drift_m: 0.3}
     factors:

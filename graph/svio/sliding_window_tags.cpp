@@ -68,10 +68,7 @@ void SlidingWindowEstimator::gate_tag_corners(Frame* frame, std::size_t factor, 
     ProblemBuilder problem;
     problem.add_state(fit.data(), StateKind::kWorldAnchor);
     problem.add_state(pose.data(), StateKind::kPose, true);
-    for (std::size_t i = first; i < frame->measurements.size(); ++i) {
-      Term t = measurement_term(frame, i);
-      problem.add_cost(std::move(t.cost), {pose.data(), fit.data()}, t.loss);
-    }
+    for (Term& t : terms) problem.add_cost(std::move(t.cost), {pose.data(), fit.data()}, t.loss);
     ceres::Solver::Options options;
     options.linear_solver_type = ceres::DENSE_QR;
     options.max_num_iterations = 20;
