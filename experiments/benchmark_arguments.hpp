@@ -47,4 +47,16 @@ inline int integer_argument(int argc, char** argv, int index, const char* name, 
   return static_cast<int>(value);
 }
 
+// The label of a table row for the distances [lo, hi) in metres, the last
+// row open-ended ("beyond lo m").
+inline std::string distance_label(double lo, double hi, bool last) {
+  char label[32];
+  if (last) {
+    std::snprintf(label, sizeof label, "beyond %.0f m", lo);
+  } else {
+    std::snprintf(label, sizeof label, "%.0f-%.0f m", lo, hi);
+  }
+  return label;
+}
+
 }  // namespace fmc::bench

@@ -599,7 +599,12 @@ double BridgeRenderer::shade(const FrameGeometry& frame, const Ray& ray, const H
         const double change = std::hypot(patches(q + Eigen::Vector2f(h, 0.0f)) - grass,
                                          patches(q + Eigen::Vector2f(0.0f, h)) - grass) *
                               (footprint / h);
-        const double w = ramp(grass, std::max(0.5 * change, 1e-6));
+        // Where the footprint approaches the patches' scale (the first
+        // octave fades, fbm) their contrast fades with it: a step to the
+        // mean at the distance the patches vanish is a line fixed to the
+        // pixel grid.
+        const double fade = std::clamp((0.5 - 0.08 * footprint) * 4.0, 0.0, 1.0);
+        const double w = 0.5 + fade * (ramp(grass, std::max(0.5 * change, 1e-6)) - 0.5);
         albedo = w * (0.30 + 0.18 * detail) + (1.0 - w) * (0.45 + 0.25 * detail);
       } else {
         albedo = 0.5 + grass > 0.5 ? 0.30 + 0.18 * detail : 0.45 + 0.25 * detail;
@@ -658,7 +663,19 @@ double BridgeRenderer::shade(const FrameGeometry& frame, const Ray& ray, const H
   } else {
     irradiance = ambient_scale * (0.62 + 0.2 * hit.normal.z());
   }
-  return albedo * irradiance;
+  const double surface_radiance = albedo * irradiance;
+  if (!settings_.antialias_shading) return surface_radiance;
+  // Haze: the far field fades into the sky over the last 40 % of the range
+  // instead of ending at kSkyBeyondM in a step that pixel-centre samples
+  // draw as a staircase fixed to the pixel grid (corners that do not turn
+  // with the camera; experiments/stereo_truth).
+  const double haze = std::clamp((hit.t - 0.6 * kSkyBeyondM) / (0.4 * kSkyBeyondM), 0.0, 1.0);
+  const double h = haze * haze * (3.0 - 2.0 * haze), sky = sunny ? 1.25 : 0.95;
+  if (surface != nullptr && surface->lit > 0.0) {  // a shadow border's two sides, hazed alike
+    surface->unlit = (1.0 - h) * surface->unlit + h * sky;
+    surface->lit = (1.0 - h) * surface->lit + h * sky;
+  }
+  return (1.0 - h) * surface_radiance + h * sky;
 }
 
 // One function (tile culling, pass 1, pass 2) whose lambdas keep the loops'

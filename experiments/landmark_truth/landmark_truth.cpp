@@ -201,13 +201,9 @@ int main(int argc, char** argv) try {
   std::printf("%-14s %-28s %-28s %-28s\n", "true depth", "stereo only", "stereo + later views",
               "two views, no stereo");
   for (std::size_t b = 0; b + 1 < kEdges.size(); ++b) {
-    char label[32];
-    if (b + 2 == kEdges.size()) {
-      std::snprintf(label, sizeof label, "beyond %.0f m", kEdges[b]);
-    } else {
-      std::snprintf(label, sizeof label, "%.0f-%.0f m", kEdges[b], kEdges[b + 1]);
-    }
-    std::printf("%-14s", label);
+    const std::string label =
+        bench::distance_label(kEdges[b], kEdges[b + 1], b + 2 == kEdges.size());
+    std::printf("%-14s", label.c_str());
     for (int kind = 0; kind < 3; ++kind) {
       const auto& v = ratios[static_cast<std::size_t>(kind)][b];
       char cell[40] = "-";

@@ -7,9 +7,18 @@
 // distribution by true depth, for matches made this frame (new features)
 // and kept from the last one, with points on a depth edge (the true depth
 // within a pixel spans over 1.5x: a silhouette) apart; --rows FILE writes
-// every match. The frontend settings come from the pipeline (svio.frontend)
+// every match. It also scores the left stream's tracks in time: each
+// track's pixel against the true projection of the point it started on (the
+// drift KLT accumulates), by track age, distance and the tracking window's
+// eigenvalue ratio (edges slide along themselves). --rotation-check RAD
+// renders the first frame again turned by RAD about the camera's y axis and
+// tracks corners between the two from their true pixels: a renderer whose
+// pixels follow the geometry gives ~0 there, one that draws steps fixed to
+// the pixel grid does not (sim/bridge_renderer.hpp, antialias_shading).
+// The frontend settings come from the pipeline (svio.frontend)
 // with --set overrides, so a change to the matcher is judged here in a
 // minute instead of by a whole SVIO run.
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -18,6 +27,7 @@
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 #include <string>
 #include <vector>
 
@@ -32,13 +42,16 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: stereo_truth PIPELINE SIM_CONFIG SEED T0_S T1_S [--set KEY=VALUE ...] [--rows FILE]\n"
-    "                    [--draw PNG]\n"
+    "                    [--draw PNG] [--rotation-check RAD]\n"
     "Left-right matches of the SVIO frontend (PIPELINE's svio.frontend, with --set overrides)\n"
     "on the flight of SIM_CONFIG with seed SEED, frames from T0_S to T1_S of flight time\n"
     "(tracking starts 2 s before), against the true right pixel of each feature's true\n"
     "point: the error along x (disparity) and y by true depth, for new and kept matches.\n"
     "--draw writes the last frame's left and right images side by side with each match\n"
-    "(green: disparity within 0.5 px, yellow: 0.5-2 px, red: beyond; circles: new).\n";
+    "(green: disparity within 0.5 px, yellow: 0.5-2 px, red: beyond; circles: new).\n"
+    "Left tracks in time are scored against the true pixel of the point each started on.\n"
+    "--rotation-check RAD: only render the frame at T0_S and again turned by RAD about the\n"
+    "camera's y axis (a yaw), and track corners between the two from their true pixels.\n";
 
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
@@ -72,6 +85,45 @@ struct Tally {
   }
 };
 
+// The frame at T_world_left and again turned by `rad` about the camera's y
+// axis (a pure rotation: every pixel's content moves by the rotation's
+// homography, whatever its depth). Corners of the first image are tracked
+// into the second at the finest level from their true pixels; a renderer
+// that follows the geometry leaves them there.
+void rotation_check(const fmc::BridgeRenderer& renderer, const fmc::CameraModel& camera,
+                    const fmc::Pose& T_world_cam, double t_s, double rad) {
+  using namespace fmc;
+  const Pose T_world_turned =
+      T_world_cam * Pose(Eigen::Vector3d::Zero(),
+                         Eigen::Quaterniond(Eigen::AngleAxisd(rad, Eigen::Vector3d::UnitY())));
+  const cv::Mat a = renderer.render(camera, T_world_cam, t_s, 11);
+  const cv::Mat b = renderer.render(camera, T_world_turned, t_s, 12);
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(a, corners, 300, 0.01, 15);
+  Tally tally;
+  constexpr float kBorder = 15.0f;
+  for (const cv::Point2f& c : corners) {
+    const Eigen::Vector3d ray = T_world_cam.q * camera.ray({c.x, c.y}).normalized();
+    const auto d = renderer.distance_along(T_world_cam.p, ray);
+    if (!d) continue;
+    const auto q = camera.project(T_world_turned.inverse() * (T_world_cam.p + ray * *d));
+    if (!q || q->x() < kBorder || q->y() < kBorder || q->x() > a.cols - kBorder ||
+        q->y() > a.rows - kBorder)
+      continue;
+    std::vector<cv::Point2f> from{c},
+        to{cv::Point2f(static_cast<float>(q->x()), static_cast<float>(q->y()))};
+    std::vector<unsigned char> status;
+    cv::calcOpticalFlowPyrLK(
+        a, b, from, to, status, cv::noArray(), cv::Size(21, 21), 0,
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 0.001),
+        cv::OPTFLOW_USE_INITIAL_FLOW);
+    if (status[0]) tally.add(to[0].x - q->x(), to[0].y - q->y());
+  }
+  std::printf("rotation check at %.2f s, turned %.4f rad (%.1f px at the centre):\n", t_s, rad,
+              rad * camera.focal_x());
+  tally.print("corners, |dx| off truth");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) try {
@@ -80,15 +132,18 @@ int main(int argc, char** argv) try {
   std::vector<char*> positional = {argv[0]};
   std::vector<ConfigOverride> overrides;
   std::string rows_file, draw_file;
-  double blur_sigma = 0.0;
+  double blur_sigma = 0.0, rotation_rad = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--set" || a == "--rows" || a == "--draw" || a == "--blur") {
+    if (a == "--set" || a == "--rows" || a == "--draw" || a == "--blur" ||
+        a == "--rotation-check") {
       if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value (--help)");
       if (a == "--set") {
         overrides.push_back(ConfigOverride::parse(argv[++i]));
       } else if (a == "--blur") {
         blur_sigma = std::stod(argv[++i]);
+      } else if (a == "--rotation-check") {
+        rotation_rad = std::stod(argv[++i]);
       } else if (a == "--rows") {
         rows_file = argv[++i];
       } else {
@@ -118,6 +173,12 @@ int main(int argc, char** argv) try {
   const Pose T_right_left =
       config.cameras.cameras[1].T_cam_imu * config.cameras.cameras[0].T_cam_imu.inverse();
   StereoKltTracker tracker(frontend, left, right, T_right_left);
+  if (rotation_rad != 0.0) {
+    const auto f = static_cast<std::size_t>(t0 * config.camera_rate_hz);
+    rotation_check(renderer, left, flight.camera_pose(f, 0),
+                   static_cast<double>(f) / config.camera_rate_hz, rotation_rad);
+    return 0;
+  }
 
   std::ofstream rows;
   if (!rows_file.empty()) {
@@ -133,6 +194,14 @@ int main(int argc, char** argv) try {
       on_curve_informative;  // window over a depth edge or not; [kept, new]
   long sky = 0;
   std::map<long, bool> matched_last_frame;
+  // Left tracks in time: the true point each started on (ray cast from the
+  // true left camera where the track first appears; not on a depth edge).
+  std::map<long, Eigen::Vector3d> p_world_start;
+  constexpr std::array<int, 5> kAges = {1, 5, 15, 30, 1 << 30};  // frames tracked
+  constexpr std::array<double, 6> kRatios = {0, 0.02, 0.05, 0.1, 0.2, 1.01};
+  std::array<Tally, kAges.size() - 1> drift_by_age;
+  std::array<Tally, kEdges.size() - 1> drift_by_distance;  // 5-14 frames old
+  std::array<Tally, kRatios.size() - 1> drift_by_ratio;    // 1-4 frames old
   const auto first = static_cast<std::size_t>(std::max(0.0, t0 - 2.0) * config.camera_rate_hz);
   const auto last =
       std::min(flight.frames() - 1, static_cast<std::size_t>(t1 * config.camera_rate_hz));
@@ -154,6 +223,53 @@ int main(int argc, char** argv) try {
     const bool scored = t_s >= t0;
     const Pose T_world_left = flight.camera_pose(f, 0);
     const Pose T_right_world = flight.camera_pose(f, 1).inverse();
+    std::map<long, Eigen::Vector3d> p_world_now;
+    for (const TrackedFeature& feature : features.features) {
+      if (!feature.left) continue;
+      const auto started = p_world_start.find(feature.id);
+      if (started == p_world_start.end()) {
+        // Where it starts: not on a depth edge (the distance within a pixel
+        // spanning over 1.5x), where the patch follows one of two layers.
+        double nearest = 1e12, farthest = 0.0;
+        for (int dv = -1; dv <= 1; ++dv) {
+          for (int du = -1; du <= 1; ++du) {
+            const auto d = renderer.distance_along(
+                T_world_left.p, T_world_left.q * left.ray(*feature.left + Eigen::Vector2d(du, dv)));
+            nearest = std::min(nearest, d ? *d : 1e12);
+            farthest = std::max(farthest, d ? *d : 1e12);
+          }
+        }
+        const Eigen::Vector3d ray = T_world_left.q * left.ray(*feature.left);
+        const auto d = renderer.distance_along(T_world_left.p, ray);
+        if (d && farthest <= 1.5 * nearest) p_world_now[feature.id] = T_world_left.p + ray * *d;
+        continue;
+      }
+      p_world_now[feature.id] = started->second;
+      const auto expected = left.project(T_world_left.inverse() * started->second);
+      if (!scored || !expected) continue;
+      const Eigen::Vector2d e = *feature.left - *expected;
+      const auto age = static_cast<std::size_t>(
+          std::upper_bound(kAges.begin(), kAges.end(), feature.track_length - 1) - kAges.begin() -
+          1);
+      drift_by_age[age].add(e.x(), e.y());
+      if (age == 0) {
+        const Eigen::Matrix2d G =
+            klt_structure_tensor(image_left, *feature.left, frontend.window_px);
+        const Eigen::Vector2d l = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(G).eigenvalues();
+        const double ratio = l(1) > 0.0 ? l(0) / l(1) : 0.0;
+        drift_by_ratio[static_cast<std::size_t>(
+                           std::upper_bound(kRatios.begin(), kRatios.end(), ratio) -
+                           kRatios.begin() - 1)]
+            .add(e.x(), e.y());
+      } else if (age == 1) {
+        const double distance = (started->second - T_world_left.p).norm();
+        drift_by_distance[static_cast<std::size_t>(
+                              std::upper_bound(kEdges.begin(), kEdges.end(), distance) -
+                              kEdges.begin() - 1)]
+            .add(e.x(), e.y());
+      }
+    }
+    p_world_start = std::move(p_world_now);
     for (const TrackedFeature& feature : features.features) {
       if (!feature.left || !feature.right) continue;
       matched[feature.id] = true;
@@ -289,16 +405,34 @@ int main(int argc, char** argv) try {
   on_curve_informative[0].print("kept, curve, info>=0.1");
   on_curve[1].print("new, on the curve");
   on_curve_informative[1].print("new, curve, info>=0.1");
+  std::printf("left tracks against their start's true point (dx, dy: drift), by frames tracked:\n");
+  for (std::size_t a = 0; a + 1 < kAges.size(); ++a) {
+    char label[32];
+    if (a + 2 == kAges.size()) {
+      std::snprintf(label, sizeof label, "%d+", kAges[a]);
+    } else {
+      std::snprintf(label, sizeof label, "%d-%d", kAges[a], kAges[a + 1] - 1);
+    }
+    drift_by_age[a].print(label);
+  }
+  std::printf("tracks of 1-4 frames, by the window's eigenvalue ratio (under ~0.05: an edge):\n");
+  for (std::size_t r = 0; r + 1 < kRatios.size(); ++r) {
+    char label[32];
+    std::snprintf(label, sizeof label, "%.2f-%.2f", kRatios[r], std::min(1.0, kRatios[r + 1]));
+    drift_by_ratio[r].print(label);
+  }
+  std::printf("tracks of 5-14 frames, by distance of their point:\n");
+  for (std::size_t b = 0; b + 1 < kEdges.size(); ++b) {
+    const std::string label =
+        bench::distance_label(kEdges[b], kEdges[b + 1], b + 2 == kEdges.size());
+    drift_by_distance[b].print(label.c_str());
+  }
   for (int kind = 0; kind < 2; ++kind) {
     std::printf("%s, by true depth:\n", kind ? "new matches" : "kept matches");
     for (std::size_t b = 0; b + 1 < kEdges.size(); ++b) {
-      char label[32];
-      if (b + 2 == kEdges.size()) {
-        std::snprintf(label, sizeof label, "beyond %.0f m", kEdges[b]);
-      } else {
-        std::snprintf(label, sizeof label, "%.0f-%.0f m", kEdges[b], kEdges[b + 1]);
-      }
-      tallies[static_cast<std::size_t>(kind)][b].print(label);
+      const std::string label =
+          bench::distance_label(kEdges[b], kEdges[b + 1], b + 2 == kEdges.size());
+      tallies[static_cast<std::size_t>(kind)][b].print(label.c_str());
     }
   }
   return 0;

@@ -4,10 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 
 #include "core/calibration.hpp"
+#include "core/config.hpp"
 #include "core/so3.hpp"
 #include "sim/bridge_renderer.hpp"
+#include "sim/flight_simulation.hpp"
 #include "tests/support/temp_path.hpp"
 
 namespace fmc {
@@ -272,6 +276,68 @@ TEST_F(Render, ShadowBordersMoveBySubpixelSteps) {
   // The border crosses the image (848 px): about a third of its pixels flip.
   EXPECT_GT(aliased, 100);
   EXPECT_LT(antialiased, aliased / 10);
+}
+
+// A turn in place moves every pixel's content by the rotation's homography,
+// whatever its depth. The sunny Zigzag's hover turn at 10 m (199.9 s: the far
+// field and the horizon in view), the camera turned by 5 mrad (2 px):
+// corners tracked at the finest level from their true pixels stay there with
+// the shading anti-aliased. Pixel-centre samples draw the grass/gravel
+// border, the end of the range and the fading of the ground's patches as
+// steps fixed to the pixel grid: corners that do not turn with the camera
+// (experiments/stereo_truth --rotation-check).
+TEST_F(Render, TheFarFieldTurnsWithTheCamera) {
+  const auto error_p90_px = [&](bool antialias) {
+    SimulationConfig config = read_simulation_config(
+        ConfigNode::load_file(std::string(FMC_SOURCE_DIR) + "/configs/sim/zigzag_sunny.yaml"));
+    config.render.noise = false;
+    config.render.antialias_shading = antialias;
+    const SimulatedFlight flight(config, 200.0);
+    const auto f = static_cast<std::size_t>(199.9 * config.camera_rate_hz);
+    const CameraModel camera(config.cameras.cameras[0]);
+    const BridgeRenderer renderer(flight.world(), config.render);
+    const Pose T_world_a = flight.camera_pose(f, 0);
+    const Pose T_world_b =
+        T_world_a * Pose(Eigen::Vector3d::Zero(),
+                         Eigen::Quaterniond(Eigen::AngleAxisd(0.005, Eigen::Vector3d::UnitY())));
+    const cv::Mat a = renderer.render(camera, T_world_a, 0.0, 1);
+    const cv::Mat b = renderer.render(camera, T_world_b, 0.0, 1);
+    std::vector<cv::Point2f> corners;
+    cv::goodFeaturesToTrack(a, corners, 300, 0.01, 15);
+    std::vector<double> errors;
+    for (const cv::Point2f& c : corners) {
+      const Eigen::Vector3d ray = T_world_a.q * camera.ray({c.x, c.y});
+      const auto d = renderer.distance_along(T_world_a.p, ray);
+      if (!d) continue;
+      const auto q = camera.project(T_world_b.inverse() * (T_world_a.p + *d * ray));
+      if (!q || q->x() < 15 || q->y() < 15 || q->x() > a.cols - 15 || q->y() > a.rows - 15)
+        continue;
+      std::vector<cv::Point2f> from{c}, to{cv::Point2f(float(q->x()), float(q->y()))};
+      std::vector<unsigned char> status;
+      cv::calcOpticalFlowPyrLK(
+          a, b, from, to, status, cv::noArray(), cv::Size(21, 21), 0,
+          cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 0.001),
+          cv::OPTFLOW_USE_INITIAL_FLOW);
+      if (status[0]) errors.push_back(std::hypot(to[0].x - q->x(), to[0].y - q->y()));
+    }
+    EXPECT_GT(errors.size(), 30u);
+    const auto at = errors.begin() + static_cast<long>(0.9 * static_cast<double>(errors.size()));
+    std::nth_element(errors.begin(), at, errors.end());
+    return *at;
+  };
+  const double aliased = error_p90_px(false), antialiased = error_p90_px(true);
+  std::printf(
+      "turned 2 px: 90 %% of the corners within %.3f px of their true pixels aliased, "
+      "%.3f px anti-aliased\n",
+      aliased, antialiased);
+  // Noise-free, a window translating as a whole: KLT lands within a few
+  // hundredths of a pixel; edge pixels are graded in quarter pixels (4 x 4
+  // samples) and a few corners lie on straight edges, where the window
+  // slides along the edge: 0.5 px. Measured 3.42 px aliased, 0.31 px
+  // anti-aliased (3.04 px with the shadows and the grass border graded but
+  // the range ending in a step and the patches vanishing in one).
+  EXPECT_LT(antialiased, 0.5);
+  EXPECT_GT(aliased, 3.0 * antialiased);
 }
 
 // Sunny glare: a halo where the sun is in sight, nothing when the deck hides it.
