@@ -33,7 +33,10 @@ struct RenderSettings {
   // Anti-alias the steps of the shading inside a surface as well as the edges
   // between primitives: shadow borders are sampled for shadow over each
   // pixel's footprint, the grass/gravel border and the ambient under the deck
-  // blend over it. Off (the default) keeps every image as rendered so far
+  // blend over it, the ground's patches lose their contrast as the footprint
+  // reaches their scale, and the range ends in a haze instead of a step (each
+  // a step fixed to the pixel grid otherwise: corners that do not move with
+  // the camera). Off (the default) keeps every image as rendered so far
   // (pixel-centre samples put a shadow border up to half a pixel off, and
   // differently in the two cameras); turning it on redraws every simulated
   // figure (what it did to SVIO: docs/decisions/antialias_shading.md).
