@@ -61,9 +61,10 @@ double percentile(std::vector<double> v, double q) {
 }
 
 struct Tally {
-  std::vector<double> abs_dx, abs_dy;
+  std::vector<double> dx_values, abs_dx, abs_dy;
   long over_half = 0, over_one = 0, over_two = 0;
   void add(double dx, double dy) {
+    dx_values.push_back(dx);
     abs_dx.push_back(std::abs(dx));
     abs_dy.push_back(std::abs(dy));
     over_half += std::abs(dx) > 0.5;
@@ -78,10 +79,10 @@ struct Tally {
     }
     std::printf(
         "  %-22s %6zu  |dx| median %.3f p90 %.3f p99 %.2f  >0.5 %5.1f%% >1 %5.1f%% >2 %5.1f%%  "
-        "|dy| p90 %.3f\n",
+        "|dy| p90 %.3f  dx median %+.3f\n",
         label, abs_dx.size(), percentile(abs_dx, 0.5), percentile(abs_dx, 0.9),
         percentile(abs_dx, 0.99), 100.0 * over_half / n, 100.0 * over_one / n, 100.0 * over_two / n,
-        percentile(abs_dy, 0.9));
+        percentile(abs_dy, 0.9), percentile(dx_values, 0.5));
   }
 };
 
