@@ -11,7 +11,7 @@
 // track's pixel against the true projection of the point it started on (the
 // drift KLT accumulates), by track age, distance and the tracking window's
 // eigenvalue ratio (edges slide along themselves). --rotation-check RAD
-// renders the first frame again turned by RAD about the camera's y axis and
+// renders the frame at T0_S, and again turned by RAD about the camera's y axis, and
 // tracks corners between the two from their true pixels: a renderer whose
 // pixels follow the geometry gives ~0 there, one that draws steps fixed to
 // the pixel grid does not (sim/bridge_renderer.hpp, antialias_shading).
@@ -86,7 +86,7 @@ struct Tally {
   }
 };
 
-// The frame at T_world_left and again turned by `rad` about the camera's y
+// The view from T_world_cam and again turned by `rad` about the camera's y
 // axis (a pure rotation: every pixel's content moves by the rotation's
 // homography, whatever its depth). Corners of the first image are tracked
 // into the second at the finest level from their true pixels; a renderer
