@@ -183,6 +183,9 @@ unsigned long long splitmix64(unsigned long long x) {
 
 // Surfaces further than this are drawn as sky (and are no surface to the ray cast).
 constexpr double kSkyBeyondM = 400.0;
+double sky_radiance(bool sunny) { return sunny ? 1.25 : 0.95; }
+// The ground's grass and gravel patches: fbm's lowest frequency (cycles per m).
+constexpr double kPatchFrequency = 0.08;
 
 // ---- intersections ----------------------------------------------------------
 
@@ -557,7 +560,7 @@ double BridgeRenderer::shade(const FrameGeometry& frame, const Ray& ray, const H
   const bool sunny = sunny_;
   if (hit.primitive == -1 || hit.t > kSkyBeyondM) {
     *primitive = -1;
-    return sunny ? 1.25 : 0.95;  // sky
+    return sky_radiance(sunny);
   }
   const Eigen::Vector3d p = o + hit.t * d;
   // The texture filter's width: the pixel's footprint, stretched at grazing
@@ -590,7 +593,7 @@ double BridgeRenderer::shade(const FrameGeometry& frame, const Ray& ray, const H
       // Patches of grass and gravel, their border blended over the footprint
       // (the patch field's change across it from its gradient).
       const auto patches = [&](const Eigen::Vector2f& at) {
-        return fbm(at, 0.08, 2, footprint, seed + 31);
+        return fbm(at, kPatchFrequency, 2, footprint, seed + 31);
       };
       const double grass = patches(q);
       const double detail = fbm(q, 4.0, 6, footprint, seed + 37);
@@ -603,7 +606,7 @@ double BridgeRenderer::shade(const FrameGeometry& frame, const Ray& ray, const H
         // octave fades, fbm) their contrast fades with it: a step to the
         // mean at the distance the patches vanish is a line fixed to the
         // pixel grid.
-        const double fade = std::clamp((0.5 - 0.08 * footprint) * 4.0, 0.0, 1.0);
+        const double fade = std::clamp((0.5 - kPatchFrequency * footprint) * 4.0, 0.0, 1.0);
         const double w = 0.5 + fade * (ramp(grass, std::max(0.5 * change, 1e-6)) - 0.5);
         albedo = w * (0.30 + 0.18 * detail) + (1.0 - w) * (0.45 + 0.25 * detail);
       } else {
@@ -670,7 +673,7 @@ double BridgeRenderer::shade(const FrameGeometry& frame, const Ray& ray, const H
   // draw as a staircase fixed to the pixel grid (corners that do not turn
   // with the camera; experiments/stereo_truth).
   const double haze = std::clamp((hit.t - 0.6 * kSkyBeyondM) / (0.4 * kSkyBeyondM), 0.0, 1.0);
-  const double h = haze * haze * (3.0 - 2.0 * haze), sky = sunny ? 1.25 : 0.95;
+  const double h = haze * haze * (3.0 - 2.0 * haze), sky = sky_radiance(sunny);
   if (surface != nullptr && surface->lit > 0.0) {  // a shadow border's two sides, hazed alike
     surface->unlit = (1.0 - h) * surface->unlit + h * sky;
     surface->lit = (1.0 - h) * surface->lit + h * sky;

@@ -27,7 +27,6 @@
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 #include <string>
 #include <vector>
 
@@ -37,6 +36,7 @@
 #include "frontends/stereo_epipolar.hpp"
 #include "frontends/stereo_klt_tracker.hpp"
 #include "sim/flight_simulation.hpp"
+#include "sim/render_consistency.hpp"
 
 namespace {
 
@@ -86,40 +86,14 @@ struct Tally {
   }
 };
 
-// The view from T_world_cam and again turned by `rad` about the camera's y
-// axis (a pure rotation: every pixel's content moves by the rotation's
-// homography, whatever its depth). Corners of the first image are tracked
-// into the second at the finest level from their true pixels; a renderer
-// that follows the geometry leaves them there.
+// --rotation-check: the offsets of the turned view's corners from their true
+// pixels (sim/render_consistency.hpp).
 void rotation_check(const fmc::BridgeRenderer& renderer, const fmc::CameraModel& camera,
                     const fmc::Pose& T_world_cam, double t_s, double rad) {
-  using namespace fmc;
-  const Pose T_world_turned =
-      T_world_cam * Pose(Eigen::Vector3d::Zero(),
-                         Eigen::Quaterniond(Eigen::AngleAxisd(rad, Eigen::Vector3d::UnitY())));
-  const cv::Mat a = renderer.render(camera, T_world_cam, t_s, 11);
-  const cv::Mat b = renderer.render(camera, T_world_turned, t_s, 12);
-  std::vector<cv::Point2f> corners;
-  cv::goodFeaturesToTrack(a, corners, 300, 0.01, 15);
   Tally tally;
-  constexpr float kBorder = 15.0f;
-  for (const cv::Point2f& c : corners) {
-    const Eigen::Vector3d ray = T_world_cam.q * camera.ray({c.x, c.y}).normalized();
-    const auto d = renderer.distance_along(T_world_cam.p, ray);
-    if (!d) continue;
-    const auto q = camera.project(T_world_turned.inverse() * (T_world_cam.p + ray * *d));
-    if (!q || q->x() < kBorder || q->y() < kBorder || q->x() > a.cols - kBorder ||
-        q->y() > a.rows - kBorder)
-      continue;
-    std::vector<cv::Point2f> from{c},
-        to{cv::Point2f(static_cast<float>(q->x()), static_cast<float>(q->y()))};
-    std::vector<unsigned char> status;
-    cv::calcOpticalFlowPyrLK(
-        a, b, from, to, status, cv::noArray(), cv::Size(21, 21), 0,
-        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 0.001),
-        cv::OPTFLOW_USE_INITIAL_FLOW);
-    if (status[0]) tally.add(to[0].x - q->x(), to[0].y - q->y());
-  }
+  for (const Eigen::Vector2d& e :
+       fmc::turned_view_corner_offsets(renderer, camera, T_world_cam, t_s, rad, 11))
+    tally.add(e.x(), e.y());
   std::printf("rotation check at %.2f s, turned %.4f rad (%.1f px at the centre):\n", t_s, rad,
               rad * camera.focal_x());
   tally.print("corners, |dx| off truth");

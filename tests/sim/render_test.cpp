@@ -4,14 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 
 #include "core/calibration.hpp"
 #include "core/config.hpp"
 #include "core/so3.hpp"
 #include "sim/bridge_renderer.hpp"
 #include "sim/flight_simulation.hpp"
+#include "sim/render_consistency.hpp"
 #include "tests/support/temp_path.hpp"
 
 namespace fmc {
@@ -296,30 +295,10 @@ TEST_F(Render, TheFarFieldTurnsWithTheCamera) {
     const auto f = static_cast<std::size_t>(199.9 * config.camera_rate_hz);
     const CameraModel camera(config.cameras.cameras[0]);
     const BridgeRenderer renderer(flight.world(), config.render);
-    const Pose T_world_a = flight.camera_pose(f, 0);
-    const Pose T_world_b =
-        T_world_a * Pose(Eigen::Vector3d::Zero(),
-                         Eigen::Quaterniond(Eigen::AngleAxisd(0.005, Eigen::Vector3d::UnitY())));
-    const cv::Mat a = renderer.render(camera, T_world_a, 0.0, 1);
-    const cv::Mat b = renderer.render(camera, T_world_b, 0.0, 1);
-    std::vector<cv::Point2f> corners;
-    cv::goodFeaturesToTrack(a, corners, 300, 0.01, 15);
     std::vector<double> errors;
-    for (const cv::Point2f& c : corners) {
-      const Eigen::Vector3d ray = T_world_a.q * camera.ray({c.x, c.y});
-      const auto d = renderer.distance_along(T_world_a.p, ray);
-      if (!d) continue;
-      const auto q = camera.project(T_world_b.inverse() * (T_world_a.p + *d * ray));
-      if (!q || q->x() < 15 || q->y() < 15 || q->x() > a.cols - 15 || q->y() > a.rows - 15)
-        continue;
-      std::vector<cv::Point2f> from{c}, to{cv::Point2f(float(q->x()), float(q->y()))};
-      std::vector<unsigned char> status;
-      cv::calcOpticalFlowPyrLK(
-          a, b, from, to, status, cv::noArray(), cv::Size(21, 21), 0,
-          cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 0.001),
-          cv::OPTFLOW_USE_INITIAL_FLOW);
-      if (status[0]) errors.push_back(std::hypot(to[0].x - q->x(), to[0].y - q->y()));
-    }
+    for (const Eigen::Vector2d& e :
+         turned_view_corner_offsets(renderer, camera, flight.camera_pose(f, 0), 0.0, 0.005, 1))
+      errors.push_back(e.norm());
     EXPECT_GT(errors.size(), 30u);
     const auto at = errors.begin() + static_cast<long>(0.9 * static_cast<double>(errors.size()));
     std::nth_element(errors.begin(), at, errors.end());
